@@ -1,0 +1,95 @@
+"""gearing_opt: leading-/trailing-edge control-surface gearing schedules that suppress control reversal.
+
+The public names of ``contract.md``, re-exported explicitly. SI units and radians throughout;
+degrees only in problem files, tables and figures, in names ending ``_deg``.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+from typing import Any
+
+from .aero.derivatives import Derivatives
+from .model import (
+    SectionModel,
+    StaticResponse,
+    commands_for_gearing,
+    control_derivatives,
+    control_power,
+    dynamic_pressure,
+    gearing_reversal_free,
+    gearing_rigid,
+    lambda_divergence,
+    lambda_divergence_effective,
+    lambda_from_velocity,
+    lambda_reversal,
+    lift_effectiveness,
+    linear_maps,
+    observed_gearing,
+    static_response,
+    velocity_from_lambda,
+)
+from .problem import Problem, ProblemError, load_problem
+
+try:
+    __version__ = version("gearing-opt")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "__version__",
+    "Derivatives",
+    "Problem",
+    "ProblemError",
+    "load_problem",
+    "SectionModel",
+    "StaticResponse",
+    "static_response",
+    "commands_for_gearing",
+    "control_derivatives",
+    "control_power",
+    "dynamic_pressure",
+    "gearing_reversal_free",
+    "gearing_rigid",
+    "lambda_divergence",
+    "lambda_divergence_effective",
+    "lambda_from_velocity",
+    "lambda_reversal",
+    "lift_effectiveness",
+    "linear_maps",
+    "observed_gearing",
+    "velocity_from_lambda",
+    "derivatives",
+    "solve",
+    "calibrate",
+    "Result",
+]
+
+
+def derivatives(*args: Any, **kwargs: Any) -> Derivatives:
+    """Derivative set of a NACA 4-digit section; see :func:`gearing_opt.aero.provider.derivatives`."""
+    from .aero.provider import derivatives as _derivatives
+
+    return _derivatives(*args, **kwargs)
+
+
+def solve(problem: Problem, **kwargs: Any) -> Any:
+    """Optimise a problem's schedule; see :func:`gearing_opt.optimise.solve.solve`."""
+    from .optimise.solve import solve as _solve
+
+    return _solve(problem, **kwargs)
+
+
+def calibrate(*args: Any, **kwargs: Any) -> Any:
+    """Fit derivatives or actuator stiffness to measurements; see :mod:`gearing_opt.aero.calibrate`."""
+    from .aero.calibrate import calibrate as _calibrate
+
+    return _calibrate(*args, **kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Result":
+        from .optimise.result import Result
+
+        return Result
+    raise AttributeError(f"module 'gearing_opt' has no attribute {name!r}")

@@ -1,0 +1,446 @@
+"""Problem files: TOML -> frozen dataclasses (the schema of ``contract.md``), and :class:`ProblemError`.
+
+Angles are given in degrees in the file (keys ending ``_deg``) and held in radians here (fields
+without the suffix). Every check names the file, the table, the key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Mapping
+
+import numpy as np
+
+from . import schema as S
+from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
+from .schema import Field, ProblemError
+
+__all__ = [
+    "Section",
+    "AeroSpec",
+    "Actuators",
+    "Limits",
+    "Schedule",
+    "Compare",
+    "Problem",
+    "ProblemError",
+    "load_problem",
+    "problem_from_dict",
+    "AERO_SOURCES",
+    "OBJECTIVES",
+]
+
+AERO_SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel", "neuralfoil", "table")
+HINGE_SOURCES = ("thin-airfoil", "panel")
+LIFT_MODELS = ("linear", "saturating", "table")
+OBJECTIVES = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
+SOLVERS = ("convex", "nonlinear")
+NAMED_GEARINGS = ("reversal-free", "rigid")
+_NAME_RE = r"[A-Za-z0-9._-]+"
+
+Objective = Literal["max-lift", "max-control-power", "min-effort", "robust-max-lift"]
+
+
+@dataclass(frozen=True)
+class Section:
+    """The typical section (paper Table 1, Fig. 1). SI units.
+
+    Parameters
+    ----------
+    chord, span : float   [m]
+    k_alpha : float       pitch stiffness [N m/rad]
+    k_h : float           plunge stiffness [N/m]
+    e_over_c : float      e/c, e > 0 when the aerodynamic centre lies ahead of the elastic axis [-]
+    air_density : float   [kg/m^3]
+    le_chord_fraction, te_chord_fraction : float  surface chords over c [-]
+    """
+
+    chord: float
+    span: float
+    k_alpha: float
+    k_h: float
+    e_over_c: float
+    air_density: float = 1.225
+    le_chord_fraction: float = 0.15
+    te_chord_fraction: float = 0.20
+
+    @property
+    def area(self) -> float:
+        """S = c s [m^2]."""
+        return self.chord * self.span
+
+    @property
+    def e(self) -> float:
+        """Eccentricity e [m]."""
+        return self.e_over_c * self.chord
+
+
+@dataclass(frozen=True)
+class AeroSpec:
+    """How the aerodynamic derivatives are obtained (``[aero]``)."""
+
+    source: str = "paper-numerical"
+    airfoil: str = "naca0012"
+    panels: int = 200
+    deflection_model: str = "rotate"
+    reynolds: float = 3.0e5
+    hinge_source: str = "thin-airfoil"
+    lift_model: str = "linear"
+    cl_saturation: float | None = None
+    table: Path | None = None
+    overrides: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """Servo compliance and torque (``[actuators]``): stiffness at the surface [N m/rad], inf = rigid;
+    torque limits [N m] (0.654 N m: FUTABA S9402 at 5 V)."""
+
+    te_stiffness: float = math.inf
+    le_stiffness: float = math.inf
+    te_torque_limit: float = 0.654
+    le_torque_limit: float = 0.654
+
+    @property
+    def rigid(self) -> bool:
+        return math.isinf(self.te_stiffness) and math.isinf(self.le_stiffness)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Design limits (``[limits]``), angles in [rad]; None = not enforced."""
+
+    te_deflection: float | None = None
+    le_deflection: float | None = None
+    te_command: float | None = None
+    le_command: float | None = None
+    alpha: float | None = None
+    le_incidence: float | None = None
+    cl_max: float | None = None
+    divergence_margin: float = 0.2
+    torque: bool = True
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The dynamic-pressure schedule and objective (``[schedule]``)."""
+
+    variable: Literal["lambda", "velocity_m_s"]
+    low: float
+    high: float
+    points: int
+    objective: str = "max-lift"
+    te_deflection: float | None = None  # [rad]
+    target: float = 1.0
+    rate_limit: float | None = None
+    scenarios: tuple[str, ...] = ()
+    box_sigma: float | None = None
+    solver: str = "convex"
+
+    def grid(self) -> np.ndarray:
+        """The schedule points in the named variable (lambda [-] or velocity [m/s])."""
+        return np.linspace(self.low, self.high, self.points)
+
+
+@dataclass(frozen=True)
+class Compare:
+    """Fixed-gearing baselines (``[compare]``): numbers or the names in ``NAMED_GEARINGS``."""
+
+    gearing: tuple[float | str, ...] = (0.0, "reversal-free", "rigid")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One validated problem, with its derivative set resolved.
+
+    ``scenario_derivatives`` holds ``(name, Derivatives)`` for robust-max-lift (empty otherwise).
+    """
+
+    name: str
+    description: str
+    path: Path | None
+    section: Section
+    aero: AeroSpec
+    actuators: Actuators
+    limits: Limits
+    schedule: Schedule
+    compare: Compare
+    derivatives: Derivatives
+    scenario_derivatives: tuple[tuple[str, Derivatives], ...] = ()
+
+    def lambdas(self) -> np.ndarray:
+        """The schedule as nondimensional dynamic pressures lambda = q S c / k_alpha [-]."""
+        from .model.conversions import lambda_from_velocity
+
+        grid = self.schedule.grid()
+        if self.schedule.variable == "lambda":
+            return grid
+        return np.asarray(lambda_from_velocity(self.section, grid))
+
+
+# ---- tables -----------------------------------------------------------------------------------
+
+_SECTION = {
+    "chord": Field(S.positive()),
+    "span": Field(S.positive()),
+    "k_alpha": Field(S.positive()),
+    "k_h": Field(S.positive()),
+    "e_over_c": Field(S.real(-0.75, 0.75)),
+    "air_density": Field(S.positive(), 1.225),
+    "le_chord_fraction": Field(S.real(0.0, 0.5, lo_open=True, hi_open=True), 0.15),
+    "te_chord_fraction": Field(S.real(0.0, 0.5, lo_open=True, hi_open=True), 0.20),
+}
+
+_AERO = {
+    "source": Field(S.choice(*AERO_SOURCES), "paper-numerical"),
+    "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
+    "panels": Field(S.integer(20, 2000), 200),
+    "deflection_model": Field(S.choice("rotate", "shear"), "rotate"),
+    "reynolds": Field(S.real(1e3, 1e9), 3.0e5),
+    "hinge_source": Field(S.choice(*HINGE_SOURCES), "thin-airfoil"),
+    "lift_model": Field(S.choice(*LIFT_MODELS), "linear"),
+    "cl_saturation": Field(S.real(0.05, 5.0), None),
+    "table": Field(S.text(None, "a path to a CSV file"), None),
+    **{name: Field(S.real(-100.0, 100.0), None) for name in DERIVATIVE_FIELDS},
+}
+
+_ACTUATORS = {
+    "te_stiffness": Field(S.positive_or_inf(), math.inf),
+    "le_stiffness": Field(S.positive_or_inf(), math.inf),
+    "te_torque_limit": Field(S.positive(), 0.654),
+    "le_torque_limit": Field(S.positive(), 0.654),
+}
+
+_LIMITS = {
+    "te_deflection_deg": Field(S.degrees(0.0, 90.0), None),
+    "le_deflection_deg": Field(S.degrees(0.0, 90.0), None),
+    "te_command_deg": Field(S.degrees(0.0, 90.0), None),
+    "le_command_deg": Field(S.degrees(0.0, 90.0), None),
+    "alpha_deg": Field(S.degrees(0.0, 90.0), None),
+    "le_incidence_deg": Field(S.degrees(0.0, 90.0), None),
+    "cl_max": Field(S.real(0.0, 10.0, lo_open=True), None),
+    "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
+    "torque": Field(S.boolean(), True),
+}
+
+_SCHEDULE = {
+    "points": Field(S.integer(2, 100_000)),
+    "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
+    "te_deflection_deg": Field(S.degrees(0.0, 90.0), None),
+    "target": Field(S.real(0.0, 100.0, lo_open=True), 1.0),
+    "rate_limit": Field(S.real(0.0, 1e6, lo_open=True), None),
+    "box_sigma": Field(S.real(0.0, 10.0, lo_open=True), None),
+    "solver": Field(S.choice(*SOLVERS), "convex"),
+    "lambda": Field(S.pair(0.0), None),
+    "velocity_m_s": Field(S.pair(0.0), None),
+}
+
+_TOP = {
+    "name": Field(S.text(_NAME_RE, "letters, digits, '.', '_' or '-'"), None),
+    "description": Field(S.text(None, "a string"), ""),
+}
+_TABLES = ("section", "aero", "actuators", "limits", "schedule", "compare")
+_REQUIRED_TABLES = ("section", "schedule")
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate one problem file.
+
+    Raises
+    ------
+    ProblemError
+        With a one-line message naming the file, the table, the key, the value and what is allowed.
+    """
+    path = Path(path)
+    file = str(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ProblemError(f"{file}: cannot read the file ({exc.strerror or exc})", file=file) from None
+    if not raw.strip():
+        raise ProblemError(f"{file}: the file is empty (a problem needs at least [section] and [schedule])",
+                           file=file)
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ProblemError(f"{file}: not UTF-8 text", file=file) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(f"{file}: not valid TOML: {exc}", file=file) from None
+    return problem_from_dict(data, file=file, path=path)
+
+
+def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Path | None = None) -> Problem:
+    """Validate an already-parsed problem (the dictionary of a TOML file)."""
+    top_fields = dict(_TOP)
+    top = S.read_table({k: v for k, v in data.items() if k not in _TABLES}, top_fields, file=file, table="")
+    for t in _TABLES:
+        if t in data and not isinstance(data[t], dict):
+            raise ProblemError(f"{file}: '{t}' must be a table ([{t}])", file=file, table=t)
+    for t in _REQUIRED_TABLES:
+        if t not in data:
+            raise ProblemError(f"{file}: missing table [{t}]", file=file, table=t)
+    sec_raw = S.read_table(data["section"], _SECTION, file=file, table="section")
+    aero_raw = S.read_table(data.get("aero", {}), _AERO, file=file, table="aero")
+    act_raw = S.read_table(data.get("actuators", {}), _ACTUATORS, file=file, table="actuators")
+    lim_raw = S.read_table(data.get("limits", {}), _LIMITS, file=file, table="limits")
+    sch_raw = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule", extra_ok=("scenarios",))
+    cmp_raw = S.read_table(data.get("compare", {}), {"gearing": Field(_check_gearings, None)}, file=file,
+                           table="compare")
+
+    section = Section(**sec_raw)
+    aero = _aero_spec(aero_raw, file, path)
+    actuators = Actuators(**act_raw)
+    limits = Limits(
+        te_deflection=lim_raw["te_deflection_deg"], le_deflection=lim_raw["le_deflection_deg"],
+        te_command=lim_raw["te_command_deg"], le_command=lim_raw["le_command_deg"],
+        alpha=lim_raw["alpha_deg"], le_incidence=lim_raw["le_incidence_deg"], cl_max=lim_raw["cl_max"],
+        divergence_margin=lim_raw["divergence_margin"], torque=lim_raw["torque"],
+    )
+    schedule = _schedule(sch_raw, file)
+    compare = Compare(tuple(cmp_raw["gearing"])) if cmp_raw["gearing"] is not None else Compare()
+    _cross_checks(file, aero, limits, schedule)
+
+    from .aero.resolve import resolve_derivatives, resolve_scenarios
+
+    try:
+        derivs = resolve_derivatives(aero, section)
+        scen = resolve_scenarios(schedule, aero, section, derivs) if schedule.objective == "robust-max-lift" else ()
+    except (ValueError, ImportError) as exc:
+        raise ProblemError(f"{file}: [aero] {exc}", file=file, table="aero") from None
+    needs_hinge = (not actuators.rigid) or limits.torque
+    if needs_hinge and not derivs.has_hinge:
+        raise ProblemError(f"{file}: [aero] hinge-moment coefficients are unknown; give ch_* keys or a "
+                           "hinge_source", file=file, table="aero")
+    name = top["name"] if top["name"] is not None else (path.stem if path is not None else "problem")
+    if not re.fullmatch(_NAME_RE, name):
+        raise ProblemError(f"{file}: name = \"{name}\" (the file's stem): must be letters, digits, '.', '_' "
+                           "or '-'; set name = \"...\"", file=file, table="", key="name")
+    return Problem(name=name, description=top["description"], path=path, section=section, aero=aero,
+                   actuators=actuators, limits=limits, schedule=schedule, compare=compare,
+                   derivatives=derivs, scenario_derivatives=scen)
+
+
+def _check_gearings(value: Any) -> list[float | str]:
+    if not isinstance(value, list) or not value:
+        raise ValueError('must be a non-empty list of numbers or "reversal-free" / "rigid"')
+    out: list[float | str] = []
+    for v in value:
+        if isinstance(v, str):
+            if v not in NAMED_GEARINGS:
+                raise ValueError(f'entry "{v}" must be a number or one of {", ".join(NAMED_GEARINGS)}')
+            out.append(v)
+        else:
+            out.append(S.real(-1e3, 1e3)(v))
+    return out
+
+
+def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
+    overrides = {n: raw[n] for n in DERIVATIVE_FIELDS if raw[n] is not None}
+    table = None
+    if raw["table"] is not None:
+        base = path.parent if path is not None else Path.cwd()
+        table = (base / raw["table"]).resolve()
+    if raw["source"] == "table":
+        for n in ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma"):
+            if n not in overrides:
+                raise ProblemError(f"{file}: [aero] missing required key '{n}' (source = \"table\")",
+                                   file=file, table="aero", key=n)
+    if raw["lift_model"] == "saturating" and raw["cl_saturation"] is None:
+        raise ProblemError(f"{file}: [aero] missing required key 'cl_saturation' (lift_model = \"saturating\")",
+                           file=file, table="aero", key="cl_saturation")
+    if raw["lift_model"] == "table":
+        if table is None:
+            raise ProblemError(f"{file}: [aero] missing required key 'table' (lift_model = \"table\")",
+                               file=file, table="aero", key="table")
+        if not table.is_file():
+            raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": no such file ({table})",
+                               file=file, table="aero", key="table")
+    return AeroSpec(source=raw["source"], airfoil=raw["airfoil"].lower(), panels=raw["panels"],
+                    deflection_model=raw["deflection_model"], reynolds=raw["reynolds"],
+                    hinge_source=raw["hinge_source"], lift_model=raw["lift_model"],
+                    cl_saturation=raw["cl_saturation"], table=table, overrides=overrides)
+
+
+def _schedule(raw: dict[str, Any], file: str) -> Schedule:
+    lam, vel = raw["lambda"], raw["velocity_m_s"]
+    if (lam is None) == (vel is None):
+        raise ProblemError(f"{file}: [schedule] give exactly one of 'lambda' or 'velocity_m_s'"
+                           + (" (both given)" if lam is not None else " (neither given)"),
+                           file=file, table="schedule", key="lambda")
+    variable, (low, high) = ("lambda", lam) if lam is not None else ("velocity_m_s", vel)
+    objective = raw["objective"]
+    scenarios: tuple[str, ...] = ()
+    box_sigma = raw["box_sigma"]
+    if "scenarios" in raw:
+        value = raw["scenarios"]
+        if value == "box":
+            scenarios = ("box",)
+            if box_sigma is None:
+                raise ProblemError(f"{file}: [schedule] missing required key 'box_sigma' (scenarios = \"box\")",
+                                   file=file, table="schedule", key="box_sigma")
+        elif isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+            allowed = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
+            for v in value:
+                if v not in allowed:
+                    raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: entry \"{v}\" "
+                                       f"must be one of {', '.join(allowed)}", file=file, table="schedule",
+                                       key="scenarios")
+            if len(set(value)) != len(value):
+                raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: names must be distinct",
+                                   file=file, table="schedule", key="scenarios")
+            scenarios = tuple(value)
+        else:
+            raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: must be \"box\" or a "
+                               "non-empty list of derivative-set names", file=file, table="schedule",
+                               key="scenarios")
+        if objective != "robust-max-lift":
+            raise ProblemError(f"{file}: [schedule] scenarios is only used with objective = \"robust-max-lift\"",
+                               file=file, table="schedule", key="scenarios")
+    elif objective == "robust-max-lift":
+        raise ProblemError(f"{file}: [schedule] missing required key 'scenarios' (objective = \"robust-max-lift\")",
+                           file=file, table="schedule", key="scenarios")
+    if box_sigma is not None and scenarios != ("box",):
+        raise ProblemError(f"{file}: [schedule] box_sigma is only used with scenarios = \"box\"",
+                           file=file, table="schedule", key="box_sigma")
+    if objective in ("max-control-power", "min-effort") and raw["te_deflection_deg"] is None:
+        raise ProblemError(f"{file}: [schedule] missing required key 'te_deflection_deg' (objective = "
+                           f"\"{objective}\" holds the TE at it)", file=file, table="schedule",
+                           key="te_deflection_deg")
+    return Schedule(variable=variable, low=low, high=high, points=raw["points"], objective=objective,
+                    te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
+                    scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"])
+
+
+def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None:
+    """Combinations that no single key can reject."""
+    if aero.lift_model != "linear" and sch.solver != "nonlinear":
+        raise ProblemError(f"{file}: [aero] lift_model = \"{aero.lift_model}\" needs [schedule] solver = "
+                           "\"nonlinear\"", file=file, table="aero", key="lift_model")
+    if sch.rate_limit is not None and sch.solver == "convex" and sch.objective in ("max-lift", "robust-max-lift"):
+        raise ProblemError(f"{file}: [schedule] rate_limit with objective = \"{sch.objective}\" constrains "
+                           "r = gamma/beta with both deflections free, which is not convex; use solver = "
+                           "\"nonlinear\"", file=file, table="schedule", key="rate_limit")
+    if sch.objective in ("max-lift", "robust-max-lift") and lim.cl_max is None:
+        te_bounded = lim.te_deflection is not None or lim.te_command is not None
+        le_bounded = lim.le_deflection is not None or lim.le_command is not None
+        for ok, surf in ((te_bounded, "te"), (le_bounded, "le")):
+            if not ok:
+                raise ProblemError(
+                    f"{file}: [limits] the lift is unbounded: objective = \"{sch.objective}\" needs "
+                    f"{surf}_deflection_deg (or {surf}_command_deg, or cl_max)", file=file, table="limits",
+                    key=f"{surf}_deflection_deg")
+    if sch.objective == "max-control-power" and lim.cl_max is None:
+        if lim.le_deflection is None and lim.le_command is None:
+            raise ProblemError(f"{file}: [limits] the lift is unbounded: objective = \"max-control-power\" needs "
+                               "le_deflection_deg (or le_command_deg, or cl_max)", file=file, table="limits",
+                               key="le_deflection_deg")
+    if sch.te_deflection is not None and lim.te_deflection is not None and sch.te_deflection > lim.te_deflection \
+            and sch.objective in ("max-control-power", "min-effort"):
+        raise ProblemError(
+            f"{file}: [schedule] te_deflection_deg = {math.degrees(sch.te_deflection):g}: must not exceed [limits] "
+            f"te_deflection_deg = {math.degrees(lim.te_deflection):g}", file=file, table="schedule",
+            key="te_deflection_deg")
