@@ -6,6 +6,7 @@ without the suffix). Every check names the file, the table, the key, the value a
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 import tomllib
@@ -275,8 +276,13 @@ def load_problem(path: str | Path) -> Problem:
 
 def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Path | None = None) -> Problem:
     """Validate an already-parsed problem (the dictionary of a TOML file)."""
-    top_fields = dict(_TOP)
-    top = S.read_table({k: v for k, v in data.items() if k not in _TABLES}, top_fields, file=file, table="")
+    for key, value in data.items():
+        if key not in _TOP and key not in _TABLES:
+            near = difflib.get_close_matches(key, list(_TABLES) + list(_TOP), n=1, cutoff=0.5)
+            what = f"unknown table [{key}]" if isinstance(value, dict) else f"unknown key '{key}'"
+            hint = f" (did you mean '{near[0]}'?)" if near else f" (valid tables: {', '.join(_TABLES)})"
+            raise ProblemError(f"{file}: {what}{hint}", file=file, table="", key=key)
+    top = S.read_table({k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
     for t in _TABLES:
         if t in data and not isinstance(data[t], dict):
             raise ProblemError(f"{file}: '{t}' must be a table ([{t}])", file=file, table=t)

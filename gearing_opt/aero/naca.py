@@ -1,8 +1,8 @@
 """NACA 4-digit section geometry for the panel and NeuralFoil providers.
 
 Coordinates are in chords (``x`` from the leading edge aft, ``y`` up). Stations use cosine (full
-Glauert) spacing, ``x = (1 - cos phi) / 2``, and the station nearest each requested hinge is moved onto
-the hinge so that a deflected surface ends exactly at a node. Nodes run clockwise, as the Hess-Smith
+Glauert) spacing, ``x = (1 - cos phi) / 2``, split at the hinges so that a deflected surface ends
+exactly at a node (:func:`cosine_stations`). Nodes run clockwise, as the Hess-Smith
 method expects: from the trailing edge along the lower surface to the leading edge and back along the
 upper surface.
 
@@ -108,30 +108,40 @@ def parse_naca4(airfoil: str | Naca4) -> Naca4:
     return Naca4(m / 100.0, p / 10.0, t / 100.0)
 
 
-def cosine_stations(n_intervals: int, snap: tuple[float, ...] = ()) -> np.ndarray:
-    """Cosine-spaced stations on [0, 1] with the nearest station moved onto each ``snap`` point.
+def cosine_stations(n_intervals: int, breaks: tuple[float, ...] = ()) -> np.ndarray:
+    """Cosine-spaced stations on [0, 1] that include every ``breaks`` point (the hinges).
+
+    The Glauert angle ``phi`` (``x = (1 - cos phi) / 2``) is split at the breaks and each piece gets
+    a share of the intervals proportional to its length in ``phi``, spaced uniformly in ``phi``. The
+    spacing therefore stays smooth across a hinge (the ratio of neighbouring intervals is
+    ``1 + O(1/n)``), which keeps the panel method's convergence with panel count regular.
 
     Parameters
     ----------
     n_intervals : int
         Number of intervals (stations minus one).
-    snap : tuple of float
-        Chordwise positions [chords] that must be stations (hinges), each in (0, 1).
+    breaks : tuple of float
+        Chordwise positions [chords] that must be stations, each in (0, 1).
 
     Returns
     -------
     numpy.ndarray
         Increasing stations, ``x[0] = 0`` and ``x[-1] = 1``.
     """
-    x = 0.5 * (1.0 - np.cos(np.linspace(0.0, math.pi, n_intervals + 1)))
-    taken: set[int] = {0, n_intervals}
-    for xs in snap:
-        order = np.argsort(np.abs(x - xs))
-        k = next(int(i) for i in order if int(i) not in taken)
-        x[k] = xs
-        taken.add(k)
-    if np.any(np.diff(x) <= 0):
-        raise ValueError(f"too few panels to place the hinges {snap} on separate stations")
+    cuts = sorted({math.acos(1.0 - 2.0 * float(b)) for b in breaks})
+    edges = [0.0, *cuts, math.pi]
+    widths = np.diff(edges)
+    if np.any(widths <= 0):
+        raise ValueError(f"hinges {breaks} must lie strictly inside (0, 1) and differ")
+    counts = np.maximum(1, np.round(n_intervals * widths / math.pi)).astype(int)
+    counts[np.argmax(counts)] += n_intervals - counts.sum()
+    if np.any(counts < 2):
+        raise ValueError(f"too few panels to place at least two on each side of the hinges {breaks}")
+    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(edges[:-1], edges[1:], counts)]
+    phi = np.concatenate([*pieces, [math.pi]])
+    x = 0.5 * (1.0 - np.cos(phi))
+    for k, b in zip(np.cumsum(counts)[:-1], sorted(float(b) for b in set(breaks))):
+        x[k] = b  # exactly, so that station comparisons with the hinge are exact
     return x
 
 
@@ -187,8 +197,8 @@ def section_nodes(
         raise ValueError(f"panels must be an even integer >= {MIN_PANELS}, got {panels!r}")
     if panels < MIN_PANELS or panels % 2:
         raise ValueError(f"panels must be an even integer >= {MIN_PANELS}, got {panels!r}")
-    snap = tuple(h for h in (le_hinge, te_hinge) if h is not None)
-    xs = cosine_stations(panels // 2, snap)
+    breaks = tuple(h for h in (le_hinge, te_hinge) if h is not None)
+    xs = cosine_stations(panels // 2, breaks)
     yt = section.half_thickness(xs, trailing_edge)
     yc, dyc = section.camber(xs)
     th = np.arctan(dyc)

@@ -128,7 +128,7 @@ def solve_panels(x: np.ndarray, y: np.ndarray) -> PanelSolution:
     m = np.empty((n + 1, n + 1))
     m[:n, :n] = a
     m[:n, n] = -b.sum(axis=1)
-    m[n, :n] = b[0] + b[-1]
+    m[n, :n] = b[0] + b[-1]  # Kutta: V_t,1 + V_t,N = 0
     m[n, n] = a[0].sum() + a[-1].sum()
     # free stream (cos a, sin a): normal comp. sin(a - t) = sin a cos t - cos a sin t
     rhs = np.empty((n + 1, 2))

@@ -80,12 +80,14 @@ def lift_effectiveness(d: Derivatives, e_over_c: float, lam: ArrayLike, r: Array
     slope = e_over_c * d.cl_alpha + d.cm_alpha
     stiff = 1.0 - lam * slope  # = 1 - lambda / lambda_DIV
     moment = e_over_c * (d.cl_beta + r * d.cl_gamma) + (d.cm_beta + r * d.cm_gamma)
+    scale = np.abs(e_over_c * (d.cl_beta + r * d.cl_gamma)) + np.abs(d.cm_beta) + np.abs(r * d.cm_gamma)
+    moment = np.where(np.abs(moment) <= 1e-12 * scale, 0.0, moment)  # the rigid gearing, up to rounding
     lift = d.cl_beta + r * d.cl_gamma
     # C_L / (rigid C_L) = 1 + lambda C_l_alpha * moment / (lift * stiff)   (Eqs. 10-13)
     num = lam * d.cl_alpha * moment
     den = lift * stiff
     extra = _ratio(num, den)
-    out = 1.0 + extra
+    out = np.asarray(1.0 + extra, dtype=float).copy()
     # 0/0 at lambda = lambda_DIV with moment = 0 (the rigid gearing): the limit is 1
     both = (den == 0) & (num == 0)
     if np.any(both & (lift == 0)):

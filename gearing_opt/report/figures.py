@@ -1,0 +1,267 @@
+"""Report figures (matplotlib, headless): each function returns one figure as PNG bytes.
+
+The figures follow the paper's plots: lift effectiveness against lambda with lambda_REV (r = 0)
+and lambda_DIV marked (Figs. 4-6), control power L_beta in N/deg (Fig. 3), plus the schedule
+r(lambda), the deflections (actual and commanded), the hinge moments against the servo torque
+limit and where each limit binds. Figures are drawn on :class:`matplotlib.figure.Figure` with
+the Agg canvas (no pyplot, no global state, no display) and saved without time stamps, so the
+same result gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+import pandas as pd
+
+from .tables import DerivedNumbers, gearing_label
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..problem import Problem
+
+__all__ = ["render_figures", "FIGURES"]
+
+_DPI = 90
+_SIZE = (6.4, 4.2)
+_SCHEDULE_STYLE = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
+
+
+def _figure(nrows: int = 1, height: float | None = None) -> tuple["Figure", list["Axes"]]:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(_SIZE[0], height or _SIZE[1]), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _png(fig: "Figure") -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def _baseline_groups(baselines: pd.DataFrame | None) -> list[tuple[str, float, pd.DataFrame]]:
+    if baselines is None or baselines.empty:
+        return []
+    labels = baselines["gearing"].map(gearing_label)
+    out = []
+    for label in dict.fromkeys(labels):
+        b = baselines[labels == label].sort_values("lambda")
+        out.append((label, float(b["r"].iloc[0]), b))
+    return out
+
+
+def _baseline_name(label: str, r: float) -> str:
+    return f"r = {r:.4g}" if label == f"{r:g}" else f"{label} (r = {r:.4g})"
+
+
+def _mark_landmarks(ax: "Axes", derived: DerivedNumbers, lam_max: float) -> None:
+    """Vertical lines at lambda_REV (r = 0) and lambda_DIV when they fall near the plotted range."""
+    reach = 1.5 * lam_max
+    lr = derived.lambda_reversal_r0
+    if math.isfinite(lr) and 0 < lr <= reach:
+        ax.axvline(lr, color="tab:red", ls=":", lw=1.2, label=f"$\\lambda_{{REV}}$ (r = 0) = {lr:.3f}")
+    ld = derived.lambda_divergence
+    if math.isfinite(ld) and 0 < ld <= reach:
+        ax.axvline(ld, color="tab:purple", ls="--", lw=1.2, label=f"$\\lambda_{{DIV}}$ = {ld:.3f}")
+    le = derived.lambda_divergence_effective
+    if math.isfinite(le) and 0 < le <= reach and not (math.isfinite(ld) and abs(le - ld) <= 1e-6 * ld):
+        ax.axvline(le, color="tab:purple", ls="-.", lw=1.2, label=f"$\\lambda_{{DIV}}$ compliant = {le:.3f}")
+
+
+def _finite(df: pd.DataFrame, col: str) -> tuple[np.ndarray, np.ndarray]:
+    x = df["lambda"].to_numpy(float)
+    y = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+    ok = np.isfinite(y)
+    return x[ok], y[ok]
+
+
+def _robust_ylim(ax: "Axes", values: list[np.ndarray], lo: float, hi: float) -> None:
+    v = np.concatenate([a[np.isfinite(a)] for a in values] or [np.zeros(1)])
+    if v.size == 0:
+        return
+    a, b = max(float(v.min()), lo), min(float(v.max()), hi)
+    if b <= a:
+        a, b = a - 1.0, b + 1.0
+    pad = 0.06 * (b - a)
+    ax.set_ylim(a - pad, b + pad)
+
+
+def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
+                              derived: DerivedNumbers) -> bytes:
+    """L_eff against lambda: each baseline and the schedule (paper Figs. 4-6)."""
+    fig, (ax,) = _figure()
+    vals = []
+    for label, r, b in _baseline_groups(baselines):
+        x, y = _finite(b, "L_eff")
+        ax.plot(x, y, lw=1.4, label=_baseline_name(label, r))
+        vals.append(y)
+    x, y = _finite(schedule, "L_eff")
+    ax.plot(x, y, **_SCHEDULE_STYLE)
+    vals.append(y)
+    ax.axhline(1.0, color="0.6", lw=0.8)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    lam_max = float(schedule["lambda"].max())
+    _mark_landmarks(ax, derived, lam_max)
+    _robust_ylim(ax, vals, -1.5, 3.0)
+    ax.set_xlim(0.0, None)
+    ax.set_xlabel("$\\lambda = qSc/k_\\alpha$")
+    ax.set_ylabel("lift effectiveness $L_{eff}$")
+    ax.set_title(f"{problem.name}: lift effectiveness (e/c = {problem.section.e_over_c:g})", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    return _png(fig)
+
+
+def control_power_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
+                         derived: DerivedNumbers) -> bytes:
+    """L_beta = lift per degree of TE deflection against lambda (paper Fig. 3) and the lift itself."""
+    fig, (ax, ax2) = _figure(2, 6.2)
+    for label, r, b in _baseline_groups(baselines):
+        x, y = _finite(b, "L_beta_N_per_deg")
+        (line,) = ax.plot(x, y, lw=1.4, label=_baseline_name(label, r))
+        x, y = _finite(b, "lift_N")
+        ax2.plot(x, y, lw=1.4, color=line.get_color())
+    x, y = _finite(schedule, "L_beta_N_per_deg")
+    ax.plot(x, y, **_SCHEDULE_STYLE)
+    x, y = _finite(schedule, "lift_N")
+    ax2.plot(x, y, **_SCHEDULE_STYLE)
+    for a in (ax, ax2):
+        a.axhline(0.0, color="0.3", lw=0.8)
+        _mark_landmarks(a, derived, float(schedule["lambda"].max()))
+        a.grid(alpha=0.3)
+    ax.set_ylabel("$L_\\beta$ [N/deg]")
+    ax.set_title(f"{problem.name}: control power and lift", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
+    ax2.set_ylabel("lift [N]")
+    ax2.set_xlabel("$\\lambda$")
+    ax2.set_xlim(0.0, None)
+    return _png(fig)
+
+
+def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
+                    derived: DerivedNumbers) -> bytes:
+    """The gearing r(lambda) and the deflections, actual (solid) and commanded (dashed), in degrees."""
+    fig, (ax, ax2) = _figure(2, 6.2)
+    for label, r, _ in _baseline_groups(baselines):
+        ax.axhline(r, lw=0.9, ls="--", color="0.55")
+        ax.annotate(_baseline_name(label, r), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6,
+                    color="0.4", va="bottom")
+    x, y = _finite(schedule, "r")
+    ax.plot(x, y, **_SCHEDULE_STYLE)
+    ax.set_ylabel("gearing $r = \\gamma/\\beta$")
+    ax.set_title(f"{problem.name}: schedule", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "$\\beta$ (TE)"),
+                                  ("gamma_deg", "gamma_cmd_deg", "tab:orange", "$\\gamma$ (LE)")):
+        x, y = _finite(schedule, col)
+        ax2.plot(x, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} actual")
+        x, y = _finite(schedule, cmd)
+        ax2.plot(x, y, color=color, lw=1.2, ls="--", label=f"{name} commanded")
+    lim = problem.limits
+    for value, color in ((lim.te_deflection, "tab:blue"), (lim.le_deflection, "tab:orange")):
+        if value is not None:
+            for s in (1, -1):
+                ax2.axhline(s * math.degrees(value), color=color, lw=0.8, ls=":")
+    ax2.axhline(0.0, color="0.3", lw=0.8)
+    ax2.set_ylabel("deflection [deg]")
+    ax2.set_xlabel("$\\lambda$")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=7, loc="best", ncol=2)
+    return _png(fig)
+
+
+def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
+                  derived: DerivedNumbers) -> bytes:
+    """Hinge moments against the torque limits, and which limit binds at each lambda."""
+    fig, (ax, ax2) = _figure(2, 6.2)
+    act = problem.actuators
+    for col, limit, color, name in (("te_hinge_moment_Nm", act.te_torque_limit, "tab:blue", "TE"),
+                                    ("le_hinge_moment_Nm", act.le_torque_limit, "tab:orange", "LE")):
+        x, y = _finite(schedule, col)
+        ax.plot(x, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} hinge moment")
+        for s in (1, -1):
+            ax.axhline(s * limit, color=color, lw=0.9, ls=":",
+                       label=f"{name} torque limit {limit:g} N m" if s > 0 else None)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_ylabel("hinge moment [N m]")
+    title = f"{problem.name}: loads and binding limits"
+    if not problem.limits.torque:
+        title += " (torque limit not enforced)"
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+
+    lam = schedule["lambda"].to_numpy(float)
+    active = schedule["active_constraints"].fillna("").astype(str).tolist()
+    names = sorted({n for a in active for n in a.split(";") if n})
+    status = schedule["status"].astype(str).tolist()
+    rows = names + sorted({s for s in status if s != "optimal"})
+    for i, n in enumerate(rows):
+        if n in names:
+            xs = [lv for lv, a in zip(lam, active) if n in a.split(";")]
+            ax2.plot(xs, [i] * len(xs), ls="none", marker="s", ms=5, color="tab:green")
+        else:
+            xs = [lv for lv, s in zip(lam, status) if s == n]
+            ax2.plot(xs, [i] * len(xs), ls="none", marker="x", ms=6, color="tab:red")
+    ax2.set_yticks(range(len(rows)), rows if rows else [])
+    ax2.set_ylim(-0.7, max(len(rows), 1) - 0.3)
+    ax2.set_ylabel("binding limit / status", fontsize=8)
+    ax2.tick_params(axis="y", labelsize=7)
+    ax2.set_xlabel("$\\lambda$")
+    ax2.grid(alpha=0.3, axis="x")
+    if not rows:
+        ax2.text(0.5, 0.5, "no limit binds", transform=ax2.transAxes, ha="center", va="center")
+    return _png(fig)
+
+
+def scenarios_figure(problem: "Problem", schedule: pd.DataFrame, scenarios: pd.DataFrame,
+                     derived: DerivedNumbers) -> bytes:
+    """Robust schedules: each scenario's lift under the one set of commands, and the worst case."""
+    fig, (ax,) = _figure()
+    names = list(dict.fromkeys(scenarios["scenario"].astype(str)))
+    many = len(names) > 8
+    for n in names:
+        s = scenarios[scenarios["scenario"].astype(str) == n].sort_values("lambda")
+        x, y = _finite(s, "lift_N")
+        ax.plot(x, y, lw=0.8 if many else 1.4, color="0.6" if many else None, label=None if many else n)
+    x, y = _finite(schedule, "lift_N")
+    ax.plot(x, y, **{**_SCHEDULE_STYLE, "label": "worst scenario (schedule)"})
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_xlabel("$\\lambda$")
+    ax.set_ylabel("lift [N]")
+    ax.set_title(f"{problem.name}: lift in each of {len(names)} scenarios", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return _png(fig)
+
+
+Renderer = Callable[["Problem", pd.DataFrame, "pd.DataFrame | None", DerivedNumbers], bytes]
+
+#: file name -> (caption, renderer), in report order
+FIGURES: dict[str, tuple[str, Renderer]] = {
+    "lift_effectiveness.png": ("Lift effectiveness against lambda (cf. paper Figs. 4-6)", lift_effectiveness_figure),
+    "control_power.png": ("Control power L_beta [N/deg] and lift against lambda (cf. paper Fig. 3)",
+                          control_power_figure),
+    "schedule.png": ("Gearing schedule r(lambda) and deflections, actual and commanded", schedule_figure),
+    "limits.png": ("Hinge moments against the torque limits, and where each limit binds", limits_figure),
+}
+
+
+def render_figures(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
+                   scenarios: pd.DataFrame | None, derived: DerivedNumbers) -> dict[str, tuple[str, bytes]]:
+    """All figures of one result: ``{file name: (caption, PNG bytes)}`` in report order."""
+    out = {name: (caption, fn(problem, schedule, baselines, derived)) for name, (caption, fn) in FIGURES.items()}
+    if scenarios is not None and not scenarios.empty:
+        out["scenarios.png"] = ("Lift in each robust scenario under the schedule's commands",
+                                scenarios_figure(problem, schedule, scenarios, derived))
+    return out

@@ -1,0 +1,194 @@
+"""``report.md`` of one result and ``index.md`` of a batch: plain Markdown, no timings (so the
+same result gives the same bytes)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+
+import pandas as pd
+
+from .tables import DerivedNumbers, GainRow, first_reversal
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+
+__all__ = ["report_markdown", "index_markdown", "fmt"]
+
+
+def fmt(x: Any, digits: int = 4) -> str:
+    """A number for a table: ``%.{digits}g``, inf as ``inf``, nan/None as an em dash."""
+    if x is None:
+        return "—"
+    if isinstance(x, str):
+        return x
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(v):
+        return "—"
+    if math.isinf(v):
+        return "∞" if v > 0 else "−∞"
+    return f"{v:.{digits}g}"
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    for row in rows:
+        lines.append("| " + " | ".join(fmt(v) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def _deg(x: float | None) -> str:
+    return "not enforced" if x is None else f"{math.degrees(x):g} deg"
+
+
+def _problem_section(p: "Problem") -> list[str]:
+    s, a, lim, sch = p.section, p.actuators, p.limits, p.schedule
+    unit = "" if sch.variable == "lambda" else " m/s"
+    var = "lambda" if sch.variable == "lambda" else "velocity"
+    stiff = "rigid servos" if a.rigid else (f"servo stiffness TE {a.te_stiffness:g}, LE {a.le_stiffness:g} "
+                                            "N m/rad (at the surface)")
+    out = [
+        "## The problem",
+        "",
+        f"- File: `{p.path.name if p.path else '—'}`; objective **{sch.objective}**, solver `{sch.solver}`.",
+        f"- Schedule: {sch.points} points, {var} from {sch.low:g} to {sch.high:g}{unit}.",
+        f"- Section: c = {s.chord:g} m, s = {s.span:g} m, k_alpha = {s.k_alpha:g} N m/rad, k_h = {s.k_h:g} N/m, "
+        f"e/c = {s.e_over_c:g}, LE/TE chord fractions {s.le_chord_fraction:g}/{s.te_chord_fraction:g}.",
+        f"- Aerodynamics: `{p.derivatives.source}` (hinge moments: `{p.derivatives.hinge_source}`), "
+        f"lift model `{p.aero.lift_model}`.",
+        f"- Actuators: {stiff}; torque limits TE {a.te_torque_limit:g} N m, LE {a.le_torque_limit:g} N m"
+        + ("" if lim.torque else " (not enforced)") + ".",
+        f"- Limits: |beta| {_deg(lim.te_deflection)}, |gamma| {_deg(lim.le_deflection)}, "
+        f"|beta_cmd| {_deg(lim.te_command)}, |gamma_cmd| {_deg(lim.le_command)}, |alpha| {_deg(lim.alpha)}, "
+        f"|alpha - gamma| {_deg(lim.le_incidence)}, |C_L| "
+        f"{'not enforced' if lim.cl_max is None else f'{lim.cl_max:g}'}, divergence margin "
+        f"{lim.divergence_margin:g}.",
+    ]
+    if sch.te_deflection is not None:
+        out.append(f"- TE deflection held at / capped at {math.degrees(sch.te_deflection):g} deg.")
+    if sch.objective == "min-effort":
+        out.append(f"- Target: lift >= {sch.target:g} x the rigid wing's TE-only lift.")
+    if sch.rate_limit is not None:
+        out.append(f"- Rate limit on r: {sch.rate_limit:g} per unit lambda.")
+    if sch.objective == "robust-max-lift":
+        names = ", ".join(n for n, _ in p.scenario_derivatives[:6])
+        more = "" if len(p.scenario_derivatives) <= 6 else f", ... ({len(p.scenario_derivatives)} in all)"
+        out.append(f"- Scenarios: {names}{more}.")
+    return out
+
+
+def _derived_section(d: DerivedNumbers) -> list[str]:
+    return [
+        "## Derived numbers",
+        "",
+        _table(["quantity", "value", "source"], [
+            ("lambda_DIV (rigid servos)", d.lambda_divergence, "Eq. 9; ∞ = no divergence (e <= 0)"),
+            ("lambda_DIV effective (compliant servos)", d.lambda_divergence_effective, "singular system matrix"),
+            ("r_REV->inf (reversal-free gearing)", d.gearing_reversal_free, "-C_m_beta / C_m_gamma"),
+            ("r_Leff=1 (rigid gearing)", d.gearing_rigid, "Eq. 21"),
+            ("lambda_REV at r = 0 (TE only)", d.lambda_reversal_r0, "Eq. 7"),
+        ]),
+    ]
+
+
+def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
+    sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
+    lam_max = float(schedule["lambda"].max())
+    rows = [(g.gearing, g.r, g.lambda_reversal, g.first_reversal, g.mean_gain_N, g.min_gain_N, g.mean_ratio, g.points)
+            for g in gains]
+    note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
+            if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
+    return [
+        "## Gains over the baselines",
+        "",
+        "Lift gain = L(schedule) - L(baseline) at each grid lambda where the schedule is optimal; ratio = "
+        "mean L(schedule) / mean L(baseline). lambda_REV is the closed form (Eq. 7, ∞ = never, negative = "
+        "not at q > 0); 'reverses on grid' is where the baseline's computed lift first reaches zero.",
+        "",
+        _table(["baseline", "r", "lambda_REV", "reverses on grid", "mean gain [N]", "min gain [N]",
+                "lift ratio", "points"], rows),
+        "",
+        note,
+    ]
+
+
+def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+    counts = schedule["status"].astype(str).value_counts()
+    parts = ", ".join(f"{k}: {int(counts[k])}" for k in sorted(counts.index))
+    active = schedule["active_constraints"].fillna("").astype(str)
+    binds: dict[str, int] = {}
+    for a in active:
+        for n in a.split(";"):
+            if n:
+                binds[n] = binds.get(n, 0) + 1
+    out = ["## Status", "",
+           f"- Solver: `{summary.get('solver', '—')}`, status `{summary.get('solver_status', summary.get('status', '—'))}`.",
+           f"- Grid points by status: {parts}."]
+    if binds:
+        out.append("- Binding limits (number of grid points): "
+                   + ", ".join(f"{k} {binds[k]}" for k in sorted(binds)) + ".")
+    return out
+
+
+def _schedule_table(schedule: pd.DataFrame) -> list[str]:
+    cols = ["lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg", "lift_N",
+            "L_eff", "status", "active_constraints"]
+    cols = [c for c in cols if c in schedule.columns]
+    rows = [[row[c] for c in cols] for _, row in schedule.iterrows()]
+    return ["## Schedule", "", _table(cols, rows)]
+
+
+def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+                    derived: DerivedNumbers, gains: Sequence[GainRow],
+                    figures: Sequence[tuple[str, str]]) -> str:
+    """The text of ``report.md``.
+
+    Parameters
+    ----------
+    figures : sequence of (file name under ``figures/``, caption); empty with ``--no-figures``
+    """
+    lines = [f"# {problem.name}", ""]
+    if problem.description:
+        lines += [problem.description, ""]
+    lines += _problem_section(problem) + [""] + _derived_section(derived) + [""]
+    lines += _gains_section(schedule, gains) + [""] + _status_section(schedule, summary) + [""]
+    if figures:
+        lines += ["## Figures", ""]
+        for name, caption in figures:
+            lines += [f"![{caption}](figures/{name})", "", f"*{caption}.*", ""]
+    if len(schedule) <= 60:
+        lines += _schedule_table(schedule) + [""]
+    lines += ["## Files", "",
+              "`schedule.csv` (one row per lambda), `baselines.csv` (fixed-gearing baselines, long format), "
+              + ("`scenarios.csv` (each robust scenario), " if problem.schedule.objective == "robust-max-lift" else "")
+              + "`summary.json` (derived numbers, solver status, versions).", ""]
+    return "\n".join(lines)
+
+
+def index_markdown(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
+    """The text of a batch's ``index.md``: one row per problem, linking to its report."""
+    lines = ["# Batch index", "", f"{len(rows)} problems: "
+             + ", ".join(f"{k} {v}" for k, v in sorted(_count(r['status'] for r in rows).items())) + ".", ""]
+    header = list(columns)
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|" + "|".join("---" for _ in header) + "|")
+    for r in rows:
+        cells = []
+        for c in header:
+            v = r.get(c)
+            if c == "name" and r.get("status") != "failed":
+                cells.append(f"[{v}]({v}/report.md)")
+            else:
+                cells.append(fmt(v).replace("|", "\\|"))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _count(values: Iterable[str]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for v in values:
+        out[v] = out.get(v, 0) + 1
+    return out

@@ -1,0 +1,45 @@
+"""Shared fixtures: the shipped paper problems and a builder of problem dictionaries."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import gearing_opt as go
+from gearing_opt.problem import problem_from_dict
+
+ROOT = Path(__file__).resolve().parent.parent
+PROBLEMS = ROOT / "problems"
+
+BASE: dict[str, Any] = {
+    "section": {"chord": 0.3810, "span": 0.5945, "k_alpha": 7.445, "k_h": 2844.0, "e_over_c": -0.08595},
+    "aero": {"source": "paper-numerical", "hinge_source": "thin-airfoil"},
+    "limits": {"te_deflection_deg": 10.0, "le_deflection_deg": 20.0},
+    "schedule": {"lambda": [0.1, 1.2], "points": 5},
+}
+
+
+def make_problem(**tables: dict[str, Any]) -> go.Problem:
+    """A problem from BASE with some tables updated (``section={"e_over_c": 0.0}``, ...)."""
+    data = copy.deepcopy(BASE)
+    for name, values in tables.items():
+        data.setdefault(name, {}).update(values)
+    return problem_from_dict(data, file="<test>")
+
+
+@pytest.fixture(scope="session")
+def paper_m() -> go.Problem:
+    return go.load_problem(PROBLEMS / "paper-ec-m0.08595.toml")
+
+
+@pytest.fixture(scope="session")
+def paper_0() -> go.Problem:
+    return go.load_problem(PROBLEMS / "paper-ec-0.toml")
+
+
+@pytest.fixture(scope="session")
+def paper_p() -> go.Problem:
+    return go.load_problem(PROBLEMS / "paper-ec-0.06365.toml")

@@ -1,0 +1,70 @@
+"""Limiting cases handled on purpose (issue 2): e = 0, C_m_beta + r C_m_gamma = 0, lambda at
+lambda_DIV. Each gives a defined result (inf, or the analytic limit) or a clear error, never NaN."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import gearing_opt as go
+
+from .conftest import make_problem
+
+
+def test_e_zero_divergence_inf_and_rigid_equals_reversal_free():
+    p = make_problem(section={"e_over_c": 0.0})
+    d = p.derivatives
+    assert math.isinf(go.lambda_divergence(d, 0.0))
+    assert go.gearing_rigid(d, 0.0) == go.gearing_reversal_free(d)
+
+
+def test_reversal_free_gearing_gives_infinite_reversal_lambda():
+    """C_m_beta + r C_m_gamma = 0 -> lambda_REV = inf (not a division error), L_eff finite."""
+    d = make_problem().derivatives
+    r = go.gearing_reversal_free(d)
+    assert go.lambda_reversal(d, r) == math.inf or abs(go.lambda_reversal(d, r)) > 1e12
+    exact = -d.cm_beta / d.cm_gamma
+    leff = go.lift_effectiveness(d, -0.08595, np.array([0.0, 0.5, 1.0]), exact)
+    assert np.all(np.isfinite(leff))
+    # with e < 0 and reversal suppressed, L_eff still decays with q (text after Eq. 19)
+    assert leff[0] == 1.0 and leff[2] < leff[1] < 1.0
+
+
+def test_lambda_at_divergence_is_inf_or_limit():
+    """At lambda = lambda_DIV: L_eff is +/-inf for an ordinary gearing, 1 at the rigid gearing."""
+    d = make_problem().derivatives
+    e = 0.06365
+    lam_div = go.lambda_divergence(d, e)
+    assert math.isinf(go.lift_effectiveness(d, e, lam_div, 0.0))
+    assert go.lift_effectiveness(d, e, lam_div, go.gearing_rigid(d, e)) == pytest.approx(1.0)
+
+
+def test_direct_solve_at_divergence_raises_clear_error():
+    p = make_problem(section={"e_over_c": 0.06365})
+    lam_div = go.lambda_divergence(p.derivatives, 0.06365)
+    with pytest.raises(ValueError, match="singular at lambda"):
+        go.static_response(p, lam_div, 0.01, 0.0)
+
+
+def test_no_finite_reversal_free_gearing_when_cm_gamma_zero():
+    d = make_problem().derivatives.replace(cm_gamma=0.0)
+    with pytest.raises(ValueError, match="cm_gamma = 0"):
+        go.gearing_reversal_free(d)
+    assert math.isfinite(go.lambda_reversal(d, 0.0))  # r = 0 still has a reversal pressure
+
+
+def test_effective_divergence_with_overbalanced_le_even_for_negative_e():
+    """physics.md: with C_h_gamma > 0 (thin-airfoil, f_LE = 0.15) the compliant system can diverge
+    even where e <= 0; the rigid-servo system cannot."""
+    rigid = make_problem()
+    soft = make_problem(actuators={"te_stiffness": 0.5, "le_stiffness": 1.0})
+    assert soft.derivatives.ch_le_gamma > 0
+    assert math.isinf(go.lambda_divergence_effective(rigid))
+    lam_eff = go.lambda_divergence_effective(soft)
+    assert 0 < lam_eff < 5
+    # the system really is singular there: the response grows without bound approaching it
+    r1 = go.static_response(soft, 0.9 * lam_eff, 0.01, -0.02)
+    r2 = go.static_response(soft, 0.999 * lam_eff, 0.01, -0.02)
+    assert abs(r2.gamma) > 20 * abs(r1.gamma)
