@@ -115,15 +115,21 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def render_result(result: "Result", figures: bool = True) -> dict[str, bytes]:
+def render_result(result: "Result", figures: bool = True, timings: dict[str, float] | None = None
+                  ) -> dict[str, bytes]:
     """Every file of a result folder as ``{relative path: bytes}`` (nothing is written).
 
     Parameters
     ----------
     result : Result   a solved problem (``problem``, ``schedule``, ``baselines``, ``scenarios``, ``summary``)
     figures : bool    draw ``figures/*.png`` (matplotlib is imported only then)
+    timings : dict, optional   receives the seconds spent on ``tables`` and ``figures``
     """
+    import time
+
     from .report import derived_numbers, gain_rows, report_markdown
+
+    t0 = time.perf_counter()
 
     problem = result.problem
     schedule = result.schedule
@@ -149,13 +155,18 @@ def render_result(result: "Result", figures: bool = True) -> dict[str, bytes]:
     files["summary.json"] = to_json(summary)
 
     captions: list[tuple[str, str]] = []
+    t1 = time.perf_counter()
     if figures:
         from .report.figures import render_figures
 
         for name, (caption, png) in render_figures(problem, schedule, baselines, scenarios, derived).items():
             files[f"figures/{name}"] = png
             captions.append((name, caption))
+    t2 = time.perf_counter()
     files["report.md"] = report_markdown(problem, summary, schedule, derived, gains, captions).encode("utf-8")
+    if timings is not None:
+        timings["tables"] = (t1 - t0) + (time.perf_counter() - t2)
+        timings["figures"] = t2 - t1
     return files
 
 

@@ -68,3 +68,26 @@ def test_effective_divergence_with_overbalanced_le_even_for_negative_e():
     r1 = go.static_response(soft, 0.9 * lam_eff, 0.01, -0.02)
     r2 = go.static_response(soft, 0.999 * lam_eff, 0.01, -0.02)
     assert abs(r2.gamma) > 20 * abs(r1.gamma)
+
+
+@pytest.mark.parametrize("kte, kle, e_over_c", [(0.5, 1.2, -0.08595), (0.3, 0.6, 0.0), (2.0, 0.8, 0.06365),
+                                                (0.8, "inf", 0.06365)])
+def test_effective_divergence_is_smallest_root_of_determinant(kte, kle, e_over_c):
+    """lambda_divergence_effective (eigenvalues of M) equals the smallest positive root of
+    det A(lambda), found independently by a sign scan plus Brent's method."""
+    from scipy.optimize import brentq
+
+    from gearing_opt.model import SectionModel, system_matrices
+
+    p = make_problem(section={"e_over_c": e_over_c}, actuators={"te_stiffness": kte, "le_stiffness": kle})
+    m = SectionModel.from_problem(p)
+    det = lambda lam: float(np.linalg.det(system_matrices(m, np.asarray(lam))[0]))  # noqa: E731
+    grid = np.linspace(0.0, 6.0, 6001)
+    values = np.linalg.det(system_matrices(m, grid)[0])
+    change = np.nonzero(np.sign(values[1:]) != np.sign(values[:-1]))[0]
+    expected = brentq(det, grid[change[0]], grid[change[0] + 1], xtol=1e-14) if change.size else math.inf
+    got = go.lambda_divergence_effective(p)
+    assert got == pytest.approx(expected, rel=1e-9)
+    if e_over_c == 0.06365 and kle == "inf":
+        # a soft TE alone moves divergence away from the rigid value 2.325
+        assert got != pytest.approx(go.lambda_divergence(p.derivatives, e_over_c), rel=1e-3)

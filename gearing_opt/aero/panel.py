@@ -38,7 +38,7 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from gearing_opt.aero.derivatives import Derivatives
+from gearing_opt.aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from gearing_opt.aero.naca import Naca4, SectionNodes, TrailingEdge, section_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
 
@@ -48,6 +48,7 @@ __all__ = [
     "section_loads",
     "deflect_nodes",
     "panel_derivatives",
+    "richardson_extrapolate",
     "DEFLECTION_MODELS",
 ]
 
@@ -88,25 +89,33 @@ class PanelSolution:
 
 
 def _influence(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Source influence matrices ``A`` (normal) and ``B`` (tangential), panel angles and lengths."""
+    """Source influence matrices ``A`` (normal) and ``B`` (tangential), panel angles and lengths.
+
+    Vectorised: the angle and the log distance from every control point to every node are computed
+    once (``N (N + 1)`` each) and differenced, and ``sin``/``cos`` of angle differences come from
+    outer products of the panels' unit vectors.
+    """
     dx, dy = np.diff(x), np.diff(y)
     length = np.hypot(dx, dy)
     if np.any(length <= 0.0):
         raise ValueError("panel geometry has a zero-length panel (coincident nodes)")
     theta = np.arctan2(dy, dx)
+    ct, st = dx / length, dy / length
     xm, ym = 0.5 * (x[:-1] + x[1:]), 0.5 * (y[:-1] + y[1:])
-    rx, ry = x[None, :] - xm[:, None], y[None, :] - ym[:, None]  # control point i -> node j
-    r2 = rx * rx + ry * ry
-    ax, ay, bx, by = rx[:, :-1], ry[:, :-1], rx[:, 1:], ry[:, 1:]
-    beta = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+    rx = x[None, :] - xm[:, None]  # control point i -> node j
+    ry = y[None, :] - ym[:, None]
+    phi = np.arctan2(ry, rx)
+    beta = np.diff(phi, axis=1)  # angle subtended by panel j at control point i, wrapped to (-pi, pi]
+    beta[beta > math.pi] -= 2.0 * math.pi
+    beta[beta <= -math.pi] += 2.0 * math.pi
     np.fill_diagonal(beta, math.pi)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        log_ratio = 0.5 * np.log(r2[:, 1:] / r2[:, :-1])
+    half_log_r2 = 0.5 * np.log(rx * rx + ry * ry)
+    log_ratio = np.diff(half_log_r2, axis=1)  # ln(r_i,j+1 / r_i,j)
     np.fill_diagonal(log_ratio, 0.0)
-    dth = theta[:, None] - theta[None, :]
-    s, c = np.sin(dth), np.cos(dth)
-    a = (s * log_ratio + c * beta) / _TWO_PI
-    b = (s * beta - c * log_ratio) / _TWO_PI
+    s = st[:, None] * ct[None, :] - ct[:, None] * st[None, :]  # sin(t_i - t_j)
+    c = ct[:, None] * ct[None, :] + st[:, None] * st[None, :]  # cos(t_i - t_j)
+    a = (s * log_ratio + c * beta) * (1.0 / _TWO_PI)
+    b = (s * beta - c * log_ratio) * (1.0 / _TWO_PI)
     return a, b, theta, length
 
 
@@ -316,3 +325,31 @@ def panel_derivatives(
         source="panel",
         hinge_source="panel",
     )
+
+
+def richardson_extrapolate(coarse: Derivatives, fine: Derivatives, ratio: float = 2.0) -> Derivatives:
+    """Panel-count extrapolation of two derivative sets, assuming an error ``O(1/N)``.
+
+    The constant-strength Hess-Smith method is first order on the smoothly stretched (cosine)
+    grids used here: its error falls like ``1/N`` (checked against the Karman-Trefftz solution in
+    ``tests/test_panel.py``), so ``f_inf ~ (r f_fine - f_coarse) / (r - 1)`` with ``r`` the panel
+    ratio.
+
+    Parameters
+    ----------
+    coarse, fine : Derivatives
+        Sets at ``N`` and ``ratio * N`` panels.
+    ratio : float
+        Panel-count ratio, > 1.
+
+    Returns
+    -------
+    Derivatives
+        The extrapolated set (``source`` of ``fine`` with ``"-extrapolated"`` appended).
+    """
+    if not ratio > 1.0:
+        raise ValueError(f"ratio must be > 1, got {ratio!r}")
+    values = {
+        n: (ratio * getattr(fine, n) - getattr(coarse, n)) / (ratio - 1.0) for n in DERIVATIVE_FIELDS
+    }
+    return fine.replace(**values, source=fine.source + "-extrapolated")

@@ -29,8 +29,9 @@ __all__ = ["BlockLP", "LPSolution", "solve_block_lp", "Backend", "LPSolverError"
 Backend = Literal["clarabel", "cvxpy"]
 
 #: Clarabel tolerances: tight enough that the certification (1e-7) and the HiGHS agreement (1e-6)
-#: hold with margin; the LPs are tiny and well scaled (every row's bound is 1).
-_TOL = 1e-10
+#: hold with margin; the LPs are tiny and well scaled (every limit row's bound is 1). 1e-10 makes
+#: the tie-break stage (a thin slab around the optimum) stop at "AlmostSolved".
+_TOL = 1e-9
 
 
 class LPSolverError(RuntimeError):
@@ -148,7 +149,10 @@ def _solve_clarabel(lp: BlockLP) -> LPSolution:
     settings.tol_gap_abs = _TOL
     settings.tol_gap_rel = _TOL
     settings.tol_feas = _TOL
-    settings.tol_ktratio = 1e-8
+    # rows arrive normalised, so equilibration buys nothing; iterative refinement costs ~40 % of the
+    # time and changes the optimum by < 1e-11 relative on these LPs (measured, benchmarks/bench_convex.py)
+    settings.equilibrate_enable = False
+    settings.iterative_refinement_enable = False
     settings.max_threads = 1
     t0 = time.perf_counter()
     sol = clarabel.DefaultSolver(p, q, a, b, cones, settings).solve()

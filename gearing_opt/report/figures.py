@@ -29,22 +29,27 @@ __all__ = ["render_figures", "FIGURES"]
 
 _DPI = 90
 _SIZE = (6.4, 4.2)
+_LEGEND_LOC = "upper left"  # fixed: "best" costs a search per legend
 _SCHEDULE_STYLE = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
 
 
-def _figure(nrows: int = 1, height: float | None = None) -> tuple["Figure", list["Axes"]]:
+def _figure(nrows: int = 1, height: float | None = None, left: float = 0.8) -> tuple["Figure", list["Axes"]]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(_SIZE[0], height or _SIZE[1]), dpi=_DPI, layout="constrained")
+    h = height or _SIZE[1]
+    fig = Figure(figsize=(_SIZE[0], h), dpi=_DPI)
     FigureCanvasAgg(fig)
+    # fixed margins (in inches, converted): a layout engine would double the drawing time
+    fig.subplots_adjust(left=left / _SIZE[0], right=1 - 0.15 / _SIZE[0], top=1 - 0.35 / h, bottom=0.5 / h,
+                        hspace=0.12 * nrows)
     axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
     return fig, list(axes)
 
 
 def _png(fig: "Figure") -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None})
+    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None}, pil_kwargs={"compress_level": 3})
     return buf.getvalue()
 
 
@@ -160,7 +165,7 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
     ax.set_ylabel("gearing $r = \\gamma/\\beta$")
     ax.set_title(f"{problem.name}: schedule", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "$\\beta$ (TE)"),
                                   ("gamma_deg", "gamma_cmd_deg", "tab:orange", "$\\gamma$ (LE)")):
         x, y = _finite(schedule, col)
@@ -176,14 +181,14 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
     ax2.set_ylabel("deflection [deg]")
     ax2.set_xlabel("$\\lambda$")
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=7, loc="best", ncol=2)
+    ax2.legend(fontsize=7, loc=_LEGEND_LOC, ncol=2)
     return _png(fig)
 
 
 def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
                   derived: DerivedNumbers) -> bytes:
     """Hinge moments against the torque limits, and which limit binds at each lambda."""
-    fig, (ax, ax2) = _figure(2, 6.2)
+    fig, (ax, ax2) = _figure(2, 6.2, left=1.45)
     act = problem.actuators
     for col, limit, color, name in (("te_hinge_moment_Nm", act.te_torque_limit, "tab:blue", "TE"),
                                     ("le_hinge_moment_Nm", act.le_torque_limit, "tab:orange", "LE")):
@@ -199,7 +204,7 @@ def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Data
         title += " (torque limit not enforced)"
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc=_LEGEND_LOC)
 
     lam = schedule["lambda"].to_numpy(float)
     active = schedule["active_constraints"].fillna("").astype(str).tolist()
@@ -241,7 +246,7 @@ def scenarios_figure(problem: "Problem", schedule: pd.DataFrame, scenarios: pd.D
     ax.set_ylabel("lift [N]")
     ax.set_title(f"{problem.name}: lift in each of {len(names)} scenarios", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     return _png(fig)
 
 

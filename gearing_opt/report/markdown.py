@@ -97,22 +97,27 @@ def _derived_section(d: DerivedNumbers) -> list[str]:
 def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
     sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
     lam_max = float(schedule["lambda"].max())
-    rows = [(g.gearing, g.r, g.lambda_reversal, g.first_reversal, g.mean_gain_N, g.min_gain_N, g.mean_ratio, g.points)
-            for g in gains]
+    rows = [(g.gearing, g.r, _reversal(g.lambda_reversal), _reversal(g.first_reversal, "none on grid"),
+             g.mean_gain_N, g.min_gain_N, g.points) for g in gains]
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
             if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
     return [
         "## Gains over the baselines",
         "",
-        "Lift gain = L(schedule) - L(baseline) at each grid lambda where the schedule is optimal; ratio = "
-        "mean L(schedule) / mean L(baseline). lambda_REV is the closed form (Eq. 7, ∞ = never, negative = "
-        "not at q > 0); 'reverses on grid' is where the baseline's computed lift first reaches zero.",
+        "Lift gain = L(schedule) - L(baseline) [N] at each grid lambda where the schedule is optimal "
+        "(mean and minimum over those points). lambda_REV is the closed form (Eq. 7; 'never' where it is "
+        "infinite or negative, i.e. no reversal at q > 0); 'reverses on grid' is where the baseline's computed "
+        "lift (limits applied) first reaches zero.",
         "",
-        _table(["baseline", "r", "lambda_REV", "reverses on grid", "mean gain [N]", "min gain [N]",
-                "lift ratio", "points"], rows),
+        _table(["baseline", "r", "lambda_REV", "reverses on grid", "mean gain [N]", "min gain [N]", "points"], rows),
         "",
         note,
     ]
+
+
+def _reversal(x: float, none: str = "never") -> str:
+    v = float(x)
+    return none if (math.isnan(v) or math.isinf(v) or v <= 0) else fmt(v)
 
 
 def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
@@ -124,8 +129,12 @@ def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[
         for n in a.split(";"):
             if n:
                 binds[n] = binds.get(n, 0) + 1
+    solver = summary.get("solver", "—")
+    status = summary.get("solver_status", "—")
+    if isinstance(solver, Mapping):
+        solver, status = solver.get("name", "—"), solver.get("status", status)
     out = ["## Status", "",
-           f"- Solver: `{summary.get('solver', '—')}`, status `{summary.get('solver_status', summary.get('status', '—'))}`.",
+           f"- Solver: `{solver}`, status `{status}`.",
            f"- Grid points by status: {parts}."]
     if binds:
         out.append("- Binding limits (number of grid points): "

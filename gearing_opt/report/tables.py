@@ -52,7 +52,6 @@ class GainRow:
     first_reversal : float   first grid lambda where the baseline's lift <= 0, nan if none [-]
     mean_gain_N, min_gain_N : float  mean and minimum of L_schedule - L_baseline over the grid
                                      points where both are defined [N]
-    mean_ratio : float       mean(L_schedule) / mean(L_baseline) over the same points [-]
     points : int             number of grid points compared
     """
 
@@ -62,7 +61,6 @@ class GainRow:
     first_reversal: float
     mean_gain_N: float
     min_gain_N: float
-    mean_ratio: float
     points: int
 
 
@@ -160,13 +158,11 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         merged = pd.merge(sched, b[["lambda", "lift_N"]], on="lambda", suffixes=("_s", "_b"))
         merged = merged[np.isfinite(merged["lift_N_b"].astype(float))]
         diff = (merged["lift_N_s"] - merged["lift_N_b"]).to_numpy(float)
-        mean_b = float(merged["lift_N_b"].mean()) if len(merged) else math.nan
         rows.append(GainRow(
             gearing=label, r=r, lambda_reversal=float(lambda_reversal(problem.derivatives, r)),
             first_reversal=first_reversal(b["lambda"].to_numpy(), b["lift_N"].to_numpy()),
             mean_gain_N=float(diff.mean()) if diff.size else math.nan,
             min_gain_N=float(diff.min()) if diff.size else math.nan,
-            mean_ratio=(float(merged["lift_N_s"].mean()) / mean_b) if (diff.size and mean_b != 0) else math.nan,
             points=int(diff.size),
         ))
     return rows

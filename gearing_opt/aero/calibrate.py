@@ -1,0 +1,360 @@
+"""Least-squares calibration from wind-tunnel data: derivatives (Table 2) and servo stiffness (Fig. 8).
+
+Derivative CSV (``calibrate_derivatives``)
+------------------------------------------
+One row per measured point, angles in degrees, coefficients from the paper's Eq. (22)
+(``C_L = L / (q S)``, ``C_M = M_c/4 / (q S c)``):
+
+=============  ==========================================================================
+column         meaning
+=============  ==========================================================================
+alpha_deg      pitch from the zero-lift line [deg], nose up positive
+beta_deg       TE surface deflection [deg], TE down positive
+gamma_deg      LE surface deflection [deg], LE down positive
+cl             measured lift coefficient [-]
+cm             measured quarter-chord moment coefficient [-], nose up positive
+sweep          optional: ``alpha`` | ``beta`` | ``gamma``, the series the row belongs to
+=============  ==========================================================================
+
+As in the paper, each derivative is the slope of one straight-line fit (with intercept) of ``cl``
+or ``cm`` against one angle over that angle's series ("the contributions of alpha, beta and gamma
+are found from individual measurements"). Without a ``sweep`` column a row belongs to the series of
+its only non-zero angle; rows with all three angles zero belong to every series; a row with two
+non-zero angles is an error (add ``sweep``). Each fit reports the estimate, its standard error
+``sqrt(s^2 / Sxx)`` with ``s^2 = RSS / (n - 2)``, and ``R^2``, as Table 2 does. Slopes are per radian.
+
+Stiffness CSV (``calibrate_stiffness``)
+---------------------------------------
+Commanded and measured deflections over dynamic pressure (the paper's Fig. 8 experiment):
+
+======================  ==================================================================
+column                  meaning
+======================  ==================================================================
+dynamic_pressure_Pa     free-stream dynamic pressure q [Pa]
+alpha_deg               measured pitch [deg]
+beta_cmd_deg            commanded TE deflection [deg]
+beta_deg                measured (actual) TE deflection [deg]
+gamma_cmd_deg           commanded LE deflection [deg]
+gamma_deg               measured (actual) LE deflection [deg]
+te_hinge_moment_Nm      optional: measured TE hinge moment [N m]
+le_hinge_moment_Nm      optional: measured LE hinge moment [N m]
+======================  ==================================================================
+
+The actuator model is that of ``physics.md``: ``beta = beta_cmd + H_te / k_te`` (and likewise for
+the LE surface), with ``H = q s c_f^2 (C_h_alpha alpha + C_h_beta beta + C_h_gamma gamma)`` computed
+from the measured angles and a derivative set's hinge coefficients unless the hinge moments are
+given. The compliance ``1/k`` is the slope of a least-squares line through the origin of the
+deflection error against ``H``; ``k``'s standard error follows by the delta method and ``R^2`` is the
+uncentred one (the model has no intercept).
+
+References
+----------
+Platanitis & Strganac, Eq. (22), Table 2, Fig. 8.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from gearing_opt.aero.derivatives import Derivatives
+
+__all__ = [
+    "LinearFit",
+    "DerivativeCalibration",
+    "StiffnessFit",
+    "StiffnessCalibration",
+    "read_calibration_csv",
+    "calibrate_derivatives",
+    "calibrate_stiffness",
+    "calibrate",
+    "DERIVATIVE_COLUMNS",
+    "STIFFNESS_COLUMNS",
+]
+
+DERIVATIVE_COLUMNS: tuple[str, ...] = ("alpha_deg", "beta_deg", "gamma_deg", "cl", "cm")
+STIFFNESS_COLUMNS: tuple[str, ...] = (
+    "dynamic_pressure_Pa", "alpha_deg", "beta_cmd_deg", "beta_deg", "gamma_cmd_deg", "gamma_deg",
+)
+_ANGLES = ("alpha", "beta", "gamma")
+_FITS = (  # (derivative name, coefficient column, angle)
+    ("cl_alpha", "cl", "alpha"), ("cl_beta", "cl", "beta"), ("cm_beta", "cm", "beta"),
+    ("cl_gamma", "cl", "gamma"), ("cm_gamma", "cm", "gamma"), ("cm_alpha", "cm", "alpha"),
+)
+
+
+@dataclass(frozen=True)
+class LinearFit:
+    """One straight-line fit ``y = intercept + estimate * x``.
+
+    Attributes
+    ----------
+    name : str
+        The derivative fitted (``cl_beta``, ...).
+    estimate, std_error : float
+        Slope and its standard error [1/rad].
+    r_squared : float
+        Coefficient of determination [-].
+    intercept : float
+        Fitted value at zero angle [-].
+    n_points : int
+        Number of points used.
+    """
+
+    name: str
+    estimate: float
+    std_error: float
+    r_squared: float
+    intercept: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class DerivativeCalibration:
+    """The six fits of a derivative calibration (Table 2's experimental column)."""
+
+    fits: tuple[LinearFit, ...]
+
+    def __getitem__(self, name: str) -> LinearFit:
+        for fit in self.fits:
+            if fit.name == name:
+                return fit
+        raise KeyError(f"no fit named {name!r}; have {[f.name for f in self.fits]}")
+
+    def derivatives(self, source: str = "calibrated") -> Derivatives:
+        """The estimates as a :class:`Derivatives` (no hinge coefficients)."""
+        return Derivatives(**{f.name: f.estimate for f in self.fits}, source=source)  # type: ignore[arg-type]
+
+    def as_frame(self) -> pd.DataFrame:
+        """Table with columns ``derivative, estimate_per_rad, std_error_per_rad, r_squared, n_points``."""
+        return pd.DataFrame(
+            {
+                "derivative": [f.name for f in self.fits],
+                "estimate_per_rad": [f.estimate for f in self.fits],
+                "std_error_per_rad": [f.std_error for f in self.fits],
+                "r_squared": [f.r_squared for f in self.fits],
+                "n_points": [f.n_points for f in self.fits],
+            }
+        )
+
+
+@dataclass(frozen=True)
+class StiffnessFit:
+    """Fitted torsional stiffness of one actuator.
+
+    Attributes
+    ----------
+    surface : str
+        ``"te"`` or ``"le"``.
+    stiffness, std_error : float
+        ``k`` and its standard error [N m/rad].
+    compliance, compliance_std_error : float
+        ``1/k`` and its standard error [rad/(N m)].
+    r_squared : float
+        Uncentred coefficient of determination of the through-origin fit [-].
+    n_points : int
+    """
+
+    surface: str
+    stiffness: float
+    std_error: float
+    compliance: float
+    compliance_std_error: float
+    r_squared: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class StiffnessCalibration:
+    """TE and LE actuator stiffness fits."""
+
+    te: StiffnessFit
+    le: StiffnessFit
+
+    def as_frame(self) -> pd.DataFrame:
+        """Table with columns ``surface, stiffness_Nm_per_rad, std_error_Nm_per_rad, r_squared, n_points``."""
+        rows = (self.te, self.le)
+        return pd.DataFrame(
+            {
+                "surface": [r.surface for r in rows],
+                "stiffness_Nm_per_rad": [r.stiffness for r in rows],
+                "std_error_Nm_per_rad": [r.std_error for r in rows],
+                "r_squared": [r.r_squared for r in rows],
+                "n_points": [r.n_points for r in rows],
+            }
+        )
+
+
+def _require(df: pd.DataFrame, columns: tuple[str, ...], what: str) -> None:
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ValueError(f"{what} data lack column(s) {missing}; have {list(df.columns)}")
+    values = df[list(columns)].to_numpy(dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{what} data contain NaN or infinite values in {list(columns)}")
+
+
+def read_calibration_csv(path: str | Path) -> pd.DataFrame:
+    """Read a calibration CSV (columns in the module docstring).
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read or has neither the derivative nor the stiffness columns.
+    """
+    try:
+        df = pd.read_csv(path)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise ValueError(f"{path}: cannot read calibration CSV: {exc}") from exc
+    df.columns = [str(c).strip() for c in df.columns]
+    if not (set(DERIVATIVE_COLUMNS) <= set(df.columns) or set(STIFFNESS_COLUMNS) <= set(df.columns)):
+        raise ValueError(
+            f"{path}: needs columns {list(DERIVATIVE_COLUMNS)} (derivatives) or "
+            f"{list(STIFFNESS_COLUMNS)} (stiffness); have {list(df.columns)}"
+        )
+    return df
+
+
+def _line_fit(name: str, x: np.ndarray, y: np.ndarray) -> LinearFit:
+    n = x.size
+    if n < 3 or np.ptp(x) == 0.0:
+        raise ValueError(f"{name}: need at least 3 points with distinct angles, got {n}")
+    xm, ym = x.mean(), y.mean()
+    sxx = float(np.sum((x - xm) ** 2))
+    slope = float(np.sum((x - xm) * (y - ym)) / sxx)
+    intercept = float(ym - slope * xm)
+    rss = float(np.sum((y - intercept - slope * x) ** 2))
+    tss = float(np.sum((y - ym) ** 2))
+    se = math.sqrt(rss / (n - 2) / sxx)
+    r2 = 1.0 - rss / tss if tss > 0 else 1.0
+    return LinearFit(name, slope, se, r2, intercept, n)
+
+
+def _series(df: pd.DataFrame) -> dict[str, np.ndarray]:
+    if "sweep" in df.columns:
+        sweep = df["sweep"].astype(str).str.strip().str.lower()
+        bad = sorted(set(sweep) - set(_ANGLES))
+        if bad:
+            raise ValueError(f"column 'sweep' must hold alpha, beta or gamma, got {bad}")
+        return {a: (sweep == a).to_numpy() for a in _ANGLES}
+    nonzero = np.column_stack([df[a + "_deg"].to_numpy(dtype=float) != 0.0 for a in _ANGLES])
+    count = nonzero.sum(axis=1)
+    if np.any(count > 1):
+        rows = np.flatnonzero(count > 1)[:5].tolist()
+        raise ValueError(f"rows {rows} vary more than one angle; add a 'sweep' column naming each row's series")
+    origin = count == 0
+    return {a: nonzero[:, i] | origin for i, a in enumerate(_ANGLES)}
+
+
+def calibrate_derivatives(df: pd.DataFrame) -> DerivativeCalibration:
+    """Fit cl_alpha, cl_beta, cm_beta, cl_gamma, cm_gamma and cm_alpha by least squares.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Columns ``alpha_deg, beta_deg, gamma_deg, cl, cm`` and optionally ``sweep`` (module
+        docstring). Angles [deg].
+
+    Returns
+    -------
+    DerivativeCalibration
+        Estimates, standard errors [1/rad] and R^2 of each fit.
+
+    References
+    ----------
+    Platanitis & Strganac, Eq. (22) and Table 2.
+    """
+    _require(df, DERIVATIVE_COLUMNS, "derivative calibration")
+    series = _series(df)
+    fits = []
+    for name, column, angle in _FITS:
+        rows = series[angle]
+        x = np.radians(df.loc[rows, angle + "_deg"].to_numpy(dtype=float))
+        fits.append(_line_fit(name, x, df.loc[rows, column].to_numpy(dtype=float)))
+    return DerivativeCalibration(tuple(fits))
+
+
+def _origin_fit(surface: str, h: np.ndarray, delta: np.ndarray) -> StiffnessFit:
+    n = h.size
+    shh = float(np.sum(h * h))
+    if n < 2 or shh == 0.0:
+        raise ValueError(f"{surface} stiffness: need at least 2 points with non-zero hinge moment")
+    comp = float(np.sum(h * delta) / shh)
+    rss = float(np.sum((delta - comp * h) ** 2))
+    comp_se = math.sqrt(rss / (n - 1) / shh)
+    if comp <= 0.0:
+        raise ValueError(
+            f"{surface} stiffness: fitted compliance {comp:.3g} rad/(N m) is not positive; the "
+            "deflection errors do not follow the hinge moments (check signs and hinge coefficients)"
+        )
+    r2 = 1.0 - rss / float(np.sum(delta * delta)) if np.any(delta) else 1.0
+    return StiffnessFit(surface, 1.0 / comp, comp_se / comp**2, comp, comp_se, r2, n)
+
+
+def calibrate_stiffness(
+    df: pd.DataFrame,
+    derivatives: Derivatives | None = None,
+    chord: float | None = None,
+    span: float | None = None,
+    le_chord_fraction: float | None = None,
+    te_chord_fraction: float | None = None,
+) -> StiffnessCalibration:
+    """Fit the TE and LE actuator stiffnesses from commanded vs measured deflections.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Columns of the module docstring; angles [deg], dynamic pressure [Pa], hinge moments [N m].
+    derivatives : Derivatives, optional
+        Hinge coefficients [1/rad]; needed unless both hinge-moment columns are given.
+    chord, span : float, optional
+        Section chord and span [m]; needed with ``derivatives``.
+    le_chord_fraction, te_chord_fraction : float, optional
+        Surface chord fractions [-]; needed with ``derivatives``.
+
+    Returns
+    -------
+    StiffnessCalibration
+        ``k_te``, ``k_le`` [N m/rad] with standard errors and R^2.
+    """
+    _require(df, STIFFNESS_COLUMNS, "stiffness calibration")
+    q = df["dynamic_pressure_Pa"].to_numpy(dtype=float)
+    ang = {a: np.radians(df[a + "_deg"].to_numpy(dtype=float)) for a in _ANGLES}
+    out = {}
+    for surface, angle, fraction in (("te", "beta", te_chord_fraction), ("le", "gamma", le_chord_fraction)):
+        column = f"{surface}_hinge_moment_Nm"
+        if column in df.columns:
+            h = df[column].to_numpy(dtype=float)
+        else:
+            if derivatives is None or not derivatives.has_hinge or None in (chord, span, fraction):
+                raise ValueError(
+                    f"no {column!r} column: give derivatives with hinge coefficients, chord, span "
+                    f"and {surface}_chord_fraction to compute the hinge moments"
+                )
+            ch = sum(getattr(derivatives, f"ch_{surface}_{a}") * ang[a] for a in _ANGLES)
+            h = q * span * (fraction * chord) ** 2 * ch  # type: ignore[operator]
+        delta = ang[angle] - np.radians(df[angle + "_cmd_deg"].to_numpy(dtype=float))
+        out[surface] = _origin_fit(surface, h, delta)
+    return StiffnessCalibration(te=out["te"], le=out["le"])
+
+
+def calibrate(
+    data: str | Path | pd.DataFrame, kind: Literal["auto", "derivatives", "stiffness"] = "auto", **kwargs: object
+) -> DerivativeCalibration | StiffnessCalibration:
+    """Calibrate from a CSV path or a DataFrame; ``kind="auto"`` picks by the columns present.
+
+    ``kwargs`` go to :func:`calibrate_stiffness` (derivatives, chord, span, chord fractions).
+    """
+    df = read_calibration_csv(data) if isinstance(data, (str, Path)) else data
+    if kind == "auto":
+        kind = "stiffness" if set(STIFFNESS_COLUMNS) <= set(df.columns) else "derivatives"
+    if kind == "derivatives":
+        return calibrate_derivatives(df)
+    if kind == "stiffness":
+        return calibrate_stiffness(df, **kwargs)  # type: ignore[arg-type]
+    raise ValueError(f"kind must be 'auto', 'derivatives' or 'stiffness', got {kind!r}")

@@ -1,0 +1,303 @@
+"""The command line ``gearing-opt``: solve | batch | check | derivatives | calibrate.
+
+Exit status: 0 everything worked; 1 some problem (or input file) failed, each named on stderr with
+its one-line reason; 2 usage error (bad option, no such path). No traceback reaches the user for
+a bad file or a bad value; ``--debug`` shows one. The command line holds no physics: it parses
+arguments, calls the package and prints. Heavy modules (cvxpy, matplotlib, dask) are imported only
+by the subcommands that need them, so ``check`` and ``--help`` start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import traceback
+from pathlib import Path
+from typing import Any, Sequence
+
+__all__ = ["main", "build_parser"]
+
+PROG = "gearing-opt"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors as one line plus a pointer to ``--help`` (exit status 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return v
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 0.5), got {text!r}") from None
+    if not 0.0 < v < 0.5:
+        raise argparse.ArgumentTypeError(f"must be in (0, 0.5), got {text}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``gearing-opt`` (all subcommands)."""
+    from . import __version__
+
+    def flags(default: Any) -> argparse.ArgumentParser:
+        parent = argparse.ArgumentParser(add_help=False)
+        parent.add_argument("--debug", action="store_true", default=default,
+                            help="show the traceback of every failure")
+        parent.add_argument("-q", "--quiet", action="store_true", default=default,
+                            help="no progress bar, fewer messages")
+        return parent
+
+    # the flags work before or after the subcommand; the subcommand's copy must not reset them
+    common = flags(argparse.SUPPRESS)
+    p = _Parser(prog=PROG, description="Leading-/trailing-edge gearing schedules that suppress control reversal.",
+                parents=[flags(False)])
+    p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("solve", parents=[common], help="solve problem files, write DIR/<name>/",
+                       description="Solve each problem file and write DIR/<name>/ (tables, summary, report, figures).")
+    s.add_argument("files", nargs="+", metavar="FILE", help="problem files (TOML)")
+    s.add_argument("--out", "-o", required=True, metavar="DIR", help="results folder")
+    s.add_argument("--no-figures", action="store_true", help="tables and report only")
+
+    b = sub.add_parser("batch", parents=[common], help="solve every *.toml under the paths",
+                       description="Solve every *.toml under the paths (recursively), skip results that are up "
+                                   "to date, write DIR/index.md and DIR/index.csv.")
+    b.add_argument("paths", nargs="+", metavar="PATH", help="problem files or folders")
+    b.add_argument("--out", "-o", required=True, metavar="DIR", help="results folder")
+    b.add_argument("--jobs", "-j", type=_positive_int, default=1, metavar="N", help="local worker processes (default 1)")
+    b.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:8786)")
+    b.add_argument("--no-figures", action="store_true", help="tables and report only")
+    b.add_argument("--force", action="store_true", help="recompute results that are up to date")
+    b.add_argument("--timings", metavar="FILE.json", help=argparse.SUPPRESS)  # per-problem timings (benchmarks)
+
+    c = sub.add_parser("check", parents=[common], help="validate problem files only",
+                       description="Validate problem files; print one line per file.")
+    c.add_argument("files", nargs="+", metavar="FILE")
+
+    from .problem import AERO_SOURCES  # noqa: F401  (cheap; keeps the option lists in one place)
+
+    d = sub.add_parser("derivatives", parents=[common], help="print a section's aerodynamic derivatives",
+                       description="Compute the derivative set of a NACA 4-digit section with LE and TE surfaces.")
+    d.add_argument("--airfoil", default="naca0012", help="NACA 4-digit code (default naca0012)")
+    d.add_argument("--le", type=_fraction, default=0.15, metavar="F", help="LE surface chord fraction (default 0.15)")
+    d.add_argument("--te", type=_fraction, default=0.20, metavar="F", help="TE surface chord fraction (default 0.20)")
+    d.add_argument("--method", choices=("panel", "thin-airfoil", "neuralfoil"), default="panel")
+    d.add_argument("--panels", type=_positive_int, default=200, metavar="N", help="panel count (default 200)")
+    d.add_argument("--deflection-model", choices=("rotate", "shear"), default="rotate")
+    d.add_argument("--trailing-edge", choices=("closed", "open"), default="closed")
+    d.add_argument("--reynolds", type=float, default=3.0e5, help="Reynolds number for neuralfoil (default 3e5)")
+    d.add_argument("--hinge-source", choices=("thin-airfoil", "panel", "none"), default=None)
+    d.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    k = sub.add_parser("calibrate", parents=[common], help="fit derivatives or servo stiffness to measurements",
+                       description="Fit derivatives (with standard errors and R^2) or actuator stiffness to a CSV "
+                                   "of measurements.")
+    k.add_argument("file", metavar="FILE.csv")
+    k.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    return p
+
+
+# ---- helpers -----------------------------------------------------------------------------------
+
+def _err(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+def _expected_error(exc: BaseException, args: argparse.Namespace, prefix: str = PROG) -> None:
+    """One line for an expected error; the traceback too with --debug."""
+    if getattr(args, "debug", False):
+        traceback.print_exception(exc, file=sys.stderr)
+    text = " ".join(str(exc).split())
+    _err(text if text.startswith(prefix) or prefix == "" else f"{prefix}: {text}")
+
+
+# ---- subcommands -------------------------------------------------------------------------------
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .problem import ProblemError, load_problem
+
+    bad = 0
+    for f in args.files:
+        try:
+            p = load_problem(f)
+        except ProblemError as exc:
+            bad += 1
+            _expected_error(exc, args, prefix="")
+            continue
+        if not args.quiet:
+            sch = p.schedule
+            print(f"{f}: ok ({p.name}: {sch.objective}, {sch.points} points, {sch.variable} "
+                  f"{sch.low:g}..{sch.high:g}, solver {sch.solver})")
+    return 1 if bad else 0
+
+
+def _batch_common(args: argparse.Namespace, *, files: list[Path] | None, paths: Sequence[str], jobs: int,
+                  scheduler: str | None, force: bool, index: bool) -> int:
+    from .batch import BatchError, run_batch
+
+    try:
+        rep = run_batch(paths, args.out, jobs=jobs, scheduler=scheduler, figures=not args.no_figures,
+                        force=force, quiet=args.quiet, debug=args.debug, index=index, files=files)
+    except BatchError as exc:
+        _expected_error(exc, args)
+        return 2
+    if getattr(args, "timings", None):
+        Path(args.timings).write_text(json.dumps({"wall_s": rep.wall_s, "problems": rep.timings}, indent=1))
+    if not args.quiet:
+        out = Path(args.out)
+        parts = [f"{len(rep.solved)} solved"]
+        if index:
+            parts.append(f"{len(rep.skipped)} up to date")
+        parts.append(f"{len(rep.failed)} failed")
+        tail = f"; index {out / 'index.md'}" if index else ""
+        print(f"{args.command}: {', '.join(parts)}; results in {out}{tail}")
+    if rep.failed:
+        _err(f"{PROG}: {len(rep.failed)} problem(s) failed: " + ", ".join(f for f, _ in rep.failed))
+    return 1 if rep.failed else 0
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    return _batch_common(args, files=[Path(f) for f in args.files], paths=args.files, jobs=1, scheduler=None,
+                         force=True, index=False)
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    return _batch_common(args, files=None, paths=args.paths, jobs=args.jobs, scheduler=args.scheduler,
+                         force=args.force, index=True)
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.6g}"
+    return str(v)
+
+
+def _cmd_derivatives(args: argparse.Namespace) -> int:
+    from .aero.derivatives import DERIVATIVE_FIELDS
+
+    try:
+        from .aero.provider import derivatives
+    except ImportError as exc:
+        _expected_error(exc, args)
+        return 1
+    try:
+        d = derivatives(airfoil=args.airfoil, le_chord_fraction=args.le, te_chord_fraction=args.te,
+                        method=args.method, panels=args.panels, deflection_model=args.deflection_model,
+                        trailing_edge=args.trailing_edge, reynolds=args.reynolds, hinge_source=args.hinge_source)
+    except ValueError as exc:
+        _expected_error(exc, args)
+        return 2
+    except ImportError as exc:
+        _expected_error(exc, args)
+        return 1
+    if args.json:
+        print(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
+                          for k, v in d.as_dict().items()}, indent=2, sort_keys=True))
+        return 0
+    setting = f"{args.airfoil}, LE {args.le:g} c, TE {args.te:g} c, method {args.method}"
+    if args.method == "panel":
+        setting += f" ({args.panels} panels, {args.deflection_model}, {args.trailing_edge} trailing edge)"
+    elif args.method == "neuralfoil":
+        setting += f" (Re {args.reynolds:g}, {args.deflection_model})"
+    print(setting)
+    print(f"{'derivative':<14}{'value [1/rad]':>16}")
+    for n in DERIVATIVE_FIELDS:
+        print(f"{n:<14}{_fmt(getattr(d, n)):>16}")
+    print(f"source: {d.source}; hinge moments: {d.hinge_source}")
+    return 0
+
+
+def _print_table(obj: Any, as_json: bool) -> None:
+    """Print a calibration result: a DataFrame, something with ``table()``/``to_frame()``, or a mapping."""
+    import dataclasses
+
+    import pandas as pd
+
+    frame = None
+    if isinstance(obj, pd.DataFrame):
+        frame = obj
+    else:
+        for attr in ("table", "to_frame", "as_frame"):
+            fn = getattr(obj, attr, None)
+            if callable(fn):
+                frame = fn()
+                break
+            if isinstance(fn, pd.DataFrame):
+                frame = fn
+                break
+    if as_json:
+        if frame is not None:
+            print(frame.to_json(orient="records", indent=2))
+        elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            print(json.dumps(dataclasses.asdict(obj), indent=2, sort_keys=True, default=str))
+        else:
+            print(json.dumps(obj, indent=2, sort_keys=True, default=str))
+        return
+    if frame is not None:
+        if isinstance(frame, pd.DataFrame):
+            print(frame.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+        else:
+            print(frame)
+        note = getattr(obj, "summary", None) or getattr(obj, "description", None)
+        if isinstance(note, str):
+            print(note)
+        return
+    print(obj)
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    try:
+        from .aero.calibrate import calibrate
+    except ImportError as exc:
+        _expected_error(exc, args)
+        return 1
+    try:
+        result = calibrate(args.file)
+    except (ValueError, OSError) as exc:  # CalibrationError is a ValueError; unreadable file
+        _expected_error(exc, args, prefix=args.file if not str(exc).startswith(args.file) else "")
+        return 1
+    _print_table(result, args.json)
+    return 0
+
+
+_COMMANDS = {
+    "solve": _cmd_solve,
+    "batch": _cmd_batch,
+    "check": _cmd_check,
+    "derivatives": _cmd_derivatives,
+    "calibrate": _cmd_calibrate,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``gearing-opt`` with ``argv`` (default: ``sys.argv[1:]``); return the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help / --version (0) and usage errors (2)
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    try:
+        return _COMMANDS[args.command](args)
+    except KeyboardInterrupt:
+        _err(f"{PROG}: interrupted")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

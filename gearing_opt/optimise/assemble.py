@@ -1,0 +1,231 @@
+"""From solved responses to the contract's tables and summary (shared by the convex and nonlinear paths).
+
+:func:`schedule_frame` turns a :class:`~gearing_opt.model.response.StaticResponse` (radians, SI)
+into ``schedule.csv``'s DataFrame (degrees only in ``*_deg`` columns); :func:`build_result` adds
+the baselines and ``summary.json``'s dictionary and returns the :class:`Result`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
+from ..model.conversions import velocity_from_lambda
+from ..model.equilibrium import SectionModel
+from ..model.response import StaticResponse, lambda_divergence_effective
+from .baselines import baseline_frame, baseline_gearings, baseline_reversal
+from .limits import limit_specs
+from .result import SCHEDULE_COLUMNS, Result
+
+if TYPE_CHECKING:
+    from ..aero.derivatives import Derivatives
+    from ..problem import Problem
+
+__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response", "jsonable",
+           "shadow_price_summary", "package_versions"]
+
+_FIELDS = tuple(f.name for f in dataclasses.fields(StaticResponse))
+
+
+def empty_response(m: SectionModel, lam: np.ndarray) -> StaticResponse:
+    """A response with lambda and q filled and every other field NaN (points not solved)."""
+    lam = np.asarray(lam, dtype=float)
+    nan = np.full(lam.shape, np.nan)
+    vals = {f: nan.copy() for f in _FIELDS}
+    vals["lam"], vals["q"] = lam, m.dynamic_pressure(lam)
+    return StaticResponse(**vals)
+
+
+def merge_response(full: StaticResponse, part: StaticResponse, idx: np.ndarray) -> StaticResponse:
+    """``full`` with the points ``idx`` replaced by ``part`` (a new object; neither is changed)."""
+    vals = {}
+    for f in _FIELDS:
+        arr = np.array(getattr(full, f), dtype=float, copy=True)
+        arr[idx] = getattr(part, f)
+        vals[f] = arr
+    return StaticResponse(**vals)
+
+
+def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[str],
+                   active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> pd.DataFrame:
+    """``schedule.csv`` as a DataFrame (columns :data:`~gearing_opt.optimise.result.SCHEDULE_COLUMNS`).
+
+    ``r = gamma/beta`` and ``L_beta_N_per_deg = lift / beta_deg`` are NaN where beta = 0;
+    ``L_eff = C_L / (C_l_beta beta + C_l_gamma gamma)`` (actual deflections, ``derivatives`` or the
+    problem's) is NaN where that denominator is 0.
+    """
+    d = derivatives or problem.derivatives
+    lam = np.asarray(resp.lam, dtype=float)
+    beta, gamma = np.asarray(resp.beta), np.asarray(resp.gamma)
+    rigid_cl = d.cl_beta * beta + d.cl_gamma * gamma
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(beta != 0, gamma / beta, np.nan)
+        lbeta = np.where(beta != 0, resp.lift / np.degrees(beta), np.nan)
+        leff = np.where(rigid_cl != 0, resp.cl / rigid_cl, np.nan)
+    cols = {
+        "lambda": lam,
+        "velocity_m_s": velocity_from_lambda(problem.section, lam),
+        "dynamic_pressure_Pa": np.asarray(resp.q, dtype=float),
+        "r": r,
+        "beta_deg": np.degrees(beta),
+        "gamma_deg": np.degrees(gamma),
+        "beta_cmd_deg": np.degrees(resp.beta_cmd),
+        "gamma_cmd_deg": np.degrees(resp.gamma_cmd),
+        "alpha_deg": np.degrees(resp.alpha),
+        "cl": resp.cl,
+        "lift_N": resp.lift,
+        "L_beta_N_per_deg": lbeta,
+        "L_eff": leff,
+        "plunge_m": resp.plunge,
+        "te_hinge_moment_Nm": resp.te_hinge_moment,
+        "le_hinge_moment_Nm": resp.le_hinge_moment,
+        "status": list(status),
+        "active_constraints": [";".join(a) for a in active],
+    }
+    return pd.DataFrame(cols, columns=list(SCHEDULE_COLUMNS))
+
+
+def jsonable(x: Any) -> Any:
+    """A JSON-serialisable copy: numpy -> Python, NaN -> None, +-inf -> "inf" / "-inf"."""
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [jsonable(v) for v in x.tolist()]
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, (np.integer, int)):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        if math.isnan(v):
+            return None
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return v
+    return x
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of gearing_opt and the numerical packages it used."""
+    from .. import __version__
+
+    out = {"gearing_opt": __version__}
+    for pkg in ("numpy", "scipy", "pandas", "cvxpy", "clarabel", "casadi"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def shadow_price_summary(problem: "Problem", prices: Mapping[str, np.ndarray], active: Sequence[Sequence[str]],
+                         objective_unit: str = "N") -> dict[str, Any]:
+    """Shadow prices per limit: objective gained per degree (angle limits), per N m (torque) or per
+    unit (cl_max), at the points where the limit binds (None elsewhere).
+
+    ``prices`` are in objective units per SI unit of the limit [N/rad, N/(N m), N]; an
+    ``objective_unit`` of ``"deg"`` means the objective was an angle in [rad] (min-effort's |gamma|).
+    """
+    units = {s.name: s.unit for s in limit_specs(problem)}
+    out: dict[str, Any] = {}
+    for name, v in prices.items():
+        unit = units.get(name)
+        if unit is None:
+            continue
+        bind = np.array([name in a for a in active], dtype=bool)
+        if not bind.any():
+            continue
+        vals = np.where(bind, np.asarray(v, dtype=float), np.nan)
+        if unit == "rad":
+            vals = vals * (math.pi / 180.0)
+        if objective_unit == "deg":
+            vals = vals * (180.0 / math.pi)
+        per = {"rad": "deg", "-": "unit of C_L", "N m": "N m"}[unit]
+        out[name] = {"unit": f"{objective_unit} per {per}", "values": vals}
+    return out
+
+
+def _safe(fn, *args: Any) -> float:
+    try:
+        return float(fn(*args))
+    except ValueError:  # the closed form has no finite value for these derivatives
+        return math.nan
+
+
+def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, status: Sequence[str],
+                 active: Sequence[Sequence[str]], solver_name: str, solver_status: str, solve_time: float,
+                 extra_summary: Mapping[str, Any] | None = None, *,
+                 lambda_divergence_effective: float | None = None,
+                 scenarios: pd.DataFrame | None = None,
+                 baseline_derivatives: "Derivatives | None" = None,
+                 shadow_objective_unit: str = "N",
+                 schedule: pd.DataFrame | None = None,
+                 price_binding: Sequence[Sequence[str]] | None = None) -> Result:
+    """Assemble the :class:`Result`: schedule, baselines, summary.
+
+    Parameters
+    ----------
+    problem : Problem
+    lam : ndarray (n,)              the schedule [-]
+    resp : StaticResponse           the reported response at every point (NaN where not solved)
+    status, active : per point      status string, binding/conflicting limit names
+    solver_name, solver_status : str
+    solve_time : float              [s] (goes under ``summary["timing"]``)
+    extra_summary : mapping         more summary keys; ``"shadow_prices"`` (limit -> per-point
+                                    array, SI) is converted by :func:`shadow_price_summary`
+    lambda_divergence_effective : float, optional   computed from the problem when omitted
+    scenarios : DataFrame, optional  robust-max-lift's scenarios table
+    baseline_derivatives : Derivatives, optional    derivative set of the baselines
+    shadow_objective_unit : "N" (lift objectives) or "deg" (min-effort's |gamma|)
+    schedule : DataFrame, optional  a prebuilt schedule table (robust: the worst scenario's rows)
+    price_binding : per point limit names used to select shadow prices (default ``active``)
+    """
+    lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
+    d = baseline_derivatives or problem.derivatives
+    margin = problem.limits.divergence_margin
+    included = np.array([s != "excluded-divergence" for s in status], dtype=bool)
+    if schedule is None:
+        schedule = schedule_frame(problem, resp, status, active, derivatives=d)
+    baselines = baseline_frame(problem, np.asarray(lam, float), included, derivatives=baseline_derivatives)
+    extra = dict(extra_summary or {})
+    prices = extra.pop("shadow_prices", {})
+    counts = {s: int(sum(1 for x in status if x == s))
+              for s in ("optimal", "excluded-divergence", "target-unreachable", "infeasible")}
+    summary: dict[str, Any] = {
+        "name": problem.name,
+        "description": problem.description,
+        "objective": problem.schedule.objective,
+        "derivatives": problem.derivatives.as_dict(),
+        "derivatives_source": problem.derivatives.source,
+        "hinge_source": problem.derivatives.hinge_source,
+        "baseline_derivatives_source": d.source,
+        "lambda_divergence": lambda_divergence(problem.derivatives, problem.section.e_over_c),
+        "lambda_divergence_effective": lde,
+        "divergence_margin": margin,
+        "lambda_limit": (1.0 - margin) * lde,
+        "gearing_reversal_free": _safe(gearing_reversal_free, d),
+        "gearing_rigid": _safe(gearing_rigid, d, problem.section.e_over_c),
+        "baselines": {name: {"r": r} for name, r in baseline_gearings(problem, d)},
+        "lambda_reversal": baseline_reversal(problem, d),
+        "solver": {"name": solver_name, "status": solver_status},
+        "status_counts": counts,
+        "shadow_prices": shadow_price_summary(problem, prices, active if price_binding is None else price_binding,
+                                              shadow_objective_unit),
+        "versions": package_versions(),
+    }
+    summary.update(extra)
+    summary["timing"] = {"solve_s": float(solve_time), **extra.get("timing", {})}
+    return Result(problem=problem, schedule=schedule, baselines=baselines, scenarios=scenarios,
+                  summary=jsonable(summary))
+
+
+def _lde(problem: "Problem") -> float:
+    return lambda_divergence_effective(problem)

@@ -1,0 +1,138 @@
+"""Fixed-gearing baselines: at each lambda, the largest TE deflection the limits allow at a fixed
+actual gearing r = gamma/beta.
+
+With the actual deflections ``beta = b``, ``gamma = r b`` the commands follow by pre-compensation
+(:func:`gearing_opt.model.response.commands_for_gearing`) and every output is ``b`` times its value
+at ``b = 1``, so the largest TE magnitude is ``min over limits of bound / |output at b = 1|``,
+capped at ``[schedule] te_deflection_deg`` where given. ``b`` is reported positive (TE down); past
+reversal the lift is then negative, as the paper's Fig. 3 shows.
+
+Gearings: ``0``, ``reversal-free`` (-C_m_beta/C_m_gamma), ``rigid`` (Eq. 21) from the derivative
+set used, then the ``[compare]`` entries; duplicates (by name) dropped. For robust-max-lift the
+derivative set is the first scenario's; for ``scenarios = "box"`` it is the box's centre, Table 2's
+paper-experimental column (with the problem's hinge coefficients), which is not itself a vertex.
+
+References
+----------
+Platanitis & Strganac, Eqs. (5), (7), (15), (21).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from ..aero.derivatives import Derivatives
+from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_reversal
+from ..model.response import commands_for_gearing, static_response
+from .limits import limit_values
+from .result import BASELINE_COLUMNS
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+
+__all__ = ["baseline_gearings", "baseline_frame", "baseline_reversal", "gearing_name", "CAP_NAME"]
+
+#: the limiting_constraint name when the cap [schedule] te_deflection_deg binds
+CAP_NAME = "schedule_te_deflection"
+
+
+def gearing_name(g: float | str) -> str:
+    """The baseline's name: ``"reversal-free"``, ``"rigid"`` or the number (``"0"``, ``"-2.5"``)."""
+    return g if isinstance(g, str) else f"{float(g) + 0.0:g}"
+
+
+def _named_value(name: str, d: Derivatives, e_over_c: float) -> float:
+    try:
+        return gearing_reversal_free(d) if name == "reversal-free" else gearing_rigid(d, e_over_c)
+    except ValueError:  # no finite gearing of that kind for these derivatives
+        return math.nan
+
+
+def baseline_gearings(problem: "Problem", d: Derivatives | None = None) -> list[tuple[str, float]]:
+    """``(name, r)`` of every baseline, defaults first, deduplicated by name (r NaN if undefined)."""
+    d = d or problem.derivatives
+    out: dict[str, float] = {}
+    for g in (0.0, "reversal-free", "rigid", *problem.compare.gearing):
+        name = gearing_name(g)
+        if name not in out:
+            out[name] = _named_value(g, d, problem.section.e_over_c) if isinstance(g, str) else float(g)
+    return list(out.items())
+
+
+def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[str, float]:
+    """lambda_REV (Eq. 7, rigid actuators) of each baseline gearing [-]."""
+    d = d or problem.derivatives
+    return {name: (float(lambda_reversal(d, r)) if np.isfinite(r) else math.nan)
+            for name, r in baseline_gearings(problem, d)}
+
+
+def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray | list[str]]:
+    n = lam.shape[0]
+    bc1, gc1 = commands_for_gearing(problem, lam, np.ones(n), np.full(n, r))
+    unit = static_response(problem, lam, bc1, gc1)
+    bmax = np.full(n, np.inf)
+    names: list[list[str]] = [[] for _ in range(n)]
+    cands = []
+    for spec, y in limit_values(problem, unit):
+        with np.errstate(divide="ignore"):
+            cands.append((spec.name, np.where(np.abs(y) > 0, spec.bound / np.abs(y), np.inf)))
+    cap = problem.schedule.te_deflection
+    if cap is not None:
+        cands.append((CAP_NAME, np.full(n, cap)))
+    for _, v in cands:
+        bmax = np.minimum(bmax, v)
+    for name, v in cands:
+        hit = np.isfinite(v) & (v <= bmax * (1 + 1e-9))
+        for i in np.flatnonzero(hit):
+            names[i].append(name)
+    b = np.where(np.isfinite(bmax), bmax, np.nan)
+    resp = static_response(problem, lam, b * bc1, b * gc1)
+    d = problem.derivatives
+    rigid_cl = d.cl_beta * resp.beta + d.cl_gamma * resp.gamma
+    with np.errstate(divide="ignore", invalid="ignore"):
+        leff = np.where(rigid_cl != 0, resp.cl / rigid_cl, np.nan)
+        lbeta = np.where(resp.beta != 0, resp.lift / np.degrees(resp.beta), np.nan)
+    limiting = [";".join(nm) if np.isfinite(bmax[i]) else "unbounded" for i, nm in enumerate(names)]
+    return {"beta_deg": np.degrees(resp.beta), "gamma_deg": np.degrees(resp.gamma), "lift_N": resp.lift,
+            "L_beta_N_per_deg": lbeta, "L_eff": leff, "limiting_constraint": limiting}
+
+
+def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
+                   derivatives: Derivatives | None = None) -> pd.DataFrame:
+    """The baselines table (``baselines.csv``), long format, one row per (gearing, lambda).
+
+    Parameters
+    ----------
+    problem : Problem
+    lam : ndarray (n,)          the schedule [-]
+    included : ndarray (n,) bool  points inside the divergence margin; others get NaN and
+                                ``limiting_constraint = "excluded-divergence"``
+    derivatives : Derivatives, optional  the set to use (default: the problem's)
+    """
+    p = problem if derivatives is None else dataclasses.replace(problem, derivatives=derivatives)
+    idx = np.flatnonzero(included)
+    frames = []
+    for name, r in baseline_gearings(p):
+        cols: dict[str, object] = {"gearing": [name] * lam.shape[0], "r": np.full(lam.shape[0], r),
+                                   "lambda": lam}
+        vals = _one(p, lam[idx], r) if idx.size and np.isfinite(r) else None
+        for key in BASELINE_COLUMNS[3:]:
+            if key == "limiting_constraint":
+                full = ["excluded-divergence" if not included[i] else "undefined-gearing"
+                        for i in range(lam.shape[0])]
+                if vals is not None:
+                    for j, i in enumerate(idx):
+                        full[i] = vals[key][j]
+                cols[key] = full
+            else:
+                arr = np.full(lam.shape[0], np.nan)
+                if vals is not None:
+                    arr[idx] = vals[key]
+                cols[key] = arr
+        frames.append(pd.DataFrame(cols, columns=list(BASELINE_COLUMNS)))
+    return pd.concat(frames, ignore_index=True)

@@ -1,0 +1,3 @@
+"""placeholder"""
+def solve_joint(setup, nlp, lam, outcomes):
+    raise NotImplementedError

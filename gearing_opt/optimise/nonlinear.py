@@ -1,0 +1,319 @@
+"""The nonlinear schedule optimiser (CasADi + IPOPT): saturating and tabulated lift, rate-limited max-lift.
+
+Same objectives, limits and outputs as the convex path (:mod:`gearing_opt.optimise.convex`), on any
+lift model of :func:`gearing_opt.model.lift_factory.lift_model_for`. At each lambda the NLP of
+:mod:`gearing_opt.optimise.nl_formulation` (built once per problem, lambda a parameter) is solved in
+two stages, as the convex path does:
+
+1. maximise the lift (the worst scenario's for robust-max-lift; with the TE held for
+   max-control-power and min-effort);
+2. max-lift, max-control-power, robust-max-lift: keep the lift within 1e-9 (relative) of stage 1 and
+   minimise ``|beta| + |gamma|`` (the contract's tie-break); min-effort: minimise ``|gamma|`` with
+   the lift at least ``target q S C_l_beta beta`` (or, where stage 1 falls short, at its largest
+   lift: ``target-unreachable``).
+
+Stage 1 is warm-started from the convex solution of the linearised problem (lift_model = linear, no
+rate limit), optionally from ``multistart`` random commands as well (the best certified optimum is
+kept). With ``rate_limit`` (any objective) the points are then re-solved as one joint NLP with
+``r_i = gamma_i / beta_i`` variables and ``|r_{i+1} - r_i| <= rate (lambda_{i+1} - lambda_i)``; its
+objective is the convex path's: the total lift (lift objectives) or the total |gamma| above each
+point's floor min(target, own largest lift) (min-effort).
+
+Every reported point is checked independently by :func:`gearing_opt.optimise.nl_check.check_point`
+(scipy root solve of the numpy residual below 1e-9, every limit) and the reported state is that
+root solve's. IPOPT's status per point is in the schedule's extra column ``ipopt_status`` and
+counted in ``summary["solver_detail"]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal, Sequence
+
+import numpy as np
+
+from ..model.equilibrium import SectionModel, divergence_eigen_lambda, solve_response
+from ..model.lift_factory import lift_model_for
+from ..model.response import StaticResponse
+from .assemble import build_result, empty_response, merge_response, schedule_frame
+from .certify import CertificationError
+from .convex import included_points
+from .formulate import FLOOR_REL
+from .limits import binding_limits, limit_specs
+from .nl_check import PointCheck, check_point
+from .nl_formulation import DEG, NLPSolution, PointNLP
+from .nl_joint import solve_joint
+from .result import Result
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+
+__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart"]
+
+WarmStart = Literal["convex", "zero"]
+_HELD = ("max-control-power", "min-effort")
+
+
+@dataclass
+class PointOutcome:
+    """One solved point: commands [rad], each scenario's check, contract status and IPOPT's."""
+
+    w: np.ndarray | None
+    status: str
+    ipopt_status: str
+    notes: list[str] = field(default_factory=list)
+    checks: list[PointCheck] = field(default_factory=list)
+    iterations: int = 0
+
+
+@dataclass(frozen=True)
+class _Setup:
+    problem: "Problem"
+    names: tuple[str, ...]
+    models: tuple[SectionModel, ...]
+    linear: tuple[SectionModel, ...]
+    b_held: float | None
+    target_cl: float | None
+
+
+def _setup(problem: "Problem") -> _Setup:
+    obj = problem.schedule.objective
+    scen = problem.scenario_derivatives if obj == "robust-max-lift" else (("nominal", problem.derivatives),)
+    models = tuple(SectionModel.from_problem(problem, d, lift_model_for(problem, d)) for _, d in scen)
+    linear = tuple(SectionModel.from_problem(problem, d) for _, d in scen)
+    b_held = float(problem.schedule.te_deflection) if obj in _HELD else None
+    target = (problem.schedule.target * problem.derivatives.cl_beta * b_held) if obj == "min-effort" else None
+    return _Setup(problem, tuple(n for n, _ in scen), models, linear, b_held, target)
+
+
+def _linearised(problem: "Problem") -> "Problem":
+    aero = dataclasses.replace(problem.aero, lift_model="linear")
+    sch = dataclasses.replace(problem.schedule, solver="convex", rate_limit=None)
+    return dataclasses.replace(problem, aero=aero, schedule=sch)
+
+
+def _convex_commands(problem: "Problem", lam: np.ndarray) -> np.ndarray | None:
+    """Commands [rad] (n, 2) of the convex solution of the linearised problem (NaN where none)."""
+    from .convex import solve_convex
+
+    try:
+        res = solve_convex(_linearised(problem))
+    except (CertificationError, ImportError, ValueError, RuntimeError):
+        return None
+    s = res.schedule
+    u = np.radians(np.column_stack([s["beta_cmd_deg"].to_numpy(float), s["gamma_cmd_deg"].to_numpy(float)]))
+    full = problem.lambdas()
+    return np.array([u[int(np.argmin(np.abs(full - v)))] for v in lam])
+
+
+def _start(setup: _Setup, nlp: PointNLP, lam: float, u: np.ndarray) -> np.ndarray:
+    """Initial scaled variables from commands [rad], states from each scenario's linear response."""
+    lay = nlp.layout
+    w = np.zeros(lay.n)
+    w[:2] = np.degrees(u)
+    cls = []
+    for s, (m, ml) in enumerate(zip(setup.models, setup.linear)):
+        try:
+            x = solve_response(ml, lam, u[0], u[1])
+        except ValueError:
+            x = np.array([0.0, u[0], u[1]])
+        if setup.b_held is not None and s == 0:
+            x = np.array([x[0], setup.b_held, x[2]])
+        w[lay.x(s)] = np.degrees(x)
+        cls.append(float(np.asarray(ml.lift.cl(*x, np))))
+    w[lay.t] = min(cls)
+    w[lay.eb], w[lay.eg] = abs(w[lay.x(0)][1]), abs(w[lay.x(0)][2])
+    return w
+
+
+def _command_box(problem: "Problem") -> tuple[float, float]:
+    lim = problem.limits
+    te = lim.te_command or lim.te_deflection or math.radians(20.0)
+    le = lim.le_command or lim.le_deflection or math.radians(20.0)
+    return float(te), float(le)
+
+
+def _check(setup: _Setup, lam: float, w: np.ndarray, nlp: PointNLP) -> list[PointCheck]:
+    u = (w[0] * DEG, w[1] * DEG)
+    return [check_point(setup.problem, m, lam, u, w[nlp.layout.x(s)] * DEG) for s, m in enumerate(setup.models)]
+
+
+def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray]) -> tuple[NLPSolution | None, list[str], int]:
+    best: NLPSolution | None = None
+    statuses, iters = [], 0
+    for w0 in starts:
+        sol = nlp.solve(lam, w0, (1.0, 0.0, 0.0))
+        statuses.append(sol.status)
+        iters += sol.iterations
+        if not sol.success or not all(c.ok for c in _check(setup, lam, sol.w, nlp)):
+            continue
+        if best is None or sol.w[nlp.layout.t] > best.w[nlp.layout.t]:
+            best = sol
+    return best, statuses, iters
+
+
+def _floor(best: float) -> float:
+    return best - FLOOR_REL * max(abs(best), 1e-6)
+
+
+def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray]) -> PointOutcome:
+    obj = setup.problem.schedule.objective
+    lay = nlp.layout
+    a, statuses, iters = _stage1(setup, nlp, lam, starts)
+    if a is None:
+        return PointOutcome(None, "infeasible", statuses[0] if statuses else "not solved", iterations=iters)
+    best = float(a.w[lay.t])
+    status, notes = "optimal", []
+    if obj == "min-effort":
+        assert setup.target_cl is not None
+        reach = best >= setup.target_cl - 1e-9 * abs(setup.target_cl)
+        floor = min(setup.target_cl, _floor(best)) if reach else _floor(best)
+        b = nlp.solve(lam, a.w, (0.0, 0.0, 1.0), floor)
+        if not reach:
+            status = "target-unreachable"
+    else:
+        b = nlp.solve(lam, a.w, (0.0, 1.0, 1.0), _floor(best))
+    iters += b.iterations
+    final = b
+    checks = _check(setup, lam, b.w, nlp) if b.success else []
+    if not b.success or not all(c.ok for c in checks):
+        final, checks = a, _check(setup, lam, a.w, nlp)  # stage 1's point is certified
+        if obj == "min-effort" and status == "optimal":
+            status = "target-unreachable" if best < setup.target_cl else status  # type: ignore[operator]
+    if obj == "min-effort" and status == "optimal":
+        t_now = float(final.w[lay.t])
+        if t_now <= setup.target_cl * (1 + 1e-6) + 1e-12:  # type: ignore[operator]
+            notes.append("target_lift")
+    return PointOutcome(final.w, status, final.status, notes, checks, iters)
+
+
+def solve_nonlinear(problem: "Problem", *, multistart: int = 0, seed: int = 0,
+                    warm_start: WarmStart = "convex") -> Result:
+    """Optimise a problem's schedule with CasADi + IPOPT; see the module docstring.
+
+    Parameters
+    ----------
+    problem : Problem         any lift model; any objective; rate_limit allowed
+    multistart : int          extra random starts per point (commands uniform in the command box), >= 0
+    seed : int                seed of the random starts
+    warm_start : "convex" | "zero"   start from the convex solution of the linearised problem, or
+                              from zero commands
+
+    Returns
+    -------
+    Result
+        Contract columns plus ``ipopt_status`` (and ``scenario`` in ``scenarios``); every point
+        that is not ``infeasible`` or ``excluded-divergence`` passed :func:`check_point`.
+    """
+    if multistart < 0:
+        raise ValueError(f"multistart must be >= 0, got {multistart}")
+    if warm_start not in ("convex", "zero"):
+        raise ValueError(f"warm_start must be 'convex' or 'zero', got {warm_start!r}")
+    t0 = time.perf_counter()
+    setup = _setup(problem)
+    lam = problem.lambdas()
+    lam_div_eff = min(divergence_eigen_lambda(m) for m in setup.linear)
+    idx = np.flatnonzero(included_points(lam, lam_div_eff, problem.limits.divergence_margin))
+    t_build = time.perf_counter()
+    nlp = PointNLP(setup.models, limit_specs(problem), setup.b_held)
+    t_build = time.perf_counter() - t_build
+    u_convex = _convex_commands(problem, lam[idx]) if warm_start == "convex" and idx.size else None
+    rng = np.random.default_rng(seed)
+    box = _command_box(problem)
+    t_points = time.perf_counter()
+    outcomes: list[PointOutcome] = []
+    for j, i in enumerate(idx):
+        u0 = np.zeros(2)
+        if u_convex is not None and np.all(np.isfinite(u_convex[j])):
+            u0 = u_convex[j]
+        elif setup.b_held is not None:
+            u0 = np.array([setup.b_held, 0.0])
+        starts = [_start(setup, nlp, float(lam[i]), u0)]
+        for _ in range(multistart):
+            starts.append(_start(setup, nlp, float(lam[i]), rng.uniform(-1, 1, 2) * np.array(box)))
+        outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts))
+    t_points = time.perf_counter() - t_points
+    joint_info: dict[str, object] = {}
+    if problem.schedule.rate_limit is not None and idx.size > 1:
+        outcomes, joint_info = solve_joint(setup, nlp, lam[idx], outcomes)
+    return _result(setup, lam, idx, outcomes, lam_div_eff, t0,
+                   {"build_s": t_build, "points_s": t_points, "multistart": multistart, "warm_start":
+                    warm_start if u_convex is not None or warm_start == "zero" else "zero (convex unavailable)",
+                    **joint_info})
+
+
+def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[PointOutcome], lam_div_eff: float,
+            t0: float, info: dict[str, object]) -> Result:
+    problem = setup.problem
+    n = lam.shape[0]
+    status = ["excluded-divergence"] * n
+    ipopt = ["not solved"] * n
+    active: list[list[str]] = [[] for _ in range(n)]
+    per_scen = [empty_response(m, lam) for m in setup.models]
+    iters = 0
+    for j, i in enumerate(idx):
+        o = outcomes[j]
+        iters += o.iterations
+        status[i], ipopt[i] = o.status, o.ipopt_status
+        if o.status == "infeasible" or not o.checks:
+            status[i] = "infeasible"
+            active[i] = list(o.notes)
+            continue
+        for s, c in enumerate(o.checks):
+            assert c.resp is not None
+            per_scen[s] = merge_response(per_scen[s], c.resp, np.array([i]))
+    # the reported response: the worst scenario's (lowest lift) at each point
+    worst = np.zeros(n, dtype=int)
+    if len(per_scen) > 1:
+        lifts = np.stack([np.where(np.isfinite(r.lift), r.lift, np.inf) for r in per_scen])
+        worst = np.argmin(lifts, axis=0)
+    resp = _pick(per_scen, worst)
+    binding = [[] for _ in range(n)]
+    for s, r in enumerate(per_scen):
+        b = binding_limits(problem, r)
+        for i in range(n):
+            binding[i] += [x for x in b[i] if x not in binding[i]]
+    for j, i in enumerate(idx):
+        if status[i] != "infeasible":
+            active[i] = binding[i] + [x for x in outcomes[j].notes if x not in binding[i]]
+    scen_frame = None
+    if problem.schedule.objective == "robust-max-lift":
+        frames = []
+        for name, r, (_, d) in zip(setup.names, per_scen, problem.scenario_derivatives):
+            f = schedule_frame(problem, r, status, [binding_limits(problem, r)[i] for i in range(n)], derivatives=d)
+            f.insert(0, "scenario", name)
+            frames.append(f)
+        import pandas as pd
+
+        scen_frame = pd.concat(frames, ignore_index=True)
+    counts: dict[str, int] = {}
+    for s in ipopt:
+        counts[s] = counts.get(s, 0) + 1
+    solved = [s for s, st in zip(ipopt, status) if st not in ("excluded-divergence",)]
+    overall = "Solve_Succeeded" if solved and all(s in ("Solve_Succeeded",) for s in solved) else (
+        "not solved" if not solved else "; ".join(f"{k}: {v}" for k, v in counts.items() if k != "not solved"))
+    n_solved = max(1, len(idx))
+    extra = {"solver_detail": {"backend": "casadi+ipopt", "lift_model": problem.aero.lift_model,
+                               "ipopt_status_counts": counts, "iterations": iters,
+                               "ms_per_point": 1e3 * float(info.get("points_s", 0.0)) / n_solved, **info}}
+    result = build_result(problem, lam, resp, status, active, solver_name="nonlinear", solver_status=overall,
+                          solve_time=time.perf_counter() - t0, extra_summary=extra,
+                          lambda_divergence_effective=lam_div_eff, scenarios=scen_frame,
+                          baseline_derivatives=problem.scenario_derivatives[0][1]
+                          if problem.schedule.objective == "robust-max-lift" else None)
+    sched = result.schedule.copy()
+    sched["ipopt_status"] = ipopt
+    return dataclasses.replace(result, schedule=sched)
+
+
+def _pick(resps: list[StaticResponse], which: np.ndarray) -> StaticResponse:
+    if len(resps) == 1:
+        return resps[0]
+    vals = {}
+    for f in dataclasses.fields(StaticResponse):
+        stack = np.stack([np.asarray(getattr(r, f.name), dtype=float) for r in resps])
+        vals[f.name] = np.take_along_axis(stack, which[None, :], axis=0)[0]
+    return StaticResponse(**vals)

@@ -1,0 +1,43 @@
+"""``solve(problem)``: dispatch to the convex or the nonlinear optimiser (``[schedule] solver``)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+    from .result import Result
+
+__all__ = ["solve"]
+
+SOLVERS = ("convex", "nonlinear")
+
+
+def solve(problem: "Problem", solver: str | None = None, **kwargs: Any) -> "Result":
+    """Optimise a problem's schedule.
+
+    Parameters
+    ----------
+    problem : Problem
+    solver : "convex" | "nonlinear", optional
+        Overrides ``[schedule] solver``. ``"convex"``: cvxpy/Clarabel LPs on the linear model
+        (:func:`gearing_opt.optimise.convex.solve_convex`; keyword ``backend="clarabel"|"cvxpy"``);
+        ``"nonlinear"``: CasADi/IPOPT (:func:`gearing_opt.optimise.nonlinear.solve_nonlinear`).
+
+    Returns
+    -------
+    Result
+    """
+    solver = solver or problem.schedule.solver
+    if solver == "convex":
+        if problem.aero.lift_model != "linear":
+            raise ValueError(f"solver 'convex' needs lift_model 'linear', got {problem.aero.lift_model!r}; "
+                             "use solver 'nonlinear'")
+        from .convex import solve_convex
+
+        return solve_convex(problem, **kwargs)
+    if solver == "nonlinear":
+        from .nonlinear import solve_nonlinear
+
+        return solve_nonlinear(problem, **kwargs)
+    raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
