@@ -33,7 +33,7 @@ def test_files_and_contract_columns(problem: go.Problem) -> None:
     files = render_result(fake_result(problem, robust=True), figures=True)
     assert {"schedule.csv", "baselines.csv", "scenarios.csv", "summary.json", "report.md"} <= set(files)
     figs = sorted(k for k in files if k.startswith("figures/"))
-    assert figs == ["figures/control_power.png", "figures/limits.png", "figures/lift_effectiveness.png",
+    assert figs == ["figures/control_power.png", "figures/lift_effectiveness.png", "figures/limits.png",
                     "figures/scenarios.png", "figures/schedule.png"]
     for k in figs:
         assert files[k][:8] == b"\x89PNG\r\n\x1a\n"

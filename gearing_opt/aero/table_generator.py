@@ -24,6 +24,7 @@ machine learning", 2025 (arXiv:2503.16323). Platanitis & Strganac, Eqs. (2a), (2
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Sequence
@@ -32,22 +33,18 @@ import numpy as np
 
 from .derivatives import Derivatives
 from .naca import section_nodes
+from .neuralfoil_provider import selig_coordinates
+from .panel import deflect_nodes
 
 __all__ = ["deflected_coordinates", "neuralfoil_coefficients", "write_neuralfoil_table", "write_linear_table"]
-
-
-def _rotate(x: np.ndarray, y: np.ndarray, cx: float, cy: float, angle: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rotate points counter-clockwise by ``angle`` [rad] about (cx, cy)."""
-    c, s = math.cos(angle), math.sin(angle)
-    dx, dy = x - cx, y - cy
-    return cx + c * dx - s * dy, cy + s * dx + c * dy
 
 
 def deflected_coordinates(airfoil: str, le_chord_fraction: float, te_chord_fraction: float, beta: float,
                           gamma: float, panels: int = 240) -> np.ndarray:
     """Section coordinates [chords] with the surfaces deflected, in Selig order (upper TE -> LE -> lower TE).
 
-    Each surface is rotated rigidly about its hinge on the mean line: the TE surface (stations aft of
+    Each surface is rotated rigidly about its hinge on the mean line (the panel method's ``rotate``
+    model, :func:`gearing_opt.aero.panel.deflect_nodes`): the TE surface (stations aft of
     ``1 - te_chord_fraction``) clockwise by ``beta`` (TE down), the LE surface (stations ahead of
     ``le_chord_fraction``) counter-clockwise by ``gamma`` (nose down). On the side where a rotated
     surface swings into the fixed part, its nodes that would fold back over the fixed surface are
@@ -63,12 +60,11 @@ def deflected_coordinates(airfoil: str, le_chord_fraction: float, te_chord_fract
     """
     xh_le, xh_te = float(le_chord_fraction), 1.0 - float(te_chord_fraction)
     nodes = section_nodes(airfoil, panels, trailing_edge="open", le_hinge=xh_le, te_hinge=xh_te)
-    x, y, st = nodes.x.copy(), nodes.y.copy(), nodes.station
-    hx_te, hy_te = nodes.hinge_points["te"]
-    hx_le, hy_le = nodes.hinge_points["le"]
-    te, le = st > xh_te + 1e-12, st < xh_le - 1e-12
-    x[te], y[te] = _rotate(x[te], y[te], hx_te, hy_te, -beta)
-    x[le], y[le] = _rotate(x[le], y[le], hx_le, hy_le, gamma)
+    st = nodes.station
+    # the panel method's rigid rotation (gearing_opt.aero.panel.deflect_nodes), TE then LE
+    x, y = deflect_nodes(nodes, "te", beta, "rotate")
+    x, y = deflect_nodes(dataclasses.replace(nodes, x=x, y=y), "le", gamma, "rotate")
+    te, le = st > nodes.hinge_points["te"][0], st < nodes.hinge_points["le"][0]
     n_half = panels // 2
     # clockwise nodes: lower surface TE -> LE (0..n_half), upper LE -> TE (n_half..end)
     keep = np.ones(x.size, dtype=bool)
@@ -78,8 +74,7 @@ def deflected_coordinates(airfoil: str, le_chord_fraction: float, te_chord_fract
         keep[surf[te[surf] & (x[surf] <= xf_hi)]] = False
         keep[surf[le[surf] & (x[surf] >= xf_lo)]] = False
     keep[n_half] = True  # the nose node
-    xy = np.column_stack([x[keep], y[keep]])
-    return xy[::-1].copy()  # Selig order: upper TE first
+    return selig_coordinates(x[keep], y[keep])
 
 
 def neuralfoil_coefficients(coordinates: np.ndarray, alpha_deg: np.ndarray, reynolds: float,

@@ -38,7 +38,7 @@ from ..model.response import linear_maps, response_from_model
 from .assemble import build_result, empty_response, merge_response
 from .certify import CertificationError, certify, held_te_screen
 from .formulate import (floor_values, lift_lp, limit_block, min_gamma_lp, objective_scale, rate_coupling,
-                        tie_break_lp)
+                        solve_tie_break, tie_break_lp)
 from .limits import binding_limits, limit_rows
 from .lp import Backend, LPSolution, solve_block_lp
 from .result import Result
@@ -123,12 +123,15 @@ def _tie_break(lb, lift, scale, best, beta, gamma, b_held, backend, coupling_fn=
     if sel.size == 0:
         return u, 0, 0.0, "Solved"
     coupling = coupling_fn(4) if coupling_fn is not None else None
-    lp2 = tie_break_lp(lb.G[sel], np.ones((sel.size, lb.m)), lift[sel, None, :],
-                       floor_values(best[sel], scale[sel])[:, None], scale[sel], beta[sel], gamma[sel],
-                       beta[sel] if b_held is not None else None, b_held, coupling)
-    s2 = solve_block_lp(lp2, backend)
-    if s2.status == "infeasible":  # cannot happen: stage 1's point satisfies stage 2
-        raise CertificationError("the tie-break stage found no point (solver noise)")
+
+    def build(rel: float):
+        return tie_break_lp(lb.G[sel], np.ones((sel.size, lb.m)), lift[sel, None, :],
+                            floor_values(best[sel], scale[sel], rel)[:, None], scale[sel], beta[sel], gamma[sel],
+                            beta[sel] if b_held is not None else None, b_held, coupling)
+
+    s2, _ = solve_tie_break(build, backend)
+    if s2 is None:  # optimal but not tie-broken; recorded in the solver status
+        return u, 0, 0.0, "Solved (tie-break not converged)"
     u[sel] = s2.x[:, :2]
     return u, s2.iterations, s2.solve_time, s2.solver_status
 

@@ -21,10 +21,12 @@ from .limits import LimitRow
 from .lp import BlockLP
 
 __all__ = ["LimitBlock", "limit_block", "objective_scale", "lift_lp", "min_gamma_lp", "robust_lp",
-           "tie_break_lp", "floor_values", "rate_coupling", "FLOOR_REL"]
+           "tie_break_lp", "floor_values", "rate_coupling", "FLOOR_REL", "FLOOR_LADDER", "solve_tie_break"]
 
-#: stage 2 keeps the stage-1 objective within this relative distance of its optimum
+#: stage 2 keeps the stage-1 objective within this relative distance of its optimum; where the
+#: solver cannot close the gap on that thin slab it is retried with the looser ones that follow
 FLOOR_REL = 1e-9
+FLOOR_LADDER = (1e-9, 1e-8, 1e-7)
 
 
 @dataclass(frozen=True)
@@ -131,9 +133,9 @@ def robust_lp(blocks: list[LimitBlock], lifts: list[np.ndarray], scale: np.ndarr
     return BlockLP(c=c, G=G, h=h, E=np.zeros((n, 0, 3)), f=np.zeros((n, 0)))
 
 
-def floor_values(best: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """The stage-2 floor on an objective that reached ``best``: best - 1e-9 max(|best|, 1e-6 scale)."""
-    return best - FLOOR_REL * np.maximum(np.abs(best), 1e-6 * scale)
+def floor_values(best: np.ndarray, scale: np.ndarray, rel: float = FLOOR_REL) -> np.ndarray:
+    """The stage-2 floor on an objective that reached ``best``: best - rel max(|best|, 1e-6 scale)."""
+    return best - rel * np.maximum(np.abs(best), 1e-6 * scale)
 
 
 def tie_break_lp(G_u: np.ndarray, h_u: np.ndarray, floors: np.ndarray, floor_vals: np.ndarray, scale: np.ndarray,
@@ -191,3 +193,23 @@ def rate_coupling(gamma: np.ndarray, lam: np.ndarray, b_held: float, rate: float
     mat = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                             shape=(2 * (n - 1), n * nv))
     return mat, np.ones(2 * (n - 1))
+
+
+def solve_tie_break(build, backend: str = "clarabel"):
+    """Solve stage 2, loosening the floor along :data:`FLOOR_LADDER` if the solver stalls.
+
+    ``build(rel)`` returns the stage-2 :class:`BlockLP` for floor tolerance ``rel``. Returns the
+    :class:`~gearing_opt.optimise.lp.LPSolution` and the tolerance used, or ``(None, None)`` when
+    every rung failed (the caller then keeps the stage-1 optimum, which is optimal but not
+    tie-broken).
+    """
+    from .lp import LPSolverError, solve_block_lp
+
+    for rel in FLOOR_LADDER:
+        try:
+            sol = solve_block_lp(build(rel), backend)
+        except LPSolverError:
+            continue
+        if sol.status == "solved":
+            return sol, rel
+    return None, None

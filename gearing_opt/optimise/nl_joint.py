@@ -1,3 +1,141 @@
-"""placeholder"""
-def solve_joint(setup, nlp, lam, outcomes):
-    raise NotImplementedError
+"""The rate-limited schedule as one joint NLP: ``|r_{i+1} - r_i| <= rate (lambda_{i+1} - lambda_i)``.
+
+``r_i = gamma_i / beta_i`` (nominal actual deflections) is not convex when both deflections are free
+(max-lift, robust-max-lift); here it is a variable with the equality ``gamma_i - r_i beta_i = 0``
+(degrees), and the point blocks of :func:`gearing_opt.optimise.nl_formulation.point_block` are stacked
+with lambda fixed at each point. Objectives follow the convex path's joint problems:
+
+- lift objectives: maximise the total lift ``sum q_i S t_i`` (scaled by the largest ``q S``), then the
+  tie-break: every point's lift kept within 1e-9 of the joint optimum, minimise ``sum |beta_i| + |gamma_i|``;
+- min-effort: minimise ``sum |gamma_i|`` with each point's lift at least min(target, its own largest
+  lift without the rate limit).
+
+Warm start: the per-point solutions. A joint problem IPOPT cannot solve makes every participating
+point ``infeasible`` with ``rate_limit`` named; otherwise each point is checked as in the per-point path.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from .limits import limit_specs
+from .nl_formulation import DEG, IPOPT_OPTIONS, SUCCESS, point_block
+
+if TYPE_CHECKING:
+    from .nl_formulation import PointNLP
+    from .nonlinear import PointOutcome, _Setup
+
+__all__ = ["solve_joint", "R_BOUND"]
+
+#: bound on the gearing variables [-] (the problem schema's gearing range)
+R_BOUND = 1e3
+
+
+def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list["PointOutcome"]
+                ) -> tuple[list["PointOutcome"], dict[str, Any]]:
+    """Re-solve the schedule's solved points jointly under the rate limit (see the module docstring)."""
+    from .nl_check import check_point
+    from .nonlinear import PointOutcome, _floor
+
+    problem = setup.problem
+    rate = float(problem.schedule.rate_limit)  # type: ignore[arg-type]
+    obj = problem.schedule.objective
+    part = [j for j, o in enumerate(outcomes) if o.status != "infeasible" and o.w is not None]
+    if len(part) < 2:
+        return outcomes, {"joint": "fewer than two solved points"}
+    lay = nlp.layout
+    nb = lay.n + 1
+    W = ca.SX.sym("W", nb * len(part))
+    g, lbg, ubg, lbw, ubw, w0 = [], [], [], [], [], []
+    floor_rows: list[int] = []
+    specs = limit_specs(problem)
+    qs = np.array([setup.models[0].dynamic_pressure(float(lam[j])) * setup.models[0].area for j in part])
+    qscale = qs / qs.max()
+    t_terms, eb_terms, eg_terms, rs = [], [], [], []
+    for k, j in enumerate(part):
+        w = W[k * nb:k * nb + lay.n]
+        r = W[k * nb + lay.n]
+        blk = point_block(setup.models, specs, float(lam[j]), w, setup.b_held)
+        floor_rows.append(len(g) + blk.floor_row)
+        g += blk.g
+        lbg += blk.lbg
+        ubg += blk.ubg
+        x0 = w[lay.x(0)]
+        g.append(x0[2] - r * x0[1])
+        lbg.append(0.0)
+        ubg.append(0.0)
+        lbw += list(blk.lbw) + [-R_BOUND]
+        ubw += list(blk.ubw) + [R_BOUND]
+        wk = np.clip(outcomes[j].w, blk.lbw, blk.ubw)  # type: ignore[arg-type]
+        bdeg = wk[lay.x(0)][1]
+        r0 = wk[lay.x(0)][2] / bdeg if abs(bdeg) > 1e-9 else 0.0
+        w0 += list(wk) + [float(np.clip(r0, -R_BOUND, R_BOUND))]
+        t_terms.append(qscale[k] * w[lay.t])
+        eb_terms.append(w[lay.eb])
+        eg_terms.append(w[lay.eg])
+        rs.append(r)
+    for k in range(len(part) - 1):
+        dl = rate * float(lam[part[k + 1]] - lam[part[k]])
+        g.append((rs[k + 1] - rs[k]) / dl)
+        lbg.append(-1.0)
+        ubg.append(1.0)
+    p = ca.SX.sym("p", 3)
+    f = -p[0] * ca.sum1(ca.vertcat(*t_terms)) + 0.1 * (p[1] * ca.sum1(ca.vertcat(*eb_terms))
+                                                       + p[2] * ca.sum1(ca.vertcat(*eg_terms)))
+    solver = ca.nlpsol("gearing_joint", "ipopt", {"x": W, "p": p, "f": f, "g": ca.vertcat(*g)}, dict(IPOPT_OPTIONS))
+    lbg_a, ubg_a = np.array(lbg), np.array(ubg)
+    bounds = dict(lbx=np.array(lbw), ubx=np.array(ubw), ubg=ubg_a)
+    iters = 0
+
+    def run(x0: np.ndarray, weights: list[float], floors: np.ndarray | None) -> tuple[np.ndarray, str]:
+        nonlocal iters
+        lb = lbg_a.copy()
+        if floors is not None:
+            lb[floor_rows] = floors
+        sol = solver(x0=x0, p=weights, lbg=lb, **bounds)
+        st = solver.stats()
+        iters += int(st.get("iter_count", 0))
+        return np.asarray(sol["x"]).ravel(), str(st.get("return_status", "unknown"))
+
+    x0 = np.clip(np.array(w0), bounds["lbx"], bounds["ubx"])
+    if obj == "min-effort":
+        best = np.array([outcomes[j].best_t for j in part])
+        floors = np.array([min(setup.target_cl, _floor(b)) for b in best])  # type: ignore[type-var]
+        x, status = run(x0, [0.0, 0.0, 1.0], floors)
+    else:
+        x1, status = run(x0, [1.0, 0.0, 0.0], None)
+        x, status2 = x1, status
+        if status in SUCCESS:
+            tj = np.array([x1[k * nb + lay.t] for k in range(len(part))])
+            x2, status2 = run(x1, [0.0, 1.0, 1.0], np.array([_floor(t) for t in tj]))
+            if status2 in SUCCESS:
+                x, status = x2, status2
+    out = list(outcomes)
+    if status not in SUCCESS:
+        for j in part:
+            out[j] = PointOutcome(None, "infeasible", status, ["rate_limit"], iterations=0)
+        return out, {"joint": status, "joint_iterations": iters}
+    r_val = np.array([x[k * nb + lay.n] for k in range(len(part))])
+    binding = np.zeros(len(part), dtype=bool)
+    for k in range(len(part) - 1):
+        if abs(r_val[k + 1] - r_val[k]) >= rate * float(lam[part[k + 1]] - lam[part[k]]) * (1 - 1e-6):
+            binding[k] = binding[k + 1] = True
+    for k, j in enumerate(part):
+        w = x[k * nb:k * nb + lay.n]
+        u = (w[0] * DEG, w[1] * DEG)
+        checks = [check_point(problem, m, float(lam[j]), u, w[lay.x(s)] * DEG) for s, m in enumerate(setup.models)]
+        old = outcomes[j]
+        notes = [n for n in old.notes if n != "target_lift"]
+        if obj == "min-effort" and old.status == "optimal" and w[lay.t] <= setup.target_cl * (1 + 1e-6) + 1e-12:  # type: ignore[operator]
+            notes.append("target_lift")
+        if binding[k]:
+            notes.append("rate_limit")
+        if not all(c.ok for c in checks):
+            out[j] = PointOutcome(None, "infeasible", f"{status}; check failed", notes, iterations=0)
+            continue
+        out[j] = PointOutcome(w, old.status, status, notes, checks, old.iterations, old.best_t)
+    return out, {"joint": status, "joint_iterations": iters}

@@ -51,10 +51,12 @@ from .result import Result
 if TYPE_CHECKING:
     from ..problem import Problem
 
-__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart"]
+__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART"]
 
 WarmStart = Literal["convex", "zero"]
 _HELD = ("max-control-power", "min-effort")
+#: default extra starts per point with a table lift model
+TABLE_MULTISTART = 4
 
 
 @dataclass
@@ -67,6 +69,7 @@ class PointOutcome:
     notes: list[str] = field(default_factory=list)
     checks: list[PointCheck] = field(default_factory=list)
     iterations: int = 0
+    best_t: float = math.nan  # stage 1's largest C_L (worst scenario's) without the rate limit
 
 
 @dataclass(frozen=True)
@@ -187,17 +190,19 @@ def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.n
         t_now = float(final.w[lay.t])
         if t_now <= setup.target_cl * (1 + 1e-6) + 1e-12:  # type: ignore[operator]
             notes.append("target_lift")
-    return PointOutcome(final.w, status, final.status, notes, checks, iters)
+    return PointOutcome(final.w, status, final.status, notes, checks, iters, best)
 
 
-def solve_nonlinear(problem: "Problem", *, multistart: int = 0, seed: int = 0,
+def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: int = 0,
                     warm_start: WarmStart = "convex") -> Result:
     """Optimise a problem's schedule with CasADi + IPOPT; see the module docstring.
 
     Parameters
     ----------
     problem : Problem         any lift model; any objective; rate_limit allowed
-    multistart : int          extra random starts per point (commands uniform in the command box), >= 0
+    multistart : int, optional  extra random starts per point (commands uniform in the command box),
+                              >= 0; default 0, or :data:`TABLE_MULTISTART` for a table lift model
+                              (tabulated NeuralFoil data has local optima)
     seed : int                seed of the random starts
     warm_start : "convex" | "zero"   start from the convex solution of the linearised problem, or
                               from zero commands
@@ -208,6 +213,8 @@ def solve_nonlinear(problem: "Problem", *, multistart: int = 0, seed: int = 0,
         Contract columns plus ``ipopt_status`` (and ``scenario`` in ``scenarios``); every point
         that is not ``infeasible`` or ``excluded-divergence`` passed :func:`check_point`.
     """
+    if multistart is None:
+        multistart = TABLE_MULTISTART if problem.aero.lift_model == "table" else 0
     if multistart < 0:
         raise ValueError(f"multistart must be >= 0, got {multistart}")
     if warm_start not in ("convex", "zero"):
@@ -276,6 +283,13 @@ def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[Poin
         b = binding_limits(problem, r)
         for i in range(n):
             binding[i] += [x for x in b[i] if x not in binding[i]]
+    robust = problem.schedule.objective == "robust-max-lift"
+    if robust:  # as the convex path: limit@scenario
+        binding = [[] for _ in range(n)]
+        for name, r in zip(setup.names, per_scen):
+            b = binding_limits(problem, r)
+            for i in range(n):
+                binding[i] += [f"{x}@{name}" for x in b[i]]
     for j, i in enumerate(idx):
         if status[i] != "infeasible":
             active[i] = binding[i] + [x for x in outcomes[j].notes if x not in binding[i]]

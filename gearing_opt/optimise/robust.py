@@ -1,0 +1,136 @@
+"""robust-max-lift: one set of servo commands per lambda that satisfies every limit in every
+scenario and maximises the worst scenario's lift.
+
+Each scenario is the problem with another derivative set (``problem.scenario_derivatives``; hinge
+coefficients shared), hence its own linear maps. Per point the LP is::
+
+    maximise t   subject to   t <= lift_s @ u,   |coef_s @ u| <= bound   for every scenario s
+
+then the tie-break (:func:`gearing_opt.optimise.formulate.tie_break_lp`) keeps every scenario's
+lift at or above the optimum t (to 1e-9 relative) and minimises |beta| + |gamma| of the *first*
+scenario's actual deflections. The divergence margin uses the smallest effective divergence
+lambda of all scenarios. ``schedule.csv``'s response columns are the worst scenario's (the one
+with the least lift at that point); its ``active_constraints`` name ``limit@scenario``.
+``scenarios.csv`` holds every scenario's response, with that scenario's binding limits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pandas as pd
+
+from ..aero.derivatives import Derivatives
+from ..aero.paper import paper_derivatives
+from ..model.equilibrium import SectionModel, divergence_eigen_lambda
+from ..model.response import linear_maps, response_from_model
+from .assemble import build_result, empty_response, merge_response, schedule_frame
+from .certify import certify
+from .formulate import floor_values, limit_block, objective_scale, robust_lp, solve_tie_break, tie_break_lp
+from .limits import binding_limits, limit_rows
+from .lp import Backend, solve_block_lp
+from .result import Result
+
+__all__ = ["solve_robust", "baseline_derivatives", "scenario_problems"]
+
+
+def scenario_problems(problem):
+    """``[(name, problem with that scenario's derivatives)]`` in the problem's order."""
+    return [(name, dataclasses.replace(problem, derivatives=d)) for name, d in problem.scenario_derivatives]
+
+
+def baseline_derivatives(problem) -> Derivatives:
+    """The derivative set of robust-max-lift's baselines: the first scenario's, or for
+    ``scenarios = "box"`` the box's centre (paper-experimental, the problem's hinge coefficients)."""
+    if problem.schedule.scenarios == ("box",):
+        return paper_derivatives("paper-experimental").with_hinge(problem.derivatives,
+                                                                  problem.derivatives.hinge_source)
+    return problem.scenario_derivatives[0][1]
+
+
+def solve_robust(problem, backend: Backend = "clarabel") -> Result:
+    """Solve a robust-max-lift problem; see the module docstring. Certified in every scenario."""
+    from .convex import included_points
+
+    t0 = time.perf_counter()
+    scen = scenario_problems(problem)
+    names = [n for n, _ in scen]
+    models = [SectionModel.from_problem(p) for _, p in scen]
+    lam = problem.lambdas()
+    lde = min(divergence_eigen_lambda(m) for m in models)
+    idx = np.flatnonzero(included_points(lam, lde, problem.limits.divergence_margin))
+    n_all, n = lam.shape[0], idx.size
+    li = lam[idx]
+    iters, t_solver, solver_status = 0, 0.0, "not solved"
+    u = np.zeros((0, 2))
+    prices: dict[str, np.ndarray] = {}
+    if n:
+        maps = [linear_maps(m, li) for m in models]
+        blocks = [limit_block(limit_rows(p, mp), n) for (_, p), mp in zip(scen, maps)]
+        lifts = [mp.lift for mp in maps]
+        scale = np.max(np.stack([objective_scale(lf) for lf in lifts]), axis=0)
+        s1 = solve_block_lp(robust_lp(blocks, lifts, scale), backend)
+        worst = s1.x[:, 2] * scale
+        g_all = np.concatenate([b.G for b in blocks], axis=1)
+
+        def build(rel: float):
+            return tie_break_lp(g_all, np.ones(g_all.shape[:2]), np.stack(lifts, axis=1),
+                                np.repeat(floor_values(worst, scale, rel)[:, None], len(lifts), axis=1), scale,
+                                maps[0].beta, maps[0].gamma)
+
+        s2, _ = solve_tie_break(build, backend)
+        if s2 is None:  # optimal but not tie-broken
+            u = s1.x[:, :2]
+            iters, t_solver, solver_status = s1.iterations, s1.solve_time, "Solved (tie-break not converged)"
+        else:
+            u = s2.x[:, :2]
+            iters, t_solver, solver_status = s1.iterations + s2.iterations, s1.solve_time + s2.solve_time, \
+                s2.solver_status
+        off = 0
+        for b in blocks:
+            for j, name in enumerate(b.names):
+                v = scale * s1.z[:, off + j] / b.bounds[:, j]
+                prices[name] = prices.get(name, 0.0) + v
+            off += b.m
+    status = ["excluded-divergence"] * n_all
+    for i in idx:
+        status[i] = "optimal"
+    frames, resps, plain_bind = [], [], [[] for _ in range(n_all)]
+    sched_active: list[list[str]] = [[] for _ in range(n_all)]
+    for (name, p), m in zip(scen, models):
+        r_in = response_from_model(m, li, u[:, 0], u[:, 1])
+        certify(p, r_in, label=f"scenario {name}")
+        bind = binding_limits(p, r_in)
+        act = [[] for _ in range(n_all)]
+        for j, i in enumerate(idx):
+            act[i] = bind[j]
+            sched_active[i] += [f"{b}@{name}" for b in bind[j]]
+            plain_bind[i] += [b for b in bind[j] if b not in plain_bind[i]]
+        full = merge_response(empty_response(m, lam), r_in, idx)
+        resps.append(full)
+        f = schedule_frame(p, full, status, act)
+        f.insert(0, "scenario", name)
+        frames.append(f)
+    lifts_all = np.stack([np.nan_to_num(r.lift, nan=np.inf) for r in resps])
+    w = np.argmin(lifts_all, axis=0)  # worst scenario per point (first where tied / unsolved)
+    sched = pd.concat([frames[w[i]].iloc[[i]] for i in range(n_all)], ignore_index=True)
+    sched = sched.drop(columns="scenario")
+    sched["active_constraints"] = [";".join(a) for a in sched_active]
+    worst_resp = resps[0]
+    full_prices = {}
+    for k, v in prices.items():
+        arr = np.full(n_all, np.nan)
+        arr[idx] = v
+        full_prices[k] = arr
+    extra = {"solver_detail": {"backend": backend, "iterations": iters},
+             "timing": {"solver_s": t_solver},
+             "shadow_prices": full_prices,
+             "scenarios": {name: d.as_dict() for name, d in problem.scenario_derivatives},
+             "worst_scenario": [names[w[i]] if status[i] == "optimal" else None for i in range(n_all)]}
+    return build_result(problem, lam, worst_resp, status, sched_active, solver_name="convex",
+                        solver_status=solver_status, solve_time=time.perf_counter() - t0, extra_summary=extra,
+                        lambda_divergence_effective=lde, scenarios=pd.concat(frames, ignore_index=True),
+                        baseline_derivatives=baseline_derivatives(problem), schedule=sched,
+                        price_binding=plain_bind)

@@ -1,0 +1,170 @@
+"""``gearing-opt batch`` end to end, in a subprocess as a user runs it.
+
+Guards against: a bad problem stopping a batch or costing good results, a rerun recomputing what is
+up to date (or skipping what changed), a killed run leaving a partial result folder, outputs that
+differ between identical runs (contract: same input, same CSV bytes), a Dask run that differs from
+a local one, and two problems silently writing the same folder.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gearing_opt.batch import discover, inputs_hash
+
+from ._cli_helpers import ROOT, good_toml, run_cli, write
+
+RESULT_FILES = ("schedule.csv", "baselines.csv", "summary.json", "report.md", ".inputs-hash")
+
+
+def _problems(folder: Path, n: int, points: int = 7) -> list[Path]:
+    return [write(folder / f"p{i:02d}.toml", good_toml(f"p{i:02d}", e_over_c=-0.08 + 0.01 * i, points=points))
+            for i in range(n)]
+
+
+def _complete(folder: Path) -> bool:
+    return all((folder / f).is_file() for f in RESULT_FILES)
+
+
+def _result_dirs(out: Path) -> list[Path]:
+    return sorted(p for p in out.iterdir() if p.is_dir() and not p.name.startswith("."))
+
+
+def test_good_and_bad_files(tmp_path: Path) -> None:
+    src = tmp_path / "problems"
+    _problems(src, 3)
+    write(src / "sub" / "bad_key.toml", good_toml("bad_key").replace("k_h =", "kh ="))
+    write(src / "zz_not_toml.toml", "this is = = not toml")
+    out = tmp_path / "out"
+    p = run_cli("batch", str(src), "--out", str(out), "--jobs", "2", "--no-figures")
+    assert p.returncode == 1, p.stderr
+    assert [d.name for d in _result_dirs(out)] == ["p00", "p01", "p02"]
+    assert all(_complete(d) for d in _result_dirs(out))
+    assert "bad_key.toml: [section] unknown key 'kh'" in p.stderr
+    assert "zz_not_toml.toml: not valid TOML" in p.stderr
+    assert "Traceback" not in p.stderr
+    index = (out / "index.csv").read_text().splitlines()
+    assert len(index) == 1 + 5
+    assert sum(",failed," in line for line in index) == 2
+    assert (out / "index.md").read_text().count("[p0") == 3
+
+
+def test_rerun_skips_up_to_date(tmp_path: Path) -> None:
+    src = tmp_path / "problems"
+    files = _problems(src, 3)
+    out = tmp_path / "out"
+    assert run_cli("batch", str(src), "--out", str(out), "--no-figures").returncode == 0
+    stamp = {d.name: (d / "schedule.csv").stat().st_mtime_ns for d in _result_dirs(out)}
+    p = run_cli("batch", str(src), "--out", str(out), "--no-figures")
+    assert p.returncode == 0
+    assert "0 solved, 3 up to date" in p.stdout
+    assert {d.name: (d / "schedule.csv").stat().st_mtime_ns for d in _result_dirs(out)} == stamp
+    # a changed file is recomputed, the others are not
+    files[1].write_text(files[1].read_text().replace("points = 7", "points = 8"))
+    p = run_cli("batch", str(src), "--out", str(out), "--no-figures")
+    assert "1 solved, 2 up to date" in p.stdout
+    assert len((out / "p01" / "schedule.csv").read_text().splitlines()) == 1 + 8
+    # asking for figures where there were none recomputes; --force recomputes everything
+    assert "3 solved" in run_cli("batch", str(src), "--out", str(out)).stdout
+    assert "3 up to date" in run_cli("batch", str(src), "--out", str(out), "--no-figures").stdout
+    assert "3 solved" in run_cli("batch", str(src), "--out", str(out), "--force", "--no-figures").stdout
+
+
+def test_hash_follows_table_file(tmp_path: Path) -> None:
+    """The up-to-date hash covers the bytes of the [aero] table the problem names."""
+    f = write(tmp_path / "t.toml", good_toml("t").replace('[aero]\n', '[aero]\ntable = "t.csv"\n'))
+    (tmp_path / "t.csv").write_text("a\n1\n")
+    h1 = inputs_hash(f)
+    (tmp_path / "t.csv").write_text("a\n2\n")
+    assert inputs_hash(f) != h1
+
+
+def test_same_name_twice(tmp_path: Path) -> None:
+    src = tmp_path / "problems"
+    write(src / "a.toml", good_toml("same"))
+    write(src / "b.toml", good_toml("same"))
+    out = tmp_path / "out"
+    p = run_cli("batch", str(src), "--out", str(out), "--no-figures")
+    assert p.returncode == 1
+    line = [x for x in p.stderr.splitlines() if "b.toml" in x][0]
+    assert "a.toml" in line and '"same"' in line
+    assert [d.name for d in _result_dirs(out)] == ["same"]
+
+
+def test_discovery_is_sorted(tmp_path: Path) -> None:
+    for n in ("b.toml", "a.toml", "sub/c.toml", ".hidden/d.toml", "notes.txt"):
+        write(tmp_path / n, "")
+    assert [p.relative_to(tmp_path).as_posix() for p in discover([tmp_path])] == ["a.toml", "b.toml", "sub/c.toml"]
+
+
+def test_byte_identical_csvs(tmp_path: Path) -> None:
+    src = tmp_path / "problems"
+    _problems(src, 2)
+    for run in ("one", "two"):
+        assert run_cli("batch", str(src), "--out", str(tmp_path / run), "--jobs", "2").returncode == 0
+    for name in ("p00", "p01"):
+        for f in ("schedule.csv", "baselines.csv", "report.md", "figures/lift_effectiveness.png"):
+            assert (tmp_path / "one" / name / f).read_bytes() == (tmp_path / "two" / name / f).read_bytes(), f
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
+    src = tmp_path / "problems"
+    _problems(src, 24, points=15)
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-m", "gearing_opt", "batch", str(src), "--out", str(out), "--jobs", jobs],
+                            cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if out.is_dir() and _result_dirs(out):
+                break
+            time.sleep(0.01)
+        else:
+            pytest.fail("no result appeared")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    done = _result_dirs(out)
+    assert 1 <= len(done) < 24
+    assert all(_complete(d) for d in done), "a visible result folder is incomplete"
+    time.sleep(1.0)  # orphaned workers notice their parent is gone within 0.5 s
+    p = run_cli("batch", str(src), "--out", str(out), "--jobs", jobs)
+    assert p.returncode == 0, p.stderr
+    assert f"{len(done)} up to date" in p.stdout
+    assert sorted(x.name for x in out.iterdir() if x.name.startswith(".")) == [], "stale temporaries survive"
+    assert len(_result_dirs(out)) == 24
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_equals_local(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    distributed = pytest.importorskip("distributed")
+    src = tmp_path / "problems"
+    _problems(src, 3)
+    assert run_cli("batch", str(src), "--out", str(tmp_path / "local"), "--no-figures").returncode == 0
+    monkeypatch.setenv("PYTHONPATH", str(ROOT))  # the workers import gearing_opt from the source tree
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        p = run_cli("batch", str(src), "--out", str(tmp_path / "dask"), "--no-figures", "--scheduler",
+                    cluster.scheduler_address)
+    assert p.returncode == 0, p.stderr
+    for name in ("p00", "p01", "p02"):
+        for f in ("schedule.csv", "baselines.csv", "report.md"):
+            assert (tmp_path / "local" / name / f).read_bytes() == (tmp_path / "dask" / name / f).read_bytes()
+
+
+def test_dask_bad_address_is_usage_error(tmp_path: Path) -> None:
+    src = tmp_path / "problems"
+    _problems(src, 1)
+    p = run_cli("batch", str(src), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:1", timeout=120)
+    assert p.returncode == 2
+    assert "cannot connect" in p.stderr and "Traceback" not in p.stderr

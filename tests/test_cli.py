@@ -1,0 +1,172 @@
+"""The command line as a user meets it: ``python -m gearing_opt ...`` in a subprocess.
+
+Guards against: tracebacks reaching the user for a bad file, error lines that do not name the
+file and the key, wrong exit statuses (contract: 0 ok / 1 some problem failed / 2 usage error).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from ._cli_helpers import good_toml, run_cli, write
+
+BAD_KEY = """\
+[section]
+chord = 0.381
+span = 0.5945
+k_alpha = 7.445
+k_h = 2844.0
+e_over_c = -0.08595
+
+[schedule]
+lamda = [0.1, 1.0]
+points = 5
+"""
+
+
+@pytest.fixture()
+def files(tmp_path: Path) -> dict[str, Path]:
+    return {
+        "good": write(tmp_path / "good.toml", good_toml("good", points=5)),
+        "bad_key": write(tmp_path / "bad_key.toml", BAD_KEY),
+        "bad_value": write(tmp_path / "bad_value.toml", good_toml("bad_value").replace("k_h = 2844.0", "k_h = -1.0")),
+        "not_toml": write(tmp_path / "not_toml.toml", "[section\nchord = 1\n"),
+    }
+
+
+def test_check_good(files: dict[str, Path]) -> None:
+    p = run_cli("check", str(files["good"]))
+    assert p.returncode == 0, p.stderr
+    assert "ok (good: max-lift, 5 points" in p.stdout
+
+
+@pytest.mark.parametrize("which, pieces", [
+    ("bad_key", ["bad_key.toml", "[schedule]", "unknown key 'lamda'", "did you mean 'lambda'"]),
+    ("bad_value", ["bad_value.toml", "[section]", "k_h", "-1"]),
+    ("not_toml", ["not_toml.toml", "not valid TOML"]),
+])
+def test_check_bad_file_is_one_line(files: dict[str, Path], which: str, pieces: list[str]) -> None:
+    p = run_cli("check", str(files[which]))
+    assert p.returncode == 1
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    for piece in pieces:
+        assert piece in lines[0]
+    assert "Traceback" not in p.stderr
+
+
+def test_check_mixed_names_every_bad_file(files: dict[str, Path]) -> None:
+    p = run_cli("check", *(str(f) for f in files.values()))
+    assert p.returncode == 1
+    assert len(p.stderr.strip().splitlines()) == 3
+    for k in ("bad_key", "bad_value", "not_toml"):
+        assert f"{k}.toml" in p.stderr
+
+
+def test_debug_shows_traceback(files: dict[str, Path]) -> None:
+    p = run_cli("check", "--debug", str(files["bad_key"]))
+    assert p.returncode == 1
+    assert "Traceback" in p.stderr and "unknown key 'lamda'" in p.stderr
+    p2 = run_cli("--debug", "check", str(files["bad_key"]))  # before the subcommand too
+    assert "Traceback" in p2.stderr
+
+
+@pytest.mark.parametrize("args", [[], ["frobnicate"], ["check"], ["batch", "x", "--jobs", "0", "--out", "o"],
+                                  ["solve", "x.toml"], ["derivatives", "--le", "0.7"],
+                                  ["derivatives", "--method", "vortex"]])
+def test_usage_errors_exit_2(args: list[str]) -> None:
+    p = run_cli(*args)
+    assert p.returncode == 2, (args, p.stdout, p.stderr)
+    assert "Traceback" not in p.stderr
+
+
+def test_batch_missing_path_is_usage_error(tmp_path: Path) -> None:
+    p = run_cli("batch", str(tmp_path / "nowhere"), "--out", str(tmp_path / "out"))
+    assert p.returncode == 2
+    assert "nowhere: no such file or folder" in p.stderr
+
+
+def test_help_and_version() -> None:
+    assert run_cli("--help").returncode == 0
+    p = run_cli("--version")
+    assert p.returncode == 0 and p.stdout.startswith("gearing-opt ")
+
+
+def test_derivatives_thin_airfoil_table() -> None:
+    """Thin-airfoil lift slope is 2 pi per rad (Glauert), whatever the surfaces."""
+    p = run_cli("derivatives", "--airfoil", "naca0012", "--le", "0.15", "--te", "0.20", "--method", "thin-airfoil")
+    assert p.returncode == 0, p.stderr
+    rows = dict(line.split() for line in p.stdout.splitlines()[2:14])
+    assert float(rows["cl_alpha"]) == pytest.approx(2 * math.pi, rel=1e-5)
+    assert set(rows) >= {"cl_beta", "cm_beta", "cl_gamma", "cm_gamma", "ch_te_beta", "ch_le_gamma"}
+
+
+def test_derivatives_panel_json() -> None:
+    import json
+
+    p = run_cli("derivatives", "--method", "panel", "--panels", "120", "--json")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["source"] == "panel" and 6.0 < d["cl_alpha"] < 7.5
+
+
+def test_derivatives_bad_airfoil_one_line() -> None:
+    p = run_cli("derivatives", "--airfoil", "naca99", "--method", "thin-airfoil")
+    assert p.returncode == 2
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+def test_solve_writes_folder(files: dict[str, Path], tmp_path: Path) -> None:
+    out = tmp_path / "res"
+    p = run_cli("solve", str(files["good"]), "--out", str(out), "--no-figures")
+    assert p.returncode == 0, p.stderr
+    folder = out / "good"
+    for name in ("schedule.csv", "baselines.csv", "summary.json", "report.md", ".inputs-hash"):
+        assert (folder / name).is_file(), name
+    assert not (folder / "figures").exists()
+
+
+def test_solve_bad_and_missing_files(files: dict[str, Path], tmp_path: Path) -> None:
+    out = tmp_path / "res"
+    p = run_cli("solve", str(files["good"]), str(files["bad_key"]), str(tmp_path / "missing.toml"), "--out",
+                str(out), "--no-figures")
+    assert p.returncode == 1
+    assert (out / "good" / "schedule.csv").is_file()
+    assert "bad_key.toml: [schedule] unknown key 'lamda'" in p.stderr
+    assert "missing.toml: no such file" in p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def _calibration_csv(path: Path) -> Path:
+    """Noise-free sweeps generated from Table 2's numerical column, so the fit must return it."""
+    import numpy as np
+
+    d = {"cl_alpha": 6.757, "cl_beta": 3.774, "cm_beta": -0.6719, "cl_gamma": -0.1566, "cm_gamma": -0.1005}
+    lines = ["alpha_deg,beta_deg,gamma_deg,cl,cm"]
+    for deg in np.linspace(-4, 4, 5):
+        r = math.radians(deg)
+        lines.append(f"{deg},0,0,{d['cl_alpha'] * r},0")
+        if deg:
+            lines.append(f"0,{deg},0,{d['cl_beta'] * r},{d['cm_beta'] * r}")
+            lines.append(f"0,0,{deg},{d['cl_gamma'] * r},{d['cm_gamma'] * r}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_calibrate_prints_table(tmp_path: Path) -> None:
+    p = run_cli("calibrate", str(_calibration_csv(tmp_path / "sweeps.csv")))
+    assert p.returncode == 0, p.stderr
+    assert "cl_beta" in p.stdout and "3.774" in p.stdout
+
+
+def test_calibrate_bad_csv_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y\n1,2\n")
+    p = run_cli("calibrate", str(bad))
+    assert p.returncode == 1
+    assert len(p.stderr.strip().splitlines()) == 1 and "bad.csv" in p.stderr and "Traceback" not in p.stderr
+    p = run_cli("calibrate", str(tmp_path / "missing.csv"))
+    assert p.returncode == 1 and "missing.csv" in p.stderr and "Traceback" not in p.stderr
