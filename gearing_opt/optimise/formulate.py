@@ -176,7 +176,7 @@ def rate_coupling(gamma: np.ndarray, lam: np.ndarray, b_held: float, rate: float
 
     ``gamma`` (n, 2) are the actual-LE maps of the points, in schedule order; the variables of
     point ``k`` start at column ``k nv`` and their first two are ``u``. Rows come in pairs
-    (+, -) per neighbouring pair of points, divided by ``rate dlam`` so each bound is 1.
+    (+, -) per neighbouring pair of points, each scaled to unit largest coefficient.
     """
     n = gamma.shape[0]
     if n < 2:
@@ -192,7 +192,10 @@ def rate_coupling(gamma: np.ndarray, lam: np.ndarray, b_held: float, rate: float
             vals += [sign * w * gamma[k + 1, j], -sign * w * gamma[k, j]]
     mat = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                             shape=(2 * (n - 1), n * nv))
-    return mat, np.ones(2 * (n - 1))
+    # each row scaled to unit largest coefficient (a tight rate makes w large)
+    big = np.asarray(abs(mat).max(axis=1).todense()).ravel()
+    big = np.where(big > 0, big, 1.0)
+    return sparse.diags(1.0 / big) @ mat, 1.0 / big
 
 
 def solve_tie_break(build, backend: str = "clarabel"):

@@ -56,7 +56,7 @@ __all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART"]
 WarmStart = Literal["convex", "zero"]
 _HELD = ("max-control-power", "min-effort")
 #: default extra starts per point with a table lift model
-TABLE_MULTISTART = 4
+TABLE_MULTISTART = 2
 
 
 @dataclass
@@ -145,17 +145,19 @@ def _check(setup: _Setup, lam: float, w: np.ndarray, nlp: PointNLP) -> list[Poin
 
 
 def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray]) -> tuple[NLPSolution | None, list[str], int]:
-    best: NLPSolution | None = None
+    """Stage 1 from every start; the best IPOPT optimum that passes the check (checked best first)."""
+    sols: list[NLPSolution] = []
     statuses, iters = [], 0
     for w0 in starts:
         sol = nlp.solve(lam, w0, (1.0, 0.0, 0.0))
         statuses.append(sol.status)
         iters += sol.iterations
-        if not sol.success or not all(c.ok for c in _check(setup, lam, sol.w, nlp)):
-            continue
-        if best is None or sol.w[nlp.layout.t] > best.w[nlp.layout.t]:
-            best = sol
-    return best, statuses, iters
+        if sol.success:
+            sols.append(sol)
+    for sol in sorted(sols, key=lambda s: -s.w[nlp.layout.t]):
+        if all(c.ok for c in _check(setup, lam, sol.w, nlp)):
+            return sol, statuses, iters
+    return None, statuses, iters
 
 
 def _floor(best: float) -> float:
@@ -200,7 +202,8 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
     Parameters
     ----------
     problem : Problem         any lift model; any objective; rate_limit allowed
-    multistart : int, optional  extra random starts per point (commands uniform in the command box),
+    multistart : int, optional  extra starts per point: the previous point's optimum (continuation), then
+                              random commands uniform in the command box;
                               >= 0; default 0, or :data:`TABLE_MULTISTART` for a table lift model
                               (tabulated NeuralFoil data has local optima)
     seed : int                seed of the random starts
@@ -239,7 +242,9 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
         elif setup.b_held is not None:
             u0 = np.array([setup.b_held, 0.0])
         starts = [_start(setup, nlp, float(lam[i]), u0)]
-        for _ in range(multistart):
+        if multistart and outcomes and outcomes[-1].w is not None:  # continuation: the previous optimum
+            starts.append(_start(setup, nlp, float(lam[i]), outcomes[-1].w[:2] * DEG))
+        for _ in range(multistart - (len(starts) - 1)):
             starts.append(_start(setup, nlp, float(lam[i]), rng.uniform(-1, 1, 2) * np.array(box)))
         outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts))
     t_points = time.perf_counter() - t_points

@@ -29,7 +29,7 @@ __all__ = ["render_figures", "FIGURES"]
 
 _DPI = 90
 _SIZE = (6.4, 4.2)
-_LEGEND_LOC = "upper left"  # fixed: "best" costs a search per legend
+_LEGEND_LOC = "best"
 _SCHEDULE_STYLE = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
 
 
@@ -45,6 +45,11 @@ def _figure(nrows: int = 1, height: float | None = None, left: float = 0.8) -> t
                         hspace=0.12 * nrows)
     axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
     return fig, list(axes)
+
+
+def _title(fig: "Figure", text: str) -> None:
+    """A title as figure text: an axes title would cost a tight-bounding-box pass on every draw."""
+    fig.text(0.5, 1 - 0.08 / fig.get_figheight(), text, ha="center", va="top", fontsize=10)
 
 
 def _png(fig: "Figure") -> bytes:
@@ -120,8 +125,8 @@ def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baseli
     ax.set_xlim(0.0, None)
     ax.set_xlabel("$\\lambda = qSc/k_\\alpha$")
     ax.set_ylabel("lift effectiveness $L_{eff}$")
-    ax.set_title(f"{problem.name}: lift effectiveness (e/c = {problem.section.e_over_c:g})", fontsize=10)
-    ax.legend(fontsize=7, loc="best")
+    _title(fig, f"{problem.name}: lift effectiveness (e/c = {problem.section.e_over_c:g})")
+    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     ax.grid(alpha=0.3)
     return _png(fig)
 
@@ -144,8 +149,8 @@ def control_power_figure(problem: "Problem", schedule: pd.DataFrame, baselines: 
         _mark_landmarks(a, derived, float(schedule["lambda"].max()))
         a.grid(alpha=0.3)
     ax.set_ylabel("$L_\\beta$ [N/deg]")
-    ax.set_title(f"{problem.name}: control power and lift", fontsize=10)
-    ax.legend(fontsize=7, loc="best")
+    _title(fig, f"{problem.name}: control power and lift")
+    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     ax2.set_ylabel("lift [N]")
     ax2.set_xlabel("$\\lambda$")
     ax2.set_xlim(0.0, None)
@@ -163,7 +168,7 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
     x, y = _finite(schedule, "r")
     ax.plot(x, y, **_SCHEDULE_STYLE)
     ax.set_ylabel("gearing $r = \\gamma/\\beta$")
-    ax.set_title(f"{problem.name}: schedule", fontsize=10)
+    _title(fig, f"{problem.name}: schedule")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
     for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "$\\beta$ (TE)"),
@@ -202,7 +207,7 @@ def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Data
     title = f"{problem.name}: loads and binding limits"
     if not problem.limits.torque:
         title += " (torque limit not enforced)"
-    ax.set_title(title, fontsize=10)
+    _title(fig, title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
 
@@ -244,7 +249,7 @@ def scenarios_figure(problem: "Problem", schedule: pd.DataFrame, scenarios: pd.D
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_xlabel("$\\lambda$")
     ax.set_ylabel("lift [N]")
-    ax.set_title(f"{problem.name}: lift in each of {len(names)} scenarios", fontsize=10)
+    _title(fig, f"{problem.name}: lift in each of {len(names)} scenarios")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
     return _png(fig)

@@ -1,4 +1,4 @@
-"""Shared helpers of the convex-optimiser tests: random problems and an independent HiGHS reference.
+"""The independent reference of the convex-optimiser tests: random problems and a per-point HiGHS LP.
 
 The reference builds each point's LP from :func:`gearing_opt.static_response` evaluated at unit
 commands (not from ``linear_maps`` or ``optimise.limits``), with the bounds read straight from
@@ -20,8 +20,12 @@ from gearing_opt.problem import problem_from_dict
 SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil")
 
 
-def random_problem_dict(rng: np.random.Generator, objective: str, compliant: bool, points: int = 15) -> dict:
-    """A random but physically sensible problem (the NATA section with perturbed parameters)."""
+def random_problem_dict(rng: np.random.Generator, objective: str, compliant: bool, points: int = 15,
+                        weak_servos: bool = False) -> dict:
+    """A random but physically sensible problem (the NATA section with perturbed parameters).
+
+    ``weak_servos``: torque limits of 0.002-0.05 N m, enforced, so held-TE points can be infeasible.
+    """
     te_lim = float(rng.uniform(6.0, 15.0))
     limits: dict = {"te_deflection_deg": te_lim, "le_deflection_deg": float(rng.uniform(8.0, 25.0)),
                     "torque": bool(rng.random() < 0.6), "divergence_margin": float(rng.uniform(0.05, 0.3))}
@@ -31,9 +35,12 @@ def random_problem_dict(rng: np.random.Generator, objective: str, compliant: boo
         if rng.random() < 0.6:
             limits[key] = float(rng.uniform(lo, hi))
     act = {"te_torque_limit": float(rng.uniform(0.05, 1.0)), "le_torque_limit": float(rng.uniform(0.05, 1.0))}
+    if weak_servos:
+        limits["torque"] = True
+        act = {k: float(rng.uniform(0.002, 0.05)) for k in act}
     if compliant:
         act |= {"te_stiffness": float(rng.uniform(1.0, 6.0)), "le_stiffness": float(rng.uniform(2.0, 10.0))}
-    sched: dict = {"lambda": [0.0 if rng.random() < 0.2 else 0.05, float(rng.uniform(1.0, 2.2))],
+    sched: dict = {"lambda": [float(rng.uniform(0.01, 0.1)), float(rng.uniform(1.0, 2.2))],
                    "points": points, "objective": objective}
     if objective in ("max-control-power", "min-effort"):
         sched["te_deflection_deg"] = float(rng.uniform(1.0, te_lim))
@@ -52,8 +59,9 @@ def random_problem_dict(rng: np.random.Generator, objective: str, compliant: boo
     }
 
 
-def random_problem(rng: np.random.Generator, objective: str, compliant: bool, points: int = 15):
-    return problem_from_dict(random_problem_dict(rng, objective, compliant, points), file="<random>")
+def random_problem(rng: np.random.Generator, objective: str, compliant: bool, points: int = 15,
+                   weak_servos: bool = False):
+    return problem_from_dict(random_problem_dict(rng, objective, compliant, points, weak_servos), file="<random>")
 
 
 def _bounded_outputs(p, lam: np.ndarray) -> list[tuple[str, np.ndarray, float]]:
@@ -151,3 +159,19 @@ def highs_reference(p) -> tuple[list[str], np.ndarray, np.ndarray]:
             assert r3.status == 0, r3.message
             gam[k], lift[k] = r3.fun, mp["lift"] @ r3.x[:2]
     return status, lift, gam
+
+
+def test_reference_matches_closed_form_on_a_rigid_te_only_box():
+    """The reference itself, on a case solvable by hand: rigid servos, only |beta|, |gamma| limited,
+    e/c = 0 and lambda small enough that no reversal occurs. Then max lift = max over the box's four
+    corners of lift_b beta + lift_g gamma (a 2-D LP over a box), to 1e-9 relative."""
+    d = {"section": {"chord": 0.381, "span": 0.5945, "k_alpha": 7.445, "k_h": 2844.0, "e_over_c": 0.0},
+         "limits": {"te_deflection_deg": 10.0, "le_deflection_deg": 20.0, "torque": False},
+         "schedule": {"lambda": [0.1, 0.5], "points": 3, "objective": "max-lift"}}
+    p = problem_from_dict(d, file="<box>")
+    status, lift, _ = highs_reference(p)
+    mp = _unit_maps(p, p.lambdas())
+    corners = np.array([[s * math.radians(10.0), t * math.radians(20.0)] for s in (1, -1) for t in (1, -1)])
+    expect = np.max(mp["lift"] @ corners.T, axis=1)
+    assert status == ["optimal"] * 3
+    np.testing.assert_allclose(lift, expect, rtol=1e-9)
