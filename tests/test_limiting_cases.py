@@ -24,7 +24,8 @@ def test_reversal_free_gearing_gives_infinite_reversal_lambda():
     """C_m_beta + r C_m_gamma = 0 -> lambda_REV = inf (not a division error), L_eff finite."""
     d = make_problem().derivatives
     r = go.gearing_reversal_free(d)
-    assert go.lambda_reversal(d, r) == math.inf or abs(go.lambda_reversal(d, r)) > 1e12
+    assert go.lambda_reversal(d, r) == math.inf
+    assert go.lambda_reversal(d, np.array([0.0, r]))[1] == math.inf
     exact = -d.cm_beta / d.cm_gamma
     leff = go.lift_effectiveness(d, -0.08595, np.array([0.0, 0.5, 1.0]), exact)
     assert np.all(np.isfinite(leff))

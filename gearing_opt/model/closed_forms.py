@@ -54,8 +54,11 @@ def lambda_reversal(d: Derivatives, r: ArrayLike) -> np.ndarray | float:
     """
     r = np.asarray(r, dtype=float)
     num = -(d.cl_beta + r * d.cl_gamma)
-    den = d.cl_alpha * (d.cm_beta + r * d.cm_gamma)
-    return _scalar_or_array(_ratio(num, den))
+    moment = d.cm_beta + r * d.cm_gamma
+    pole = np.abs(moment) <= 1e-12 * (abs(d.cm_beta) + np.abs(r * d.cm_gamma))  # the reversal-free gearing
+    den = np.where(pole, 0.0, d.cl_alpha * moment)
+    out = np.divide(num, den, out=np.full(np.broadcast(num, den).shape, np.inf), where=~pole)
+    return _scalar_or_array(out)
 
 
 def lambda_divergence(d: Derivatives, e_over_c: float) -> float:

@@ -29,7 +29,7 @@ __all__ = ["render_figures", "FIGURES"]
 
 _DPI = 90
 _SIZE = (6.4, 4.2)
-_LEGEND_LOC = "best"
+_LEGEND_LOC = "best"  # "best" costs ~5 ms a legend; fixed corners hide data too often
 _SCHEDULE_STYLE = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
 
 
@@ -78,13 +78,13 @@ def _mark_landmarks(ax: "Axes", derived: DerivedNumbers, lam_max: float) -> None
     reach = 1.5 * lam_max
     lr = derived.lambda_reversal_r0
     if math.isfinite(lr) and 0 < lr <= reach:
-        ax.axvline(lr, color="tab:red", ls=":", lw=1.2, label=f"$\\lambda_{{REV}}$ (r = 0) = {lr:.3f}")
+        ax.axvline(lr, color="tab:red", ls=":", lw=1.2, label=f"λ_REV (r = 0) = {lr:.3f}")
     ld = derived.lambda_divergence
     if math.isfinite(ld) and 0 < ld <= reach:
-        ax.axvline(ld, color="tab:purple", ls="--", lw=1.2, label=f"$\\lambda_{{DIV}}$ = {ld:.3f}")
+        ax.axvline(ld, color="tab:purple", ls="--", lw=1.2, label=f"λ_DIV = {ld:.3f}")
     le = derived.lambda_divergence_effective
     if math.isfinite(le) and 0 < le <= reach and not (math.isfinite(ld) and abs(le - ld) <= 1e-6 * ld):
-        ax.axvline(le, color="tab:purple", ls="-.", lw=1.2, label=f"$\\lambda_{{DIV}}$ compliant = {le:.3f}")
+        ax.axvline(le, color="tab:purple", ls="-.", lw=1.2, label=f"λ_DIV compliant = {le:.3f}")
 
 
 def _finite(df: pd.DataFrame, col: str) -> tuple[np.ndarray, np.ndarray]:
@@ -123,8 +123,8 @@ def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baseli
     _mark_landmarks(ax, derived, lam_max)
     _robust_ylim(ax, vals, -1.5, 3.0)
     ax.set_xlim(0.0, None)
-    ax.set_xlabel("$\\lambda = qSc/k_\\alpha$")
-    ax.set_ylabel("lift effectiveness $L_{eff}$")
+    ax.set_xlabel("λ = q S c / k_α")
+    ax.set_ylabel("lift effectiveness L_eff")
     _title(fig, f"{problem.name}: lift effectiveness (e/c = {problem.section.e_over_c:g})")
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
     ax.grid(alpha=0.3)
@@ -133,27 +133,21 @@ def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baseli
 
 def control_power_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
                          derived: DerivedNumbers) -> bytes:
-    """L_beta = lift per degree of TE deflection against lambda (paper Fig. 3) and the lift itself."""
-    fig, (ax, ax2) = _figure(2, 6.2)
+    """L_beta = lift per degree of TE deflection against lambda (paper Fig. 3), N/deg."""
+    fig, (ax,) = _figure()
     for label, r, b in _baseline_groups(baselines):
         x, y = _finite(b, "L_beta_N_per_deg")
-        (line,) = ax.plot(x, y, lw=1.4, label=_baseline_name(label, r))
-        x, y = _finite(b, "lift_N")
-        ax2.plot(x, y, lw=1.4, color=line.get_color())
+        ax.plot(x, y, lw=1.4, label=_baseline_name(label, r))
     x, y = _finite(schedule, "L_beta_N_per_deg")
     ax.plot(x, y, **_SCHEDULE_STYLE)
-    x, y = _finite(schedule, "lift_N")
-    ax2.plot(x, y, **_SCHEDULE_STYLE)
-    for a in (ax, ax2):
-        a.axhline(0.0, color="0.3", lw=0.8)
-        _mark_landmarks(a, derived, float(schedule["lambda"].max()))
-        a.grid(alpha=0.3)
-    ax.set_ylabel("$L_\\beta$ [N/deg]")
-    _title(fig, f"{problem.name}: control power and lift")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    _mark_landmarks(ax, derived, float(schedule["lambda"].max()))
+    ax.grid(alpha=0.3)
+    ax.set_ylabel("L_β = lift / β [N/deg]")
+    _title(fig, f"{problem.name}: control power")
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
-    ax2.set_ylabel("lift [N]")
-    ax2.set_xlabel("$\\lambda$")
-    ax2.set_xlim(0.0, None)
+    ax.set_xlabel("λ")
+    ax.set_xlim(0.0, None)
     return _png(fig)
 
 
@@ -167,12 +161,12 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
                     color="0.4", va="bottom")
     x, y = _finite(schedule, "r")
     ax.plot(x, y, **_SCHEDULE_STYLE)
-    ax.set_ylabel("gearing $r = \\gamma/\\beta$")
+    ax.set_ylabel("gearing r = γ / β")
     _title(fig, f"{problem.name}: schedule")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc=_LEGEND_LOC)
-    for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "$\\beta$ (TE)"),
-                                  ("gamma_deg", "gamma_cmd_deg", "tab:orange", "$\\gamma$ (LE)")):
+    for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "β (TE)"),
+                                  ("gamma_deg", "gamma_cmd_deg", "tab:orange", "γ (LE)")):
         x, y = _finite(schedule, col)
         ax2.plot(x, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} actual")
         x, y = _finite(schedule, cmd)
@@ -184,7 +178,7 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
                 ax2.axhline(s * math.degrees(value), color=color, lw=0.8, ls=":")
     ax2.axhline(0.0, color="0.3", lw=0.8)
     ax2.set_ylabel("deflection [deg]")
-    ax2.set_xlabel("$\\lambda$")
+    ax2.set_xlabel("λ")
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=7, loc=_LEGEND_LOC, ncol=2)
     return _png(fig)
@@ -227,7 +221,7 @@ def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Data
     ax2.set_ylim(-0.7, max(len(rows), 1) - 0.3)
     ax2.set_ylabel("binding limit / status", fontsize=8)
     ax2.tick_params(axis="y", labelsize=7)
-    ax2.set_xlabel("$\\lambda$")
+    ax2.set_xlabel("λ")
     ax2.grid(alpha=0.3, axis="x")
     if not rows:
         ax2.text(0.5, 0.5, "no limit binds", transform=ax2.transAxes, ha="center", va="center")
@@ -247,7 +241,7 @@ def scenarios_figure(problem: "Problem", schedule: pd.DataFrame, scenarios: pd.D
     x, y = _finite(schedule, "lift_N")
     ax.plot(x, y, **{**_SCHEDULE_STYLE, "label": "worst scenario (schedule)"})
     ax.axhline(0.0, color="0.3", lw=0.8)
-    ax.set_xlabel("$\\lambda$")
+    ax.set_xlabel("λ")
     ax.set_ylabel("lift [N]")
     _title(fig, f"{problem.name}: lift in each of {len(names)} scenarios")
     ax.grid(alpha=0.3)
@@ -260,7 +254,7 @@ Renderer = Callable[["Problem", pd.DataFrame, "pd.DataFrame | None", DerivedNumb
 #: file name -> (caption, renderer), in report order
 FIGURES: dict[str, tuple[str, Renderer]] = {
     "lift_effectiveness.png": ("Lift effectiveness against lambda (cf. paper Figs. 4-6)", lift_effectiveness_figure),
-    "control_power.png": ("Control power L_beta [N/deg] and lift against lambda (cf. paper Fig. 3)",
+    "control_power.png": ("Control power L_beta [N/deg] against lambda (cf. paper Fig. 3)",
                           control_power_figure),
     "schedule.png": ("Gearing schedule r(lambda) and deflections, actual and commanded", schedule_figure),
     "limits.png": ("Hinge moments against the torque limits, and where each limit binds", limits_figure),
