@@ -133,6 +133,7 @@ def run_batch(src: Path, out: Path, jobs: int, figures: bool) -> tuple[float, di
 def breakdown(timings: dict, out: Path) -> dict[str, float]:
     """Seconds summed over all problems, by stage."""
     tot = {k: 0.0 for k in ("imports", "load", "model", "solve", "baselines", "tables", "figures", "write")}
+    tot["imports"] = float(timings.get("preimport_s", 0.0))  # parent, before forking the workers
     for t in timings["problems"]:
         tot["imports"] += t.get("import", 0.0)
         tot["load"] += t.get("load", 0.0)

@@ -100,6 +100,7 @@ class BatchReport:
     rows: list[dict[str, Any]] = field(default_factory=list)
     timings: list[dict[str, Any]] = field(default_factory=list)
     wall_s: float = 0.0
+    preimport_s: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -208,11 +209,7 @@ def run_task(task: Task) -> Outcome:
     t0 = time.perf_counter()
     if _first_task:
         _first_task = False
-        from . import output  # noqa: F401  (imports are counted once per worker)
-        from .optimise import solve as _solve_mod  # noqa: F401
-
-        if task.figures:
-            from .report import figures as _figs  # noqa: F401
+        _preimport(task.figures)  # counted once per worker
         timings["import"] = time.perf_counter() - t0
         t0 = time.perf_counter()
     name: str | None = None
@@ -256,12 +253,19 @@ def _watch_parent(parent: int) -> None:
     threading.Thread(target=loop, daemon=True).start()
 
 
+#: seconds the parent spent importing heavy modules before forking workers (benchmarks read it)
+PREIMPORT_S = [0.0]
+
+
 def _preimport(figures: bool) -> None:
     """Import the heavy modules before forking so every worker inherits them."""
-    from .optimise import solve  # noqa: F401
+    import importlib
 
+    for mod in ("gearing_opt.optimise.solve", "gearing_opt.optimise.convex", "gearing_opt.output", "pandas"):
+        importlib.import_module(mod)
     if figures:
-        from .report import figures as _f  # noqa: F401
+        for mod in ("gearing_opt.report.figures", "matplotlib.figure", "matplotlib.backends.backend_agg"):
+            importlib.import_module(mod)
 
 
 def _run_local(tasks: list[Task], jobs: int) -> Iterator[Outcome]:
@@ -274,7 +278,9 @@ def _run_local(tasks: list[Task], jobs: int) -> Iterator[Outcome]:
 
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     if ctx is not None:
+        t0 = time.perf_counter()
         _preimport(any(t.figures for t in tasks))
+        PREIMPORT_S[0] = time.perf_counter() - t0
         global _first_task
         _first_task = False  # forked workers inherit the imports
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_watch_parent,
@@ -462,4 +468,5 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int = 1
     if index:
         _write_index(out, report.rows)
     report.wall_s = time.perf_counter() - t_start
+    report.preimport_s = PREIMPORT_S[0]
     return report

@@ -158,7 +158,8 @@ def _batch_common(args: argparse.Namespace, *, files: list[Path] | None, paths: 
         _expected_error(exc, args)
         return 2
     if getattr(args, "timings", None):
-        Path(args.timings).write_text(json.dumps({"wall_s": rep.wall_s, "problems": rep.timings}, indent=1))
+        Path(args.timings).write_text(json.dumps({"wall_s": rep.wall_s, "preimport_s": rep.preimport_s,
+                                                  "problems": rep.timings}, indent=1))
     if not args.quiet:
         out = Path(args.out)
         parts = [f"{len(rep.solved)} solved"]

@@ -160,7 +160,12 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
         ax.annotate(_baseline_name(label, r), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6,
                     color="0.4", va="bottom")
     x, y = _finite(schedule, "r")
-    ax.plot(x, y, **_SCHEDULE_STYLE)
+    ax.plot(x, y, **{**_SCHEDULE_STYLE, "label": "schedule, actual r"})
+    if not problem.actuators.rigid:
+        cmd = schedule.assign(r_cmd=pd.to_numeric(schedule["gamma_cmd_deg"], errors="coerce")
+                              / pd.to_numeric(schedule["beta_cmd_deg"], errors="coerce"))
+        x, y = _finite(cmd, "r_cmd")
+        ax.plot(x, y, color="black", ls="--", lw=1.4, label="schedule, commanded γ_cmd / β_cmd")
     ax.set_ylabel("gearing r = γ / β")
     _title(fig, f"{problem.name}: schedule")
     ax.grid(alpha=0.3)
