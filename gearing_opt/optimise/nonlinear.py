@@ -98,18 +98,21 @@ def _linearised(problem: "Problem") -> "Problem":
     return dataclasses.replace(problem, aero=aero, schedule=sch)
 
 
-def _convex_commands(problem: "Problem", lam: np.ndarray) -> np.ndarray | None:
-    """Commands [rad] (n, 2) of the convex solution of the linearised problem (NaN where none)."""
+def _convex_commands(problem: "Problem", lam: np.ndarray) -> tuple[np.ndarray | None, dict[str, list[float]]]:
+    """Commands [rad] (n, 2) of the convex solution of the linearised problem (NaN where none), and that
+    linear schedule's gearing and lift at every grid point (for the report's linear-vs-nonlinear table)."""
     from .convex import solve_convex
 
     try:
         res = solve_convex(_linearised(problem))
     except (CertificationError, ImportError, ValueError, RuntimeError):
-        return None
+        return None, {}
     s = res.schedule
     u = np.radians(np.column_stack([s["beta_cmd_deg"].to_numpy(float), s["gamma_cmd_deg"].to_numpy(float)]))
     full = problem.lambdas()
-    return np.array([u[int(np.argmin(np.abs(full - v)))] for v in lam])
+    linear = {"lambda": full.tolist(), "r": s["r"].to_numpy(float).tolist(),
+              "lift_N": s["lift_N"].to_numpy(float).tolist(), "status": s["status"].tolist()}
+    return np.array([u[int(np.argmin(np.abs(full - v)))] for v in lam]), linear
 
 
 def _start(setup: _Setup, nlp: PointNLP, lam: float, u: np.ndarray) -> np.ndarray:
@@ -230,7 +233,8 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
     t_build = time.perf_counter()
     nlp = PointNLP(setup.models, limit_specs(problem), setup.b_held)
     t_build = time.perf_counter() - t_build
-    u_convex = _convex_commands(problem, lam[idx]) if warm_start == "convex" and idx.size else None
+    u_convex, linear_schedule = (_convex_commands(problem, lam[idx]) if warm_start == "convex" and idx.size
+                                 else (None, {}))
     rng = np.random.default_rng(seed)
     box = _command_box(problem)
     t_points = time.perf_counter()
@@ -254,11 +258,11 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
     return _result(setup, lam, idx, outcomes, lam_div_eff, t0,
                    {"build_s": t_build, "points_s": t_points, "multistart": multistart, "warm_start":
                     warm_start if u_convex is not None or warm_start == "zero" else "zero (convex unavailable)",
-                    **joint_info})
+                    **joint_info}, linear_schedule)
 
 
 def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[PointOutcome], lam_div_eff: float,
-            t0: float, info: dict[str, object]) -> Result:
+            t0: float, info: dict[str, object], linear_schedule: dict[str, list[float]] | None = None) -> Result:
     problem = setup.problem
     n = lam.shape[0]
     status = ["excluded-divergence"] * n
@@ -318,6 +322,8 @@ def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[Poin
     extra = {"solver_detail": {"backend": "casadi+ipopt", "lift_model": problem.aero.lift_model,
                                "ipopt_status_counts": counts, "iterations": iters,
                                "ms_per_point": 1e3 * float(info.get("points_s", 0.0)) / n_solved, **info}}
+    if linear_schedule and problem.aero.lift_model != "linear":
+        extra["linear_schedule"] = linear_schedule  # the same problem with linear lift, for the report
     result = build_result(problem, lam, resp, status, active, solver_name="nonlinear", solver_status=overall,
                           solve_time=time.perf_counter() - t0, extra_summary=extra,
                           lambda_divergence_effective=lam_div_eff, scenarios=scen_frame,

@@ -142,6 +142,37 @@ def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[
     return out
 
 
+def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+    """Nonlinear lift models: where the linear-lift schedule of the same problem differs, and by how much."""
+    lin = summary.get("linear_schedule")
+    if not lin:
+        return []
+    rows, ratios, moved = [], [], []
+    lam_col, r_col = schedule["lambda"].to_numpy(float), schedule["r"].to_numpy(float)
+    lift_col, status_col = schedule["lift_N"].to_numpy(float), schedule["status"].tolist()
+    for i in range(min(len(schedule), len(lin["lambda"]))):
+        if status_col[i] != "optimal" or lin["status"][i] != "optimal":
+            continue
+        lift_lin = float(lin["lift_N"][i])
+        ratio = lift_col[i] / lift_lin if lift_lin else float("nan")
+        ratios.append(ratio)
+        r_lin = float(lin["r"][i])
+        if abs(r_col[i] - r_lin) > 0.05 * max(1.0, abs(r_lin)):
+            moved.append(float(lam_col[i]))
+        rows.append([lam_col[i], r_lin, r_col[i], lift_lin, lift_col[i], ratio])
+    if not rows:
+        return []
+    out = ["## Nonlinear against linear lift", "",
+           f"The same problem solved with the linear lift model (convex path) against this schedule "
+           f"(lift model `{summary.get('solver_detail', {}).get('lift_model', '?')}`). Lift ratio nonlinear/linear: "
+           f"mean {fmt(sum(ratios) / len(ratios))}, min {fmt(min(ratios))}, max {fmt(max(ratios))}. "
+           + (f"The gearing moves by more than 5 % at {len(moved)} of {len(rows)} points "
+              f"(lambda {fmt(min(moved))} to {fmt(max(moved))})." if moved
+              else "The gearing moves by less than 5 % at every point."), ""]
+    out.append(_table(["lambda", "r linear", "r nonlinear", "lift_N linear", "lift_N nonlinear", "ratio"], rows))
+    return out
+
+
 def _schedule_table(schedule: pd.DataFrame) -> list[str]:
     cols = ["lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg", "lift_N",
             "L_eff", "status", "active_constraints"]
@@ -164,6 +195,9 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
         lines += [problem.description, ""]
     lines += _problem_section(problem) + [""] + _derived_section(derived) + [""]
     lines += _gains_section(schedule, gains) + [""] + _status_section(schedule, summary) + [""]
+    comparison = _linear_comparison_section(schedule, summary)
+    if comparison:
+        lines += comparison + [""]
     if figures:
         lines += ["## Figures", ""]
         for name, caption in figures:
