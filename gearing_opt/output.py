@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 import pandas as pd
 
+from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
+
 if TYPE_CHECKING:
     from .optimise.result import Result
 
@@ -43,15 +45,6 @@ __all__ = [
     "csv_bytes",
 ]
 
-SCHEDULE_COLUMNS: tuple[str, ...] = (
-    "lambda", "velocity_m_s", "dynamic_pressure_Pa", "r", "beta_deg", "gamma_deg", "beta_cmd_deg",
-    "gamma_cmd_deg", "alpha_deg", "cl", "lift_N", "L_beta_N_per_deg", "L_eff", "plunge_m",
-    "te_hinge_moment_Nm", "le_hinge_moment_Nm", "status", "active_constraints",
-)
-BASELINE_COLUMNS: tuple[str, ...] = (
-    "gearing", "r", "lambda", "beta_deg", "gamma_deg", "lift_N", "L_beta_N_per_deg", "L_eff",
-    "limiting_constraint",
-)
 FLOAT_FORMAT = "%.10g"
 #: file in each result folder: the hash of the problem's inputs (see :mod:`gearing_opt.batch`)
 HASH_FILE = ".inputs-hash"
