@@ -1,0 +1,108 @@
+"""The README's main command on the shipped problems, as a user runs it (issue 6), and what a reader
+of those results relies on.
+
+Guards against: a shipped problem that no longer solves or writes no report; baselines that are not
+the paper's gearings for the paper's derivative set (-6.686 reversal-free, -11.45 rigid at
+e/c = -0.08595: brief, "computed from the problem's own derivatives"); a schedule worse than a fixed
+gearing it is compared with; reported points that violate their own limits.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gearing_opt as go
+from gearing_opt.optimise.limits import check_limits
+
+from ._cli_helpers import ROOT, run_cli
+
+SHIPPED = sorted((ROOT / "problems").glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``gearing-opt batch problems/ --out results/`` (README), run on a copy of problems/ and data/."""
+    work = tmp_path_factory.mktemp("readme")
+    shutil.copytree(ROOT / "problems", work / "problems")
+    shutil.copytree(ROOT / "data", work / "data")
+    out = work / "results"
+    proc = run_cli("batch", str(work / "problems"), "--out", str(out), "--jobs", "2", "--quiet", cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_every_shipped_problem_has_a_report(results: Path) -> None:
+    names = {go.load_problem(p).name for p in SHIPPED}
+    assert len(names) == len(SHIPPED) >= 11
+    for name in names:
+        folder = results / name
+        report = (folder / "report.md").read_text()
+        assert report.startswith(f"# {name}")
+        pngs = sorted((folder / "figures").glob("*.png"))
+        assert len(pngs) >= 4 and all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+        for png in pngs:
+            assert f"figures/{png.name}" in report
+    index = (results / "index.md").read_text()
+    assert all(f"[{n}]({n}/report.md)" in index for n in names)
+
+
+def test_paper_baselines_are_the_paper_gearings(results: Path) -> None:
+    """baselines.csv of paper-ec-m0.08595 holds r = 0, -6.686 and -11.45 (paper Figs. 3-4)."""
+    base = pd.read_csv(results / "paper-ec-m0.08595" / "baselines.csv")
+    r = base.groupby("gearing")["r"].first()
+    assert r["0"] == 0.0
+    assert round(r["reversal-free"], 3) == -6.686
+    assert round(r["rigid"], 2) == -11.45
+    summary = json.loads((results / "paper-ec-m0.08595" / "summary.json").read_text())
+    assert round(summary["gearing_rigid"], 2) == -11.45
+    assert summary["lambda_divergence"] in ("inf", math.inf)
+
+
+@pytest.mark.parametrize("name", ["paper-ec-m0.08595", "paper-ec-0", "paper-ec-0.06365",
+                                  "paper-ec-m0.08595-compliant"])
+def test_schedule_beats_every_fixed_gearing(results: Path, name: str) -> None:
+    """The optimised lift is at least every baseline's lift at every scheduled lambda (the baselines
+    are feasible points of the same limits, at fixed actual r), to 1e-9 N."""
+    sched = pd.read_csv(results / name / "schedule.csv")
+    base = pd.read_csv(results / name / "baselines.csv")
+    ok = sched[sched.status == "optimal"].set_index("lambda")["lift_N"]
+    assert len(ok) >= 10
+    for gearing, rows in base.groupby("gearing"):
+        rows = rows.dropna(subset=["lift_N"]).set_index("lambda")
+        common = ok.index.intersection(rows.index)
+        assert len(common) > 0, gearing
+        assert np.all(ok[common].to_numpy() >= rows.loc[common, "lift_N"].to_numpy() - 1e-9), gearing
+
+
+@pytest.mark.parametrize("name", ["paper-ec-m0.08595", "paper-ec-m0.08595-compliant", "paper-ec-0.06365"])
+def test_reported_points_satisfy_their_limits(results: Path, name: str) -> None:
+    """Re-solve the reported commands with the model layer: the actual deflections, lift and hinge
+    moments in schedule.csv are reproduced and no limit is violated (independent of the optimiser)."""
+    p = go.load_problem(ROOT / "problems" / f"{name}.toml")
+    sched = pd.read_csv(results / name / "schedule.csv")
+    ok = sched[sched.status == "optimal"]
+    resp = go.static_response(p, ok["lambda"].to_numpy(), np.radians(ok["beta_cmd_deg"].to_numpy()),
+                              np.radians(ok["gamma_cmd_deg"].to_numpy()))
+    np.testing.assert_allclose(np.degrees(resp.beta), ok["beta_deg"], atol=1e-7)
+    np.testing.assert_allclose(np.degrees(resp.gamma), ok["gamma_deg"], atol=1e-7)
+    np.testing.assert_allclose(resp.lift, ok["lift_N"], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(resp.le_hinge_moment, ok["le_hinge_moment_Nm"], rtol=1e-8, atol=1e-12)
+    assert all(not v for v in check_limits(p, resp))
+    excluded = sched[sched.status == "excluded-divergence"]["lambda"]
+    lam_eff = go.lambda_divergence_effective(p)
+    assert np.all(excluded > (1 - p.limits.divergence_margin) * lam_eff)
+    assert np.all(ok["lambda"] <= (1 - p.limits.divergence_margin) * lam_eff + 1e-12)
+
+
+def test_positive_e_excludes_points_near_divergence(results: Path) -> None:
+    """e/c = 0.06365: lambda_DIV = 2.325 with a 20 % margin, so points above 1.86 are excluded."""
+    sched = pd.read_csv(results / "paper-ec-0.06365" / "schedule.csv")
+    assert set(sched[sched["lambda"] > 1.861]["status"]) == {"excluded-divergence"}
+    assert set(sched[sched["lambda"] < 1.859]["status"]) == {"optimal"}
