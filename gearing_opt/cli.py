@@ -15,7 +15,7 @@ import math
 import sys
 import traceback
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, NoReturn, Sequence
 
 __all__ = ["main", "build_parser"]
 
@@ -25,7 +25,7 @@ PROG = "gearing-opt"
 class _Parser(argparse.ArgumentParser):
     """argparse with usage errors as one line plus a pointer to ``--help`` (exit status 2)."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
@@ -53,8 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gearing-opt`` (all subcommands)."""
     from . import __version__
 
-    def flags(default: Any) -> argparse.ArgumentParser:
-        parent = argparse.ArgumentParser(add_help=False)
+    def flags(default: Any) -> _Parser:
+        parent = _Parser(add_help=False)
         parent.add_argument("--debug", action="store_true", default=default,
                             help="show the traceback of every failure")
         parent.add_argument("-q", "--quiet", action="store_true", default=default,

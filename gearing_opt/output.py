@@ -175,7 +175,7 @@ def _pid_alive(pid: int) -> bool:
 
 def remove_stale_temporaries(out_dir: str | Path) -> list[Path]:
     """Remove ``DIR/.tmp-<pid>-*`` and ``DIR/.old-<pid>-*`` folders whose process is gone."""
-    removed = []
+    removed: list[Path] = []
     out = Path(out_dir)
     if not out.is_dir():
         return removed

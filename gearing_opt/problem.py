@@ -44,6 +44,10 @@ NAMED_GEARINGS = ("reversal-free", "rigid")
 _NAME_RE = r"[A-Za-z0-9._-]+"
 
 Objective = Literal["max-lift", "max-control-power", "min-effort", "robust-max-lift"]
+ScheduleVariable = Literal["lambda", "velocity_m_s"]
+LiftModelKind = Literal["linear", "saturating", "table"]
+DeflectionModel = Literal["rotate", "shear"]
+ProblemHingeSource = Literal["thin-airfoil", "panel"]
 
 
 @dataclass(frozen=True)
@@ -87,10 +91,10 @@ class AeroSpec:
     source: str = "paper-numerical"
     airfoil: str = "naca0012"
     panels: int = 200
-    deflection_model: str = "rotate"
+    deflection_model: DeflectionModel = "rotate"
     reynolds: float = 3.0e5
-    hinge_source: str = "thin-airfoil"
-    lift_model: str = "linear"
+    hinge_source: ProblemHingeSource = "thin-airfoil"
+    lift_model: LiftModelKind = "linear"
     cl_saturation: float | None = None
     table: Path | None = None
     overrides: Mapping[str, float] = field(default_factory=dict)
@@ -130,7 +134,7 @@ class Limits:
 class Schedule:
     """The dynamic-pressure schedule and objective (``[schedule]``)."""
 
-    variable: Literal["lambda", "velocity_m_s"]
+    variable: ScheduleVariable
     low: float
     high: float
     points: int
@@ -141,6 +145,14 @@ class Schedule:
     scenarios: tuple[str, ...] = ()
     box_sigma: float | None = None
     solver: str = "convex"
+
+    def held_te_deflection(self) -> float:
+        """``te_deflection`` [rad] for the objectives that hold the TE at it (max-control-power,
+        min-effort); ValueError when it is not set (the TOML loader rejects that case already)."""
+        if self.te_deflection is None:
+            raise ValueError(f"objective {self.objective!r} holds the TE at schedule.te_deflection, "
+                             "which is not set")
+        return float(self.te_deflection)
 
     def grid(self) -> np.ndarray:
         """The schedule points in the named variable (lambda [-] or velocity [m/s])."""
@@ -377,7 +389,8 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
         raise ProblemError(f"{file}: [schedule] give exactly one of 'lambda' or 'velocity_m_s'"
                            + (" (both given)" if lam is not None else " (neither given)"),
                            file=file, table="schedule", key="lambda")
-    variable, (low, high) = ("lambda", lam) if lam is not None else ("velocity_m_s", vel)
+    variable: ScheduleVariable = "lambda" if lam is not None else "velocity_m_s"
+    low, high = lam if lam is not None else vel
     objective = raw["objective"]
     scenarios: tuple[str, ...] = ()
     box_sigma = raw["box_sigma"]

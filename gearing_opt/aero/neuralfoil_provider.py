@@ -16,6 +16,7 @@ machine learning" (2025); Platanitis & Strganac, Table 2.
 from __future__ import annotations
 
 import math
+from types import ModuleType
 from typing import Literal
 
 import numpy as np
@@ -28,7 +29,7 @@ from gearing_opt.aero.thin_airfoil import check_chord_fraction
 __all__ = ["neuralfoil_derivatives", "selig_coordinates"]
 
 
-def _import_neuralfoil():
+def _import_neuralfoil() -> ModuleType:
     try:
         import neuralfoil  # noqa: PLC0415
     except ImportError as exc:  # pragma: no cover - depends on the environment

@@ -11,7 +11,7 @@ coefficients come from (NeuralFoil has none of its own).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, TypeGuard
 
 from gearing_opt.aero.derivatives import HINGE_FIELDS, Derivatives
 from gearing_opt.aero.naca import TRAILING_EDGES, parse_naca4
@@ -24,6 +24,12 @@ Method = Literal["thin-airfoil", "panel", "neuralfoil"]
 HingeSource = Literal["thin-airfoil", "panel", "none"]
 METHODS: tuple[str, ...] = ("thin-airfoil", "panel", "neuralfoil")
 HINGE_SOURCES: tuple[str, ...] = ("thin-airfoil", "panel", "none")
+
+
+def is_method(value: str) -> TypeGuard[Method]:
+    """True when ``value`` names one of :data:`METHODS` (narrows ``str`` to :data:`Method`)."""
+    return value in METHODS
+
 
 TABLE2_SETTING: dict[str, object] = {
     "airfoil": "naca0012",
@@ -90,7 +96,7 @@ def derivatives(
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if hinge_source is None:
-        hinge_source = "panel" if method == "neuralfoil" else method  # type: ignore[assignment]
+        hinge_source = "panel" if method == "neuralfoil" else method
     if hinge_source not in HINGE_SOURCES:
         raise ValueError(f"hinge_source must be one of {HINGE_SOURCES}, got {hinge_source!r}")
     if deflection_model not in DEFLECTION_MODELS:

@@ -40,8 +40,10 @@ def source_derivatives(source: str, aero: "AeroSpec", section: "Section") -> Der
         # every lift/moment value comes from the [aero] keys (checked at load); hinge ones may too
         base = Derivatives(cl_alpha=0.0, cl_beta=0.0, cm_beta=0.0, cl_gamma=0.0, cm_gamma=0.0, source="table")
         return base.with_hinge(_hinge_set(aero, section), aero.hinge_source)
-    from .provider import derivatives
+    from .provider import METHODS, derivatives, is_method
 
+    if not is_method(source):
+        raise ValueError(f"method must be one of {METHODS}, got {source!r}")
     d = derivatives(airfoil=aero.airfoil, le_chord_fraction=section.le_chord_fraction,
                     te_chord_fraction=section.te_chord_fraction, method=source, panels=aero.panels,
                     deflection_model=aero.deflection_model, reynolds=aero.reynolds)

@@ -21,9 +21,14 @@ __all__ = ["LiftModel", "LinearLift", "SaturatingLift"]
 
 
 class LiftModel(Protocol):
-    """C_L and C_m (about c/4) of the section; angles in [rad]."""
+    """C_L and C_m (about c/4) of the section; angles in [rad].
 
-    linear: bool
+    ``linear`` is read-only (a property here) so frozen dataclasses satisfy the protocol. ``xp`` is
+    the math module (``numpy`` or ``casadi``); callers always pass it (linear models ignore it).
+    """
+
+    @property
+    def linear(self) -> bool: ...
 
     def cl(self, alpha: Any, beta: Any, gamma: Any, xp: Any) -> Any: ...
 

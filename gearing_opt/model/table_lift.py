@@ -79,7 +79,7 @@ def read_table(path: str | Path) -> _Grid:
     cm = np.empty(n)
     cl[flat] = values[:, 3]
     cm[flat] = values[:, 4]
-    return _Grid(axes_rad=tuple(np.radians(ax) for ax in axes),  # type: ignore[arg-type]
+    return _Grid(axes_rad=(np.radians(axes[0]), np.radians(axes[1]), np.radians(axes[2])),
                  cl=cl.reshape(shape), cm=cm.reshape(shape))
 
 

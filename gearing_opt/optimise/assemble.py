@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
@@ -153,7 +154,7 @@ def shadow_price_summary(problem: "Problem", prices: Mapping[str, np.ndarray], a
     return out
 
 
-def _safe(fn, *args: Any) -> float:
+def _safe(fn: Callable[..., Any], *args: Any) -> float:
     try:
         return float(fn(*args))
     except ValueError:  # the closed form has no finite value for these derivatives

@@ -29,7 +29,9 @@ point ``infeasible`` with ``rate_limit`` named.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,11 +39,18 @@ from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import linear_maps, response_from_model
 from .assemble import build_result, empty_response, merge_response
 from .certify import CertificationError, certify, held_te_screen
-from .formulate import (floor_values, lift_lp, limit_block, min_gamma_lp, objective_scale, rate_coupling,
+from .formulate import (LimitBlock, floor_values, lift_lp, limit_block, min_gamma_lp, objective_scale, rate_coupling,
                         solve_tie_break, tie_break_lp)
 from .limits import binding_limits, limit_rows
-from .lp import Backend, LPSolution, solve_block_lp
+from .lp import Backend, BlockLP, LPSolution, solve_block_lp
 from .result import Result
+
+if TYPE_CHECKING:
+    from ..model.response import StaticResponse
+    from ..problem import Problem
+
+#: ``coupling_fn(nv)``: the rate-limit coupling rows for ``nv`` variables per point, or None
+CouplingFn = Callable[[int], "tuple[Any, np.ndarray] | None"]
 
 __all__ = ["solve_convex", "SolveOutcome", "included_points", "degenerate", "CertificationError"]
 
@@ -107,7 +116,8 @@ def degenerate(G: np.ndarray, x: np.ndarray, lift: np.ndarray, eq: np.ndarray | 
     return (ln == 0) | np.any(active & par, axis=1)
 
 
-def _tie_break(lb, lift, scale, best, beta, gamma, b_held, backend, coupling_fn=None,
+def _tie_break(lb: LimitBlock, lift: np.ndarray, scale: np.ndarray, best: np.ndarray, beta: np.ndarray,
+               gamma: np.ndarray, b_held: float | None, backend: Backend, coupling_fn: CouplingFn | None = None,
                x1: np.ndarray | None = None) -> tuple[np.ndarray, int, float, str]:
     """Stage 2 where needed: returns (u, iterations, solver time, solver status).
 
@@ -124,7 +134,7 @@ def _tie_break(lb, lift, scale, best, beta, gamma, b_held, backend, coupling_fn=
         return u, 0, 0.0, "Solved"
     coupling = coupling_fn(4) if coupling_fn is not None else None
 
-    def build(rel: float):
+    def build(rel: float) -> BlockLP:
         return tie_break_lp(lb.G[sel], np.ones((sel.size, lb.m)), lift[sel, None, :],
                             floor_values(best[sel], scale[sel], rel)[:, None], scale[sel], beta[sel], gamma[sel],
                             beta[sel] if b_held is not None else None, b_held, coupling)
@@ -136,7 +146,7 @@ def _tie_break(lb, lift, scale, best, beta, gamma, b_held, backend, coupling_fn=
     return u, s2.iterations, s2.solve_time, s2.solver_status
 
 
-def _max_lift(problem, m, lam, backend: Backend) -> SolveOutcome:
+def _max_lift(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Backend) -> SolveOutcome:
     maps = linear_maps(m, lam)
     lb = limit_block(limit_rows(problem, maps), lam.shape[0])
     scale = objective_scale(maps.lift)
@@ -149,9 +159,10 @@ def _max_lift(problem, m, lam, backend: Backend) -> SolveOutcome:
                         iterations=s1.iterations + it2, solver_time=s1.solve_time + t2)
 
 
-def _held_te(problem, m, lam, backend: Backend, objective: str) -> SolveOutcome:
+def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Backend, objective: str
+             ) -> SolveOutcome:
     """max-control-power and min-effort: actual beta held at schedule.te_deflection."""
-    b = float(problem.schedule.te_deflection)
+    b = problem.schedule.held_te_deflection()
     n = lam.shape[0]
     u = np.full((n, 2), np.nan)
     status = ["infeasible"] * n
@@ -171,8 +182,9 @@ def _held_te(problem, m, lam, backend: Backend, objective: str) -> SolveOutcome:
     coupled = rate is not None and b > 0 and idx.size > 1
     scale = objective_scale(sub.lift, uniform=coupled)
 
-    def coupling_fn(nv: int):
-        return rate_coupling(sub.gamma, lam[idx], b, rate, nv) if coupled else None
+    def coupling_fn(nv: int) -> tuple[Any, np.ndarray] | None:
+        # coupled implies rate is not None; the second test narrows the Optional
+        return rate_coupling(sub.gamma, lam[idx], b, rate, nv) if coupled and rate is not None else None
 
     iters, t = 0, 0.0
     # stage 1: the largest lift (the objective of max-control-power; min-effort's reachability)
@@ -210,11 +222,11 @@ def _held_te(problem, m, lam, backend: Backend, objective: str) -> SolveOutcome:
     u[idx] = x
     for j, i in enumerate(idx):
         status[i] = str(final_status[j])
-    if coupled:
+    if coupled and rate is not None:
         r = np.einsum("ni,ni->n", sub.gamma, x) / b
         slack = np.abs(np.diff(r)) >= rate * np.diff(lam[idx]) * (1 - 1e-6)
-        for j in np.flatnonzero(slack):
-            for i in (idx[j], idx[j + 1]):
+        for k in np.flatnonzero(slack):
+            for i in (idx[k], idx[k + 1]):
                 if "rate_limit" not in notes[i]:
                     notes[i].append("rate_limit")
     full_prices = {k: _scatter(v, idx, n) for k, v in prices.items()}
@@ -228,14 +240,15 @@ def _scatter(v: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def _rate_infeasible(u, status, notes, idx, sol: LPSolution) -> SolveOutcome:
+def _rate_infeasible(u: np.ndarray, status: list[str], notes: list[list[str]], idx: np.ndarray,
+                     sol: LPSolution) -> SolveOutcome:
     for i in idx:
         notes[i] = ["rate_limit"]
     return SolveOutcome(u=u, status=status, notes=notes, solver_status=sol.solver_status,
                         iterations=sol.iterations, solver_time=sol.solve_time)
 
 
-def solve_convex(problem, backend: Backend = "clarabel") -> Result:
+def solve_convex(problem: "Problem", backend: Backend = "clarabel") -> Result:
     """Optimise a problem's schedule with the convex path; see the module docstring.
 
     Parameters
@@ -295,8 +308,8 @@ def solve_convex(problem, backend: Backend = "clarabel") -> Result:
                         shadow_objective_unit="deg" if obj == "min-effort" else "N")
 
 
-def _certify_held(problem, resp, out: SolveOutcome) -> None:
-    b = float(problem.schedule.te_deflection)
+def _certify_held(problem: "Problem", resp: "StaticResponse", out: SolveOutcome) -> None:
+    b = problem.schedule.held_te_deflection()
     ok = np.array([s != "infeasible" for s in out.status])
     err = np.abs(resp.beta[ok] - b)
     if np.any(err > 1e-7 * max(b, 1e-3)):

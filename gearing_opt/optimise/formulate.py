@@ -12,13 +12,14 @@ reported optimum is unique (contract: "the one with the smallest |beta| + |gamma
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
 
 from .limits import LimitRow
-from .lp import BlockLP
+from .lp import Backend, BlockLP, LPSolution
 
 __all__ = ["LimitBlock", "limit_block", "objective_scale", "lift_lp", "min_gamma_lp", "robust_lp",
            "tie_break_lp", "floor_values", "rate_coupling", "FLOOR_REL", "FLOOR_LADDER", "solve_tie_break"]
@@ -198,7 +199,8 @@ def rate_coupling(gamma: np.ndarray, lam: np.ndarray, b_held: float, rate: float
     return sparse.diags(1.0 / big) @ mat, 1.0 / big
 
 
-def solve_tie_break(build, backend: str = "clarabel"):
+def solve_tie_break(build: Callable[[float], BlockLP], backend: Backend = "clarabel"
+                    ) -> tuple[LPSolution, float] | tuple[None, None]:
     """Solve stage 2, loosening the floor along :data:`FLOOR_LADDER` if the solver stalls.
 
     ``build(rel)`` returns the stage-2 :class:`BlockLP` for floor tolerance ``rel``. Returns the

@@ -16,7 +16,7 @@ The reported state is the root solve's, not IPOPT's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy import optimize
@@ -86,7 +86,10 @@ def check_point(problem: "Problem", m: SectionModel, lam: float, u: tuple[float,
     lift = m.lift
     if isinstance(lift, TableLift) and not bool(lift.inside(x[0], x[1], x[2], tol=1e-9)):
         return PointCheck(False, x, res, reason="the state lies outside the lift table's grid")
-    one = lambda v: np.atleast_1d(np.asarray(v, dtype=float))  # noqa: E731
+
+    def one(v: Any) -> np.ndarray:
+        return np.atleast_1d(np.asarray(v, dtype=float))
+
     resp = _assemble(m, one(lam), one(x[0]), one(x[1]), one(x[2]), one(u[0]), one(u[1]))
     bad = check_limits(problem, resp, tol)[0]
     if bad:

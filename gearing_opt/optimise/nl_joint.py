@@ -42,7 +42,9 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
     from .nonlinear import PointOutcome, _floor
 
     problem = setup.problem
-    rate = float(problem.schedule.rate_limit)  # type: ignore[arg-type]
+    if problem.schedule.rate_limit is None:
+        raise ValueError("solve_joint needs [schedule] rate_limit (the joint NLP is the rate-limited schedule)")
+    rate = float(problem.schedule.rate_limit)
     obj = problem.schedule.objective
     part = [j for j, o in enumerate(outcomes) if o.status != "infeasible" and o.w is not None]
     if len(part) < 2:
@@ -50,12 +52,20 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
     lay = nlp.layout
     nb = lay.n + 1
     W = ca.SX.sym("W", nb * len(part))
-    g, lbg, ubg, lbw, ubw, w0 = [], [], [], [], [], []
+    g: list[Any] = []  # CasADi SX expressions
+    lbg: list[float] = []
+    ubg: list[float] = []
+    lbw: list[float] = []
+    ubw: list[float] = []
+    w0: list[float] = []
     floor_rows: list[int] = []
     specs = limit_specs(problem)
     qs = np.array([setup.models[0].dynamic_pressure(float(lam[j])) * setup.models[0].area for j in part])
     qscale = qs / qs.max()
-    t_terms, eb_terms, eg_terms, rs = [], [], [], []
+    t_terms: list[Any] = []
+    eb_terms: list[Any] = []
+    eg_terms: list[Any] = []
+    rs: list[Any] = []
     for k, j in enumerate(part):
         w = W[k * nb:k * nb + lay.n]
         r = W[k * nb + lay.n]
@@ -70,7 +80,10 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
         ubg.append(0.0)
         lbw += list(blk.lbw) + [-R_BOUND]
         ubw += list(blk.ubw) + [R_BOUND]
-        wk = np.clip(outcomes[j].w, blk.lbw, blk.ubw)  # type: ignore[arg-type]
+        w_prev = outcomes[j].w
+        if w_prev is None:  # excluded by `part`
+            raise RuntimeError(f"point {j}: no per-point solution to warm-start the joint NLP")
+        wk = np.clip(w_prev, blk.lbw, blk.ubw)
         bdeg = wk[lay.x(0)][1]
         r0 = wk[lay.x(0)][2] / bdeg if abs(bdeg) > 1e-9 else 0.0
         w0 += list(wk) + [float(np.clip(r0, -R_BOUND, R_BOUND))]
@@ -104,7 +117,10 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
     x0 = np.clip(np.array(w0), bounds["lbx"], bounds["ubx"])
     if obj == "min-effort":
         best = np.array([outcomes[j].best_t for j in part])
-        floors = np.array([min(setup.target_cl, _floor(b)) for b in best])  # type: ignore[type-var]
+        target_cl = setup.target_cl
+        if target_cl is None:
+            raise ValueError("min-effort needs the target lift (setup.target_cl is None)")
+        floors = np.array([min(target_cl, _floor(b)) for b in best])
         x, status = run(x0, [0.0, 0.0, 1.0], floors)
     else:
         x1, status = run(x0, [1.0, 0.0, 0.0], None)
@@ -125,17 +141,19 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
         if abs(r_val[k + 1] - r_val[k]) >= rate * float(lam[part[k + 1]] - lam[part[k]]) * (1 - 1e-6):
             binding[k] = binding[k + 1] = True
     for k, j in enumerate(part):
-        w = x[k * nb:k * nb + lay.n]
-        u = (w[0] * DEG, w[1] * DEG)
-        checks = [check_point(problem, m, float(lam[j]), u, w[lay.x(s)] * DEG) for s, m in enumerate(setup.models)]
+        wv = x[k * nb:k * nb + lay.n]
+        u = (wv[0] * DEG, wv[1] * DEG)
+        checks = [check_point(problem, m, float(lam[j]), u, wv[lay.x(s)] * DEG) for s, m in enumerate(setup.models)]
         old = outcomes[j]
         notes = [n for n in old.notes if n != "target_lift"]
-        if obj == "min-effort" and old.status == "optimal" and w[lay.t] <= setup.target_cl * (1 + 1e-6) + 1e-12:  # type: ignore[operator]
+        # min-effort always has a target_cl (see nonlinear._setup); the None test only narrows
+        if (obj == "min-effort" and old.status == "optimal" and setup.target_cl is not None
+                and wv[lay.t] <= setup.target_cl * (1 + 1e-6) + 1e-12):
             notes.append("target_lift")
         if binding[k]:
             notes.append("rate_limit")
         if not all(c.ok for c in checks):
             out[j] = PointOutcome(None, "infeasible", f"{status}; check failed", notes, iterations=0)
             continue
-        out[j] = PointOutcome(w, old.status, status, notes, checks, old.iterations, old.best_t)
+        out[j] = PointOutcome(wv, old.status, status, notes, checks, old.iterations, old.best_t)
     return out, {"joint": status, "joint_iterations": iters}

@@ -31,7 +31,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal, Sequence
+from typing import TYPE_CHECKING, Any, Literal, Sequence
 
 import numpy as np
 
@@ -87,8 +87,10 @@ def _setup(problem: "Problem") -> _Setup:
     scen = problem.scenario_derivatives if obj == "robust-max-lift" else (("nominal", problem.derivatives),)
     models = tuple(SectionModel.from_problem(problem, d, lift_model_for(problem, d)) for _, d in scen)
     linear = tuple(SectionModel.from_problem(problem, d) for _, d in scen)
-    b_held = float(problem.schedule.te_deflection) if obj in _HELD else None
-    target = (problem.schedule.target * problem.derivatives.cl_beta * b_held) if obj == "min-effort" else None
+    b_held = problem.schedule.held_te_deflection() if obj in _HELD else None
+    # min-effort is a held objective, so b_held is set; the None test only narrows the Optional
+    target = ((problem.schedule.target * problem.derivatives.cl_beta * b_held)
+              if obj == "min-effort" and b_held is not None else None)
     return _Setup(problem, tuple(n for n, _ in scen), models, linear, b_held, target)
 
 
@@ -129,7 +131,7 @@ def _start(setup: _Setup, nlp: PointNLP, lam: float, u: np.ndarray) -> np.ndarra
         if setup.b_held is not None and s == 0:
             x = np.array([x[0], setup.b_held, x[2]])
         w[lay.x(s)] = np.degrees(x)
-        cls.append(float(np.asarray(ml.lift.cl(*x, np))))
+        cls.append(float(np.asarray(ml.lift.cl(x[0], x[1], x[2], np))))
     w[lay.t] = min(cls)
     w[lay.eb], w[lay.eg] = abs(w[lay.x(0)][1]), abs(w[lay.x(0)][2])
     return w
@@ -252,7 +254,7 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
             starts.append(_start(setup, nlp, float(lam[i]), rng.uniform(-1, 1, 2) * np.array(box)))
         outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts))
     t_points = time.perf_counter() - t_points
-    joint_info: dict[str, object] = {}
+    joint_info: dict[str, Any] = {}
     if problem.schedule.rate_limit is not None and idx.size > 1:
         outcomes, joint_info = solve_joint(setup, nlp, lam[idx], outcomes)
     return _result(setup, lam, idx, outcomes, lam_div_eff, t0,
@@ -262,7 +264,7 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
 
 
 def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[PointOutcome], lam_div_eff: float,
-            t0: float, info: dict[str, object], linear_schedule: dict[str, list[float]] | None = None) -> Result:
+            t0: float, info: dict[str, Any], linear_schedule: dict[str, list[float]] | None = None) -> Result:
     problem = setup.problem
     n = lam.shape[0]
     status = ["excluded-divergence"] * n
@@ -287,7 +289,7 @@ def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[Poin
         lifts = np.stack([np.where(np.isfinite(r.lift), r.lift, np.inf) for r in per_scen])
         worst = np.argmin(lifts, axis=0)
     resp = _pick(per_scen, worst)
-    binding = [[] for _ in range(n)]
+    binding: list[list[str]] = [[] for _ in range(n)]
     for s, r in enumerate(per_scen):
         b = binding_limits(problem, r)
         for i in range(n):
@@ -313,13 +315,13 @@ def _result(setup: _Setup, lam: np.ndarray, idx: np.ndarray, outcomes: list[Poin
 
         scen_frame = pd.concat(frames, ignore_index=True)
     counts: dict[str, int] = {}
-    for s in ipopt:
-        counts[s] = counts.get(s, 0) + 1
+    for ist in ipopt:
+        counts[ist] = counts.get(ist, 0) + 1
     solved = [s for s, st in zip(ipopt, status) if st not in ("excluded-divergence",)]
     overall = "Solve_Succeeded" if solved and all(s in ("Solve_Succeeded",) for s in solved) else (
         "not solved" if not solved else "; ".join(f"{k}: {v}" for k, v in counts.items() if k != "not solved"))
     n_solved = max(1, len(idx))
-    extra = {"solver_detail": {"backend": "casadi+ipopt", "lift_model": problem.aero.lift_model,
+    extra: dict[str, Any] = {"solver_detail": {"backend": "casadi+ipopt", "lift_model": problem.aero.lift_model,
                                "ipopt_status_counts": counts, "iterations": iters,
                                "ms_per_point": 1e3 * float(info.get("points_s", 0.0)) / n_solved, **info}}
     if linear_schedule and problem.aero.lift_model != "linear":

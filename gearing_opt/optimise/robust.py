@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -30,18 +31,22 @@ from .assemble import build_result, empty_response, merge_response, schedule_fra
 from .certify import certify
 from .formulate import floor_values, limit_block, objective_scale, robust_lp, solve_tie_break, tie_break_lp
 from .limits import binding_limits, limit_rows
-from .lp import Backend, solve_block_lp
+from .lp import Backend, BlockLP, solve_block_lp
 from .result import Result
+
+if TYPE_CHECKING:
+    from ..model.response import StaticResponse
+    from ..problem import Problem
 
 __all__ = ["solve_robust", "baseline_derivatives", "scenario_problems"]
 
 
-def scenario_problems(problem):
+def scenario_problems(problem: "Problem") -> list[tuple[str, "Problem"]]:
     """``[(name, problem with that scenario's derivatives)]`` in the problem's order."""
     return [(name, dataclasses.replace(problem, derivatives=d)) for name, d in problem.scenario_derivatives]
 
 
-def baseline_derivatives(problem) -> Derivatives:
+def baseline_derivatives(problem: "Problem") -> Derivatives:
     """The derivative set of robust-max-lift's baselines: the first scenario's, or for
     ``scenarios = "box"`` the box's centre (paper-experimental, the problem's hinge coefficients)."""
     if problem.schedule.scenarios == ("box",):
@@ -50,7 +55,7 @@ def baseline_derivatives(problem) -> Derivatives:
     return problem.scenario_derivatives[0][1]
 
 
-def solve_robust(problem, backend: Backend = "clarabel") -> Result:
+def solve_robust(problem: "Problem", backend: Backend = "clarabel") -> Result:
     """Solve a robust-max-lift problem; see the module docstring. Certified in every scenario."""
     from .convex import included_points
 
@@ -75,7 +80,7 @@ def solve_robust(problem, backend: Backend = "clarabel") -> Result:
         worst = s1.x[:, 2] * scale
         g_all = np.concatenate([b.G for b in blocks], axis=1)
 
-        def build(rel: float):
+        def build(rel: float) -> BlockLP:
             return tie_break_lp(g_all, np.ones(g_all.shape[:2]), np.stack(lifts, axis=1),
                                 np.repeat(floor_values(worst, scale, rel)[:, None], len(lifts), axis=1), scale,
                                 maps[0].beta, maps[0].gamma)
@@ -97,13 +102,15 @@ def solve_robust(problem, backend: Backend = "clarabel") -> Result:
     status = ["excluded-divergence"] * n_all
     for i in idx:
         status[i] = "optimal"
-    frames, resps, plain_bind = [], [], [[] for _ in range(n_all)]
+    frames: list[pd.DataFrame] = []
+    resps: list["StaticResponse"] = []
+    plain_bind: list[list[str]] = [[] for _ in range(n_all)]
     sched_active: list[list[str]] = [[] for _ in range(n_all)]
     for (name, p), m in zip(scen, models):
         r_in = response_from_model(m, li, u[:, 0], u[:, 1])
         certify(p, r_in, label=f"scenario {name}")
         bind = binding_limits(p, r_in)
-        act = [[] for _ in range(n_all)]
+        act: list[list[str]] = [[] for _ in range(n_all)]
         for j, i in enumerate(idx):
             act[i] = bind[j]
             sched_active[i] += [f"{b}@{name}" for b in bind[j]]

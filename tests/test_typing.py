@@ -1,0 +1,26 @@
+"""The package type-checks: ``python -m mypy gearing_opt`` with the ``[tool.mypy]`` configuration.
+
+mypy's incremental cache is the default ``.mypy_cache/`` at the repository root (git-ignored), so
+only the first run is slow (about 10 s); later runs take about 2 s.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mypy")
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_mypy_passes() -> None:
+    env = dict(os.environ)
+    env.pop("MYPYPATH", None)
+    proc = subprocess.run([sys.executable, "-m", "mypy", "gearing_opt"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"mypy failed (exit {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
