@@ -53,22 +53,30 @@ def merge_response(full: StaticResponse, part: StaticResponse, idx: np.ndarray) 
     return StaticResponse(**vals)
 
 
+#: |beta| [rad] at or below which the TE counts as at rest: r and L_beta are then undefined (NaN)
+BETA_AT_REST = 1e-8
+
+
 def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[str],
                    active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> pd.DataFrame:
     """``schedule.csv`` as a DataFrame (columns :data:`~gearing_opt.optimise.result.SCHEDULE_COLUMNS`).
 
-    ``r = gamma/beta`` and ``L_beta_N_per_deg = lift / beta_deg`` are NaN where beta = 0;
+    ``r = gamma/beta`` and ``L_beta_N_per_deg = lift / beta_deg`` are NaN (empty in the CSV) where
+    the TE is at rest, ``|beta| <= BETA_AT_REST`` (1e-8 rad, far above the solvers' resolution and
+    far below any physical deflection: a ratio over solver noise would be meaningless);
     ``L_eff = C_L / (C_l_beta beta + C_l_gamma gamma)`` (actual deflections, ``derivatives`` or the
-    problem's) is NaN where that denominator is 0.
+    problem's) is NaN where that denominator vanishes to rounding.
     """
     d = derivatives or problem.derivatives
     lam = np.asarray(resp.lam, dtype=float)
     beta, gamma = np.asarray(resp.beta), np.asarray(resp.gamma)
     rigid_cl = d.cl_beta * beta + d.cl_gamma * gamma
+    moving = np.abs(beta) > BETA_AT_REST
+    rigid_scale = np.abs(d.cl_beta * beta) + np.abs(d.cl_gamma * gamma)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(beta != 0, gamma / beta, np.nan)
-        lbeta = np.where(beta != 0, resp.lift / np.degrees(beta), np.nan)
-        leff = np.where(rigid_cl != 0, resp.cl / rigid_cl, np.nan)
+        r = np.where(moving, gamma / beta, np.nan)
+        lbeta = np.where(moving, resp.lift / np.degrees(beta), np.nan)
+        leff = np.where(np.abs(rigid_cl) > 1e-12 * rigid_scale, resp.cl / rigid_cl, np.nan)
     cols = {
         "lambda": lam,
         "velocity_m_s": velocity_from_lambda(problem.section, lam),

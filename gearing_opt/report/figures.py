@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import io
 import math
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -29,22 +29,165 @@ __all__ = ["render_figures", "FIGURES"]
 
 _DPI = 90
 _SIZE = (6.4, 4.2)
-_LEGEND_LOC = "best"  # "best" costs ~5 ms a legend; fixed corners hide data too often
-_SCHEDULE_STYLE = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
+_LEGEND_FONTSIZE = 7
+_TICK_BINS = 6  # at most this many tick intervals an axis: every tick is a label to lay out and draw
+_PNG_COMPRESS = 1  # zlib level: level 3 costs twice the encoding time for ~10 % smaller files
+_SCHEDULE_STYLE: dict[str, Any] = dict(color="black", lw=2.2, marker="o", ms=3.5, label="optimised schedule", zorder=5)
+
+
+#: one Figure per layout and process, reused for every problem: building the axes and their ticks
+#: is about a third of the drawing time. :func:`_figure` puts a reused Figure back into the state of a
+#: new one (no artists, unit view limits, autoscaling on, empty data limits, colour cycle at its
+#: start), so the bytes do not depend on what was drawn before (``tests/test_report.py``).
+_CANVASES: dict[tuple[int, float, float], tuple["Figure", list["Axes"]]] = {}
 
 
 def _figure(nrows: int = 1, height: float | None = None, left: float = 0.8) -> tuple["Figure", list["Axes"]]:
+    h = height or _SIZE[1]
+    key = (nrows, h, left)
+    cached = _CANVASES.get(key)
+    if cached is None:
+        cached = _CANVASES[key] = _new_figure(nrows, h, left)
+    else:
+        _reset(*cached)
+    return cached
+
+
+def _new_figure(nrows: int, h: float, left: float) -> tuple["Figure", list["Axes"]]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    h = height or _SIZE[1]
     fig = Figure(figsize=(_SIZE[0], h), dpi=_DPI)
     FigureCanvasAgg(fig)
     # fixed margins (in inches, converted): a layout engine would double the drawing time
     fig.subplots_adjust(left=left / _SIZE[0], right=1 - 0.15 / _SIZE[0], top=1 - 0.35 / h, bottom=0.5 / h,
                         hspace=0.12 * nrows)
     axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax_h = ax.get_position().height * h  # [in]
+        ax.xaxis.set_major_locator(MaxNLocator(_TICK_BINS, steps=[1, 2, 2.5, 5, 10]))
+        ax.yaxis.set_major_locator(MaxNLocator(_TICK_BINS, steps=[1, 2, 2.5, 5, 10]))
+        # the x label at a fixed place under the tick labels: placing it from the tick labels'
+        # boxes (of every shared axes) costs ~2 ms a figure
+        ax.xaxis.set_label_coords(0.5, -0.3 / ax_h)
     return fig, list(axes)
+
+
+def _reset(fig: "Figure", axes: list["Axes"]) -> None:
+    """Remove everything a previous problem drew; keep the axes, their ticks and the canvas."""
+    for t in list(fig.texts):
+        t.remove()
+    for ax in axes:
+        if ax.legend_ is not None:
+            ax.legend_.remove()
+        for a in [*ax.lines, *ax.collections, *ax.texts, *ax.patches, *ax.images, *ax.artists, *ax.tables]:
+            a.remove()
+        ax.set_prop_cycle(None)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+    # a new Axes: unit view, not stale, autoscaling on, no data limits. Limits first, for all the
+    # axes: setting a shared axis' limits switches autoscaling off on its siblings
+    for ax in axes:
+        ax.set_xlim(0.0, 1.0)
+        ax.set_ylim(0.0, 1.0)
+    for ax in axes:
+        ax.set_autoscale_on(True)
+        ax.relim()
+
+
+#: legend candidate corners in matplotlib's "best" order: (x, y) anchor in axes fraction, 0 / 0.5 / 1
+_LEGEND_SPOTS = ((1, 1), (0, 1), (0, 0), (1, 0), (1, 0.5), (0, 0.5), (1, 0.5), (0.5, 0), (0.5, 1), (0.5, 0.5))
+
+
+def _legend(ax: "Axes", ncol: int = 1) -> None:
+    """A legend of the labelled lines of ``ax``, drawn as plain lines and texts.
+
+    ``Axes.legend`` costs ~20 ms a legend (offset boxes laid out and measured several times, the
+    "best" search run twice), about a third of all the drawing. This one measures each label once
+    and puts the box where it covers the fewest data vertices and line segments (matplotlib's
+    "best" criterion, first candidate on ties). Call it last: it places against the final limits.
+    """
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Rectangle
+    from matplotlib.path import Path
+    from matplotlib.transforms import Bbox
+
+    handles = [ln for ln in ax.lines if ln.get_label() and not str(ln.get_label()).startswith("_")]
+    if not handles:
+        return
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]  # an Agg canvas
+    prop = FontProperties(size=_LEGEND_FONTSIZE)
+    em = _LEGEND_FONTSIZE * fig.dpi / 72.0  # px
+    widths = [renderer.get_text_width_height_descent(h.get_label(), prop, ismath=False)[0] for h in handles]
+    rows = -(-len(handles) // ncol)
+    cols = [list(range(c * rows, min((c + 1) * rows, len(handles)))) for c in range(ncol)]  # column-major
+    pad, handle_len, text_pad, col_gap, row_h, edge = 0.4 * em, 2.0 * em, 0.8 * em, 1.6 * em, 1.45 * em, 0.5 * em
+    col_w = [handle_len + text_pad + max(widths[i] for i in col) for col in cols if col]
+    w = 2 * pad + sum(col_w) + col_gap * (len(col_w) - 1)
+    h = 2 * pad + row_h * rows
+    ax.get_xlim(), ax.get_ylim()  # settle autoscaling before transforming the data
+    box_ax = ax.bbox
+    paths = []
+    verts = []
+    for ln in ax.lines:
+        xy = ln.get_transform().transform(ln.get_xydata())
+        xy = xy[np.isfinite(xy).all(axis=1)]
+        if len(xy):
+            verts.append(xy)
+            if len(xy) > 1 and ln.get_linestyle() not in ("None", "none", "", " "):
+                paths.append(Path(xy))
+    allv = np.concatenate(verts) if verts else np.zeros((0, 2))
+    best = None
+    for fx, fy in _LEGEND_SPOTS:
+        x0 = box_ax.x0 + edge + fx * (box_ax.width - 2 * edge - w)
+        y0 = box_ax.y0 + edge + fy * (box_ax.height - 2 * edge - h)
+        bb = Bbox.from_bounds(x0, y0, w, h)
+        inside = int(np.count_nonzero((allv[:, 0] > bb.x0) & (allv[:, 0] < bb.x1)
+                                      & (allv[:, 1] > bb.y0) & (allv[:, 1] < bb.y1)))
+        bad = inside + sum(bool(p.intersects_bbox(bb, filled=False)) for p in paths)
+        if best is None or bad < best[0]:
+            best = (bad, x0, y0)
+    assert best is not None
+    _, x0, y0 = best
+    to_ax = ax.transAxes.inverted()
+    (bx0, by0), (bx1, by1) = to_ax.transform([(x0, y0), (x0 + w, y0 + h)])
+    ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, transform=ax.transAxes, facecolor="white",
+                           edgecolor="0.8", lw=0.8, alpha=0.8, zorder=8, clip_on=False))
+    x = x0 + pad
+    for c, col in enumerate(cols):
+        for j, i in enumerate(col):
+            hd = handles[i]
+            y = y0 + h - pad - (j + 0.5) * row_h
+            (hx0, hy), (hx1, _) = to_ax.transform([(x, y), (x + handle_len, y)])
+            ax.add_line(Line2D([hx0, 0.5 * (hx0 + hx1), hx1], [hy, hy, hy], transform=ax.transAxes,
+                               color=hd.get_color(), ls=hd.get_linestyle(), lw=hd.get_linewidth(),
+                               marker=hd.get_marker(), ms=hd.get_markersize(), markevery=[1],
+                               zorder=9, clip_on=False, label="_legend"))
+            tx, _ = to_ax.transform((x + handle_len + text_pad, y))
+            ax.text(tx, hy, str(hd.get_label()), transform=ax.transAxes, fontsize=_LEGEND_FONTSIZE, va="center",
+                    ha="left", zorder=9, clip_on=False)
+        x += col_w[c] + col_gap
+
+
+def _hline(ax: "Axes", y: float, **kw: Any) -> None:
+    """``ax.axhline`` without its immediate autoscaling pass (~1 ms each): the line still counts in
+    the data limits, and the view is autoscaled once, when it is drawn."""
+    from matplotlib.lines import Line2D
+
+    ax.add_line(Line2D([0.0, 1.0], [y, y], transform=ax.get_yaxis_transform(which="grid"), **kw))
+    ax.autoscale(None)  # type: ignore[arg-type]  # None: request autoscaling, keep its on/off state
+
+
+def _vline(ax: "Axes", x: float, **kw: Any) -> None:
+    """``ax.axvline``, as :func:`_hline`."""
+    from matplotlib.lines import Line2D
+
+    ax.add_line(Line2D([x, x], [0.0, 1.0], transform=ax.get_xaxis_transform(which="grid"), **kw))
+    ax.autoscale(None)  # type: ignore[arg-type]  # None: request autoscaling, keep its on/off state
 
 
 def _title(fig: "Figure", text: str) -> None:
@@ -53,8 +196,15 @@ def _title(fig: "Figure", text: str) -> None:
 
 
 def _png(fig: "Figure") -> bytes:
+    """The figure as PNG bytes: RGB (the figure is opaque; an alpha channel is a third more to
+    compress), zlib level ``_PNG_COMPRESS``, no time stamp or software chunk."""
+    from PIL import Image
+
+    fig.canvas.draw()
+    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]  # type: ignore[attr-defined]
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None}, pil_kwargs={"compress_level": 3})
+    Image.fromarray(np.ascontiguousarray(rgb)).save(buf, format="png", compress_level=_PNG_COMPRESS,
+                                                    dpi=(_DPI, _DPI))
     return buf.getvalue()
 
 
@@ -78,13 +228,13 @@ def _mark_landmarks(ax: "Axes", derived: DerivedNumbers, lam_max: float) -> None
     reach = 1.5 * lam_max
     lr = derived.lambda_reversal_r0
     if math.isfinite(lr) and 0 < lr <= reach:
-        ax.axvline(lr, color="tab:red", ls=":", lw=1.2, label=f"λ_REV (r = 0) = {lr:.3f}")
+        _vline(ax, lr, color="tab:red", ls=":", lw=1.2, label=f"λ_REV (r = 0) = {lr:.3f}")
     ld = derived.lambda_divergence
     if math.isfinite(ld) and 0 < ld <= reach:
-        ax.axvline(ld, color="tab:purple", ls="--", lw=1.2, label=f"λ_DIV = {ld:.3f}")
+        _vline(ax, ld, color="tab:purple", ls="--", lw=1.2, label=f"λ_DIV = {ld:.3f}")
     le = derived.lambda_divergence_effective
     if math.isfinite(le) and 0 < le <= reach and not (math.isfinite(ld) and abs(le - ld) <= 1e-6 * ld):
-        ax.axvline(le, color="tab:purple", ls="-.", lw=1.2, label=f"λ_DIV compliant = {le:.3f}")
+        _vline(ax, le, color="tab:purple", ls="-.", lw=1.2, label=f"λ_DIV compliant = {le:.3f}")
 
 
 def _finite(df: pd.DataFrame, col: str) -> tuple[np.ndarray, np.ndarray]:
@@ -117,8 +267,8 @@ def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baseli
     x, y = _finite(schedule, "L_eff")
     ax.plot(x, y, **_SCHEDULE_STYLE)
     vals.append(y)
-    ax.axhline(1.0, color="0.6", lw=0.8)
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    _hline(ax, 1.0, color="0.6", lw=0.8)
+    _hline(ax, 0.0, color="0.3", lw=0.8)
     lam_max = float(schedule["lambda"].max())
     _mark_landmarks(ax, derived, lam_max)
     _robust_ylim(ax, vals, -1.5, 3.0)
@@ -126,8 +276,8 @@ def lift_effectiveness_figure(problem: "Problem", schedule: pd.DataFrame, baseli
     ax.set_xlabel("λ = q S c / k_α")
     ax.set_ylabel("lift effectiveness L_eff")
     _title(fig, f"{problem.name}: lift effectiveness (e/c = {problem.section.e_over_c:g})")
-    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     ax.grid(alpha=0.3)
+    _legend(ax)
     return _png(fig)
 
 
@@ -140,14 +290,14 @@ def control_power_figure(problem: "Problem", schedule: pd.DataFrame, baselines: 
         ax.plot(x, y, lw=1.4, label=_baseline_name(label, r))
     x, y = _finite(schedule, "L_beta_N_per_deg")
     ax.plot(x, y, **_SCHEDULE_STYLE)
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    _hline(ax, 0.0, color="0.3", lw=0.8)
     _mark_landmarks(ax, derived, float(schedule["lambda"].max()))
     ax.grid(alpha=0.3)
     ax.set_ylabel("L_β = lift / β [N/deg]")
     _title(fig, f"{problem.name}: control power")
-    ax.legend(fontsize=7, loc=_LEGEND_LOC)
     ax.set_xlabel("λ")
     ax.set_xlim(0.0, None)
+    _legend(ax)
     return _png(fig)
 
 
@@ -156,7 +306,7 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
     """The gearing r(lambda) and the deflections, actual (solid) and commanded (dashed), in degrees."""
     fig, (ax, ax2) = _figure(2, 6.2)
     for label, r, _ in _baseline_groups(baselines):
-        ax.axhline(r, lw=0.9, ls="--", color="0.55")
+        _hline(ax, r, lw=0.9, ls="--", color="0.55")
         ax.annotate(_baseline_name(label, r), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6,
                     color="0.4", va="bottom")
     x, y = _finite(schedule, "r")
@@ -169,23 +319,23 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
     ax.set_ylabel("gearing r = γ / β")
     _title(fig, f"{problem.name}: schedule")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc=_LEGEND_LOC)
-    for col, cmd, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "β (TE)"),
-                                  ("gamma_deg", "gamma_cmd_deg", "tab:orange", "γ (LE)")):
+    for col, cmd_col, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "β (TE)"),
+                                      ("gamma_deg", "gamma_cmd_deg", "tab:orange", "γ (LE)")):
         x, y = _finite(schedule, col)
         ax2.plot(x, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} actual")
-        x, y = _finite(schedule, cmd)
+        x, y = _finite(schedule, cmd_col)
         ax2.plot(x, y, color=color, lw=1.2, ls="--", label=f"{name} commanded")
     lim = problem.limits
     for value, color in ((lim.te_deflection, "tab:blue"), (lim.le_deflection, "tab:orange")):
         if value is not None:
             for s in (1, -1):
-                ax2.axhline(s * math.degrees(value), color=color, lw=0.8, ls=":")
-    ax2.axhline(0.0, color="0.3", lw=0.8)
+                _hline(ax2, s * math.degrees(value), color=color, lw=0.8, ls=":")
+    _hline(ax2, 0.0, color="0.3", lw=0.8)
     ax2.set_ylabel("deflection [deg]")
     ax2.set_xlabel("λ")
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=7, loc=_LEGEND_LOC, ncol=2)
+    _legend(ax)
+    _legend(ax2, ncol=2)
     return _png(fig)
 
 
@@ -199,16 +349,15 @@ def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Data
         x, y = _finite(schedule, col)
         ax.plot(x, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} hinge moment")
         for s in (1, -1):
-            ax.axhline(s * limit, color=color, lw=0.9, ls=":",
+            _hline(ax, s * limit, color=color, lw=0.9, ls=":",
                        label=f"{name} torque limit {limit:g} N m" if s > 0 else None)
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    _hline(ax, 0.0, color="0.3", lw=0.8)
     ax.set_ylabel("hinge moment [N m]")
     title = f"{problem.name}: loads and binding limits"
     if not problem.limits.torque:
         title += " (torque limit not enforced)"
     _title(fig, title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc=_LEGEND_LOC)
 
     lam = schedule["lambda"].to_numpy(float)
     active = schedule["active_constraints"].fillna("").astype(str).tolist()
@@ -230,6 +379,7 @@ def limits_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Data
     ax2.grid(alpha=0.3, axis="x")
     if not rows:
         ax2.text(0.5, 0.5, "no limit binds", transform=ax2.transAxes, ha="center", va="center")
+    _legend(ax)
     return _png(fig)
 
 
@@ -245,12 +395,12 @@ def scenarios_figure(problem: "Problem", schedule: pd.DataFrame, scenarios: pd.D
         ax.plot(x, y, lw=0.8 if many else 1.4, color="0.6" if many else None, label=None if many else n)
     x, y = _finite(schedule, "lift_N")
     ax.plot(x, y, **{**_SCHEDULE_STYLE, "label": "worst scenario (schedule)"})
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    _hline(ax, 0.0, color="0.3", lw=0.8)
     ax.set_xlabel("λ")
     ax.set_ylabel("lift [N]")
     _title(fig, f"{problem.name}: lift in each of {len(names)} scenarios")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc=_LEGEND_LOC)
+    _legend(ax)
     return _png(fig)
 
 
