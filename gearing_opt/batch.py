@@ -33,9 +33,9 @@ import traceback
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import IO, Any, Callable, Iterable, Iterator, Sequence
+from typing import IO, Any, Iterable, Iterator, Sequence
 
-from .output import HASH_FILE, hash_record, place_files, remove_stale_temporaries, to_json
+from .output import HASH_FILE, hash_record, place_files, remove_stale_temporaries
 
 __all__ = [
     "BatchError",

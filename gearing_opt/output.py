@@ -18,16 +18,16 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
 import shutil
 import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
-import numpy as np
 import pandas as pd
 
+from .jsonutil import to_jsonable
+from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
 
 if TYPE_CHECKING:
@@ -63,49 +63,9 @@ def csv_bytes(df: pd.DataFrame, first: tuple[str, ...] = ()) -> bytes:
     return text.encode("utf-8")
 
 
-def _clean(value: Any) -> Any:
-    """JSON-ready copy: floats to 10 significant digits, non-finite as strings, sorted-friendly types."""
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return float(f"{v:.10g}")
-    if isinstance(value, np.ndarray):
-        return [_clean(v) for v in value.tolist()]
-    if isinstance(value, Mapping):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, Path):
-        return value.as_posix()
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return _clean(dataclasses.asdict(value))
-    return str(value)
-
-
 def to_json(value: Any) -> bytes:
     """Deterministic JSON bytes (sorted keys, rounded floats, 2-space indent, final newline)."""
-    return (json.dumps(_clean(value), sort_keys=True, indent=2, allow_nan=False) + "\n").encode("utf-8")
-
-
-def _versions() -> dict[str, str]:
-    from importlib.metadata import PackageNotFoundError, version
-
-    from . import __version__
-
-    out = {"gearing-opt": __version__}
-    for pkg in ("numpy", "scipy", "pandas", "cvxpy", "clarabel", "casadi", "matplotlib"):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            continue
-    return out
+    return (json.dumps(to_jsonable(value, 10), sort_keys=True, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
 
 def render_result(result: "Result", figures: bool = True, timings: dict[str, float] | None = None
@@ -140,7 +100,7 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
     gains = gain_rows(problem, schedule, baselines)
     summary.setdefault("name", problem.name)
     summary.setdefault("objective", problem.schedule.objective)
-    summary.setdefault("versions", _versions())
+    summary.setdefault("versions", package_versions())
     for f in dataclasses.fields(derived):
         summary.setdefault(f.name, getattr(derived, f.name))
     summary["gains"] = [dataclasses.asdict(g) for g in gains]

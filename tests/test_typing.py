@@ -24,3 +24,11 @@ def test_mypy_passes() -> None:
     proc = subprocess.run([sys.executable, "-m", "mypy", "gearing_opt"], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"mypy failed (exit {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+
+
+def test_ruff_finds_no_errors() -> None:
+    """pyflakes-class faults (unused or undefined names, syntax errors): ``[tool.ruff]`` in pyproject."""
+    pytest.importorskip("ruff")
+    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "gearing_opt", "tests", "benchmarks"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, f"ruff failed (exit {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"

@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..jsonutil import to_jsonable
+
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
 from ..model.conversions import velocity_from_lambda
 from ..model.equilibrium import SectionModel
@@ -101,25 +103,8 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
 
 
 def jsonable(x: Any) -> Any:
-    """A JSON-serialisable copy: numpy -> Python, NaN -> None, +-inf -> "inf" / "-inf"."""
-    if isinstance(x, Mapping):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [jsonable(v) for v in x.tolist()]
-    if isinstance(x, (np.bool_, bool)):
-        return bool(x)
-    if isinstance(x, (np.integer, int)):
-        return int(x)
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        if math.isnan(v):
-            return None
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
-    return x
+    """A JSON-serialisable copy (:func:`gearing_opt.jsonutil.to_jsonable`, no rounding)."""
+    return to_jsonable(x)
 
 
 def package_versions() -> dict[str, str]:

@@ -16,7 +16,6 @@ point ``infeasible`` with ``rate_limit`` named; otherwise each point is checked 
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
