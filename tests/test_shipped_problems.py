@@ -106,3 +106,14 @@ def test_positive_e_excludes_points_near_divergence(results: Path) -> None:
     sched = pd.read_csv(results / "paper-ec-0.06365" / "schedule.csv")
     assert set(sched[sched["lambda"] > 1.861]["status"]) == {"excluded-divergence"}
     assert set(sched[sched["lambda"] < 1.859]["status"]) == {"optimal"}
+
+
+def test_console_script_is_installed() -> None:
+    """README: ``pip install -e .`` provides the ``gearing-opt`` command (skipped in a bare source tree)."""
+    exe = shutil.which("gearing-opt")
+    if exe is None:
+        pytest.skip("gearing-opt is not installed in this environment (pip install -e .)")
+    import subprocess
+
+    proc = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and go.__version__ in proc.stdout + proc.stderr

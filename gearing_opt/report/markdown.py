@@ -98,7 +98,7 @@ def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str
     sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
     lam_max = float(schedule["lambda"].max())
     rows = [(g.gearing, g.r, _reversal(g.lambda_reversal), _reversal(g.first_reversal, "none on grid"),
-             g.mean_gain_N, g.min_gain_N, g.points) for g in gains]
+             _newton(g.mean_gain_N), _newton(g.min_gain_N), g.points) for g in gains]
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
             if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
     return [
@@ -113,6 +113,32 @@ def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str
         "",
         note,
     ]
+
+
+def _newton(x: float) -> str:
+    """A force [N] for text: solver-noise magnitudes (below 1e-9 N) print as 0."""
+    return fmt(0.0 if abs(x) < 1e-9 else x)
+
+
+def _headline(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
+    """Two sentences a reader takes away: the lift the schedule reaches, what it gains over the TE-only
+    wing, and where that wing and the schedule reverse."""
+    ok = schedule[schedule["status"] == "optimal"]
+    if ok.empty:
+        return ["**In short:** no grid point has an optimal schedule (see Status)."]
+    lam = ok["lambda"].to_numpy(float)
+    lift = ok["lift_N"].to_numpy(float)
+    text = (f"**In short:** over lambda {fmt(lam.min())} to {fmt(lam.max())} ({len(ok)} of {len(schedule)} points "
+            f"optimal) the schedule's lift is {_newton(lift.min())} to {_newton(lift.max())} N.")
+    te_only = next((g for g in gains if g.r == 0.0), None)
+    if te_only is not None:
+        text += (f" Against the TE-only wing (r = 0) it gains {fmt(te_only.mean_gain_N)} N on average "
+                 f"(at least {_newton(te_only.min_gain_N)} N); that wing reverses at lambda = "
+                 f"{_reversal(te_only.lambda_reversal)}")
+        sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
+        text += (", the schedule not on the grid." if math.isnan(sched_rev)
+                 else f", the schedule at lambda = {fmt(sched_rev)}.")
+    return [text]
 
 
 def _reversal(x: float, none: str = "never") -> str:
@@ -193,6 +219,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     lines = [f"# {problem.name}", ""]
     if problem.description:
         lines += [problem.description, ""]
+    lines += _headline(schedule, gains) + [""]
     lines += _problem_section(problem) + [""] + _derived_section(derived) + [""]
     lines += _gains_section(schedule, gains) + [""] + _status_section(schedule, summary) + [""]
     comparison = _linear_comparison_section(schedule, summary)
