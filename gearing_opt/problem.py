@@ -47,6 +47,7 @@ Objective = Literal["max-lift", "max-control-power", "min-effort", "robust-max-l
 ScheduleVariable = Literal["lambda", "velocity_m_s"]
 LiftModelKind = Literal["linear", "saturating", "table"]
 DeflectionModel = Literal["rotate", "shear"]
+TrailingEdge = Literal["closed", "open"]
 ProblemHingeSource = Literal["thin-airfoil", "panel"]
 
 
@@ -92,6 +93,7 @@ class AeroSpec:
     airfoil: str = "naca0012"
     panels: int = 200
     deflection_model: DeflectionModel = "rotate"
+    trailing_edge: TrailingEdge = "closed"
     reynolds: float = 3.0e5
     hinge_source: ProblemHingeSource = "thin-airfoil"
     lift_model: LiftModelKind = "linear"
@@ -213,6 +215,7 @@ _AERO = {
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
     "panels": Field(S.integer(20, 2000), 200),
     "deflection_model": Field(S.choice("rotate", "shear"), "rotate"),
+    "trailing_edge": Field(S.choice("closed", "open"), "closed"),
     "reynolds": Field(S.real(1e3, 1e9), 3.0e5),
     "hinge_source": Field(S.choice(*HINGE_SOURCES), "thin-airfoil"),
     "lift_model": Field(S.choice(*LIFT_MODELS), "linear"),
@@ -378,7 +381,8 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
             raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": no such file ({table})",
                                file=file, table="aero", key="table")
     return AeroSpec(source=raw["source"], airfoil=raw["airfoil"].lower(), panels=raw["panels"],
-                    deflection_model=raw["deflection_model"], reynolds=raw["reynolds"],
+                    deflection_model=raw["deflection_model"], trailing_edge=raw["trailing_edge"],
+                    reynolds=raw["reynolds"],
                     hinge_source=raw["hinge_source"], lift_model=raw["lift_model"],
                     cl_saturation=raw["cl_saturation"], table=table, overrides=overrides)
 

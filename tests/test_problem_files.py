@@ -183,3 +183,18 @@ def test_box_scenarios_are_the_32_vertices(tmp_path):
     cl_alpha = sorted({d.cl_alpha for _, d in p.scenario_derivatives})
     assert cl_alpha == pytest.approx([6.441 - 2 * 0.03290, 6.441 + 2 * 0.03290])
     assert all(d.ch_le_gamma == p.derivatives.ch_le_gamma for _, d in p.scenario_derivatives)
+
+
+def test_panel_source_at_the_table2_setting(tmp_path):
+    """[aero] source = "panel" with the documented Table 2 setting (shear, open TE, 160 panels, docs/aero.md)
+    gives the paper's numerical column within 3 % (Table 2), from a problem file."""
+    text = GOOD.replace("[limits]", '[aero]\nsource = "panel"\npanels = 160\ndeflection_model = "shear"\n'
+                                    'trailing_edge = "open"\nhinge_source = "panel"\n[limits]')
+    p = go.load_problem(write(tmp_path, text))
+    d = p.derivatives
+    assert d.source == "panel" and d.hinge_source == "panel" and d.has_hinge
+    for name, paper in (("cl_alpha", 6.757), ("cl_beta", 3.774), ("cm_beta", -0.6719), ("cl_gamma", -0.1566),
+                        ("cm_gamma", -0.1005)):
+        assert getattr(d, name) == pytest.approx(paper, rel=0.03), name
+    err = error_of(tmp_path, text.replace('trailing_edge = "open"', 'trailing_edge = "blunt"'))
+    assert err.key == "trailing_edge" and "closed, open" in str(err)

@@ -28,7 +28,8 @@ def _hinge_set(aero: "AeroSpec", section: "Section") -> Derivatives:
 
     return derivatives(airfoil=aero.airfoil, le_chord_fraction=section.le_chord_fraction,
                        te_chord_fraction=section.te_chord_fraction, method=aero.hinge_source,
-                       panels=aero.panels, deflection_model=aero.deflection_model)
+                       panels=aero.panels, deflection_model=aero.deflection_model,
+                       trailing_edge=aero.trailing_edge)
 
 
 def source_derivatives(source: str, aero: "AeroSpec", section: "Section") -> Derivatives:
@@ -46,7 +47,8 @@ def source_derivatives(source: str, aero: "AeroSpec", section: "Section") -> Der
         raise ValueError(f"method must be one of {METHODS}, got {source!r}")
     d = derivatives(airfoil=aero.airfoil, le_chord_fraction=section.le_chord_fraction,
                     te_chord_fraction=section.te_chord_fraction, method=source, panels=aero.panels,
-                    deflection_model=aero.deflection_model, reynolds=aero.reynolds)
+                    deflection_model=aero.deflection_model, trailing_edge=aero.trailing_edge,
+                    reynolds=aero.reynolds)
     if not d.has_hinge:
         d = d.with_hinge(_hinge_set(aero, section), aero.hinge_source)
     return d
