@@ -5,7 +5,8 @@ With the actual deflections ``beta = b``, ``gamma = r b`` the commands follow by
 (:func:`gearing_opt.model.response.commands_for_gearing`) and every output is ``b`` times its value
 at ``b = 1``, so the largest TE magnitude is ``min over limits of bound / |output at b = 1|``,
 capped at ``[schedule] te_deflection_deg`` where given. ``b`` is reported positive (TE down); past
-reversal the lift is then negative, as the paper's Fig. 3 shows.
+reversal the lift is then negative, as the paper's Fig. 3 shows. Under a nonlinear lift model the
+same definition is evaluated by :mod:`gearing_opt.optimise.baselines_nonlinear`.
 
 Gearings: ``0``, ``reversal-free`` (-C_m_beta/C_m_gamma), ``rigid`` (Eq. 21) from the derivative
 set used, then the ``[compare]`` entries; duplicates (by name) dropped. For robust-max-lift the
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -102,6 +103,15 @@ def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray 
             "L_beta_N_per_deg": lbeta, "L_eff": leff, "limiting_constraint": limiting}
 
 
+def _values(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, Any]:
+    """Baseline columns at gearing r: closed in b for the linear lift model, scanned otherwise."""
+    if problem.aero.lift_model == "linear":
+        return _one(problem, lam, r)
+    from .baselines_nonlinear import nonlinear_baseline
+
+    return nonlinear_baseline(problem, lam, r)
+
+
 def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
                    derivatives: Derivatives | None = None) -> pd.DataFrame:
     """The baselines table (``baselines.csv``), long format, one row per (gearing, lambda).
@@ -120,7 +130,7 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
     for name, r in baseline_gearings(p):
         cols: dict[str, object] = {"gearing": [name] * lam.shape[0], "r": np.full(lam.shape[0], r),
                                    "lambda": lam}
-        vals = _one(p, lam[idx], r) if idx.size and np.isfinite(r) else None
+        vals = _values(p, lam[idx], r) if idx.size and np.isfinite(r) else None
         for key in BASELINE_COLUMNS[3:]:
             if key == "limiting_constraint":
                 full = ["excluded-divergence" if not included[i] else "undefined-gearing"

@@ -1,0 +1,136 @@
+"""Fixed-gearing baselines under a nonlinear lift model (``saturating`` or ``table``).
+
+At a fixed actual gearing r the actual deflections are ``beta = b``, ``gamma = r b``; the pitch
+equation of :func:`gearing_opt.model.equilibrium.residual` is then one scalar equation in alpha per
+point, solved by bisection on a bracket grown until the residual changes sign (vectorised over all
+points), and the commands follow from the two actuator rows (the residual evaluated with zero
+commands). The outputs are no longer ``b`` times a unit response, so the largest TE magnitude the
+limits allow is found by a scan of ``b`` (32 steps up to the geometric bound: the deflection limits
+and the schedule cap) and bisection to 1e-10 rad on the first step that violates a limit or leaves a
+lift table's grid. This is the definition of the linear baselines
+(:mod:`gearing_opt.optimise.baselines`), which it reproduces for the linear model (tested).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..model.equilibrium import SectionModel, residual
+from ..model.lift_factory import lift_model_for
+from ..model.response import StaticResponse, _assemble
+from ..model.table_lift import TableLift
+from .limits import check_limits
+
+if TYPE_CHECKING:
+    from ..problem import Problem
+
+__all__ = ["nonlinear_baseline", "states_at_gearing"]
+
+_SCAN = 32
+_OUTSIDE = "outside-lift-table"
+_NO_EQUILIBRIUM = "no-equilibrium"
+
+
+def _pitch(m: SectionModel, lam: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+    """alpha [rad] of the pitch equation at fixed actual deflections (arrays); NaN where no sign change
+    of the residual is found within |alpha| < pi."""
+    def f(a: np.ndarray) -> np.ndarray:
+        return np.asarray(residual(m, lam, (a, beta, gamma), (0.0, 0.0), np)[0], dtype=float)
+
+    lo, hi = np.full(lam.shape, -0.05), np.full(lam.shape, 0.05)
+    flo, fhi = f(lo), f(hi)
+    for _ in range(7):  # 0.05 * 2^6 = 3.2 rad
+        grow = flo * fhi > 0
+        if not grow.any():
+            break
+        lo, hi = np.where(grow, 2 * lo, lo), np.where(grow, 2 * hi, hi)
+        flo, fhi = f(lo), f(hi)
+    found = flo * fhi <= 0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        left = np.sign(fm) == np.sign(flo)
+        lo, flo = np.where(left, mid, lo), np.where(left, fm, flo)
+        hi = np.where(left, hi, mid)
+    return np.where(found, 0.5 * (lo + hi), np.nan)
+
+
+def states_at_gearing(problem: "Problem", m: SectionModel, lam: np.ndarray, b: np.ndarray,
+                      r: float) -> tuple[StaticResponse, list[list[str]]]:
+    """The responses with actual beta = b, gamma = r b [rad] (arrays) and the limits each violates."""
+    beta, gamma = b, r * b
+    alpha = _pitch(m, lam, beta, gamma)
+    a0 = np.where(np.isfinite(alpha), alpha, 0.0)
+    _, bc, gc = residual(m, lam, (a0, beta, gamma), (0.0, 0.0), np)
+    # rows 2-3 of the residual with zero commands are beta - kappa C_h = beta_cmd (and likewise for gamma)
+    resp = _assemble(m, lam, a0, beta, gamma, np.asarray(bc, float), np.asarray(gc, float))
+    bad = check_limits(problem, resp)
+    outside = np.zeros(lam.shape, dtype=bool)
+    if isinstance(m.lift, TableLift):
+        outside = ~np.asarray(m.lift.inside(a0, beta, gamma, tol=1e-12))
+    for i in np.flatnonzero(outside):
+        bad[i].append(_OUTSIDE)
+    for i in np.flatnonzero(~np.isfinite(alpha)):
+        bad[i] = [_NO_EQUILIBRIUM]
+    return resp, bad
+
+
+def _upper(problem: "Problem", r: float) -> tuple[float, str]:
+    """A geometric bound on b [rad] and its name: the deflection limits and the schedule cap, else 90 deg."""
+    from .baselines import CAP_NAME
+
+    lim, cap = problem.limits, problem.schedule.te_deflection
+    cands = [(v, name) for v, name in ((lim.te_deflection, "te_deflection"), (cap, CAP_NAME)) if v is not None]
+    if lim.le_deflection is not None and r != 0:
+        cands.append((lim.le_deflection / abs(r), "le_deflection"))
+    return min(cands) if cands else (math.pi / 2, "unbounded")
+
+
+def nonlinear_baseline(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, Any]:
+    """Baseline columns (as :func:`gearing_opt.optimise.baselines.baseline_frame` needs them) at fixed
+    actual gearing ``r`` [-] for the problem's lift model, at each lambda of ``lam`` (1-D)."""
+    m = SectionModel.from_problem(problem, lift_model=lift_model_for(problem))
+    lam = np.asarray(lam, dtype=float)
+    n = lam.shape[0]
+    hi, hi_name = _upper(problem, r)
+    # scan: every lambda against every step at once
+    steps = hi * np.arange(1, _SCAN + 1) / _SCAN
+    lam_grid, b_grid = np.meshgrid(lam, steps, indexing="ij")
+    _, bad = states_at_gearing(problem, m, lam_grid.ravel(), b_grid.ravel(), r)
+    bad_grid = np.array([bool(v) for v in bad]).reshape(n, _SCAN)
+    first = np.where(bad_grid.any(axis=1), bad_grid.argmax(axis=1), _SCAN)
+    good = np.where(first > 0, steps[np.maximum(first - 1, 0)], 0.0)
+    bounded = first < _SCAN
+    # bisection where a step failed: [last feasible, first infeasible]
+    lo = good.copy()
+    up = np.where(bounded, steps[np.minimum(first, _SCAN - 1)], good)
+    names: list[list[str]] = [[hi_name] for _ in range(n)]
+    for i in np.flatnonzero(bounded):
+        names[i] = bad[i * _SCAN + int(first[i])]
+    idx = np.flatnonzero(bounded)
+    while idx.size and np.max(up[idx] - lo[idx]) > 1e-10:
+        mid = 0.5 * (lo[idx] + up[idx])
+        _, bad_mid = states_at_gearing(problem, m, lam[idx], mid, r)
+        for j, i in enumerate(idx):
+            if bad_mid[j]:
+                up[i], names[i] = mid[j], bad_mid[j]
+            else:
+                lo[i] = mid[j]
+    good = lo
+    resp, _ = states_at_gearing(problem, m, lam, good, r)
+    d = problem.derivatives
+    ok = good > 0
+    rigid_cl = d.cl_beta * resp.beta + d.cl_gamma * resp.gamma
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out: dict[str, Any] = {
+            "beta_deg": np.where(ok, np.degrees(resp.beta), np.nan),
+            "gamma_deg": np.where(ok, np.degrees(resp.gamma), np.nan),
+            "lift_N": np.where(ok, resp.lift, np.nan),
+            "L_beta_N_per_deg": np.where(ok, resp.lift / np.degrees(resp.beta), np.nan),
+            "L_eff": np.where(ok & (rigid_cl != 0), resp.cl / rigid_cl, np.nan),
+        }
+    out["limiting_constraint"] = [";".join(nm) for nm in names]
+    return out
