@@ -35,7 +35,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import IO, Any, Iterable, Iterator, Sequence
 
-from .output import HASH_FILE, hash_record, place_files, remove_stale_temporaries
+# gearing_opt.output (pandas) is imported where it is used, so `check` can share the helpers here cheaply
 
 __all__ = [
     "BatchError",
@@ -48,8 +48,11 @@ __all__ = [
     "run_task",
     "run_batch",
     "INDEX_COLUMNS",
+    "failure_message",
+    "not_a_file_message",
 ]
 
+_PROG = "gearing-opt"
 _NAME_RE = re.compile(r"[A-Za-z0-9._-]+")
 INDEX_COLUMNS: tuple[str, ...] = (
     "name", "status", "file", "objective", "lambda_min", "lambda_max", "optimal_points", "points",
@@ -182,6 +185,8 @@ def peek_name(path: str | Path) -> str:
 
 
 def _up_to_date(folder: Path, digest: str, figures: bool) -> bool:
+    from .output import HASH_FILE
+
     try:
         rec = json.loads((folder / HASH_FILE).read_text())
     except (OSError, ValueError):
@@ -203,7 +208,6 @@ def run_task(task: Task) -> Outcome:
     one line naming the file; the traceback travels with it for ``--debug``.
     """
     global _first_task
-    from .schema import ProblemError
 
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -215,7 +219,7 @@ def run_task(task: Task) -> Outcome:
     name: str | None = None
     try:
         from .optimise.solve import solve
-        from .output import render_result
+        from .output import HASH_FILE, hash_record, render_result
         from .problem import load_problem
 
         problem = load_problem(task.file)
@@ -229,15 +233,44 @@ def run_task(task: Task) -> Outcome:
         if task.inputs_hash is not None:
             files[HASH_FILE] = hash_record(task.inputs_hash, task.figures)
         return Outcome(task.file, name, True, files=files, timings=timings)
-    except ProblemError as exc:
-        msg = str(exc)
-        if not msg.startswith(task.file):
-            msg = f"{task.file}: {msg}"
-        return Outcome(task.file, name, False, message=msg, traceback=traceback.format_exc(), timings=timings)
     except Exception as exc:  # noqa: BLE001 -- per-problem isolation, reported with the file name
-        text = " ".join(str(exc).split()) or "(no message)"
-        return Outcome(task.file, name, False, message=f"{task.file}: {type(exc).__name__}: {text}",
+        return Outcome(task.file, name, False, message=failure_message(task.file, exc),
                        traceback=traceback.format_exc(), timings=timings)
+
+
+def failure_message(file: str, exc: BaseException) -> str:
+    """The one-line reason a problem failed, starting with its file name.
+
+    A :class:`~gearing_opt.schema.ProblemError` (or another ``ValueError`` the loader raises on a bad
+    file) is already written for the user; anything else is shown with its type, since it means a
+    bug or an environment problem rather than a bad value.
+    """
+    from .schema import ProblemError
+
+    text = " ".join(str(exc).split()) or "(no message)"
+    if isinstance(exc, ProblemError):
+        return text if text.startswith(file) else f"{file}: {text}"
+    return f"{file}: {type(exc).__name__}: {text}"
+
+
+def not_a_file_message(file: str | Path) -> str | None:
+    """One line for a FILE argument that is not a readable file (None when it is a file)."""
+    path = Path(file)
+    if path.is_file():
+        return None
+    if path.is_dir():
+        return f"{file}: is a folder, not a problem file ('{_PROG} batch' searches folders)"
+    return f"{file}: no such file"
+
+
+def _load_check(file: str) -> tuple[str | None, str, str]:
+    """Load (validate) one problem in this process: ``(name, "", "")`` or ``(None, message, traceback)``."""
+    try:
+        from .problem import load_problem
+
+        return load_problem(file).name, "", ""
+    except Exception as exc:  # noqa: BLE001 -- reported like a worker's failure
+        return None, failure_message(file, exc), traceback.format_exc()
 
 
 # ---- executors ---------------------------------------------------------------------------------
@@ -391,6 +424,8 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int = 1
     ------
     BatchError   on a usage error of the batch as a whole
     """
+    from .output import place_files, remove_stale_temporaries
+
     err = stderr if stderr is not None else sys.stderr
     t_start = time.perf_counter()
     problem_files = list(files) if files is not None else discover(paths)
@@ -417,15 +452,33 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int = 1
             say(tb.rstrip())
         rows[file] = _index_row(name or Path(file).stem, Path(file), "failed", None, message)
 
-    seen: dict[str, str] = {}
-    tasks: list[Task] = []
+    # A name is claimed only by a file that loads: where several files would give the same name,
+    # each of them is validated here first (in discovery order), so a bad file is reported with its
+    # own error and never costs a good file its name. Files with a unique name are validated by
+    # their worker as usual.
+    candidates: list[tuple[Path, str]] = []
     for path in problem_files:
         f = str(path)
         rows[f] = {}
-        if not path.is_file():
-            fail(f, None, f"{f}: no such file")
+        missing = not_a_file_message(path)
+        if missing is not None:
+            fail(f, None, missing)
             continue
-        name = peek_name(path)
+        candidates.append((path, peek_name(path)))
+    peeked: dict[str, int] = {}
+    for _, name in candidates:
+        peeked[name] = peeked.get(name, 0) + 1
+
+    seen: dict[str, str] = {}
+    tasks: list[Task] = []
+    for path, name in candidates:
+        f = str(path)
+        if peeked[name] > 1:
+            loaded, message, tb = _load_check(f)
+            if loaded is None:
+                fail(f, name, message, tb)
+                continue
+            name = loaded
         valid = bool(_NAME_RE.fullmatch(name))
         if valid and name in seen:
             fail(f, name, f"{f}: problem name \"{name}\" is already used by {seen[name]}; give each problem "
@@ -452,8 +505,9 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int = 1
                 report.timings.append({"file": o.file, "name": o.name, "ok": o.ok, **o.timings})
                 if not (o.ok and o.files is not None and o.name is not None):
                     fail(o.file, o.name, o.message, o.traceback)
-                elif seen.get(o.name, o.file) != o.file:
-                    fail(o.file, o.name, f"{o.file}: problem name \"{o.name}\" is already used by {seen[o.name]}")
+                elif seen.setdefault(o.name, o.file) != o.file:
+                    fail(o.file, o.name, f"{o.file}: problem name \"{o.name}\" is already used by {seen[o.name]}; "
+                                         "give each problem a distinct name")
                 else:
                     t0 = time.perf_counter()
                     folder = place_files(o.files, out, o.name)

@@ -49,6 +49,12 @@ def _fraction(text: str) -> float:
     return v
 
 
+_FILE_EPILOG = ("Each FILE is one problem file; a FILE that does not exist (or is a folder) counts as a failed "
+                "problem, named on stderr, and the other files still go on. Exit status 0 when every file is "
+                "ok; 1 when some file failed; 2 on a usage error (bad option). To search folders for "
+                "*.toml files use 'gearing-opt batch'.")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gearing-opt`` (all subcommands)."""
     from . import __version__
@@ -70,14 +76,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     s = sub.add_parser("solve", parents=[common], help="solve problem files, write DIR/<name>/",
-                       description="Solve each problem file and write DIR/<name>/ (tables, summary, report, figures).")
+                       description="Solve each problem file and write DIR/<name>/ (tables, summary, report, figures).",
+                       epilog=_FILE_EPILOG)
     s.add_argument("files", nargs="+", metavar="FILE", help="problem files (TOML)")
     s.add_argument("--out", "-o", required=True, metavar="DIR", help="results folder")
     s.add_argument("--no-figures", action="store_true", help="tables and report only")
 
     b = sub.add_parser("batch", parents=[common], help="solve every *.toml under the paths",
                        description="Solve every *.toml under the paths (recursively), skip results that are up "
-                                   "to date, write DIR/index.md and DIR/index.csv.")
+                                   "to date, write DIR/index.md and DIR/index.csv.",
+                       epilog="Each PATH is a folder to search or a problem file. A PATH that does not exist "
+                              "(or no *.toml found at all) is a usage error: nothing is run, exit status 2. "
+                              "Exit status 0 when every problem is solved or up to date; 1 when some problem "
+                              "failed (each named on stderr with its reason; the others are still solved and "
+                              "written).")
     b.add_argument("paths", nargs="+", metavar="PATH", help="problem files or folders")
     b.add_argument("--out", "-o", required=True, metavar="DIR", help="results folder")
     b.add_argument("--jobs", "-j", type=_positive_int, default=1, metavar="N", help="local worker processes (default 1)")
@@ -87,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--timings", metavar="FILE.json", help=argparse.SUPPRESS)  # per-problem timings (benchmarks)
 
     c = sub.add_parser("check", parents=[common], help="validate problem files only",
-                       description="Validate problem files; print one line per file.")
+                       description="Validate problem files; print one line per file.", epilog=_FILE_EPILOG)
     c.add_argument("files", nargs="+", metavar="FILE")
 
     from .problem import AERO_SOURCES  # noqa: F401  (cheap; keeps the option lists in one place)
@@ -130,10 +142,16 @@ def _expected_error(exc: BaseException, args: argparse.Namespace, prefix: str = 
 # ---- subcommands -------------------------------------------------------------------------------
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from .batch import not_a_file_message
     from .problem import ProblemError, load_problem
 
     bad = 0
     for f in args.files:
+        missing = not_a_file_message(f)
+        if missing is not None:
+            bad += 1
+            _err(missing)
+            continue
         try:
             p = load_problem(f)
         except ProblemError as exc:

@@ -41,7 +41,13 @@ LIFT_MODELS = ("linear", "saturating", "table")
 OBJECTIVES = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
 SOLVERS = ("convex", "nonlinear")
 NAMED_GEARINGS = ("reversal-free", "rigid")
-_NAME_RE = r"[A-Za-z0-9._-]+"
+_NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"  # no leading '.': '.', '..' and the batch's .tmp-/.old- folders
+_NAME_TEXT = "letters, digits, '.', '_' or '-', starting with a letter or digit"
+#: names a batch uses for its own files in the results folder
+RESERVED_NAMES = ("index.md", "index.csv")
+#: the largest lambda a schedule may reach: far beyond any reversal or divergence pressure of a real
+#: section, and where the static system is still well conditioned
+LAMBDA_MAX = 1000.0
 
 Objective = Literal["max-lift", "max-control-power", "min-effort", "robust-max-lift"]
 ScheduleVariable = Literal["lambda", "velocity_m_s"]
@@ -251,12 +257,12 @@ _SCHEDULE = {
     "rate_limit": Field(S.real(0.0, 1e6, lo_open=True), None),
     "box_sigma": Field(S.real(0.0, 10.0, lo_open=True), None),
     "solver": Field(S.choice(*SOLVERS), "convex"),
-    "lambda": Field(S.pair(0.0), None),
-    "velocity_m_s": Field(S.pair(0.0), None),
+    "lambda": Field(S.pair(0.0, LAMBDA_MAX), None),
+    "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
 }
 
 _TOP = {
-    "name": Field(S.text(_NAME_RE, "letters, digits, '.', '_' or '-'"), None),
+    "name": Field(S.text(_NAME_RE, _NAME_TEXT), None),
     "description": Field(S.text(None, "a string"), ""),
 }
 _TABLES = ("section", "aero", "actuators", "limits", "schedule", "compare")
@@ -312,6 +318,7 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
     cmp_raw = S.read_table(data.get("compare", {}), {"gearing": Field(_check_gearings, None)}, file=file,
                            table="compare")
 
+    _unused_keys(file, data, sch_raw["objective"], aero_raw["lift_model"])
     section = Section(**sec_raw)
     aero = _aero_spec(aero_raw, file, path)
     actuators = Actuators(**act_raw)
@@ -338,25 +345,78 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
                            "hinge_source", file=file, table="aero")
     name = top["name"] if top["name"] is not None else (path.stem if path is not None else "problem")
     if not re.fullmatch(_NAME_RE, name):
-        raise ProblemError(f"{file}: name = \"{name}\" (the file's stem): must be letters, digits, '.', '_' "
-                           "or '-'; set name = \"...\"", file=file, table="", key="name")
-    return Problem(name=name, description=top["description"], path=path, section=section, aero=aero,
-                   actuators=actuators, limits=limits, schedule=schedule, compare=compare,
-                   derivatives=derivs, scenario_derivatives=scen)
+        raise ProblemError(f"{file}: name = \"{name}\" (the file's stem): must be {_NAME_TEXT}; set "
+                           "name = \"...\"", file=file, table="", key="name")
+    if name in RESERVED_NAMES:
+        raise ProblemError(f"{file}: name = \"{name}\": reserved for the batch index; choose another name",
+                           file=file, table="", key="name")
+    _physical_checks(file, derivs, section, schedule)
+    problem = Problem(name=name, description=top["description"], path=path, section=section, aero=aero,
+                      actuators=actuators, limits=limits, schedule=schedule, compare=compare,
+                      derivatives=derivs, scenario_derivatives=scen)
+    _check_bounded(problem, file)
+    return problem
+
+
+def _check_bounded(problem: Problem, file: str) -> None:
+    """The lift must be bounded at every scheduled lambda inside the divergence margin (the LP's
+    recession cone, :mod:`gearing_opt.optimise.bounded`; imported here, at the end of validation,
+    because it needs the model)."""
+    from .model.equilibrium import divergence_eigen_lambda, SectionModel
+    from .optimise.bounded import check_bounded
+    from .optimise.margin import included_points
+
+    lam = problem.lambdas()
+    lam_eff = divergence_eigen_lambda(SectionModel.from_problem(problem))
+    inside = lam[included_points(lam, lam_eff, problem.limits.divergence_margin)]
+    try:
+        check_bounded(problem, inside)
+    except ProblemError as exc:
+        raise ProblemError(str(exc).replace(str(problem.path) if problem.path else problem.name, file, 1),
+                           file=file, table=exc.table, key=exc.key) from None
 
 
 def _check_gearings(value: Any) -> list[float | str]:
     if not isinstance(value, list) or not value:
         raise ValueError('must be a non-empty list of numbers or "reversal-free" / "rigid"')
     out: list[float | str] = []
-    for v in value:
+    for k, v in enumerate(value):
         if isinstance(v, str):
             if v not in NAMED_GEARINGS:
-                raise ValueError(f'entry "{v}" must be a number or one of {", ".join(NAMED_GEARINGS)}')
+                raise ValueError(f'entry {k + 1} ("{v}") must be a number or one of {", ".join(NAMED_GEARINGS)}')
             out.append(v)
         else:
-            out.append(S.real(-1e3, 1e3)(v))
+            try:
+                out.append(S.real(-1e3, 1e3)(v))
+            except ValueError as exc:
+                raise ValueError(f"entry {k + 1} ({S.fmt_value(v)}) {exc}") from None
     return out
+
+
+def _unused_keys(file: str, data: Mapping[str, Any], objective: str, lift_model: str) -> None:
+    """Keys that the chosen objective or lift model would ignore are errors, not silently dropped."""
+    used_with = (("schedule", "target", objective == "min-effort", 'objective = "min-effort"'),
+                 ("aero", "cl_saturation", lift_model == "saturating", 'lift_model = "saturating"'),
+                 ("aero", "table", lift_model == "table", 'lift_model = "table"'))
+    for table, key, used, needs in used_with:
+        if key in data.get(table, {}) and not used:
+            raise ProblemError(f"{file}: [{table}] {key} = {S.fmt_value(data[table][key])}: only used with {needs}; "
+                               "remove it", file=file, table=table, key=key)
+
+
+def _physical_checks(file: str, d: Derivatives, section: Section, schedule: Schedule) -> None:
+    """Values each valid alone that make no physical sense together."""
+    if d.cl_alpha <= 0:
+        raise ProblemError(f"{file}: [aero] cl_alpha = {d.cl_alpha:g} ({d.source}): must be > 0 (a lifting section)",
+                           file=file, table="aero", key="cl_alpha")
+    if schedule.variable == "velocity_m_s":
+        from .model.conversions import lambda_from_velocity
+
+        lam_hi = float(lambda_from_velocity(section, schedule.high))
+        if lam_hi > LAMBDA_MAX:
+            raise ProblemError(f"{file}: [schedule] velocity_m_s = [{schedule.low:g}, {schedule.high:g}]: reaches "
+                               f"lambda = {lam_hi:.4g}; must stay <= {LAMBDA_MAX:g}", file=file, table="schedule",
+                               key="velocity_m_s")
 
 
 def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
@@ -380,6 +440,13 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
         if not table.is_file():
             raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": no such file ({table})",
                                file=file, table="aero", key="table")
+        from .model.table_lift import TableError, read_table
+
+        try:
+            read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
+        except TableError as exc:
+            raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": {exc}", file=file, table="aero",
+                               key="table") from None
     return AeroSpec(source=raw["source"], airfoil=raw["airfoil"].lower(), panels=raw["panels"],
                     deflection_model=raw["deflection_model"], trailing_edge=raw["trailing_edge"],
                     reynolds=raw["reynolds"],
@@ -447,20 +514,6 @@ def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None
         raise ProblemError(f"{file}: [schedule] rate_limit with objective = \"{sch.objective}\" constrains "
                            "r = gamma/beta with both deflections free, which is not convex; use solver = "
                            "\"nonlinear\"", file=file, table="schedule", key="rate_limit")
-    if sch.objective in ("max-lift", "robust-max-lift") and lim.cl_max is None:
-        te_bounded = lim.te_deflection is not None or lim.te_command is not None
-        le_bounded = lim.le_deflection is not None or lim.le_command is not None
-        for ok, surf in ((te_bounded, "te"), (le_bounded, "le")):
-            if not ok:
-                raise ProblemError(
-                    f"{file}: [limits] the lift is unbounded: objective = \"{sch.objective}\" needs "
-                    f"{surf}_deflection_deg (or {surf}_command_deg, or cl_max)", file=file, table="limits",
-                    key=f"{surf}_deflection_deg")
-    if sch.objective == "max-control-power" and lim.cl_max is None:
-        if lim.le_deflection is None and lim.le_command is None:
-            raise ProblemError(f"{file}: [limits] the lift is unbounded: objective = \"max-control-power\" needs "
-                               "le_deflection_deg (or le_command_deg, or cl_max)", file=file, table="limits",
-                               key="le_deflection_deg")
     if sch.te_deflection is not None and lim.te_deflection is not None and sch.te_deflection > lim.te_deflection \
             and sch.objective in ("max-control-power", "min-effort"):
         raise ProblemError(

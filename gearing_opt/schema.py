@@ -206,15 +206,16 @@ def degrees(lo_open: float = 0.0, hi: float = 90.0) -> Check:
     return check
 
 
-def pair(lo: float, lo_open: bool = True) -> Check:
-    """``[a, b]`` with lo < a < b (increasing, finite)."""
+def pair(lo: float, hi: float = math.inf, lo_open: bool = True) -> Check:
+    """``[a, b]`` with lo < a < b <= hi (increasing, finite)."""
 
     def check(value: Any) -> tuple[float, float]:
         if not isinstance(value, list) or len(value) != 2:
             raise ValueError("must be a list of two numbers [low, high]")
         a, b = (_real(v) for v in value)
-        if (a <= lo if lo_open else a < lo) or b <= a:
-            raise ValueError(f"must be [low, high] with {lo:g} {'<' if lo_open else '<='} low < high")
+        if (a <= lo if lo_open else a < lo) or b <= a or b > hi:
+            raise ValueError(f"must be [low, high] with {lo:g} {'<' if lo_open else '<='} low < high"
+                             + (f" <= {hi:g}" if math.isfinite(hi) else ""))
         return (a, b)
 
     return check

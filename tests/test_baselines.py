@@ -81,7 +81,8 @@ def test_rigid_baseline_matches_closed_forms() -> None:
 
 
 def test_cap_at_schedule_te_deflection_and_summary_reversal() -> None:
-    """te_deflection_deg in [schedule] caps the baseline TE; summary lambda_reversal is Eq. (7)."""
+    """te_deflection_deg in [schedule] caps the baseline TE; summary lambda_reversal is Eq. (7) where it is
+    positive and inf where the lift never reverses at q > 0 (Eq. 7 infinite or negative)."""
     p = _problem(False, te_deflection_deg=2.0)
     res = solve_convex(p)
     assert (res.baselines["beta_deg"] <= 2.0 + 1e-12).all()
@@ -89,8 +90,8 @@ def test_cap_at_schedule_te_deflection_and_summary_reversal() -> None:
     for name, r in baseline_gearings(p):
         expect = lambda_reversal(p.derivatives, r)
         got = res.summary["lambda_reversal"][name]
-        if isinstance(got, str):
-            assert not math.isfinite(expect)
+        if not math.isfinite(expect) or expect <= 0:
+            assert got == math.inf
         else:
             assert got == pytest.approx(expect, rel=1e-12)
 

@@ -98,6 +98,50 @@ def test_same_name_twice(tmp_path: Path) -> None:
     assert [d.name for d in _result_dirs(out)] == ["same"]
 
 
+@pytest.mark.parametrize("command", ["batch", "solve"])
+def test_bad_file_does_not_claim_a_name(tmp_path: Path, command: str) -> None:
+    """A file that fails to load is reported with its own error and costs no good file its name
+    (here the bad one sorts first and both would be called "paper-ec-0")."""
+    src = tmp_path / "problems"
+    src.mkdir()
+    text = (ROOT / "problems" / "paper-ec-0.toml").read_text()
+    assert "\nk_h = " in text
+    (src / "good.toml").write_text(text)
+    (src / "a_bad.toml").write_text(text.replace("\nk_h = ", "\nk_hh = "))
+    out = tmp_path / "out"
+    args = [str(src)] if command == "batch" else [str(src / "a_bad.toml"), str(src / "good.toml")]
+    p = run_cli(command, *args, "--out", str(out), "--no-figures")
+    assert p.returncode == 1, p.stderr
+    assert "already used" not in p.stderr
+    assert "a_bad.toml: [section] unknown key 'k_hh' (did you mean 'k_h'?)" in p.stderr
+    assert "Traceback" not in p.stderr
+    assert [d.name for d in _result_dirs(out)] == ["paper-ec-0"]
+    assert _complete(out / "paper-ec-0")
+    assert "1 solved" in p.stdout and "1 failed" in p.stdout
+    if command == "batch":
+        index = (out / "index.csv").read_text()
+        assert ",solved," in index and ",failed," in index
+        # the rerun skips the good result and still reports the bad file
+        p = run_cli(command, *args, "--out", str(out), "--no-figures")
+        assert p.returncode == 1 and "0 solved, 1 up to date, 1 failed" in p.stdout, p.stdout + p.stderr
+
+
+def test_two_good_files_same_name_one_bad(tmp_path: Path) -> None:
+    """Of several files with one name, the first that loads claims it; a later good one is refused."""
+    src = tmp_path / "problems"
+    write(src / "a.toml", good_toml("same").replace("k_h =", "kh ="))
+    write(src / "b.toml", good_toml("same"))
+    write(src / "c.toml", good_toml("same"))
+    out = tmp_path / "out"
+    p = run_cli("batch", str(src), "--out", str(out), "--no-figures", "--jobs", "2")
+    assert p.returncode == 1
+    assert "a.toml: [section] unknown key 'kh'" in p.stderr
+    line = [x for x in p.stderr.splitlines() if x.startswith(str(src / "c.toml"))][0]
+    assert f'problem name "same" is already used by {src / "b.toml"}' in line
+    assert [d.name for d in _result_dirs(out)] == ["same"]
+    assert "1 solved" in p.stdout and "2 failed" in p.stdout
+
+
 def test_discovery_is_sorted(tmp_path: Path) -> None:
     for n in ("b.toml", "a.toml", "sub/c.toml", ".hidden/d.toml", "notes.txt"):
         write(tmp_path / n, "")

@@ -89,6 +89,24 @@ def test_batch_missing_path_is_usage_error(tmp_path: Path) -> None:
     assert "nowhere: no such file or folder" in p.stderr
 
 
+def test_check_missing_file_and_folder_fail_one_line_each(files: dict[str, Path], tmp_path: Path) -> None:
+    """A FILE argument of check/solve that is not a file is a failed problem (1), not a usage error."""
+    p = run_cli("check", str(tmp_path / "missing.toml"), str(tmp_path), str(files["good"]))
+    assert p.returncode == 1
+    lines = p.stderr.strip().splitlines()
+    assert lines == [f"{tmp_path / 'missing.toml'}: no such file",
+                     f"{tmp_path}: is a folder, not a problem file ('gearing-opt batch' searches folders)"]
+    assert "good.toml: ok" in p.stdout
+
+
+def test_help_explains_missing_path_vs_missing_file() -> None:
+    batch = " ".join(run_cli("batch", "--help").stdout.split())
+    assert "A PATH that does not exist" in batch and "usage error" in batch and "exit status 2" in batch
+    for cmd in ("solve", "check"):
+        text = " ".join(run_cli(cmd, "--help").stdout.split())
+        assert "a FILE that does not exist (or is a folder) counts as a failed problem" in text, cmd
+
+
 def test_help_and_version() -> None:
     assert run_cli("--help").returncode == 0
     p = run_cli("--version")

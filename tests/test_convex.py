@@ -14,6 +14,8 @@ import dataclasses
 import math
 
 import numpy as np
+
+from gearing_opt.jsonutil import to_jsonable
 import pandas as pd
 import pytest
 
@@ -84,8 +86,8 @@ def test_deterministic_to_the_byte() -> None:
     r1, r2 = _solve(p), _solve(p)
     assert r1.schedule.to_csv(index=False) == r2.schedule.to_csv(index=False)
     assert r1.baselines.to_csv(index=False) == r2.baselines.to_csv(index=False)
-    s1 = {k: v for k, v in r1.summary.items() if k != "timing"}
-    s2 = {k: v for k, v in r2.summary.items() if k != "timing"}
+    s1 = to_jsonable({k: v for k, v in r1.summary.items() if k != "timing"})  # NaN != NaN: compare encoded
+    s2 = to_jsonable({k: v for k, v in r2.summary.items() if k != "timing"})
     assert s1 == s2
 
 
@@ -256,7 +258,8 @@ def test_summary_is_json_and_has_the_contract_keys() -> None:
     import json
 
     res = _solve(random_problem(np.random.default_rng(2), "max-lift", True))
-    text = json.dumps(res.summary, allow_nan=False)
+    assert isinstance(res.summary["lambda_divergence"], float)  # floats in the API (inf stays inf) ...
+    text = json.dumps(to_jsonable(res.summary), allow_nan=False)  # ... strict JSON in summary.json
     for key in ("derivatives", "derivatives_source", "lambda_divergence", "lambda_divergence_effective",
                 "gearing_reversal_free", "gearing_rigid", "lambda_reversal", "objective", "solver", "timing",
                 "versions", "shadow_prices"):

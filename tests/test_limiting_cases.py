@@ -92,3 +92,12 @@ def test_effective_divergence_is_smallest_root_of_determinant(kte, kle, e_over_c
     if e_over_c == 0.06365 and kle == "inf":
         # a soft TE alone moves divergence away from the rigid value 2.325
         assert got != pytest.approx(go.lambda_divergence(p.derivatives, e_over_c), rel=1e-3)
+
+
+def test_negative_or_nonfinite_lambda_is_an_error():
+    p = make_problem()
+    for bad in (-1.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="lambda must be finite and >= 0"):
+            go.static_response(p, bad, 0.01, 0.0)
+        with pytest.raises(ValueError, match="lambda must be finite and >= 0"):
+            go.lift_effectiveness(p.derivatives, -0.08595, bad, 0.0)

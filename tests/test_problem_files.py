@@ -127,8 +127,14 @@ def test_both_or_neither_schedule_variable(tmp_path):
 
 
 def test_unbounded_lift_names_missing_limit(tmp_path):
-    err = error_of(tmp_path, GOOD.replace("le_deflection_deg = 20.0\n", ""))
-    assert "unbounded" in str(err) and "le_deflection_deg" in str(err)
+    """Only the TE deflection limited and no servo torque limit: the LE is free, the lift unbounded."""
+    text = GOOD.replace("le_deflection_deg = 20.0\n", "torque = false\n")
+    err = error_of(tmp_path, text)
+    assert "unbounded" in str(err) and "le_deflection_deg" in str(err) and err.table == "limits"
+    # the servo torque limits (default, enforced) or the separation limits bound it: accepted
+    go.load_problem(write(tmp_path, GOOD.replace("le_deflection_deg = 20.0\n", "")))
+    go.load_problem(write(tmp_path, GOOD.replace("te_deflection_deg = 10.0\nle_deflection_deg = 20.0\n",
+                                                 "alpha_deg = 8.0\nle_incidence_deg = 12.0\ntorque = false\n")))
 
 
 def test_rate_limit_with_free_te_on_convex_points_to_nonlinear(tmp_path):
@@ -198,3 +204,35 @@ def test_panel_source_at_the_table2_setting(tmp_path):
         assert getattr(d, name) == pytest.approx(paper, rel=0.03), name
     err = error_of(tmp_path, text.replace('trailing_edge = "open"', 'trailing_edge = "blunt"'))
     assert err.key == "trailing_edge" and "closed, open" in str(err)
+
+
+def test_bad_lift_table_is_caught_at_load(tmp_path):
+    """`check` must catch a broken [aero] table (not only `solve`): a truncated copy of the shipped table."""
+    src = (PROBLEMS.parent / "data" / "naca0012-le15-te20-re3e5.csv").read_text().splitlines()
+    (tmp_path / "t.csv").write_text("\n".join(src[:40]) + "\n1,2\n")
+    text = GOOD.replace("[limits]", '[aero]\nlift_model = "table"\ntable = "t.csv"\n[limits]').replace(
+        "points = 5", 'points = 5\nsolver = "nonlinear"')
+    err = error_of(tmp_path, text)
+    assert err.key == "table" and "t.csv" in str(err) and "line" in str(err)
+
+
+def test_keys_the_objective_or_lift_model_would_ignore_are_errors(tmp_path):
+    err = error_of(tmp_path, GOOD.replace("points = 5", "points = 5\ntarget = 0.8"))
+    assert err.key == "target" and "min-effort" in str(err)
+    err = error_of(tmp_path, GOOD.replace("[limits]", "[aero]\ncl_saturation = 1.0\n[limits]"))
+    assert err.key == "cl_saturation" and "saturating" in str(err)
+
+
+@pytest.mark.parametrize("name", [".", "..", ".hidden", "index.md", "index.csv"])
+def test_names_that_would_clash_with_the_results_folder(tmp_path, name):
+    err = error_of(tmp_path, GOOD.replace('name = "good"', f'name = "{name}"'))
+    assert err.key == "name"
+
+
+def test_physically_meaningless_values(tmp_path):
+    err = error_of(tmp_path, GOOD.replace("[limits]", "[aero]\ncl_alpha = 0.0\n[limits]"))
+    assert err.key == "cl_alpha" and "> 0" in str(err)
+    err = error_of(tmp_path, GOOD.replace("lambda = [0.1, 1.2]", "lambda = [0.1, 1e9]"))
+    assert err.key == "lambda" and "1000" in str(err)
+    err = error_of(tmp_path, GOOD.replace("[limits]", "[compare]\ngearing = [0.0, 1e6]\n[limits]"))
+    assert err.key == "gearing" and "entry 2" in str(err)

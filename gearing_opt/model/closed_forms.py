@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..aero.derivatives import Derivatives
+from .conversions import check_lambda
 
 __all__ = [
     "lambda_reversal",
@@ -78,6 +79,7 @@ def lift_effectiveness(d: Derivatives, e_over_c: float, lam: ArrayLike, r: Array
     are defined and stays finite where lambda_REV is infinite.
     """
     lam = np.asarray(lam, dtype=float)
+    check_lambda(lam)
     r = np.asarray(r, dtype=float)
     lam, r = np.broadcast_arrays(lam, r)
     slope = e_over_c * d.cl_alpha + d.cm_alpha

@@ -22,6 +22,7 @@ __all__ = [
     "dynamic_pressure_from_lambda",
     "lambda_from_velocity",
     "velocity_from_lambda",
+    "check_lambda",
 ]
 
 
@@ -56,3 +57,11 @@ def lambda_from_velocity(section: "Section", velocity: ArrayLike) -> np.ndarray:
 def velocity_from_lambda(section: "Section", lam: ArrayLike) -> np.ndarray:
     """Airspeed [m/s] at nondimensional dynamic pressure ``lam`` >= 0."""
     return velocity_from_dynamic_pressure(section, dynamic_pressure_from_lambda(section, lam))
+
+
+def check_lambda(lam: ArrayLike) -> None:
+    """Raise ``ValueError`` unless every lambda is finite and >= 0 (a dynamic pressure)."""
+    arr = np.asarray(lam, dtype=float)
+    if arr.size and not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
+        bad = arr[~(np.isfinite(arr) & (arr >= 0))].flat[0]
+        raise ValueError(f"lambda must be finite and >= 0 (a dynamic pressure), got {bad:g}")

@@ -28,12 +28,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..aero.derivatives import Derivatives
+from .conversions import check_lambda
 from .lift_models import LiftModel, LinearLift
 
 if TYPE_CHECKING:
     from ..problem import Problem
 
-__all__ = ["SectionModel", "residual", "system_matrices", "solve_response", "divergence_eigen_lambda"]
+__all__ = ["SectionModel", "residual", "system_matrices", "solve_response", "divergence_eigen_lambda",
+           "check_lambda"]
 
 
 @dataclass(frozen=True)
@@ -167,6 +169,7 @@ def solve_response(m: SectionModel, lam: ArrayLike, beta_cmd: ArrayLike, gamma_c
     singular (the compliant system's divergence pressure).
     """
     lam, bc, gc = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (lam, beta_cmd, gamma_cmd)))
+    check_lambda(lam)
     a, b = system_matrices(m, lam)
     u = np.stack([bc, gc], axis=-1)[..., None]
     rhs = (b @ u)[..., 0]
@@ -174,8 +177,8 @@ def solve_response(m: SectionModel, lam: ArrayLike, beta_cmd: ArrayLike, gamma_c
     scale = np.max(np.abs(a), axis=(-2, -1)) ** 3
     if np.any(np.abs(det) <= 1e-13 * scale):
         bad = lam[np.abs(det) <= 1e-13 * scale]
-        raise ValueError(f"the static system is singular at lambda = {bad.flat[0]:.6g} (divergence of the "
-                         "compliant section): no static equilibrium")
+        raise ValueError(f"the static system is singular at lambda = {bad.flat[0]:.6g}: at the compliant "
+                         "section's divergence pressure, or too ill-conditioned to solve (no static equilibrium)")
     return np.linalg.solve(a, rhs[..., None])[..., 0]
 
 

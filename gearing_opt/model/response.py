@@ -100,7 +100,9 @@ def static_response(problem: "Problem", lam: ArrayLike, beta_cmd: ArrayLike, gam
     Returns
     -------
     StaticResponse
-        alpha, actual beta and gamma, C_L, lift, plunge h = L / k_h and both hinge moments.
+        alpha, actual beta and gamma, C_L, lift, plunge h = L / k_h and both hinge moments. Beyond the
+        (compliant) divergence pressure the equilibrium still exists but is statically unstable: compare
+        ``lam`` with :func:`lambda_divergence_effective`. ``ValueError`` for lambda < 0 or at divergence.
 
     References
     ----------

@@ -1,7 +1,7 @@
 """Tabulated section aerodynamics: C_L and C_m (about c/4) on an (alpha, beta, gamma) grid.
 
-The table is a CSV file with the columns ``alpha_deg, beta_deg, gamma_deg, cl, cm`` (other columns
-are ignored) holding every combination of its three axes exactly once (a full grid). Angles follow
+The table is a CSV file (``#`` starts a comment; blank lines are ignored) with a header line naming
+at least the columns ``alpha_deg, beta_deg, gamma_deg, cl, cm`` (other columns are ignored) holding every combination of its three axes exactly once (a full grid). Angles follow
 ``physics.md``: ``alpha`` from the zero-lift line of the undeflected section (the chord line for a
 symmetric section), nose up; ``beta`` TE down; ``gamma`` LE down (nose droop), all in degrees in the
 file and in radians here.
@@ -31,11 +31,16 @@ from ..aero.derivatives import Derivatives
 __all__ = ["TableLift", "TableError", "read_table", "TABLE_COLUMNS"]
 
 TABLE_COLUMNS: tuple[str, ...] = ("alpha_deg", "beta_deg", "gamma_deg", "cl", "cm")
-_MIN_AXIS_POINTS = 4  # a cubic B-spline needs at least four knots per axis
+_MIN_AXIS_POINTS = 4  # CasADi's cubic B-spline needs at least four values per axis (2 * degree - 2)
+_ALLOWED = (f"every {', '.join(TABLE_COLUMNS)} value must be a finite number")
 
 
 class TableError(ValueError):
-    """A lift table that is not a full, finite (alpha, beta, gamma) grid; the message names the file."""
+    """A lift table that cannot be read or is not a full, finite (alpha, beta, gamma) grid.
+
+    The message is one line starting with the CSV file's path and, where the fault is in one cell or
+    row, its line number in the file and the column.
+    """
 
 
 @dataclass(frozen=True)
@@ -45,36 +50,120 @@ class _Grid:
     cm: np.ndarray
 
 
+def _data_lines(path: Path) -> list[tuple[int, str]]:
+    """``(line number, text)`` of the lines that are not blank or ``#`` comments (a ``#`` ends a line)."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise TableError(f"{path}: cannot read the lift table ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise TableError(f"{path}: cannot read the lift table (not UTF-8 text; a lift table is a CSV file)") from None
+    out = []
+    for no, line in enumerate(text.splitlines(), start=1):
+        body = line.split("#", 1)[0]
+        if body.strip():
+            out.append((no, body))
+    return out
+
+
+def _cell_error(path: Path, line: int, column: str, cell: str) -> TableError:
+    if not cell:
+        what = "empty value"
+    else:
+        try:
+            float(cell)
+            what = f"{cell} is not finite"
+        except ValueError:
+            what = f"{cell!r} is not a number"
+    return TableError(f"{path}: line {line}, column {column}: {what}; {_ALLOWED}")
+
+
 def read_table(path: str | Path) -> _Grid:
-    """Read and validate a lift table (see the module docstring); axes returned in [rad]."""
-    import pandas as pd
+    """Read and validate a lift table (see the module docstring); axes returned in [rad].
+
+    Cheap (no interpolant is built), so a problem loader can call it to validate the file.
+
+    Raises
+    ------
+    TableError
+        (a ``ValueError``) with a one-line message naming the file and, where it applies, the line
+        number and column: unreadable file, no header or no data rows, missing or repeated columns,
+        a row with the wrong number of fields, an empty, non-numeric or non-finite value, a repeated
+        grid point, a grid that is not full, fewer than four distinct values on an axis.
+    """
+    import csv
 
     path = Path(path)
+    lines = _data_lines(path)
+    need = f"a lift table needs a header line with the columns {', '.join(TABLE_COLUMNS)} and one row per grid point"
+    if not lines:
+        raise TableError(f"{path}: the lift table is empty; {need}")
     try:
-        df = pd.read_csv(path, comment="#")
-    except (OSError, ValueError) as exc:
-        raise TableError(f"{path}: cannot read the lift table ({exc})") from None
-    missing = [c for c in TABLE_COLUMNS if c not in df.columns]
+        rows = list(csv.reader(body for _, body in lines))
+    except csv.Error as exc:
+        raise TableError(f"{path}: cannot read the lift table (bad CSV: {exc})") from None
+    if len(rows) != len(lines):  # a quoted field spanning lines; line numbers would be wrong
+        raise TableError(f"{path}: cannot read the lift table (a quoted field spans several lines)")
+    header_line = lines[0][0]
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in TABLE_COLUMNS if c not in header]
     if missing:
-        raise TableError(f"{path}: missing column(s) {', '.join(missing)}; a lift table needs "
-                         f"{', '.join(TABLE_COLUMNS)}")
-    values = df[list(TABLE_COLUMNS)].to_numpy(dtype=float)
-    if not np.all(np.isfinite(values)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(values), axis=1))[0])
-        raise TableError(f"{path}: row {row + 2} has a missing or non-finite value")
+        raise TableError(f"{path}: line {header_line}: missing column(s) {', '.join(missing)}; {need}")
+    for c in TABLE_COLUMNS:
+        if header.count(c) > 1:
+            raise TableError(f"{path}: line {header_line}: column {c} appears {header.count(c)} times in the header")
+    body = rows[1:]
+    numbers = [lno for lno, _ in lines[1:]]
+    if not body:
+        raise TableError(f"{path}: no data rows after the header on line {header_line}; {need}")
+    for lno, r in zip(numbers, body):
+        if len(r) != len(header):
+            raise TableError(f"{path}: line {lno} has {len(r)} fields, the header (line {header_line}) has "
+                             f"{len(header)}")
+    cols = [header.index(c) for c in TABLE_COLUMNS]
+    values = np.empty((len(body), len(cols)))
+    for k, (col, name) in enumerate(zip(cols, TABLE_COLUMNS)):
+        cells = [r[col].strip() for r in body]
+        try:
+            values[:, k] = np.array(cells, dtype=float)
+        except ValueError:
+            for lno, cell in zip(numbers, cells):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise _cell_error(path, lno, name, cell) from None
+            raise  # pragma: no cover - numpy and float() disagree
+        bad = np.flatnonzero(~np.isfinite(values[:, k]))
+        if bad.size:
+            i = int(bad[0])
+            raise _cell_error(path, numbers[i], name, cells[i])
+
     axes = [np.unique(values[:, k]) for k in range(3)]
     for name, ax in zip(TABLE_COLUMNS[:3], axes):
         if ax.size < _MIN_AXIS_POINTS:
-            raise TableError(f"{path}: column {name} has {ax.size} distinct values; a cubic B-spline "
-                             f"needs at least {_MIN_AXIS_POINTS}")
-    n = axes[0].size * axes[1].size * axes[2].size
+            shown = ", ".join(f"{v:g}" for v in ax)
+            raise TableError(f"{path}: column {name} has {ax.size} distinct value(s) ({shown}); the cubic "
+                             f"B-spline of a lift table needs at least {_MIN_AXIS_POINTS} per axis")
+    shape = (axes[0].size, axes[1].size, axes[2].size)
+    n = shape[0] * shape[1] * shape[2]
     idx = [np.searchsorted(ax, values[:, k]) for k, ax in enumerate(axes)]
-    flat = np.ravel_multi_index(idx, tuple(ax.size for ax in axes))
-    if values.shape[0] != n or np.unique(flat).size != n:
-        raise TableError(f"{path}: not a full grid: {values.shape[0]} rows for {axes[0].size} x "
-                         f"{axes[1].size} x {axes[2].size} = {n} (alpha, beta, gamma) combinations "
-                         "(each must appear exactly once)")
-    shape = tuple(ax.size for ax in axes)
+    flat = np.ravel_multi_index(idx, shape)
+    _, first, counts = np.unique(flat, return_index=True, return_counts=True)
+    if np.any(counts > 1):
+        seen: dict[int, int] = {}
+        for i, key in enumerate(flat.tolist()):
+            if key in seen:
+                point = ", ".join(f"{c}={values[i, k]:g}" for k, c in enumerate(TABLE_COLUMNS[:3]))
+                raise TableError(f"{path}: line {numbers[i]} repeats the grid point {point} of line "
+                                 f"{numbers[seen[key]]}; each (alpha, beta, gamma) must appear exactly once")
+            seen[key] = i
+    if len(body) != n:
+        present = np.zeros(n, dtype=bool)
+        present[flat] = True
+        a, b, g = np.unravel_index(int(np.flatnonzero(~present)[0]), shape)
+        point = ", ".join(f"{c}={ax[j]:g}" for c, ax, j in zip(TABLE_COLUMNS[:3], axes, (a, b, g)))
+        raise TableError(f"{path}: not a full grid: {len(body)} rows for {shape[0]} x {shape[1]} x {shape[2]} = {n} "
+                         f"(alpha, beta, gamma) combinations; missing {point} ({n - len(body)} missing in all)")
     cl = np.empty(n)
     cm = np.empty(n)
     cl[flat] = values[:, 3]

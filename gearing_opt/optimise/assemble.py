@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..jsonutil import to_jsonable
+from ..jsonutil import to_jsonable, to_python
 
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
 from ..model.conversions import velocity_from_lambda
@@ -57,6 +57,14 @@ def merge_response(full: StaticResponse, part: StaticResponse, idx: np.ndarray) 
 
 #: |beta| [rad] at or below which the TE counts as at rest: r and L_beta are then undefined (NaN)
 BETA_AT_REST = 1e-8
+#: deflections [rad] below this are solver noise (the LPs and NLPs stop at ~1e-9 relative on O(0.1 rad)
+#: variables) and are reported as exactly 0, so a surface at rest reads 0 and r = gamma/beta reads 0
+DEFLECTION_NOISE = 1e-10
+
+
+def _snap(x: np.ndarray) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    return np.where(np.abs(a) <= DEFLECTION_NOISE, 0.0, a)
 
 
 def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[str],
@@ -71,7 +79,7 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
     """
     d = derivatives or problem.derivatives
     lam = np.asarray(resp.lam, dtype=float)
-    beta, gamma = np.asarray(resp.beta), np.asarray(resp.gamma)
+    beta, gamma = _snap(resp.beta), _snap(resp.gamma)
     rigid_cl = d.cl_beta * beta + d.cl_gamma * gamma
     moving = np.abs(beta) > BETA_AT_REST
     rigid_scale = np.abs(d.cl_beta * beta) + np.abs(d.cl_gamma * gamma)
@@ -86,8 +94,8 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
         "r": r,
         "beta_deg": np.degrees(beta),
         "gamma_deg": np.degrees(gamma),
-        "beta_cmd_deg": np.degrees(resp.beta_cmd),
-        "gamma_cmd_deg": np.degrees(resp.gamma_cmd),
+        "beta_cmd_deg": np.degrees(_snap(resp.beta_cmd)),
+        "gamma_cmd_deg": np.degrees(_snap(resp.gamma_cmd)),
         "alpha_deg": np.degrees(resp.alpha),
         "cl": resp.cl,
         "lift_N": resp.lift,
@@ -218,7 +226,7 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     summary.update(extra)
     summary["timing"] = {"solve_s": float(solve_time), **extra.get("timing", {})}
     return Result(problem=problem, schedule=schedule, baselines=baselines, scenarios=scenarios,
-                  summary=jsonable(summary))
+                  summary=to_python(summary))
 
 
 def _lde(problem: "Problem") -> float:

@@ -66,10 +66,14 @@ def baseline_gearings(problem: "Problem", d: Derivatives | None = None) -> list[
 
 
 def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[str, float]:
-    """lambda_REV (Eq. 7, rigid actuators) of each baseline gearing [-]."""
+    """The reversal pressure lambda_REV (Eq. 7, rigid actuators) of each baseline gearing [-]: inf where
+    the lift never reverses at q > 0 (Eq. 7 infinite or negative), NaN where the gearing is undefined."""
     d = d or problem.derivatives
-    return {name: (float(lambda_reversal(d, r)) if np.isfinite(r) else math.nan)
-            for name, r in baseline_gearings(problem, d)}
+    out = {}
+    for name, r in baseline_gearings(problem, d):
+        lam = float(lambda_reversal(d, r)) if np.isfinite(r) else math.nan
+        out[name] = math.inf if lam <= 0 else lam  # NaN stays NaN (the comparison is False)
+    return out
 
 
 def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray | list[str]]:

@@ -41,6 +41,7 @@ from .assemble import build_result, empty_response, merge_response
 from .certify import CertificationError, certify, held_te_screen
 from .formulate import (LimitBlock, floor_values, lift_lp, limit_block, min_gamma_lp, objective_scale, rate_coupling,
                         solve_tie_break, tie_break_lp)
+from .margin import included_points
 from .limits import binding_limits, limit_rows
 from .lp import Backend, BlockLP, LPSolution, solve_block_lp
 from .result import Result
@@ -77,13 +78,6 @@ class SolveOutcome:
     solver_status: str = "Solved"
     iterations: int = 0
     solver_time: float = 0.0
-
-
-def included_points(lam: np.ndarray, lam_div_eff: float, margin: float) -> np.ndarray:
-    """Mask of the points inside the divergence margin: lambda <= (1 - margin) lambda_DIV,eff."""
-    if not np.isfinite(lam_div_eff):
-        return np.ones(lam.shape, dtype=bool)
-    return (lam <= (1.0 - margin) * lam_div_eff) & (lam < lam_div_eff)
 
 
 def _prices(sol: LPSolution, names: tuple[str, ...], bounds: np.ndarray, scale: np.ndarray,

@@ -40,7 +40,7 @@ from ..model.lift_factory import lift_model_for
 from ..model.response import StaticResponse
 from .assemble import build_result, empty_response, merge_response, schedule_frame
 from .certify import CertificationError
-from .convex import included_points
+from .margin import included_points
 from .formulate import FLOOR_REL
 from .limits import binding_limits, limit_specs
 from .nl_check import PointCheck, check_point

@@ -57,7 +57,7 @@ def baseline_derivatives(problem: "Problem") -> Derivatives:
 
 def solve_robust(problem: "Problem", backend: Backend = "clarabel") -> Result:
     """Solve a robust-max-lift problem; see the module docstring. Certified in every scenario."""
-    from .convex import included_points
+    from .margin import included_points
 
     t0 = time.perf_counter()
     scen = scenario_problems(problem)
