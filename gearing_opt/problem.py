@@ -153,6 +153,7 @@ class Schedule:
     scenarios: tuple[str, ...] = ()
     box_sigma: float | None = None
     solver: str = "convex"
+    multistart: int | None = None  # nonlinear: extra starts per point (None = the solver's default)
 
     def held_te_deflection(self) -> float:
         """``te_deflection`` [rad] for the objectives that hold the TE at it (max-control-power,
@@ -257,6 +258,7 @@ _SCHEDULE = {
     "rate_limit": Field(S.real(0.0, 1e6, lo_open=True), None),
     "box_sigma": Field(S.real(0.0, 10.0, lo_open=True), None),
     "solver": Field(S.choice(*SOLVERS), "convex"),
+    "multistart": Field(S.integer(0, 64), None),
     "lambda": Field(S.pair(0.0, LAMBDA_MAX), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
 }
@@ -395,7 +397,9 @@ def _check_gearings(value: Any) -> list[float | str]:
 
 def _unused_keys(file: str, data: Mapping[str, Any], objective: str, lift_model: str) -> None:
     """Keys that the chosen objective or lift model would ignore are errors, not silently dropped."""
+    solver = data.get("schedule", {}).get("solver", "convex")
     used_with = (("schedule", "target", objective == "min-effort", 'objective = "min-effort"'),
+                 ("schedule", "multistart", solver == "nonlinear", 'solver = "nonlinear"'),
                  ("aero", "cl_saturation", lift_model == "saturating", 'lift_model = "saturating"'),
                  ("aero", "table", lift_model == "table", 'lift_model = "table"'))
     for table, key, used, needs in used_with:
@@ -417,6 +421,21 @@ def _physical_checks(file: str, d: Derivatives, section: Section, schedule: Sche
             raise ProblemError(f"{file}: [schedule] velocity_m_s = [{schedule.low:g}, {schedule.high:g}]: reaches "
                                f"lambda = {lam_hi:.4g}; must stay <= {LAMBDA_MAX:g}", file=file, table="schedule",
                                key="velocity_m_s")
+
+
+#: |C_L| a lift table may have at alpha = beta = gamma = 0 (alpha is measured from the zero-lift line)
+ZERO_LIFT_TOL = 0.02
+
+
+def _value_at_origin(axes: tuple[np.ndarray, np.ndarray, np.ndarray], values: np.ndarray) -> float | None:
+    """The table value at (0, 0, 0) where that is a grid point, else None."""
+    idx = []
+    for ax in axes:
+        hit = np.flatnonzero(np.abs(ax) <= 1e-12)
+        if hit.size == 0:
+            return None
+        idx.append(int(hit[0]))
+    return float(values[idx[0], idx[1], idx[2]])
 
 
 def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
@@ -443,10 +462,16 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
         from .model.table_lift import TableError, read_table
 
         try:
-            read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
+            grid = read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
         except TableError as exc:
             raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": {exc}", file=file, table="aero",
                                key="table") from None
+        cl0 = _value_at_origin(grid.axes_rad, grid.cl)
+        if cl0 is not None and abs(cl0) > ZERO_LIFT_TOL:
+            raise ProblemError(f"{file}: [aero] table = \"{raw['table']}\": cl = {cl0:.4g} at alpha = beta = gamma = 0; "
+                               f"alpha_deg must be measured from the zero-lift line (|cl| <= {ZERO_LIFT_TOL:g} there), "
+                               "as the model's alpha is (shift the table's alpha axis)", file=file, table="aero",
+                               key="table")
     return AeroSpec(source=raw["source"], airfoil=raw["airfoil"].lower(), panels=raw["panels"],
                     deflection_model=raw["deflection_model"], trailing_edge=raw["trailing_edge"],
                     reynolds=raw["reynolds"],
@@ -502,7 +527,7 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
                            key="te_deflection_deg")
     return Schedule(variable=variable, low=low, high=high, points=raw["points"], objective=objective,
                     te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
-                    scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"])
+                    scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"], multistart=raw["multistart"])
 
 
 def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None:

@@ -236,3 +236,23 @@ def test_physically_meaningless_values(tmp_path):
     assert err.key == "lambda" and "1000" in str(err)
     err = error_of(tmp_path, GOOD.replace("[limits]", "[compare]\ngearing = [0.0, 1e6]\n[limits]"))
     assert err.key == "gearing" and "entry 2" in str(err)
+
+
+def test_lift_table_must_be_from_the_zero_lift_line(tmp_path):
+    """A cambered section's table written from the chord line (cl != 0 at alpha = beta = gamma = 0) would
+    count camber lift as control lift: refused, naming the value."""
+    import pandas as pd
+
+    from gearing_opt.aero.paper import paper_derivatives
+    from gearing_opt.aero.table_generator import write_linear_table
+
+    grid = [-8.0, -4.0, 0.0, 4.0, 8.0]
+    write_linear_table(tmp_path / "lin.csv", paper_derivatives("paper-numerical"), grid, grid, grid)
+    text = GOOD.replace("[limits]", '[aero]\nlift_model = "table"\ntable = "lin.csv"\n[limits]').replace(
+        "points = 5", 'points = 5\nsolver = "nonlinear"')
+    go.load_problem(write(tmp_path, text))  # the linear table passes through the origin
+    df = pd.read_csv(tmp_path / "lin.csv", comment="#")
+    df["cl"] += 0.288  # NACA 2412-like camber lift at zero chord-line incidence
+    df.to_csv(tmp_path / "lin.csv", index=False)
+    err = error_of(tmp_path, text)
+    assert err.key == "table" and "zero-lift line" in str(err) and "0.288" in str(err)

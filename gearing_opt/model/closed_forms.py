@@ -19,6 +19,8 @@ Platanitis & Strganac, Eqs. (7), (9), (15), (21), and the text after Eq. (5).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -27,6 +29,7 @@ from .conversions import check_lambda
 
 __all__ = [
     "lambda_reversal",
+    "reversal_pressure",
     "lambda_divergence",
     "lift_effectiveness",
     "gearing_reversal_free",
@@ -60,6 +63,13 @@ def lambda_reversal(d: Derivatives, r: ArrayLike) -> np.ndarray | float:
     den = np.where(pole, 0.0, d.cl_alpha * moment)
     out = np.divide(num, den, out=np.full(np.broadcast(num, den).shape, np.inf), where=~pole)
     return _scalar_or_array(out)
+
+
+def reversal_pressure(d: Derivatives, r: float) -> float:
+    """The lambda > 0 at which the lift at gearing r reverses (Eq. 7), or inf where it never does at
+    q > 0 (Eq. 7 infinite or negative) [-]. What reports and summaries quote as "lambda_REV"."""
+    lam = float(lambda_reversal(d, r))
+    return lam if lam > 0 else math.inf
 
 
 def lambda_divergence(d: Derivatives, e_over_c: float) -> float:

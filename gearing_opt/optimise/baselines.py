@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from ..aero.derivatives import Derivatives
-from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_reversal
+from ..model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
 from ..model.response import commands_for_gearing, static_response
 from .limits import limit_values
 from .result import BASELINE_COLUMNS
@@ -69,11 +69,7 @@ def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[
     """The reversal pressure lambda_REV (Eq. 7, rigid actuators) of each baseline gearing [-]: inf where
     the lift never reverses at q > 0 (Eq. 7 infinite or negative), NaN where the gearing is undefined."""
     d = d or problem.derivatives
-    out = {}
-    for name, r in baseline_gearings(problem, d):
-        lam = float(lambda_reversal(d, r)) if np.isfinite(r) else math.nan
-        out[name] = math.inf if lam <= 0 else lam  # NaN stays NaN (the comparison is False)
-    return out
+    return {name: (reversal_pressure(d, r) if np.isfinite(r) else math.nan) for name, r in baseline_gearings(problem, d)}
 
 
 def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray | list[str]]:

@@ -48,7 +48,7 @@ class GainRow:
     ----------
     gearing : str            the baseline's label as in ``baselines.csv`` (``0``, ``reversal-free``, ...)
     r : float                its actual gearing [-]
-    lambda_reversal : float  closed-form lambda_REV(r) (Eq. 7); inf = never; negative = not at q > 0 [-]
+    lambda_reversal : float  lambda_REV(r) (Eq. 7, rigid servos); inf where it never reverses at q > 0 [-]
     first_reversal : float   first grid lambda where the baseline's lift <= 0, nan if none [-]
     mean_gain_N, min_gain_N : float  mean and minimum of L_schedule - L_baseline over the grid
                                      points where both are defined [N]
@@ -115,7 +115,7 @@ def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None
             r_rigid = cf.gearing_rigid(d, problem.section.e_over_c)
         except ValueError:
             r_rigid = math.nan
-    lam_rev0 = float(cf.lambda_reversal(d, 0.0))
+    lam_rev0 = cf.reversal_pressure(d, 0.0)
     return DerivedNumbers(lam_div, lam_eff, r_free, r_rigid, lam_rev0)
 
 
@@ -143,7 +143,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
 
     Only grid points where the schedule's status is ``optimal`` and both lifts are finite count.
     """
-    from ..model.closed_forms import lambda_reversal
+    from ..model.closed_forms import reversal_pressure
 
     sched = schedule[["lambda", "lift_N", "status"]].copy()
     sched = sched[(sched["status"] == "optimal") & np.isfinite(sched["lift_N"].astype(float))]
@@ -159,7 +159,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         merged = merged[np.isfinite(merged["lift_N_b"].astype(float))]
         diff = (merged["lift_N_s"] - merged["lift_N_b"]).to_numpy(float)
         rows.append(GainRow(
-            gearing=label, r=r, lambda_reversal=float(lambda_reversal(problem.derivatives, r)),
+            gearing=label, r=r, lambda_reversal=reversal_pressure(problem.derivatives, r),
             first_reversal=first_reversal(b["lambda"].to_numpy(), b["lift_N"].to_numpy()),
             mean_gain_N=float(diff.mean()) if diff.size else math.nan,
             min_gain_N=float(diff.min()) if diff.size else math.nan,
