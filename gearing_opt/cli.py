@@ -109,18 +109,29 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--airfoil", default="naca0012", help="NACA 4-digit code (default naca0012)")
     d.add_argument("--le", type=_fraction, default=0.15, metavar="F", help="LE surface chord fraction (default 0.15)")
     d.add_argument("--te", type=_fraction, default=0.20, metavar="F", help="TE surface chord fraction (default 0.20)")
-    d.add_argument("--method", choices=("panel", "thin-airfoil", "neuralfoil"), default="panel")
-    d.add_argument("--panels", type=_positive_int, default=200, metavar="N", help="panel count (default 200)")
+    d.add_argument("--method", choices=("panel", "thin-airfoil", "neuralfoil"), default="panel",
+                   help="source of the lift/moment derivatives (default panel)")
+    d.add_argument("--panels", type=_positive_int, default=200, metavar="N",
+                   help="panel count, even, 20 <= N <= 2000 (default 200)")
     d.add_argument("--deflection-model", choices=("rotate", "shear"), default="rotate")
-    d.add_argument("--trailing-edge", choices=("closed", "open"), default="closed")
+    d.add_argument("--trailing-edge", choices=("closed", "open"), default=None,
+                   help="NACA trailing edge; default: the method's own, closed for panel (the only one that "
+                        "converges with panel count), open for neuralfoil (unreliable on a zero-thickness "
+                        "TE); thin-airfoil ignores it")
     d.add_argument("--reynolds", type=float, default=3.0e5, help="Reynolds number for neuralfoil (default 3e5)")
     d.add_argument("--hinge-source", choices=("thin-airfoil", "panel", "none"), default=None)
     d.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     k = sub.add_parser("calibrate", parents=[common], help="fit derivatives or servo stiffness to measurements",
                        description="Fit derivatives (with standard errors and R^2) or actuator stiffness to a CSV "
-                                   "of measurements.")
+                                   "of measurements. The fit is chosen by the columns present (see "
+                                   "gearing_opt.aero.calibrate). A stiffness CSV without te_/le_hinge_moment_Nm "
+                                   "columns (deflections only, as the paper's Fig. 8 data) needs --problem: the "
+                                   "hinge moments are then computed from the measured angles with that problem's "
+                                   "chord, span, surface chord fractions and hinge-moment coefficients.")
     k.add_argument("file", metavar="FILE.csv")
+    k.add_argument("--problem", metavar="PROBLEM.toml", default=None,
+                   help="problem file giving geometry and hinge coefficients for a stiffness fit")
     k.add_argument("--json", action="store_true", help="print JSON instead of a table")
     return p
 
@@ -229,11 +240,14 @@ def _cmd_derivatives(args: argparse.Namespace) -> int:
         print(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
                           for k, v in d.as_dict().items()}, indent=2, sort_keys=True))
         return 0
+    from .aero.provider import DEFAULT_TRAILING_EDGE
+
+    te = args.trailing_edge or DEFAULT_TRAILING_EDGE.get(args.method, "closed")
     setting = f"{args.airfoil}, LE {args.le:g} c, TE {args.te:g} c, method {args.method}"
     if args.method == "panel":
-        setting += f" ({args.panels} panels, {args.deflection_model}, {args.trailing_edge} trailing edge)"
+        setting += f" ({args.panels} panels, {args.deflection_model}, {te} trailing edge)"
     elif args.method == "neuralfoil":
-        setting += f" (Re {args.reynolds:g}, {args.deflection_model})"
+        setting += f" (Re {args.reynolds:g}, {args.deflection_model}, {te} trailing edge)"
     print(setting)
     print(f"{'derivative':<14}{'value [1/rad]':>16}")
     for n in DERIVATIVE_FIELDS:
@@ -287,9 +301,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         _expected_error(exc, args)
         return 1
     try:
-        result = calibrate(args.file)
+        result = calibrate(args.file, problem=args.problem)
     except (ValueError, OSError) as exc:  # CalibrationError is a ValueError; unreadable file
-        _expected_error(exc, args, prefix=args.file if not str(exc).startswith(args.file) else "")
+        named = str(exc).startswith(args.file) or (args.problem and str(exc).startswith(args.problem))
+        _expected_error(exc, args, prefix="" if named else args.file)
         return 1
     _print_table(result, args.json)
     return 0

@@ -99,7 +99,7 @@ class AeroSpec:
     airfoil: str = "naca0012"
     panels: int = 200
     deflection_model: DeflectionModel = "rotate"
-    trailing_edge: TrailingEdge = "closed"
+    trailing_edge: TrailingEdge | None = None  # None: the method's default (panel closed, neuralfoil open)
     reynolds: float = 3.0e5
     hinge_source: ProblemHingeSource = "thin-airfoil"
     lift_model: LiftModelKind = "linear"
@@ -222,7 +222,7 @@ _AERO = {
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
     "panels": Field(S.integer(20, 2000), 200),
     "deflection_model": Field(S.choice("rotate", "shear"), "rotate"),
-    "trailing_edge": Field(S.choice("closed", "open"), "closed"),
+    "trailing_edge": Field(S.choice("closed", "open"), None),
     "reynolds": Field(S.real(1e3, 1e9), 3.0e5),
     "hinge_source": Field(S.choice(*HINGE_SOURCES), "thin-airfoil"),
     "lift_model": Field(S.choice(*LIFT_MODELS), "linear"),

@@ -9,16 +9,20 @@ standard errors must be honest (about 68 % of 1-sigma intervals cover the truth 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+import gearing_opt as go
 from gearing_opt.aero.calibrate import (
+    StiffnessCalibration,
     calibrate,
     calibrate_derivatives,
     calibrate_stiffness,
     read_calibration_csv,
+    stiffness_inputs,
 )
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
 
@@ -177,3 +181,77 @@ def test_stiffness_without_hinge_information_is_error():
     df = _servo_data(np.random.default_rng(0), noise_deg=0.1)
     with pytest.raises(ValueError, match="te_hinge_moment_Nm"):
         calibrate_stiffness(df)
+
+
+# ---------------------------------------------------------------- stiffness from deflections + problem
+
+PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "compliance-soft-servos.toml"
+
+
+def _fig8_csv(path: Path, seed: int, noise_deg: float = 0.05) -> tuple[float, float]:
+    """Deflections-only servo data (no hinge-moment columns) from the model layer's compliant static
+    response of PROBLEM (its own stiffnesses are the truth); returns (k_te, k_le)."""
+    problem = go.load_problem(PROBLEM)
+    rng = np.random.default_rng(seed)
+    lam = np.repeat(np.linspace(0.02, 0.45, 12), 2)
+    beta_cmd = np.radians(np.tile([4.0, 8.0], 12))
+    gamma_cmd = -2.0 * beta_cmd
+    r = go.static_response(problem, lam, beta_cmd, gamma_cmd)
+    s = problem.section
+    q = lam * s.k_alpha / (s.chord * s.span * s.chord)
+    df = pd.DataFrame({
+        "dynamic_pressure_Pa": q,
+        "alpha_deg": np.degrees(r.alpha),
+        "beta_cmd_deg": np.degrees(beta_cmd),
+        "beta_deg": np.degrees(r.beta) + rng.normal(0, noise_deg, lam.size),
+        "gamma_cmd_deg": np.degrees(gamma_cmd),
+        "gamma_deg": np.degrees(r.gamma) + rng.normal(0, noise_deg, lam.size),
+    })
+    df.to_csv(path, index=False)
+    return problem.actuators.te_stiffness, problem.actuators.le_stiffness
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_stiffness_from_deflections_and_problem_file(tmp_path, seed):
+    """Fig. 8-style data (deflections only) + a problem file: k_te, k_le recovered within 3 SE."""
+    path = tmp_path / "fig8.csv"
+    k_te, k_le = _fig8_csv(path, seed)
+    for cal in (calibrate(path, problem=PROBLEM), go.calibrate(path, problem=go.load_problem(PROBLEM))):
+        assert isinstance(cal, StiffnessCalibration)
+        for fit, true in ((cal.te, k_te), (cal.le, k_le)):
+            assert abs(fit.stiffness - true) <= 3 * fit.std_error, fit
+            assert fit.std_error < 0.2 * true and 0.5 < fit.r_squared <= 1.0
+
+
+def test_stiffness_inputs_from_problem():
+    kw = stiffness_inputs(PROBLEM)
+    problem = go.load_problem(PROBLEM)
+    assert kw["chord"] == problem.section.chord and kw["span"] == problem.section.span
+    assert kw["te_chord_fraction"] == problem.section.te_chord_fraction
+    assert kw["derivatives"].ch_le_gamma == problem.derivatives.ch_le_gamma  # type: ignore[attr-defined]
+
+
+# ---------------------------------------------------------------- messages
+
+
+def test_repeated_angle_message_counts_distinct_angles():
+    df = pd.DataFrame({"alpha_deg": [2.0, 2.0, 2.0, 0, 0, 0, 0, 0, 0],
+                       "beta_deg": [0, 0, 0, -2.0, 0.0, 2.0, 0, 0, 0],
+                       "gamma_deg": [0, 0, 0, 0, 0, 0, -2.0, 0.0, 2.0],
+                       "cl": np.arange(9.0), "cm": np.arange(9.0),
+                       "sweep": ["alpha"] * 3 + ["beta"] * 3 + ["gamma"] * 3})
+    with pytest.raises(ValueError, match=r"cl_alpha: need at least 3 points and at least 2 distinct angles, "
+                                         r"got 3 point\(s\) at 1 distinct angle\(s\)"):
+        calibrate_derivatives(df)
+
+
+def test_non_numeric_cell_names_file_line_and_column(tmp_path):
+    path = tmp_path / "sweeps.csv"
+    path.write_text("alpha_deg,beta_deg,gamma_deg,cl,cm\n0,0,0,0,0\n2,0,0,abc,0\n")
+    with pytest.raises(ValueError) as info:
+        calibrate(path)
+    msg = str(info.value)
+    assert str(path) in msg and "line 3" in msg and "'cl'" in msg and "'abc'" in msg
+    df = pd.DataFrame({"alpha_deg": ["0", "x"], "beta_deg": [0, 0], "gamma_deg": [0, 0], "cl": [0, 0], "cm": [0, 0]})
+    with pytest.raises(ValueError, match="column 'alpha_deg': not a number: 'x'"):
+        calibrate_derivatives(df)

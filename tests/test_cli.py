@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ._cli_helpers import good_toml, run_cli, write
+from ._cli_helpers import ROOT, good_toml, run_cli, write
 
 BAD_KEY = """\
 [section]
@@ -188,3 +188,66 @@ def test_calibrate_bad_csv_one_line(tmp_path: Path) -> None:
     assert len(p.stderr.strip().splitlines()) == 1 and "bad.csv" in p.stderr and "Traceback" not in p.stderr
     p = run_cli("calibrate", str(tmp_path / "missing.csv"))
     assert p.returncode == 1 and "missing.csv" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_derivatives_too_many_panels_one_line() -> None:
+    """--panels above the problem file's bound (2000) is a bad value: one line, exit 2, no traceback."""
+    p = run_cli("derivatives", "--method", "panel", "--panels", "100000")
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "panels must be an even integer >= 20 and <= 2000, got 100000" in lines[0]
+    assert "Traceback" not in p.stderr
+
+
+def test_derivatives_help_states_trailing_edge_rule() -> None:
+    text = " ".join(run_cli("derivatives", "--help").stdout.split())
+    assert "closed for panel" in text and "open for neuralfoil" in text and "20 <= N <= 2000" in text
+
+
+def test_calibrate_stiffness_from_deflections_with_problem(tmp_path: Path) -> None:
+    """Fig. 8-style CSV without hinge moments: needs --problem, then recovers the problem's own
+    servo stiffnesses (data from the model layer's static response) within 3 sigma."""
+    import json
+
+    import numpy as np
+
+    import gearing_opt as go
+
+    problem_path = ROOT / "problems" / "compliance-soft-servos.toml"
+    problem = go.load_problem(problem_path)
+    lam = np.repeat(np.linspace(0.02, 0.45, 10), 2)
+    bc = np.radians(np.tile([4.0, 8.0], 10))
+    r = go.static_response(problem, lam, bc, -2.0 * bc)
+    s = problem.section
+    rng = np.random.default_rng(3)
+    lines = ["dynamic_pressure_Pa,alpha_deg,beta_cmd_deg,beta_deg,gamma_cmd_deg,gamma_deg"]
+    for i in range(lam.size):
+        q = lam[i] * s.k_alpha / (s.chord * s.span * s.chord)
+        lines.append(f"{q},{math.degrees(r.alpha[i])},{math.degrees(bc[i])},"
+                     f"{math.degrees(r.beta[i]) + rng.normal(0, 0.05)},{math.degrees(-2 * bc[i])},"
+                     f"{math.degrees(r.gamma[i]) + rng.normal(0, 0.05)}")
+    csv = tmp_path / "fig8.csv"
+    csv.write_text("\n".join(lines) + "\n")
+
+    p = run_cli("calibrate", str(csv))
+    assert p.returncode == 1 and "--problem" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+
+    p = run_cli("calibrate", str(csv), "--problem", str(problem_path), "--json")
+    assert p.returncode == 0, p.stderr
+    rows = {row["surface"]: row for row in json.loads(p.stdout)}
+    for surface, true in (("te", problem.actuators.te_stiffness), ("le", problem.actuators.le_stiffness)):
+        row = rows[surface]
+        assert abs(row["stiffness_Nm_per_rad"] - true) <= 3 * row["std_error_Nm_per_rad"], row
+
+    p = run_cli("calibrate", str(csv), "--problem", str(tmp_path / "nope.toml"))
+    assert p.returncode == 1 and "nope.toml" in p.stderr and "Traceback" not in p.stderr
+    assert "--problem" in " ".join(run_cli("calibrate", "--help").stdout.split())
+
+
+def test_calibrate_non_numeric_cell_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "cells.csv"
+    bad.write_text("alpha_deg,beta_deg,gamma_deg,cl,cm\n0,0,0,0,0\n2,0,0,abc,0\n")
+    p = run_cli("calibrate", str(bad))
+    assert p.returncode == 1
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cells.csv: line 3, column 'cl': not a number: 'abc'" in lines[0]

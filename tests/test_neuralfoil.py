@@ -49,3 +49,11 @@ def test_provider_takes_hinge_moments_from_hinge_source():
 def test_bad_reynolds_is_error(reynolds):
     with pytest.raises(ValueError, match="reynolds must be a positive"):
         neuralfoil_derivatives(reynolds=reynolds)
+
+
+def test_provider_default_trailing_edge_is_open_for_neuralfoil(nf_set):
+    """go.derivatives(method='neuralfoil') with trailing_edge=None uses the open (published) TE,
+    the same setting as neuralfoil_derivatives' default, so docs/aero.md's numbers hold for both."""
+    d = derivatives(method="neuralfoil", hinge_source="none")
+    for name in ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma", "cm_alpha"):
+        assert getattr(d, name) == pytest.approx(getattr(nf_set, name), rel=1e-9), name

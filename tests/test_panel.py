@@ -195,11 +195,47 @@ def test_reproduces_paper_table2_numerical_column():
 
     The paper's "Smith-Hess" code and its settings are not given; this setting is the one found to
     reproduce it (docs/aero.md shows the scan). Guards that setting against regressions.
+
+    It is an UNCONVERGED setting: with the open (blunt) trailing edge the panel values drift with
+    panel count without a limit (C_l_alpha 6.889 at 100 panels, 6.854 at 160, 6.735 at 800, 6.616
+    at 3200; test_open_trailing_edge_does_not_converge). The converged closed-TE shear values
+    (Richardson from 800/1600 panels) are C_l_alpha 6.919 (+2.4 % vs Table 2), C_l_beta 3.790
+    (+0.4 %), C_m_beta -0.6825 (+1.6 %), C_l_gamma -0.1355 (-13.5 % in magnitude), C_m_gamma -0.0968
+    (-3.7 %): the match is to a coarse panelling, not to the converged potential-flow answer.
     """
     d = derivatives(**TABLE2_SETTING)  # type: ignore[arg-type]
     for name, value in PAPER_TABLE2_NUMERICAL.items():
         assert getattr(d, name) == pytest.approx(value, rel=0.03), name
     assert d.source == "panel" and d.has_hinge
+
+
+def test_closed_trailing_edge_at_160_panels_also_reproduces_table2():
+    """Shear with a closed TE at 160 panels (a point on a converging curve) is also within 3 %
+    (worst: C_m_gamma -2.7 %, C_l_alpha +2.3 %)."""
+    d = derivatives(**{**TABLE2_SETTING, "trailing_edge": "closed"})  # type: ignore[arg-type]
+    for name, value in PAPER_TABLE2_NUMERICAL.items():
+        assert getattr(d, name) == pytest.approx(value, rel=0.03), name
+
+
+def test_open_trailing_edge_does_not_converge():
+    """Pins the documented limitation: open-TE C_l_alpha keeps falling with panel count (by > 1 %
+    from 400 to 1600 panels and still by > 0.5 % from 800 to 1600) while the closed TE has
+    converged to within 0.05 % over the same range."""
+    cla = {(te, n): panel_derivatives(panels=n, trailing_edge=te).cl_alpha
+           for te in ("open", "closed") for n in (400, 800, 1600)}
+    assert cla["open", 400] > cla["open", 800] > cla["open", 1600]
+    assert cla["open", 400] / cla["open", 1600] - 1 > 0.01
+    assert cla["open", 800] / cla["open", 1600] - 1 > 0.005
+    assert abs(cla["closed", 400] / cla["closed", 1600] - 1) < 5e-4
+
+
+def test_default_method_is_panel_and_trailing_edge_follows_method():
+    """derivatives() defaults to the panel method; trailing_edge=None is closed for the panel method."""
+    d = derivatives(panels=60)
+    assert d.source == "panel"
+    assert d == derivatives(method="panel", panels=60, trailing_edge="closed")
+    assert d != derivatives(method="panel", panels=60, trailing_edge="open")
+    assert derivatives(method="thin-airfoil", trailing_edge="open") == derivatives(method="thin-airfoil")
 
 
 # ---------------------------------------------------------------- bad input
@@ -221,10 +257,13 @@ def test_fraction_out_of_range_is_error(kw):
         derivatives(method="panel", **kw)
 
 
-@pytest.mark.parametrize("panels", [10, 18, 201, 0, 2.5, True])
+@pytest.mark.parametrize("panels", [10, 18, 201, 0, 2.5, True, 2002, 100000])
 def test_bad_panel_count_is_error(panels):
-    with pytest.raises(ValueError, match="panels must be an even integer >= 20"):
+    """The problem file's bound, 20 <= panels <= 2000 and even, for every method."""
+    with pytest.raises(ValueError, match="panels must be an even integer >= 20 and <= 2000"):
         derivatives(method="panel", panels=panels)
+    with pytest.raises(ValueError, match="panels must be an even integer >= 20 and <= 2000"):
+        derivatives(method="thin-airfoil", panels=panels)
 
 
 @pytest.mark.parametrize(

@@ -47,6 +47,17 @@ given. The compliance ``1/k`` is the slope of a least-squares line through the o
 deflection error against ``H``; ``k``'s standard error follows by the delta method and ``R^2`` is the
 uncentred one (the model has no intercept).
 
+Deflections only (the paper's Fig. 8 data have no hinge moments): give a problem file,
+``calibrate(path, problem="problem.toml")`` or ``gearing-opt calibrate FILE.csv --problem
+problem.toml``. The hinge moments are then computed from the measured angles with that problem's
+``[section]`` chord, span and surface chord fractions and its resolved hinge-moment coefficients
+(``[aero] hinge_source`` / overrides), loaded by :func:`gearing_opt.load_problem`. The problem's own
+``[actuators]`` stiffnesses are not used.
+
+Reading: cells of the numeric columns above must be numbers (an empty cell is NaN, which is an error
+in a required column); a non-numeric cell is reported with the file, line and column. Each line fit
+needs at least 3 points and at least 2 distinct angles.
+
 References
 ----------
 Platanitis & Strganac, Eq. (22), Table 2, Fig. 8.
@@ -54,15 +65,19 @@ Platanitis & Strganac, Eq. (22), Table 2, Fig. 8.
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import pandas as pd
 
 from gearing_opt.aero.derivatives import Derivatives
+
+if TYPE_CHECKING:
+    from gearing_opt.problem import Problem
 
 __all__ = [
     "LinearFit",
@@ -73,7 +88,9 @@ __all__ = [
     "calibrate_derivatives",
     "calibrate_stiffness",
     "calibrate",
+    "stiffness_inputs",
     "DERIVATIVE_COLUMNS",
+    "HINGE_MOMENT_COLUMNS",
     "STIFFNESS_COLUMNS",
 ]
 
@@ -81,6 +98,8 @@ DERIVATIVE_COLUMNS: tuple[str, ...] = ("alpha_deg", "beta_deg", "gamma_deg", "cl
 STIFFNESS_COLUMNS: tuple[str, ...] = (
     "dynamic_pressure_Pa", "alpha_deg", "beta_cmd_deg", "beta_deg", "gamma_cmd_deg", "gamma_deg",
 )
+HINGE_MOMENT_COLUMNS: tuple[str, ...] = ("te_hinge_moment_Nm", "le_hinge_moment_Nm")
+_NUMERIC = tuple(dict.fromkeys(DERIVATIVE_COLUMNS + STIFFNESS_COLUMNS + HINGE_MOMENT_COLUMNS))
 _ANGLES = ("alpha", "beta", "gamma")
 _FITS = (  # (derivative name, coefficient column, angle)
     ("cl_alpha", "cl", "alpha"), ("cl_beta", "cl", "beta"), ("cm_beta", "cm", "beta"),
@@ -194,7 +213,13 @@ def _require(df: pd.DataFrame, columns: tuple[str, ...], what: str) -> None:
     missing = [c for c in columns if c not in df.columns]
     if missing:
         raise ValueError(f"{what} data lack column(s) {missing}; have {list(df.columns)}")
-    values = df[list(columns)].to_numpy(dtype=float)
+    for c in columns:  # a DataFrame built in Python may hold strings: name the first bad cell
+        converted = pd.to_numeric(df[c], errors="coerce")
+        bad = converted.isna() & df[c].notna()
+        if bad.any():
+            row = bad.to_numpy().nonzero()[0][0]
+            raise ValueError(f"{what} data: row {df.index[row]!r}, column {c!r}: not a number: {df[c].iloc[row]!r}")
+    values = df[list(columns)].apply(pd.to_numeric).to_numpy(dtype=float)
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{what} data contain NaN or infinite values in {list(columns)}")
 
@@ -208,10 +233,32 @@ def read_calibration_csv(path: str | Path) -> pd.DataFrame:
         If the file cannot be read or has neither the derivative nor the stiffness columns.
     """
     try:
-        df = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            records = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ValueError(f"{path}: cannot read calibration CSV: {exc}") from exc
-    df.columns = [str(c).strip() for c in df.columns]
+    if not records:
+        raise ValueError(f"{path}: cannot read calibration CSV: the file is empty")
+    header = [c.strip() for c in records[0][1]]
+    columns: dict[str, list[object]] = {c: [] for c in header}
+    if len(columns) != len(header):
+        raise ValueError(f"{path}: line {records[0][0]}: repeated column name in {header}")
+    for line, row in records[1:]:
+        if len(row) != len(header):
+            raise ValueError(f"{path}: line {line}: {len(row)} fields, the header has {len(header)}")
+        for name, cell in zip(header, row):
+            text = cell.strip()
+            if name in _NUMERIC:
+                try:
+                    columns[name].append(float(text) if text else math.nan)
+                except ValueError:
+                    raise ValueError(
+                        f"{path}: line {line}, column {name!r}: not a number: {text!r}"
+                    ) from None
+            else:
+                columns[name].append(text)
+    df = pd.DataFrame(columns)
     if not (set(DERIVATIVE_COLUMNS) <= set(df.columns) or set(STIFFNESS_COLUMNS) <= set(df.columns)):
         raise ValueError(
             f"{path}: needs columns {list(DERIVATIVE_COLUMNS)} (derivatives) or "
@@ -222,8 +269,12 @@ def read_calibration_csv(path: str | Path) -> pd.DataFrame:
 
 def _line_fit(name: str, x: np.ndarray, y: np.ndarray) -> LinearFit:
     n = x.size
-    if n < 3 or np.ptp(x) == 0.0:
-        raise ValueError(f"{name}: need at least 3 points with distinct angles, got {n}")
+    distinct = int(np.unique(x).size)
+    if n < 3 or distinct < 2:
+        raise ValueError(
+            f"{name}: need at least 3 points and at least 2 distinct angles, got {n} point(s) at "
+            f"{distinct} distinct angle(s)"
+        )
     xm, ym = x.mean(), y.mean()
     sxx = float(np.sum((x - xm) ** 2))
     slope = float(np.sum((x - xm) * (y - ym)) / sxx)
@@ -333,8 +384,9 @@ def calibrate_stiffness(
         else:
             if derivatives is None or not derivatives.has_hinge or None in (chord, span, fraction):
                 raise ValueError(
-                    f"no {column!r} column: give derivatives with hinge coefficients, chord, span "
-                    f"and {surface}_chord_fraction to compute the hinge moments"
+                    f"no {column!r} column: give a problem file (calibrate(..., problem=...), "
+                    f"'gearing-opt calibrate FILE.csv --problem PROBLEM.toml') or derivatives with hinge "
+                    f"coefficients, chord, span and {surface}_chord_fraction to compute the hinge moments"
                 )
             ch = sum(getattr(derivatives, f"ch_{surface}_{a}") * ang[a] for a in _ANGLES)
             h = q * span * (fraction * chord) ** 2 * ch  # type: ignore[operator]
@@ -343,12 +395,53 @@ def calibrate_stiffness(
     return StiffnessCalibration(te=out["te"], le=out["le"])
 
 
+def stiffness_inputs(problem: "str | Path | Problem") -> dict[str, object]:
+    """Keyword arguments of :func:`calibrate_stiffness` taken from a problem (file or object).
+
+    Returns ``derivatives`` (the problem's resolved set, hinge coefficients included), ``chord``,
+    ``span``, ``le_chord_fraction`` and ``te_chord_fraction``.
+
+    Raises
+    ------
+    ValueError
+        If the problem file cannot be loaded (the loader's message) or its derivative set has no
+        hinge coefficients.
+    """
+    if isinstance(problem, (str, Path)):
+        from gearing_opt import load_problem
+
+        problem = load_problem(problem)
+    d = problem.derivatives
+    if not d.has_hinge:
+        raise ValueError(
+            f"problem {problem.name!r} has no hinge-moment coefficients (hinge_source 'none'); "
+            "set [aero] hinge_source or give hinge-moment columns"
+        )
+    s = problem.section
+    return {"derivatives": d, "chord": s.chord, "span": s.span,
+            "le_chord_fraction": s.le_chord_fraction, "te_chord_fraction": s.te_chord_fraction}
+
+
 def calibrate(
-    data: str | Path | pd.DataFrame, kind: Literal["auto", "derivatives", "stiffness"] = "auto", **kwargs: object
+    data: str | Path | pd.DataFrame,
+    kind: Literal["auto", "derivatives", "stiffness"] = "auto",
+    problem: "str | Path | Problem | None" = None,
+    **kwargs: object,
 ) -> DerivativeCalibration | StiffnessCalibration:
     """Calibrate from a CSV path or a DataFrame; ``kind="auto"`` picks by the columns present.
 
-    ``kwargs`` go to :func:`calibrate_stiffness` (derivatives, chord, span, chord fractions).
+    Parameters
+    ----------
+    data : str, Path or pandas.DataFrame
+        CSV file (columns in the module docstring) or the same table.
+    kind : {"auto", "derivatives", "stiffness"}
+        ``"auto"``: stiffness when the stiffness columns are all present, else derivatives.
+    problem : str, Path or Problem, optional
+        For a stiffness fit without hinge-moment columns: a problem file (or loaded problem) that
+        supplies chord, span, chord fractions and hinge coefficients (:func:`stiffness_inputs`).
+        Explicit ``kwargs`` override it. Ignored by a derivative fit.
+    **kwargs
+        Passed to :func:`calibrate_stiffness` (derivatives, chord, span, chord fractions).
     """
     df = read_calibration_csv(data) if isinstance(data, (str, Path)) else data
     if kind == "auto":
@@ -356,5 +449,8 @@ def calibrate(
     if kind == "derivatives":
         return calibrate_derivatives(df)
     if kind == "stiffness":
+        needs_problem = not all(c in df.columns for c in HINGE_MOMENT_COLUMNS)
+        if problem is not None and needs_problem:
+            kwargs = {**stiffness_inputs(problem), **kwargs}
         return calibrate_stiffness(df, **kwargs)  # type: ignore[arg-type]
     raise ValueError(f"kind must be 'auto', 'derivatives' or 'stiffness', got {kind!r}")

@@ -26,11 +26,14 @@ from typing import Literal
 
 import numpy as np
 
-__all__ = ["Naca4", "parse_naca4", "cosine_stations", "SectionNodes", "section_nodes", "MIN_PANELS"]
+__all__ = ["Naca4", "parse_naca4", "cosine_stations", "SectionNodes", "section_nodes", "MIN_PANELS", "MAX_PANELS"]
 
 TrailingEdge = Literal["closed", "open"]
 TRAILING_EDGES: tuple[str, ...] = ("closed", "open")
 MIN_PANELS = 20
+#: Upper bound applied by ``go.derivatives`` and the problem file's ``[aero] panels`` (dense N x N
+#: influence matrices: 2000 panels is ~100 MB per matrix; far more exhausts memory).
+MAX_PANELS = 2000
 _A4 = {"open": -0.1015, "closed": -0.1036}
 
 

@@ -69,7 +69,9 @@ def neuralfoil_derivatives(
     deflection_model : {"rotate", "shear"}
         How the surfaces' coordinates are deflected.
     trailing_edge : {"closed", "open"}
-        NACA trailing edge.
+        NACA trailing edge. Default ``"open"`` (the published sections): NeuralFoil is unreliable on
+        a zero-thickness trailing edge (going from 0 to 0.25 % c TE thickness moves C_l_beta by
+        ~16 %), so ``go.derivatives(method="neuralfoil")`` also defaults to ``"open"``.
     step_deg : float
         Central-difference step [deg], in (0, 5].
     points : int

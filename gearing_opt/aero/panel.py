@@ -23,6 +23,16 @@ the hinge on the mean line; ``"shear"`` displaces them vertically by the deflect
 ``dy = -(x - x_h) tan(beta)`` aft of the TE hinge and ``dy = -(x_h - x) tan(gamma)`` ahead of the LE
 hinge (thickness kept vertical).
 
+Trailing edge: with ``trailing_edge="closed"`` (zero TE thickness) the values converge with panel
+count (first order, ``docs/aero.md``). With ``"open"`` (the published NACA base, 0.25 % c thick for
+NACA 0012) the base is left unpanelled and the Kutta condition is applied on the first and last
+panels, whose length shrinks like ``1/N^2`` against a fixed base height; the flow round each base
+corner is then resolved ever more finely and the open-TE values **do not converge**: C_l_alpha of
+NACA 0012 is 6.889, 6.854, 6.837, 6.788, 6.735, 6.677 at 100, 160, 200, 400, 800, 1600 panels
+(closing the base with a panel and applying the Kutta condition on the two corner panels does not
+cure this; tried). Open-TE results are tied to their panel count: use them only to reproduce a
+setting such as ``provider.TABLE2_SETTING``, not as converged values.
+
 References
 ----------
 Hess & Smith, Prog. Aerospace Sci. 8 (1967); Platanitis & Strganac, Table 2 ("Smith-Hess" panel
@@ -266,11 +276,14 @@ def panel_derivatives(
     le_chord_fraction, te_chord_fraction : float
         Surface chords over airfoil chord, each in (0, 0.5) [-].
     panels : int
-        Number of panels (even, >= 20); hinges are placed on nodes.
+        Number of panels (even, >= 20); hinges are placed on nodes. No upper bound here (for
+        convergence studies); ``go.derivatives`` caps it at ``naca.MAX_PANELS`` = 2000.
     deflection_model : {"rotate", "shear"}
         How deflected-surface geometry is made (module docstring).
     trailing_edge : {"closed", "open"}
-        NACA thickness with zero or with the published finite trailing-edge thickness.
+        NACA thickness with zero or with the published finite trailing-edge thickness. Only
+        ``"closed"`` converges with panel count; ``"open"`` values depend on ``panels`` (module
+        docstring).
     step : float
         Central-difference step in alpha, beta and gamma [rad], in (0, 0.1].
 

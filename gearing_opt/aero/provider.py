@@ -6,19 +6,31 @@ coefficients come from (NeuralFoil has none of its own).
 
 ``TABLE2_SETTING`` is the panel setting that reproduces the numerical column of the paper's Table 2
 (all five values within 3 %, see ``docs/aero.md``): the shear deflection model, the published
-(open) NACA 0012 trailing edge and 160 panels. Converged panel values differ; see the docs.
+(open) NACA 0012 trailing edge and 160 panels. **It is not a converged setting.** With an open
+(blunt) trailing edge the Hess-Smith Kutta condition is applied on the two ever-shorter panels at
+the base corners, and the open-TE values drift with panel count without a limit (C_l_alpha 6.889,
+6.854, 6.837, 6.788, 6.735, 6.677 at 100, 160, 200, 400, 800, 1600 panels); only the closed
+(zero-thickness) trailing edge converges. The converged closed-TE shear values, and how far they are
+from Table 2, are in ``docs/aero.md``.
+
+``trailing_edge=None`` (the default of :func:`derivatives`) means the method's own default:
+``"closed"`` for ``"panel"`` (the only one that converges with panel count), ``"open"`` for
+``"neuralfoil"`` (the network is unreliable on a zero-thickness trailing edge); ``"thin-airfoil"``
+ignores it. ``DEFAULT_TRAILING_EDGE`` holds that rule.
 """
 
 from __future__ import annotations
 
 from typing import Literal, TypeGuard
 
+import numpy as np
+
 from gearing_opt.aero.derivatives import HINGE_FIELDS, Derivatives
-from gearing_opt.aero.naca import TRAILING_EDGES, parse_naca4
+from gearing_opt.aero.naca import MAX_PANELS, MIN_PANELS, TRAILING_EDGES, TrailingEdge, parse_naca4
 from gearing_opt.aero.panel import DEFLECTION_MODELS, panel_derivatives
 from gearing_opt.aero.thin_airfoil import check_chord_fraction, thin_airfoil_derivatives
 
-__all__ = ["derivatives", "METHODS", "HINGE_SOURCES", "TABLE2_SETTING"]
+__all__ = ["derivatives", "METHODS", "HINGE_SOURCES", "TABLE2_SETTING", "DEFAULT_TRAILING_EDGE", "check_panels"]
 
 Method = Literal["thin-airfoil", "panel", "neuralfoil"]
 HingeSource = Literal["thin-airfoil", "panel", "none"]
@@ -29,6 +41,19 @@ HINGE_SOURCES: tuple[str, ...] = ("thin-airfoil", "panel", "none")
 def is_method(value: str) -> TypeGuard[Method]:
     """True when ``value`` names one of :data:`METHODS` (narrows ``str`` to :data:`Method`)."""
     return value in METHODS
+
+
+#: ``trailing_edge=None`` resolves to this per method (thin-airfoil has no thickness; the entry is
+#: only what a panel hinge set computed for it uses).
+DEFAULT_TRAILING_EDGE: dict[str, TrailingEdge] = {"panel": "closed", "neuralfoil": "open", "thin-airfoil": "closed"}
+
+
+def check_panels(panels: object) -> int:
+    """``panels`` as an int if it is an even integer in [MIN_PANELS, MAX_PANELS], else ValueError."""
+    ok = isinstance(panels, (int, np.integer)) and not isinstance(panels, bool)
+    if not ok or not (MIN_PANELS <= panels <= MAX_PANELS) or panels % 2:  # type: ignore[operator]
+        raise ValueError(f"panels must be an even integer >= {MIN_PANELS} and <= {MAX_PANELS}, got {panels!r}")
+    return int(panels)  # type: ignore[call-overload]
 
 
 TABLE2_SETTING: dict[str, object] = {
@@ -46,10 +71,10 @@ def derivatives(
     airfoil: str = "naca0012",
     le_chord_fraction: float = 0.15,
     te_chord_fraction: float = 0.20,
-    method: Method = "thin-airfoil",
+    method: Method = "panel",
     panels: int = 200,
     deflection_model: Literal["rotate", "shear"] = "rotate",
-    trailing_edge: Literal["closed", "open"] = "closed",
+    trailing_edge: TrailingEdge | None = None,
     reynolds: float = 3.0e5,
     hinge_source: HingeSource | None = None,
 ) -> Derivatives:
@@ -62,14 +87,19 @@ def derivatives(
         camber does not change its slopes).
     le_chord_fraction, te_chord_fraction : float
         Surface chord over airfoil chord, each in (0, 0.5) [-].
-    method : {"thin-airfoil", "panel", "neuralfoil"}
-        Source of the lift and moment derivatives.
+    method : {"panel", "thin-airfoil", "neuralfoil"}
+        Source of the lift and moment derivatives (default ``"panel"``).
     panels : int
-        Panel count for ``"panel"`` (and for panel hinge moments) [-], even, >= 20.
+        Panel count for ``"panel"`` (and for panel hinge moments) [-], even, 20 <= panels <= 2000
+        (the problem file's bound; checked for every method).
     deflection_model : {"rotate", "shear"}
         How deflected geometry is made for ``"panel"`` and ``"neuralfoil"``.
-    trailing_edge : {"closed", "open"}
-        NACA trailing edge: zero thickness or the published finite thickness.
+    trailing_edge : {"closed", "open"} or None
+        NACA trailing edge: zero thickness or the published finite thickness. ``None`` (default)
+        means the method's default, :data:`DEFAULT_TRAILING_EDGE`: ``"closed"`` for ``"panel"``,
+        ``"open"`` for ``"neuralfoil"``; ``"thin-airfoil"`` ignores it. Panel hinge moments computed
+        for another method (``hinge_source="panel"``) use the value given, or ``"closed"`` when None.
+        Open-TE panel values depend on the panel count and do not converge (module docstring).
     reynolds : float
         Chord Reynolds number for ``"neuralfoil"`` [-].
     hinge_source : {"thin-airfoil", "panel", "none"}, optional
@@ -85,7 +115,8 @@ def derivatives(
     Raises
     ------
     ValueError
-        Unknown airfoil code, method, option, chord fraction out of (0, 0.5), too few panels.
+        Unknown airfoil code, method, option, chord fraction out of (0, 0.5), panel count not an
+        even integer in [20, 2000].
     ImportError
         ``method="neuralfoil"`` without the optional ``neuralfoil`` package.
 
@@ -101,8 +132,9 @@ def derivatives(
         raise ValueError(f"hinge_source must be one of {HINGE_SOURCES}, got {hinge_source!r}")
     if deflection_model not in DEFLECTION_MODELS:
         raise ValueError(f"deflection_model must be one of {DEFLECTION_MODELS}, got {deflection_model!r}")
-    if trailing_edge not in TRAILING_EDGES:
-        raise ValueError(f"trailing_edge must be one of {TRAILING_EDGES}, got {trailing_edge!r}")
+    if trailing_edge is not None and trailing_edge not in TRAILING_EDGES:
+        raise ValueError(f"trailing_edge must be one of {TRAILING_EDGES} or None, got {trailing_edge!r}")
+    panels = check_panels(panels)
     parse_naca4(airfoil)  # a bad code is an error whatever the method
     check_chord_fraction("le_chord_fraction", le_chord_fraction)
     check_chord_fraction("te_chord_fraction", te_chord_fraction)
@@ -113,7 +145,7 @@ def derivatives(
         te_chord_fraction=te_chord_fraction,
         panels=panels,
         deflection_model=deflection_model,
-        trailing_edge=trailing_edge,
+        trailing_edge=trailing_edge if trailing_edge is not None else DEFAULT_TRAILING_EDGE["panel"],
     )
     panel_set: Derivatives | None = None
     if method == "thin-airfoil":
@@ -129,7 +161,7 @@ def derivatives(
             te_chord_fraction,
             reynolds=reynolds,
             deflection_model=deflection_model,
-            trailing_edge=trailing_edge,
+            trailing_edge=trailing_edge if trailing_edge is not None else DEFAULT_TRAILING_EDGE["neuralfoil"],
         )
 
     if hinge_source == result.hinge_source:

@@ -44,19 +44,24 @@ from .margin import included_points
 from .formulate import FLOOR_REL
 from .limits import binding_limits, limit_specs
 from .nl_check import PointCheck, check_point
-from .nl_formulation import DEG, NLPSolution, PointNLP
+from .nl_formulation import DEG, CommandScreen, NLPSolution, PointNLP
 from .nl_joint import solve_joint
 from .result import Result
 
 if TYPE_CHECKING:
     from ..problem import Problem
 
-__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART"]
+__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART", "SCREEN_GRID", "SCREEN_STARTS"]
 
 WarmStart = Literal["convex", "zero"]
 _HELD = ("max-control-power", "min-effort")
-#: default extra starts per point with a table lift model
-TABLE_MULTISTART = 2
+#: default extra starts per point with a table lift model (the previous point's optimum)
+TABLE_MULTISTART = 1
+#: the pre-screen's command grid (TE x LE points over the command box)
+SCREEN_GRID = (15, 15)
+#: IPOPT starts taken from the pre-screen per point (the best grid commands, at least two cells apart)
+SCREEN_STARTS = 2
+_SCREEN_CALLS = 3  # at most this many 2-step Newton calls per point
 
 
 @dataclass
@@ -117,21 +122,25 @@ def _convex_commands(problem: "Problem", lam: np.ndarray) -> tuple[np.ndarray | 
     return np.array([u[int(np.argmin(np.abs(full - v)))] for v in lam]), linear
 
 
-def _start(setup: _Setup, nlp: PointNLP, lam: float, u: np.ndarray) -> np.ndarray:
-    """Initial scaled variables from commands [rad], states from each scenario's linear response."""
+def _start(setup: _Setup, nlp: PointNLP, lam: float, u: np.ndarray, xs: np.ndarray | None = None) -> np.ndarray:
+    """Initial scaled variables from commands [rad], states ``xs`` (3 ns,) [rad] or else each scenario's
+    linear response."""
     lay = nlp.layout
     w = np.zeros(lay.n)
     w[:2] = np.degrees(u)
     cls = []
     for s, (m, ml) in enumerate(zip(setup.models, setup.linear)):
-        try:
-            x = solve_response(ml, lam, u[0], u[1])
-        except ValueError:
-            x = np.array([0.0, u[0], u[1]])
+        if xs is not None:
+            x = np.asarray(xs[3 * s:3 * s + 3], dtype=float)
+        else:
+            try:
+                x = solve_response(ml, lam, u[0], u[1])
+            except ValueError:
+                x = np.array([0.0, u[0], u[1]])
         if setup.b_held is not None and s == 0:
             x = np.array([x[0], setup.b_held, x[2]])
         w[lay.x(s)] = np.degrees(x)
-        cls.append(float(np.asarray(ml.lift.cl(x[0], x[1], x[2], np))))
+        cls.append(float(np.asarray((m if xs is not None else ml).lift.cl(x[0], x[1], x[2], np))))
     w[lay.t] = min(cls)
     w[lay.eb], w[lay.eg] = abs(w[lay.x(0)][1]), abs(w[lay.x(0)][2])
     return w
@@ -149,11 +158,18 @@ def _check(setup: _Setup, lam: float, w: np.ndarray, nlp: PointNLP) -> list[Poin
     return [check_point(setup.problem, m, lam, u, w[nlp.layout.x(s)] * DEG) for s, m in enumerate(setup.models)]
 
 
-def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray]) -> tuple[NLPSolution | None, list[str], int]:
-    """Stage 1 from every start; the best IPOPT optimum that passes the check (checked best first)."""
+def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray],
+            near_deg: tuple[float, float] = (0.0, 0.0)) -> tuple[NLPSolution | None, list[str], int]:
+    """Stage 1 from every start; the best IPOPT optimum that passes the check (checked best first).
+
+    A start after the first whose commands lie within ``near_deg`` (TE, LE) [deg] of an optimum already
+    found is skipped (it would converge to that optimum)."""
     sols: list[NLPSolution] = []
     statuses, iters = [], 0
+    near = np.asarray(near_deg, dtype=float)
     for w0 in starts:
+        if sols and any(np.all(np.abs(w0[:2] - s.w[:2]) <= near) for s in sols):
+            continue
         sol = nlp.solve(lam, w0, (1.0, 0.0, 0.0))
         statuses.append(sol.status)
         iters += sol.iterations
@@ -165,14 +181,62 @@ def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarra
     return None, statuses, iters
 
 
+class _Prescreen:
+    """Stage 1 on a coarse command grid (:class:`~gearing_opt.optimise.nl_formulation.CommandScreen`):
+    the best few feasible grid commands, with their equilibrium states, as IPOPT starts. The grid's
+    states are carried from one lambda point to the next."""
+
+    def __init__(self, setup: _Setup, box: tuple[float, float]):
+        nb, ng = SCREEN_GRID
+        b, g = np.meshgrid(np.linspace(-box[0], box[0], nb), np.linspace(-box[1], box[1], ng))
+        self.setup = setup
+        self.u = np.stack([b.ravel(), g.ravel()])
+        self.cell_deg = (math.degrees(2 * box[0] / (nb - 1)), math.degrees(2 * box[1] / (ng - 1)))
+        self.screen = CommandScreen(setup.models, limit_specs(setup.problem), newton_steps=2)
+        self.x: np.ndarray | None = None
+        self.calls = 0
+
+    def _linear(self, lam: float) -> np.ndarray:
+        out = []
+        for ml in self.setup.linear:
+            try:
+                out.append(solve_response(ml, lam, self.u[0], self.u[1]).T)
+            except ValueError:
+                out.append(np.stack([np.zeros(self.u.shape[1]), self.u[0], self.u[1]]))
+        return np.concatenate(out)
+
+    def starts(self, lam: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``(u, x)`` [rad] of the best feasible grid commands at ``lam``, best first."""
+        x = self._linear(lam) if self.x is None else self.x
+        for _ in range(_SCREEN_CALLS):
+            x, t, v, r = self.screen(lam, self.u, x)
+            self.calls += 1
+            bad = ~(np.isfinite(r) & np.all(np.isfinite(x), axis=0)) | (r > 1e-2)
+            if bad.any():
+                x[:, bad] = self._linear(lam)[:, bad]
+            if np.all(r[~bad] < 1e-10):
+                break
+        self.x = x
+        score = np.where(np.isfinite(r) & (r < 1e-8) & (v <= 1e-9), t, -np.inf)
+        picked: list[int] = []
+        cell = np.radians(self.cell_deg)
+        for j in np.argsort(-score):
+            if not np.isfinite(score[j]) or len(picked) == SCREEN_STARTS:
+                break
+            if all(np.any(np.abs(self.u[:, j] - self.u[:, k]) > 2 * cell) for k in picked):
+                picked.append(int(j))
+        return [(self.u[:, j].copy(), x[:, j].copy()) for j in picked]
+
+
 def _floor(best: float) -> float:
     return best - FLOOR_REL * max(abs(best), 1e-6)
 
 
-def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray]) -> PointOutcome:
+def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarray],
+                 near_deg: tuple[float, float] = (0.0, 0.0)) -> PointOutcome:
     obj = setup.problem.schedule.objective
     lay = nlp.layout
-    a, statuses, iters = _stage1(setup, nlp, lam, starts)
+    a, statuses, iters = _stage1(setup, nlp, lam, starts, near_deg)
     if a is None:
         return PointOutcome(None, "infeasible", statuses[0] if statuses else "not solved", iterations=iters)
     best = float(a.w[lay.t])
@@ -201,16 +265,21 @@ def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.n
 
 
 def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: int = 0,
-                    warm_start: WarmStart = "convex") -> Result:
+                    warm_start: WarmStart = "convex", prescreen: bool | None = None) -> Result:
     """Optimise a problem's schedule with CasADi + IPOPT; see the module docstring.
 
     Parameters
     ----------
     problem : Problem         any lift model; any objective; rate_limit allowed
     multistart : int, optional  extra starts per point: the previous point's optimum (continuation), then
-                              random commands uniform in the command box;
-                              >= 0; default 0, or :data:`TABLE_MULTISTART` for a table lift model
-                              (tabulated NeuralFoil data has local optima)
+                              random commands uniform in the command box; >= 0; default
+                              ``problem.schedule.multistart`` (``[schedule] multistart``), else 0, or
+                              :data:`TABLE_MULTISTART` for a table lift model
+    prescreen : bool, optional  also start from the best :data:`SCREEN_STARTS` commands of a coarse
+                              :data:`SCREEN_GRID` command grid, each equilibrium solved by Newton steps
+                              (:class:`~gearing_opt.optimise.nl_formulation.CommandScreen`); lift
+                              objectives only (max-lift, robust-max-lift); default: on for a table lift
+                              model (tabulated NeuralFoil data has local optima)
     seed : int                seed of the random starts
     warm_start : "convex" | "zero"   start from the convex solution of the linearised problem, or
                               from zero commands
@@ -221,8 +290,11 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
         Contract columns plus ``ipopt_status`` (and ``scenario`` in ``scenarios``); every point
         that is not ``infeasible`` or ``excluded-divergence`` passed :func:`check_point`.
     """
+    table = problem.aero.lift_model == "table"
     if multistart is None:
-        multistart = TABLE_MULTISTART if problem.aero.lift_model == "table" else 0
+        multistart = getattr(problem.schedule, "multistart", None)
+    if multistart is None:
+        multistart = TABLE_MULTISTART if table else 0
     if multistart < 0:
         raise ValueError(f"multistart must be >= 0, got {multistart}")
     if warm_start not in ("convex", "zero"):
@@ -240,6 +312,11 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
     rng = np.random.default_rng(seed)
     box = _command_box(problem)
     t_points = time.perf_counter()
+    if prescreen is None:
+        prescreen = table
+    screen = (_Prescreen(setup, box) if prescreen and problem.schedule.objective not in _HELD and idx.size
+              else None)
+    near = screen.cell_deg if screen is not None else (0.5, 0.5)
     outcomes: list[PointOutcome] = []
     for j, i in enumerate(idx):
         u0 = np.zeros(2)
@@ -252,13 +329,17 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
             starts.append(_start(setup, nlp, float(lam[i]), outcomes[-1].w[:2] * DEG))
         for _ in range(multistart - (len(starts) - 1)):
             starts.append(_start(setup, nlp, float(lam[i]), rng.uniform(-1, 1, 2) * np.array(box)))
-        outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts))
+        if screen is not None:
+            starts += [_start(setup, nlp, float(lam[i]), u, x) for u, x in screen.starts(float(lam[i]))]
+        outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts, near))
     t_points = time.perf_counter() - t_points
     joint_info: dict[str, Any] = {}
     if problem.schedule.rate_limit is not None and idx.size > 1:
         outcomes, joint_info = solve_joint(setup, nlp, lam[idx], outcomes)
     return _result(setup, lam, idx, outcomes, lam_div_eff, t0,
-                   {"build_s": t_build, "points_s": t_points, "multistart": multistart, "warm_start":
+                   {"build_s": t_build, "points_s": t_points, "multistart": multistart,
+                    "prescreen": (f"{SCREEN_GRID[0]}x{SCREEN_GRID[1]} grid, {SCREEN_STARTS} starts"
+                                  if screen is not None else "off"), "warm_start":
                     warm_start if u_convex is not None or warm_start == "zero" else "zero (convex unavailable)",
                     **joint_info}, linear_schedule)
 
