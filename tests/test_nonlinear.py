@@ -76,13 +76,13 @@ def test_linear_rate_limited_held_te_matches_convex() -> None:
     np.testing.assert_allclose(nl.lift_N.sum(), cv.lift_N.sum(), rtol=1e-6)
 
 
-def _brute_max_lift(problem, lam: float) -> float:
-    """Largest lift [N] over commands: a 161 x 161 grid, every equilibrium solved, then SLSQP polish of
+def _brute_max_lift(problem, lam: float, n: int = 161) -> float:
+    """Largest lift [N] over commands: an n x n (161 x 161) grid, every equilibrium solved, then SLSQP polish of
     the best grid point in each quadrant of the command plane (the optimum can switch branch)."""
     m = SectionModel.from_problem(problem, lift_model=lift_model_for(problem))
     te = problem.limits.te_command or problem.limits.te_deflection
     le = problem.limits.le_command or problem.limits.le_deflection
-    bc, gc = np.meshgrid(np.linspace(-1.6 * te, 1.6 * te, 161), np.linspace(-1.6 * le, 1.6 * le, 161))
+    bc, gc = np.meshgrid(np.linspace(-1.6 * te, 1.6 * te, n), np.linspace(-1.6 * le, 1.6 * le, n))
     bc, gc = bc.ravel(), gc.ravel()
     lin = SectionModel.from_problem(problem)
     from gearing_opt.model.equilibrium import residual, solve_response
@@ -208,6 +208,32 @@ def test_paper_wing_with_neuralfoil_table() -> None:
     assert (tab.status == "optimal").all()
     assert np.all(tab.lift_N <= lin.lift_N * 1.02)
     assert np.any(tab.lift_N < 0.9 * lin.lift_N)
+
+
+def test_shipped_table_problem_matches_brute_force() -> None:
+    """problems/nonlinear-table.toml around the TE reversal switch (lambda 1.05-1.25, 0.05 apart, as in the
+    26-point schedule): every point within 0.1 % of grid + polish. At lambda 1.15 the convex warm start
+    and the forward continuation both end in a local optimum (2.714 N at r = +2.1, 0.24 % low); the
+    backward continuation sweep finds the global one (2.7208 N at beta = -10 deg)."""
+    from gearing_opt.problem import load_problem
+
+    p = load_problem(ROOT / "problems" / "nonlinear-table.toml")
+    assert p.schedule.variable == "lambda"
+    p = dataclasses.replace(p, schedule=dataclasses.replace(p.schedule, low=1.05, high=1.25, points=5))
+    nl = solve_nonlinear(p).schedule
+    for lam, lift, st in zip(nl["lambda"], nl.lift_N, nl.status):
+        if st != "optimal" or not any(abs(lam - v) < 1e-9 for v in (1.05, 1.15, 1.25)):
+            continue
+        brute = _brute_max_lift(p, float(lam), n=81)
+        assert lift >= brute * (1 - 1e-3), (lam, lift, brute)
+
+
+def test_multistart_from_problem_file() -> None:
+    """``[schedule] multistart`` is the default of solve_nonlinear's keyword; the keyword wins."""
+    p = make_problem(schedule={"points": 3, "lambda": [0.2, 1.0], "solver": "nonlinear"})
+    p = dataclasses.replace(p, schedule=dataclasses.replace(p.schedule, multistart=3))
+    assert solve_nonlinear(p).summary["solver_detail"]["multistart"] == 3
+    assert solve_nonlinear(p, multistart=1).summary["solver_detail"]["multistart"] == 1
 
 
 def test_rate_limited_max_lift() -> None:

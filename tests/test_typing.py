@@ -32,3 +32,12 @@ def test_ruff_finds_no_errors() -> None:
     proc = subprocess.run([sys.executable, "-m", "ruff", "check", "gearing_opt", "tests", "benchmarks"], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, f"ruff failed (exit {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+
+
+def test_every_source_file_compiles_on_this_python() -> None:
+    """Benchmarks and scripts are not imported by the tests: byte-compile them all with this interpreter
+    (Python 3.11 on the machines), which catches newer-only syntax that ruff lets through."""
+    files = [p for folder in ("gearing_opt", "tests", "benchmarks") for p in sorted((ROOT / folder).rglob("*.py"))]
+    assert len(files) > 40
+    for path in files:
+        compile(path.read_text(encoding="utf-8"), str(path), "exec")  # SyntaxError on newer-only syntax

@@ -2,8 +2,7 @@
 
 At a fixed actual gearing r the actual deflections are ``beta = b``, ``gamma = r b``; the pitch
 equation of :func:`gearing_opt.model.equilibrium.residual` is then one scalar equation in alpha per
-point, solved by bisection on a bracket grown until the residual changes sign (vectorised over all
-points), and the commands follow from the two actuator rows (the residual evaluated with zero
+point, solved by Newton's method with a bisection fallback (vectorised over all points), and the commands follow from the two actuator rows (the residual evaluated with zero
 commands). The outputs are no longer ``b`` times a unit response, so the largest TE magnitude the
 limits allow is found by a scan of ``b`` (32 steps up to the geometric bound: the deflection limits
 and the schedule cap) and bisection to 1e-10 rad on the first step that violates a limit or leaves a
@@ -35,27 +34,43 @@ _NO_EQUILIBRIUM = "no-equilibrium"
 
 
 def _pitch(m: SectionModel, lam: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-    """alpha [rad] of the pitch equation at fixed actual deflections (arrays); NaN where no sign change
-    of the residual is found within |alpha| < pi."""
-    def f(a: np.ndarray) -> np.ndarray:
-        return np.asarray(residual(m, lam, (a, beta, gamma), (0.0, 0.0), np)[0], dtype=float)
+    """alpha [rad] of the pitch equation at fixed actual deflections (arrays); NaN where no root is found.
 
-    lo, hi = np.full(lam.shape, -0.05), np.full(lam.shape, 0.05)
-    flo, fhi = f(lo), f(hi)
+    Newton's method with a central-difference slope (a few residual evaluations) from alpha = 0; the
+    points where it does not converge to |residual| <= 1e-13 fall back to bisection on a bracket grown
+    until the residual changes sign within |alpha| < 3.2 rad.
+    """
+    def f(a: np.ndarray, sel: np.ndarray | slice = slice(None)) -> np.ndarray:
+        return np.asarray(residual(m, lam[sel], (a, beta[sel], gamma[sel]), (0.0, 0.0), np)[0], dtype=float)
+
+    a = np.zeros(lam.shape)
+    h = 1e-6
+    for _ in range(8):
+        fa = f(a)
+        slope = (f(a + h) - f(a - h)) / (2 * h)
+        step = np.where(np.abs(slope) > 1e-12, fa / np.where(slope == 0, 1.0, slope), 0.0)
+        a = a - np.clip(step, -0.2, 0.2)
+    done = np.abs(f(a)) <= 1e-13
+    if np.all(done):
+        return a
+    idx = np.flatnonzero(~done)
+    lo, hi = np.full(idx.shape, -0.05), np.full(idx.shape, 0.05)
+    flo, fhi = f(lo, idx), f(hi, idx)
     for _ in range(7):  # 0.05 * 2^6 = 3.2 rad
         grow = flo * fhi > 0
         if not grow.any():
             break
         lo, hi = np.where(grow, 2 * lo, lo), np.where(grow, 2 * hi, hi)
-        flo, fhi = f(lo), f(hi)
+        flo, fhi = f(lo, idx), f(hi, idx)
     found = flo * fhi <= 0
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        fm = f(mid)
+        fm = f(mid, idx)
         left = np.sign(fm) == np.sign(flo)
         lo, flo = np.where(left, mid, lo), np.where(left, fm, flo)
         hi = np.where(left, hi, mid)
-    return np.where(found, 0.5 * (lo + hi), np.nan)
+    a[idx] = np.where(found, 0.5 * (lo + hi), np.nan)
+    return a
 
 
 def states_at_gearing(problem: "Problem", m: SectionModel, lam: np.ndarray, b: np.ndarray,

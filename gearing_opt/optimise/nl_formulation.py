@@ -37,7 +37,7 @@ from ..model.equilibrium import SectionModel, residual
 from ..model.table_lift import TableLift
 from .limits import LimitSpec
 
-__all__ = ["DEG", "IPOPT_OPTIONS", "Layout", "point_block", "PointNLP", "NLPSolution", "SUCCESS", "CommandScreen"]
+__all__ = ["DEG", "IPOPT_OPTIONS", "Layout", "point_block", "PointNLP", "NLPSolution", "SUCCESS"]
 
 DEG = math.pi / 180.0
 #: plain bound on every angle variable [deg] (far outside any physical solution; keeps IPOPT bounded)
@@ -206,57 +206,3 @@ class PointNLP:
         status = str(st.get("return_status", "unknown"))
         return NLPSolution(w=np.asarray(sol["x"]).ravel(), status=status, success=status in SUCCESS,
                            iterations=int(st.get("iter_count", 0)), f=float(sol["f"]))
-
-
-class CommandScreen:
-    """Stage 1 (largest lift) evaluated on a grid of commands: the cheap global pre-screen of a point.
-
-    For each command ``u`` of a grid, ``newton_steps`` Newton steps on the equilibrium
-    (:func:`~gearing_opt.model.equilibrium.residual`, the same definition as the NLP's, with its exact
-    Jacobian) from a given state, then the worst scenario's C_L, the largest limit ratio
-    ``max |y| / bound - 1`` (with the distance outside a table's grid, in radians) and the largest
-    residual. One CasADi Function, evaluated on every grid column in one call; the states are returned
-    so the next lambda point continues from them (a few steps then suffice).
-
-    Parameters
-    ----------
-    models : the section model of each scenario
-    specs : the enforced limits
-    newton_steps : Newton steps per call
-    """
-
-    def __init__(self, models: Sequence[SectionModel], specs: Sequence[LimitSpec], newton_steps: int = 3):
-        ns = len(models)
-        self.ns = ns
-        lam = ca.SX.sym("lam")
-        u = ca.SX.sym("u", 2)
-        xx = ca.SX.sym("x", 3 * ns)
-        outs, cls, viol, res = [], [], [], []
-        for s, m in enumerate(models):
-            x = xx[3 * s:3 * s + 3]
-
-            def rvec(x: Any, m: SectionModel = m) -> Any:
-                return ca.vertcat(*residual(m, lam, (x[0], x[1], x[2]), (u[0], u[1]), xp=ca))
-
-            z = ca.SX.sym("z", 3)
-            rz = rvec(z)
-            step = ca.Function("newton", [lam, u, z], [z - ca.solve(ca.jacobian(rz, z), rz)])
-            for _ in range(newton_steps):
-                x = step(lam, u, x)
-            outs.append(x)
-            res.append(ca.mmax(ca.fabs(rvec(x))))
-            o = _outputs(m, lam, (x[0], x[1], x[2]), (u[0], u[1]))
-            cls.append(o["cl"])
-            viol += [ca.fabs(o[sp.output]) / sp.bound - 1.0 for sp in specs]
-            if isinstance(m.lift, TableLift):
-                for k, (lo, hi) in enumerate(m.lift.domain):
-                    viol += [lo - x[k], x[k] - hi]
-        self._f = ca.Function("gearing_screen", [lam, u, xx],
-                              [ca.vertcat(*outs), ca.mmin(ca.vertcat(*cls)), ca.mmax(ca.vertcat(*viol)),
-                               ca.mmax(ca.vertcat(*res))])
-
-    def __call__(self, lam: float, u: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """At ``lam`` for commands ``u`` (2, N) [rad] from states ``x`` (3 ns, N) [rad]: the states after the
-        Newton steps, the worst C_L, the largest limit ratio minus one and the largest residual [rad]."""
-        xn, t, v, r = self._f(lam, u, x)
-        return (np.asarray(xn), np.asarray(t).ravel(), np.asarray(v).ravel(), np.asarray(r).ravel())

@@ -10,6 +10,11 @@ with lambda fixed at each point. Objectives follow the convex path's joint probl
 - min-effort: minimise ``sum |gamma_i|`` with each point's lift at least min(target, its own largest
   lift without the rate limit).
 
+IPOPT runs with :data:`JOINT_OPTIONS` (optimality tolerance 1e-9). The tie-break stage is degenerate
+(every point's lift floor and limit active, multipliers not unique), so IPOPT may still stop at
+``Solved_To_Acceptable_Level`` there; the result is the optimum to the acceptable tolerance 1e-8 and
+each point is certified independently as in the per-point path.
+
 Warm start: the per-point solutions. A joint problem IPOPT cannot solve makes every participating
 point ``infeasible`` with ``rate_limit`` named; otherwise each point is checked as in the per-point path.
 """
@@ -28,10 +33,15 @@ if TYPE_CHECKING:
     from .nl_formulation import PointNLP
     from .nonlinear import PointOutcome, _Setup
 
-__all__ = ["solve_joint", "R_BOUND"]
+__all__ = ["solve_joint", "R_BOUND", "JOINT_OPTIONS"]
 
 #: bound on the gearing variables [-] (the problem schema's gearing range)
 R_BOUND = 1e3
+#: IPOPT options of the joint NLP: the per-point ones with the optimality tolerance relaxed to 1e-9 (the
+#: constraint tolerance stays 1e-11; every point is then certified by nl_check). At 1e-11 the stacked NLP
+#: of a saturating problem could end in Restoration_Failed (e.g. nonlinear-table's limits, saturating
+#: lift, rate 3), which made every point infeasible.
+JOINT_OPTIONS: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.tol": 1e-9}
 
 
 def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list["PointOutcome"]
@@ -98,7 +108,7 @@ def solve_joint(setup: "_Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: lis
     p = ca.SX.sym("p", 3)
     f = -p[0] * ca.sum1(ca.vertcat(*t_terms)) + 0.1 * (p[1] * ca.sum1(ca.vertcat(*eb_terms))
                                                        + p[2] * ca.sum1(ca.vertcat(*eg_terms)))
-    solver = ca.nlpsol("gearing_joint", "ipopt", {"x": W, "p": p, "f": f, "g": ca.vertcat(*g)}, dict(IPOPT_OPTIONS))
+    solver = ca.nlpsol("gearing_joint", "ipopt", {"x": W, "p": p, "f": f, "g": ca.vertcat(*g)}, dict(JOINT_OPTIONS))
     lbg_a, ubg_a = np.array(lbg), np.array(ubg)
     bounds = dict(lbx=np.array(lbw), ubx=np.array(ubw), ubg=ubg_a)
     iters = 0

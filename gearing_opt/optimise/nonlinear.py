@@ -44,24 +44,21 @@ from .margin import included_points
 from .formulate import FLOOR_REL
 from .limits import binding_limits, limit_specs
 from .nl_check import PointCheck, check_point
-from .nl_formulation import DEG, CommandScreen, NLPSolution, PointNLP
+from .nl_formulation import DEG, NLPSolution, PointNLP
 from .nl_joint import solve_joint
 from .result import Result
 
 if TYPE_CHECKING:
     from ..problem import Problem
 
-__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART", "SCREEN_GRID", "SCREEN_STARTS"]
+__all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART", "NEAR_DEG"]
 
 WarmStart = Literal["convex", "zero"]
 _HELD = ("max-control-power", "min-effort")
 #: default extra starts per point with a table lift model (the previous point's optimum)
 TABLE_MULTISTART = 1
-#: the pre-screen's command grid (TE x LE points over the command box)
-SCREEN_GRID = (15, 15)
-#: IPOPT starts taken from the pre-screen per point (the best grid commands, at least two cells apart)
-SCREEN_STARTS = 2
-_SCREEN_CALLS = 3  # at most this many 2-step Newton calls per point
+#: a start whose commands lie within this of an optimum already found is skipped [deg]
+NEAR_DEG = 0.5
 
 
 @dataclass
@@ -181,51 +178,28 @@ def _stage1(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.ndarra
     return None, statuses, iters
 
 
-class _Prescreen:
-    """Stage 1 on a coarse command grid (:class:`~gearing_opt.optimise.nl_formulation.CommandScreen`):
-    the best few feasible grid commands, with their equilibrium states, as IPOPT starts. The grid's
-    states are carried from one lambda point to the next."""
-
-    def __init__(self, setup: _Setup, box: tuple[float, float]):
-        nb, ng = SCREEN_GRID
-        b, g = np.meshgrid(np.linspace(-box[0], box[0], nb), np.linspace(-box[1], box[1], ng))
-        self.setup = setup
-        self.u = np.stack([b.ravel(), g.ravel()])
-        self.cell_deg = (math.degrees(2 * box[0] / (nb - 1)), math.degrees(2 * box[1] / (ng - 1)))
-        self.screen = CommandScreen(setup.models, limit_specs(setup.problem), newton_steps=2)
-        self.x: np.ndarray | None = None
-        self.calls = 0
-
-    def _linear(self, lam: float) -> np.ndarray:
-        out = []
-        for ml in self.setup.linear:
-            try:
-                out.append(solve_response(ml, lam, self.u[0], self.u[1]).T)
-            except ValueError:
-                out.append(np.stack([np.zeros(self.u.shape[1]), self.u[0], self.u[1]]))
-        return np.concatenate(out)
-
-    def starts(self, lam: float) -> list[tuple[np.ndarray, np.ndarray]]:
-        """``(u, x)`` [rad] of the best feasible grid commands at ``lam``, best first."""
-        x = self._linear(lam) if self.x is None else self.x
-        for _ in range(_SCREEN_CALLS):
-            x, t, v, r = self.screen(lam, self.u, x)
-            self.calls += 1
-            bad = ~(np.isfinite(r) & np.all(np.isfinite(x), axis=0)) | (r > 1e-2)
-            if bad.any():
-                x[:, bad] = self._linear(lam)[:, bad]
-            if np.all(r[~bad] < 1e-10):
-                break
-        self.x = x
-        score = np.where(np.isfinite(r) & (r < 1e-8) & (v <= 1e-9), t, -np.inf)
-        picked: list[int] = []
-        cell = np.radians(self.cell_deg)
-        for j in np.argsort(-score):
-            if not np.isfinite(score[j]) or len(picked) == SCREEN_STARTS:
-                break
-            if all(np.any(np.abs(self.u[:, j] - self.u[:, k]) > 2 * cell) for k in picked):
-                picked.append(int(j))
-        return [(self.u[:, j].copy(), x[:, j].copy()) for j in picked]
+def _backward_sweep(setup: _Setup, nlp: PointNLP, lam: np.ndarray, outcomes: list[PointOutcome],
+                    near_deg: tuple[float, float]) -> tuple[list[PointOutcome], int]:
+    """Continuation from the other side: from the last point down, start each point from its right
+    neighbour's optimum (commands and states) where that lies more than ``near_deg`` away from the point's
+    own, and keep the result if its stage-1 lift is larger. Returns the outcomes and the starts tried."""
+    out = list(outcomes)
+    tried = 0
+    lay = nlp.layout
+    for j in range(len(out) - 2, -1, -1):
+        nb, own = out[j + 1].w, out[j].w
+        if nb is None or (own is not None and np.all(np.abs(nb[:2] - own[:2]) <= np.asarray(near_deg))):
+            continue
+        xs = np.concatenate([nb[lay.x(s)] * DEG for s in range(lay.ns)])
+        tried += 1
+        cand = _solve_point(setup, nlp, float(lam[j]), [_start(setup, nlp, float(lam[j]), nb[:2] * DEG, xs)])
+        old = out[j]
+        if cand.w is not None and (old.w is None or cand.best_t > old.best_t + 1e-9 * max(abs(old.best_t), 1e-6)):
+            cand.iterations += old.iterations
+            out[j] = cand
+        else:
+            old.iterations += cand.iterations
+    return out, tried
 
 
 def _floor(best: float) -> float:
@@ -265,7 +239,7 @@ def _solve_point(setup: _Setup, nlp: PointNLP, lam: float, starts: Sequence[np.n
 
 
 def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: int = 0,
-                    warm_start: WarmStart = "convex", prescreen: bool | None = None) -> Result:
+                    warm_start: WarmStart = "convex") -> Result:
     """Optimise a problem's schedule with CasADi + IPOPT; see the module docstring.
 
     Parameters
@@ -275,11 +249,6 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
                               random commands uniform in the command box; >= 0; default
                               ``problem.schedule.multistart`` (``[schedule] multistart``), else 0, or
                               :data:`TABLE_MULTISTART` for a table lift model
-    prescreen : bool, optional  also start from the best :data:`SCREEN_STARTS` commands of a coarse
-                              :data:`SCREEN_GRID` command grid, each equilibrium solved by Newton steps
-                              (:class:`~gearing_opt.optimise.nl_formulation.CommandScreen`); lift
-                              objectives only (max-lift, robust-max-lift); default: on for a table lift
-                              model (tabulated NeuralFoil data has local optima)
     seed : int                seed of the random starts
     warm_start : "convex" | "zero"   start from the convex solution of the linearised problem, or
                               from zero commands
@@ -312,11 +281,7 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
     rng = np.random.default_rng(seed)
     box = _command_box(problem)
     t_points = time.perf_counter()
-    if prescreen is None:
-        prescreen = table
-    screen = (_Prescreen(setup, box) if prescreen and problem.schedule.objective not in _HELD and idx.size
-              else None)
-    near = screen.cell_deg if screen is not None else (0.5, 0.5)
+    near = (NEAR_DEG, NEAR_DEG)
     outcomes: list[PointOutcome] = []
     for j, i in enumerate(idx):
         u0 = np.zeros(2)
@@ -329,17 +294,16 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
             starts.append(_start(setup, nlp, float(lam[i]), outcomes[-1].w[:2] * DEG))
         for _ in range(multistart - (len(starts) - 1)):
             starts.append(_start(setup, nlp, float(lam[i]), rng.uniform(-1, 1, 2) * np.array(box)))
-        if screen is not None:
-            starts += [_start(setup, nlp, float(lam[i]), u, x) for u, x in screen.starts(float(lam[i]))]
         outcomes.append(_solve_point(setup, nlp, float(lam[i]), starts, near))
+    n_back = 0
+    if multistart and problem.schedule.objective != "min-effort":
+        outcomes, n_back = _backward_sweep(setup, nlp, lam[idx], outcomes, near)
     t_points = time.perf_counter() - t_points
     joint_info: dict[str, Any] = {}
     if problem.schedule.rate_limit is not None and idx.size > 1:
         outcomes, joint_info = solve_joint(setup, nlp, lam[idx], outcomes)
     return _result(setup, lam, idx, outcomes, lam_div_eff, t0,
-                   {"build_s": t_build, "points_s": t_points, "multistart": multistart,
-                    "prescreen": (f"{SCREEN_GRID[0]}x{SCREEN_GRID[1]} grid, {SCREEN_STARTS} starts"
-                                  if screen is not None else "off"), "warm_start":
+                   {"build_s": t_build, "points_s": t_points, "multistart": multistart, "backward_starts": n_back, "warm_start":
                     warm_start if u_convex is not None or warm_start == "zero" else "zero (convex unavailable)",
                     **joint_info}, linear_schedule)
 
