@@ -305,9 +305,12 @@ def schedule_figure(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Da
                     derived: DerivedNumbers) -> bytes:
     """The gearing r(lambda) and the deflections, actual (solid) and commanded (dashed), in degrees."""
     fig, (ax, ax2) = _figure(2, 6.2)
+    same_r: dict[float, list[str]] = {}  # baselines with one gearing (rigid = reversal-free at e = 0) share a line
     for label, r, _ in _baseline_groups(baselines):
+        same_r.setdefault(round(r, 9), []).append(_baseline_name(label, r))
+    for r, names in same_r.items():
         _hline(ax, r, lw=0.9, ls="--", color="0.55")
-        ax.annotate(_baseline_name(label, r), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6,
+        ax.annotate(" = ".join(names), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6,
                     color="0.4", va="bottom")
     x, y = _finite(schedule, "r")
     ax.plot(x, y, **{**_SCHEDULE_STYLE, "label": "schedule, actual r"})
