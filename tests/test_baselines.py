@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gearing_opt import control_power, lambda_reversal, lift_effectiveness, static_response
-from gearing_opt.model.closed_forms import gearing_reversal_free, gearing_rigid
+from gearing_opt.model.closed_forms import lambda_divergence, gearing_reversal_free, gearing_rigid
 from gearing_opt.model.equilibrium import SectionModel
 from gearing_opt.model.response import linear_maps
 from gearing_opt.optimise.baselines import CAP_NAME, baseline_frame, baseline_gearings
@@ -82,7 +82,8 @@ def test_rigid_baseline_matches_closed_forms() -> None:
 
 def test_cap_at_schedule_te_deflection_and_summary_reversal() -> None:
     """te_deflection_deg in [schedule] caps the baseline TE; summary lambda_reversal is Eq. (7) where it is
-    positive and inf where the lift never reverses at q > 0 (Eq. 7 infinite or negative)."""
+    positive and inf where the lift never reverses at q > 0 (Eq. 7 infinite, negative, or the 0/0 of the
+    rigid gearing at lambda_DIV)."""
     p = _problem(False, te_deflection_deg=2.0)
     res = solve_convex(p)
     assert (res.baselines["beta_deg"] <= 2.0 + 1e-12).all()
@@ -90,7 +91,8 @@ def test_cap_at_schedule_te_deflection_and_summary_reversal() -> None:
     for name, r in baseline_gearings(p):
         expect = lambda_reversal(p.derivatives, r)
         got = res.summary["lambda_reversal"][name]
-        if not math.isfinite(expect) or expect <= 0:
+        lam_div = lambda_divergence(p.derivatives, p.section.e_over_c)
+        if not math.isfinite(expect) or expect <= 0 or math.isclose(expect, lam_div, rel_tol=1e-9):
             assert got == math.inf
         else:
             assert got == pytest.approx(expect, rel=1e-12)

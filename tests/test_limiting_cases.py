@@ -101,3 +101,17 @@ def test_negative_or_nonfinite_lambda_is_an_error():
             go.static_response(p, bad, 0.01, 0.0)
         with pytest.raises(ValueError, match="lambda must be finite and >= 0"):
             go.lift_effectiveness(p.derivatives, -0.08595, bad, 0.0)
+
+
+def test_rigid_gearing_never_reverses_even_where_eq7_gives_lambda_div():
+    """At the rigid gearing Eq. (7)'s root equals lambda_DIV (a 0/0 of Eq. 15, L_eff = 1 throughout):
+    reports quote no reversal there (third review)."""
+    from gearing_opt.model.closed_forms import reversal_pressure
+
+    d = make_problem().derivatives
+    e = 0.06365
+    r = go.gearing_rigid(d, e)
+    assert go.lambda_reversal(d, r) == pytest.approx(go.lambda_divergence(d, e), rel=1e-12)
+    assert math.isinf(reversal_pressure(d, r, e))
+    assert reversal_pressure(d, 0.0, e) == pytest.approx(go.lambda_reversal(d, 0.0))
+    np.testing.assert_allclose(go.lift_effectiveness(d, e, np.array([0.5, 2.0, 2.3]), r), 1.0, rtol=1e-12)

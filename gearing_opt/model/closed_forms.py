@@ -65,10 +65,16 @@ def lambda_reversal(d: Derivatives, r: ArrayLike) -> np.ndarray | float:
     return _scalar_or_array(out)
 
 
-def reversal_pressure(d: Derivatives, r: float) -> float:
+def reversal_pressure(d: Derivatives, r: float, e_over_c: float | None = None) -> float:
     """The lambda > 0 at which the lift at gearing r reverses (Eq. 7), or inf where it never does at
-    q > 0 (Eq. 7 infinite or negative) [-]. What reports and summaries quote as "lambda_REV"."""
+    q > 0 [-]: Eq. 7 infinite or negative, or (given ``e_over_c``) equal to lambda_DIV, where Eq. 15 is
+    0/0 and L_eff is 1 at every lambda (the rigid gearing, Eq. 19). What reports and summaries quote as
+    "lambda_REV"."""
     lam = float(lambda_reversal(d, r))
+    if e_over_c is not None:
+        lam_div = lambda_divergence(d, e_over_c)
+        if math.isfinite(lam_div) and abs(lam - lam_div) <= 1e-9 * lam_div:
+            return math.inf
     return lam if lam > 0 else math.inf
 
 

@@ -69,7 +69,9 @@ def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[
     """The reversal pressure lambda_REV (Eq. 7, rigid actuators) of each baseline gearing [-]: inf where
     the lift never reverses at q > 0 (Eq. 7 infinite or negative), NaN where the gearing is undefined."""
     d = d or problem.derivatives
-    return {name: (reversal_pressure(d, r) if np.isfinite(r) else math.nan) for name, r in baseline_gearings(problem, d)}
+    e_over_c = problem.section.e_over_c
+    return {name: (reversal_pressure(d, r, e_over_c) if np.isfinite(r) else math.nan)
+            for name, r in baseline_gearings(problem, d)}
 
 
 def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray | list[str]]:

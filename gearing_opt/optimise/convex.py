@@ -293,7 +293,9 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel") -> Result:
         status[i] = out.status[j]
         active[i] = (binding[j] if out.status[j] != "infeasible" else []) + out.notes[j]
     solve_time = time.perf_counter() - t0
-    prices = {k: _scatter(v, idx, lam.shape[0]) for k, v in out.prices.items()}
+    # min-effort's objective is |gamma| and its unreachable points sit at a degenerate vertex (the lift floor
+    # pins the one free variable), so its duals are no lift prices: reported for the lift objectives only
+    prices = ({} if obj == "min-effort" else {k: _scatter(v, idx, lam.shape[0]) for k, v in out.prices.items()})
     extra = {"solver_detail": {"backend": backend, "iterations": out.iterations},
              "timing": {"solver_s": out.solver_time}, "shadow_prices": prices}
     return build_result(problem, lam, resp, status, active, solver_name="convex",

@@ -101,6 +101,13 @@ def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str
              _newton(g.mean_gain_N), _newton(g.min_gain_N), g.points) for g in gains]
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
             if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
+    ok = schedule[schedule["status"] == "optimal"]
+    te_reversed = ok[pd.to_numeric(ok["beta_deg"], errors="coerce") < 0]
+    if not te_reversed.empty:
+        note += (f" From lambda = {fmt(float(te_reversed['lambda'].min()))} the optimum deflects the TE up "
+                 "(beta < 0) so that the wing's twist carries the lift: L_eff (C_L over the rigid lift at the same "
+                 "deflections) is then negative while the lift stays positive.")
+
     return [
         "## Gains over the baselines",
         "",
@@ -221,7 +228,12 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
         lines += [problem.description, ""]
     lines += _headline(schedule, gains) + [""]
     lines += _problem_section(problem) + [""] + _derived_section(derived) + [""]
-    lines += _gains_section(schedule, gains) + [""] + _status_section(schedule, summary) + [""]
+    lines += _gains_section(schedule, gains) + [""]
+    if problem.schedule.objective == "robust-max-lift":
+        lines += [f"Robust schedule: its lift is the worst scenario's, while the baselines are evaluated with one "
+                  f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "
+                  "a negative gain does not mean that a fixed gearing does better in the worst case.", ""]
+    lines += _status_section(schedule, summary) + [""]
     comparison = _linear_comparison_section(schedule, summary)
     if comparison:
         lines += comparison + [""]

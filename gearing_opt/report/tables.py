@@ -159,7 +159,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         merged = merged[np.isfinite(merged["lift_N_b"].astype(float))]
         diff = (merged["lift_N_s"] - merged["lift_N_b"]).to_numpy(float)
         rows.append(GainRow(
-            gearing=label, r=r, lambda_reversal=reversal_pressure(problem.derivatives, r),
+            gearing=label, r=r, lambda_reversal=reversal_pressure(problem.derivatives, r, problem.section.e_over_c),
             first_reversal=first_reversal(b["lambda"].to_numpy(), b["lift_N"].to_numpy()),
             mean_gain_N=float(diff.mean()) if diff.size else math.nan,
             min_gain_N=float(diff.min()) if diff.size else math.nan,
