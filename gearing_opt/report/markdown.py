@@ -96,7 +96,8 @@ def _derived_section(d: DerivedNumbers) -> list[str]:
 
 def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
     sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-    lam_max = float(schedule["lambda"].max())
+    solved = schedule[schedule["status"] == "optimal"]["lambda"]
+    lam_max = float(solved.max()) if len(solved) else float(schedule["lambda"].max())
     rows = [(g.gearing, g.r, _reversal(g.lambda_reversal), _reversal(g.first_reversal, "none on grid"),
              _newton(g.mean_gain_N), _newton(g.min_gain_N), g.points) for g in gains]
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
