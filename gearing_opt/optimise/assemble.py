@@ -24,6 +24,7 @@ from ..model.equilibrium import SectionModel
 from ..model.response import StaticResponse, lambda_divergence_effective
 from .baselines import baseline_frame, baseline_gearings, baseline_reversal
 from .limits import limit_specs
+from .ratios import lift_ratios
 from .result import SCHEDULE_COLUMNS, Result
 
 if TYPE_CHECKING:
@@ -80,13 +81,9 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
     d = derivatives or problem.derivatives
     lam = np.asarray(resp.lam, dtype=float)
     beta, gamma = _snap(resp.beta), _snap(resp.gamma)
-    rigid_cl = d.cl_beta * beta + d.cl_gamma * gamma
-    moving = np.abs(beta) > BETA_AT_REST
-    rigid_scale = np.abs(d.cl_beta * beta) + np.abs(d.cl_gamma * gamma)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(moving, gamma / beta, np.nan)
-        lbeta = np.where(moving, resp.lift / np.degrees(beta), np.nan)
-        leff = np.where(np.abs(rigid_cl) > 1e-12 * rigid_scale, resp.cl / rigid_cl, np.nan)
+        r = np.where(np.abs(beta) > BETA_AT_REST, gamma / beta, np.nan)
+    lbeta, leff = lift_ratios(d, beta, gamma, resp.cl, resp.lift, beta_at_rest=BETA_AT_REST, rigid_rel_tol=1e-12)
     cols = {
         "lambda": lam,
         "velocity_m_s": velocity_from_lambda(problem.section, lam),

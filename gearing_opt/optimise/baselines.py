@@ -31,6 +31,7 @@ from ..aero.derivatives import Derivatives
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
 from ..model.response import commands_for_gearing, static_response
 from .limits import limit_values
+from .ratios import lift_ratios
 from .result import BASELINE_COLUMNS
 
 if TYPE_CHECKING:
@@ -96,10 +97,7 @@ def _one(problem: "Problem", lam: np.ndarray, r: float) -> dict[str, np.ndarray 
     b = np.where(np.isfinite(bmax), bmax, np.nan)
     resp = static_response(problem, lam, b * bc1, b * gc1)
     d = problem.derivatives
-    rigid_cl = d.cl_beta * resp.beta + d.cl_gamma * resp.gamma
-    with np.errstate(divide="ignore", invalid="ignore"):
-        leff = np.where(rigid_cl != 0, resp.cl / rigid_cl, np.nan)
-        lbeta = np.where(resp.beta != 0, resp.lift / np.degrees(resp.beta), np.nan)
+    lbeta, leff = lift_ratios(d, resp.beta, resp.gamma, resp.cl, resp.lift)
     limiting = [";".join(nm) if np.isfinite(bmax[i]) else "unbounded" for i, nm in enumerate(names)]
     return {"beta_deg": np.degrees(resp.beta), "gamma_deg": np.degrees(resp.gamma), "lift_N": resp.lift,
             "L_beta_N_per_deg": lbeta, "L_eff": leff, "limiting_constraint": limiting}

@@ -22,6 +22,7 @@ from ..model.lift_factory import lift_model_for
 from ..model.response import StaticResponse, _assemble
 from ..model.table_lift import TableLift
 from .limits import check_limits
+from .ratios import lift_ratios
 
 if TYPE_CHECKING:
     from ..problem import Problem
@@ -138,14 +139,13 @@ def nonlinear_baseline(problem: "Problem", lam: np.ndarray, r: float) -> dict[st
     resp, _ = states_at_gearing(problem, m, lam, good, r)
     d = problem.derivatives
     ok = good > 0
-    rigid_cl = d.cl_beta * resp.beta + d.cl_gamma * resp.gamma
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out: dict[str, Any] = {
-            "beta_deg": np.where(ok, np.degrees(resp.beta), np.nan),
-            "gamma_deg": np.where(ok, np.degrees(resp.gamma), np.nan),
-            "lift_N": np.where(ok, resp.lift, np.nan),
-            "L_beta_N_per_deg": np.where(ok, resp.lift / np.degrees(resp.beta), np.nan),
-            "L_eff": np.where(ok & (rigid_cl != 0), resp.cl / rigid_cl, np.nan),
-        }
+    lbeta, leff = lift_ratios(d, resp.beta, resp.gamma, resp.cl, resp.lift)
+    out: dict[str, Any] = {
+        "beta_deg": np.where(ok, np.degrees(resp.beta), np.nan),
+        "gamma_deg": np.where(ok, np.degrees(resp.gamma), np.nan),
+        "lift_N": np.where(ok, resp.lift, np.nan),
+        "L_beta_N_per_deg": np.where(ok, lbeta, np.nan),
+        "L_eff": np.where(ok, leff, np.nan),
+    }
     out["limiting_constraint"] = [";".join(nm) for nm in names]
     return out
