@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 __all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
            "VIOLATION_TOL", "PairRows", "Continuity", "continuity_of", "pairs_of", "interior_samples",
            "grid_block", "between_rows", "rate_rows", "join_rows", "dense_check", "BetweenCheck", "schedule_coupling",
-           "continuity_summary", "rate_cost", "LazyCoupling", "LAZY_NEAR", "LAZY_MAX_ROUNDS"]
+           "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR", "LAZY_MAX_ROUNDS"]
 
 #: interior samples per interval (at most; the issue's benchmark number)
 INTERIOR_SAMPLES = 8
@@ -131,7 +131,7 @@ class PairRows:
 
     Attributes
     ----------
-    left, right : ndarray (m, 2)
+    left, right : ndarray (m, w)   w commands per point (2 on the te/le path; any number on a system)
     k : ndarray (m,) int       local index of the left point
     rhs : ndarray (m,)
     names : ndarray (m,) str   the limit (or ``rate_limit``) of each row
@@ -155,21 +155,23 @@ class PairRows:
         sel = np.arange(self.m) if keep is None else np.asarray(keep)
         k, lf, rt = self.k[sel], self.left[sel], self.right[sel]
         r = np.arange(sel.size)
-        rows = np.concatenate([r, r, r, r])
-        cols = np.concatenate([k * nv, k * nv + 1, (k + 1) * nv, (k + 1) * nv + 1])
-        vals = np.concatenate([lf[:, 0], lf[:, 1], rt[:, 0], rt[:, 1]])
+        w = self.left.shape[1]  # commands per point (2 on the te/le path)
+        rows = np.concatenate([r] * (2 * w))
+        cols = np.concatenate([k * nv + j for j in range(w)] + [(k + 1) * nv + j for j in range(w)])
+        vals = np.concatenate([lf[:, j] for j in range(w)] + [rt[:, j] for j in range(w)])
         nz = vals != 0.0
         mat = sparse.csr_matrix((vals[nz], (rows[nz], cols[nz])), shape=(sel.size, n * nv))
         return mat, self.rhs[sel]
 
     def slack(self, u: np.ndarray) -> np.ndarray:
-        """``rhs - row @ (u_k, u_k+1)`` at commands ``u`` (n, 2)."""
+        """``rhs - row @ (u_k, u_k+1)`` at commands ``u`` (n, w)."""
         return self.rhs - (np.einsum("mi,mi->m", self.left, u[self.k]) +
                            np.einsum("mi,mi->m", self.right, u[self.k + 1]))
 
 
-def _empty() -> PairRows:
-    z = np.zeros((0, 2))
+def empty_rows(width: int = 2) -> PairRows:
+    """No rows, on ``width`` commands per point."""
+    z = np.zeros((0, width))
     return PairRows(z, z, np.zeros(0, dtype=int), np.zeros(0), np.zeros(0, dtype=str), np.zeros(0, dtype=bool))
 
 
@@ -213,7 +215,7 @@ def between_rows(problem: "Problem", m: "SectionModel", lam: np.ndarray, pairs: 
                  samples: int) -> PairRows:
     """Limit rows at ``samples`` interior points of every interval ``(k, k+1)``, k in ``pairs``."""
     if pairs.size == 0 or samples <= 0:
-        return _empty()
+        return empty_rows()
     t = np.arange(1, samples + 1) / (samples + 1)
     tt = np.broadcast_to(t[None, :], (pairs.size, samples)).ravel()
     kk = np.repeat(pairs, samples)
@@ -228,7 +230,7 @@ def between_rows(problem: "Problem", m: "SectionModel", lam: np.ndarray, pairs: 
             k.append(kk)
             names.append(np.full(kk.size, row.name))
     if not left:
-        return _empty()
+        return empty_rows()
     mrows = sum(x.shape[0] for x in left)
     return PairRows(np.concatenate(left), np.concatenate(right), np.concatenate(k), np.ones(mrows),
                     np.concatenate(names), np.zeros(mrows, dtype=bool))
@@ -239,7 +241,7 @@ def rate_rows(maps: LinearMaps, lam: np.ndarray, pairs: np.ndarray, rate_te: flo
     """``|map @ u[k+1] - map @ u[k]| <= rate (lam[k+1] - lam[k])`` on actual beta and/or gamma, each row
     scaled to a largest coefficient of 1."""
     if pairs.size == 0:
-        return _empty()
+        return empty_rows()
     left, right, k, rhs = [], [], [], []
     dl = lam[pairs + 1] - lam[pairs]
     for mp, rate in ((maps.beta, rate_te), (maps.gamma, rate_le)):
@@ -255,7 +257,7 @@ def rate_rows(maps: LinearMaps, lam: np.ndarray, pairs: np.ndarray, rate_te: flo
             k.append(pairs)
             rhs.append(1.0 / big)
     if not left:
-        return _empty()
+        return empty_rows()
     mrows = sum(x.shape[0] for x in left)
     return PairRows(np.concatenate(left), np.concatenate(right), np.concatenate(k), np.concatenate(rhs),
                     np.full(mrows, "rate_limit"), np.ones(mrows, dtype=bool))

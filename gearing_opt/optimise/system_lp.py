@@ -64,15 +64,21 @@ from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..system.recession import clearly_full_rank, recession
 from .certify import CertificationError
+from .continuity import VIOLATION_TOL, join_rows, pairs_of
 from .formulate import FLOOR_LADDER, floor_values, objective_scale
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .margin import included_points
+from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
+                                margin_point_rows, output_rate_rows, point_rows, sample_count, schedule_variable,
+                                system_dense_check)
+from .system_joint import Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, solve_joint
 
-__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES", "CHECK_TOL"]
+__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES", "CHECK_TOL",
+           "SystemContinuity"]
 
-SystemObjective = Literal["max-output", "max-output-held", "min-effort"]
+SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-min-output"]
 #: the objectives, in the order of the module docstring
-OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort")
+OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "max-min-output")
 #: relative tolerance of the certification: |y| <= bound (1 + CHECK_TOL)
 CHECK_TOL = 1e-7
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
@@ -108,6 +114,11 @@ class SystemLPResult:
     solver_status : str                the LP solver's last status
     iterations : int                   solver iterations, all stages
     solve_time : float                 wall time of the whole call [s]
+    between_max_violation : float or None   with ``continuity``: the dense check's largest limit violation of the
+                                       interpolated schedule, relative to each limit (max(|y| / bound - 1, 0))
+    between_check : dict or None       where: ``{"q" [Pa], "x", "limit", "points"}``
+    pointwise_objective : ndarray (n,) or None   with rate rows: each point's objective without them (same other
+                                       rows; the cost of continuity is its difference from ``objective``)
     """
 
     q: np.ndarray
@@ -123,6 +134,9 @@ class SystemLPResult:
     solver_status: str
     iterations: int
     solve_time: float
+    between_max_violation: float | None = None
+    between_check: dict | None = None
+    pointwise_objective: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -554,11 +568,16 @@ def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: B
 
 
 def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, reference: str | None,
-               held: float | None, target: ArrayLike | None, n: int) -> np.ndarray | None:
+               held: float | None, target: ArrayLike | None, n: int,
+               outputs: Sequence[str] | None = None) -> np.ndarray | None:
     """Check the objective's arguments; returns the target per point (min-effort) or None."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     system.find_output(output)
+    if objective == "max-min-output":
+        return _max_min_arguments(system, outputs, reference, held, target)
+    if outputs is not None:
+        raise ValueError(f"{objective} takes no outputs (max-min-output does)")
     if objective == "max-output":
         if reference is not None or held is not None or target is not None:
             raise ValueError("max-output takes no reference, held or target")
@@ -602,7 +621,8 @@ def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limi
 def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Sequence[OutputLimit],
                     objective: SystemObjective = "max-output", *, output: str = "lift", reference: str | None = None,
                     held: float | None = None, target: ArrayLike | None = None, divergence_margin: float = 0.2,
-                    backend: Backend = "clarabel", working_set: bool = True) -> SystemLPResult:
+                    backend: Backend = "clarabel", working_set: bool = True, outputs: Sequence[str] | None = None,
+                    continuity: SystemContinuity | None = None) -> SystemLPResult:
     """Optimise the commands of every surface at each dynamic pressure; see the module docstring.
 
     Parameters
@@ -619,6 +639,10 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     backend : "clarabel" | "cvxpy"   as :func:`gearing_opt.optimise.lp.solve_block_lp`
     working_set : bool           solve the maximisation stage of max-output and max-output-held on a working
                                  set of rows (module docstring); False: every row in one LP (same optimum)
+    outputs : sequence of str    max-min-output: the outputs whose smallest is maximised (e.g. each scenario's
+                                 lift of a stacked system)
+    continuity : SystemContinuity, optional   rate rows, limits between points and under an airspeed error:
+                                 the schedule is then one LP (module docstring); None: each point alone
 
     Returns
     -------
@@ -628,10 +652,30 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     t0 = time.perf_counter()
     qv = np.atleast_1d(np.asarray(q, dtype=float))
     lims = check_output_limits(system, limits)
-    names = tuple(lim.output for lim in lims)
-    tgt = _arguments(system, objective, output, reference, held, target, qv.shape[0])
+    tgt = _arguments(system, objective, output, reference, held, target, qv.shape[0], outputs)
     if not 0.0 <= divergence_margin < 1.0:
         raise ValueError(f"divergence_margin must be in [0, 1), got {divergence_margin!r}")
+    if continuity is not None and not isinstance(continuity, SystemContinuity):
+        raise TypeError(f"continuity must be a SystemContinuity, got {type(continuity).__name__}")
+    if objective == "max-min-output" or (continuity is not None and continuity.coupled):
+        spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output,
+                     outputs=tuple(outputs or ()), reference=reference, held=held, target=tgt,
+                     margin=divergence_margin, backend=backend)
+        return _solve_continuous(spec, continuity or SystemContinuity(between=False), t0)
+    res = _pointwise(system, qv, lims, objective, output, reference, held, tgt, divergence_margin, backend,
+                     working_set, t0)
+    if continuity is None:
+        return res
+    chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
+    return dataclasses.replace(res, between_max_violation=chk.max_violation, between_check=chk.as_dict(),
+                               solve_time=time.perf_counter() - t0)
+
+
+def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[OutputLimit, ...], objective: str,
+               output: str, reference: str | None, held: float | None, tgt: np.ndarray | None,
+               divergence_margin: float, backend: Backend, working_set: bool, t0: float) -> SystemLPResult:
+    """Every point alone (today's path, unchanged)."""
+    names = tuple(lim.output for lim in lims)
     n, m = qv.shape[0], len(system.inputs)
     idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), divergence_margin))
     d = _build(system, system.output_maps(qv[idx]), lims, output, reference, held, objective)
@@ -667,10 +711,273 @@ def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: 
     return [tuple(lim.output for lim, hit in zip(lims, row) if hit) for row in at.tolist()]
 
 
+def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] | None, reference: str | None,
+                       held: float | None, target: ArrayLike | None) -> None:
+    if outputs is None or isinstance(outputs, str) or len(outputs) == 0:
+        raise ValueError("max-min-output needs outputs: a non-empty sequence of output names")
+    for o in outputs:
+        system.find_output(o)
+    if len(set(outputs)) != len(outputs):
+        raise ValueError(f"max-min-output: outputs repeat ({', '.join(outputs)})")
+    if target is not None:
+        raise ValueError("max-min-output takes no target")
+    if (reference is None) != (held is None):
+        raise ValueError("max-min-output: give both reference and held (a held surface), or neither")
+    if reference is not None:
+        system.find_input(reference)
+        system.find_output(reference)
+        if not np.isfinite(held):
+            raise ValueError(f"held must be finite [rad], got {held!r}")
+    return None
+
+
 def _objective_value(system: LinearAeroelasticSystem, y: np.ndarray, objective: str, output: str,
-                     reference: str | None) -> np.ndarray:
+                     reference: str | None, outputs: Sequence[str] = ()) -> np.ndarray:
+    if objective == "max-min-output":
+        return np.min(y[:, [system.find_output(o) for o in outputs]], axis=1)
     if objective != "min-effort":
         return y[:, system.find_output(output)]
     cols = [system.find_output(s) for s in system.inputs if s in system.outputs and s != reference]
     return np.sum(np.abs(y[:, cols]), axis=1) if cols else np.zeros(y.shape[0])
 
+
+
+# -- the continuous schedule (continuity rows; also max-min-output without them) -----------------------------
+
+@dataclass(frozen=True, eq=False)
+class _Spec:
+    """The arguments of one solve_system_lp call (private scratch of the continuous path)."""
+
+    system: LinearAeroelasticSystem
+    q: np.ndarray
+    limits: tuple[OutputLimit, ...]
+    objective: str
+    output: str
+    outputs: tuple[str, ...]
+    reference: str | None
+    held: float | None
+    target: np.ndarray | None
+    margin: float
+    backend: Backend
+
+    @property
+    def held_ref(self) -> str | None:
+        return self.reference if self.held is not None else None
+
+
+def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
+           lims: tuple[OutputLimit, ...], q_margin: float, status: Sequence[Status]) -> SystemCheck:
+    """The dense check of the interpolated schedule between solved neighbours (and across the q margin)."""
+    ok = np.array([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in status], dtype=bool)
+    uu = np.where(ok[:, None], u, np.nan)
+    return system_dense_check(system, q, x, uu, pairs_of(np.flatnonzero(ok)) if ok.size > 1 else np.zeros(0, int),
+                              lims, q_margin)
+
+
+def _joint_data(sp: _Spec, maps: OutputMaps, extra: np.ndarray, uniform: bool) -> tuple[JointData, tuple[str, ...]]:
+    """The joint LP's data at the points of ``maps``; ``extra`` (n, r, m) rows added to the grid rows."""
+    d = _build(sp.system, maps, sp.limits, sp.output, sp.reference, sp.held,
+               "max-output" if sp.held is None else "max-output-held")
+    names = tuple(lim.output for lim in sp.limits for _ in (0, 1))
+    G = np.concatenate([d.G, extra[1]], axis=1) if extra[1].shape[1] else d.G
+    Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
+         else maps[sp.output][:, None, :])
+    n = Y.shape[0]
+    scale = objective_scale(Y, uniform=uniform) if n else np.zeros(0)
+    cap = sp.target if sp.objective == "min-effort" else None
+    return JointData(G=G, names=names + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
+                     cap=cap), names
+
+
+def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
+    """Limits with a positive phase-one dual, over every row of each (grid and q margin)."""
+    tot: dict[str, float] = {}
+    for nm, v in zip(names, z[: len(names)]):
+        tot[nm] = tot.get(nm, 0.0) + float(v)
+    big = max(tot.values(), default=0.0)
+    return tuple(nm for nm, v in tot.items() if v > 1e-6 * max(big, 1e-12))
+
+
+def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
+    """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others."""
+    n, _, m = d.G.shape
+    status, notes = [Status.OPTIMAL] * n, [()] * n
+    feasible = np.ones(n, dtype=bool)
+    if d.E.shape[1] and n:
+        pd = _Data(G=d.G, bounds=np.zeros(0), c=d.Y[:, 0], scale=d.scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort)
+        x, z, ok = _solve(_phase1_lp(pd), sp.backend, tally)
+        feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
+        for i in np.flatnonzero(~feasible):
+            status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
+    if sp.objective == "max-min-output":
+        unb = max_min_unbounded(d.G, d.Y, d.E)
+    else:
+        unb = recession(d.G, d.Y[:, 0], d.E).unbounded
+    unb &= feasible
+    for i in np.flatnonzero(unb):
+        status[i] = Status.UNBOUNDED
+    return feasible & ~unb, status, notes
+
+
+def _coupling(sp: _Spec, cont: SystemContinuity, q: np.ndarray, x: np.ndarray, maps: OutputMaps, pairs: np.ndarray,
+              margin_rows: tuple[tuple[str, ...], np.ndarray], spacing: float) -> Coupling | None:
+    """Rate rows, between-point rows and (n >= 2) the q-margin rows as lazy per-point rows."""
+    parts = [output_rate_rows(maps, x, pairs, cont.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
+    if cont.between:
+        parts.append(between_pair_rows(sp.system, q, pairs, sp.limits, sample_count(cont, x, pairs, spacing)))
+    owners = [np.full(p.m, -1) for p in parts]
+    if margin_rows[1].shape[1]:
+        pr, own = point_rows(margin_rows[1], margin_rows[0])
+        parts.append(pr)
+        owners.append(own)
+    rows = join_rows(parts)
+    if rows is None:
+        return None
+    return Coupling(rows=rows, owner=np.concatenate([o for p, o in zip(parts, owners) if p.m]))
+
+
+def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarray, x: np.ndarray,
+                 maps: OutputMaps, tally: _Tally) -> list[int]:
+    """Held objectives with rates: the points (local) a held chain cannot reach (system_joint.chain_breaks)."""
+    skip = (sp.held_ref,) if sp.held_ref else ()
+    if d.E.shape[1] == 0 or not [o for o in cont.rates if o not in skip] or gidx.size < 2:
+        return []
+    pairs = pairs_of(gidx)
+    rows = output_rate_rows(maps, x, pairs, cont.rates, skip=skip)
+    drop, it = chain_breaks(d.G, d.E, d.f, rows, pairs, sp.backend)
+    tally.iterations += it
+    return drop
+
+
+@dataclass
+class _Round:
+    """One solve of the continuous schedule, on every point of the grid (private scratch)."""
+
+    u: np.ndarray
+    status: list[Status]
+    notes: list[tuple[str, ...]]
+    prices: np.ndarray
+    pairs: np.ndarray
+
+
+def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
+    return OutputMaps(q=maps.q[loc], matrix=maps.matrix[loc], outputs=maps.outputs, inputs=maps.inputs)
+
+
+def _take_joint(d: JointData, loc: np.ndarray) -> JointData:
+    return JointData(G=d.G[loc], names=d.names, Y=d.Y[loc], scale=d.scale[loc], E=d.E[loc], f=d.f[loc],
+                     surf=d.surf[loc], effort=d.effort[loc], cap=None if d.cap is None else d.cap[loc])
+
+
+def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
+                      tally: _Tally) -> _Round:
+    """Screen, break held chains, build the coupling on the solved points and solve them as one LP."""
+    n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
+    rd = _Round(u=np.full((n, m), np.nan), status=[Status.EXCLUDED_DIVERGENCE] * n, notes=[()] * n,
+                prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
+    maps = sp.system.output_maps(sp.q[idx])
+    mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
+    sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
+    d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
+    feas, st, nt = _screen_points(sub, d_full, tally)
+    for j, i in enumerate(idx):
+        rd.status[i], rd.notes[i] = st[j], nt[j]
+    loc = np.flatnonzero(feas)
+    for j in _rate_breaks(sub, cont, _take_joint(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc),
+                          tally):
+        rd.status[idx[loc[j]]], rd.notes[idx[loc[j]]] = Status.INFEASIBLE, ("rate_limit",)
+        loc = np.delete(loc, np.flatnonzero(loc == loc[j]))
+    if loc.size == 0:
+        return rd
+    pts = idx[loc]
+    rd.pairs = pairs_of(pts)
+    mp = _take_maps(maps, loc)
+    lazy_margin = loc.size >= 2
+    empty = ((), np.zeros((loc.size, 0, m)))
+    psub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[pts])
+    cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs,
+                   (mnames, mrows[loc]) if lazy_margin else empty, spacing)
+    d, _ = _joint_data(psub, mp, empty if (lazy_margin and cp is not None) else (mnames, mrows[loc]),
+                       uniform=cp is not None)
+    jo = solve_joint(d, cp, "effort" if sp.objective == "min-effort" else "max", sp.backend)
+    tally.iterations += jo.iterations
+    tally.solver_status = jo.solver_status
+    if jo.status == "infeasible":
+        why = (("rate_limit",) if cont.rates else ()) + (("between_points",) if cont.between else ()) + \
+            (("q_margin",) if cont.q_margin > 0 else ())
+        for i in pts:
+            rd.status[i], rd.notes[i] = Status.INFEASIBLE, why
+        return rd
+    _fill_round(rd, sp, d, cp, jo, pts)
+    return rd
+
+
+def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: JointOutcome, pts: np.ndarray) -> None:
+    """Commands, statuses, prices and notes of the solved points."""
+    rd.u[pts] = jo.u
+    effort = sp.objective == "min-effort"
+    unreach = np.zeros(pts.size, dtype=bool) if not effort else jo.value < d.cap - 1e-9 * np.abs(d.cap)
+    bounds = {lim.output: lim.bound for lim in sp.limits}
+    scale = np.ones(pts.size) if effort else d.scale
+    pr = np.zeros((pts.size, len(sp.limits)))
+    for c, lim in enumerate(sp.limits):
+        cols = [r for r, nm in enumerate(d.names) if nm == lim.output]
+        tot = np.sum(jo.z[:, cols], axis=1) if cols else np.zeros(pts.size)
+        tot = tot + jo.zpoint.get(lim.output, 0.0)
+        pr[:, c] = scale * tot / bounds[lim.output]
+    notes = [list(rd.notes[i]) for i in pts]
+    if cp is not None:
+        sl = cp.rows.slack(jo.u)
+        tight = (np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))) & (cp.owner < 0)
+        for r in np.flatnonzero(tight):
+            name = "rate_limit" if cp.rows.is_rate[r] else f"{cp.rows.names[r]}@between"
+            for j in (int(cp.rows.k[r]), int(cp.rows.k[r]) + 1):
+                if name not in notes[j]:
+                    notes[j].append(name)
+    for j, i in enumerate(pts):
+        rd.status[i] = Status.TARGET_UNREACHABLE if unreach[j] else Status.OPTIMAL
+        if effort and not unreach[j]:
+            lift = float(d.Y[j, 0] @ jo.u[j])
+            if lift <= d.cap[j] + 1e-6 * max(abs(float(d.cap[j])), 1e-12):
+                notes[j].append("target")
+        rd.prices[i] = np.nan if unreach[j] else pr[j]
+        rd.notes[i] = tuple(notes[j])
+
+
+def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPResult:
+    """The schedule as one LP (continuity rows), certified and densely checked (module docstring)."""
+    system, qv = sp.system, sp.q
+    n = qv.shape[0]
+    x_all = schedule_variable(cont, qv)
+    idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
+    spacing = default_spacing(cont, system, qv)
+    tally = _Tally()
+    cur = cont
+    for attempt in range(2):
+        rd = _continuous_round(sp, cur, idx, x_all, spacing, tally)
+        chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
+        if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == 1:
+            break
+        cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
+    values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
+    active = list(rd.notes)
+    pts = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in rd.status])
+    if pts.size:
+        values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held)
+        obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
+        for i, bind in zip(pts, _binding(system, sp.limits, values[pts])):
+            active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
+    pointwise = None
+    if cur.rates:
+        pw = _continuous_round(sp, dataclasses.replace(cur, rates={}), idx, x_all, spacing, _Tally())
+        pointwise = np.full(n, np.nan)
+        ok = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in pw.status])
+        if ok.size:
+            pointwise[ok] = _objective_value(system, system.response(qv[ok], pw.u[ok]), sp.objective, sp.output,
+                                             sp.reference, sp.outputs)
+    return SystemLPResult(q=qv, status=tuple(rd.status), inputs=system.inputs, outputs=system.outputs,
+                          limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
+                          prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
+                          iterations=tally.iterations, solve_time=time.perf_counter() - t0,
+                          between_max_violation=chk.max_violation, between_check=chk.as_dict(),
+                          pointwise_objective=pointwise)
