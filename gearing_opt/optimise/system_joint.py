@@ -29,7 +29,7 @@ from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible"]
+           "phase_one_feasible", "reached"]
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
@@ -178,7 +178,7 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
                             s1.solver_status, False)
     value = s1.x[:, m] * d.scale
     if effort:
-        reach = value >= d.cap - 1e-9 * np.abs(d.cap)
+        reach = reached(value, d.cap, d.scale)
         fv = floor_values(value, d.scale)
         floor = np.where(reach, np.minimum(d.cap, fv), fv)
         s2, it2 = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1 + d.effort.shape[1]), cap=False,
@@ -209,6 +209,13 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
             break
     return JointOutcome("solved", u, value, z1, zp1, iters, s1.solver_status if broken else "optimal-not-tie-broken",
                         broken)
+
+
+def reached(value: np.ndarray, cap: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """min-effort: the stage-1 value reaches the target, to 1e-9 of it or 1e-8 of the (uniform) objective scale
+    per rad (the joint LP's tolerance is on the scaled sum, so a small target at low q sees the solver's
+    absolute error)."""
+    return value >= cap - np.maximum(1e-9 * np.abs(cap), 1e-8 * scale)
 
 
 def max_min_unbounded(G: np.ndarray, Y: np.ndarray, E: np.ndarray) -> np.ndarray:

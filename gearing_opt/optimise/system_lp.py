@@ -71,7 +71,8 @@ from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, point_rows, sample_count, schedule_variable,
                                 system_dense_check)
-from .system_joint import Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, solve_joint
+from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
+                           solve_joint)
 
 __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES", "CHECK_TOL",
            "SystemContinuity"]
@@ -916,7 +917,7 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
     """Commands, statuses, prices and notes of the solved points."""
     rd.u[pts] = jo.u
     effort = sp.objective == "min-effort"
-    unreach = np.zeros(pts.size, dtype=bool) if not effort else jo.value < d.cap - 1e-9 * np.abs(d.cap)
+    unreach = np.zeros(pts.size, dtype=bool) if not effort else ~reached(jo.value, d.cap, d.scale)
     bounds = {lim.output: lim.bound for lim in sp.limits}
     scale = np.ones(pts.size) if effort else d.scale
     pr = np.zeros((pts.size, len(sp.limits)))
@@ -979,5 +980,8 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
                           limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
                           prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
                           iterations=tally.iterations, solve_time=time.perf_counter() - t0,
-                          between_max_violation=chk.max_violation, between_check=chk.as_dict(),
+                          between_max_violation=chk.max_violation,
+                          between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
+                                         if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
+                                         else (), "refined": cur is not cont},
                           pointwise_objective=pointwise)
