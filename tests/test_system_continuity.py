@@ -286,3 +286,159 @@ def test_joint_optimum_equals_an_independent_joint_highs_lp(objective: str, n_su
     assert "optimal" in seen
     if objective != "min-effort":  # the coupling rows bind somewhere, so the comparison tests them
         assert "rate_limit" in binding and any(n.endswith("@between") for n in binding)
+
+
+# -- continuity=None is today's pointwise path -----------------------------------------------------------------
+
+@pytest.mark.parametrize("objective", ["max-output", "max-output-held", "min-effort"])
+def test_no_continuity_is_the_pointwise_path(objective: str) -> None:
+    """continuity=None and a SystemContinuity that couples nothing give identical arrays (the pointwise path,
+    untouched; tests/test_system_lp.py checks it against HiGHS per point); only the latter is densely checked,
+    and its check equals the one written here (system.response on the interpolated commands)."""
+    rng = np.random.default_rng(5)
+    sys = random_system(rng, 3, compliant=True)
+    q = np.linspace(0.05, 1.1, 30) * min(sys.divergence_pressure(), 3000.0)
+    limits = random_limits(rng, sys, 0.8)
+    kw = case_kwargs(rng, sys, q, objective)
+    a = solve_system_lp(sys, q, limits, objective, **kw)  # type: ignore[arg-type]
+    b = solve_system_lp(sys, q, limits, objective, continuity=SystemContinuity(between=False),
+                        **kw)  # type: ignore[arg-type]
+    assert a.status == b.status and a.active == b.active
+    for f in ("commands", "values", "objective", "prices"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    assert a.between_max_violation is None and a.between_check is None and a.pointwise_objective is None
+    ok = np.array([s in (Status.OPTIMAL, Status.TARGET_UNREACHABLE) for s in b.status])
+    worst = 0.0
+    t = np.linspace(0, 1, 25)
+    for i in range(q.size - 1):
+        if ok[i] and ok[i + 1]:
+            u = (1 - t)[:, None] * b.commands[i] + t[:, None] * b.commands[i + 1]
+            y = sys.response((1 - t) * q[i] + t * q[i + 1], u)
+            for lim in limits:
+                worst = max(worst, float(np.max(np.abs(y[:, sys.find_output(lim.output)]) / lim.bound - 1.0)))
+    assert b.between_max_violation == pytest.approx(max(worst, 0.0), abs=1e-12)
+
+
+def test_constant_outputs_are_the_command_and_rigid_deflection_maps() -> None:
+    """Detected from the matrices, checked here by the maps at two pressures."""
+    rng = np.random.default_rng(8)
+    sys = random_system(rng, 4, compliant=False)
+    surfs = [dataclasses.replace(s, stiffness=2.0 if k == 1 else math.inf)
+             for k, s in enumerate(random_surfaces(rng, 3))]
+    sys = section_system(random_section(rng), surfs)
+    const = constant_outputs(sys)
+    mp = sys.output_maps(np.array([10.0, 0.5 * min(sys.divergence_pressure(), 2000.0)]))
+    for k, name in enumerate(sys.outputs):
+        same = np.allclose(mp.matrix[0, k], mp.matrix[1, k], rtol=0, atol=1e-12)
+        assert (name in const) == same, name
+    assert {"s0_cmd", "s1_cmd", "s2_cmd", "s0", "s2"} <= const and "s1" not in const
+
+
+# -- n = 2: the te/le path with rate rows, between-point rows and q_margin ---------------------------------------
+
+SHIPPED = ["paper-ec-m0.08595", "paper-ec-0", "paper-ec-0.06365", "paper-ec-m0.08595-compliant",
+           "objective-max-control-power", "objective-min-effort"]
+
+
+def te_le_case(name: str, q_margin: float | None, rate_deg: float | None = None):
+    p = load_problem(ROOT / "problems" / f"{name}.toml")
+    if q_margin is not None:
+        p = dataclasses.replace(p, limits=dataclasses.replace(p.limits, q_margin=q_margin))
+    if rate_deg is not None:
+        p = dataclasses.replace(p, schedule=dataclasses.replace(p.schedule, deflection_rate=math.radians(rate_deg)))
+    return p
+
+
+def system_path(p, idx: np.ndarray):
+    """The te/le problem through solve_system_lp: its system, limits and q at the te/le path's included points,
+    the te/le continuity as a SystemContinuity (x = lambda; with the TE held the LE rate of continuity_of)."""
+    lam = p.lambdas()
+    obj = p.schedule.objective
+    held = p.schedule.held_te_deflection() if obj != "max-lift" else None
+    c = continuity_of(p, held_te=held)
+    rates = {k: v for k, v in (("te", c.rate_te), ("le", c.rate_le)) if v is not None}
+    cont = SystemContinuity(rates=rates, x=lam[idx], between=c.between, q_margin=c.q_margin)
+    sys, q, lims = system_from_problem(p), pressures_from_problem(p)[idx], limits_from_problem(p)
+    kw: dict[str, object] = {} if held is None else {"reference": "te", "held": held}
+    if obj == "min-effort":
+        kw["target"] = min_effort_target(p, q)
+    name = {"max-lift": "max-output", "max-control-power": "max-output-held", "min-effort": "min-effort"}[obj]
+    res = solve_system_lp(sys, q, lims, name, divergence_margin=0.0, continuity=cont, **kw)  # type: ignore[arg-type]
+    return res, sys, q, list(lims), cont
+
+
+def optimal_range(sys, q, x, lims, cont, samples: int, i: int, total: float) -> tuple[float, float]:
+    """The smallest and largest lift at point i over the schedules within 1e-9 of the optimal total lift
+    (max-lift; HiGHS): where it is wide the joint optimum is not unique there."""
+    pts = np.arange(q.size)
+    J = build_joint(sys, q, x, pts, lims, cont, samples, 0, None, None)
+    Y = unit_responses(sys, q)[:, sys.find_output("lift")]
+    J.rows.append(({j: -v for j, v in enumerate(Y.ravel())}, -total * (1 - 1e-9)))
+    c = np.zeros(Y.size)
+    c[2 * i:2 * i + 2] = Y[i]
+    return J.solve(c)[1], -J.solve(-c)[1]
+
+
+@pytest.mark.parametrize("q_margin", [None, 0.02])
+@pytest.mark.parametrize("name", SHIPPED)
+def test_two_surfaces_with_continuity_equal_the_te_le_path(name: str, q_margin: float | None) -> None:
+    """Statuses identical, total lift to 1e-9 relative, each point's lift to 1e-6 of the largest; where it is
+    not (the joint optimum is an edge along which lift moves between neighbours at a constant total: seen on
+    paper-ec-0.06365 near the reversal, 1.7e-4 N of 5.7 N), both answers lie inside the range of optimal lifts
+    at that point computed here by HiGHS. The dense check of the te/le path (continuity.dense_check, the model
+    layer) on the system path's commands is < 1e-3 and equals the system path's own."""
+    from gearing_opt.model.equilibrium import SectionModel
+    from gearing_opt.optimise.continuity import dense_check, pairs_of
+
+    p = te_le_case(name, q_margin)
+    old = solve_convex(p)
+    sched = old.schedule
+    st = np.array(sched.status)
+    idx = np.flatnonzero([not s.startswith("excluded") for s in st])
+    res, sys, q, lims, cont = system_path(p, idx)
+    assert res.status_values() == tuple(st[idx])
+    ok = np.array([s in ("optimal", "target-unreachable") for s in res.status_values()])
+    mine, theirs = res.output("lift")[ok], sched["lift_N"].to_numpy(float)[idx][ok]
+    assert np.sum(mine) == pytest.approx(np.sum(theirs), rel=1e-8)
+    big = float(np.max(np.abs(theirs)))
+    for i in np.flatnonzero(np.abs(mine - theirs) > REL * big):
+        assert p.schedule.objective == "max-lift"
+        lo, hi = optimal_range(sys, q[ok], cont.x[ok], lims, cont, res.between_check["samples"], int(i),
+                               float(np.sum(mine)))
+        for v in (mine[i], theirs[i]):
+            assert lo - REL * big <= v <= hi + REL * big
+    lam = p.lambdas()[idx]
+    u = np.where(ok[:, None], res.commands, np.nan)
+    chk = dense_check(p, SectionModel.from_problem(p), lam, u, pairs_of(np.arange(idx.size)), p.limits.q_margin)
+    assert chk.max_violation < 1e-3
+    assert res.between_max_violation == pytest.approx(chk.max_violation, abs=1e-9)
+
+
+# -- a held chain the rate breaks ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("inc_deg, te_deg, rate_deg", [(0.5, 10.0, 1.0), (1.0, 10.0, 1.0), (0.5, 10.0, 5.0)])
+def test_a_rate_broken_held_chain_names_rate_limit(inc_deg: float, te_deg: float, rate_deg: float) -> None:
+    """max-control-power with a narrow LE window (le_incidence of 0.5-1 deg) that moves with lambda faster than
+    the LE rate allows on a coarse grid: the te/le path drops the points its exact interval propagation cannot
+    reach, naming rate_limit; the system path (bisection on prefixes with phase-one LPs) drops the same points
+    with the same name, statuses equal a linear scan of prefixes by HiGHS, and the optimum its joint LP."""
+    from .conftest import make_problem
+
+    p = make_problem(limits={"le_incidence_deg": inc_deg, "alpha_deg": 10.0},
+                     schedule={"objective": "max-control-power", "te_deflection_deg": te_deg, "points": 8,
+                               "lambda": [0.05, 1.5], "deflection_rate_deg": rate_deg})
+    old = solve_convex(p).schedule
+    st = np.array(old.status)
+    idx = np.flatnonzero([not s.startswith("excluded") for s in st])
+    res, sys, q, lims, cont = system_path(p, idx)
+    assert res.status_values() == tuple(st[idx])
+    broken = [j for j, s in enumerate(res.status_values()) if s == "infeasible"]
+    assert broken, "the case must break the chain"
+    for j in broken:
+        assert res.active[j] == ("rate_limit",)
+        assert "rate_limit" in str(old["active_constraints"].iloc[idx[j]])
+    status, total, _, _ = independent(sys, q, lims, "max-output-held", cont, res.between_check["samples"],
+                                      reference="te", held=p.schedule.held_te_deflection(), margin=0.0)
+    assert res.status_values() == tuple(status)
+    ok = np.array([s == "optimal" for s in status])
+    assert float(np.sum(res.output("lift")[ok])) == pytest.approx(total, rel=REL)

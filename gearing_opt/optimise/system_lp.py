@@ -884,10 +884,10 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     for j, i in enumerate(idx):
         rd.status[i], rd.notes[i] = st[j], nt[j]
     loc = np.flatnonzero(feas)
-    for j in _rate_breaks(sub, cont, _take_joint(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc),
-                          tally):
+    drop = _rate_breaks(sub, cont, _take_joint(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc), tally)
+    for j in drop:
         rd.status[idx[loc[j]]], rd.notes[idx[loc[j]]] = Status.INFEASIBLE, ("rate_limit",)
-        loc = np.delete(loc, np.flatnonzero(loc == loc[j]))
+    loc = np.delete(loc, np.asarray(drop, dtype=int))
     if loc.size == 0:
         return rd
     pts = idx[loc]
