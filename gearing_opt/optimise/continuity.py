@@ -365,11 +365,13 @@ class LazyCoupling:
     ``u`` violate and returns whether any was added; the caller re-solves until none is.
     """
 
-    def __init__(self, rows: PairRows, n: int) -> None:
+    def __init__(self, rows: PairRows, n: int, near: np.ndarray | float | None = None) -> None:
         self.rows = rows
         self.n = n
         self.active = rows.is_rate.copy()
         self.rounds = 0
+        #: per row (or one value): a row joins when its slack falls below this (relative); default LAZY_NEAR
+        self.near = LAZY_NEAR if near is None else near
 
     def fn(self, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
         """The active rows for ``nv`` variables per point (None when no row is active)."""
@@ -389,7 +391,7 @@ class LazyCoupling:
         if self.rounds >= LAZY_MAX_ROUNDS:
             self.active[:] = True
         else:
-            self.active |= viol | (~self.active & (sl < LAZY_NEAR * np.maximum(1.0, np.abs(self.rows.rhs))))
+            self.active |= viol | (~self.active & (sl < self.near * np.maximum(1.0, np.abs(self.rows.rhs))))
         return True
 
 

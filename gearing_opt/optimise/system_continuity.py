@@ -219,6 +219,17 @@ def output_rate_rows(maps: OutputMaps, x: np.ndarray, pairs: np.ndarray, rates: 
     return join_rows(parts) or empty_rows(m)
 
 
+def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``(K - q A) x = (B0 + q B1) u`` solved at every check point (the system's equations; only K, A, B are
+    formed, not the output matrices of :meth:`LinearAeroelasticSystem.matrices`)."""
+    n = len(system.states)
+    if n == 0:
+        return np.zeros((q.shape[0], 0))
+    rhs = u @ system.B0.T + q[:, None] * (u @ system.B1.T)
+    kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
+    return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
+
+
 @dataclass(frozen=True)
 class SystemCheck:
     """The largest limit violation of an interpolated system schedule on the dense check grid.
@@ -246,7 +257,7 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
                        pairs: np.ndarray, limits: Sequence[OutputLimit], q_margin: float = 0.0,
                        per_interval: int = CHECK_PER_INTERVAL) -> SystemCheck:
     """Every limit of the interpolated schedule on a dense grid, by the system's own solve
-    (:meth:`LinearAeroelasticSystem.response`): the grid points, ``per_interval`` sub-intervals of each
+    (:meth:`LinearAeroelasticSystem.solve`, then ``y = C(q) x + D(q) u`` for the limited outputs): the grid points, ``per_interval`` sub-intervals of each
     interval in ``pairs`` (points with NaN commands are skipped) and :data:`~.continuity.CHECK_Q_SAMPLES`
     points across q (1 +/- q_margin) with each point's own commands (q_margin > 0)."""
     ok = np.all(np.isfinite(u), axis=1)
@@ -267,10 +278,12 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
     qs, xs, us = np.concatenate(qp), np.concatenate(xp), np.concatenate(up)
     if qs.size == 0 or not limits:
         return SystemCheck(0.0, None, None, "", int(qs.size))
-    y = system.response(qs, us)
+    xs_state = _states(system, qs, us)
     worst, j_w, name = 0.0, -1, ""
     for lim in limits:
-        v = np.abs(y[:, system.find_output(lim.output)]) / lim.bound - 1.0
+        k = system.find_output(lim.output)
+        y = (xs_state @ system.C0[k] + qs * (xs_state @ system.C1[k]) + us @ system.D0[k] + qs * (us @ system.D1[k]))
+        v = np.abs(y) / lim.bound - 1.0
         j = int(np.argmax(v))
         if v[j] > worst:
             worst, j_w, name = float(v[j]), j, lim.output

@@ -24,7 +24,7 @@ from scipy import sparse
 from scipy.optimize import linprog
 
 from ..system.recession import recession
-from .continuity import LazyCoupling, PairRows
+from .continuity import LAZY_NEAR, LazyCoupling, PairRows
 from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
@@ -61,10 +61,12 @@ class JointData:
 
 @dataclass(frozen=True, eq=False)
 class Coupling:
-    """Coupling rows (:class:`PairRows`) and, per row, the point it belongs to (-1: a pair row)."""
+    """Coupling rows (:class:`PairRows`), per row the point it belongs to (-1: a pair row) and whether it is in
+    the LP from the start (the others join lazily)."""
 
     rows: PairRows
     owner: np.ndarray
+    start: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +82,10 @@ class JointOutcome:
     iterations: int
     solver_status: str
     tie_broken: bool
+
+
+#: lazy generation: per-point (q-margin) rows join at this relative slack (the between-point rows at LAZY_NEAR)
+POINT_NEAR = 1e-3
 
 
 def _pad(g: np.ndarray, nv: int) -> np.ndarray:
@@ -153,24 +159,41 @@ def _lazy_fn(lazy: LazyCoupling | None, nv: int) -> tuple[sparse.spmatrix, np.nd
 
 def _point_duals(lazy: LazyCoupling | None, coupling: Coupling | None, zc: np.ndarray, n: int
                  ) -> dict[str, np.ndarray]:
-    """Duals of the active per-point rows (q margin), summed per point and limit name."""
+    """Duals of the active per-point rows (grid and q margin), summed per point and limit name."""
     out: dict[str, np.ndarray] = {}
     if lazy is None or coupling is None:
         return out
     act = np.flatnonzero(lazy.active)
     zz = zc[: act.size]
     own = coupling.owner[act]
-    for r in np.flatnonzero((own >= 0) & (zz > 0)):
-        name = str(coupling.rows.names[act[r]])
-        out.setdefault(name, np.zeros(n))[own[r]] += zz[r]
+    sel = (own >= 0) & (zz > 0)
+    names = coupling.rows.names[act][sel]
+    for name in np.unique(names):
+        hit = names == name
+        acc = np.zeros(n)
+        np.add.at(acc, own[sel][hit], zz[sel][hit])
+        out[str(name)] = acc
     return out
+
+
+def _near(coupling: Coupling) -> np.ndarray:
+    """Per row, the slack (relative to max(1, |rhs|)) below which it joins the LP: per-point rows POINT_NEAR,
+    between-point rows LAZY_NEAR, rate rows LAZY_NEAR of their own right-hand side (a rate row's rhs is
+    rate dx / its largest coefficient, often << 1)."""
+    rhs = np.abs(coupling.rows.rhs)
+    rate = LAZY_NEAR * rhs / np.maximum(1.0, rhs)
+    return np.where(coupling.owner >= 0, POINT_NEAR, np.where(coupling.rows.is_rate, rate, LAZY_NEAR))
 
 
 def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Backend) -> JointOutcome:
     """The stages of the module docstring. ``kind``: "max" (max-output, max-output-held, max-min-output) or
     "effort" (min-effort). Raises :class:`LPSolverError` where a stage stops without an answer."""
     n, _, m = d.G.shape
-    lazy = LazyCoupling(coupling.rows, n) if coupling is not None else None
+    # q-margin rows (per point) join only when violated or within 1e-3 of binding: nearly every row of a limit
+    # that binds at the point is within 5 % at q (1 +- 0.02)
+    lazy = LazyCoupling(coupling.rows, n, near=_near(coupling)) if coupling is not None else None
+    if lazy is not None:
+        lazy.active[:] = coupling.start
     effort = kind == "effort"
     s1, iters = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1), cap=effort), lazy, m, backend)
     if s1.status == "infeasible":
@@ -189,26 +212,101 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
         return JointOutcome("solved", s2.x[:, :m], value, s2.z, _point_duals(lazy, coupling, s2.zc, n), iters,
                             s2.solver_status, True)
     z1, zp1 = s1.z, _point_duals(lazy, coupling, s1.zc, n)
-    u, broken = s1.x[:, :m], False
+    u, status, it2 = _tie_break(d, coupling, lazy, s1.x[:, :m], value, backend)
+    return JointOutcome("solved", u, value, z1, zp1, iters + it2, s1.solver_status if status else
+                        "optimal-not-tie-broken", status)
+
+
+def _pinned(d: JointData, u: np.ndarray, lazy: LazyCoupling | None, coupling: Coupling | None) -> np.ndarray:
+    """(n,) bool: the point's own rows active at the stage-1 answer (its limit rows, q-margin rows and held rows)
+    span the command space, so its commands are the same on the whole optimal face (an interior-point answer
+    lies inside the face: the rows active there are active on all of it)."""
+    n, k, m = d.G.shape
+    act = (1.0 - (d.G @ u[:, :, None])[:, :, 0]) <= 1e-6
+    rows = [np.where(act[:, :, None], d.G, 0.0), d.E]
+    if lazy is not None and coupling is not None:
+        own = coupling.owner
+        sl = coupling.rows.slack(u)
+        hit = np.flatnonzero(lazy.active & (own >= 0) & (sl <= 1e-6))
+        extra = np.zeros((n, max(1, int(np.bincount(own[hit], minlength=n).max(initial=0))), m))
+        fill = np.zeros(n, dtype=int)
+        for r in hit:
+            i = int(own[r])
+            extra[i, fill[i]] = coupling.rows.left[r] if int(coupling.rows.k[r]) == i else coupling.rows.right[r]
+            fill[i] += 1
+        rows.append(extra)
+    stack = np.concatenate(rows, axis=1)
+    norm = np.linalg.norm(stack, axis=2, keepdims=True)
+    unit = np.where(norm > 0, stack / np.where(norm > 0, norm, 1.0), 0.0)
+    w = np.linalg.eigvalsh(np.swapaxes(unit, 1, 2) @ unit)
+    return w[:, 0] > 1e-9 * np.maximum(w[:, -1], 1e-300)
+
+
+def _fixed_rows(lazy: LazyCoupling, sel: np.ndarray, u: np.ndarray, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
+    """The active coupling rows touching the points ``sel``, on their variables only; the other points'
+    commands ``u`` moved to the right-hand side."""
+    rows = lazy.rows
+    act = np.flatnonzero(lazy.active)
+    pos = np.full(lazy.n, -1)
+    pos[sel] = np.arange(sel.size)
+    k, lf, rt, rhs = rows.k[act], rows.left[act], rows.right[act], rows.rhs[act]
+    a, b = pos[k] >= 0, pos[k + 1] >= 0
+    keep = a | b
+    if not keep.any():
+        return None
+    k, lf, rt, rhs, a, b = k[keep], lf[keep], rt[keep], rhs[keep], a[keep], b[keep]
+    uu = np.nan_to_num(u)
+    rhs = rhs - np.where(a, 0.0, np.einsum("ri,ri->r", lf, uu[k])) - np.where(b, 0.0, np.einsum("ri,ri->r", rt, uu[k + 1]))
+    m = lf.shape[1]
+    r = np.arange(k.size)
+    ra, rb = np.repeat(r[a], m), np.repeat(r[b], m)
+    ca = (pos[k[a]] * nv)[:, None] + np.arange(m)[None, :]
+    cb = (pos[k[b] + 1] * nv)[:, None] + np.arange(m)[None, :]
+    vals = np.concatenate([lf[a].ravel(), rt[b].ravel()])
+    mat = sparse.csr_matrix((vals, (np.concatenate([ra, rb]), np.concatenate([ca.ravel(), cb.ravel()]))),
+                            shape=(k.size, sel.size * nv))
+    return mat, rhs
+
+
+def _take(d: JointData, sel: np.ndarray) -> JointData:
+    return JointData(G=d.G[sel], names=d.names, Y=d.Y[sel], scale=d.scale[sel], E=d.E[sel], f=d.f[sel],
+                     surf=d.surf[sel], effort=d.effort[sel], cap=None if d.cap is None else d.cap[sel])
+
+
+def _tie_break(d: JointData, coupling: Coupling | None, lazy: LazyCoupling | None, u1: np.ndarray,
+               value: np.ndarray, backend: Backend) -> tuple[np.ndarray, bool, int]:
+    """Stage 2 of the maximising objectives at the points not pinned by their own active rows (the others keep
+    their commands, constants in the coupling rows): the least total sum |delta_s| over every surface with the
+    selected points' total objective kept within 1e-9 relative (per point when nothing couples them)."""
+    n, _, m = d.G.shape
+    sel = np.flatnonzero(~_pinned(d, u1, lazy, coupling))
+    u = np.array(u1, copy=True)
+    if sel.size == 0:
+        return u, True, 0
+    sub = _take(d, sel)
+    nv = m + 1 + d.surf.shape[1]
+    iters = 0
     for rel in FLOOR_LADDER:
         try:
-            if coupling is not None:
-                tot = float(np.sum(value))
-                ft = float(floor_values(np.array([tot]), np.array([d.scale[0] * n]), rel)[0])
-                make = lambda: _stage_lp(d, _lazy_fn(lazy, m + 1 + d.surf.shape[1]), cap=False, floor_total=ft,
-                                         epi=d.surf)
-            else:
-                fp = floor_values(value, d.scale, rel)
-                make = lambda: _stage_lp(d, None, cap=False, floor_pt=fp, epi=d.surf)
-            s2, it2 = _solve_lazy(make, lazy, m, backend)
+            while True:
+                if lazy is not None:
+                    tot = float(np.sum(value[sel]))
+                    ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])
+                    lp = _stage_lp(sub, _fixed_rows(lazy, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf)
+                else:
+                    lp = _stage_lp(sub, None, cap=False, floor_pt=floor_values(value[sel], sub.scale, rel),
+                                   epi=sub.surf)
+                s2 = solve_block_lp(lp, backend)
+                iters += s2.iterations
+                if s2.status != "solved":
+                    break
+                trial = u.copy()
+                trial[sel] = s2.x[:, :m]
+                if lazy is None or not lazy.update(trial):
+                    return trial, True, iters
         except LPSolverError:
             continue
-        iters += it2
-        if s2.status == "solved":
-            u, broken = s2.x[:, :m], True
-            break
-    return JointOutcome("solved", u, value, z1, zp1, iters, s1.solver_status if broken else "optimal-not-tie-broken",
-                        broken)
+    return u, False, iters
 
 
 def reached(value: np.ndarray, cap: np.ndarray, scale: np.ndarray) -> np.ndarray:

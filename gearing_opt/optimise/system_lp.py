@@ -70,7 +70,7 @@ from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, point_rows, sample_count, schedule_variable,
-                                system_dense_check)
+                                system_dense_check, varying_limits)
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
                            solve_joint)
 
@@ -658,7 +658,8 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
         raise ValueError(f"divergence_margin must be in [0, 1), got {divergence_margin!r}")
     if continuity is not None and not isinstance(continuity, SystemContinuity):
         raise TypeError(f"continuity must be a SystemContinuity, got {type(continuity).__name__}")
-    if objective == "max-min-output" or (continuity is not None and continuity.coupled):
+    if objective == "max-min-output" or (continuity is not None and _couples(system, qv, continuity,
+                                                                             divergence_margin)):
         spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output,
                      outputs=tuple(outputs or ()), reference=reference, held=held, target=tgt,
                      margin=divergence_margin, backend=backend)
@@ -670,6 +671,18 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
     return dataclasses.replace(res, between_max_violation=chk.max_violation, between_check=chk.as_dict(),
                                solve_time=time.perf_counter() - t0)
+
+
+def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinuity, margin: float) -> bool:
+    """Whether any row would couple points or add rows (rates, q margin, between-point samples > 0)."""
+    if cont.rates or cont.q_margin > 0.0:
+        return True
+    if not cont.between:
+        return False
+    x = schedule_variable(cont, q)
+    idx = np.flatnonzero(included_points(q, system.divergence_pressure(), margin))
+    pairs = pairs_of(idx) if idx.size > 1 else np.zeros(0, dtype=int)
+    return sample_count(cont, x[idx], pairs, default_spacing(cont, system, q)) > 0
 
 
 def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[OutputLimit, ...], objective: str,
@@ -775,18 +788,21 @@ def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.
                               lims, q_margin)
 
 
-def _joint_data(sp: _Spec, maps: OutputMaps, extra: np.ndarray, uniform: bool) -> tuple[JointData, tuple[str, ...]]:
-    """The joint LP's data at the points of ``maps``; ``extra`` (n, r, m) rows added to the grid rows."""
+def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.ndarray], uniform: bool,
+                grid: bool = True) -> tuple[JointData, tuple[str, ...]]:
+    """The joint LP's data at the points of ``maps``: the grid rows (unless ``grid`` is False: they are then
+    lazy coupling rows) and the ``extra`` rows (names, (n, r, m)); also the grid rows' names."""
     d = _build(sp.system, maps, sp.limits, sp.output, sp.reference, sp.held,
                "max-output" if sp.held is None else "max-output-held")
     names = tuple(lim.output for lim in sp.limits for _ in (0, 1))
-    G = np.concatenate([d.G, extra[1]], axis=1) if extra[1].shape[1] else d.G
+    base = d.G if grid else d.G[:, :0]
+    G = np.concatenate([base, extra[1]], axis=1) if extra[1].shape[1] else base
     Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
          else maps[sp.output][:, None, :])
     n = Y.shape[0]
     scale = objective_scale(Y, uniform=uniform) if n else np.zeros(0)
     cap = sp.target if sp.objective == "min-effort" else None
-    return JointData(G=G, names=names + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
+    return JointData(G=G, names=(names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
                      cap=cap), names
 
 
@@ -821,20 +837,26 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, 
 
 
 def _coupling(sp: _Spec, cont: SystemContinuity, q: np.ndarray, x: np.ndarray, maps: OutputMaps, pairs: np.ndarray,
-              margin_rows: tuple[tuple[str, ...], np.ndarray], spacing: float) -> Coupling | None:
-    """Rate rows, between-point rows and (n >= 2) the q-margin rows as lazy per-point rows."""
+              blocks: Sequence[tuple[tuple[str, ...], np.ndarray, np.ndarray]], spacing: float) -> Coupling | None:
+    """Rate rows, between-point rows and, as lazy per-point rows, each of ``blocks`` (names, rows (n, r, m),
+    rows active from the start (n, r)): the grid rows and the q-margin rows (n >= 2)."""
     parts = [output_rate_rows(maps, x, pairs, cont.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
     if cont.between:
         parts.append(between_pair_rows(sp.system, q, pairs, sp.limits, sample_count(cont, x, pairs, spacing)))
     owners = [np.full(p.m, -1) for p in parts]
-    if margin_rows[1].shape[1]:
-        pr, own = point_rows(margin_rows[1], margin_rows[0])
-        parts.append(pr)
-        owners.append(own)
+    starts = [p.is_rate.copy() for p in parts]  # rate rows always (lazily, a reversal spreads one interval a round)
+    for names, g, seed in blocks:
+        if g.shape[1]:
+            pr, own = point_rows(g, names)
+            parts.append(pr)
+            owners.append(own)
+            starts.append(seed.reshape(-1) if pr.m else np.zeros(0, dtype=bool))
     rows = join_rows(parts)
     if rows is None:
         return None
-    return Coupling(rows=rows, owner=np.concatenate([o for p, o in zip(parts, owners) if p.m]))
+    keep = [k for k, p in enumerate(parts) if p.m]
+    return Coupling(rows=rows, owner=np.concatenate([owners[k] for k in keep]),
+                    start=np.concatenate([starts[k] for k in keep]))
 
 
 def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarray, x: np.ndarray,
@@ -871,8 +893,9 @@ def _take_joint(d: JointData, loc: np.ndarray) -> JointData:
 
 
 def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
-                      tally: _Tally) -> _Round:
-    """Screen, break held chains, build the coupling on the solved points and solve them as one LP."""
+                      tally: _Tally, seed: np.ndarray) -> _Round:
+    """Screen, break held chains, build the coupling on the solved points and solve them as one LP; ``seed``
+    (len(idx), 2L): the grid rows the joint LP starts with (the rest join when reached)."""
     n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
     rd = _Round(u=np.full((n, m), np.nan), status=[Status.EXCLUDED_DIVERGENCE] * n, notes=[()] * n,
                 prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
@@ -893,13 +916,18 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     pts = idx[loc]
     rd.pairs = pairs_of(pts)
     mp = _take_maps(maps, loc)
-    lazy_margin = loc.size >= 2
-    empty = ((), np.zeros((loc.size, 0, m)))
     psub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[pts])
-    cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs,
-                   (mnames, mrows[loc]) if lazy_margin else empty, spacing)
-    d, _ = _joint_data(psub, mp, empty if (lazy_margin and cp is not None) else (mnames, mrows[loc]),
-                       uniform=cp is not None)
+    empty = ((), np.zeros((loc.size, 0, m)))
+    d, _ = _joint_data(psub, mp, empty, uniform=False)
+    if loc.size >= 2 and cont.coupled:  # every limit row lazy: the grid rows start from the pointwise active set
+        mseed = _margin_seed(sp, seed[loc], cont)
+        blocks = [(d.names, d.G, seed[loc]), (mnames, mrows[loc], mseed if mseed.shape[1] == mrows.shape[1]
+                                              else np.zeros(mrows[loc].shape[:2], dtype=bool))]
+        cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs, blocks, spacing)
+    else:
+        cp = None
+    d, _ = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
+                       grid=cp is None)
     jo = solve_joint(d, cp, "effort" if sp.objective == "min-effort" else "max", sp.backend)
     tally.iterations += jo.iterations
     tally.solver_status = jo.solver_status
@@ -953,9 +981,10 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
     spacing = default_spacing(cont, system, qv)
     tally = _Tally()
+    pointwise, seed = _pointwise_seed(sp, idx, x_all, spacing)
     cur = cont
     for attempt in range(2):
-        rd = _continuous_round(sp, cur, idx, x_all, spacing, tally)
+        rd = _continuous_round(sp, cur, idx, x_all, spacing, tally, seed)
         chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
         if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == 1:
             break
@@ -968,14 +997,6 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         for i, bind in zip(pts, _binding(system, sp.limits, values[pts])):
             active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
-    pointwise = None
-    if cur.rates:
-        pw = _continuous_round(sp, dataclasses.replace(cur, rates={}), idx, x_all, spacing, _Tally())
-        pointwise = np.full(n, np.nan)
-        ok = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in pw.status])
-        if ok.size:
-            pointwise[ok] = _objective_value(system, system.response(qv[ok], pw.u[ok]), sp.objective, sp.output,
-                                             sp.reference, sp.outputs)
     return SystemLPResult(q=qv, status=tuple(rd.status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
                           prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
@@ -984,4 +1005,44 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
                           between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
                                          if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
                                          else (), "refined": cur is not cont},
-                          pointwise_objective=pointwise)
+                          pointwise_objective=pointwise if cont.coupled else None)
+
+
+def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Each included point alone (grid-point limits only): its objective (n,) and the grid rows (len(idx), 2L)
+    within 1e-4 of binding there, the rows the joint LP starts with (every row where the point is not solved)."""
+    n, L = sp.q.shape[0], len(sp.limits)
+    obj = np.full(n, np.nan)
+    if sp.objective == "max-min-output":
+        rd = _continuous_round(sp, SystemContinuity(between=False), idx, x_all, spacing, _Tally(),
+                               np.ones((idx.size, 2 * L), dtype=bool))
+        u, status = rd.u[idx], rd.status
+    else:
+        res = _pointwise(sp.system, sp.q[idx], sp.limits, sp.objective, sp.output, sp.reference, sp.held,
+                         None if sp.target is None else sp.target[idx], sp.margin, sp.backend, True, 0.0)
+        u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
+        for j, i in enumerate(idx):
+            status[i] = res.status[j]
+    ok = np.array([status[i] is Status.OPTIMAL or status[i] is Status.TARGET_UNREACHABLE for i in idx], dtype=bool)
+    seed = np.ones((idx.size, 2 * L), dtype=bool)
+    if ok.any():
+        y = sp.system.response(sp.q[idx[ok]], u[ok])
+        obj[idx[ok]] = _objective_value(sp.system, y, sp.objective, sp.output, sp.reference, sp.outputs)
+        seed[ok] = False
+        for c, lim in enumerate(sp.limits):  # the row (sign) at its bound
+            v = y[:, sp.system.find_output(lim.output)] / lim.bound
+            seed[ok, 2 * c], seed[ok, 2 * c + 1] = v >= 1.0 - 1e-4, v <= -(1.0 - 1e-4)
+    return obj, seed
+
+
+def _margin_seed(sp: _Spec, seed: np.ndarray, cont: SystemContinuity) -> np.ndarray:
+    """The q-margin rows the joint LP starts with: at s = +-1, the rows (limit and sign) of ``seed`` that vary
+    with q (a limit binding at the point binds at an end of its margin range, where the map is monotone)."""
+    const = {lim.output for lim in sp.limits} - {lim.output for lim in varying_limits(sp.system, sp.limits)}
+    keep = np.array([lim.output not in const for lim in sp.limits for _ in (0, 1)], dtype=bool)
+    ends = np.array([abs(abs(s) - 1.0) < 1e-12 for s in cont.q_samples], dtype=bool)
+    if cont.q_margin <= 0.0 or not keep.any():
+        return np.zeros((seed.shape[0], 0), dtype=bool)
+    g = seed[:, keep]
+    return np.concatenate([g & e for e in ends], axis=1)
