@@ -17,6 +17,7 @@ non-reference surfaces with each point's output kept at its stage-1 floor (as th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -177,23 +178,52 @@ def _point_duals(lazy: LazyCoupling | None, coupling: Coupling | None, zc: np.nd
 
 
 def _near(coupling: Coupling) -> np.ndarray:
-    """Per row, the slack (relative to max(1, |rhs|)) below which it joins the LP: per-point rows POINT_NEAR,
-    between-point rows LAZY_NEAR, rate rows LAZY_NEAR of their own right-hand side (a rate row's rhs is
-    rate dx / its largest coefficient, often << 1)."""
+    """Per row, the slack (relative to max(1, |rhs|)) below which it joins the LP: limit rows (per point, q margin,
+    between points) POINT_NEAR, rate rows LAZY_NEAR of their own right-hand side (a rate row's rhs is rate dx /
+    its largest coefficient, often << 1)."""
     rhs = np.abs(coupling.rows.rhs)
     rate = LAZY_NEAR * rhs / np.maximum(1.0, rhs)
-    return np.where(coupling.owner >= 0, POINT_NEAR, np.where(coupling.rows.is_rate, rate, LAZY_NEAR))
+    return np.where(coupling.rows.is_rate, rate, POINT_NEAR)
 
 
-def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Backend) -> JointOutcome:
+def rate_window(coupling: Coupling, u: np.ndarray) -> np.ndarray:
+    """The rate rows likely to bind: where the commands ``u`` (each point's own optimum) break a rate row by a
+    jump of j times its allowance, every rate row on the intervals up to ceil(j) + 1 either side (a jump spread
+    at the full rate takes about j intervals)."""
+    rows = coupling.rows
+    out = np.zeros(rows.m, dtype=bool)
+    rate = np.flatnonzero(rows.is_rate)
+    if rate.size == 0 or not np.all(np.isfinite(u)):
+        return out
+    sl = rows.slack(u)[rate]
+    bad = np.flatnonzero(sl < 0)
+    if bad.size == 0:
+        return out
+    k = rows.k[rate]
+    reach = np.zeros(int(k.max()) + 2)  # per interval: how far its largest jump spreads
+    np.maximum.at(reach, k[bad], np.ceil(-sl[bad] / np.abs(rows.rhs[rate][bad])) + 1)
+    hit = np.zeros(reach.size, dtype=bool)
+    for kk in np.flatnonzero(reach):
+        w = int(reach[kk])
+        hit[max(0, kk - w):kk + w + 1] = True
+    out[rate[hit[k]]] = True
+    return out
+
+
+def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Backend,
+                warm: np.ndarray | None = None) -> JointOutcome:
     """The stages of the module docstring. ``kind``: "max" (max-output, max-output-held, max-min-output) or
-    "effort" (min-effort). Raises :class:`LPSolverError` where a stage stops without an answer."""
+    "effort" (min-effort); ``warm`` (n, m): commands (each point's own optimum) whose violated and nearly
+    binding coupling rows join the LP before the first solve. Raises :class:`LPSolverError` where a stage stops
+    without an answer."""
     n, _, m = d.G.shape
     # q-margin rows (per point) join only when violated or within 1e-3 of binding: nearly every row of a limit
     # that binds at the point is within 5 % at q (1 +- 0.02)
     lazy = LazyCoupling(coupling.rows, n, near=_near(coupling)) if coupling is not None else None
     if lazy is not None:
         lazy.active[:] = coupling.start
+        if warm is not None:
+            lazy.active |= rate_window(coupling, warm)
     effort = kind == "effort"
     s1, iters = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1), cap=effort), lazy, m, backend)
     if s1.status == "infeasible":

@@ -844,7 +844,7 @@ def _coupling(sp: _Spec, cont: SystemContinuity, q: np.ndarray, x: np.ndarray, m
     if cont.between:
         parts.append(between_pair_rows(sp.system, q, pairs, sp.limits, sample_count(cont, x, pairs, spacing)))
     owners = [np.full(p.m, -1) for p in parts]
-    starts = [p.is_rate.copy() for p in parts]  # rate rows always (lazily, a reversal spreads one interval a round)
+    starts = [np.zeros(p.m, dtype=bool) for p in parts]  # rate rows: system_joint.rate_window, then lazily
     for names, g, seed in blocks:
         if g.shape[1]:
             pr, own = point_rows(g, names)
@@ -893,7 +893,7 @@ def _take_joint(d: JointData, loc: np.ndarray) -> JointData:
 
 
 def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
-                      tally: _Tally, seed: np.ndarray) -> _Round:
+                      tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Round:
     """Screen, break held chains, build the coupling on the solved points and solve them as one LP; ``seed``
     (len(idx), 2L): the grid rows the joint LP starts with (the rest join when reached)."""
     n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
@@ -920,15 +920,24 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     empty = ((), np.zeros((loc.size, 0, m)))
     d, _ = _joint_data(psub, mp, empty, uniform=False)
     if loc.size >= 2 and cont.coupled:  # every limit row lazy: the grid rows start from the pointwise active set
-        mseed = _margin_seed(sp, seed[loc], cont)
-        blocks = [(d.names, d.G, seed[loc]), (mnames, mrows[loc], mseed if mseed.shape[1] == mrows.shape[1]
+        gseed = _bounded_seed(sp, d, seed[loc])
+        mseed = _margin_seed(sp, gseed, cont)
+        blocks = [(d.names, d.G, gseed), (mnames, mrows[loc], mseed if mseed.shape[1] == mrows.shape[1]
                                               else np.zeros(mrows[loc].shape[:2], dtype=bool))]
         cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs, blocks, spacing)
     else:
         cp = None
     d, _ = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
                        grid=cp is None)
-    jo = solve_joint(d, cp, "effort" if sp.objective == "min-effort" else "max", sp.backend)
+    warm = seed_u[loc] if seed_u is not None and np.all(np.isfinite(seed_u[loc])) else None
+    kind = "effort" if sp.objective == "min-effort" else "max"
+    try:
+        jo = solve_joint(d, cp, kind, sp.backend, warm)
+    except LPSolverError:
+        if cp is None:
+            raise
+        # the working set left the solver without an answer: once more with every limit row from the start
+        jo = solve_joint(d, dataclasses.replace(cp, start=cp.start | (cp.owner >= 0)), kind, sp.backend, warm)
     tally.iterations += jo.iterations
     tally.solver_status = jo.solver_status
     if jo.status == "infeasible":
@@ -981,10 +990,10 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
     spacing = default_spacing(cont, system, qv)
     tally = _Tally()
-    pointwise, seed = _pointwise_seed(sp, idx, x_all, spacing)
+    pointwise, seed, seed_u = _pointwise_seed(sp, idx, x_all, spacing)
     cur = cont
     for attempt in range(2):
-        rd = _continuous_round(sp, cur, idx, x_all, spacing, tally, seed)
+        rd = _continuous_round(sp, cur, idx, x_all, spacing, tally, seed, seed_u)
         chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
         if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == 1:
             break
@@ -1009,9 +1018,10 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Each included point alone (grid-point limits only): its objective (n,) and the grid rows (len(idx), 2L)
-    within 1e-4 of binding there, the rows the joint LP starts with (every row where the point is not solved)."""
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each included point alone (grid-point limits only): its objective (n,), the grid rows (len(idx), 2L)
+    within 1e-4 of binding there, the rows the joint LP starts with (every row where the point is not solved),
+    and its commands (len(idx), m; NaN where not solved)."""
     n, L = sp.q.shape[0], len(sp.limits)
     obj = np.full(n, np.nan)
     if sp.objective == "max-min-output":
@@ -1033,7 +1043,22 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
         for c, lim in enumerate(sp.limits):  # the row (sign) at its bound
             v = y[:, sp.system.find_output(lim.output)] / lim.bound
             seed[ok, 2 * c], seed[ok, 2 * c + 1] = v >= 1.0 - 1e-4, v <= -(1.0 - 1e-4)
-    return obj, seed
+    return obj, seed, np.where(ok[:, None], u, np.nan)
+
+
+def _bounded_seed(sp: _Spec, d: JointData, seed: np.ndarray) -> np.ndarray:
+    """The seed rows, with every grid row at the points where the seed alone would leave the objective
+    unbounded (a tie-broken pointwise optimum may sit off a bounding row with a tiny dual)."""
+    g = np.where(seed[:, :, None], d.G, 0.0)
+    if sp.objective == "max-min-output":
+        unb = max_min_unbounded(g, d.Y, d.E)
+    elif sp.objective == "min-effort":
+        return seed  # capped by the target
+    else:
+        unb = recession(g, d.Y[:, 0], d.E).unbounded
+    out = seed.copy()
+    out[unb] = True
+    return out
 
 
 def _margin_seed(sp: _Spec, seed: np.ndarray, cont: SystemContinuity) -> np.ndarray:
