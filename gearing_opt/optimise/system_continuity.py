@@ -220,14 +220,46 @@ def output_rate_rows(maps: OutputMaps, x: np.ndarray, pairs: np.ndarray, rates: 
 
 
 def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """``(K - q A) x = (B0 + q B1) u`` solved at every check point (the system's equations; only K, A, B are
-    formed, not the output matrices of :meth:`LinearAeroelasticSystem.matrices`)."""
+    """``(K - q A) x = (B0 + q B1) u`` at every check point (the system's equations).
+
+    By the eigen-decomposition ``K^-1 A = V diag(d) V^-1``: ``(K - q A)^-1 = V diag(1 / (1 - q d)) V^-1 K^-1``,
+    so each point costs two small products instead of a solve. Checked against the direct solve at up to 64 of
+    the points (1e-10 relative); where K is singular, V ill-conditioned or the check fails, every point is solved
+    directly."""
     n = len(system.states)
     if n == 0:
         return np.zeros((q.shape[0], 0))
-    rhs = u @ system.B0.T + q[:, None] * (u @ system.B1.T)
+    rhs0, rhs1 = u @ system.B0.T, u @ system.B1.T
+    fast = _states_by_eigen(system, q, rhs0, rhs1)
+    probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
+    exact = _states_direct(system, q[probe], rhs0[probe] + q[probe, None] * rhs1[probe])
+    if fast is not None:
+        err = np.max(np.abs(fast[probe] - exact)) / max(float(np.max(np.abs(exact))), 1e-300)
+        if err <= 1e-10:
+            return fast
+    return _states_direct(system, q, rhs0 + q[:, None] * rhs1)
+
+
+def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
     return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
+
+
+def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.ndarray, rhs1: np.ndarray
+                     ) -> np.ndarray | None:
+    """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
+    if np.linalg.cond(system.K) > 1e12:
+        return None
+    kinv = np.linalg.inv(system.K)
+    d, v = np.linalg.eig(kinv @ system.A)
+    if np.linalg.cond(v) > 1e8:
+        return None
+    if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
+        d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
+    w = np.linalg.solve(v, kinv)  # V^-1 K^-1
+    a0, a1 = np.einsum("ni,ji->nj", rhs0, w), np.einsum("ni,ji->nj", rhs1, w)
+    z = (a0 + q[:, None] * a1) / (1.0 - q[:, None] * d[None, :])
+    return np.einsum("nj,ij->ni", z, v).real
 
 
 @dataclass(frozen=True)
@@ -279,14 +311,11 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
     if qs.size == 0 or not limits:
         return SystemCheck(0.0, None, None, "", int(qs.size))
     xs_state = _states(system, qs, us)
-    worst, j_w, name = 0.0, -1, ""
-    for lim in limits:
-        k = system.find_output(lim.output)
-        y = (xs_state @ system.C0[k] + qs * (xs_state @ system.C1[k]) + us @ system.D0[k] + qs * (us @ system.D1[k]))
-        v = np.abs(y) / lim.bound - 1.0
-        j = int(np.argmax(v))
-        if v[j] > worst:
-            worst, j_w, name = float(v[j]), j, lim.output
-    if j_w < 0:
+    ks = [system.find_output(lim.output) for lim in limits]
+    y = (np.einsum("ni,ki->nk", xs_state, system.C0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", xs_state, system.C1[ks])
+         + np.einsum("ni,ki->nk", us, system.D0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", us, system.D1[ks]))
+    v = np.abs(y) / np.array([lim.bound for lim in limits])[None, :] - 1.0
+    j, c = np.unravel_index(int(np.argmax(v)), v.shape)
+    if not v[j, c] > 0.0:
         return SystemCheck(0.0, None, None, "", int(qs.size))
-    return SystemCheck(worst, float(qs[j_w]), float(xs[j_w]), name, int(qs.size))
+    return SystemCheck(float(v[j, c]), float(qs[j]), float(xs[j]), limits[c].output, int(qs.size))
