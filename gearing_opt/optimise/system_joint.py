@@ -18,6 +18,7 @@ non-reference surfaces with each point's output kept at its stage-1 floor (as th
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +26,7 @@ from scipy import sparse
 from scipy.optimize import linprog
 
 from ..system.recession import recession
-from .continuity import LAZY_NEAR, LazyCoupling, PairRows
+from .continuity import LAZY_MAX_ROUNDS, LAZY_NEAR, LazyCoupling, PairRows
 from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
@@ -62,12 +63,98 @@ class JointData:
 
 @dataclass(frozen=True, eq=False)
 class Coupling:
-    """Coupling rows (:class:`PairRows`), per row the point it belongs to (-1: a pair row) and whether it is in
-    the LP from the start (the others join lazily)."""
+    """The rows generated lazily: ``rows`` on neighbours (rate and between-point rows, :class:`PairRows`, or
+    None), ``start`` which of them are in the LP from the start; per-point rows ``g[i] @ u_i <= 1`` (n, r, m)
+    (the grid and q-margin limit rows) named ``names`` (r,), ``g_start`` (n, r) those in from the start."""
 
-    rows: PairRows
-    owner: np.ndarray
+    rows: PairRows | None
     start: np.ndarray
+    g: np.ndarray
+    names: np.ndarray
+    g_start: np.ndarray
+
+
+class JointLazy:
+    """Constraint generation on a :class:`Coupling`: the pair rows by :class:`~.continuity.LazyCoupling`, the
+    per-point rows by a mask; rows the answer violates, or comes within :data:`POINT_NEAR` of (rate rows: 5 % of
+    their allowance), join and the LP is re-solved (an LP optimal on a subset of its rows that satisfies the
+    others is optimal for all of them)."""
+
+    def __init__(self, c: Coupling, n: int, warm: np.ndarray | None = None) -> None:
+        self.c, self.n = c, n
+        self.pair = None
+        if c.rows is not None and c.rows.m:
+            self.pair = LazyCoupling(c.rows, n, near=_near(c.rows))
+            self.pair.active[:] = c.start
+            if warm is not None:
+                self.pair.active |= rate_window(c.rows, warm)
+        self.active = c.g_start.copy()
+        self.rounds = 0
+
+    def fn(self, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
+        """The active rows on ``nv`` variables per point (pair rows first, then per-point rows, row-major)."""
+        mats = []
+        if self.pair is not None:
+            f = self.pair.fn(nv)
+            if f is not None:
+                mats.append(f)
+        i, j = np.nonzero(self.active)
+        if i.size:
+            m = self.c.g.shape[2]
+            cols = ((i * nv)[:, None] + np.arange(m)[None, :]).ravel()
+            mat = sparse.csr_matrix((self.c.g[i, j].ravel(), (np.repeat(np.arange(i.size), m), cols)),
+                                    shape=(i.size, self.n * nv))
+            mats.append((mat, np.ones(i.size)))
+        if not mats:
+            return None
+        return sparse.vstack([a for a, _ in mats], format="csr"), np.concatenate([b for _, b in mats])
+
+    @property
+    def pair_active(self) -> int:
+        return int(self.pair.active.sum()) if self.pair is not None else 0
+
+    def slack(self, u: np.ndarray) -> np.ndarray:
+        """``1 - g[i] @ u_i`` (n, r)."""
+        return 1.0 - (self.c.g @ u[:, :, None])[:, :, 0]
+
+    def update(self, u: np.ndarray) -> bool:
+        """Add the rows ``u`` violates (with the nearly binding ones); True if any was added."""
+        if not np.all(np.isfinite(u)):
+            return False
+        changed = self.pair.update(u) if self.pair is not None else False
+        sl = self.slack(u)
+        viol = ~self.active & (sl < -1e-9)
+        self.rounds += 1
+        if viol.any():
+            if self.rounds >= LAZY_MAX_ROUNDS:
+                self.active[:] = True
+            else:
+                self.active |= viol | (~self.active & (sl < POINT_NEAR))
+            changed = True
+        return changed
+
+    def point_duals(self, zc: np.ndarray) -> dict[str, np.ndarray]:
+        """Duals of the active per-point rows (zc after the pair rows), summed per point and limit name."""
+        i, j = np.nonzero(self.active)
+        z = zc[self.pair_active:self.pair_active + i.size]
+        out: dict[str, np.ndarray] = {}
+        names = self.c.names[j]
+        for name in np.unique(names):
+            hit = (names == name) & (z > 0)
+            acc = np.zeros(self.n)
+            np.add.at(acc, i[hit], z[hit])
+            out[str(name)] = acc
+        return out
+
+    def own_rows(self, u: np.ndarray, sel: np.ndarray | None = None) -> np.ndarray:
+        """The active per-point rows of the points ``sel`` (all), compressed to a common count (zero rows pad):
+        (len(sel), w, m); with ``u`` given (not None) only those binding at it (slack <= 1e-6)."""
+        sel = np.arange(self.n) if sel is None else sel
+        mask = self.active[sel] if u is None else self.active[sel] & (self.slack(u)[sel] <= 1e-6)
+        w = max(int(mask.sum(axis=1).max(initial=0)), 1)
+        order = np.argsort(~mask, axis=1, kind="stable")[:, :w]
+        valid = np.take_along_axis(mask, order, axis=1)
+        return np.take_along_axis(self.c.g[sel], order[:, :, None], axis=1) * valid[:, :, None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,7 +230,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
                    coupling=cp)
 
 
-def _solve_lazy(make, lazy: LazyCoupling | None, m: int, backend: Backend) -> tuple[LPSolution, int]:
+def _solve_lazy(make, lazy: "JointLazy | None", m: int, backend: Backend) -> tuple[LPSolution, int]:
     """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations)."""
     iters = 0
     while True:
@@ -154,43 +241,22 @@ def _solve_lazy(make, lazy: LazyCoupling | None, m: int, backend: Backend) -> tu
             return sol, iters
 
 
-def _lazy_fn(lazy: LazyCoupling | None, nv: int) -> tuple[sparse.spmatrix, np.ndarray] | None:
+def _lazy_fn(lazy: JointLazy | None, nv: int) -> tuple[sparse.spmatrix, np.ndarray] | None:
     return lazy.fn(nv) if lazy is not None else None
 
 
-def _point_duals(lazy: LazyCoupling | None, coupling: Coupling | None, zc: np.ndarray, n: int
-                 ) -> dict[str, np.ndarray]:
-    """Duals of the active per-point rows (grid and q margin), summed per point and limit name."""
-    out: dict[str, np.ndarray] = {}
-    if lazy is None or coupling is None:
-        return out
-    act = np.flatnonzero(lazy.active)
-    zz = zc[: act.size]
-    own = coupling.owner[act]
-    sel = (own >= 0) & (zz > 0)
-    names = coupling.rows.names[act][sel]
-    for name in np.unique(names):
-        hit = names == name
-        acc = np.zeros(n)
-        np.add.at(acc, own[sel][hit], zz[sel][hit])
-        out[str(name)] = acc
-    return out
+def _near(rows: PairRows) -> np.ndarray:
+    """Per pair row, the slack (relative to max(1, |rhs|)) below which it joins the LP: between-point rows
+    POINT_NEAR, rate rows LAZY_NEAR of their own right-hand side (rate dx / the row's largest coefficient,
+    often << 1)."""
+    rhs = np.abs(rows.rhs)
+    return np.where(rows.is_rate, LAZY_NEAR * rhs / np.maximum(1.0, rhs), POINT_NEAR)
 
 
-def _near(coupling: Coupling) -> np.ndarray:
-    """Per row, the slack (relative to max(1, |rhs|)) below which it joins the LP: limit rows (per point, q margin,
-    between points) POINT_NEAR, rate rows LAZY_NEAR of their own right-hand side (a rate row's rhs is rate dx /
-    its largest coefficient, often << 1)."""
-    rhs = np.abs(coupling.rows.rhs)
-    rate = LAZY_NEAR * rhs / np.maximum(1.0, rhs)
-    return np.where(coupling.rows.is_rate, rate, POINT_NEAR)
-
-
-def rate_window(coupling: Coupling, u: np.ndarray) -> np.ndarray:
+def rate_window(rows: PairRows, u: np.ndarray) -> np.ndarray:
     """The rate rows likely to bind: where the commands ``u`` (each point's own optimum) break a rate row by a
     jump of j times its allowance, every rate row on the intervals up to ceil(j) + 1 either side (a jump spread
     at the full rate takes about j intervals)."""
-    rows = coupling.rows
     out = np.zeros(rows.m, dtype=bool)
     rate = np.flatnonzero(rows.is_rate)
     if rate.size == 0 or not np.all(np.isfinite(u)):
@@ -217,13 +283,7 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
     binding coupling rows join the LP before the first solve. Raises :class:`LPSolverError` where a stage stops
     without an answer."""
     n, _, m = d.G.shape
-    # q-margin rows (per point) join only when violated or within 1e-3 of binding: nearly every row of a limit
-    # that binds at the point is within 5 % at q (1 +- 0.02)
-    lazy = LazyCoupling(coupling.rows, n, near=_near(coupling)) if coupling is not None else None
-    if lazy is not None:
-        lazy.active[:] = coupling.start
-        if warm is not None:
-            lazy.active |= rate_window(coupling, warm)
+    lazy = JointLazy(coupling, n, warm) if coupling is not None else None
     effort = kind == "effort"
     s1, iters = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1), cap=effort), lazy, m, backend)
     if s1.status == "infeasible":
@@ -239,32 +299,22 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
         iters += it2
         if s2.status == "infeasible":
             raise LPSolverError("the min-effort stage found no command on the stage-1 floor")
-        return JointOutcome("solved", s2.x[:, :m], value, s2.z, _point_duals(lazy, coupling, s2.zc, n), iters,
+        return JointOutcome("solved", s2.x[:, :m], value, s2.z, (lazy.point_duals(s2.zc) if lazy is not None else {}), iters,
                             s2.solver_status, True)
-    z1, zp1 = s1.z, _point_duals(lazy, coupling, s1.zc, n)
-    u, status, it2 = _tie_break(d, coupling, lazy, s1.x[:, :m], value, backend)
+    z1, zp1 = s1.z, (lazy.point_duals(s1.zc) if lazy is not None else {})
+    u, status, it2 = _tie_break(d, lazy, s1.x[:, :m], value, backend)
     return JointOutcome("solved", u, value, z1, zp1, iters + it2, s1.solver_status if status else
                         "optimal-not-tie-broken", status)
 
 
-def _pinned(d: JointData, u: np.ndarray, lazy: LazyCoupling | None, coupling: Coupling | None) -> np.ndarray:
+def _pinned(d: JointData, u: np.ndarray, lazy: JointLazy | None) -> np.ndarray:
     """(n,) bool: the point's own rows active at the stage-1 answer (its limit rows, q-margin rows and held rows)
     span the command space, so its commands are the same on the whole optimal face (an interior-point answer
     lies inside the face: the rows active there are active on all of it)."""
-    n, k, m = d.G.shape
     act = (1.0 - (d.G @ u[:, :, None])[:, :, 0]) <= 1e-6
     rows = [np.where(act[:, :, None], d.G, 0.0), d.E]
-    if lazy is not None and coupling is not None:
-        own = coupling.owner
-        sl = coupling.rows.slack(u)
-        hit = np.flatnonzero(lazy.active & (own >= 0) & (sl <= 1e-6))
-        extra = np.zeros((n, max(1, int(np.bincount(own[hit], minlength=n).max(initial=0))), m))
-        fill = np.zeros(n, dtype=int)
-        for r in hit:
-            i = int(own[r])
-            extra[i, fill[i]] = coupling.rows.left[r] if int(coupling.rows.k[r]) == i else coupling.rows.right[r]
-            fill[i] += 1
-        rows.append(extra)
+    if lazy is not None:
+        rows.append(lazy.own_rows(u))
     stack = np.concatenate(rows, axis=1)
     norm = np.linalg.norm(stack, axis=2, keepdims=True)
     unit = np.where(norm > 0, stack / np.where(norm > 0, norm, 1.0), 0.0)
@@ -272,9 +322,12 @@ def _pinned(d: JointData, u: np.ndarray, lazy: LazyCoupling | None, coupling: Co
     return w[:, 0] > 1e-9 * np.maximum(w[:, -1], 1e-300)
 
 
-def _fixed_rows(lazy: LazyCoupling, sel: np.ndarray, u: np.ndarray, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
-    """The active coupling rows touching the points ``sel``, on their variables only; the other points'
+def _fixed_rows(lazy: LazyCoupling | None, sel: np.ndarray, u: np.ndarray, nv: int
+                ) -> tuple[sparse.csr_matrix, np.ndarray] | None:
+    """The active pair rows touching the points ``sel``, on their variables only; the other points'
     commands ``u`` moved to the right-hand side."""
+    if lazy is None:
+        return None
     rows = lazy.rows
     act = np.flatnonzero(lazy.active)
     pos = np.full(lazy.n, -1)
@@ -303,30 +356,36 @@ def _take(d: JointData, sel: np.ndarray) -> JointData:
                      surf=d.surf[sel], effort=d.effort[sel], cap=None if d.cap is None else d.cap[sel])
 
 
-def _tie_break(d: JointData, coupling: Coupling | None, lazy: LazyCoupling | None, u1: np.ndarray,
-               value: np.ndarray, backend: Backend) -> tuple[np.ndarray, bool, int]:
+def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray, value: np.ndarray,
+            rel: float) -> BlockLP:
+    """Stage 2 on the points ``sel``: their own rows (grid rows, active per-point rows) dense, the pair rows with
+    the other points' commands as constants, the total (coupled) or per-point floor on their objective."""
+    m = d.G.shape[2]
+    sub = _take(d, sel)
+    if lazy is None:
+        return _stage_lp(sub, None, cap=False, floor_pt=floor_values(value[sel], sub.scale, rel), epi=sub.surf)
+    sub = dataclasses.replace(sub, G=np.concatenate([sub.G, lazy.own_rows(None, sel)], axis=1))
+    nv = m + 1 + d.surf.shape[1]
+    tot = float(np.sum(value[sel]))
+    ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])
+    return _stage_lp(sub, _fixed_rows(lazy.pair, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf)
+
+
+def _tie_break(d: JointData, lazy: JointLazy | None, u1: np.ndarray, value: np.ndarray, backend: Backend
+               ) -> tuple[np.ndarray, bool, int]:
     """Stage 2 of the maximising objectives at the points not pinned by their own active rows (the others keep
     their commands, constants in the coupling rows): the least total sum |delta_s| over every surface with the
     selected points' total objective kept within 1e-9 relative (per point when nothing couples them)."""
-    n, _, m = d.G.shape
-    sel = np.flatnonzero(~_pinned(d, u1, lazy, coupling))
+    m = d.G.shape[2]
+    sel = np.flatnonzero(~_pinned(d, u1, lazy))
     u = np.array(u1, copy=True)
     if sel.size == 0:
         return u, True, 0
-    sub = _take(d, sel)
-    nv = m + 1 + d.surf.shape[1]
     iters = 0
     for rel in FLOOR_LADDER:
         try:
             while True:
-                if lazy is not None:
-                    tot = float(np.sum(value[sel]))
-                    ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])
-                    lp = _stage_lp(sub, _fixed_rows(lazy, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf)
-                else:
-                    lp = _stage_lp(sub, None, cap=False, floor_pt=floor_values(value[sel], sub.scale, rel),
-                                   epi=sub.surf)
-                s2 = solve_block_lp(lp, backend)
+                s2 = solve_block_lp(_tie_lp(d, lazy, sel, u, value, rel), backend)
                 iters += s2.iterations
                 if s2.status != "solved":
                     break

@@ -69,7 +69,7 @@ from .formulate import FLOOR_LADDER, floor_values, objective_scale
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
-                                margin_point_rows, output_rate_rows, point_rows, sample_count, schedule_variable,
+                                margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
                            solve_joint)
@@ -837,26 +837,18 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, 
 
 
 def _coupling(sp: _Spec, cont: SystemContinuity, q: np.ndarray, x: np.ndarray, maps: OutputMaps, pairs: np.ndarray,
-              blocks: Sequence[tuple[tuple[str, ...], np.ndarray, np.ndarray]], spacing: float) -> Coupling | None:
-    """Rate rows, between-point rows and, as lazy per-point rows, each of ``blocks`` (names, rows (n, r, m),
-    rows active from the start (n, r)): the grid rows and the q-margin rows (n >= 2)."""
+              blocks: Sequence[tuple[tuple[str, ...], np.ndarray, np.ndarray]], spacing: float) -> Coupling:
+    """Rate rows and between-point rows on neighbours, and the per-point rows of ``blocks`` (names, rows (n, r, m),
+    rows in the LP from the start (n, r)): the grid rows and the q-margin rows."""
     parts = [output_rate_rows(maps, x, pairs, cont.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
     if cont.between:
         parts.append(between_pair_rows(sp.system, q, pairs, sp.limits, sample_count(cont, x, pairs, spacing)))
-    owners = [np.full(p.m, -1) for p in parts]
-    starts = [np.zeros(p.m, dtype=bool) for p in parts]  # rate rows: system_joint.rate_window, then lazily
-    for names, g, seed in blocks:
-        if g.shape[1]:
-            pr, own = point_rows(g, names)
-            parts.append(pr)
-            owners.append(own)
-            starts.append(seed.reshape(-1) if pr.m else np.zeros(0, dtype=bool))
     rows = join_rows(parts)
-    if rows is None:
-        return None
-    keep = [k for k, p in enumerate(parts) if p.m]
-    return Coupling(rows=rows, owner=np.concatenate([owners[k] for k in keep]),
-                    start=np.concatenate([starts[k] for k in keep]))
+    start = np.zeros(rows.m if rows is not None else 0, dtype=bool)  # rate rows: system_joint.rate_window
+    blocks = [b for b in blocks if b[1].shape[1]]
+    g = np.concatenate([b[1] for b in blocks], axis=1)
+    names = np.array([nm for b in blocks for nm in b[0]])
+    return Coupling(rows=rows, start=start, g=g, names=names, g_start=np.concatenate([b[2] for b in blocks], axis=1))
 
 
 def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarray, x: np.ndarray,
@@ -937,7 +929,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
         if cp is None:
             raise
         # the working set left the solver without an answer: once more with every limit row from the start
-        jo = solve_joint(d, dataclasses.replace(cp, start=cp.start | (cp.owner >= 0)), kind, sp.backend, warm)
+        jo = solve_joint(d, dataclasses.replace(cp, g_start=np.ones_like(cp.g_start)), kind, sp.backend, warm)
     tally.iterations += jo.iterations
     tally.solver_status = jo.solver_status
     if jo.status == "infeasible":
@@ -964,9 +956,9 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
         tot = tot + jo.zpoint.get(lim.output, 0.0)
         pr[:, c] = scale * tot / bounds[lim.output]
     notes = [list(rd.notes[i]) for i in pts]
-    if cp is not None:
+    if cp is not None and cp.rows is not None:
         sl = cp.rows.slack(jo.u)
-        tight = (np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))) & (cp.owner < 0)
+        tight = np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))
         for r in np.flatnonzero(tight):
             name = "rate_limit" if cp.rows.is_rate[r] else f"{cp.rows.names[r]}@between"
             for j in (int(cp.rows.k[r]), int(cp.rows.k[r]) + 1):
