@@ -36,7 +36,7 @@ from .continuity import (CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, INTERIOR_SAMPLES, 
 
 __all__ = ["SystemContinuity", "SystemCheck", "constant_outputs", "varying_limits", "schedule_variable",
            "sample_count", "between_pair_rows", "margin_point_rows", "output_rate_rows", "system_dense_check",
-           "point_rows", "default_spacing"]
+           "point_rows", "default_spacing", "limit_maps"]
 
 
 @dataclass(frozen=True)
@@ -142,11 +142,35 @@ def varying_limits(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit
     return tuple(lim for lim in limits if lim.output not in const)
 
 
-def _limit_rows(maps: OutputMaps, limits: Sequence[OutputLimit]) -> tuple[np.ndarray, list[str]]:
-    """Normalised rows ``+-M_k / b_k`` (nq, 2L, m), interleaved, and the limit name of each row."""
-    rows = [maps[lim.output] / lim.bound for lim in limits]
-    g = np.stack([r for a in rows for r in (a, -a)], axis=1)
+def _limit_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Sequence[OutputLimit]
+                ) -> tuple[np.ndarray, list[str]]:
+    """Normalised rows ``+-M_k(q) / b_k`` (nq, 2L, m), interleaved, and the limit name of each row."""
+    mp = limit_maps(system, q, [lim.output for lim in limits]) / np.array([lim.bound for lim in limits])[None, :, None]
+    g = np.stack([mp, -mp], axis=2).reshape(q.shape[0], 2 * len(limits), mp.shape[2])
     return g, [lim.output for lim in limits for _ in (0, 1)]
+
+
+def limit_maps(system: LinearAeroelasticSystem, q: np.ndarray, outputs: Sequence[str]) -> np.ndarray:
+    """The maps of ``outputs`` at every q, (nq, L, m): :meth:`LinearAeroelasticSystem.output_maps` restricted to
+    them, by the eigen-decomposition of ``K^-1 A`` (as :func:`_states`: probed against ``output_maps`` at up to
+    16 of the pressures, 1e-10 relative of the largest entry; else ``output_maps`` itself)."""
+    ks = [system.find_output(o) for o in outputs]
+    q = np.asarray(q, dtype=float)
+    eig = _eigen(system) if system.states and q.size > 32 else None
+    fast = None
+    if eig is not None:
+        d, v, w = eig
+        w0, w1 = w @ system.B0, w @ system.B1  # (n, m)
+        z = (w0[None] + q[:, None, None] * w1[None]) / (1.0 - q[:, None, None] * d[None, :, None])  # (nq, n, m)
+        p0, p1 = system.C0[ks] @ v, system.C1[ks] @ v  # (L, n)
+        fast = (np.einsum("kj,qjm->qkm", p0, z) + q[:, None, None] * np.einsum("kj,qjm->qkm", p1, z)).real \
+            + system.D0[ks][None] + q[:, None, None] * system.D1[ks][None]
+    probe = np.unique(np.linspace(0, q.size - 1, min(16, q.size)).astype(int))
+    if fast is not None:
+        exact = system.output_maps(q[probe]).matrix[:, ks, :]
+        if np.max(np.abs(fast[probe] - exact)) <= 1e-10 * max(float(np.max(np.abs(exact))), 1e-300):
+            return fast
+    return system.output_maps(q).matrix[:, ks, :]
 
 
 def margin_point_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Sequence[OutputLimit],
@@ -158,7 +182,7 @@ def margin_point_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Se
     if q_margin <= 0.0 or not lims or s.size == 0 or n == 0:
         return np.zeros((n, 0, m)), ()
     qs = (q[:, None] * (1.0 + q_margin * s[None, :])).ravel()
-    g, names = _limit_rows(system.output_maps(qs), lims)
+    g, names = _limit_rows(system, qs, lims)
     return g.reshape(n, s.size * g.shape[1], m), tuple(names) * s.size
 
 
@@ -189,7 +213,7 @@ def between_pair_rows(system: LinearAeroelasticSystem, q: np.ndarray, pairs: np.
     t = np.arange(1, samples + 1) / (samples + 1)
     tt = np.broadcast_to(t[None, :], (pairs.size, samples)).ravel()
     kk = np.repeat(pairs, samples)
-    g, names = _limit_rows(system.output_maps((1.0 - tt) * q[kk] + tt * q[kk + 1]), lims)  # (ns, 2L, m)
+    g, names = _limit_rows(system, (1.0 - tt) * q[kk] + tt * q[kk + 1], lims)  # (ns, 2L, m)
     nr = g.shape[1]
     left = ((1.0 - tt)[:, None, None] * g).reshape(-1, m)
     right = (tt[:, None, None] * g).reshape(-1, m)
@@ -229,7 +253,7 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
     n = len(system.states)
     if n == 0:
         return np.zeros((q.shape[0], 0))
-    rhs0, rhs1 = u @ system.B0.T, u @ system.B1.T
+    rhs0, rhs1 = np.einsum("ni,ki->nk", u, system.B0), np.einsum("ni,ki->nk", u, system.B1)
     fast = _states_by_eigen(system, q, rhs0, rhs1)
     probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
     exact = _states_direct(system, q[probe], rhs0[probe] + q[probe, None] * rhs1[probe])
@@ -240,14 +264,9 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
     return _states_direct(system, q, rhs0 + q[:, None] * rhs1)
 
 
-def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
-    return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
-
-
-def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.ndarray, rhs1: np.ndarray
-                     ) -> np.ndarray | None:
-    """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
+def _eigen(system: LinearAeroelasticSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``K^-1 A = V diag(d) V^-1``: (d, V, V^-1 K^-1), real where the spectrum is; None where K or V is too
+    ill-conditioned for it."""
     if np.linalg.cond(system.K) > 1e12:
         return None
     kinv = np.linalg.inv(system.K)
@@ -256,7 +275,21 @@ def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.nd
         return None
     if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
         d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
-    w = np.linalg.solve(v, kinv)  # V^-1 K^-1
+    return d, v, np.linalg.solve(v, kinv)
+
+
+def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
+    return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
+
+
+def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.ndarray, rhs1: np.ndarray
+                     ) -> np.ndarray | None:
+    """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
+    eig = _eigen(system)
+    if eig is None:
+        return None
+    d, v, w = eig
     a0, a1 = np.einsum("ni,ji->nj", rhs0, w), np.einsum("ni,ji->nj", rhs1, w)
     z = (a0 + q[:, None] * a1) / (1.0 - q[:, None] * d[None, :])
     return np.einsum("nj,ij->ni", z, v).real
