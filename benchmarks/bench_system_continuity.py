@@ -59,7 +59,7 @@ def main() -> None:
     print(f"{args.points}-point compliant max-output, every limit; median of {args.repeat} interleaved runs; "
           f"load average {os.getloadavg()[0]:.1f}")
     for k, (label, _, _) in enumerate(cases):
-        (tp, cp, rp), (tc, cc, rc) = times[2 * k], times[2 * k + 1]
+        (tp, cp, _), (tc, cc, rc) = times[2 * k], times[2 * k + 1]
         ok = np.isfinite(rc.objective)
         gap = float(np.nansum(rc.pointwise_objective[ok] - rc.objective[ok]))
         print(f"{label}: pointwise {1e3 * tp:7.1f} ms wall {1e3 * cp:7.1f} ms CPU | continuous {1e3 * tc:7.1f} ms wall "

@@ -351,4 +351,4 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
     j, c = np.unravel_index(int(np.argmax(v)), v.shape)
     if not v[j, c] > 0.0:
         return SystemCheck(0.0, None, None, "", int(qs.size))
-    return SystemCheck(float(v[j, c]), float(qs[j]), float(xs[j]), limits[c].output, int(qs.size))
+    return SystemCheck(float(v[j, c]), float(qs[j]), float(xs[j]), limits[int(c)].output, int(qs.size))

@@ -17,8 +17,8 @@ non-reference surfaces with each point's output kept at its stage-1 floor (as th
 
 from __future__ import annotations
 
-import math
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,7 +146,7 @@ class JointLazy:
             out[str(name)] = acc
         return out
 
-    def own_rows(self, u: np.ndarray, sel: np.ndarray | None = None) -> np.ndarray:
+    def own_rows(self, u: np.ndarray | None, sel: np.ndarray | None = None) -> np.ndarray:
         """The active per-point rows of the points ``sel`` (all), compressed to a common count (zero rows pad):
         (len(sel), w, m); with ``u`` given (not None) only those binding at it (slack <= 1e-6)."""
         sel = np.arange(self.n) if sel is None else sel
@@ -209,7 +209,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
         blocks.append(row)
         h.append((-floor_pt / d.scale)[:, None])
     c = np.zeros((n, nv))
-    if ne:
+    if epi is not None and ne:
         ep = np.zeros((n, 2 * ne, nv))
         for s in range(ne):
             ep[:, 2 * s, :m], ep[:, 2 * s + 1, :m] = epi[:, s], -epi[:, s]
@@ -230,7 +230,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
                    coupling=cp)
 
 
-def _solve_lazy(make, lazy: "JointLazy | None", m: int, backend: Backend) -> tuple[LPSolution, int]:
+def _solve_lazy(make: Callable[[], BlockLP], lazy: "JointLazy | None", m: int, backend: Backend) -> tuple[LPSolution, int]:
     """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations)."""
     iters = 0
     while True:
@@ -290,7 +290,7 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
         return JointOutcome("infeasible", np.full((n, m), np.nan), np.full(n, np.nan), np.zeros((n, 0)), {}, iters,
                             s1.solver_status, False)
     value = s1.x[:, m] * d.scale
-    if effort:
+    if effort and d.cap is not None:
         reach = reached(value, d.cap, d.scale)
         fv = floor_values(value, d.scale)
         floor = np.where(reach, np.minimum(d.cap, fv), fv)
@@ -364,7 +364,7 @@ def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray
     sub = _take(d, sel)
     if lazy is None:
         return _stage_lp(sub, None, cap=False, floor_pt=floor_values(value[sel], sub.scale, rel), epi=sub.surf)
-    sub = dataclasses.replace(sub, G=np.concatenate([sub.G, lazy.own_rows(None, sel)], axis=1))
+    sub = dataclasses.replace(sub, G=np.concatenate([sub.G, lazy.own_rows(None, sel)], axis=1))  # active rows
     nv = m + 1 + d.surf.shape[1]
     tot = float(np.sum(value[sel]))
     ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])

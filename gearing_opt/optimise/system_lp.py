@@ -136,7 +136,7 @@ class SystemLPResult:
     iterations: int
     solve_time: float
     between_max_violation: float | None = None
-    between_check: dict | None = None
+    between_check: dict[str, object] | None = None
     pointwise_objective: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -576,7 +576,8 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     system.find_output(output)
     if objective == "max-min-output":
-        return _max_min_arguments(system, outputs, reference, held, target)
+        _max_min_arguments(system, outputs, reference, held, target)
+        return None
     if outputs is not None:
         raise ValueError(f"{objective} takes no outputs (max-min-output does)")
     if objective == "max-output":
@@ -740,9 +741,8 @@ def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] |
     if reference is not None:
         system.find_input(reference)
         system.find_output(reference)
-        if not np.isfinite(held):
+        if held is None or not np.isfinite(held):
             raise ValueError(f"held must be finite [rad], got {held!r}")
-    return None
 
 
 def _objective_value(system: LinearAeroelasticSystem, y: np.ndarray, objective: str, output: str,
@@ -818,7 +818,8 @@ def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
 def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
     """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others."""
     n, _, m = d.G.shape
-    status, notes = [Status.OPTIMAL] * n, [()] * n
+    status: list[Status] = [Status.OPTIMAL] * n
+    notes: list[tuple[str, ...]] = [()] * n
     feasible = np.ones(n, dtype=bool)
     if d.E.shape[1] and n:
         pd = _Data(G=d.G, bounds=np.zeros(0), c=d.Y[:, 0], scale=d.scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort)
@@ -946,7 +947,8 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
     """Commands, statuses, prices and notes of the solved points."""
     rd.u[pts] = jo.u
     effort = sp.objective == "min-effort"
-    unreach = np.zeros(pts.size, dtype=bool) if not effort else ~reached(jo.value, d.cap, d.scale)
+    cap = d.cap if d.cap is not None else np.full(pts.size, np.inf)
+    unreach = np.zeros(pts.size, dtype=bool) if not effort else ~reached(jo.value, cap, d.scale)
     bounds = {lim.output: lim.bound for lim in sp.limits}
     scale = np.ones(pts.size) if effort else d.scale
     pr = np.zeros((pts.size, len(sp.limits)))
@@ -968,7 +970,7 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
         rd.status[i] = Status.TARGET_UNREACHABLE if unreach[j] else Status.OPTIMAL
         if effort and not unreach[j]:
             lift = float(d.Y[j, 0] @ jo.u[j])
-            if lift <= d.cap[j] + 1e-6 * max(abs(float(d.cap[j])), 1e-12):
+            if lift <= cap[j] + 1e-6 * max(abs(float(cap[j])), 1e-12):
                 notes[j].append("target")
         rd.prices[i] = np.nan if unreach[j] else pr[j]
         rd.notes[i] = tuple(notes[j])
