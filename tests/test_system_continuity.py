@@ -442,3 +442,39 @@ def test_a_rate_broken_held_chain_names_rate_limit(inc_deg: float, te_deg: float
     assert res.status_values() == tuple(status)
     ok = np.array([s == "optimal" for s in status])
     assert float(np.sum(res.output("lift")[ok])) == pytest.approx(total, rel=REL)
+
+
+# -- max-min-output point by point ------------------------------------------------------------------------------
+
+def test_max_min_output_pointwise_equals_highs() -> None:
+    """Without continuity max-min-output is per point: status (optimal / unbounded, the recession LP) and the
+    largest smallest output equal HiGHS's on the epigraph LP built here from system.response; some limit sets
+    leave it unbounded (the limits do not bound one output) and are reported so."""
+    rng = np.random.default_rng(77)
+    seen = set()
+    for k in range(8):
+        sys = random_system(rng, 3 + k % 2, compliant=k % 2 == 0)
+        q = np.linspace(0.05, 0.75, 7) * min(sys.divergence_pressure(), 3000.0)
+        limits = random_limits(rng, sys, 0.9)
+        outs = ["lift", "cl"] if k % 2 else ["lift", "s1", "alpha"]
+        if k % 4 == 1:  # one deflection limited: lift and C_L grow together without bound
+            limits = [OutputLimit("s0", math.radians(10.0))]
+        res = solve_system_lp(sys, q, limits, "max-min-output", outputs=outs)
+        for i, qi in enumerate(q):
+            st = point_status(sys, qi, limits, 0.0, "max-min-output", "lift", outs, None, None)
+            assert res.status_values()[i] == st
+            seen.add(st)
+            if st != "optimal":
+                continue
+            m = len(sys.inputs)
+            J = build_joint(sys, np.array([qi]), np.array([qi]), np.array([0]), limits, SystemContinuity(between=False),
+                            0, 1, None, None)
+            Y = unit_responses(sys, np.array([qi]))[0]
+            for o in outs:
+                J.rows.append(({**{j: -Y[sys.find_output(o), j] for j in range(m)}, m: 1.0}, 0.0))
+            c = np.zeros(m + 1)
+            c[m] = -1.0
+            _, fun, _ = J.solve(c)
+            assert res.objective[i] == pytest.approx(-fun, rel=REL, abs=1e-9)
+            assert res.objective[i] == pytest.approx(min(res.output(o)[i] for o in outs), rel=1e-12)
+    assert {"optimal", "unbounded"} <= seen

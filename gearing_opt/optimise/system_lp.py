@@ -800,10 +800,20 @@ def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.nd
     Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
          else maps[sp.output][:, None, :])
     n = Y.shape[0]
-    scale = objective_scale(Y, uniform=uniform) if n else np.zeros(0)
+    scale = _max_min_scale(Y, uniform) if n else np.zeros(0)
     cap = sp.target if sp.objective == "min-effort" else None
     return JointData(G=G, names=(names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
                      cap=cap), names
+
+
+def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
+    """Per point, the objective scale of ``t <= Y_r u``: the smallest of the maps' largest coefficients (the
+    minimum is bounded by its smallest output; with one map, ``objective_scale``); one value for all points when
+    ``uniform``."""
+    big = np.max(np.abs(Y), axis=2)  # (n, r)
+    s = np.min(np.where(big > 0, big, np.inf), axis=1)
+    s = np.where(np.isfinite(s), s, 1.0)
+    return np.full_like(s, s.max()) if uniform and s.size else s
 
 
 def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
