@@ -16,6 +16,8 @@ inputs, and input ``s``'s actual deflection is the output of the same name):
   subject to ``output >= target`` (per point, in the output's unit). Where even the largest output
   falls short, the point is ``target-unreachable`` and reports the least-effort command reaching that
   largest output.
+- ``max-min-output``: maximise the smallest of ``outputs`` (an epigraph variable ``t <= y_r``; e.g. each
+  scenario's lift of a stacked system, for a robust schedule); optionally with ``reference`` held.
 
 Where several commands give the same maximum (an optimal face), the one with the smallest sum of
 ``|delta_s|`` over all surfaces is returned (a second stage, as ``optimise/formulate.py``'s tie-break:
@@ -42,6 +44,15 @@ used. Where the optimum is a vertex (exactly ``m - e`` rows with positive duals,
 with the ``e`` held rows), it is polished to the exact vertex by solving those rows as equations (kept
 only if every row holds to 1e-12 and the objective does not drop), so unique optima are exact to
 rounding, not to the solver's 1e-9.
+
+Continuity (``continuity=SystemContinuity(...)``, :mod:`.system_continuity`): deflection-rate rows between
+neighbours, limits at interior samples of every interval and under an airspeed error (``q_margin``) make the
+schedule ONE LP over every point (:mod:`.system_joint`; objective the sum of the per-point objectives, rows
+generated lazily from each point's own optimum, the tie-break at the points their own rows do not pin), checked
+densely between points (``between_max_violation``) and re-solved once with four times denser samples above
+1e-3. Held chains a rate breaks: the first point of a prefix without a command is ``infeasible`` naming
+``rate_limit``. ``continuity=None``: every point alone, as described above. max-min-output always takes the
+joint path (without coupling rows it decomposes into the per-point LPs).
 
 References
 ----------
