@@ -681,7 +681,8 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     if continuity is None:
         return res
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
-    return dataclasses.replace(res, between_max_violation=chk.max_violation, between_check=chk.as_dict(),
+    return dataclasses.replace(res, between_max_violation=chk.max_violation,
+                               between_check={**chk.as_dict(), "samples": 0, "q_samples": (), "refined": False},
                                solve_time=time.perf_counter() - t0)
 
 
