@@ -478,3 +478,30 @@ def test_max_min_output_pointwise_equals_highs() -> None:
             assert res.objective[i] == pytest.approx(-fun, rel=REL, abs=1e-9)
             assert res.objective[i] == pytest.approx(min(res.output(o)[i] for o in outs), rel=1e-12)
     assert {"optimal", "unbounded"} <= seen
+
+
+def test_a_wing_shaped_system_with_q_as_schedule_variable() -> None:
+    """No section names and x = q (wings): max roll with a tip-twist limit, a rate on both (rigid) surfaces per
+    Pa, between-point rows (default count from 0.006 of the divergence pressure) and q_margin; the joint optimum
+    equals the HiGHS joint LP, the commands' maps being constant no deflection limit gets sampled rows, and the
+    rate binds (roll reversal makes the aileron swing)."""
+    from .test_system_lp import two_strip_wing
+
+    sys = two_strip_wing()
+    assert constant_outputs(sys) == {"ail", "le"}
+    qd = sys.divergence_pressure()
+    q = np.linspace(0.05, 0.75, 15) * qd
+    limits = [OutputLimit("tip_twist", math.radians(2.0)), OutputLimit("ail", math.radians(15.0)),
+              OutputLimit("le", math.radians(10.0))]
+    cont = SystemContinuity(rates={"ail": math.radians(3.0) / (0.1 * qd), "le": math.radians(3.0) / (0.1 * qd)},
+                            between=True, q_margin=0.02)
+    res = solve_system_lp(sys, q, limits, "max-output", output="roll", continuity=cont)
+    used = res.between_check
+    assert used is not None and used["samples"] >= 1
+    status, total, _, _ = independent(sys, q, limits, "max-output", dataclasses.replace(cont, q_samples=used["q_samples"]
+                                      or Q_SAMPLES), used["samples"], output="roll")
+    assert res.status_values() == tuple(status)
+    ok = np.array([s == "optimal" for s in status])
+    assert float(np.sum(res.output("roll")[ok])) == pytest.approx(total, rel=REL)
+    assert any("rate_limit" in a for a in res.active)
+    assert res.pointwise_objective is not None and np.nansum(res.pointwise_objective) > np.nansum(res.objective)
