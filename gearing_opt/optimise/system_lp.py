@@ -837,8 +837,10 @@ def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(nm for nm, v in tot.items() if v > 1e-6 * max(big, 1e-12))
 
 
-def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
-    """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others."""
+def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
+    """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others. ``bounded``
+    (n,): points known bounded (solved alone on fewer rows), not tested again."""
     n, _, m = d.G.shape
     status: list[Status] = [Status.OPTIMAL] * n
     notes: list[tuple[str, ...]] = [()] * n
@@ -849,11 +851,12 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, 
         feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
         for i in np.flatnonzero(~feasible):
             status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
-    if sp.objective == "max-min-output":
-        unb = max_min_unbounded(d.G, d.Y, d.E)
-    else:
-        unb = recession(d.G, d.Y[:, 0], d.E).unbounded
-    unb &= feasible
+    test = np.flatnonzero(feasible & (~bounded if bounded is not None else True))
+    unb = np.zeros(n, dtype=bool)
+    if test.size and sp.objective == "max-min-output":
+        unb[test] = max_min_unbounded(d.G[test], d.Y[test], d.E[test])
+    elif test.size:
+        unb[test] = recession(d.G[test], d.Y[test, 0], d.E[test]).unbounded
     for i in np.flatnonzero(unb):
         status[i] = Status.UNBOUNDED
     return feasible & ~unb, status, notes
@@ -918,7 +921,8 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
     sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
     d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
-    feas, st, nt = _screen_points(sub, d_full, tally)
+    known = np.all(np.isfinite(seed_u), axis=1) if seed_u is not None else None
+    feas, st, nt = _screen_points(sub, d_full, tally, known)
     for j, i in enumerate(idx):
         rd.status[i], rd.notes[i] = st[j], nt[j]
     loc = np.flatnonzero(feas)
