@@ -36,7 +36,7 @@ from .continuity import (CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, INTERIOR_SAMPLES, 
 
 __all__ = ["SystemContinuity", "SystemCheck", "constant_outputs", "varying_limits", "schedule_variable",
            "sample_count", "between_pair_rows", "margin_point_rows", "output_rate_rows", "system_dense_check",
-           "point_rows", "default_spacing", "limit_maps"]
+           "default_spacing", "limit_maps"]
 
 
 @dataclass(frozen=True)
@@ -184,23 +184,6 @@ def margin_point_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Se
     qs = (q[:, None] * (1.0 + q_margin * s[None, :])).ravel()
     g, names = _limit_rows(system, qs, lims)
     return g.reshape(n, s.size * g.shape[1], m), tuple(names) * s.size
-
-
-def point_rows(g: np.ndarray, names: Sequence[str]) -> tuple[PairRows, np.ndarray]:
-    """Per-point rows ``g[i] @ u_i <= 1`` (n >= 2 points) as :class:`PairRows` (on the left of interval i, or
-    the right of interval n - 2 for the last point), for lazy generation; also each row's point."""
-    n, r, m = g.shape
-    if n < 2 or r == 0:
-        return empty_rows(m), np.zeros(0, dtype=int)
-    flat = g.reshape(n * r, m)
-    owner = np.repeat(np.arange(n), r)
-    last = owner == n - 1
-    left = np.where(last[:, None], 0.0, flat)
-    right = np.where(last[:, None], flat, 0.0)
-    k = np.where(last, n - 2, owner)
-    rows = PairRows(left, right, k, np.ones(n * r), np.tile(np.asarray(names, dtype=str), n),
-                    np.zeros(n * r, dtype=bool))
-    return rows, owner
 
 
 def between_pair_rows(system: LinearAeroelasticSystem, q: np.ndarray, pairs: np.ndarray,
