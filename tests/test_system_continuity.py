@@ -397,6 +397,10 @@ def test_two_surfaces_with_continuity_equal_the_te_le_path(name: str, q_margin: 
     idx = np.flatnonzero([not s.startswith("excluded") for s in st])
     res, sys, q, lims, cont = system_path(p, idx)
     assert res.status_values() == tuple(st[idx])
+    if p.schedule.between_points:  # the default sample count is the te/le rule when x is lambda
+        from gearing_opt.optimise.continuity import interior_samples
+
+        assert res.between_check["samples"] == interior_samples(p.lambdas()[idx], np.arange(idx.size - 1))
     ok = np.array([s in ("optimal", "target-unreachable") for s in res.status_values()])
     mine, theirs = res.output("lift")[ok], sched["lift_N"].to_numpy(float)[idx][ok]
     assert np.sum(mine) == pytest.approx(np.sum(theirs), rel=1e-8)
