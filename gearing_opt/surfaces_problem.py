@@ -17,16 +17,21 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   command_deg, stiffness_Nm_per_rad, torque_limit_Nm, cl, cm, ch_alpha, ch_self, ch_<other name>).
 - ``[limits]``: ``alpha_deg``, ``le_incidence_deg`` (on every leading-edge surface's local incidence
   ``<name>_incidence`` = alpha - delta), ``cl_max``, ``torque`` (true: the surfaces' torque limits apply),
-  ``divergence_margin`` (0.2), ``flutter_lambda``, ``flutter_margin`` (0.15).
+  ``divergence_margin`` (0.2), ``flutter_lambda``, ``flutter_margin`` (0.15), ``q_margin`` (0: the limits
+  also hold at lambda (1 +/- q_margin) with each point's commands; [0, 0.5] as the te/le files).
 - ``[schedule]``: ``lambda`` = [lo, hi] or ``velocity_m_s`` = [lo, hi], ``points``, ``objective`` =
   "max-lift" | "max-control-power" | "min-effort", ``reference`` (required: the surface gearings are
   relative to, held by max-control-power and min-effort), ``held_deg`` (the reference's held actual
   deflection; default its ``deflection_deg``), ``target`` (min-effort: lift >= target x the rigid
-  section's lift of the reference alone at ``held_deg``; 1.0).
+  section's lift of the reference alone at ``held_deg``; 1.0), ``deflection_rate_deg`` (as the te/le
+  files: |delta_s(lambda_j) - delta_s(lambda_i)| <= D (lambda_j - lambda_i) on every surface's actual
+  deflection, deg per unit lambda; the reference's rows are void when it is held), ``between_points``
+  (true: the limits hold for the commands interpolated linearly in lambda between grid points).
+  docs/schedule.md.
 
 Not available for ``[[surface]]`` files yet (refused with a message naming the key): robust scenarios,
-rate limits, between-points limits, ``q_margin``, fixed-gearing baselines (``[compare]``), ``[inertia]``,
-the nonlinear solver and non-linear lift models.
+``rate_limit`` on a gearing, fixed-gearing baselines (``[compare]``), ``[inertia]``, the nonlinear solver and
+non-linear lift models.
 """
 
 from __future__ import annotations
@@ -77,6 +82,7 @@ _LIMITS = {
     "divergence_margin": Field(LIMIT_RANGES["divergence_margin"], 0.2),
     "flutter_lambda": Field(LIMIT_RANGES["flutter_lambda"], None),
     "flutter_margin": Field(LIMIT_RANGES["flutter_margin"], 0.15),
+    "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
 _SCHEDULE = {
     "points": Field(S.integer(2, 100_000)),
@@ -86,6 +92,8 @@ _SCHEDULE = {
     "reference": Field(S.text(None, "a surface name")),
     "held_deg": Field(SCHEDULE_RANGES["te_deflection"], None),
     "target": Field(SCHEDULE_RANGES["target"], 1.0),
+    "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # -> rad per unit lambda
+    "between_points": Field(S.boolean(), True),
 }
 #: keys of the te/le shorthand, per table: never in a ``[[surface]]`` file
 _SHORTHAND = {
@@ -98,9 +106,7 @@ _SHORTHAND = {
 #: keys and tables of the te/le files that the n-surface path does not have yet
 NOT_YET: Mapping[str, tuple[str, ...]] = {
     "": ("compare", "inertia", "actuators"),
-    "limits": ("q_margin",),
-    "schedule": ("rate_limit", "deflection_rate_deg", "between_points", "box_sigma", "scenarios", "solver",
-                 "multistart"),
+    "schedule": ("rate_limit", "box_sigma", "scenarios", "solver", "multistart"),
     "aero": ("lift_model", "cl_saturation", "airfoil", "panels", "table", "reynolds"),
 }
 
@@ -123,6 +129,11 @@ class SurfacesProblem:
     target : float                      min-effort's lift target, relative to the reference-only rigid lift [-]
     divergence_margin, flutter_margin : float   [-]
     flutter_lambda : float or None      [-]
+    deflection_rate : float or None     ``[schedule] deflection_rate_deg``: |delta_s(i+1) - delta_s(i)| <=
+                                        rate (lambda_i+1 - lambda_i) on every surface's actual deflection
+                                        (the reference's rows void when it is held) [rad per unit lambda]
+    between_points : bool               limits also hold between grid points (commands linear in lambda)
+    q_margin : float                    limits also hold at lambda (1 +/- q_margin) with each point's commands [-]
     """
 
     file: str
@@ -140,6 +151,14 @@ class SurfacesProblem:
     divergence_margin: float
     flutter_margin: float
     flutter_lambda: float | None
+    deflection_rate: float | None = None
+    between_points: bool = True
+    q_margin: float = 0.0
+
+    @property
+    def continuous(self) -> bool:
+        """True when the schedule's points are coupled (rate rows or limits between points)."""
+        return self.deflection_rate is not None or self.between_points
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -318,4 +337,6 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            lambdas=_lambdas(sch, sec, file), air_density=sec["air_density"],
                            objective=sch["objective"], held=_held(sch, specs, sch["reference"], file),
                            target=sch["target"], divergence_margin=lim["divergence_margin"],
-                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"])
+                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
+                           deflection_rate=sch["deflection_rate_deg"], between_points=sch["between_points"],
+                           q_margin=lim["q_margin"])

@@ -4,7 +4,7 @@ What these tests guard against:
 
 - the general path departing from today's two-surface path: the paper problems written as ``[[surface]]``
   files (their derivative sets as overrides) against ``solve_convex`` on the te/le files with
-  ``between_points = false`` and no rate rows: same statuses, lift to 1e-9 of the largest lift, deflections and
+  ``between_points = false`` and no rate rows (both files; with them: tests/test_surfaces_continuity.py): same statuses, lift to 1e-9 of the largest lift, deflections and
   commands to 1e-9 rad (observed <= 1.4e-10 and <= 9.3e-11 rad; the difference is Clarabel's interior-point
   tolerance on today's path, which the general path polishes to the vertex);
 - a loader that maps a key to the wrong output, unit or surface: random 3- and 4-surface problem FILES
@@ -100,6 +100,11 @@ def as_surfaces_file(p: Problem) -> dict[str, Any]:
                                 "objective": sch.objective, "target": sch.target}
     if sch.objective != "max-lift":
         schedule["held_deg"] = math.degrees(sch.held_te_deflection())
+    schedule["between_points"] = sch.between_points  # the continuity keys, as the te/le file has them
+    if sch.deflection_rate is not None:
+        schedule["deflection_rate_deg"] = math.degrees(sch.deflection_rate)
+    if lim.q_margin > 0:
+        limits["q_margin"] = lim.q_margin
     return {"name": p.name, "section": {"chord": sec.chord, "span": sec.span, "k_alpha": sec.k_alpha,
                                         "k_h": sec.k_h, "e_over_c": sec.e_over_c, "air_density": sec.air_density},
             "aero": {"source": "table", "cl_alpha": d.cl_alpha, "cm_alpha": d.cm_alpha, "hinge_source": "none"},
@@ -175,7 +180,8 @@ def random_file(rng: np.random.Generator, sec: SectionParameters, surfs: list[Su
     if rng.uniform() < 0.3 * keep:
         lim["cl_max"] = rng.uniform(0.4, 1.5)
         limits.append(OutputLimit("cl", lim["cl_max"]))
-    sch: dict[str, Any] = {"lambda": [0.05, lam_hi], "points": 9, "objective": objective, "reference": "s0"}
+    sch: dict[str, Any] = {"lambda": [0.05, lam_hi], "points": 9, "objective": objective, "reference": "s0",
+                           "between_points": False}  # per point, as the HiGHS reference
     if objective != "max-lift":
         sch["held_deg"] = rng.uniform(2.0, 12.0)
     if objective == "min-effort":
@@ -363,8 +369,8 @@ def test_shorthand_keys_cannot_be_mixed_with_surfaces() -> None:
         problem_from_dict(_base(), file="f.toml")  # the te/le loader names the other loader
 
 
-@pytest.mark.parametrize("table,key", [("schedule", "rate_limit"), ("schedule", "deflection_rate_deg"),
-                                       ("schedule", "between_points"), ("limits", "q_margin"), ("", "compare")])
+@pytest.mark.parametrize("table,key", [("schedule", "rate_limit"), ("schedule", "box_sigma"),
+                                       ("schedule", "multistart"), ("", "compare")])
 def test_keys_not_available_yet_are_refused(table: str, key: str) -> None:
     d = _base()
     if table:
@@ -411,7 +417,7 @@ def test_thin_airfoil_defaults_equal_the_shorthands_thin_airfoil_source(tmp_path
     old = solve_convex(p).schedule
     surf = {"name": "ta", "section": {k: v for k, v in te_le["section"].items() if "chord_fraction" not in k},
             "aero": te_le["aero"], "limits": {"alpha_deg": 8.0, "le_incidence_deg": 12.0},
-            "schedule": {"lambda": [0.05, 1.5], "points": 12, "reference": "te"},
+            "schedule": {"lambda": [0.05, 1.5], "points": 12, "reference": "te", "between_points": False},
             "surface": [{"name": "te", "edge": "trailing", "chord_fraction": 0.25, "deflection_deg": 10.0,
                          "stiffness_Nm_per_rad": 2.0, "torque_limit_Nm": 0.5},
                         {"name": "le", "edge": "leading", "chord_fraction": 0.12, "deflection_deg": 18.0,

@@ -10,12 +10,20 @@ Objectives of the file -> the system optimiser:
 
 Points are excluded as by :mod:`gearing_opt.optimise.margin` for the te/le problems: ``excluded-divergence``
 above ``(1 - divergence_margin)`` times the system's divergence lambda, ``excluded-flutter`` above
-``(1 - flutter_margin) flutter_lambda``; the rest are solved in one call and every solved point is certified
-by the system's own solve (``solve_system_lp``).
+``(1 - flutter_margin) flutter_lambda`` (both at lambda (1 + q_margin)); the rest are solved in one call and every
+solved point is certified by the system's own solve (``solve_system_lp``).
+
+Continuity (docs/schedule.md, as the te/le files): the schedule is piecewise linear in lambda; with
+``between_points`` (default) the limits hold at sampled interior points of every interval, with
+``deflection_rate_deg`` every surface's actual deflection moves at most that many degrees per unit lambda
+(the held reference's rows are void), with ``q_margin`` every limit also holds at lambda (1 +/- q_margin).
+Then the points are one LP (:class:`~gearing_opt.optimise.system_continuity.SystemContinuity`). With a rate
+the same schedule is also solved without the rate rows: ``pointwise_lift`` (the lift the rate gives up).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -26,9 +34,11 @@ from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
 from .lp import Backend
 from .margin import exclusion_status
+from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, SystemObjective, solve_system_lp
 
-__all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "lift_target", "OBJECTIVE_MAP"]
+__all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "surfaces_continuity", "lift_target",
+           "OBJECTIVE_MAP"]
 
 #: objective of a ``[[surface]]`` file -> objective of :func:`solve_system_lp`
 OBJECTIVE_MAP: dict[str, SystemObjective] = {"max-lift": "max-output", "max-control-power": "max-output-held",
@@ -51,6 +61,8 @@ class SurfacesResult:
     active : tuple[tuple[str, ...], ...]  binding limits per point (output names; ``target`` for min-effort)
     target : ndarray (n,) or None      min-effort's lift target [N]
     lambda_divergence : float          divergence lambda of the system [-] (inf if none)
+    pointwise_lift : ndarray (n,) or None  with ``deflection_rate_deg``: the lift of the same schedule without
+                                       the rate rows (the other limits, between points too, kept) [N]
     """
 
     problem: SurfacesProblem
@@ -62,6 +74,7 @@ class SurfacesResult:
     active: tuple[tuple[str, ...], ...]
     target: np.ndarray | None
     lambda_divergence: float
+    pointwise_lift: np.ndarray | None = None
 
     def output(self, name: str) -> np.ndarray:
         """Output ``name`` at every grid point [its unit] (NaN where not solved)."""
@@ -85,6 +98,25 @@ def _lambda_divergence(problem: SurfacesProblem, system: LinearAeroelasticSystem
     return system.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
 
 
+def surfaces_continuity(problem: SurfacesProblem, lam: np.ndarray) -> SystemContinuity:
+    """The coupling of the schedule's points ``lam`` (the included grid points): the schedule variable is
+    lambda (rates per unit lambda, samples spaced as the te/le files'), every surface's actual deflection
+    rated (not the reference's when it is held: it is constant), between points and the q margin as given."""
+    rate = problem.deflection_rate
+    held = problem.objective != "max-lift"
+    rates = {} if rate is None else {s: rate for s in problem.names if not (held and s == problem.reference)}
+    return SystemContinuity(rates=rates, x=lam, between=problem.between_points, q_margin=problem.q_margin)
+
+
+def _solve(problem: SurfacesProblem, system: LinearAeroelasticSystem, idx: np.ndarray,
+           target: np.ndarray | None, cont: SystemContinuity, backend: Backend, working_set: bool) -> SystemLPResult:
+    held = problem.objective != "max-lift"
+    return solve_system_lp(system, problem.q[idx], problem.limits, OBJECTIVE_MAP[problem.objective],
+                           reference=problem.reference if held else None, held=problem.held if held else None,
+                           target=None if target is None else target[idx], divergence_margin=0.0,
+                           backend=backend, working_set=working_set, continuity=cont)
+
+
 def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
                    working_set: bool = True) -> SurfacesResult:
     """Solve the problem's schedule (module docstring)."""
@@ -92,22 +124,26 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
     lam, q = problem.lambdas, problem.q
     lam_div = _lambda_divergence(problem, system)
     lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
-    excl = exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin)
+    excl = exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin, problem.q_margin)
     idx = np.flatnonzero([s == "" for s in excl])
     n, m, p = lam.shape[0], len(system.inputs), len(system.outputs)
     target = lift_target(problem, q) if problem.objective == "min-effort" else None
     status = list(excl)
     active: list[tuple[str, ...]] = [()] * n
     u, y = np.full((n, m), np.nan), np.full((n, p), np.nan)
-    lp = None
+    lp, pointwise = None, None
     if idx.size:
-        held = problem.objective != "max-lift"
-        lp = solve_system_lp(system, q[idx], problem.limits, OBJECTIVE_MAP[problem.objective],
-                             reference=problem.reference if held else None, held=problem.held if held else None,
-                             target=None if target is None else target[idx],
-                             divergence_margin=0.0, backend=backend, working_set=working_set)
+        cont = surfaces_continuity(problem, lam[idx])
+        lp = _solve(problem, system, idx, target, cont, backend, working_set)
         u[idx], y[idx] = lp.commands, lp.values
         for j, i in enumerate(idx):
             status[i], active[i] = lp.status[j].value, lp.active[j]
+        if cont.rates:  # what the rate rows cost: the lift of the same schedule without them
+            pointwise = np.full(n, np.nan)
+            if problem.objective == "min-effort":  # its objective is the effort: solve again for the lift
+                pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
+                pointwise[idx] = pw.output("lift")
+            elif lp.pointwise_objective is not None:  # the lift, maximised without the rate rows
+                pointwise[idx] = lp.pointwise_objective
     return SurfacesResult(problem=problem, system=system, lp=lp, status=tuple(status), commands=u, values=y,
-                          active=tuple(active), target=target, lambda_divergence=lam_div)
+                          active=tuple(active), target=target, lambda_divergence=lam_div, pointwise_lift=pointwise)

@@ -37,6 +37,7 @@ from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
 from .margin import included_points
+from .system_continuity import SystemContinuity
 from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -45,7 +46,7 @@ GEARING_AT_REST = 1e-8
 GEARING_AT_REST_FRACTION = 1e-6
 
 __all__ = ["GEARING_AT_REST", "GEARING_AT_REST_FRACTION", "Baseline", "WingResult", "solve_wing", "wing_target", "baseline_gearings", "fixed_gearing", "min_load_schedule", "wing_warnings",
-           "solve_wing_lp"]
+           "solve_wing_lp", "wing_continuity"]
 
 
 @dataclass(frozen=True)
@@ -221,26 +222,42 @@ def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tu
 
 def solve_wing_lp(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
                   objective: SystemObjective, *, output: str, reference: str | None = None, held: float | None = None,
-                  target: np.ndarray | None = None, divergence_margin: float = 0.2) -> SystemLPResult:
+                  target: np.ndarray | None = None, divergence_margin: float = 0.2,
+                  continuity: SystemContinuity | None = None) -> SystemLPResult:
     """:func:`solve_system_lp` with Clarabel, retried with the cvxpy backend where Clarabel stops short
     (``AlmostSolved``: seen on 2 of 10 random 2-6-surface wings of the tests, which have many near-parallel
-    strip-incidence rows; the retry is certified the same way)."""
-    kw = dict(output=output, reference=reference, held=held, target=target, divergence_margin=divergence_margin)
+    strip-incidence rows; the retry is certified the same way). ``continuity``: the coupling of the points
+    (:func:`wing_continuity`; None: pointwise)."""
+    kw = dict(output=output, reference=reference, held=held, target=target, divergence_margin=divergence_margin,
+              continuity=continuity)
     try:
         return solve_system_lp(system, q, limits, objective, **kw)  # type: ignore[arg-type]
     except LPSolverError:
         return solve_system_lp(system, q, limits, objective, backend="cvxpy", **kw)  # type: ignore[arg-type]
 
 
-def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray) -> SystemLPResult:
+def wing_continuity(problem: WingProblem) -> SystemContinuity:
+    """The coupling of the wing schedule's points (schedule variable q [Pa]): every surface's actual deflection
+    rated at ``deflection_rate`` [rad per Pa] (not min-effort's held reference: it is constant), the limits
+    between points (``between_points``, samples spaced as :class:`SystemContinuity`'s default) and at
+    q (1 +/- q_margin)."""
+    rate = problem.deflection_rate
+    held = problem.objective == "min-effort"
+    rates = {} if rate is None else {s: rate for s in problem.model.names if not (held and s == problem.reference)}
+    return SystemContinuity(rates=rates, between=problem.between_points, q_margin=problem.q_margin)
+
+
+def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray,
+              cont: SystemContinuity | None) -> SystemLPResult:
     q, lims, margin = problem.q, problem.limits, problem.divergence_margin
     if problem.objective == "max-roll":
-        return solve_wing_lp(system, q, lims, "max-output", output="roll_moment", divergence_margin=margin)
+        return solve_wing_lp(system, q, lims, "max-output", output="roll_moment", divergence_margin=margin,
+                             continuity=cont)
     if problem.objective == "max-lift":
-        return solve_wing_lp(system, q, lims, "max-output", output="lift", divergence_margin=margin)
+        return solve_wing_lp(system, q, lims, "max-output", output="lift", divergence_margin=margin, continuity=cont)
     if problem.objective == "min-effort":
         return solve_wing_lp(system, q, lims, "min-effort", output="roll_moment", reference=problem.reference,
-                             held=problem.held, target=target, divergence_margin=margin)
+                             held=problem.held, target=target, divergence_margin=margin, continuity=cont)
     return min_load_schedule(system, q, lims, target, margin)
 
 
@@ -257,7 +274,8 @@ def solve_wing(problem: WingProblem) -> WingResult:
     rigid = rigid_wing_system(problem.model)
     rigid_roll = np.asarray(rigid.D1[rigid.find_output("roll_moment")]).copy()
     target = wing_target(problem, rigid_roll)
-    sched = _schedule(problem, system, target)
+    cont = wing_continuity(problem) if problem.objective != "min-load" else None
+    sched = _schedule(problem, system, target, cont)
     qd = system.divergence_pressure()
     inc = included_points(problem.q, qd, problem.divergence_margin)
     baselines = []

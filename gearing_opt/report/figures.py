@@ -45,7 +45,7 @@ import pandas as pd
 
 from ..optimise.ratios import control_power_per_deg, full_stick_travel
 from .tables import DerivedNumbers, gearing_label
-from .validity import POINTWISE_NOTE, Landmarks, X_VARIABLES, landmarks, valid_range, x_label, x_values
+from .validity import Landmarks, caption_note, X_VARIABLES, landmarks, valid_range, x_label, x_values
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -627,6 +627,9 @@ def make_surfaces_figure(kind: str, problem: "SurfacesProblem", schedule: pd.Dat
 
 def render_surfaces_figures(problem: "SurfacesProblem", schedule: pd.DataFrame,
                             marks: Landmarks) -> dict[str, tuple[str, bytes]]:
-    """All figures of an n-surface result: ``{file name: (caption, PNG bytes)}`` in report order."""
-    return {name: (f"{caption}. {POINTWISE_NOTE}", figure_png(make_surfaces_figure(kind, problem, schedule, marks)))
+    """All figures of an n-surface result: ``{file name: (caption, PNG bytes)}`` in report order; a pointwise
+    schedule's captions end with :data:`~gearing_opt.report.validity.POINTWISE_NOTE`."""
+    note = caption_note(problem.continuous)
+    return {name: (f"{caption}." + (f" {note}" if note else ""),
+                   figure_png(make_surfaces_figure(kind, problem, schedule, marks)))
             for name, (kind, caption) in SURFACES_FIGURES.items()}

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .tables import DerivedNumbers, GainRow, first_reversal
-from .validity import Landmarks, landmarks, valid_range
+from .validity import VALID_RANGE_ENDS, Landmarks, landmarks, valid_range
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -234,15 +234,7 @@ def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any
     return out
 
 
-_ENDS = {
-    "divergence-margin": "the divergence margin excludes the points above (1 - {m:g}) x lambda_DIV effective = "
-                         "{lim} (status excluded-divergence)",
-    "flutter-margin": "the flutter margin excludes the points above (1 - {mf:g}) x lambda_F = {flim} "
-                      "(status excluded-flutter)",
-    "last-grid-point": "it is the last grid point (the schedule was asked for no more)",
-    "infeasible": "the next point is infeasible (no command set meets every limit)",
-    "target-unreachable": "the next point cannot reach the target lift within the limits",
-}
+_ENDS = VALID_RANGE_ENDS  # one definition (report/validity.py), shared with the [[surface]] report
 
 
 def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any],

@@ -7,7 +7,8 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 
 - n-surface problems: :func:`surfaces_schedule_frame` -- ``lambda, velocity_m_s, dynamic_pressure_Pa,
   lift_N, cl, alpha_deg, status, active_constraints``, then the per-surface columns, then ``plunge_m``
-  (finite ``k_h``) and ``lift_target_N`` (min-effort).
+  (finite ``k_h``), ``lift_target_N`` (min-effort) and ``pointwise_lift_N`` (with ``deflection_rate_deg``: the
+  lift of the same schedule without the rate rows, as the te/le files').
 - the te/le shorthand: :func:`with_shorthand_surface_columns` appends ``te_deg, te_cmd_deg, te_gearing,
   le_deg, le_cmd_deg, le_gearing`` after every existing column (``le_gearing`` is ``r``; the hinge-moment columns
   ``te_hinge_moment_Nm``, ``le_hinge_moment_Nm`` exist already); nothing else changes.
@@ -68,6 +69,8 @@ def surfaces_schedule_frame(res: "SurfacesResult") -> pd.DataFrame:
         cols["plunge_m"] = res.output("plunge")
     if res.target is not None:
         cols["lift_target_N"] = res.target
+    if res.pointwise_lift is not None:
+        cols["pointwise_lift_N"] = res.pointwise_lift
     return pd.DataFrame(cols)
 
 

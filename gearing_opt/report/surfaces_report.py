@@ -14,11 +14,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..optimise.continuity import rate_cost
+from ..optimise.margin import valid_range
 from ..optimise.surfaces_schedule import SurfacesResult
 from .markdown import fmt
-from .validity import POINTWISE_NOTE, Landmarks
+from .validity import VALID_RANGE_ENDS, Landmarks, continuity_sentence
 
-__all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown"]
+__all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
+           "continuity_summary"]
 
 
 def reversal_lambda_reference_only(res: SurfacesResult) -> float:
@@ -54,12 +57,31 @@ def _count(values: Iterable[str]) -> dict[str, int]:
     return out
 
 
+def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
+    """The te/le summary keys of continuity and validity (same names, docs/contract.md): ``valid_range``,
+    ``between_points``, ``q_margin``, ``deflection_rate_deg`` [deg per unit lambda] or None,
+    ``between_points_max_violation`` (the dense check of the interpolated schedule, relative to each limit) and
+    ``between_points_check = {"lambda", "limit", "points"}``, ``rate_cost`` (lift given up to the rate rows
+    against the same schedule without them [N]) or None."""
+    p = res.problem
+    lp = res.lp
+    chk = lp.between_check if lp is not None else None
+    lift = res.output("lift")
+    return {"valid_range": valid_range(p.lambdas, res.status), "between_points": p.between_points,
+            "q_margin": p.q_margin,
+            "deflection_rate_deg": None if p.deflection_rate is None else math.degrees(p.deflection_rate),
+            "between_points_max_violation": None if lp is None else lp.between_max_violation,
+            "between_points_check": None if chk is None else {"lambda": chk["x"], "limit": chk["limit"],
+                                                              "points": chk["points"]},
+            "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift)}
+
+
 def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
     """``summary.json`` of an n-surface result (SI; lambdas [-])."""
     p = res.problem
     marks = surfaces_landmarks(res)
     lp = res.lp
-    return {"name": p.name, "objective": p.objective, "surfaces": list(p.names), "reference": p.reference,
+    return {**continuity_summary(res),"name": p.name, "objective": p.objective, "surfaces": list(p.names), "reference": p.reference,
             "lambda_divergence": res.lambda_divergence, "lambda_flutter": marks.lambda_flutter,
             "lambda_reversal_reference_only": marks.lambda_reversal_r0,
             "lambda_reversal_r0": marks.lambda_reversal_r0,  # the same: every other surface at rest (index.csv)
@@ -119,6 +141,45 @@ def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> list[str]:
     return ["## Schedule", "", *_table(header, rows), ""]
 
 
+def _validity_paragraph(res: SurfacesResult, summary: dict[str, Any]) -> str:
+    """The report's first paragraph (as the te/le report's): where the schedule is valid and why it ends,
+    divergence and flutter, and what holds between points (:func:`~.validity.continuity_sentence`)."""
+    p, m = res.problem, surfaces_landmarks(res)
+    vr = summary["valid_range"]
+    rate = summary["deflection_rate_deg"]
+    cont = continuity_sentence(summary, "lambda", "" if rate is None else f"{fmt(rate)} deg per unit lambda")
+    if vr["lambda_high"] is None:
+        return f"**Valid range:** none: every grid point is excluded ({vr['ends_by']}). {cont}"
+    u = {float(lv): float(v) for lv, v in zip(p.lambdas, p.velocity)}
+    why = VALID_RANGE_ENDS.get(vr["ends_by"], vr["ends_by"]).format(
+        m=m.divergence_margin, lim=fmt(m.divergence_limit), mf=m.flutter_margin, flim=fmt(m.flutter_limit))
+    text = (f"**Valid range:** the schedule is valid for lambda = {fmt(vr['lambda_low'])} to "
+            f"{fmt(vr['lambda_high'])} (U = {u[vr['lambda_low']]:.3g} to {u[vr['lambda_high']]:.3g} m/s); it ends "
+            f"there because {why}.")
+    ld = m.lambda_divergence
+    text += (f" Divergence: lambda_DIV (the section's system, servos as given) = {fmt(ld)}." if math.isfinite(ld)
+             else " Divergence: none at q > 0.")
+    lf = m.lambda_flutter
+    text += (f" Flutter: lambda_F = {fmt(lf)} ([limits] flutter_lambda), margin {m.flutter_margin:g} on q."
+             if math.isfinite(lf) else " Flutter: unknown. The static model cannot see flutter; no flutter point "
+             "is given (`[limits] flutter_lambda`), so the whole range is a static prediction that a flutter "
+             "analysis must confirm.")
+    return f"{text} {cont}"
+
+
+def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
+    cost = summary.get("rate_cost")
+    if not cost:
+        return []
+    at = cost["lambda_at_max"]
+    return ["## Cost of continuity", "",
+            f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])}) the "
+            f"schedule gives up {fmt(cost['total_lift_given_up_N'])} N of lift in total against the same schedule "
+            f"without the rate rows (the sum over the grid points), at most {fmt(cost['max_lift_given_up_N'])} N"
+            + (f" at lambda = {fmt(at)}" if at is not None else "") + "; per point: `pointwise_lift_N - lift_N` in "
+            "schedule.csv.", ""]
+
+
 def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
     """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
@@ -126,9 +187,10 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
     lift = schedule["lift_N"].to_numpy(float)
     ok = np.isfinite(lift)
     best = f"largest lift {fmt(float(np.max(lift[ok])))} N" if ok.any() else "no solved point"
-    out = [f"# {p.name}", "", POINTWISE_NOTE, "", p.description, "",
+    summary = continuity_summary(res)
+    out = [f"# {p.name}", "", _validity_paragraph(res, summary), "", p.description, "",
            f"Objective `{p.objective}`, {len(p.surfaces)} surfaces, gearings relative to `{p.reference}`; {best}.", "",
-           *_surfaces_section(res), *_landmarks_section(res)]
+           *_surfaces_section(res), *_landmarks_section(res), *_rate_cost_lines(summary)]
     if captions:
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]

@@ -23,11 +23,63 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
-           "x_label", "POINTWISE_NOTE"]
+           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "continuity_sentence", "caption_note"]
 
-#: the first-paragraph and caption note of the wing and [[surface]] results (no continuity rows yet)
+#: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
+#: (``[schedule] between_points = false`` and no deflection rate)
 POINTWISE_NOTE = ("Pointwise optimum at each q: no continuity between points and no limits between them "
-                  "(not yet implemented for wing and [[surface]] files); the schedule may jump between points.")
+                  "([schedule] between_points = false and no deflection rate); the schedule may jump between "
+                  "points.")
+
+#: why a valid range ends (``valid_range(...).ends_by`` -> text; ``{m}``, ``{lim}``, ``{mf}``, ``{flim}``
+#: are the divergence margin and limit, the flutter margin and limit); the te/le and [[surface]] reports
+VALID_RANGE_ENDS: dict[str, str] = {
+    "divergence-margin": "the divergence margin excludes the points above (1 - {m:g}) x lambda_DIV effective = "
+                         "{lim} (status excluded-divergence)",
+    "flutter-margin": "the flutter margin excludes the points above (1 - {mf:g}) x lambda_F = {flim} "
+                      "(status excluded-flutter)",
+    "last-grid-point": "it is the last grid point (the schedule was asked for no more)",
+    "infeasible": "the next point is infeasible (no command set meets every limit)",
+    "target-unreachable": "the next point cannot reach the target lift within the limits",
+}
+
+
+def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: str) -> str:
+    """What a wing or [[surface]] report says about continuity, from its ``summary``: the
+    :data:`POINTWISE_NOTE` when ``between_points`` is false and no ``deflection_rate_deg`` (or
+    ``..._per_kPa``) is set, else what the schedule's points share; in both cases the dense check's largest
+    violation between grid points (``between_points_max_violation``) when present.
+
+    Parameters
+    ----------
+    variable : str     the schedule variable the commands are interpolated in ("lambda", "q")
+    rate_text : str    the rate as the file gives it ("100 deg per unit lambda"); "" when none
+    """
+    between = bool(summary.get("between_points"))
+    parts: list[str] = []
+    if not between and not rate_text:
+        parts.append(POINTWISE_NOTE)
+    else:
+        what = ["the limits hold between grid points (sampled)"] if between else \
+            ["the limits are enforced at the grid points only ([schedule] between_points = false)"]
+        if rate_text:
+            what.append(f"every surface's actual deflection moves at most {rate_text}")
+        parts.append(f"Continuous schedule: the commands are interpolated linearly in {variable} between grid "
+                     f"points; {' and '.join(what)}.")
+    qm = _float(summary.get("q_margin"), 0.0)
+    if qm > 0:
+        parts.append(f"Each point's commands also meet every limit at {variable} (1 +/- {qm:g}) (q_margin).")
+    viol = summary.get("between_points_max_violation")
+    if viol is not None and math.isfinite(_float(viol, math.nan)):
+        parts.append(f"Between grid points (commands interpolated linearly, dense check) the largest limit "
+                     f"violation is {_float(viol, math.nan):.3g} (relative to the limit).")
+    return " ".join(parts)
+
+
+def caption_note(continuous: bool) -> str:
+    """The note a wing or [[surface]] figure caption ends with: :data:`POINTWISE_NOTE` for a pointwise
+    schedule (``between_points`` false and no rate: ``problem.continuous`` false), else nothing."""
+    return "" if continuous else POINTWISE_NOTE
 
 XVariable = Literal["lambda", "velocity_m_s", "dynamic_pressure_Pa"]
 #: the x-axis variables of :func:`gearing_opt.report.figures.make_figure`

@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
-from .validity import POINTWISE_NOTE
+from .validity import caption_note, continuity_sentence
 
-__all__ = ["validity_sentence", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result",
+__all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
 #: the first columns of schedule.csv, in order
@@ -53,7 +54,54 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
             cols[f"{n}_hinge_moment_Nm"] = s.output(f"{n}_hinge_moment")
     if res.target is not None:
         cols["roll_target_Nm"] = res.target
+    pw = res.schedule.pointwise_objective
+    if pw is not None:
+        name, unit = _objective(res)
+        cols[f"pointwise_{name}"] = np.degrees(pw) if unit == "deg" else pw
     return pd.DataFrame(cols)
+
+
+def _objective(res: WingResult) -> tuple[str, str]:
+    """The schedule objective's column stem and unit: roll_moment_Nm, lift_N, or min-effort's effort_deg
+    (sum of |delta| over the surfaces other than the held reference)."""
+    return {"max-roll": ("roll_moment_Nm", "N m"), "max-lift": ("lift_N", "N")}.get(
+        res.problem.objective, ("effort_deg", "deg"))
+
+
+def rate_cost(res: WingResult) -> dict[str, object] | None:
+    """What the rate rows cost against the same schedule without them (None without a rate): ``output``
+    (the objective's column stem), ``total_given_up`` and ``max_given_up`` (roll [N m] or lift [N] given up;
+    min-effort: effort [deg] added) and ``dynamic_pressure_at_max_Pa``."""
+    s = res.schedule
+    if s.pointwise_objective is None:
+        return None
+    name, unit = _objective(res)
+    gap = s.pointwise_objective - s.objective if unit != "deg" else np.degrees(s.objective - s.pointwise_objective)
+    ok = np.isfinite(gap)
+    if not ok.any():
+        return {"output": name, "total_given_up": 0.0, "max_given_up": 0.0, "dynamic_pressure_at_max_Pa": None}
+    k = int(np.argmax(np.where(ok, gap, -np.inf)))
+    return {"output": name, "total_given_up": float(np.sum(gap[ok])), "max_given_up": float(gap[k]),
+            "dynamic_pressure_at_max_Pa": float(res.problem.q[k])}
+
+
+def continuity_summary(res: WingResult) -> dict[str, object]:
+    """The te/le summary keys of continuity (same names, docs/contract.md; the schedule variable is q):
+    ``valid_range`` ({"dynamic_pressure_low_Pa", "dynamic_pressure_high_Pa", "ends_by"}), ``between_points``,
+    ``q_margin``, ``deflection_rate_deg_per_kPa`` (None without), ``between_points_max_violation`` (the dense
+    check, relative to each limit; None for min-load, solved point by point), ``between_points_check``
+    ({"dynamic_pressure_Pa", "limit", "points"}), ``rate_cost`` (:func:`rate_cost`)."""
+    p, s = res.problem, res.schedule
+    vr = valid_range(p.q, list(s.status_values()))
+    chk = s.between_check
+    return {"valid_range": {"dynamic_pressure_low_Pa": vr["lambda_low"], "dynamic_pressure_high_Pa": vr["lambda_high"],
+                            "ends_by": vr["ends_by"]},
+            "between_points": p.between_points, "q_margin": p.q_margin,
+            "deflection_rate_deg_per_kPa": None if p.deflection_rate is None else math.degrees(p.deflection_rate) * 1e3,
+            "between_points_max_violation": s.between_max_violation,
+            "between_points_check": None if chk is None else {"dynamic_pressure_Pa": chk["q"], "limit": chk["limit"],
+                                                              "points": chk["points"]},
+            "rate_cost": rate_cost(res)}
 
 
 def baseline_table(res: WingResult) -> pd.DataFrame:
@@ -142,7 +190,11 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     g = m.geometry
     rho = p.air_density
     qd = res.divergence_pressure
-    lines = [f"# {p.name}: wing gearing schedule", "", validity_sentence(res) + " " + POINTWISE_NOTE, "",
+    cont = continuity_summary(res)
+    rate = cont["deflection_rate_deg_per_kPa"]
+    lines = [f"# {p.name}: wing gearing schedule", "",
+             validity_sentence(res) + " " + continuity_sentence(cont, "q", "" if rate is None else
+                                                                f"{rate:.4g} deg per kPa of q"), "",
              p.description.strip(), "",
              "## Wing", "",
              f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
@@ -192,6 +244,15 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                      f"{eff}"
                      f"{f' ({gains.best_baseline[i]})' if gains.best_baseline[i] else ''} | "
                      f"{_fmt(float(gains['gain'][i]))} | {sched['active_constraints'][i] or '—'} |")
+    cost = cont["rate_cost"]
+    if isinstance(cost, dict):
+        what = "deg of effort added" if cost["output"] == "effort_deg" else \
+            ("N m of roll given up" if cost["output"] == "roll_moment_Nm" else "N of lift given up")
+        at = cost["dynamic_pressure_at_max_Pa"]
+        lines += ["", f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
+                  f"{what} in total against the same schedule without the rate rows (the sum over the points), at "
+                  f"most {_fmt(cost['max_given_up'])}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
+                  f"; per point: `pointwise_{cost['output']}` in schedule.csv."]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
               "(docs/wing.md).", ""]
@@ -200,7 +261,8 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
 
         lines += ["## Figures", ""]
         for f in WING_FIGURES:
-            cap = WING_FIGURE_CAPTIONS[f] + ("" if f == "spanwise.png" else f". {POINTWISE_NOTE}")
+            note = "" if f == "spanwise.png" else caption_note(p.continuous)
+            cap = WING_FIGURE_CAPTIONS[f] + (f". {note}" if note else "")
             lines += [f"![{cap}](figures/{f})", "", f"*{cap}*", ""]
     return "\n".join(lines)
 
@@ -228,7 +290,7 @@ def render_wing_result(res: WingResult, figures: bool = True) -> dict[str, bytes
              "gains.csv": _csv(gains_table(res)),
              "summary.json": _json({"name": res.problem.name, "objective": res.problem.objective,
                                     "divergence_pressure_Pa": float(res.divergence_pressure),
-                                    "reference": res.problem.reference,
+                                    "reference": res.problem.reference, **continuity_summary(res),
                                     "statuses": {s: int(sum(1 for x in res.schedule.status_values() if x == s))
                                                  for s in sorted(set(res.schedule.status_values()))},
                                     "baselines": {b.label: {"gearing": dict(b.gearing),

@@ -19,13 +19,18 @@ Tables (SI; degrees only in keys ending ``_deg``; see docs/wing.md for every key
   ``objective`` = "max-roll" | "max-lift" | "min-effort" | "min-load", ``reference`` (default the first
   surface), ``held_deg`` (min-effort / min-load: the reference's held deflection; default its deflection
   limit), ``roll_target_Nm`` (default: the rigid wing's roll of the reference at ``held_deg``),
-  ``spanwise_q_Pa`` (pressures of the spanwise figures; default the middle and the last point).
+  ``spanwise_q_Pa`` (pressures of the spanwise figures; default the middle and the last point),
+  ``deflection_rate_deg_per_kPa`` (|delta_s(q_j) - delta_s(q_i)| <= D (q_j - q_i) on every surface's actual
+  deflection, deg per kPa), ``between_points`` (true: the limits hold for the commands interpolated linearly
+  in q between grid points); ``[limits] q_margin`` (0: the limits also hold at q (1 +/- q_margin) with each
+  point's commands). docs/wing.md, "Continuity".
 - ``[compare]``: ``gearing`` = a list of inline tables ``{surface = ratio, ...}`` (fixed-gearing baselines).
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -40,6 +45,7 @@ from ..aero.thin_airfoil import thin_airfoil_derivatives
 from ..file_kind import is_wing_file
 from ..problem_file import check_tables, read_problem_file
 from ..schema import Field, ProblemError
+from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
@@ -82,6 +88,7 @@ _LIMITS = {
     "tip_twist_deg": Field(S.degrees(0.0, 90.0), None),
     "incidence_deg": Field(S.degrees(0.0, 90.0), None),
     "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
+    "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
 _SCHEDULE = {
     "dynamic_pressure_Pa": Field(S.pair(0.0, 1e9, lo_open=False), None),
@@ -92,6 +99,10 @@ _SCHEDULE = {
     "held_deg": Field(S.degrees(0.0, 90.0), None),
     "roll_target_Nm": Field(S.positive(), None),
     "spanwise_q_Pa": Field(lambda v: _reals(v, 0.0, 1e9), None),
+    # the te/le range (deg per unit of the schedule variable), here per kPa; read in rad per kPa
+    "deflection_rate_deg_per_kPa": Field(dataclasses.replace(SCHEDULE_RANGES["deflection_rate"], unit="deg per kPa"),
+                                         None),
+    "between_points": Field(S.boolean(), True),
 }
 
 
@@ -125,6 +136,11 @@ class WingProblem:
     divergence_margin : float        [-]
     spanwise_q : tuple[float, ...]   [Pa]
     compare : tuple[mapping, ...]    fixed gearings (surface -> ratio)
+    deflection_rate : float or None  ``[schedule] deflection_rate_deg_per_kPa``: |delta_s(q_j) - delta_s(q_i)| <=
+                                     rate (q_j - q_i) on every surface's actual deflection (the reference's
+                                     rows void when it is held) [rad per Pa]
+    between_points : bool            limits also hold between grid points (commands linear in q)
+    q_margin : float                 limits also hold at q (1 +/- q_margin) with each point's commands [-]
     """
 
     file: str
@@ -141,6 +157,14 @@ class WingProblem:
     divergence_margin: float
     spanwise_q: tuple[float, ...]
     compare: tuple[Mapping[str, float], ...]
+    deflection_rate: float | None = None
+    between_points: bool = True
+    q_margin: float = 0.0
+
+    @property
+    def continuous(self) -> bool:
+        """True when the schedule's points are coupled (rate rows or limits between points)."""
+        return self.deflection_rate is not None or self.between_points
 
     @property
     def velocity(self) -> np.ndarray:
@@ -351,4 +375,7 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        description=top["description"], model=model, reference=reference, limits=limits, q=q,
                        air_density=w["air_density"], objective=sch["objective"], held=held,
                        roll_target=sch["roll_target_Nm"], divergence_margin=lim["divergence_margin"],
-                       spanwise_q=tuple(spanwise), compare=tuple(MappingProxyType(g) for g in cmp_["gearing"]))
+                       spanwise_q=tuple(spanwise), compare=tuple(MappingProxyType(g) for g in cmp_["gearing"]),
+                       deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
+                       else sch["deflection_rate_deg_per_kPa"] / 1000.0,
+                       between_points=sch["between_points"], q_margin=lim["q_margin"])
