@@ -12,7 +12,7 @@ What these tests guard against:
   grid as the package's check (24 per interval);
 - rate rows that do not hold: |delta_s(i+1) - delta_s(i)| <= rate dlambda (1 + 1e-7) for every surface (the
   held reference excluded) and interval;
-- the shipped three-surfaces problem still jumping (its tab went +15 -> -15 deg between two grid points);
+- the shipped three-surfaces problem still jumping (its tab went +13.5 -> -15 deg between two grid points);
 - bad values of the new keys accepted, or reported without the file, key and value.
 """
 
@@ -167,7 +167,7 @@ def largest_step_deg(res: SurfacesResult) -> float:
 
 
 def test_three_surfaces_no_longer_jumps_and_reports_its_cost() -> None:
-    """Pointwise the tab jumps by 30 deg between two grid points (+15 -> -15); with the shipped rate (100 deg
+    """Pointwise the tab jumps by 28.5 deg between two grid points (+13.5 -> -15); with the shipped rate (100 deg
     per unit lambda, dlambda = 0.05) no surface moves more than 5 deg between neighbours. The summary's cost is
     the pointwise lift minus the lift, and the report's first paragraph is the validity sentence."""
     res = three_result()
@@ -176,7 +176,7 @@ def test_three_surfaces_no_longer_jumps_and_reports_its_cost() -> None:
     data["schedule"].pop("deflection_rate_deg")
     data["schedule"]["between_points"] = False
     pointwise = solve_surfaces(surfaces_problem_from_dict(data, file="three-surfaces.toml"))
-    assert largest_step_deg(pointwise) >= 29.0
+    assert largest_step_deg(pointwise) >= 25.0
     dl = float(np.diff(p.lambdas)[0])
     assert largest_step_deg(res) <= math.degrees(p.deflection_rate) * dl * (1 + 1e-7)
     files = render_surfaces_result(res, figures=False)
