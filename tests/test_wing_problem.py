@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -67,10 +68,14 @@ def test_shipped_problem_solves_and_writes(path: Path, tmp_path: Path) -> None:
         assert np.all(df["roll_moment_Nm"] >= df["roll_target_Nm"] * (1 - 1e-7))
         np.testing.assert_allclose(df[f"{problem.reference}_deg"], math.degrees(problem.held or 0.0), rtol=1e-7)
         return
-    # max-roll: the schedule beats or equals every fixed gearing at every point
+    # max-roll: the pointwise schedule (no rate, no limits between points; the baselines are scaled point by
+    # point) beats or equals every fixed gearing at every point; the continuous one may not, where a baseline's
+    # stick flips in one step and the rate keeps the schedule from following (problems/*.toml descriptions)
+    pointwise = solve_wing(dataclasses.replace(problem, between_points=False, deflection_rate=None))
+    roll = pointwise.schedule.output("roll_moment")
     base = pd.read_csv(out / "baselines.csv")
     for b, grp in base.groupby("baseline"):
-        assert np.all(df["roll_moment_Nm"].to_numpy() >= grp["roll_moment_Nm"].to_numpy() * (1 - 1e-7) - 1e-9), b
+        assert np.all(roll >= grp["roll_moment_Nm"].to_numpy() * (1 - 1e-7) - 1e-9), b
 
 
 def test_uniform_problem_is_the_closed_form_wing() -> None:

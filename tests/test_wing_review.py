@@ -17,7 +17,7 @@ from gearing_opt.optimise.surfaces_schedule import solve_surfaces
 from gearing_opt.optimise.wing_schedule import WingResult, solve_wing
 from gearing_opt.output import render_surfaces_result
 from gearing_opt.report.wing_report import render_wing_result
-from gearing_opt.surfaces_problem import load_surfaces_problem
+from gearing_opt.surfaces_problem import surfaces_problem_from_dict
 from gearing_opt.wing.builder import rigid_wing_system, wing_system
 from gearing_opt.optimise.wing_schedule import wing_warnings
 from gearing_opt.wing.problem import load_wing_problem, wing_problem_from_dict
@@ -43,14 +43,23 @@ def _first_paragraph(md: str) -> str:
 
 
 def test_reports_say_the_schedule_is_pointwise() -> None:
+    """The pointwise note in the first paragraph and every q-axis caption only for a schedule solved point by
+    point (between_points = false and no deflection rate); the shipped (continuous) files say what holds."""
     md = _uniform_files()["report.md"].decode()
-    first = _first_paragraph(md)
+    assert "no continuity between points" not in md
+    assert "Continuous schedule" in _first_paragraph(md)
+    data = _uniform_data(pointwise=True)
+    pmd = render_wing_result(solve_wing(wing_problem_from_dict(data)), figures=True)["report.md"].decode()
+    first = _first_paragraph(pmd)
     assert "Pointwise optimum at each q" in first and "no continuity between points" in first
-    figs = md.split("## Figures", 1)[1]
+    figs = pmd.split("## Figures", 1)[1]
     for f in ("roll.png", "gearing.png", "hinge_moments.png", "roll_effectiveness.png"):
         caption = figs.split(f"](figures/{f})", 1)[1].split("\n\n", 2)[1]
         assert "no continuity between points" in caption, f
-    sp = load_surfaces_problem(ROOT / "problems" / "three-surfaces.toml")
+    sdata = tomllib.loads((ROOT / "problems" / "three-surfaces.toml").read_text())
+    sdata["schedule"].pop("deflection_rate_deg")
+    sdata["schedule"]["between_points"] = False
+    sp = surfaces_problem_from_dict(sdata, file="three-surfaces.toml")
     smd = render_surfaces_result(solve_surfaces(sp), figures=True)["report.md"].decode()
     assert "no continuity between points" in _first_paragraph(smd)
     for f in ("lift.png", "deflections.png", "gearings.png", "limits.png"):
@@ -58,15 +67,19 @@ def test_reports_say_the_schedule_is_pointwise() -> None:
         assert "no continuity between points" in caption, f
 
 
-def _uniform_data(**limits: float) -> dict[str, Any]:
+def _uniform_data(pointwise: bool = False, **limits: float) -> dict[str, Any]:
+    """The shipped uniform wing, with ``limits`` added; ``pointwise``: between_points = false and no rate."""
     data = tomllib.loads(UNIFORM.read_text())
     data["limits"].update(limits)
+    if pointwise:
+        data["schedule"].pop("deflection_rate_deg_per_kPa", None)
+        data["schedule"]["between_points"] = False
     return data
 
 
 def test_gearing_is_blank_where_the_reference_is_at_rest() -> None:
     """With the reviewer's root_bending_Nm = 250 the aileron rests (to ~1e-11 rad) at many points."""
-    res = solve_wing(wing_problem_from_dict(_uniform_data(root_bending_Nm=250.0)))
+    res = solve_wing(wing_problem_from_dict(_uniform_data(pointwise=True, root_bending_Nm=250.0)))
     df = pd.read_csv(io.BytesIO(render_wing_result(res, figures=False)["schedule.csv"]))
     ref = np.radians(df["aileron_deg"].to_numpy(float))
     le = np.radians(df["le_out_deg"].to_numpy(float))
@@ -144,7 +157,7 @@ def test_parallel_limit_warns_and_the_shipped_wing_shows_the_le_surface() -> Non
                                    rtol=1e-9)
     warns = wing_warnings(p)
     assert len(warns) == 1 and "root_bending" in warns[0]
-    shipped = _uniform()
+    shipped = solve_wing(wing_problem_from_dict(_uniform_data(pointwise=True)))  # the baselines are pointwise too
     assert not wing_warnings(shipped.problem)
     assert all(lim.output != "root_bending" for lim in shipped.problem.limits)
     roll = shipped.schedule.output("roll_moment")
