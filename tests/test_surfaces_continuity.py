@@ -187,7 +187,8 @@ def test_three_surfaces_no_longer_jumps_and_reports_its_cost() -> None:
         assert key in summary, key
     assert summary["deflection_rate_deg"] == pytest.approx(100.0)
     gap = (sched["pointwise_lift_N"] - sched["lift_N"]).to_numpy(float)
-    assert np.nanmin(gap) >= -1e-6 * np.nanmax(np.abs(sched["lift_N"]))
+    # without the rate rows the total is no smaller (the between-point rows couple those points too)
+    assert np.nansum(gap) >= -1e-6 * np.nanmax(np.abs(sched["lift_N"]))
     assert summary["rate_cost"]["total_lift_given_up_N"] == pytest.approx(np.nansum(gap), rel=1e-6, abs=1e-9)
     assert summary["rate_cost"]["total_lift_given_up_N"] > 0
     first = files["report.md"].decode().split("\n\n")[1]

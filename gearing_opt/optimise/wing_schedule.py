@@ -10,6 +10,12 @@
   commands free: one HiGHS LP per point (``scipy.optimize.linprog``), in variables (u, t):
   min t, -t <= M_bend u <= t, -M_roll u <= -target, |M_k u| <= b_k; certified like the others.
 
+Continuity (:func:`wing_continuity`, docs/wing.md "Continuity"): the schedule is piecewise linear in q; with
+``between_points`` (default) the limits hold at sampled interior points of every interval, with
+``deflection_rate_deg_per_kPa`` every surface's actual deflection moves at most that much per kPa (min-effort's
+held reference excluded), with ``q_margin`` every limit also holds at q (1 +/- q_margin). The points are then one
+LP (``solve_system_lp(..., continuity=...)``; min-load: :mod:`gearing_opt.optimise.wing_min_load`).
+
 ``target`` is ``[schedule] roll_target_Nm`` or, by default, the rigid wing's roll of the reference surface
 alone at ``held`` (q times its rigid map): the roll power the flexible wing is asked to keep.
 
@@ -21,6 +27,7 @@ All results are SI; every point returned is re-evaluated with the system's own s
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping
@@ -37,7 +44,9 @@ from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
 from .margin import included_points
-from .system_continuity import SystemContinuity
+from .continuity import pairs_of
+from .system_continuity import SystemContinuity, system_dense_check
+from .wing_min_load import min_load_continuous
 from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -173,11 +182,12 @@ def fixed_gearing(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[
 
 
 def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
-              target: np.ndarray, margin: float) -> SystemLPResult:
-    """min |root_bending| s.t. roll >= target and every limit, one HiGHS LP per point (module docstring)."""
+              target: np.ndarray, margin: float, q_margin: float = 0.0) -> SystemLPResult:
+    """min |root_bending| s.t. roll >= target and every limit, one HiGHS LP per point (module docstring);
+    points with q (1 + q_margin) beyond the divergence margin are excluded."""
     t0 = time.perf_counter()
     qd = system.divergence_pressure()
-    inc = included_points(q, qd, margin)
+    inc = included_points(q, qd, margin, q_margin)
     m, p, nq = len(system.inputs), len(system.outputs), q.shape[0]
     commands, values = np.full((nq, m), np.nan), np.full((nq, p), np.nan)
     objective, prices = np.full(nq, np.nan), np.full((nq, len(limits)), np.nan)
@@ -258,7 +268,15 @@ def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.
     if problem.objective == "min-effort":
         return solve_wing_lp(system, q, lims, "min-effort", output="roll_moment", reference=problem.reference,
                              held=problem.held, target=target, divergence_margin=margin, continuity=cont)
-    return min_load_schedule(system, q, lims, target, margin)
+    pointwise = min_load_schedule(system, q, lims, target, margin, 0.0 if cont is None else cont.q_margin)
+    if cont is None:
+        return pointwise
+    if not cont.coupled:  # pointwise: the dense check still says what the grid-point-only limits leave
+        ok = np.flatnonzero([s is Status.OPTIMAL for s in pointwise.status])
+        chk = system_dense_check(system, q, q, np.where(np.isin(np.arange(q.size), ok)[:, None], pointwise.commands,
+                                                        np.nan), pairs_of(ok), lims)
+        return dataclasses.replace(pointwise, between_max_violation=chk.max_violation, between_check=chk.as_dict())
+    return min_load_continuous(pointwise, system, lims, target, cont)
 
 
 def solve_wing(problem: WingProblem) -> WingResult:
@@ -274,7 +292,7 @@ def solve_wing(problem: WingProblem) -> WingResult:
     rigid = rigid_wing_system(problem.model)
     rigid_roll = np.asarray(rigid.D1[rigid.find_output("roll_moment")]).copy()
     target = wing_target(problem, rigid_roll)
-    cont = wing_continuity(problem) if problem.objective != "min-load" else None
+    cont = wing_continuity(problem)
     sched = _schedule(problem, system, target, cont)
     qd = system.divergence_pressure()
     inc = included_points(problem.q, qd, problem.divergence_margin)

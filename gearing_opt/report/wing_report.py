@@ -61,22 +61,28 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
+#: objective -> (column stem of its value, unit, maximised): roll, lift, min-effort's effort (sum of |delta| over the
+#: surfaces other than the held reference) and min-load's |root bending|
+_OBJECTIVE_VALUE = {"max-roll": ("roll_moment_Nm", "N m", True), "max-lift": ("lift_N", "N", True),
+                    "min-effort": ("effort_deg", "deg", False), "min-load": ("root_bending_Nm", "N m", False)}
+
+
 def _objective(res: WingResult) -> tuple[str, str]:
-    """The schedule objective's column stem and unit: roll_moment_Nm, lift_N, or min-effort's effort_deg
-    (sum of |delta| over the surfaces other than the held reference)."""
-    return {"max-roll": ("roll_moment_Nm", "N m"), "max-lift": ("lift_N", "N")}.get(
-        res.problem.objective, ("effort_deg", "deg"))
+    """The schedule objective's column stem and unit (:data:`_OBJECTIVE_VALUE`)."""
+    name, unit, _ = _OBJECTIVE_VALUE[res.problem.objective]
+    return name, unit
 
 
 def rate_cost(res: WingResult) -> dict[str, object] | None:
     """What the rate rows cost against the same schedule without them (None without a rate): ``output``
     (the objective's column stem), ``total_given_up`` and ``max_given_up`` (roll [N m] or lift [N] given up;
-    min-effort: effort [deg] added) and ``dynamic_pressure_at_max_Pa``."""
+    min-effort: effort [deg] added; min-load: |root bending| [N m] added) and ``dynamic_pressure_at_max_Pa``."""
     s = res.schedule
     if s.pointwise_objective is None:
         return None
-    name, unit = _objective(res)
-    gap = s.pointwise_objective - s.objective if unit != "deg" else np.degrees(s.objective - s.pointwise_objective)
+    name, unit, up = _OBJECTIVE_VALUE[res.problem.objective]
+    gap = s.pointwise_objective - s.objective if up else s.objective - s.pointwise_objective
+    gap = np.degrees(gap) if unit == "deg" else gap
     ok = np.isfinite(gap)
     if not ok.any():
         return {"output": name, "total_given_up": 0.0, "max_given_up": 0.0, "dynamic_pressure_at_max_Pa": None}
@@ -246,8 +252,8 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                      f"{_fmt(float(gains['gain'][i]))} | {sched['active_constraints'][i] or '—'} |")
     cost = cont["rate_cost"]
     if isinstance(cost, dict):
-        what = "deg of effort added" if cost["output"] == "effort_deg" else \
-            ("N m of roll given up" if cost["output"] == "roll_moment_Nm" else "N of lift given up")
+        what = {"effort_deg": "deg of effort added", "roll_moment_Nm": "N m of roll given up",
+                "lift_N": "N of lift given up", "root_bending_Nm": "N m of root bending added"}[str(cost["output"])]
         at = cost["dynamic_pressure_at_max_Pa"]
         lines += ["", f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
                   f"{what} in total against the same schedule without the rate rows (the sum over the points), at "
