@@ -103,7 +103,8 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
     return {"valid_range": {"dynamic_pressure_low_Pa": vr["lambda_low"], "dynamic_pressure_high_Pa": vr["lambda_high"],
                             "ends_by": vr["ends_by"]},
             "between_points": p.between_points, "q_margin": p.q_margin,
-            "deflection_rate_deg_per_kPa": None if p.deflection_rate is None else math.degrees(p.deflection_rate) * 1e3,
+            "deflection_rate_deg_per_kPa": None if p.deflection_rate is None
+            else float(f"{math.degrees(p.deflection_rate) * 1e3:.12g}"),
             "between_points_max_violation": s.between_max_violation,
             "between_points_check": None if chk is None else {"dynamic_pressure_Pa": chk["q"], "limit": chk["limit"],
                                                               "points": chk["points"]},
