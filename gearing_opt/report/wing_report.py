@@ -187,6 +187,9 @@ def validity_sentence(res: WingResult) -> str:
     edge = (1.0 - p.divergence_margin) * qd
     valid = (f"points up to (1 - {p.divergence_margin:g}) q_D = {edge:.5g} Pa are solved, those above are excluded"
              if math.isfinite(qd) else "every point is solved")
+    if math.isfinite(qd) and p.q_margin > 0:
+        valid = (f"points whose q (1 + q_margin) = q (1 + {p.q_margin:g}) is up to (1 - {p.divergence_margin:g}) q_D "
+                 f"= {edge:.5g} Pa are solved, those above are excluded")
     return (f"Divergence at q_D = {_fmt(qd)} Pa" + ("" if math.isfinite(qd) else " (none)") +
             f"; roll reversal of each surface alone: {rev}; {valid}.")
 
@@ -253,12 +256,13 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                      f"{_fmt(float(gains['gain'][i]))} | {sched['active_constraints'][i] or '—'} |")
     cost = cont["rate_cost"]
     if isinstance(cost, dict):
-        what = {"effort_deg": "deg of effort added", "roll_moment_Nm": "N m of roll given up",
-                "lift_N": "N of lift given up", "root_bending_Nm": "N m of root bending added"}[str(cost["output"])]
+        unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),
+                      "lift_N": ("N", "of lift given up"),
+                      "root_bending_Nm": ("N m", "of root bending added")}[str(cost["output"])]
         at = cost["dynamic_pressure_at_max_Pa"]
         lines += ["", f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
-                  f"{what} in total against the same schedule without the rate rows (the sum over the points), at "
-                  f"most {_fmt(cost['max_given_up'])}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
+                  f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
+                  f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
                   f"; per point: `pointwise_{cost['output']}` in schedule.csv."]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
