@@ -29,7 +29,7 @@ __all__ = ["render_wing_figures", "WING_FIGURES", "WING_FIGURE_CAPTIONS"]
 #: the figure files, in report order
 WING_FIGURES: tuple[str, ...] = ("roll.png", "roll_effectiveness.png", "gearing.png", "spanwise.png",
                                  "hinge_moments.png")
-#: file -> caption in report.md (each q-axis figure shows a pointwise optimum: POINTWISE_NOTE)
+#: file -> caption in report.md (a pointwise schedule's q-axis captions end with validity.POINTWISE_NOTE)
 WING_FIGURE_CAPTIONS: dict[str, str] = {
     "roll.png": "Roll moment of the schedule and of the fixed-gearing baselines against q",
     "roll_effectiveness.png": "Roll effectiveness (flexible / rigid) of each baseline gearing, with its reversal "
