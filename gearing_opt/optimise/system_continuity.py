@@ -219,6 +219,49 @@ def output_rate_rows(maps: OutputMaps, x: np.ndarray, pairs: np.ndarray, rates: 
     return join_rows(parts) or empty_rows(m)
 
 
+def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``(K - q A) x = (B0 + q B1) u`` at every check point (the system's equations).
+
+    By the eigen-decomposition ``K^-1 A = V diag(d) V^-1``: ``(K - q A)^-1 = V diag(1 / (1 - q d)) V^-1 K^-1``,
+    so each point costs two small products instead of a solve. Checked against the direct solve at up to 64 of
+    the points (1e-10 relative); where K is singular, V ill-conditioned or the check fails, every point is solved
+    directly."""
+    n = len(system.states)
+    if n == 0:
+        return np.zeros((q.shape[0], 0))
+    rhs0, rhs1 = u @ system.B0.T, u @ system.B1.T
+    fast = _states_by_eigen(system, q, rhs0, rhs1)
+    probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
+    exact = _states_direct(system, q[probe], rhs0[probe] + q[probe, None] * rhs1[probe])
+    if fast is not None:
+        err = np.max(np.abs(fast[probe] - exact)) / max(float(np.max(np.abs(exact))), 1e-300)
+        if err <= 1e-10:
+            return fast
+    return _states_direct(system, q, rhs0 + q[:, None] * rhs1)
+
+
+def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
+    return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
+
+
+def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.ndarray, rhs1: np.ndarray
+                     ) -> np.ndarray | None:
+    """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
+    if np.linalg.cond(system.K) > 1e12:
+        return None
+    kinv = np.linalg.inv(system.K)
+    d, v = np.linalg.eig(kinv @ system.A)
+    if np.linalg.cond(v) > 1e8:
+        return None
+    if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
+        d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
+    w = np.linalg.solve(v, kinv)  # V^-1 K^-1
+    a0, a1 = np.einsum("ni,ji->nj", rhs0, w), np.einsum("ni,ji->nj", rhs1, w)
+    z = (a0 + q[:, None] * a1) / (1.0 - q[:, None] * d[None, :])
+    return np.einsum("nj,ij->ni", z, v).real
+
+
 @dataclass(frozen=True)
 class SystemCheck:
     """The largest limit violation of an interpolated system schedule on the dense check grid.
@@ -246,7 +289,7 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
                        pairs: np.ndarray, limits: Sequence[OutputLimit], q_margin: float = 0.0,
                        per_interval: int = CHECK_PER_INTERVAL) -> SystemCheck:
     """Every limit of the interpolated schedule on a dense grid, by the system's own solve
-    (:meth:`LinearAeroelasticSystem.response`): the grid points, ``per_interval`` sub-intervals of each
+    (:meth:`LinearAeroelasticSystem.solve`, then ``y = C(q) x + D(q) u`` for the limited outputs): the grid points, ``per_interval`` sub-intervals of each
     interval in ``pairs`` (points with NaN commands are skipped) and :data:`~.continuity.CHECK_Q_SAMPLES`
     points across q (1 +/- q_margin) with each point's own commands (q_margin > 0)."""
     ok = np.all(np.isfinite(u), axis=1)
@@ -267,13 +310,12 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
     qs, xs, us = np.concatenate(qp), np.concatenate(xp), np.concatenate(up)
     if qs.size == 0 or not limits:
         return SystemCheck(0.0, None, None, "", int(qs.size))
-    y = system.response(qs, us)
-    worst, j_w, name = 0.0, -1, ""
-    for lim in limits:
-        v = np.abs(y[:, system.find_output(lim.output)]) / lim.bound - 1.0
-        j = int(np.argmax(v))
-        if v[j] > worst:
-            worst, j_w, name = float(v[j]), j, lim.output
-    if j_w < 0:
+    xs_state = _states(system, qs, us)
+    ks = [system.find_output(lim.output) for lim in limits]
+    y = (np.einsum("ni,ki->nk", xs_state, system.C0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", xs_state, system.C1[ks])
+         + np.einsum("ni,ki->nk", us, system.D0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", us, system.D1[ks]))
+    v = np.abs(y) / np.array([lim.bound for lim in limits])[None, :] - 1.0
+    j, c = np.unravel_index(int(np.argmax(v)), v.shape)
+    if not v[j, c] > 0.0:
         return SystemCheck(0.0, None, None, "", int(qs.size))
-    return SystemCheck(worst, float(qs[j_w]), float(xs[j_w]), name, int(qs.size))
+    return SystemCheck(float(v[j, c]), float(qs[j]), float(xs[j]), limits[c].output, int(qs.size))
