@@ -138,12 +138,9 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
         u[idx], y[idx] = lp.commands, lp.values
         for j, i in enumerate(idx):
             status[i], active[i] = lp.status[j].value, lp.active[j]
-        if cont.rates:  # what the rate rows cost: the lift of the same schedule without them
+        if cont.rates:  # what the rate rows cost: the lift of the same schedule without them (te/le's rule)
+            pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
             pointwise = np.full(n, np.nan)
-            if problem.objective == "min-effort":  # its objective is the effort: solve again for the lift
-                pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
-                pointwise[idx] = pw.output("lift")
-            elif lp.pointwise_objective is not None:  # the lift, maximised without the rate rows
-                pointwise[idx] = lp.pointwise_objective
+            pointwise[idx] = pw.output("lift")
     return SurfacesResult(problem=problem, system=system, lp=lp, status=tuple(status), commands=u, values=y,
                           active=tuple(active), target=target, lambda_divergence=lam_div, pointwise_lift=pointwise)

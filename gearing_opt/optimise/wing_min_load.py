@@ -82,7 +82,7 @@ def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limi
 def min_load_continuous(pointwise: SystemLPResult, system: LinearAeroelasticSystem, limits: tuple[OutputLimit, ...],
                         target: np.ndarray, cont: SystemContinuity) -> SystemLPResult:
     """The min-load schedule with continuity (module docstring), from the pointwise result ``pointwise``
-    (its statuses; its objective becomes ``pointwise_objective`` when ``cont`` has rates)."""
+    (its statuses)."""
     t0 = time.perf_counter()
     q = pointwise.q
     n = q.shape[0]
@@ -122,7 +122,7 @@ def min_load_continuous(pointwise: SystemLPResult, system: LinearAeroelasticSyst
                           iterations=iters, solve_time=pointwise.solve_time + time.perf_counter() - t0,
                           between_max_violation=chk.max_violation if chk is not None else None,
                           between_check=chk.as_dict() if chk is not None else None,
-                          pointwise_objective=_without_rates(system, q, idx, limits, target, cur, spacing))
+                          pointwise_objective=None)
 
 
 def _segments(system: LinearAeroelasticSystem, q: np.ndarray, idx: np.ndarray, limits: tuple[OutputLimit, ...],
@@ -138,15 +138,3 @@ def _segments(system: LinearAeroelasticSystem, q: np.ndarray, idx: np.ndarray, l
             u[seg] = us
     return u, iters
 
-
-def _without_rates(system: LinearAeroelasticSystem, q: np.ndarray, idx: np.ndarray, limits: tuple[OutputLimit, ...],
-                   target: np.ndarray, cont: SystemContinuity, spacing: float) -> np.ndarray | None:
-    """|root_bending| of the same schedule without the rate rows (None without rates): the cost of the rate."""
-    if not cont.rates:
-        return None
-    u, _ = _segments(system, q, idx, limits, target, dataclasses.replace(cont, rates={}), spacing)
-    out = np.full(q.shape[0], np.nan)
-    ok = np.flatnonzero(np.all(np.isfinite(u), axis=1))
-    if ok.size:
-        out[ok] = np.abs(system.response(q[ok], u[ok])[:, system.find_output("root_bending")])
-    return out

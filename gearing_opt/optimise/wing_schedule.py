@@ -104,6 +104,8 @@ class WingResult:
     divergence_pressure : float      [Pa], inf if none
     rigid_roll : ndarray (m,)        the rigid wing's roll per unit q per rad of each surface [N m/(Pa rad)]
     solve_time : float               [s]
+    pointwise : ndarray (nq,) or None   with a deflection rate: the objective of the same schedule without the
+                                     rate rows (``schedule.objective``'s units; NaN where not solved)
     """
 
     problem: WingProblem
@@ -114,6 +116,7 @@ class WingResult:
     divergence_pressure: float
     rigid_roll: np.ndarray
     solve_time: float
+    pointwise: np.ndarray | None = None
 
     def gearing(self, name: str) -> np.ndarray:
         """Actual deflection of ``name`` over the reference's at each point [-]; NaN where the reference is at
@@ -294,6 +297,9 @@ def solve_wing(problem: WingProblem) -> WingResult:
     target = wing_target(problem, rigid_roll)
     cont = wing_continuity(problem)
     sched = _schedule(problem, system, target, cont)
+    pointwise = None  # what the rate rows cost: the same schedule without them
+    if cont.rates:
+        pointwise = _schedule(problem, system, target, dataclasses.replace(cont, rates={})).objective
     qd = system.divergence_pressure()
     inc = included_points(problem.q, qd, problem.divergence_margin)
     baselines = []
@@ -313,7 +319,7 @@ def solve_wing(problem: WingProblem) -> WingResult:
     return WingResult(problem=problem, system=system, schedule=sched,
                       target=target if problem.objective in ("min-effort", "min-load") else None,
                       baselines=tuple(baselines), divergence_pressure=qd, rigid_roll=rigid_roll,
-                      solve_time=time.perf_counter() - t0)
+                      solve_time=time.perf_counter() - t0, pointwise=pointwise)
 
 
 def wing_warnings(problem: WingProblem) -> list[str]:

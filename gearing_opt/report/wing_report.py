@@ -54,7 +54,7 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
             cols[f"{n}_hinge_moment_Nm"] = s.output(f"{n}_hinge_moment")
     if res.target is not None:
         cols["roll_target_Nm"] = res.target
-    pw = res.schedule.pointwise_objective
+    pw = res.pointwise
     if pw is not None:
         name, unit = _objective(res)
         cols[f"pointwise_{name}"] = np.degrees(pw) if unit == "deg" else pw
@@ -77,11 +77,11 @@ def rate_cost(res: WingResult) -> dict[str, object] | None:
     """What the rate rows cost against the same schedule without them (None without a rate): ``output``
     (the objective's column stem), ``total_given_up`` and ``max_given_up`` (roll [N m] or lift [N] given up;
     min-effort: effort [deg] added; min-load: |root bending| [N m] added) and ``dynamic_pressure_at_max_Pa``."""
-    s = res.schedule
-    if s.pointwise_objective is None:
+    s, pw = res.schedule, res.pointwise
+    if pw is None:
         return None
     name, unit, up = _OBJECTIVE_VALUE[res.problem.objective]
-    gap = s.pointwise_objective - s.objective if up else s.objective - s.pointwise_objective
+    gap = pw - s.objective if up else s.objective - pw
     gap = np.degrees(gap) if unit == "deg" else gap
     ok = np.isfinite(gap)
     if not ok.any():
