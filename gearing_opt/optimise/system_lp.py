@@ -16,6 +16,8 @@ inputs, and input ``s``'s actual deflection is the output of the same name):
   subject to ``output >= target`` (per point, in the output's unit). Where even the largest output
   falls short, the point is ``target-unreachable`` and reports the least-effort command reaching that
   largest output.
+- ``max-min-output``: maximise the smallest of ``outputs`` (an epigraph variable ``t <= y_r``; e.g. each
+  scenario's lift of a stacked system, for a robust schedule); optionally with ``reference`` held.
 
 Where several commands give the same maximum (an optimal face), the one with the smallest sum of
 ``|delta_s|`` over all surfaces is returned (a second stage, as ``optimise/formulate.py``'s tie-break:
@@ -43,6 +45,15 @@ with the ``e`` held rows), it is polished to the exact vertex by solving those r
 only if every row holds to 1e-12 and the objective does not drop), so unique optima are exact to
 rounding, not to the solver's 1e-9.
 
+Continuity (``continuity=SystemContinuity(...)``, :mod:`.system_continuity`): deflection-rate rows between
+neighbours, limits at interior samples of every interval and under an airspeed error (``q_margin``) make the
+schedule ONE LP over every point (:mod:`.system_joint`; objective the sum of the per-point objectives, rows
+generated lazily from each point's own optimum, the tie-break at the points their own rows do not pin), checked
+densely between points (``between_max_violation``) and re-solved once with four times denser samples above
+1e-3. Held chains a rate breaks: the first point of a prefix without a command is ``infeasible`` naming
+``rate_limit``. ``continuity=None``: every point alone, as described above. max-min-output always takes the
+joint path (without coupling rows it decomposes into the per-point LPs).
+
 References
 ----------
 issue 10 ("Optimisers over named variables"); docs/system.md.
@@ -69,7 +80,7 @@ from .formulate import FLOOR_LADDER, floor_values, objective_scale
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
-                                margin_point_rows, output_rate_rows, point_rows, sample_count, schedule_variable,
+                                margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
                            solve_joint)
@@ -136,7 +147,7 @@ class SystemLPResult:
     iterations: int
     solve_time: float
     between_max_violation: float | None = None
-    between_check: dict | None = None
+    between_check: dict[str, object] | None = None
     pointwise_objective: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -576,7 +587,8 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     system.find_output(output)
     if objective == "max-min-output":
-        return _max_min_arguments(system, outputs, reference, held, target)
+        _max_min_arguments(system, outputs, reference, held, target)
+        return None
     if outputs is not None:
         raise ValueError(f"{objective} takes no outputs (max-min-output does)")
     if objective == "max-output":
@@ -669,7 +681,8 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     if continuity is None:
         return res
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
-    return dataclasses.replace(res, between_max_violation=chk.max_violation, between_check=chk.as_dict(),
+    return dataclasses.replace(res, between_max_violation=chk.max_violation,
+                               between_check={**chk.as_dict(), "samples": 0, "q_samples": (), "refined": False},
                                solve_time=time.perf_counter() - t0)
 
 
@@ -740,9 +753,8 @@ def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] |
     if reference is not None:
         system.find_input(reference)
         system.find_output(reference)
-        if not np.isfinite(held):
+        if held is None or not np.isfinite(held):
             raise ValueError(f"held must be finite [rad], got {held!r}")
-    return None
 
 
 def _objective_value(system: LinearAeroelasticSystem, y: np.ndarray, objective: str, output: str,
@@ -800,10 +812,20 @@ def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.nd
     Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
          else maps[sp.output][:, None, :])
     n = Y.shape[0]
-    scale = objective_scale(Y, uniform=uniform) if n else np.zeros(0)
+    scale = _max_min_scale(Y, uniform) if n else np.zeros(0)
     cap = sp.target if sp.objective == "min-effort" else None
     return JointData(G=G, names=(names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
                      cap=cap), names
+
+
+def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
+    """Per point, the objective scale of ``t <= Y_r u``: the smallest of the maps' largest coefficients (the
+    minimum is bounded by its smallest output; with one map, ``objective_scale``); one value for all points when
+    ``uniform``."""
+    big = np.max(np.abs(Y), axis=2)  # (n, r)
+    s = np.min(np.where(big > 0, big, np.inf), axis=1)
+    s = np.where(np.isfinite(s), s, 1.0)
+    return np.full_like(s, s.max()) if uniform and s.size else s
 
 
 def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
@@ -815,10 +837,13 @@ def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(nm for nm, v in tot.items() if v > 1e-6 * max(big, 1e-12))
 
 
-def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
-    """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others."""
+def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
+    """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others. ``bounded``
+    (n,): points known bounded (solved alone on fewer rows), not tested again."""
     n, _, m = d.G.shape
-    status, notes = [Status.OPTIMAL] * n, [()] * n
+    status: list[Status] = [Status.OPTIMAL] * n
+    notes: list[tuple[str, ...]] = [()] * n
     feasible = np.ones(n, dtype=bool)
     if d.E.shape[1] and n:
         pd = _Data(G=d.G, bounds=np.zeros(0), c=d.Y[:, 0], scale=d.scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort)
@@ -826,37 +851,30 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally) -> tuple[np.ndarray, 
         feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
         for i in np.flatnonzero(~feasible):
             status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
-    if sp.objective == "max-min-output":
-        unb = max_min_unbounded(d.G, d.Y, d.E)
-    else:
-        unb = recession(d.G, d.Y[:, 0], d.E).unbounded
-    unb &= feasible
+    test = np.flatnonzero(feasible & (~bounded if bounded is not None else True))
+    unb = np.zeros(n, dtype=bool)
+    if test.size and sp.objective == "max-min-output":
+        unb[test] = max_min_unbounded(d.G[test], d.Y[test], d.E[test])
+    elif test.size:
+        unb[test] = recession(d.G[test], d.Y[test, 0], d.E[test]).unbounded
     for i in np.flatnonzero(unb):
         status[i] = Status.UNBOUNDED
     return feasible & ~unb, status, notes
 
 
 def _coupling(sp: _Spec, cont: SystemContinuity, q: np.ndarray, x: np.ndarray, maps: OutputMaps, pairs: np.ndarray,
-              blocks: Sequence[tuple[tuple[str, ...], np.ndarray, np.ndarray]], spacing: float) -> Coupling | None:
-    """Rate rows, between-point rows and, as lazy per-point rows, each of ``blocks`` (names, rows (n, r, m),
-    rows active from the start (n, r)): the grid rows and the q-margin rows (n >= 2)."""
+              blocks: Sequence[tuple[tuple[str, ...], np.ndarray, np.ndarray]], spacing: float) -> Coupling:
+    """Rate rows and between-point rows on neighbours, and the per-point rows of ``blocks`` (names, rows (n, r, m),
+    rows in the LP from the start (n, r)): the grid rows and the q-margin rows."""
     parts = [output_rate_rows(maps, x, pairs, cont.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
     if cont.between:
         parts.append(between_pair_rows(sp.system, q, pairs, sp.limits, sample_count(cont, x, pairs, spacing)))
-    owners = [np.full(p.m, -1) for p in parts]
-    starts = [np.zeros(p.m, dtype=bool) for p in parts]  # rate rows: system_joint.rate_window, then lazily
-    for names, g, seed in blocks:
-        if g.shape[1]:
-            pr, own = point_rows(g, names)
-            parts.append(pr)
-            owners.append(own)
-            starts.append(seed.reshape(-1) if pr.m else np.zeros(0, dtype=bool))
     rows = join_rows(parts)
-    if rows is None:
-        return None
-    keep = [k for k, p in enumerate(parts) if p.m]
-    return Coupling(rows=rows, owner=np.concatenate([owners[k] for k in keep]),
-                    start=np.concatenate([starts[k] for k in keep]))
+    start = np.zeros(rows.m if rows is not None else 0, dtype=bool)  # rate rows: system_joint.rate_window
+    blocks = [b for b in blocks if b[1].shape[1]]
+    g = np.concatenate([b[1] for b in blocks], axis=1)
+    names = np.array([nm for b in blocks for nm in b[0]])
+    return Coupling(rows=rows, start=start, g=g, names=names, g_start=np.concatenate([b[2] for b in blocks], axis=1))
 
 
 def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarray, x: np.ndarray,
@@ -903,7 +921,8 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
     sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
     d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
-    feas, st, nt = _screen_points(sub, d_full, tally)
+    known = np.all(np.isfinite(seed_u), axis=1) if seed_u is not None else None
+    feas, st, nt = _screen_points(sub, d_full, tally, known)
     for j, i in enumerate(idx):
         rd.status[i], rd.notes[i] = st[j], nt[j]
     loc = np.flatnonzero(feas)
@@ -937,7 +956,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
         if cp is None:
             raise
         # the working set left the solver without an answer: once more with every limit row from the start
-        jo = solve_joint(d, dataclasses.replace(cp, start=cp.start | (cp.owner >= 0)), kind, sp.backend, warm)
+        jo = solve_joint(d, dataclasses.replace(cp, g_start=np.ones_like(cp.g_start)), kind, sp.backend, warm)
     tally.iterations += jo.iterations
     tally.solver_status = jo.solver_status
     if jo.status == "infeasible":
@@ -954,7 +973,8 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
     """Commands, statuses, prices and notes of the solved points."""
     rd.u[pts] = jo.u
     effort = sp.objective == "min-effort"
-    unreach = np.zeros(pts.size, dtype=bool) if not effort else ~reached(jo.value, d.cap, d.scale)
+    cap = d.cap if d.cap is not None else np.full(pts.size, np.inf)
+    unreach = np.zeros(pts.size, dtype=bool) if not effort else ~reached(jo.value, cap, d.scale)
     bounds = {lim.output: lim.bound for lim in sp.limits}
     scale = np.ones(pts.size) if effort else d.scale
     pr = np.zeros((pts.size, len(sp.limits)))
@@ -964,9 +984,9 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
         tot = tot + jo.zpoint.get(lim.output, 0.0)
         pr[:, c] = scale * tot / bounds[lim.output]
     notes = [list(rd.notes[i]) for i in pts]
-    if cp is not None:
+    if cp is not None and cp.rows is not None:
         sl = cp.rows.slack(jo.u)
-        tight = (np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))) & (cp.owner < 0)
+        tight = np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))
         for r in np.flatnonzero(tight):
             name = "rate_limit" if cp.rows.is_rate[r] else f"{cp.rows.names[r]}@between"
             for j in (int(cp.rows.k[r]), int(cp.rows.k[r]) + 1):
@@ -976,7 +996,7 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
         rd.status[i] = Status.TARGET_UNREACHABLE if unreach[j] else Status.OPTIMAL
         if effort and not unreach[j]:
             lift = float(d.Y[j, 0] @ jo.u[j])
-            if lift <= d.cap[j] + 1e-6 * max(abs(float(d.cap[j])), 1e-12):
+            if lift <= cap[j] + 1e-6 * max(abs(float(cap[j])), 1e-12):
                 notes[j].append("target")
         rd.prices[i] = np.nan if unreach[j] else pr[j]
         rd.notes[i] = tuple(notes[j])
