@@ -10,6 +10,12 @@
   commands free: one HiGHS LP per point (``scipy.optimize.linprog``), in variables (u, t):
   min t, -t <= M_bend u <= t, -M_roll u <= -target, |M_k u| <= b_k; certified like the others.
 
+Continuity (:func:`wing_continuity`, docs/wing.md "Continuity"): the schedule is piecewise linear in q; with
+``between_points`` (default) the limits hold at sampled interior points of every interval, with
+``deflection_rate_deg_per_kPa`` every surface's actual deflection moves at most that much per kPa (min-effort's
+held reference excluded), with ``q_margin`` every limit also holds at q (1 +/- q_margin). The points are then one
+LP (``solve_system_lp(..., continuity=...)``; min-load: :mod:`gearing_opt.optimise.wing_min_load`).
+
 ``target`` is ``[schedule] roll_target_Nm`` or, by default, the rigid wing's roll of the reference surface
 alone at ``held`` (q times its rigid map): the roll power the flexible wing is asked to keep.
 
@@ -21,6 +27,7 @@ All results are SI; every point returned is re-evaluated with the system's own s
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping
@@ -37,6 +44,9 @@ from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
 from .margin import included_points
+from .continuity import pairs_of
+from .system_continuity import SystemContinuity, system_dense_check
+from .wing_min_load import min_load_continuous
 from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -45,7 +55,7 @@ GEARING_AT_REST = 1e-8
 GEARING_AT_REST_FRACTION = 1e-6
 
 __all__ = ["GEARING_AT_REST", "GEARING_AT_REST_FRACTION", "Baseline", "WingResult", "solve_wing", "wing_target", "baseline_gearings", "fixed_gearing", "min_load_schedule", "wing_warnings",
-           "solve_wing_lp"]
+           "solve_wing_lp", "wing_continuity"]
 
 
 @dataclass(frozen=True)
@@ -94,6 +104,8 @@ class WingResult:
     divergence_pressure : float      [Pa], inf if none
     rigid_roll : ndarray (m,)        the rigid wing's roll per unit q per rad of each surface [N m/(Pa rad)]
     solve_time : float               [s]
+    pointwise : ndarray (nq,) or None   with a deflection rate: the objective of the same schedule without the
+                                     rate rows (``schedule.objective``'s units; NaN where not solved)
     """
 
     problem: WingProblem
@@ -104,6 +116,7 @@ class WingResult:
     divergence_pressure: float
     rigid_roll: np.ndarray
     solve_time: float
+    pointwise: np.ndarray | None = None
 
     def gearing(self, name: str) -> np.ndarray:
         """Actual deflection of ``name`` over the reference's at each point [-]; NaN where the reference is at
@@ -172,11 +185,12 @@ def fixed_gearing(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[
 
 
 def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
-              target: np.ndarray, margin: float) -> SystemLPResult:
-    """min |root_bending| s.t. roll >= target and every limit, one HiGHS LP per point (module docstring)."""
+              target: np.ndarray, margin: float, q_margin: float = 0.0) -> SystemLPResult:
+    """min |root_bending| s.t. roll >= target and every limit, one HiGHS LP per point (module docstring);
+    points with q (1 + q_margin) beyond the divergence margin are excluded."""
     t0 = time.perf_counter()
     qd = system.divergence_pressure()
-    inc = included_points(q, qd, margin)
+    inc = included_points(q, qd, margin, q_margin)
     m, p, nq = len(system.inputs), len(system.outputs), q.shape[0]
     commands, values = np.full((nq, m), np.nan), np.full((nq, p), np.nan)
     objective, prices = np.full(nq, np.nan), np.full((nq, len(limits)), np.nan)
@@ -221,27 +235,51 @@ def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tu
 
 def solve_wing_lp(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
                   objective: SystemObjective, *, output: str, reference: str | None = None, held: float | None = None,
-                  target: np.ndarray | None = None, divergence_margin: float = 0.2) -> SystemLPResult:
+                  target: np.ndarray | None = None, divergence_margin: float = 0.2,
+                  continuity: SystemContinuity | None = None) -> SystemLPResult:
     """:func:`solve_system_lp` with Clarabel, retried with the cvxpy backend where Clarabel stops short
     (``AlmostSolved``: seen on 2 of 10 random 2-6-surface wings of the tests, which have many near-parallel
-    strip-incidence rows; the retry is certified the same way)."""
-    kw = dict(output=output, reference=reference, held=held, target=target, divergence_margin=divergence_margin)
+    strip-incidence rows; the retry is certified the same way). ``continuity``: the coupling of the points
+    (:func:`wing_continuity`; None: pointwise)."""
+    kw = dict(output=output, reference=reference, held=held, target=target, divergence_margin=divergence_margin,
+              continuity=continuity)
     try:
         return solve_system_lp(system, q, limits, objective, **kw)  # type: ignore[arg-type]
     except LPSolverError:
         return solve_system_lp(system, q, limits, objective, backend="cvxpy", **kw)  # type: ignore[arg-type]
 
 
-def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray) -> SystemLPResult:
+def wing_continuity(problem: WingProblem) -> SystemContinuity:
+    """The coupling of the wing schedule's points (schedule variable q [Pa]): every surface's actual deflection
+    rated at ``deflection_rate`` [rad per Pa] (not min-effort's held reference: it is constant), the limits
+    between points (``between_points``, samples spaced as :class:`SystemContinuity`'s default) and at
+    q (1 +/- q_margin)."""
+    rate = problem.deflection_rate
+    held = problem.objective == "min-effort"
+    rates = {} if rate is None else {s: rate for s in problem.model.names if not (held and s == problem.reference)}
+    return SystemContinuity(rates=rates, between=problem.between_points, q_margin=problem.q_margin)
+
+
+def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray,
+              cont: SystemContinuity | None) -> SystemLPResult:
     q, lims, margin = problem.q, problem.limits, problem.divergence_margin
     if problem.objective == "max-roll":
-        return solve_wing_lp(system, q, lims, "max-output", output="roll_moment", divergence_margin=margin)
+        return solve_wing_lp(system, q, lims, "max-output", output="roll_moment", divergence_margin=margin,
+                             continuity=cont)
     if problem.objective == "max-lift":
-        return solve_wing_lp(system, q, lims, "max-output", output="lift", divergence_margin=margin)
+        return solve_wing_lp(system, q, lims, "max-output", output="lift", divergence_margin=margin, continuity=cont)
     if problem.objective == "min-effort":
         return solve_wing_lp(system, q, lims, "min-effort", output="roll_moment", reference=problem.reference,
-                             held=problem.held, target=target, divergence_margin=margin)
-    return min_load_schedule(system, q, lims, target, margin)
+                             held=problem.held, target=target, divergence_margin=margin, continuity=cont)
+    pointwise = min_load_schedule(system, q, lims, target, margin, 0.0 if cont is None else cont.q_margin)
+    if cont is None:
+        return pointwise
+    if not cont.coupled:  # pointwise: the dense check still says what the grid-point-only limits leave
+        ok = np.flatnonzero([s is Status.OPTIMAL for s in pointwise.status])
+        chk = system_dense_check(system, q, q, np.where(np.isin(np.arange(q.size), ok)[:, None], pointwise.commands,
+                                                        np.nan), pairs_of(ok), lims)
+        return dataclasses.replace(pointwise, between_max_violation=chk.max_violation, between_check=chk.as_dict())
+    return min_load_continuous(pointwise, system, lims, target, cont)
 
 
 def solve_wing(problem: WingProblem) -> WingResult:
@@ -257,7 +295,11 @@ def solve_wing(problem: WingProblem) -> WingResult:
     rigid = rigid_wing_system(problem.model)
     rigid_roll = np.asarray(rigid.D1[rigid.find_output("roll_moment")]).copy()
     target = wing_target(problem, rigid_roll)
-    sched = _schedule(problem, system, target)
+    cont = wing_continuity(problem)
+    sched = _schedule(problem, system, target, cont)
+    pointwise = None  # what the rate rows cost: the same schedule without them
+    if cont.rates:
+        pointwise = _schedule(problem, system, target, dataclasses.replace(cont, rates={})).objective
     qd = system.divergence_pressure()
     inc = included_points(problem.q, qd, problem.divergence_margin)
     baselines = []
@@ -277,7 +319,7 @@ def solve_wing(problem: WingProblem) -> WingResult:
     return WingResult(problem=problem, system=system, schedule=sched,
                       target=target if problem.objective in ("min-effort", "min-load") else None,
                       baselines=tuple(baselines), divergence_pressure=qd, rigid_roll=rigid_roll,
-                      solve_time=time.perf_counter() - t0)
+                      solve_time=time.perf_counter() - t0, pointwise=pointwise)
 
 
 def wing_warnings(problem: WingProblem) -> list[str]:

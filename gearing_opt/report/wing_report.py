@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
-from .validity import POINTWISE_NOTE
+from .validity import caption_note, continuity_sentence
 
-__all__ = ["validity_sentence", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result",
+__all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
 #: the first columns of schedule.csv, in order
@@ -53,7 +54,61 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
             cols[f"{n}_hinge_moment_Nm"] = s.output(f"{n}_hinge_moment")
     if res.target is not None:
         cols["roll_target_Nm"] = res.target
+    pw = res.pointwise
+    if pw is not None:
+        name, unit = _objective(res)
+        cols[f"pointwise_{name}"] = np.degrees(pw) if unit == "deg" else pw
     return pd.DataFrame(cols)
+
+
+#: objective -> (column stem of its value, unit, maximised): roll, lift, min-effort's effort (sum of |delta| over the
+#: surfaces other than the held reference) and min-load's |root bending|
+_OBJECTIVE_VALUE = {"max-roll": ("roll_moment_Nm", "N m", True), "max-lift": ("lift_N", "N", True),
+                    "min-effort": ("effort_deg", "deg", False), "min-load": ("root_bending_Nm", "N m", False)}
+
+
+def _objective(res: WingResult) -> tuple[str, str]:
+    """The schedule objective's column stem and unit (:data:`_OBJECTIVE_VALUE`)."""
+    name, unit, _ = _OBJECTIVE_VALUE[res.problem.objective]
+    return name, unit
+
+
+def rate_cost(res: WingResult) -> dict[str, object] | None:
+    """What the rate rows cost against the same schedule without them (None without a rate): ``output``
+    (the objective's column stem), ``total_given_up`` and ``max_given_up`` (roll [N m] or lift [N] given up;
+    min-effort: effort [deg] added; min-load: |root bending| [N m] added) and ``dynamic_pressure_at_max_Pa``."""
+    s, pw = res.schedule, res.pointwise
+    if pw is None:
+        return None
+    name, unit, up = _OBJECTIVE_VALUE[res.problem.objective]
+    gap = pw - s.objective if up else s.objective - pw
+    gap = np.degrees(gap) if unit == "deg" else gap
+    ok = np.isfinite(gap)
+    if not ok.any():
+        return {"output": name, "total_given_up": 0.0, "max_given_up": 0.0, "dynamic_pressure_at_max_Pa": None}
+    k = int(np.argmax(np.where(ok, gap, -np.inf)))
+    return {"output": name, "total_given_up": float(np.sum(gap[ok])), "max_given_up": float(gap[k]),
+            "dynamic_pressure_at_max_Pa": float(res.problem.q[k])}
+
+
+def continuity_summary(res: WingResult) -> dict[str, object]:
+    """The te/le summary keys of continuity (same names, docs/contract.md; the schedule variable is q):
+    ``valid_range`` ({"dynamic_pressure_low_Pa", "dynamic_pressure_high_Pa", "ends_by"}), ``between_points``,
+    ``q_margin``, ``deflection_rate_deg_per_kPa`` (None without), ``between_points_max_violation`` (the dense
+    check, relative to each limit; None for min-load, solved point by point), ``between_points_check``
+    ({"dynamic_pressure_Pa", "limit", "points"}), ``rate_cost`` (:func:`rate_cost`)."""
+    p, s = res.problem, res.schedule
+    vr = valid_range(p.q, list(s.status_values()))
+    chk = s.between_check
+    return {"valid_range": {"dynamic_pressure_low_Pa": vr["lambda_low"], "dynamic_pressure_high_Pa": vr["lambda_high"],
+                            "ends_by": vr["ends_by"]},
+            "between_points": p.between_points, "q_margin": p.q_margin,
+            "deflection_rate_deg_per_kPa": None if p.deflection_rate is None
+            else float(f"{math.degrees(p.deflection_rate) * 1e3:.12g}"),
+            "between_points_max_violation": s.between_max_violation,
+            "between_points_check": None if chk is None else {"dynamic_pressure_Pa": chk["q"], "limit": chk["limit"],
+                                                              "points": chk["points"]},
+            "rate_cost": rate_cost(res)}
 
 
 def baseline_table(res: WingResult) -> pd.DataFrame:
@@ -132,6 +187,9 @@ def validity_sentence(res: WingResult) -> str:
     edge = (1.0 - p.divergence_margin) * qd
     valid = (f"points up to (1 - {p.divergence_margin:g}) q_D = {edge:.5g} Pa are solved, those above are excluded"
              if math.isfinite(qd) else "every point is solved")
+    if math.isfinite(qd) and p.q_margin > 0:
+        valid = (f"points whose q (1 + q_margin) = q (1 + {p.q_margin:g}) is up to (1 - {p.divergence_margin:g}) q_D "
+                 f"= {edge:.5g} Pa are solved, those above are excluded")
     return (f"Divergence at q_D = {_fmt(qd)} Pa" + ("" if math.isfinite(qd) else " (none)") +
             f"; roll reversal of each surface alone: {rev}; {valid}.")
 
@@ -142,7 +200,11 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     g = m.geometry
     rho = p.air_density
     qd = res.divergence_pressure
-    lines = [f"# {p.name}: wing gearing schedule", "", validity_sentence(res) + " " + POINTWISE_NOTE, "",
+    cont = continuity_summary(res)
+    rate = cont["deflection_rate_deg_per_kPa"]
+    lines = [f"# {p.name}: wing gearing schedule", "",
+             validity_sentence(res) + " " + continuity_sentence(cont, "q", "" if rate is None else
+                                                                f"{rate:.4g} deg per kPa of q"), "",
              p.description.strip(), "",
              "## Wing", "",
              f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
@@ -192,6 +254,16 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                      f"{eff}"
                      f"{f' ({gains.best_baseline[i]})' if gains.best_baseline[i] else ''} | "
                      f"{_fmt(float(gains['gain'][i]))} | {sched['active_constraints'][i] or '—'} |")
+    cost = cont["rate_cost"]
+    if isinstance(cost, dict):
+        unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),
+                      "lift_N": ("N", "of lift given up"),
+                      "root_bending_Nm": ("N m", "of root bending added")}[str(cost["output"])]
+        at = cost["dynamic_pressure_at_max_Pa"]
+        lines += ["", f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
+                  f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
+                  f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
+                  f"; per point: `pointwise_{cost['output']}` in schedule.csv."]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
               "(docs/wing.md).", ""]
@@ -200,7 +272,8 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
 
         lines += ["## Figures", ""]
         for f in WING_FIGURES:
-            cap = WING_FIGURE_CAPTIONS[f] + ("" if f == "spanwise.png" else f". {POINTWISE_NOTE}")
+            note = "" if f == "spanwise.png" else caption_note(p.continuous)
+            cap = WING_FIGURE_CAPTIONS[f] + (f". {note}" if note else "")
             lines += [f"![{cap}](figures/{f})", "", f"*{cap}*", ""]
     return "\n".join(lines)
 
@@ -228,7 +301,7 @@ def render_wing_result(res: WingResult, figures: bool = True) -> dict[str, bytes
              "gains.csv": _csv(gains_table(res)),
              "summary.json": _json({"name": res.problem.name, "objective": res.problem.objective,
                                     "divergence_pressure_Pa": float(res.divergence_pressure),
-                                    "reference": res.problem.reference,
+                                    "reference": res.problem.reference, **continuity_summary(res),
                                     "statuses": {s: int(sum(1 for x in res.schedule.status_values() if x == s))
                                                  for s in sorted(set(res.schedule.status_values()))},
                                     "baselines": {b.label: {"gearing": dict(b.gearing),
