@@ -23,9 +23,11 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   relative to, held by max-control-power and min-effort), ``held_deg`` (the reference's held actual
   deflection; default its ``deflection_deg``), ``target`` (min-effort: lift >= target x the rigid
   section's lift of the reference alone at ``held_deg``; 1.0).
+- ``[compare]``: ``gearing`` = a list of inline tables ``{surface = ratio, ...}``: fixed-gearing baselines,
+  ratios of actual deflections to the reference's (the reference 1, surfaces not named 0; |ratio| <= 1000).
 
 Not available for ``[[surface]]`` files yet (refused with a message naming the key): robust scenarios,
-rate limits, between-points limits, ``q_margin``, fixed-gearing baselines (``[compare]``), ``[inertia]``,
+rate limits, between-points limits, ``q_margin``, ``[inertia]``,
 the nonlinear solver and non-linear lift models.
 """
 
@@ -60,7 +62,7 @@ AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
 _HINGE_SOURCES = ("thin-airfoil", "none")
 
 _TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None), "description": Field(S.text(None, "a string"), "")}
-_TABLES = ("section", "aero", "surface", "limits", "schedule")
+_TABLES = ("section", "aero", "surface", "limits", "schedule", "compare")
 _SECTION = {k: Field(SECTION_RANGES[k]) for k in ("chord", "span", "k_alpha", "k_h", "e_over_c")} | {
     "air_density": Field(SECTION_RANGES["air_density"], 1.225)}
 _AERO = {
@@ -97,7 +99,7 @@ _SHORTHAND = {
 }
 #: keys and tables of the te/le files that the n-surface path does not have yet
 NOT_YET: Mapping[str, tuple[str, ...]] = {
-    "": ("compare", "inertia", "actuators"),
+    "": ("inertia", "actuators"),
     "limits": ("q_margin",),
     "schedule": ("rate_limit", "deflection_rate_deg", "between_points", "box_sigma", "scenarios", "solver",
                  "multistart"),
@@ -123,6 +125,8 @@ class SurfacesProblem:
     target : float                      min-effort's lift target, relative to the reference-only rigid lift [-]
     divergence_margin, flutter_margin : float   [-]
     flutter_lambda : float or None      [-]
+    compare : tuple[mapping, ...]       ``[compare] gearing``: surface -> ratio of actual deflections to the
+                                        reference's (reference 1, surfaces not named 0) [-]
     """
 
     file: str
@@ -140,6 +144,7 @@ class SurfacesProblem:
     divergence_margin: float
     flutter_margin: float
     flutter_lambda: float | None
+    compare: tuple[Mapping[str, float], ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -290,6 +295,33 @@ def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, f
     return ref.deflection
 
 
+#: the largest |ratio| of a [compare] gearing
+COMPARE_RATIO_MAX = 1000.0
+
+
+def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tuple[Mapping[str, float], ...]:
+    """``[compare] gearing``: each entry's ratios by surface name, reference 1 (module docstring)."""
+    S.read_table(raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
+    entries = raw.get("gearing", [])
+    if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
+        raise _err(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
+                   "{surface = ratio, ...}")
+    out = []
+    for k, entry in enumerate(entries):
+        for key, v in entry.items():
+            what = f"gearing entry {k + 1}: {key} = {v!r}"
+            if key not in names:
+                raise _err(file, "compare", "gearing", f"{what}: not a surface (surfaces: {', '.join(names)})")
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            if not ok or abs(v) > COMPARE_RATIO_MAX:
+                raise _err(file, "compare", "gearing", f"{what}: must be a finite number with |ratio| <= "
+                           f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
+            if key == reference and v != 1:
+                raise _err(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
+        out.append({n: float(entry.get(n, 1.0 if n == reference else 0.0)) for n in names})
+    return tuple(out)
+
+
 def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                                path: Path | None = None) -> SurfacesProblem:
     """Validate an already-parsed ``[[surface]]`` problem (module docstring)."""
@@ -318,4 +350,5 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            lambdas=_lambdas(sch, sec, file), air_density=sec["air_density"],
                            objective=sch["objective"], held=_held(sch, specs, sch["reference"], file),
                            target=sch["target"], divergence_margin=lim["divergence_margin"],
-                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"])
+                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
+                           compare=_compare(data.get("compare", {}), names, sch["reference"], file))

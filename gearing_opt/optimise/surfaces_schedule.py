@@ -12,6 +12,9 @@ Points are excluded as by :mod:`gearing_opt.optimise.margin` for the te/le probl
 above ``(1 - divergence_margin)`` times the system's divergence lambda, ``excluded-flutter`` above
 ``(1 - flutter_margin) flutter_lambda``; the rest are solved in one call and every solved point is certified
 by the system's own solve (``solve_system_lp``).
+
+Baselines (``SurfacesResult.baselines``): the fixed gearings of :mod:`gearing_opt.optimise.surfaces_baselines`
+(each surface alone, the moment-cancelling gearing, ``[compare]``) on the same included points and limits.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
 from .lp import Backend
 from .margin import exclusion_status
+from .surfaces_baselines import solve_surfaces_baselines
+from .system_baselines import FixedGearing
 from .system_lp import SystemLPResult, SystemObjective, solve_system_lp
 
 __all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "lift_target", "OBJECTIVE_MAP"]
@@ -51,6 +56,7 @@ class SurfacesResult:
     active : tuple[tuple[str, ...], ...]  binding limits per point (output names; ``target`` for min-effort)
     target : ndarray (n,) or None      min-effort's lift target [N]
     lambda_divergence : float          divergence lambda of the system [-] (inf if none)
+    baselines : tuple[FixedGearing, ...]   the fixed-gearing baselines (module docstring; SI, radians)
     """
 
     problem: SurfacesProblem
@@ -62,6 +68,7 @@ class SurfacesResult:
     active: tuple[tuple[str, ...], ...]
     target: np.ndarray | None
     lambda_divergence: float
+    baselines: tuple[FixedGearing, ...] = ()
 
     def output(self, name: str) -> np.ndarray:
         """Output ``name`` at every grid point [its unit] (NaN where not solved)."""
@@ -86,8 +93,8 @@ def _lambda_divergence(problem: SurfacesProblem, system: LinearAeroelasticSystem
 
 
 def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
-                   working_set: bool = True) -> SurfacesResult:
-    """Solve the problem's schedule (module docstring)."""
+                   working_set: bool = True, baselines: bool = True) -> SurfacesResult:
+    """Solve the problem's schedule and (``baselines``) its fixed-gearing baselines (module docstring)."""
     system = surfaces_system(problem)
     lam, q = problem.lambdas, problem.q
     lam_div = _lambda_divergence(problem, system)
@@ -109,5 +116,6 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
         u[idx], y[idx] = lp.commands, lp.values
         for j, i in enumerate(idx):
             status[i], active[i] = lp.status[j].value, lp.active[j]
+    base = solve_surfaces_baselines(problem, system, np.array([s == "" for s in excl]), lam_div) if baselines else ()
     return SurfacesResult(problem=problem, system=system, lp=lp, status=tuple(status), commands=u, values=y,
-                          active=tuple(active), target=target, lambda_divergence=lam_div)
+                          active=tuple(active), target=target, lambda_divergence=lam_div, baselines=base)
