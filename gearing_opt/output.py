@@ -41,7 +41,8 @@ from .inputs import inputs_hash as _inputs_hash_of
 from .jsonutil import to_jsonable
 from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
-from .report.surface_tables import SURFACES_FIRST_COLUMNS, surfaces_schedule_frame, with_shorthand_surface_columns
+from .report.surface_tables import (BASELINES_FIRST_COLUMNS, SURFACES_FIRST_COLUMNS, surfaces_baselines_frame,
+                                    surfaces_schedule_frame, with_shorthand_surface_columns)
 
 try:
     import fcntl
@@ -365,7 +366,8 @@ def hash_record(inputs_hash: str, figures: bool) -> bytes:
 
 def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> dict[str, bytes]:
     """Every file of an n-surface result folder (``[[surface]]`` problems) as ``{relative path: bytes}``:
-    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`), ``summary.json``,
+    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`), ``baselines.csv``
+    (:func:`~gearing_opt.report.surface_tables.surfaces_baselines_frame`, when the result has baselines), ``summary.json``,
     ``report.md`` and, with ``figures``, ``figures/lift.png, deflections.png, gearings.png, limits.png``."""
     from .report.surfaces_report import surfaces_landmarks, surfaces_report_markdown, surfaces_summary
 
@@ -374,12 +376,15 @@ def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> di
     summary["versions"] = package_versions()
     files: dict[str, bytes] = {"schedule.csv": csv_bytes(schedule, SURFACES_FIRST_COLUMNS),
                                "summary.json": to_json(summary)}
+    baselines = surfaces_baselines_frame(result) if result.baselines else None
+    if baselines is not None:
+        files["baselines.csv"] = csv_bytes(baselines, BASELINES_FIRST_COLUMNS)
     captions: list[tuple[str, str]] = []
     if figures:
         from .report.figures import render_surfaces_figures
 
-        for name, (caption, png) in render_surfaces_figures(result.problem, schedule,
-                                                            surfaces_landmarks(result)).items():
+        for name, (caption, png) in render_surfaces_figures(result.problem, schedule, surfaces_landmarks(result),
+                                                            baselines).items():
             files[f"figures/{name}"] = png
             captions.append((name, caption))
     files["report.md"] = surfaces_report_markdown(result, schedule, captions).encode("utf-8")

@@ -37,6 +37,7 @@ from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
 from .margin import included_points
+from .system_baselines import UNBOUNDED, baseline_grid, fixed_gearing_baseline
 from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -148,27 +149,16 @@ def fixed_gearing(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[
                   ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     """Largest admissible multiple of commands ``u`` at each q, its roll [N m] and binding limit.
 
-    ``maps``: the system's output maps at ``q[included]`` if already computed (shared by the baselines)."""
-    scale, roll = np.full(q.shape, np.nan), np.full(q.shape, np.nan)
-    binding = [""] * q.shape[0]
-    idx = np.flatnonzero(included)
-    if idx.size == 0:
-        return scale, roll, tuple(binding)
-    maps = system.output_maps(q[idx]) if maps is None else maps
-    r = maps["roll_moment"] @ u
-    if limits:
-        ratios = np.stack([np.abs(maps[lim.output] @ u) / lim.bound for lim in limits], axis=1)
-        worst = np.max(ratios, axis=1)
-        arg = np.argmax(ratios, axis=1)
-    else:
-        worst, arg = np.zeros(idx.size), np.zeros(idx.size, dtype=int)
-    with np.errstate(divide="ignore"):
-        t = np.where(worst > 0, 1.0 / np.where(worst > 0, worst, 1.0), np.inf)
-    scale[idx] = t
-    roll[idx] = np.where(np.isfinite(t), t * np.abs(r), np.where(np.abs(r) > 0, np.inf, 0.0))
-    for k, i in enumerate(idx):
-        binding[i] = limits[arg[k]].output if limits and worst[k] > 0 else ""
-    return scale, roll, tuple(binding)
+    A thin wrapper of :func:`gearing_opt.optimise.system_baselines.fixed_gearing_baseline` with a command
+    direction (``kind="command"``: the wing's gearings are commands) and ``roll_moment`` as the objective;
+    ``roll`` is ``|roll_moment|`` at the largest multiple (inf where no limit sees ``u`` and it rolls), the binding
+    limit the first of the baseline's ("" where none). ``maps``: the system's output maps at ``q[included]`` if
+    already computed (shared by the baselines)."""
+    grid = baseline_grid(system, q, limits, included, maps=maps if np.any(included) else None)
+    base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command")
+    roll = np.where(np.isfinite(base.magnitude), np.abs(base.objective), base.objective)
+    binding = tuple(b[0] if b and b[0] != UNBOUNDED else "" for b in base.binding)
+    return base.magnitude, roll, binding
 
 
 def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],

@@ -517,7 +517,7 @@ def render_figures(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Dat
 
 #: file name -> (kind, caption) of an n-surface result, in report order
 SURFACES_FIGURES: dict[str, tuple[str, str]] = {
-    "lift.png": ("surfaces_lift", "Lift of the schedule [N] (limits applied)"),
+    "lift.png": ("surfaces_lift", "Lift of the schedule and of the fixed-gearing baselines [N] (limits applied)"),
     "deflections.png": ("surfaces_deflections", "Every surface's deflection, actual (and commanded for a compliant "
                                                 "servo), with its limits"),
     "gearings.png": ("surfaces_gearings", "Gearing of every surface relative to the reference surface, "
@@ -532,13 +532,21 @@ _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:
 def _surfaces_lift(ctx: _Ctx) -> "Figure":
     fig, (ax,) = _new_figure()
     s = ctx.schedule
+    b = ctx.baselines
+    if b is not None and not b.empty:  # baselines.csv of the n-surface result: one curve per baseline label
+        for label in dict.fromkeys(b["baseline"].tolist()):
+            rows = b[b["baseline"] == label].sort_values("lambda")
+            _plot(ctx, ax, rows, _column(rows, "lift_N"), lw=1.2, label=f"baseline: {label}")
     if "lift_target_N" in s.columns:
         _plot(ctx, ax, s, _column(s, "lift_target_N"), color="black", lw=1.2, ls="--", label="lift target")
     _plot(ctx, ax, s, _column(s, "lift_N"), **_SCHEDULE_STYLE)
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
     _finish(ctx, fig, [ax], f"lift, {len(ctx.problem.surfaces)} surfaces", "lift [N]")
-    _legend(ax)
+    if b is not None and not b.empty:
+        _legend_below(fig, ax)
+    else:
+        _legend(ax)
     return fig
 
 
@@ -608,7 +616,7 @@ _SURFACES_DRAW: dict[str, Callable[[_Ctx], "Figure"]] = {
 
 
 def make_surfaces_figure(kind: str, problem: "SurfacesProblem", schedule: pd.DataFrame,
-                         marks: Landmarks) -> "Figure":
+                         marks: Landmarks, baselines: pd.DataFrame | None = None) -> "Figure":
     """One figure of an n-surface result (x axis lambda), as a new Figure.
 
     Parameters
@@ -617,16 +625,18 @@ def make_surfaces_figure(kind: str, problem: "SurfacesProblem", schedule: pd.Dat
     problem : SurfacesProblem
     schedule : DataFrame        the result's ``schedule.csv`` table (:mod:`gearing_opt.report.surface_tables`)
     marks : Landmarks           lambda_DIV, lambda_F, the reference-only reversal point, the margins
+    baselines : DataFrame or None   the result's ``baselines.csv`` table (drawn in ``surfaces_lift``)
     """
     draw = _SURFACES_DRAW.get(kind)
     if draw is None:
         raise ValueError(f"kind must be one of {', '.join(SURFACES_FIGURE_KINDS)}, got {kind!r}")
     vr = valid_range(schedule, None)
-    return draw(_Ctx(problem, schedule, None, None, marks, vr.lambda_high, "lambda"))
+    return draw(_Ctx(problem, schedule, baselines, None, marks, vr.lambda_high, "lambda"))
 
 
-def render_surfaces_figures(problem: "SurfacesProblem", schedule: pd.DataFrame,
-                            marks: Landmarks) -> dict[str, tuple[str, bytes]]:
+def render_surfaces_figures(problem: "SurfacesProblem", schedule: pd.DataFrame, marks: Landmarks,
+                            baselines: pd.DataFrame | None = None) -> dict[str, tuple[str, bytes]]:
     """All figures of an n-surface result: ``{file name: (caption, PNG bytes)}`` in report order."""
-    return {name: (f"{caption}. {POINTWISE_NOTE}", figure_png(make_surfaces_figure(kind, problem, schedule, marks)))
+    return {name: (f"{caption}. {POINTWISE_NOTE}",
+                   figure_png(make_surfaces_figure(kind, problem, schedule, marks, baselines)))
             for name, (kind, caption) in SURFACES_FIGURES.items()}

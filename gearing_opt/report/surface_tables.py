@@ -8,6 +8,11 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 - n-surface problems: :func:`surfaces_schedule_frame` -- ``lambda, velocity_m_s, dynamic_pressure_Pa,
   lift_N, cl, alpha_deg, status, active_constraints``, then the per-surface columns, then ``plunge_m``
   (finite ``k_h``) and ``lift_target_N`` (min-effort).
+- n-surface baselines: :func:`surfaces_baselines_frame` (``baselines.csv``, long format) -- ``baseline, lambda,
+  dynamic_pressure_Pa, stick, lift_N``, ``<s>_deg`` per surface (actual deflections), ``binding`` (the limits
+  fixing the baseline's magnitude, ``;``-joined; ``excluded-divergence`` / ``excluded-flutter`` where the point is
+  not solved, ``unbounded`` where no limit sees the gearing), ``control_power_N_per_deg`` = lift over the
+  reference's full travel in degrees (:func:`reference_travel`).
 - the te/le shorthand: :func:`with_shorthand_surface_columns` appends ``te_deg, te_cmd_deg, te_gearing,
   le_deg, le_cmd_deg, le_gearing`` after every existing column (``le_gearing`` is ``r``; the hinge-moment columns
   ``te_hinge_moment_Nm``, ``le_hinge_moment_Nm`` exist already); nothing else changes.
@@ -21,16 +26,22 @@ import numpy as np
 import pandas as pd
 
 from ..optimise.assemble import BETA_AT_REST
+from ..optimise.ratios import control_power_per_deg, snap_deflection
 
 if TYPE_CHECKING:
     from ..optimise.surfaces_schedule import SurfacesResult
+    from ..surfaces_problem import SurfacesProblem
 
 __all__ = ["SURFACES_FIRST_COLUMNS", "SURFACE_COLUMN_SUFFIXES", "surface_columns", "surfaces_schedule_frame",
-           "with_shorthand_surface_columns", "gearing"]
+           "with_shorthand_surface_columns", "gearing", "BASELINES_FIRST_COLUMNS", "BASELINES_LAST_COLUMNS",
+           "surfaces_baselines_frame", "reference_travel"]
 
 #: the leading columns of an n-surface ``schedule.csv``
 SURFACES_FIRST_COLUMNS: tuple[str, ...] = ("lambda", "velocity_m_s", "dynamic_pressure_Pa", "lift_N", "cl",
                                            "alpha_deg", "status", "active_constraints")
+#: the leading columns of an n-surface ``baselines.csv`` (then ``<s>_deg`` per surface, then the last ones)
+BASELINES_FIRST_COLUMNS: tuple[str, ...] = ("baseline", "lambda", "dynamic_pressure_Pa", "stick", "lift_N")
+BASELINES_LAST_COLUMNS: tuple[str, ...] = ("binding", "control_power_N_per_deg")
 #: the per-surface columns, ``<name><suffix>``, in this order
 SURFACE_COLUMN_SUFFIXES: tuple[str, ...] = ("_deg", "_cmd_deg", "_hinge_moment_Nm", "_gearing")
 
@@ -83,3 +94,37 @@ def with_shorthand_surface_columns(schedule: pd.DataFrame) -> pd.DataFrame:
         out[f"{name}_cmd_deg"] = out[cmd]
         out[f"{name}_gearing"] = g
     return out
+
+
+def reference_travel(problem: "SurfacesProblem") -> float:
+    """The reference's full travel T [rad] every control power divides by (te/le's full-stick travel): ``held``
+    for the held objectives, else the reference's deflection limit, else its command limit; NaN if none."""
+    if problem.objective != "max-lift" and problem.held:
+        return abs(float(problem.held))
+    bounds = {lim.output: lim.bound for lim in problem.limits}
+    for name in (problem.reference, f"{problem.reference}_cmd"):
+        if name in bounds:
+            return float(bounds[name])
+    return float("nan")
+
+
+def surfaces_baselines_frame(res: "SurfacesResult") -> pd.DataFrame:
+    """``baselines.csv`` of an n-surface result (module docstring), one row per (baseline, grid point)."""
+    p = res.problem
+    n = p.lambdas.shape[0]
+    travel = reference_travel(p)
+    excluded = [st if st.startswith("excluded") else "" for st in res.status]
+    frames = []
+    for b in res.baselines:
+        fin = np.isfinite(b.magnitude)
+        cols: dict[str, object] = {"baseline": [b.label] * n, "lambda": p.lambdas, "dynamic_pressure_Pa": p.q,
+                                   "stick": b.stick, "lift_N": b.output("lift")}
+        for s in p.surfaces:
+            cols[f"{s.name}_deg"] = np.degrees(snap_deflection(b.output(s.name)))
+        cols["binding"] = [excluded[i] or ";".join(b.binding[i]) for i in range(n)]
+        cols["control_power_N_per_deg"] = np.where(fin, control_power_per_deg(b.output("lift"), travel), np.nan)
+        frames.append(pd.DataFrame(cols))
+    columns = [*BASELINES_FIRST_COLUMNS, *(f"{s.name}_deg" for s in p.surfaces), *BASELINES_LAST_COLUMNS]
+    if not frames:
+        return pd.DataFrame({c: [] for c in columns})
+    return pd.concat(frames, ignore_index=True)[columns]

@@ -1,7 +1,9 @@
 """``report.md``, ``summary.json`` content and figure landmarks of an n-surface result (issue 10).
 
 The tables are generated from the problem's surface list: one row per surface (its edge, chord
-fraction, derivatives, servo and limits), and the schedule with each surface's deflection and gearing.
+fraction, derivatives, servo and limits), the gains over the fixed-gearing baselines
+(:func:`surfaces_gains`: the schedule's lift minus each baseline's at the points both solve), and the
+schedule with each surface's deflection and gearing.
 Degrees appear only here and in columns ending ``_deg``.
 """
 
@@ -9,16 +11,69 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from .markdown import fmt
+from .tables import first_reversal
 from .validity import POINTWISE_NOTE, Landmarks
 
-__all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown"]
+__all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
+           "SurfacesGain", "surfaces_gains"]
+
+
+@dataclass(frozen=True)
+class SurfacesGain:
+    """The schedule against one fixed-gearing baseline of an n-surface result.
+
+    Attributes
+    ----------
+    baseline : str                 its label (``baselines.csv``)
+    gearing : dict[str, float]     actual-deflection ratios by surface [-]
+    r : float or None              0.0 for the reference alone (index.csv's r = 0 gains), else None
+    lambda_reversal : float        closed-form lambda_REV of the gearing, inf if none below divergence [-]
+    first_reversal : float         first grid lambda where ``stick * lift_N`` <= 0 after positive, nan if none [-]
+    stick_reversed_from : float    first grid lambda flown with ``stick = -1``, nan if never [-]
+    mean_gain_N, min_gain_N : float   mean and least L_schedule - L_baseline [N] over the points compared
+    points : int                   grid points where the schedule is optimal and both lifts are finite
+    """
+
+    baseline: str
+    gearing: dict[str, float]
+    r: float | None
+    lambda_reversal: float
+    first_reversal: float
+    stick_reversed_from: float
+    mean_gain_N: float
+    min_gain_N: float
+    points: int
+
+
+def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
+    """The schedule's lift against every baseline of ``res``, in the baselines' order."""
+    p = res.problem
+    lam = p.lambdas
+    lift = res.output("lift")
+    ok = np.array([st == "optimal" for st in res.status]) & np.isfinite(lift)
+    out = []
+    for k, b in enumerate(res.baselines):
+        g = dict(zip(b.inputs, (float(v) for v in b.direction)))
+        bl = b.output("lift")
+        both = ok & np.isfinite(bl)
+        diff = lift[both] - bl[both]
+        rev = lam[b.stick < 0]
+        out.append(SurfacesGain(baseline=b.label, gearing=g, r=0.0 if b.label == f"{p.reference} alone" else None,
+                                lambda_reversal=gearing_reversal_lambda(p, g, res.lambda_divergence),
+                                first_reversal=first_reversal(lam, np.where(np.isfinite(b.stick), b.stick, 1.0) * bl),
+                                stick_reversed_from=float(rev.min()) if rev.size else math.nan,
+                                mean_gain_N=float(diff.mean()) if diff.size else math.nan,
+                                min_gain_N=float(diff.min()) if diff.size else math.nan, points=int(diff.size)))
+    return out
 
 
 def reversal_lambda_reference_only(res: SurfacesResult) -> float:
@@ -66,7 +121,8 @@ def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
             "divergence_margin": p.divergence_margin, "flutter_margin": p.flutter_margin,
             "limits": {lim.output: lim.bound for lim in p.limits},
             "status_counts": _count(res.status), "solver_status": lp.solver_status if lp else "",
-            "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0}
+            "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0,
+            "gains": [asdict(g) for g in surfaces_gains(res)]}
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
@@ -119,6 +175,35 @@ def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> list[str]:
     return ["## Schedule", "", *_table(header, rows), ""]
 
 
+def _gearing_text(g: dict[str, float]) -> str:
+    return ", ".join(f"{n} {fmt(v)}" for n, v in g.items() if v != 0.0)
+
+
+def _gains_section(res: SurfacesResult) -> list[str]:
+    gains = surfaces_gains(res)
+    if not gains:
+        return []
+    held = res.problem.objective != "max-lift"
+    rows = [(g.baseline, _gearing_text(g.gearing), fmt(g.lambda_reversal) if math.isfinite(g.lambda_reversal)
+             else "never", fmt(g.first_reversal) if math.isfinite(g.first_reversal) else "none on grid",
+             fmt(g.stick_reversed_from) if math.isfinite(g.stick_reversed_from) else "never",
+             fmt(0.0 if abs(g.mean_gain_N) < 1e-9 else g.mean_gain_N),
+             fmt(0.0 if abs(g.min_gain_N) < 1e-9 else g.min_gain_N), g.points) for g in gains]
+    text = ("Each fixed gearing (ratios of actual deflections) flies the largest magnitude the schedule's limits "
+            "allow at each lambda and may reverse its stick wherever that gives more lift, as the schedule may "
+            "(`stick` = -1 in `baselines.csv`: flown against the gearing's rigid-section sense). Lift gain = "
+            "L(schedule) - L(baseline) [N] at the grid points where the schedule is optimal (mean and least). "
+            "lambda_REV is the gearing's closed-form reversal ('never': none below divergence); 'reverses on "
+            "grid' is where its lift in the rigid sense first reaches zero.")
+    if held:
+        text += (f" Held objective: every baseline's reference deflection is also capped at the held "
+                 f"{fmt(math.degrees(res.problem.held or 0.0))} deg (`{HELD_CAP_NAME}`), so it flies the reference "
+                 "as the schedule does wherever its other limits allow: like with like.")
+    return ["## Gains over the baselines", "", text, "",
+            *_table(("baseline", "gearing", "lambda_REV", "reverses on grid", "stick reversed from",
+                     "mean gain [N]", "min gain [N]", "points"), rows), ""]
+
+
 def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
     """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
@@ -132,6 +217,7 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
     if captions:
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]
+    out += _gains_section(res)
     out += _schedule_section(res, schedule)
     return "\n".join(out)
 
