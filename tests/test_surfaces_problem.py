@@ -364,7 +364,7 @@ def test_shorthand_keys_cannot_be_mixed_with_surfaces() -> None:
 
 
 @pytest.mark.parametrize("table,key", [("schedule", "rate_limit"), ("schedule", "deflection_rate_deg"),
-                                       ("schedule", "between_points"), ("limits", "q_margin"), ("", "compare")])
+                                       ("schedule", "between_points"), ("limits", "q_margin"), ("", "inertia")])
 def test_keys_not_available_yet_are_refused(table: str, key: str) -> None:
     d = _base()
     if table:

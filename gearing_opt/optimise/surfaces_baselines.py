@@ -14,9 +14,11 @@ surface 1 and the others 0), in this order:
 
 Reversal of an actual gearing g (any servo: the deflections are prescribed, only the pitch equation responds):
 with ``L = sum cl_s g_s``, ``M = sum cm_s g_s`` the lift per unit magnitude is proportional to
-``L + lambda (C_l_alpha M - L C_m_alpha)`` over the (positive, below divergence) pitch factor, so it vanishes
-at ``lambda_REV = -L / (C_l_alpha M - L C_m_alpha)`` (inf where that is not positive) -- Eq. 7 of the paper
-for a single TE surface.
+``L + lambda (C_l_alpha M - L C_m_alpha)`` over the pitch factor ``1 - lambda (e/c C_l_alpha + C_m_alpha)``,
+so it vanishes at ``lambda_REV = -L / (C_l_alpha M - L C_m_alpha)`` -- Eq. 7 of the paper for a single TE
+surface -- counted only below both the system's divergence and the pitch factor's pole (with compliant servos
+the system may diverge later than the section with prescribed deflections: past that pole no command holds the
+gearing); inf otherwise.
 
 Every baseline obeys the schedule's limits (:func:`~gearing_opt.optimise.system_baselines.fixed_gearing_baseline`):
 at the grid points, at the ``q_margin`` samples and between points when the problem sets them; for the held
@@ -57,7 +59,9 @@ def gearing_reversal_lambda(problem: SurfacesProblem, gearing: dict[str, float],
     moment = sum(s.cm * gearing.get(s.name, 0.0) for s in problem.surfaces)
     den = sec.cl_alpha * moment - lift * sec.cm_alpha
     lam = -lift / den if den != 0 else math.inf
-    return lam if 0 < lam < lambda_divergence else math.inf
+    pitch = sec.e_over_c * sec.cl_alpha + sec.cm_alpha  # prescribed deflections: the pitch equation's pole
+    pole = 1.0 / pitch if pitch > 0 else math.inf
+    return lam if 0 < lam < min(lambda_divergence, pole) else math.inf
 
 
 def _moment_free(problem: SurfacesProblem) -> dict[str, float] | None:
