@@ -263,3 +263,13 @@ def test_three_surfaces_through_the_cli(tmp_path: Path) -> None:
     assert te_gain["r"] == 0.0 and te_gain["lambda_reversal"] == pytest.approx(summary["lambda_reversal_r0"])
     assert te_gain["stick_reversed_from"] == pytest.approx(0.9)  # te alone flies TE up past lambda_REV 0.859
     assert "## Gains over the baselines" in (out / "report.md").read_text()
+
+
+def test_a_surface_left_at_rest_is_no_limit_on_the_gearing() -> None:
+    """s1 alone, compliant servos: s0's deflection is 0 up to rounding (solved through M_delta^-1), so a limit on s0
+    alone leaves the magnitude unbounded (a 1e-18 residual gave t = 1e17 and a violated limit)."""
+    rng = np.random.default_rng(12)
+    system, _, q = random_case(rng, 3, False)
+    b = fixed_gearing_baseline(baseline_grid(system, q, [OutputLimit("s0", 0.2)]), np.array([0.0, 1.0, 0.0]))
+    assert np.all(np.isinf(b.magnitude)) and all(bind == ("unbounded",) for bind in b.binding)
+    assert np.all(np.isnan(b.commands))

@@ -64,6 +64,8 @@ GEARING_KINDS: tuple[str, ...] = ("actual", "command")
 UNBOUNDED = "unbounded"
 #: names within this relative distance of the smallest magnitude are all reported as binding
 _TIE = 1e-9
+#: |y| below this fraction of sum |Y_k,j c_j| is rounding, not a response of output k to the direction
+_NOISE = 1e-11
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays
@@ -212,6 +214,13 @@ def command_direction(system: LinearAeroelasticSystem, maps: OutputMaps, directi
     return np.linalg.solve(md, np.broadcast_to(g, (k, g.size))[..., None])[..., 0]
 
 
+def _seen(rows: np.ndarray, c: np.ndarray, spec: str) -> np.ndarray:
+    """|rows @ c|, with rounding residuals (<= :data:`_NOISE` of |rows| @ |c|) set to 0: an output that the direction
+    leaves at rest (the deflection of a surface at 0 solved through ``M_delta^-1``) is no limit on it."""
+    v = np.abs(np.einsum(spec, rows, c))
+    return np.where(v <= _NOISE * np.einsum(spec, np.abs(rows), np.abs(c)), 0.0, v)
+
+
 def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[str, float] | None,
                cap_name: str) -> tuple[np.ndarray, list[list[str]]]:
     """The largest t at each included point (k,) and the names of the limits fixing it (smallest first)."""
@@ -220,11 +229,11 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     names: list[str] = []
     if lims:
         y = np.stack([grid.maps[lim.output] for lim in lims], axis=1)  # (k, L, m)
-        cols.append(np.abs(np.einsum("klm,km->kl", y, c)) / np.array([lim.bound for lim in lims]))
+        cols.append(_seen(y, c, "klm,km->kl") / np.array([lim.bound for lim in lims]))
         names += [lim.output for lim in lims]
     if grid.margin_maps is not None:
         s = grid.margin_maps.shape[1]
-        cols.append(np.abs(np.einsum("ksjm,km->ksj", grid.margin_maps, c)).reshape(k, -1))
+        cols.append(_seen(grid.margin_maps, c, "ksjm,km->ksj").reshape(k, -1))
         names += [f"{lims[j].output}@q_margin" for _ in range(s) for j in grid.varying]
     if cap is not None:
         j = grid.system.find_input(cap[0])
