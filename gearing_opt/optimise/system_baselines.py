@@ -243,13 +243,12 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     worst = np.max(ratio, axis=1) if ratio.shape[1] else np.zeros(k)
     with np.errstate(divide="ignore"):
         t = np.where(worst > 0, 1.0 / np.where(worst > 0, worst, 1.0), np.inf)
-    binding: list[list[str]] = []
-    for i in range(k):
-        if not worst[i] > 0:
-            binding.append([UNBOUNDED])
-            continue
-        order = [int(np.argmax(ratio[i]))] + np.flatnonzero(ratio[i] >= worst[i] * (1 - _TIE)).tolist()
-        binding.append(list(dict.fromkeys(names[j] for j in order)))
+    first = np.argmax(ratio, axis=1) if ratio.shape[1] else np.zeros(k, dtype=int)
+    hit: list[list[int]] = [[int(j)] for j in first]
+    for i, j in zip(*np.nonzero((ratio >= worst[:, None] * (1 - _TIE)) & (worst[:, None] > 0))):
+        hit[i].append(int(j))
+    binding = [list(dict.fromkeys(names[j] for j in h)) if worst[i] > 0 else [UNBOUNDED]
+               for i, h in enumerate(hit)]
     return t, binding
 
 
