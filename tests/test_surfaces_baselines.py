@@ -23,7 +23,7 @@ from gearing_opt.optimise.surfaces_baselines import gearing_reversal_lambda, sur
 from gearing_opt.optimise.surfaces_schedule import solve_surfaces
 from gearing_opt.optimise.system_baselines import baseline_grid, fixed_gearing_baseline
 from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import load_surfaces_problem, surfaces_problem_from_dict
+from gearing_opt.surfaces_problem import surfaces_problem_from_dict
 from gearing_opt.system import OutputLimit, section_system
 from gearing_opt.system.linear import LinearAeroelasticSystem
 

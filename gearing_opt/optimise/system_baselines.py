@@ -291,13 +291,13 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
     cut = np.clip(np.asarray(sol.x, dtype=float), 0.0, tz)
     cut = np.where(cut >= tz * (1 - 1e-9), tz, cut)
     tight = lf * cut[kk] + rt * cut[kk + 1] >= 1.0 - 1e-9
-    for i in np.flatnonzero(cut < tz):  # the pointwise limits no longer bind there: the interior rows do
-        binding[i] = []
-    for row in np.flatnonzero(tight):
-        for i in (int(kk[row]), int(kk[row]) + 1):
+    for p in np.flatnonzero(cut < tz).tolist():  # the pointwise limits no longer bind there: the interior rows do
+        binding[p] = []
+    for row in np.flatnonzero(tight).tolist():
+        for p in (int(kk[row]), int(kk[row]) + 1):
             nm = f"{grid.limits[int(jj[row])].output}@between"
-            if cut[i] < tz[i] and nm not in binding[i]:
-                binding[i].append(nm)
+            if cut[p] < tz[p] and nm not in binding[p]:
+                binding[p].append(nm)
     return np.where(ok, cut, t)
 
 
