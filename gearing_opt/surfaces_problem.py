@@ -28,10 +28,11 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   deflection, deg per unit lambda; the reference's rows are void when it is held), ``between_points``
   (true: the limits hold for the commands interpolated linearly in lambda between grid points).
   docs/schedule.md.
+- ``[compare]``: ``gearing`` = a list of inline tables ``{surface = ratio, ...}``: fixed-gearing baselines,
+  ratios of actual deflections to the reference's (the reference 1, surfaces not named 0; |ratio| <= 1000).
 
 Not available for ``[[surface]]`` files yet (refused with a message naming the key): robust scenarios,
-``rate_limit`` on a gearing, fixed-gearing baselines (``[compare]``), ``[inertia]``, the nonlinear solver and
-non-linear lift models.
+``rate_limit`` on a gearing, ``[inertia]``, ``[actuators]``, the nonlinear solver and non-linear lift models.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
 _HINGE_SOURCES = ("thin-airfoil", "none")
 
 _TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None), "description": Field(S.text(None, "a string"), "")}
-_TABLES = ("section", "aero", "surface", "limits", "schedule")
+_TABLES = ("section", "aero", "surface", "limits", "schedule", "compare")
 _SECTION = {k: Field(SECTION_RANGES[k]) for k in ("chord", "span", "k_alpha", "k_h", "e_over_c")} | {
     "air_density": Field(SECTION_RANGES["air_density"], 1.225)}
 _AERO = {
@@ -105,7 +106,7 @@ _SHORTHAND = {
 }
 #: keys and tables of the te/le files that the n-surface path does not have yet
 NOT_YET: Mapping[str, tuple[str, ...]] = {
-    "": ("compare", "inertia", "actuators"),
+    "": ("inertia", "actuators"),
     "schedule": ("rate_limit", "box_sigma", "scenarios", "solver", "multistart"),
     "aero": ("lift_model", "cl_saturation", "airfoil", "panels", "table", "reynolds"),
 }
@@ -134,6 +135,8 @@ class SurfacesProblem:
                                         (the reference's rows void when it is held) [rad per unit lambda]
     between_points : bool               limits also hold between grid points (commands linear in lambda)
     q_margin : float                    limits also hold at lambda (1 +/- q_margin) with each point's commands [-]
+    compare : tuple[mapping, ...]       ``[compare] gearing``: surface -> ratio of actual deflections to the
+                                        reference's (reference 1, surfaces not named 0) [-]
     """
 
     file: str
@@ -154,6 +157,7 @@ class SurfacesProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
+    compare: tuple[Mapping[str, float], ...] = ()
 
     @property
     def continuous(self) -> bool:
@@ -309,6 +313,33 @@ def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, f
     return ref.deflection
 
 
+#: the largest |ratio| of a [compare] gearing
+COMPARE_RATIO_MAX = 1000.0
+
+
+def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tuple[Mapping[str, float], ...]:
+    """``[compare] gearing``: each entry's ratios by surface name, reference 1 (module docstring)."""
+    S.read_table(raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
+    entries = raw.get("gearing", [])
+    if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
+        raise _err(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
+                   "{surface = ratio, ...}")
+    out = []
+    for k, entry in enumerate(entries):
+        for key, v in entry.items():
+            what = f"gearing entry {k + 1}: {key} = {v!r}"
+            if key not in names:
+                raise _err(file, "compare", "gearing", f"{what}: not a surface (surfaces: {', '.join(names)})")
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            if not ok or abs(v) > COMPARE_RATIO_MAX:
+                raise _err(file, "compare", "gearing", f"{what}: must be a finite number with |ratio| <= "
+                           f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
+            if key == reference and v != 1:
+                raise _err(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
+        out.append({n: float(entry.get(n, 1.0 if n == reference else 0.0)) for n in names})
+    return tuple(out)
+
+
 def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                                path: Path | None = None) -> SurfacesProblem:
     """Validate an already-parsed ``[[surface]]`` problem (module docstring)."""
@@ -339,4 +370,5 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            target=sch["target"], divergence_margin=lim["divergence_margin"],
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
                            deflection_rate=sch["deflection_rate_deg"], between_points=sch["between_points"],
-                           q_margin=lim["q_margin"])
+                           q_margin=lim["q_margin"],
+                           compare=_compare(data.get("compare", {}), names, sch["reference"], file))

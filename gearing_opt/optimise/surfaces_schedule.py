@@ -19,6 +19,9 @@ Continuity (docs/schedule.md, as the te/le files): the schedule is piecewise lin
 (the held reference's rows are void), with ``q_margin`` every limit also holds at lambda (1 +/- q_margin).
 Then the points are one LP (:class:`~gearing_opt.optimise.system_continuity.SystemContinuity`). With a rate
 the same schedule is also solved without the rate rows: ``pointwise_lift`` (the lift the rate gives up).
+
+Baselines (``SurfacesResult.baselines``): the fixed gearings of :mod:`gearing_opt.optimise.surfaces_baselines`
+(each surface alone, the moment-cancelling gearing, ``[compare]``) on the same included points and limits.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ from ..system.section import section_system
 from .lp import Backend
 from .margin import exclusion_status
 from .system_continuity import SystemContinuity
+from .surfaces_baselines import solve_surfaces_baselines
+from .system_baselines import FixedGearing
 from .system_lp import SystemLPResult, SystemObjective, solve_system_lp
 
 __all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "surfaces_continuity", "lift_target",
@@ -63,6 +68,7 @@ class SurfacesResult:
     lambda_divergence : float          divergence lambda of the system [-] (inf if none)
     pointwise_lift : ndarray (n,) or None  with ``deflection_rate_deg``: the lift of the same schedule without
                                        the rate rows (the other limits, between points too, kept) [N]
+    baselines : tuple[FixedGearing, ...]   the fixed-gearing baselines (module docstring; SI, radians)
     """
 
     problem: SurfacesProblem
@@ -75,6 +81,7 @@ class SurfacesResult:
     target: np.ndarray | None
     lambda_divergence: float
     pointwise_lift: np.ndarray | None = None
+    baselines: tuple[FixedGearing, ...] = ()
 
     def output(self, name: str) -> np.ndarray:
         """Output ``name`` at every grid point [its unit] (NaN where not solved)."""
@@ -118,8 +125,8 @@ def _solve(problem: SurfacesProblem, system: LinearAeroelasticSystem, idx: np.nd
 
 
 def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
-                   working_set: bool = True) -> SurfacesResult:
-    """Solve the problem's schedule (module docstring)."""
+                   working_set: bool = True, baselines: bool = True) -> SurfacesResult:
+    """Solve the problem's schedule and (``baselines``) its fixed-gearing baselines (module docstring)."""
     system = surfaces_system(problem)
     lam, q = problem.lambdas, problem.q
     lam_div = _lambda_divergence(problem, system)
@@ -142,5 +149,7 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
             pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
             pointwise = np.full(n, np.nan)
             pointwise[idx] = pw.output("lift")
+    base = solve_surfaces_baselines(problem, system, np.array([s == "" for s in excl]), lam_div) if baselines else ()
     return SurfacesResult(problem=problem, system=system, lp=lp, status=tuple(status), commands=u, values=y,
-                          active=tuple(active), target=target, lambda_divergence=lam_div, pointwise_lift=pointwise)
+                          active=tuple(active), target=target, lambda_divergence=lam_div, pointwise_lift=pointwise,
+                          baselines=base)
