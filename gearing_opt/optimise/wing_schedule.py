@@ -45,9 +45,9 @@ from .certify import CertificationError
 from .lp import LPSolverError
 from .margin import included_points
 from .continuity import pairs_of
-from .system_continuity import SystemContinuity, system_dense_check
+from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
-from .system_baselines import UNBOUNDED, baseline_grid, fixed_gearing_baseline
+from .system_baselines import UNBOUNDED, BaselineGrid, baseline_grid, fixed_gearing_baseline
 from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -158,16 +158,18 @@ def baseline_gearings(problem: WingProblem) -> tuple[tuple[str, dict[str, float]
 
 
 def fixed_gearing(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
-                  u: np.ndarray, included: np.ndarray, maps: OutputMaps | None = None
-                  ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+                  u: np.ndarray, included: np.ndarray, maps: OutputMaps | None = None,
+                  grid: BaselineGrid | None = None) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     """Largest admissible multiple of commands ``u`` at each q, its roll [N m] and binding limit.
 
     A thin wrapper of :func:`gearing_opt.optimise.system_baselines.fixed_gearing_baseline` with a command
     direction (``kind="command"``: the wing's gearings are commands) and ``roll_moment`` as the objective;
     ``roll`` is ``|roll_moment|`` at the largest multiple (inf where no limit sees ``u`` and it rolls), the binding
     limit the first of the baseline's ("" where none). ``maps``: the system's output maps at ``q[included]`` if
-    already computed (shared by the baselines)."""
-    grid = baseline_grid(system, q, limits, included, maps=maps if np.any(included) else None)
+    already computed (shared by the baselines); ``grid``: the shared :func:`baseline_grid` (with the schedule's
+    q margin and between-point samples; it replaces ``limits``, ``included`` and ``maps``)."""
+    if grid is None:
+        grid = baseline_grid(system, q, limits, included, maps=maps if np.any(included) else None)
     base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command")
     roll = np.where(np.isfinite(base.magnitude), np.abs(base.objective), base.objective)
     binding = tuple(b[0] if b and b[0] != UNBOUNDED else "" for b in base.binding)
@@ -272,6 +274,18 @@ def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.
     return min_load_continuous(pointwise, system, lims, target, cont)
 
 
+def wing_baseline_grid(problem: WingProblem, system: LinearAeroelasticSystem, cont: SystemContinuity,
+                       included: np.ndarray) -> BaselineGrid:
+    """The baselines' shared maps under the schedule's own limits: at the grid points, at q (1 + s q_margin)
+    and, with ``between_points``, at as many interior samples per interval as the schedule's rows use (the
+    baselines' commands interpolated linearly in q, as the schedule's), so a baseline is held to what the
+    schedule is held to (fair comparison)."""
+    idx = np.flatnonzero(included)
+    pairs = pairs_of(idx)
+    k = sample_count(cont, problem.q[idx], pairs, default_spacing(cont, system, problem.q)) if cont.between else 0
+    return baseline_grid(system, problem.q, problem.limits, included, q_margin=problem.q_margin, between_samples=k)
+
+
 def solve_wing(problem: WingProblem) -> WingResult:
     """The wing's schedule and baselines (module docstring).
 
@@ -291,13 +305,14 @@ def solve_wing(problem: WingProblem) -> WingResult:
     if cont.rates:
         pointwise = _schedule(problem, system, target, dataclasses.replace(cont, rates={})).objective
     qd = system.divergence_pressure()
-    inc = included_points(problem.q, qd, problem.divergence_margin)
+    inc = included_points(problem.q, qd, problem.divergence_margin, problem.q_margin)
     baselines = []
-    maps = system.output_maps(problem.q[inc]) if np.any(inc) else None
+    grid = wing_baseline_grid(problem, system, cont, inc)
+    maps = grid.maps if np.any(inc) else None
     for label, g in baseline_gearings(problem):
         ref = problem.reference if problem.reference in g else next(iter(g))
         u = gearing_vector(problem.model, g, ref)
-        scale, roll, binding = fixed_gearing(system, problem.q, problem.limits, u, inc, maps)
+        scale, roll, binding = fixed_gearing(system, problem.q, problem.limits, u, inc, grid=grid)
         sign = np.full(problem.q.shape, np.nan)
         if maps is not None:
             sign[inc] = np.where(maps["roll_moment"] @ u >= 0, 1.0, -1.0)
