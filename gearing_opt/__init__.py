@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imported on first use
     from .aero.derivatives import Derivatives
-    from .api import Result, solve
+    from .api import Result, SurfacesSolution, WingSolution, load, solve
     from .model import (
         SectionModel,
         StaticResponse,
@@ -72,6 +72,9 @@ if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imp
 _LAZY: dict[str, str] = {
     "Derivatives": ".aero.derivatives",
     "Result": ".api",
+    "SurfacesSolution": ".api",
+    "WingSolution": ".api",
+    "load": ".api",
     "solve": ".api",
     "SectionModel": ".model",
     "StaticResponse": ".model",
@@ -155,6 +158,7 @@ __all__ = [
     "Derivatives",
     "Problem",
     "ProblemError",
+    "load",
     "load_problem",
     "problem_from_dict",
     "problem_to_dict",
@@ -196,6 +200,8 @@ __all__ = [
     "solve",
     "calibrate",
     "Result",
+    "SurfacesSolution",
+    "WingSolution",
     "SurfacesProblem",
     "load_surfaces_problem",
     "SurfacesResult",

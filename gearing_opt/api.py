@@ -1,4 +1,6 @@
-"""The Python API's solve and result: ``go.solve(problem, ...) -> go.Result``.
+"""The Python API's load, solve and results: ``go.load(path)`` (any kind of problem file) and
+``go.solve(problem, ...)`` -> ``go.Result`` (te/le section), ``go.SurfacesSolution`` (``[[surface]]`` file) or
+``go.WingSolution`` (``[wing]`` file).
 
 The optimisers return plain data (:class:`gearing_opt.optimise.result.Result`: the problem, the
 contract's tables and the summary); this module wraps it for a user: writing the result folder,
@@ -6,6 +8,10 @@ figures as matplotlib objects, the shadow prices as a table, and a ``lam`` alias
 column (``lambda`` is a Python keyword, so ``res.schedule.query("lambda < 1")`` cannot work;
 ``res.schedule.query("lam < 1")`` does). The alias is in the API's frame only, never in
 ``schedule.csv``.
+
+The n-surface and wing results hold the tables of their result folder as DataFrames built by the functions
+the command line writes them with (:func:`gearing_opt.dispatch.tables_any`), write the same folder
+(:func:`gearing_opt.dispatch.write_any`) and draw the report's figures as matplotlib objects.
 
 Everything heavy (pandas, the optimisers, matplotlib) is imported when first used, so ``import
 gearing_opt`` stays cheap.
@@ -16,16 +22,21 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Mapping, overload
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
     from .optimise.result import Result as SolvedSchedule
+    from .optimise.surfaces_schedule import SurfacesResult
+    from .optimise.wing_schedule import WingResult
     from .problem import Problem
+    from .surfaces_problem import SurfacesProblem
+    from .wing.problem import WingProblem
 
-__all__ = ["Result", "solve", "SOLVERS", "SOLVER_OPTIONS", "LAMBDA_ALIAS"]
+__all__ = ["Result", "SurfacesSolution", "WingSolution", "load", "solve", "SOLVERS", "SOLVER_OPTIONS",
+           "KIND_OPTIONS", "LAMBDA_ALIAS"]
 
 SolverName = Literal["convex", "nonlinear"]
 BackendName = Literal["clarabel", "cvxpy"]
@@ -35,6 +46,10 @@ SOLVERS: tuple[str, ...] = ("convex", "nonlinear")
 #: the options of ``go.solve`` and the solver each one belongs to
 SOLVER_OPTIONS: dict[str, str] = {"backend": "convex", "multistart": "nonlinear", "seed": "nonlinear",
                                   "warm_start": "nonlinear"}
+#: the ``go.solve`` options each kind of problem takes (``solver`` only ``"convex"`` for the n-surface and wing
+#: kinds: their schedules are LPs); any other option given for that kind is a ValueError
+KIND_OPTIONS: dict[str, tuple[str, ...]] = {"section": ("solver", "backend", "multistart", "seed", "warm_start"),
+                                            "surfaces": ("solver", "backend"), "wing": ("solver",)}
 #: the schedule frame's alias of ``lambda`` (a Python keyword) for ``DataFrame.query`` and attribute access
 LAMBDA_ALIAS = "lam"
 #: columns of :attr:`Result.shadow_prices`
@@ -142,19 +157,169 @@ class Result:
         return frame.sort_values(["limit", "lambda"], kind="stable", ignore_index=True)
 
 
+@dataclass(frozen=True, eq=False)  # holds DataFrames
+class _FolderSolution:
+    """The shared part of :class:`SurfacesSolution` and :class:`WingSolution`."""
+
+    schedule: "pd.DataFrame"
+    baselines: "pd.DataFrame"
+    tables: Mapping[str, "pd.DataFrame"]
+    summary: dict[str, Any]
+
+    @staticmethod
+    def _parts(solved: "SurfacesResult | WingResult") -> dict[str, Any]:
+        import pandas as pd
+
+        from .dispatch import summary_any, tables_any
+
+        tables = tables_any(solved)
+        empty = pd.DataFrame()
+        return {"schedule": tables["schedule.csv"], "baselines": tables.get("baselines.csv", empty),
+                "tables": tables, "summary": summary_any(solved)}
+
+    def _solved(self) -> "SurfacesResult | WingResult":
+        raise NotImplementedError
+
+    def write(self, out_dir: str | Path, figures: bool = True) -> Path:
+        """Write ``out_dir/<name>/`` whole or not at all, the folder ``gearing-opt solve`` writes (tables, summary,
+        report; figures unless ``figures=False``; ``.inputs-hash`` when the problem's file is still there).
+
+        Returns
+        -------
+        Path   ``out_dir/<name>``
+        """
+        from .dispatch import write_any
+
+        return write_any(self._solved(), out_dir, figures=figures)
+
+
+@dataclass(frozen=True, eq=False)
+class SurfacesSolution(_FolderSolution):
+    """A solved n-surface (``[[surface]]``) schedule (what :func:`gearing_opt.solve` returns for one).
+
+    Attributes
+    ----------
+    problem : SurfacesProblem
+    schedule : DataFrame     ``schedule.csv``'s columns and values (full precision), one row per lambda
+    baselines : DataFrame    ``baselines.csv``'s; empty (no columns) while the kind writes no baselines.csv
+    tables : mapping         every CSV of the result folder, file name -> DataFrame
+    summary : dict           what ``summary.json`` holds (non-finite floats as floats)
+    result : SurfacesResult  the optimiser's result (arrays in SI units, the system, the LP's status)
+    """
+
+    problem: "SurfacesProblem"
+    result: "SurfacesResult"
+
+    @classmethod
+    def from_solved(cls, solved: "SurfacesResult") -> "SurfacesSolution":
+        """The user's result of the optimiser's."""
+        return cls(problem=solved.problem, result=solved, **cls._parts(solved))
+
+    def _solved(self) -> "SurfacesResult":
+        return self.result
+
+    def plot(self, kind: str) -> "Figure":
+        """One of the report's figures as a new matplotlib ``Figure``.
+
+        Parameters
+        ----------
+        kind : one of ``gearing_opt.report.figures.SURFACES_FIGURE_KINDS`` (e.g. ``"surfaces_lift"``)
+
+        Raises
+        ------
+        ValueError   an unknown ``kind`` (the message lists the valid ones)
+        """
+        from .report.figures import make_surfaces_figure
+        from .report.surfaces_report import surfaces_landmarks
+
+        return make_surfaces_figure(kind, self.problem, self.schedule, surfaces_landmarks(self.result))
+
+
+@dataclass(frozen=True, eq=False)
+class WingSolution(_FolderSolution):
+    """A solved wing (``[wing]``) schedule (what :func:`gearing_opt.solve` returns for one).
+
+    Attributes
+    ----------
+    problem : WingProblem
+    schedule : DataFrame     ``schedule.csv``'s columns and values (full precision), one row per dynamic pressure
+    baselines : DataFrame    ``baselines.csv``'s (long format)
+    tables : mapping         every CSV of the result folder (``gains.csv`` too), file name -> DataFrame
+    summary : dict           what ``summary.json`` holds (non-finite floats as floats)
+    result : WingResult      the optimiser's result (the system, the baselines' arrays)
+    """
+
+    problem: "WingProblem"
+    result: "WingResult"
+
+    @classmethod
+    def from_solved(cls, solved: "WingResult") -> "WingSolution":
+        """The user's result of the optimiser's."""
+        return cls(problem=solved.problem, result=solved, **cls._parts(solved))
+
+    def _solved(self) -> "WingResult":
+        return self.result
+
+    def plot(self, kind: str) -> "Figure":
+        """One of the report's figures as a new matplotlib ``Figure``.
+
+        Parameters
+        ----------
+        kind : one of ``gearing_opt.report.wing_figures.WING_FIGURE_KINDS`` (e.g. ``"roll"``)
+
+        Raises
+        ------
+        ValueError   an unknown ``kind`` (the message lists the valid ones)
+        """
+        from .report.wing_figures import make_wing_figure
+
+        return make_wing_figure(kind, self.result)
+
+
+def load(path: str | Path) -> "Problem | SurfacesProblem | WingProblem":
+    """A problem of any kind from its file, by its tables: ``[[surface]]`` tables -> ``SurfacesProblem``,
+    ``[wing]`` -> ``WingProblem``, otherwise the te/le section -> ``Problem`` (as :func:`load_problem`).
+
+    Raises
+    ------
+    ProblemError   a bad file (one line naming the file, table, key and value)
+    """
+    from .dispatch import load_any
+
+    return load_any(path)
+
+
 def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(repr(a) for a in allowed)}, got {value!r}")
 
 
+@overload
 def solve(problem: "Problem", solver: SolverName | None = None, *, backend: BackendName | None = None,
           multistart: int | None = None, seed: int | None = None,
-          warm_start: WarmStartName | None = None) -> Result:
+          warm_start: WarmStartName | None = None) -> Result: ...
+
+
+@overload
+def solve(problem: "SurfacesProblem", solver: Literal["convex"] | None = None, *, backend: BackendName | None = None,
+          multistart: None = None, seed: None = None, warm_start: None = None) -> SurfacesSolution: ...
+
+
+@overload
+def solve(problem: "WingProblem", solver: Literal["convex"] | None = None, *, backend: None = None,
+          multistart: None = None, seed: None = None, warm_start: None = None) -> WingSolution: ...
+
+
+def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: SolverName | None = None, *,
+          backend: BackendName | None = None, multistart: int | None = None, seed: int | None = None,
+          warm_start: WarmStartName | None = None) -> Result | SurfacesSolution | WingSolution:
     """Optimise a problem's schedule.
 
     Parameters
     ----------
-    problem : Problem
+    problem : Problem | SurfacesProblem | WingProblem
+        A te/le section takes every option below; an n-surface problem ``solver="convex"`` and ``backend``; a
+        wing ``solver="convex"`` only (:data:`KIND_OPTIONS`).
     solver : "convex" | "nonlinear", optional
         Overrides ``[schedule] solver``. ``"convex"``: LPs on the linear model (Clarabel); needs
         ``[aero] lift_model = "linear"``. ``"nonlinear"``: CasADi + IPOPT, any lift model.
@@ -172,14 +337,58 @@ def solve(problem: "Problem", solver: SolverName | None = None, *, backend: Back
 
     Returns
     -------
-    Result   ``.schedule``, ``.baselines`` (DataFrames), ``.summary`` (dict), ``.write(out_dir)``,
-             ``.plot(kind)``, ``.shadow_prices``
+    Result            te/le section: ``.schedule``, ``.baselines`` (DataFrames), ``.summary`` (dict),
+                      ``.write(out_dir)``, ``.plot(kind)``, ``.shadow_prices``
+    SurfacesSolution  n-surface problem; WingSolution: wing. ``.schedule``, ``.baselines``, ``.tables``
+                      (DataFrames), ``.summary`` (dict), ``.write(out_dir)``, ``.plot(kind)``
 
     Raises
     ------
     ValueError   an unknown solver or option value, or an option of the other solver (the message
-                 says which solver the option belongs to); an unknown keyword is Python's ``TypeError``
+                 says which solver the option belongs to), or an option the problem's kind does not take
+                 (the message names the option and the kind); an unknown keyword is Python's ``TypeError``
+    TypeError    ``problem`` is none of the three kinds
     """
+    from .spec import Problem
+
+    given = {"solver": solver, "backend": backend, "multistart": multistart, "seed": seed, "warm_start": warm_start}
+    if isinstance(problem, Problem):
+        return _solve_section(problem, solver, backend=backend, multistart=multistart, seed=seed,
+                              warm_start=warm_start)
+    from .surfaces_problem import SurfacesProblem
+    from .wing.problem import WingProblem
+
+    if isinstance(problem, WingProblem):
+        _check_kind_options("wing", given)
+        from .optimise.wing_schedule import solve_wing
+
+        return WingSolution.from_solved(solve_wing(problem))
+    if isinstance(problem, SurfacesProblem):
+        _check_kind_options("surfaces", given)
+        from .optimise.surfaces_schedule import solve_surfaces
+
+        return SurfacesSolution.from_solved(solve_surfaces(problem, backend=backend or "clarabel"))
+    raise TypeError(f"solve takes a Problem, SurfacesProblem or WingProblem (go.load), got {type(problem).__name__}")
+
+
+def _check_kind_options(kind: str, given: Mapping[str, Any]) -> None:
+    """A one-line ValueError for an option ``kind`` does not take, or a value it does not allow."""
+    allowed = KIND_OPTIONS[kind]
+    for name, value in given.items():
+        if value is None:
+            continue
+        if name not in allowed:
+            raise ValueError(f"solve option {name}={value!r} does not apply to a {kind} problem (its options: "
+                             f"{', '.join(allowed)})")
+    if given.get("solver") not in (None, "convex"):
+        raise ValueError(f"solve option solver={given['solver']!r} does not apply to a {kind} problem (its "
+                         "schedule is an LP: solver='convex' or none)")
+    if given.get("backend") is not None:
+        _check_choice("backend", given["backend"], ("clarabel", "cvxpy"))
+
+
+def _solve_section(problem: "Problem", solver: SolverName | None, *, backend: BackendName | None,
+                   multistart: int | None, seed: int | None, warm_start: WarmStartName | None) -> Result:
     from .optimise.solve import solve as solve_schedule
 
     chosen = solver if solver is not None else problem.schedule.solver

@@ -10,11 +10,13 @@ stays light).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING, Any, Union
 
 from .file_kind import problem_kind
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .optimise.result import Result
     from .optimise.surfaces_schedule import SurfacesResult
     from .optimise.wing_schedule import WingResult
@@ -22,7 +24,8 @@ if TYPE_CHECKING:
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
 
-__all__ = ["AnyProblem", "AnyResult", "load_any", "solve_any", "render_any", "describe"]
+__all__ = ["AnyProblem", "AnyResult", "load_any", "solve_any", "render_any", "describe", "tables_any", "summary_any",
+           "write_any"]
 
 AnyProblem = Union["Problem", "SurfacesProblem", "WingProblem"]
 AnyResult = Union["Result", "SurfacesResult", "WingResult"]
@@ -96,3 +99,50 @@ def render_any(result: AnyResult, figures: bool = True, timings: dict[str, float
     from .output import render_surfaces_result
 
     return render_surfaces_result(result, figures=figures)
+
+
+def tables_any(result: "SurfacesResult | WingResult") -> dict[str, "pd.DataFrame"]:
+    """The CSV tables of an n-surface or wing result folder, file name -> frame, as :func:`render_any` writes
+    them (the same functions build both)."""
+    from .optimise.wing_schedule import WingResult
+
+    if isinstance(result, WingResult):
+        from .report.wing_report import wing_tables
+
+        return wing_tables(result)
+    from .output import surfaces_tables
+
+    return surfaces_tables(result)
+
+
+def summary_any(result: "SurfacesResult | WingResult") -> dict[str, Any]:
+    """What ``summary.json`` of an n-surface or wing result holds (non-finite floats as floats)."""
+    from .optimise.wing_schedule import WingResult
+
+    if isinstance(result, WingResult):
+        from .report.wing_report import wing_summary
+
+        return wing_summary(result)
+    from .output import surfaces_summary_dict
+
+    return surfaces_summary_dict(result)
+
+
+def write_any(result: AnyResult, out_dir: str | Path, figures: bool = True) -> Path:
+    """Write ``out_dir/<name>/`` of any result whole or not at all, as ``gearing-opt solve`` does (the files of
+    :func:`render_any`, placed by :func:`gearing_opt.output.place_files`), with ``.inputs-hash`` when the
+    problem's file is still there.
+
+    Returns
+    -------
+    Path   ``out_dir/<name>``
+    """
+    from .inputs import inputs_hash
+    from .output import HASH_FILE, hash_record, place_files
+
+    problem = result.problem
+    files = render_any(result, figures=figures)
+    source = getattr(problem, "path", None) or getattr(problem, "file", None)
+    if source is not None and Path(source).is_file():
+        files[HASH_FILE] = hash_record(inputs_hash(source), figures)
+    return place_files(files, out_dir, problem.name)

@@ -67,6 +67,8 @@ __all__ = [
     "write_file_atomic",
     "render_surfaces_result",
     "write_surfaces_result",
+    "surfaces_tables",
+    "surfaces_summary_dict",
 ]
 
 FLOAT_FORMAT = "%.10g"
@@ -363,17 +365,33 @@ def hash_record(inputs_hash: str, figures: bool) -> bytes:
     return to_json({"inputs": inputs_hash, "figures": bool(figures)})
 
 
-def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> dict[str, bytes]:
-    """Every file of an n-surface result folder (``[[surface]]`` problems) as ``{relative path: bytes}``:
-    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`), ``summary.json``,
-    ``report.md`` and, with ``figures``, ``figures/lift.png, deflections.png, gearings.png, limits.png``."""
-    from .report.surfaces_report import surfaces_landmarks, surfaces_report_markdown, surfaces_summary
+def surfaces_tables(result: "SurfacesResult") -> dict[str, pd.DataFrame]:
+    """The CSV tables of an n-surface result folder, file name -> frame (columns in the written order):
+    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`). The writer and the
+    Python API (:mod:`gearing_opt.api`) both take their tables from here."""
+    return {"schedule.csv": _ordered(surfaces_schedule_frame(result), SURFACES_FIRST_COLUMNS)}
 
-    schedule = surfaces_schedule_frame(result)
+
+def surfaces_summary_dict(result: "SurfacesResult") -> dict[str, Any]:
+    """``summary.json`` of an n-surface result (:func:`gearing_opt.report.surfaces_report.surfaces_summary`
+    and the package versions)."""
+    from .report.surfaces_report import surfaces_summary
+
     summary = surfaces_summary(result)
     summary["versions"] = package_versions()
-    files: dict[str, bytes] = {"schedule.csv": csv_bytes(schedule, SURFACES_FIRST_COLUMNS),
-                               "summary.json": to_json(summary)}
+    return summary
+
+
+def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> dict[str, bytes]:
+    """Every file of an n-surface result folder (``[[surface]]`` problems) as ``{relative path: bytes}``:
+    the tables of :func:`surfaces_tables`, ``summary.json``, ``report.md`` and, with ``figures``,
+    ``figures/lift.png, deflections.png, gearings.png, limits.png``."""
+    from .report.surfaces_report import surfaces_landmarks, surfaces_report_markdown
+
+    tables = surfaces_tables(result)
+    schedule = tables["schedule.csv"]
+    files: dict[str, bytes] = {name: csv_bytes(df) for name, df in tables.items()}
+    files["summary.json"] = to_json(surfaces_summary_dict(result))
     captions: list[tuple[str, str]] = []
     if figures:
         from .report.figures import render_surfaces_figures

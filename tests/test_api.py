@@ -35,7 +35,7 @@ def test_solve_signature_is_typed() -> None:
     assert list(sig.parameters) == ["problem", "solver", "backend", "multistart", "seed", "warm_start"]
     assert all(p.kind is p.KEYWORD_ONLY for n, p in sig.parameters.items() if n not in ("problem", "solver"))
     assert not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
-    assert sig.return_annotation in ("Result", go.Result)
+    assert sig.return_annotation == "Result | SurfacesSolution | WingSolution"  # one overload per kind
     doc = inspect.getdoc(go.solve) or ""
     for option in ("backend", "multistart", "seed", "warm_start", '"clarabel"', '"zero"'):
         assert option in doc

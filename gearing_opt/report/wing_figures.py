@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["render_wing_figures", "WING_FIGURES", "WING_FIGURE_CAPTIONS"]
+__all__ = ["render_wing_figures", "make_wing_figure", "WING_FIGURES", "WING_FIGURE_KINDS", "WING_FIGURE_CAPTIONS"]
 
 #: the figure files, in report order
 WING_FIGURES: tuple[str, ...] = ("roll.png", "roll_effectiveness.png", "gearing.png", "spanwise.png",
@@ -74,7 +75,7 @@ def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
                        label=f"{b.label[:-6]} reversal {b.reversal_pressure:.4g} Pa")
 
 
-def _roll(res: WingResult) -> bytes:
+def _roll(res: WingResult) -> Figure:
     fig, (ax,) = _new()
     q = res.problem.q
     ax.plot(q, res.schedule.output("roll_moment"), "k-o", ms=3, lw=2, label="optimised schedule")
@@ -84,10 +85,10 @@ def _roll(res: WingResult) -> bytes:
     ax.set_xlabel("dynamic pressure q [Pa]")
     ax.set_ylabel("roll moment, one half-wing [N m]")
     ax.legend(fontsize=7)
-    return _png(fig)
+    return fig
 
 
-def _effectiveness(res: WingResult) -> bytes:
+def _effectiveness(res: WingResult) -> Figure:
     fig, (ax,) = _new()
     qd = res.divergence_pressure
     q_hi = float(res.problem.q[-1]) if not math.isfinite(qd) else min(float(res.problem.q[-1]), 0.98 * qd)
@@ -105,10 +106,10 @@ def _effectiveness(res: WingResult) -> bytes:
     ax.set_xlabel("dynamic pressure q [Pa]")
     ax.set_ylabel("roll effectiveness (flexible / rigid) [-]")
     ax.legend(fontsize=7)
-    return _png(fig)
+    return fig
 
 
-def _gearing(res: WingResult) -> bytes:
+def _gearing(res: WingResult) -> Figure:
     fig, (ax1, ax2) = _new(2)
     q = res.problem.q
     for n in res.problem.model.names:
@@ -121,10 +122,10 @@ def _gearing(res: WingResult) -> bytes:
     for ax in (ax1, ax2):
         _marks(ax, res)
         ax.legend(fontsize=7)
-    return _png(fig)
+    return fig
 
 
-def _spanwise(res: WingResult) -> bytes:
+def _spanwise(res: WingResult) -> Figure:
     fig, (ax1, ax2) = _new(2)
     q = res.problem.q
     ok = np.isfinite(res.schedule.commands).all(axis=1)
@@ -140,10 +141,10 @@ def _spanwise(res: WingResult) -> bytes:
     ax2.set_xlabel("y / semi-span [-]")
     for ax in (ax1, ax2):
         ax.legend(fontsize=7)
-    return _png(fig)
+    return fig
 
 
-def _hinge(res: WingResult) -> bytes:
+def _hinge(res: WingResult) -> Figure:
     fig, (ax,) = _new()
     q = res.problem.q
     for ws in res.problem.model.surfaces:
@@ -158,11 +159,30 @@ def _hinge(res: WingResult) -> bytes:
     _marks(ax, res)
     ax.set_ylabel("hinge moment [N m] (dashed: torque limits)")
     ax.legend(fontsize=7)
-    return _png(fig)
+    return fig
+
+
+#: figure kind (the file's stem) -> its drawing function
+_DRAW: dict[str, Callable[[WingResult], "Figure"]] = {
+    "roll": _roll, "roll_effectiveness": _effectiveness, "gearing": _gearing, "spanwise": _spanwise,
+    "hinge_moments": _hinge}
+#: every kind :func:`make_wing_figure` draws, in report order (``WING_FIGURES`` without ``.png``)
+WING_FIGURE_KINDS: tuple[str, ...] = tuple(name[:-len(".png")] for name in WING_FIGURES)
+
+
+def make_wing_figure(kind: str, res: WingResult) -> Figure:
+    """One figure of a wing result as a new :class:`matplotlib.figure.Figure` (not tied to pyplot).
+
+    Raises
+    ------
+    ValueError   ``kind`` is not one of :data:`WING_FIGURE_KINDS`
+    """
+    draw = _DRAW.get(kind)
+    if draw is None:
+        raise ValueError(f"kind must be one of {', '.join(WING_FIGURE_KINDS)}, got {kind!r}")
+    return draw(res)
 
 
 def render_wing_figures(res: WingResult) -> dict[str, bytes]:
     """Every figure of :data:`WING_FIGURES` as PNG bytes, keyed ``figures/<file>``."""
-    makers = {"roll.png": _roll, "roll_effectiveness.png": _effectiveness, "gearing.png": _gearing,
-              "spanwise.png": _spanwise, "hinge_moments.png": _hinge}
-    return {f"figures/{name}": makers[name](res) for name in WING_FIGURES}
+    return {f"figures/{name}": _png(make_wing_figure(name[:-len(".png")], res)) for name in WING_FIGURES}

@@ -28,7 +28,7 @@ import pandas as pd
 from ..optimise.wing_schedule import WingResult
 from .validity import POINTWISE_NOTE
 
-__all__ = ["validity_sentence", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result",
+__all__ = ["validity_sentence", "schedule_table", "baseline_table", "gains_table", "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
 #: the first columns of schedule.csv, in order
@@ -222,19 +222,28 @@ def _json(value: object) -> bytes:
     return (json.dumps(clean(value), indent=2, sort_keys=True) + "\n").encode("utf-8")
 
 
+def wing_tables(res: WingResult) -> dict[str, pd.DataFrame]:
+    """The CSV tables of a wing result folder, file name -> frame: ``schedule.csv``, ``baselines.csv``,
+    ``gains.csv`` (module docstring). The writer and the Python API (:mod:`gearing_opt.api`) both take their
+    tables from here."""
+    return {"schedule.csv": schedule_table(res), "baselines.csv": baseline_table(res), "gains.csv": gains_table(res)}
+
+
+def wing_summary(res: WingResult) -> dict[str, object]:
+    """``summary.json`` of a wing result (SI; non-finite floats as floats here, as strings in the file)."""
+    statuses = res.schedule.status_values()
+    return {"name": res.problem.name, "objective": res.problem.objective,
+            "divergence_pressure_Pa": float(res.divergence_pressure), "reference": res.problem.reference,
+            "statuses": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
+            "baselines": {b.label: {"gearing": dict(b.gearing), "roll_reversal_pressure_Pa": float(b.reversal_pressure)}
+                          for b in res.baselines}}
+
+
 def render_wing_result(res: WingResult, figures: bool = True) -> dict[str, bytes]:
     """Every file of the result folder as bytes (pure: no file is written)."""
-    files = {"schedule.csv": _csv(schedule_table(res)), "baselines.csv": _csv(baseline_table(res)),
-             "gains.csv": _csv(gains_table(res)),
-             "summary.json": _json({"name": res.problem.name, "objective": res.problem.objective,
-                                    "divergence_pressure_Pa": float(res.divergence_pressure),
-                                    "reference": res.problem.reference,
-                                    "statuses": {s: int(sum(1 for x in res.schedule.status_values() if x == s))
-                                                 for s in sorted(set(res.schedule.status_values()))},
-                                    "baselines": {b.label: {"gearing": dict(b.gearing),
-                                                            "roll_reversal_pressure_Pa": float(b.reversal_pressure)}
-                                                  for b in res.baselines}}),
-             "report.md": wing_report_markdown(res, figures).encode("utf-8")}
+    files = {name: _csv(df) for name, df in wing_tables(res).items()}
+    files["summary.json"] = _json(wing_summary(res))
+    files["report.md"] = wing_report_markdown(res, figures).encode("utf-8")
     if figures:
         from .wing_figures import render_wing_figures
 
