@@ -8,10 +8,11 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   ``air_density`` (1.225 kg/m^3) -- as today, without ``te_chord_fraction``/``le_chord_fraction``.
 - ``[aero]``: ``source`` = "thin-airfoil" (default: C_l_alpha = 2 pi, C_m_alpha = 0 and each surface's
   cl, cm, ch_alpha, ch_self by Glauert's theory for a flap of its chord fraction at its edge, the
-  cross slopes between a TE and an LE surface too) | "table" (``cl_alpha`` required and every surface's
-  ``cl`` and ``cm``); ``cl_alpha``, ``cm_alpha`` override; ``hinge_source`` = "thin-airfoil" | "none".
-  Thin-airfoil theory gives no hinge slope between two surfaces on the same edge: such a pair has a
-  hinge-moment output only with ``ch_<other>`` overrides. The paper's derivative sets (and panel,
+  cross slopes between any two surfaces too, on one edge or on opposite edges: ``aero.thin_airfoil.hinge_slope``)
+  | "table" (``cl_alpha`` required and every surface's ``cl`` and ``cm``); ``cl_alpha``, ``cm_alpha`` override;
+  ``hinge_source`` = "thin-airfoil" | "none". Only overlapping surfaces on opposite edges (chord fractions adding
+  to 1 or more) have no thin-airfoil cross slope: such a pair has a hinge-moment output only with
+  ``ch_<other>`` overrides. The paper's derivative sets (and panel,
   neuralfoil) belong to the te/le shorthand.
 - ``[[surface]]``: :mod:`gearing_opt.surface_table` (name, edge, chord_fraction, deflection_deg,
   command_deg, stiffness_Nm_per_rad, torque_limit_Nm, cl, cm, ch_alpha, ch_self, ch_<other name>).
@@ -40,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from . import schema as S
-from .aero.thin_airfoil import thin_airfoil_derivatives
+from .aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from .file_kind import is_surfaces_file, problem_kind
 from .problem_file import check_tables, read_problem_file
 from .schema import Field, ProblemError
@@ -207,12 +208,11 @@ def _thin_airfoil(sp: SurfaceSpec) -> tuple[float, float, float, float]:
 
 
 def _cross(a: SurfaceSpec, b: SurfaceSpec) -> float:
-    """Thin-airfoil slope of a's hinge moment with b's deflection (opposite edges), NaN on one edge."""
-    if a.edge == b.edge or a.chord_fraction + b.chord_fraction >= 1.0:
+    """Thin-airfoil slope of a's hinge moment with b's deflection (:func:`hinge_slope`: either edge, a tab inside
+    a flap's chord included); NaN for surfaces on opposite edges that overlap (chord fractions adding to >= 1)."""
+    if a.edge != b.edge and a.chord_fraction + b.chord_fraction >= 1.0:
         return math.nan
-    if a.edge == "trailing":
-        return thin_airfoil_derivatives(b.chord_fraction, a.chord_fraction).ch_te_gamma
-    return thin_airfoil_derivatives(a.chord_fraction, b.chord_fraction).ch_le_beta
+    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
 
 
 def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str, k: int) -> Surface:

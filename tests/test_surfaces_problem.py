@@ -256,13 +256,13 @@ def test_three_surface_schedule_columns_mean_what_they_say() -> None:
     for n in ("le", "tab"):  # gearing = delta_s / delta_ref, written to 10 significant digits
         np.testing.assert_allclose(df[f"{n}_gearing"][ok], (df[f"{n}_deg"].to_numpy(float) / ref)[ok], rtol=1e-9)
     assert np.all(df["te_gearing"][ok] == 1.0) and df["te_gearing"][~ok].isna().all()
-    # the LE hinge moment as physics.md defines it, from the CSV's own deflections
-    le = sp.surfaces[1]
+    # every hinge moment as physics.md defines it, from the CSV's own deflections (te and tab too: thin-airfoil
+    # theory gives the slope between two surfaces on one edge, aero.thin_airfoil.hinge_slope)
     a, d = np.radians(df["alpha_deg"]), {n: np.radians(df[f"{n}_deg"]) for n in sp.names}
-    ch = le.ch_alpha * a + le.ch_self * d["le"] + sum(v * d[o] for o, v in le.ch_cross.items())
-    h = df["dynamic_pressure_Pa"] * sp.section.span * (le.chord_fraction * sp.section.chord) ** 2 * ch
-    np.testing.assert_allclose(df["le_hinge_moment_Nm"][ok], h[ok], rtol=1e-8)
-    assert df["te_hinge_moment_Nm"].isna().all()  # no te-tab hinge slope given: no te hinge moment
+    for s in sp.surfaces:
+        ch = s.ch_alpha * a + s.ch_self * d[s.name] + sum(v * d[o] for o, v in s.ch_cross.items())
+        h = df["dynamic_pressure_Pa"] * sp.section.span * (s.chord_fraction * sp.section.chord) ** 2 * ch
+        np.testing.assert_allclose(df[f"{s.name}_hinge_moment_Nm"][ok], h[ok], rtol=1e-8)
     # lift = q S C_L with C_L from the CSV's alpha and deflections
     cl = sp.section.cl_alpha * a + sum(s.cl * d[s.name] for s in sp.surfaces)
     np.testing.assert_allclose(df["cl"][ok], cl[ok], rtol=1e-8)
@@ -381,11 +381,12 @@ def test_missing_derivatives_are_named() -> None:
     d["surface"][0].update(cl=3.0, cm=-0.6)
     msg = _error(d)
     assert 'surface "le"' in msg and "'cl'" in msg and "table" in msg
-    d = _base()  # two TE surfaces: thin-airfoil theory has no hinge slope between them
+    d = _base()  # no hinge source: a torque limit names the slopes it needs
+    d["aero"]["hinge_source"] = "none"
     d["surface"].append({"name": "tab", "edge": "trailing", "chord_fraction": 0.08, "torque_limit_Nm": 0.5})
     msg = _error(d)
-    assert 'surface "tab"' in msg and "torque_limit_Nm" in msg and "ch_te" in msg
-    d["surface"][2].update(ch_te=0.1, ch_le=0.0)
+    assert 'surface "tab"' in msg and "torque_limit_Nm" in msg and "ch_le, ch_te" in msg
+    d["surface"][2].update(ch_alpha=-0.3, ch_self=-0.9, ch_te=0.1, ch_le=0.0)
     assert "tab_hinge_moment" in [lim.output for lim in surfaces_problem_from_dict(d, file="f.toml").limits]
 
 

@@ -61,12 +61,14 @@ import math
 
 from gearing_opt.aero.derivatives import Derivatives
 
-__all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_angles", "MIN_CHORD_FRACTION",
-           "MAX_CHORD_FRACTION"]
+__all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_angles", "hinge_slope", "MIN_CHORD_FRACTION",
+           "MAX_CHORD_FRACTION", "EDGES"]
 
 #: the smallest surface chord fraction [-]: below 1 % a surface is no control surface, and the Glauert
 #: forms divide by quantities that vanish with the fraction (1e-300 ended in ZeroDivisionError)
 MIN_CHORD_FRACTION = 0.01
+#: the edges of :func:`hinge_slope`
+EDGES: tuple[str, ...] = ("trailing", "leading")
 #: surfaces must not overlap: each is shorter than half the chord (open bound) [-]
 MAX_CHORD_FRACTION = 0.5
 
@@ -200,3 +202,62 @@ def thin_airfoil_derivatives(le_chord_fraction: float, te_chord_fraction: float)
         source="thin-airfoil",
         hinge_source="thin-airfoil",
     )
+
+
+def _edge_hinge_angle(what: str, edge: str, chord_fraction: float) -> float:
+    """Glauert angle of the hinge of a surface of ``chord_fraction`` at ``edge`` (ValueError naming ``what``)."""
+    if edge not in EDGES:
+        raise ValueError(f"{what}_edge must be one of {', '.join(EDGES)}, got {edge!r}")
+    try:
+        e = float(chord_fraction)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what}_cf must be a number in [{MIN_CHORD_FRACTION:g}, 1), got {chord_fraction!r}") from None
+    if not MIN_CHORD_FRACTION <= e < 1.0:
+        raise ValueError(f"{what}_cf must be in [{MIN_CHORD_FRACTION:g}, 1), got {chord_fraction!r}")
+    return math.acos(2.0 * e - 1.0) if edge == "trailing" else math.acos(1.0 - 2.0 * e)
+
+
+def hinge_slope(a_edge: str, a_cf: float, b_edge: str, b_cf: float) -> float:
+    """Thin-airfoil slope of surface a's hinge moment with surface b's deflection, any two surfaces.
+
+    Surface a hinges at ``x_a`` (``1 - a_cf`` at the trailing edge, ``a_cf`` at the leading edge); its hinge
+    moment is taken about that hinge over its own chord (for a flap, the load on a tab inside its chord
+    included). Surface b adds the camber slope ``-delta_b`` aft of its hinge (trailing edge) or ``+delta_b``
+    ahead of it (leading edge), at any chord fraction: on the other edge, on the same edge (a tab inside a
+    flap's chord, or the flap around a tab), or b = a (the self term).
+
+    Its loading is ``dCp = 4 delta_b [A0_b cot(th/2) + L(th, th_b) / pi]`` with ``A0_b = (pi - th_b)/pi``
+    (trailing) or ``-th_b/pi`` (leading); the hinge integral of ``L`` by parts has the antiderivative
+    ``F`` of the module docstring wherever ``th_b`` lies, inside a's chord included (there the integral
+    after the parts is a principal value, and the antiderivative is continuous across ``th_b``), so
+
+        C_h_ab = -[A0_b J_a + K_a(th_b)] / a_cf^2,
+
+    the same closed form as :func:`thin_airfoil_derivatives`' six hinge slopes (which it reproduces:
+    ``ch_te_beta``, ``ch_te_gamma``, ``ch_le_beta``, ``ch_le_gamma``). docs/aero.md gives the derivation.
+
+    Parameters
+    ----------
+    a_edge, b_edge : "trailing" | "leading"
+    a_cf, b_cf : float   chord fractions [-], in [0.01, 1)
+
+    Returns
+    -------
+    float   [1/rad], on ``q s c_a^2`` (c_a = a_cf c), positive aiding a's positive deflection (trailing edge
+            down, leading edge down)
+
+    Raises
+    ------
+    ValueError   an unknown edge or a chord fraction outside [0.01, 1)
+    """
+    th_a = _edge_hinge_angle("a", a_edge, a_cf)
+    th_b = _edge_hinge_angle("b", b_edge, b_cf)
+    a0_b = (math.pi - th_b) / math.pi if b_edge == "trailing" else -th_b / math.pi
+    ca, sa = math.cos(th_a), math.sin(th_a)
+    if a_edge == "trailing":
+        j_a = 0.5 * ((math.pi - th_a) * (2.0 * ca - 1.0) + sa * (2.0 - ca))
+        k_a = _k_te(th_a, th_b)
+    else:
+        j_a = 0.5 * (th_a * (1.0 - 2.0 * ca) + sa * (2.0 - ca))
+        k_a = _k_le(th_a, th_b)
+    return -(a0_b * j_a + k_a) / float(a_cf) ** 2

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import schema as S
-from ..aero.thin_airfoil import thin_airfoil_derivatives
+from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
 from ..problem_file import check_tables, read_problem_file
 from ..schema import Field, ProblemError
@@ -237,10 +237,9 @@ def _derivatives(spec: SurfaceSpec, source: str, file: str, k: int) -> tuple[flo
 
 
 def _cross(a: SurfaceSpec, b: SurfaceSpec) -> float:
-    """Thin-airfoil ch of surface a with b's deflection (a, b on opposite edges of one strip)."""
-    if a.edge == "trailing":
-        return thin_airfoil_derivatives(b.chord_fraction, a.chord_fraction).ch_te_gamma
-    return thin_airfoil_derivatives(a.chord_fraction, b.chord_fraction).ch_le_beta
+    """Thin-airfoil ch of surface a with b's deflection on one strip (:func:`hinge_slope`: either edge, a tab
+    inside a flap's chord included)."""
+    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
 
 
 def _surfaces(specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str) -> tuple[WingSurface, ...]:
