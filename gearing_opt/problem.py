@@ -22,8 +22,7 @@ from . import schema as S
 from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from .aero.resolve import resolve_derivatives, resolve_scenarios
 from .model.equilibrium import SectionModel, divergence_eigen_lambda
-from .optimise.bounded import check_bounded
-from .optimise.margin import flutter_limit, included_points
+from .model.margin import flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
 from .problem_file import path_problem, read_problem_file
 from .schema import Field, ProblemError
@@ -393,17 +392,30 @@ def _work_budget(file: str, aero: AeroSpec, schedule: Schedule) -> None:
         "files)", file=file, table="schedule", key="points")
 
 
+#: the [limits] keys that bound the servo commands, in the order the unbounded-lift error names them
+_BOUNDING_KEYS = ("te_deflection_deg", "le_deflection_deg", "te_command_deg", "le_command_deg", "cl_max")
+
+
 def _check_bounded(problem: Problem, file: str) -> None:
-    """The lift must be bounded at every scheduled lambda inside the divergence margin (the LP's
-    recession cone, :mod:`gearing_opt.optimise.bounded`)."""
+    """The lift must be bounded at every scheduled lambda > 0 inside the divergence margin: the recession test of
+    the problem's system (:func:`gearing_opt.system.bounded.unbounded_lambdas`; nominal derivatives, linear lift,
+    every limit the schedule enforces, the actual TE deflection held for max-control-power)."""
+    from .system.bounded import unbounded_lambdas
+
     lam = problem.lambdas()
     lam_eff = divergence_eigen_lambda(SectionModel.from_problem(problem))
-    inside = lam[included_points(lam, lam_eff, problem.limits.divergence_margin)]
-    try:
-        check_bounded(problem, inside)
-    except ProblemError as exc:
-        raise ProblemError(str(exc).replace(str(problem.path) if problem.path else problem.name, file, 1),
-                           file=file, table=exc.table, key=exc.key) from None
+    bad = unbounded_lambdas(problem, lam[included_points(lam, lam_eff, problem.limits.divergence_margin)])
+    if not bad:
+        return
+    lim = problem.limits
+    given = {"te_deflection_deg": lim.te_deflection, "le_deflection_deg": lim.le_deflection,
+             "te_command_deg": lim.te_command, "le_command_deg": lim.le_command, "cl_max": lim.cl_max}
+    unset = [k for k in _BOUNDING_KEYS if given[k] is None]
+    raise ProblemError(
+        f"{file}: [limits] the lift is unbounded at lambda = {bad[0]:.4g} (objective = "
+        f"\"{problem.schedule.objective}\"): the limits given leave the servo commands free in one direction; "
+        f"set one of {', '.join(unset)}",
+        file=file, table="limits", key=unset[0] if unset else None)
 
 
 def _check_gearings(value: Any) -> list[float | str]:

@@ -1,5 +1,10 @@
 """The unbounded-lift check (recession cone of the per-point LP) against scipy HiGHS on random limit sets.
 
+The check is :func:`gearing_opt.system.bounded.unbounded_lambdas`: the n-dimensional recession test
+(:mod:`gearing_opt.system.recession`) on the problem's system. It replaced ``optimise/bounded.py`` (a 2-D
+rank test on the te/le maps) after deciding as it did at every point of 400 random problems (4600 points:
+202 with no limit row, 793 with rank-1 rows, 215 of them bounded, 3605 with rank 2; docs/system.md).
+
 Guards against: rejecting a problem whose lift is bounded (e.g. only by the servo torques or the
 separation limits), or accepting one whose LP is unbounded.
 """
@@ -14,7 +19,8 @@ import pytest
 from scipy.optimize import linprog
 
 from gearing_opt import static_response
-from gearing_opt.optimise.bounded import unbounded_lambdas
+from gearing_opt.system.bounded import unbounded_lambdas
+from gearing_opt.system.recession import recession
 from gearing_opt.problem import Limits, ProblemError, problem_from_dict
 
 from .conftest import BASE
@@ -110,8 +116,6 @@ def _per_point_reference(coefs: np.ndarray, lift: np.ndarray) -> np.ndarray:
 def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
     """issue 13.12/13.14: the boundedness check is one batched SVD; it decides as the per-point loop did,
     on random rows with rank 0, 1 (parallel rows, zero rows) and 2, and lifts along or across the null line."""
-    from gearing_opt.optimise.bounded import unbounded_mask
-
     rng = np.random.default_rng(k)
     n = 400
     coefs = rng.normal(size=(n, k, 2))
@@ -124,7 +128,7 @@ def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
     along = rng.random(n) < 0.3  # lift orthogonal to the free direction: bounded although rank 1
     if k:
         lift[along] = coefs[along, 0, :] * 2.0
-    got = unbounded_mask(coefs, lift)
+    got = recession(coefs, lift).unbounded
     assert got.dtype == bool and got.shape == (n,)
     np.testing.assert_array_equal(got, _per_point_reference(coefs, lift))
     if k:

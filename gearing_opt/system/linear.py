@@ -33,7 +33,6 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 __all__ = ["LinearAeroelasticSystem", "OutputMaps", "SingularSystemError", "NAME_PATTERN", "DIVERGENCE_NOISE"]
@@ -262,6 +261,8 @@ class LinearAeroelasticSystem:
         """
         if not self.states:
             return np.zeros(0)
+        import scipy.linalg  # here only: the load-time checks build systems without it (``check`` stays light)
+
         w = scipy.linalg.eigvals(self.K, self.A)
         w = w[np.isfinite(w)]
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real

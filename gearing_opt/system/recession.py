@@ -9,11 +9,12 @@ two-sided bound admits no one-sided direction). So, where ``P`` is not empty, ``
 is finite exactly when ``c`` is orthogonal to ``N``, i.e. ``c`` lies in the row space of the limits and
 equalities: a rank test, by the singular value decomposition of the normalised rows. When it is
 not, the projection of ``c`` on ``N`` is a direction along which every limit stays fixed and the
-objective grows without bound. This generalises ``optimise/bounded.py`` (2-D: a cross product).
+objective grows without bound. It generalised the former 2-D test of ``optimise/bounded.py`` (now
+:mod:`gearing_opt.system.bounded`, which the problem loader calls).
 
 Exact in exact arithmetic; numerically the rank uses a relative singular-value threshold (1e-9 of
 the largest, on rows of unit norm) and the objective's projection a relative threshold (1e-9 of
-``|c|``), as ``optimise/bounded.py`` does.
+``|c|``), as the former 2-D test did.
 """
 
 from __future__ import annotations

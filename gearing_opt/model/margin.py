@@ -1,0 +1,132 @@
+"""Which schedule points the static model may be used at: the divergence margin and the flutter margin.
+
+One rule for every optimiser (convex, robust, nonlinear) and check:
+
+- ``excluded-divergence``: lambda (1 + q_margin) > (1 - max(divergence_margin, MIN_MARGIN)) lambda_DIV,eff
+  (the compliant system's divergence lambda);
+- ``excluded-flutter``: otherwise, lambda (1 + q_margin) > (1 - flutter_margin) lambda_F, with lambda_F from
+  :func:`flutter_limit` (the static model cannot see flutter; the point is known from elsewhere).
+
+With ``[limits] q_margin = m`` the limits must hold up to lambda (1 + m), so the margins are applied there.
+
+Model level (numpy only): the problem loader (:mod:`gearing_opt.problem`) uses it without importing
+``optimise``; :mod:`gearing_opt.optimise.margin` re-exports every name for the optimisers.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import Any, Protocol, Sequence
+
+import numpy as np
+
+
+__all__ = ["included_points", "MIN_MARGIN", "flutter_limit", "exclusion_status", "valid_range", "EXCLUDED"]
+
+#: points closer than this (relative) to the compliant divergence pressure are always excluded, whatever
+#: ``divergence_margin`` says: the static system is singular to working precision there (a response
+#: amplified 1e4-fold and an LP too ill-conditioned to name its binding limits)
+MIN_MARGIN = 1e-4
+
+#: the statuses of points the optimisers do not solve
+EXCLUDED = ("excluded-divergence", "excluded-flutter")
+
+
+def included_points(lam: np.ndarray, lam_div_eff: float, margin: float, q_margin: float = 0.0) -> np.ndarray:
+    """Mask of the points inside the divergence margin:
+    lambda (1 + q_margin) <= (1 - max(margin, MIN_MARGIN)) lambda_DIV,eff."""
+    if not np.isfinite(lam_div_eff):
+        return np.ones(np.shape(lam), dtype=bool)
+    return np.asarray(lam) * (1.0 + q_margin) <= (1.0 - max(margin, MIN_MARGIN)) * lam_div_eff
+
+
+class _FlutterLimits(Protocol):
+    @property
+    def flutter_lambda(self) -> float | None: ...
+
+
+class _HasLimits(Protocol):
+    """What :func:`flutter_limit` reads of a :class:`~gearing_opt.problem.Problem` (a protocol, so that this
+    module, which problem.py imports, does not import problem.py)."""
+
+    @property
+    def limits(self) -> _FlutterLimits: ...
+
+
+def flutter_limit(problem: _HasLimits) -> tuple[float, str]:
+    """The flutter lambda the schedule must stay below, and where it comes from.
+
+    The only reader of ``[limits] flutter_lambda``. When the problem has an ``[inertia]`` table the
+    flutter point computed from it (Theodorsen aerodynamics, p-k; :func:`gearing_opt.dynamics.flutter`)
+    replaces ``flutter_lambda`` (issue 11); it is computed once per problem object.
+
+    Returns
+    -------
+    (lambda_F [-], source) : (float, str)
+        ``(inf, "")`` when no flutter point is known.
+    """
+    if getattr(problem, "inertia", None) is not None:
+        return _computed(problem)
+    lf = problem.limits.flutter_lambda
+    if lf is None:
+        return math.inf, ""
+    return float(lf), "[limits] flutter_lambda"
+
+
+#: id(problem) -> (weak reference to it, (lambda_F, source)); problems hold dicts, so they are not hashable
+_COMPUTED: dict[int, tuple["weakref.ref[Any]", tuple[float, str]]] = {}
+
+
+def _computed(problem: Any) -> tuple[float, str]:
+    hit = _COMPUTED.get(id(problem))
+    if hit is not None and hit[0]() is problem:
+        return hit[1]
+    from ..dynamics.flutter import computed_flutter_lambda  # scipy.optimize: only with [inertia]
+
+    lf = computed_flutter_lambda(problem)
+    out = (lf, "computed from [inertia] (Theodorsen, p-k)" if math.isfinite(lf)
+           else "computed from [inertia]: no flutter found")
+    key = id(problem)
+    _COMPUTED[key] = (weakref.ref(problem, lambda _ref: _COMPUTED.pop(key, None)), out)
+    return out
+
+
+def exclusion_status(lam: np.ndarray, lam_div_eff: float, divergence_margin: float, lam_flutter: float,
+                     flutter_margin: float, q_margin: float = 0.0) -> list[str]:
+    """Per point: ``"excluded-divergence"``, ``"excluded-flutter"`` or ``""`` (solved).
+
+    Parameters
+    ----------
+    lam : ndarray (n,)               schedule [-]
+    lam_div_eff : float              compliant divergence lambda [-] (inf if none)
+    divergence_margin, flutter_margin, q_margin : float   relative [-]
+    lam_flutter : float              flutter lambda [-] (inf if unknown)
+    """
+    lam = np.asarray(lam, dtype=float)
+    div = ~included_points(lam, lam_div_eff, divergence_margin, q_margin)
+    flut = lam * (1.0 + q_margin) > (1.0 - flutter_margin) * lam_flutter if math.isfinite(lam_flutter) \
+        else np.zeros(lam.shape, dtype=bool)
+    return ["excluded-divergence" if d else ("excluded-flutter" if f else "") for d, f in zip(div, flut)]
+
+
+def valid_range(lam: np.ndarray, status: Sequence[str]) -> dict[str, Any]:
+    """The lambda range over which the schedule is valid and why it ends.
+
+    Returns ``{"lambda_low", "lambda_high", "ends_by"}``: the first and last grid points not excluded
+    (None when every point is), and ``"divergence-margin"`` | ``"flutter-margin"`` (the status of the
+    first excluded point after the range, or of the first point when all are excluded) or
+    ``"last-grid-point"``.
+    """
+    lam = np.asarray(lam, dtype=float)
+    ok = np.array([s not in EXCLUDED for s in status], dtype=bool)
+    if not ok.any():
+        first = status[0] if len(status) else "excluded-divergence"
+        return {"lambda_low": None, "lambda_high": None,
+                "ends_by": "flutter-margin" if first == "excluded-flutter" else "divergence-margin"}
+    k = np.flatnonzero(ok)
+    hi = int(k[-1])
+    after = [s for s in status[hi + 1:] if s in EXCLUDED]
+    ends = "last-grid-point" if not after else ("flutter-margin" if after[0] == "excluded-flutter"
+                                                else "divergence-margin")
+    return {"lambda_low": float(lam[k[0]]), "lambda_high": float(lam[hi]), "ends_by": ends}
