@@ -133,3 +133,26 @@ def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
     np.testing.assert_array_equal(got, _per_point_reference(coefs, lift))
     if k:
         assert 0 < got.sum() < n  # both answers occur
+
+
+def test_the_problem_layer_imports_nothing_from_optimise() -> None:
+    """The load-time check runs on the system (model level): problem.py names no optimise module, and loading a
+    te/le problem (the boundedness check included) imports none."""
+    import ast
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    tree = ast.parse((root / "gearing_opt" / "problem.py").read_text(encoding="utf-8"))
+    modules = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+    modules += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    assert not [m for m in modules if "optimise" in m], modules
+    code = ("import sys, gearing_opt as go; go.load_problem(%r); "
+            "print([m for m in sys.modules if m.startswith('gearing_opt.optimise')])"
+            % str(root / "problems" / "paper-ec-m0.08595.toml"))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "PYTHONPATH": str(root)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
