@@ -201,8 +201,9 @@ class SurfacesSolution(_FolderSolution):
     ----------
     problem : SurfacesProblem
     schedule : DataFrame     ``schedule.csv``'s columns and values (full precision), one row per lambda
-    baselines : DataFrame    ``baselines.csv``'s; empty (no columns) while the kind writes no baselines.csv
-    tables : mapping         every CSV of the result folder, file name -> DataFrame
+    baselines : DataFrame    ``baselines.csv``'s; empty (no columns) when the folder has no baselines.csv
+    tables : mapping         every CSV of the result folder, file name -> DataFrame (``.scenarios``:
+                             ``scenarios.csv``, None when absent)
     summary : dict           what ``summary.json`` holds (non-finite floats as floats)
     result : SurfacesResult  the optimiser's result (arrays in SI units, the system, the LP's status)
     """
@@ -217,6 +218,11 @@ class SurfacesSolution(_FolderSolution):
 
     def _solved(self) -> "SurfacesResult":
         return self.result
+
+    @property
+    def scenarios(self) -> "pd.DataFrame | None":
+        """``scenarios.csv`` of a robust result (``tables["scenarios.csv"]``); None when the folder has none."""
+        return self.tables.get("scenarios.csv")
 
     def plot(self, kind: str) -> "Figure":
         """One of the report's figures as a new matplotlib ``Figure``.

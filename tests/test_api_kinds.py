@@ -67,6 +67,8 @@ def test_api_tables_equal_the_cli_csvs(name: str, tmp_path: Path) -> None:
     else:
         assert res.baselines.empty
     assert res.summary["name"] == problem.name == folder.name
+    if isinstance(res, go.SurfacesSolution):
+        assert (res.scenarios is None) == ("scenarios.csv" not in csvs)
 
 
 def test_section_api_agrees_with_its_cli_csvs(tmp_path: Path) -> None:
