@@ -1,5 +1,10 @@
 """The unbounded-lift check (recession cone of the per-point LP) against scipy HiGHS on random limit sets.
 
+The check is :func:`gearing_opt.system.bounded.unbounded_lambdas`: the n-dimensional recession test
+(:mod:`gearing_opt.system.recession`) on the problem's system. It replaced ``optimise/bounded.py`` (a 2-D
+rank test on the te/le maps) after deciding as it did at every point of 400 random problems (4600 points:
+202 with no limit row, 793 with rank-1 rows, 215 of them bounded, 3605 with rank 2; docs/system.md).
+
 Guards against: rejecting a problem whose lift is bounded (e.g. only by the servo torques or the
 separation limits), or accepting one whose LP is unbounded.
 """
@@ -14,7 +19,8 @@ import pytest
 from scipy.optimize import linprog
 
 from gearing_opt import static_response
-from gearing_opt.optimise.bounded import unbounded_lambdas
+from gearing_opt.system.bounded import unbounded_lambdas
+from gearing_opt.system.recession import recession
 from gearing_opt.problem import Limits, ProblemError, problem_from_dict
 
 from .conftest import BASE
@@ -110,8 +116,6 @@ def _per_point_reference(coefs: np.ndarray, lift: np.ndarray) -> np.ndarray:
 def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
     """issue 13.12/13.14: the boundedness check is one batched SVD; it decides as the per-point loop did,
     on random rows with rank 0, 1 (parallel rows, zero rows) and 2, and lifts along or across the null line."""
-    from gearing_opt.optimise.bounded import unbounded_mask
-
     rng = np.random.default_rng(k)
     n = 400
     coefs = rng.normal(size=(n, k, 2))
@@ -124,8 +128,31 @@ def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
     along = rng.random(n) < 0.3  # lift orthogonal to the free direction: bounded although rank 1
     if k:
         lift[along] = coefs[along, 0, :] * 2.0
-    got = unbounded_mask(coefs, lift)
+    got = recession(coefs, lift).unbounded
     assert got.dtype == bool and got.shape == (n,)
     np.testing.assert_array_equal(got, _per_point_reference(coefs, lift))
     if k:
         assert 0 < got.sum() < n  # both answers occur
+
+
+def test_the_problem_layer_imports_nothing_from_optimise() -> None:
+    """The load-time check runs on the system (model level): problem.py names no optimise module, and loading a
+    te/le problem (the boundedness check included) imports none."""
+    import ast
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    tree = ast.parse((root / "gearing_opt" / "problem.py").read_text(encoding="utf-8"))
+    modules = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+    modules += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    assert not [m for m in modules if "optimise" in m], modules
+    code = ("import sys, gearing_opt as go; go.load_problem(%r); "
+            "print([m for m in sys.modules if m.startswith('gearing_opt.optimise')])"
+            % str(root / "problems" / "paper-ec-m0.08595.toml"))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "PYTHONPATH": str(root)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
