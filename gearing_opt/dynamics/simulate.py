@@ -189,10 +189,115 @@ def _friction_load(sys: _System, sliding: dict[int, int]) -> np.ndarray:
     return out
 
 
-def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float, dt: float | None = None,
-                   aero: Literal["quasi-steady", "wagner"] = "quasi-steady", friction: bool = True,
-                   x0: dict[str, float] | None = None, max_events: int = 20000) -> pd.DataFrame:
-    """:func:`simulate` on a :class:`DynamicModel` (see there)."""
+class _StickSlip:
+    """The stick/slide mode of the friction coordinates under the current commands.
+
+    Holds which coordinates are stuck, which slide (and the sign of their velocity), the current constant load
+    ``(w, zc)`` and the mode's augmented generator and event rows (:meth:`_update`).
+    """
+
+    def __init__(self, sys: _System, cmd: tuple[float, float]) -> None:
+        self.sys = sys
+        self.n = sys.n
+        self.nn = 2 * sys.n + sys.nz
+        self.stuck: tuple[int, ...] = ()
+        self.sliding: dict[int, int] = {}
+        self.w, self.zc = sys.forcing(cmd)
+        self.gen = np.zeros((self.nn + 1, self.nn + 1))
+        self.rows: list[tuple[np.ndarray, str, int]] = []
+
+    def flags(self) -> tuple[bool, bool]:
+        """(plunge stuck, pitch stuck)."""
+        return (0 in self.stuck, 1 in self.stuck)
+
+    def classify(self, y: np.ndarray, cands: list[int]) -> None:
+        """Stick every coordinate of ``cands`` at rest whose holding force is within its limit, else slide."""
+        sys, n, w, zc, sliding = self.sys, self.n, self.w, self.zc, self.sliding
+        for i in cands:
+            trial = tuple(sorted(set(self.stuck) | {i}))
+            a, p = sys.matrices(trial)
+            ydot = a @ y + p @ (w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}))
+            ydot[2 * n:] += zc
+            hold = sys.holding(y, w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}), trial, ydot)
+            need = float(hold[trial.index(i)])
+            if abs(need) <= sys.friction[i]:
+                self.stuck = trial
+                sliding.pop(i, None)
+                y[n + i] = 0.0
+            else:
+                sliding[i] = -1 if need > 0 else 1
+
+    def start(self, y: np.ndarray, fr: list[int]) -> None:
+        """The initial mode: the friction coordinates ``fr`` at rest stick or slide, the moving ones slide."""
+        n = self.n
+        self.classify(y, [i for i in fr if y[n + i] == 0.0])
+        for i in fr:
+            if i not in self.stuck and i not in self.sliding:
+                self.sliding[i] = 1 if y[n + i] > 0 else -1
+        self._update()
+
+    def on_event(self, j: int, yy: np.ndarray) -> np.ndarray:
+        """Switch the mode at event row ``j`` reached at the augmented state ``yy``; the new augmented state."""
+        _, kind, i = self.rows[j]
+        y = yy[:self.nn]
+        if kind == "rest":
+            y[self.n + i] = 0.0
+            self.sliding.pop(i)
+            self.classify(y, [i])
+        else:
+            self.stuck = tuple(j for j in self.stuck if j != i)
+            self.sliding[i] = -1 if kind == "break+" else 1
+        out = np.append(y, 1.0)
+        self._update()
+        return out
+
+    def on_commands(self, cmd: tuple[float, float], yy: np.ndarray) -> np.ndarray:
+        """New commands at the augmented state ``yy``: re-check the stuck coordinates; the new augmented state."""
+        self.w, self.zc = self.sys.forcing(cmd)
+        y = yy[:self.nn]
+        for i in list(self.stuck):  # re-check the stuck coordinates under the new commands
+            self.stuck = tuple(j for j in self.stuck if j != i)
+            self.classify(y, [i])
+        out = np.append(y, 1.0)
+        self._update()
+        return out
+
+    def _update(self) -> None:
+        """Augmented generator [[A, c], [0, 0]] of the current stick/slide mode, and its event rows.
+
+        Each event row e gives a value e . [y; 1] that is negative in the mode and crosses zero at the event.
+        """
+        sys, n, nn, nz = self.sys, self.n, self.nn, self.sys.nz
+        a, p = sys.matrices(self.stuck)
+        wf = self.w + _friction_load(sys, self.sliding)
+        c = p @ wf
+        c[2 * n:] += self.zc
+        gen = np.zeros((nn + 1, nn + 1))
+        gen[:nn, :nn] = a
+        gen[:nn, nn] = c
+        rows: list[tuple[np.ndarray, str, int]] = []
+        for i, sd in self.sliding.items():
+            e = np.zeros(nn + 1)
+            e[n + i] = -sd
+            rows.append((e, "rest", i))
+        # holding force of stuck i: M_i . acc - r_i, acc = (A y + c)[n:2n], r = -kd x - cd v + gz z + wf
+        for i in self.stuck:
+            e = np.zeros(nn + 1)
+            e[:nn] = sys.mass[i] @ a[n:2 * n, :]
+            e[nn] = sys.mass[i] @ c[n:2 * n] - wf[i]
+            e[:n] += sys.kd[i]
+            e[n:2 * n] += sys.cd[i]
+            if nz:
+                e[2 * n:nn] -= sys.gz[i]
+            for sign in (1.0, -1.0):
+                ee = sign * e
+                ee[nn] -= sys.friction[i]
+                rows.append((ee, "break+" if sign > 0 else "break-", i))
+        self.gen, self.rows = gen, rows
+
+
+def _check_run(lam: float, t_end: float, dt: float | None, commands: Commands) -> float:
+    """Check lambda, t_end, dt, the sample count and the commands at 0 and their switches; the step dt [s]."""
     if not (lam > 0 and math.isfinite(lam)):
         raise ValueError(f"lambda must be > 0, got {lam!r}")
     if not (t_end > 0 and math.isfinite(t_end)):
@@ -208,7 +313,11 @@ def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float
         beta_c, gamma_c = commands(t_c)
         check_command("beta_cmd", beta_c)
         check_command("gamma_cmd", gamma_c)
-    sys = _System(m, lam, aero)
+    return dt
+
+
+def _initial_state(m: DynamicModel, sys: _System, commands: Commands, x0: dict[str, float] | None) -> np.ndarray:
+    """The state [x, v, z] at t = 0: the displacements of ``x0``, at rest, lag states steady."""
     n, nz = sys.n, sys.nz
     names = m.dof_names
     y = np.zeros(2 * n + nz)
@@ -220,80 +329,46 @@ def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float
         q_in = float(sys.qd_f @ y[:n] + sys.qd_p @ np.array(commands(0.0))[[i - 2 for i in sys.pr]]) \
             if sys.pr else float(sys.qd_f @ y[:n])
         y[2 * n:] = q_in
-    fr = [i for i in (0, 1) if friction and sys.friction[i] > 0]
-    breaks = sorted({float(t) for t in getattr(commands, "breakpoints", ()) if 0.0 < float(t) < t_end} | {t_end})
-    stuck: tuple[int, ...] = ()
-    sliding: dict[int, int] = {}
+    return y
 
-    def classify(y: np.ndarray, w: np.ndarray, zc: np.ndarray, cands: list[int]) -> None:
-        """Stick every coordinate of ``cands`` at rest whose holding force is within its limit, else slide."""
-        nonlocal stuck
-        for i in cands:
-            trial = tuple(sorted(set(stuck) | {i}))
-            a, p = sys.matrices(trial)
-            ydot = a @ y + p @ (w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}))
-            ydot[2 * n:] += zc
-            hold = sys.holding(y, w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}), trial, ydot)
-            need = float(hold[trial.index(i)])
-            if abs(need) <= sys.friction[i]:
-                stuck = trial
-                sliding.pop(i, None)
-                y[n + i] = 0.0
-            else:
-                sliding[i] = -1 if need > 0 else 1
 
-    nn = 2 * n + nz
+def _advance(gen: np.ndarray, yy: np.ndarray, tau: float, step_cache: dict[float, np.ndarray]) -> np.ndarray:
+    """exp(gen tau) yy, the step matrices cached by tau in ``step_cache`` (emptied when it holds more than 8)."""
+    if not tau > 0:
+        return yy
+    tkey = round(tau, 15)
+    if tkey not in step_cache or len(step_cache) > 8:
+        if len(step_cache) > 8:
+            step_cache.clear()
+        step_cache[tkey] = expm(gen * tau)
+    return step_cache[tkey] @ yy
 
-    def mode_matrix(w: np.ndarray, zc: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, str, int]]]:
-        """Augmented generator [[A, c], [0, 0]] of the current stick/slide mode, and its event rows.
 
-        Each event row e gives a value e . [y; 1] that is negative in the mode and crosses zero at the event.
-        """
-        a, p = sys.matrices(stuck)
-        wf = w + _friction_load(sys, sliding)
-        c = p @ wf
-        c[2 * n:] += zc
-        gen = np.zeros((nn + 1, nn + 1))
-        gen[:nn, :nn] = a
-        gen[:nn, nn] = c
-        rows: list[tuple[np.ndarray, str, int]] = []
-        for i, sd in sliding.items():
-            e = np.zeros(nn + 1)
-            e[n + i] = -sd
-            rows.append((e, "rest", i))
-        if stuck:
-            # holding force of stuck i: M_i . acc - r_i, acc = (A y + c)[n:2n], r = -kd x - cd v + gz z + wf
-            for i in stuck:
-                e = np.zeros(nn + 1)
-                e[:nn] = sys.mass[i] @ a[n:2 * n, :]
-                e[nn] = sys.mass[i] @ c[n:2 * n] - wf[i]
-                e[:n] += sys.kd[i]
-                e[n:2 * n] += sys.cd[i]
-                if nz:
-                    e[2 * n:nn] -= sys.gz[i]
-                for sign in (1.0, -1.0):
-                    ee = sign * e
-                    ee[nn] -= sys.friction[i]
-                    rows.append((ee, "break+" if sign > 0 else "break-", i))
-        return gen, rows
+def _first_event(gen: np.ndarray, yy: np.ndarray, tau: float,
+                 hit: list[tuple[int, np.ndarray]]) -> tuple[float, int, np.ndarray]:
+    """(time after the step's start, event row, augmented state) of the earliest of the event rows ``hit``."""
+    flow = _local_flow(gen, yy, tau)
+    best_tau, best_j = tau, -1
+    for j, e in hit:
+        tj = brentq(lambda s_: float(e @ flow(s_)), 0.0, tau, xtol=1e-13)
+        if tj < best_tau or best_j < 0:
+            best_tau, best_j = tj, j
+    return best_tau, best_j, flow(best_tau)
 
-    t_grid = np.arange(0.0, t_end + 0.5 * dt, dt)
+
+def _march(sys: _System, commands: Commands, y: np.ndarray, fr: list[int], breaks: list[float],
+           t_grid: np.ndarray, t_end: float, max_events: int) -> tuple[np.ndarray, np.ndarray]:
+    """States and (plunge, pitch) stuck flags at the times ``t_grid``, exact stick-slip from the state ``y``."""
+    nn = y.size
     out_y = np.empty((t_grid.size, nn))
     out_flag = np.zeros((t_grid.size, 2), dtype=bool)
-    out_y[0] = y
-    out_flag[0] = (0 in stuck, 1 in stuck)
     bk = [b for b in breaks if b < t_end]
     t_cur = 0.0
-    yy = np.append(y, 1.0)
-    w, zc = sys.forcing(commands(0.0))
-    classify(y, w, zc, [i for i in fr if y[n + i] == 0.0])
-    for i in fr:
-        if i not in stuck and i not in sliding:
-            sliding[i] = 1 if y[n + i] > 0 else -1
+    mode = _StickSlip(sys, commands(0.0))
+    mode.start(y, fr)
     yy = np.append(y, 1.0)
     out_y[0] = y
-    out_flag[0] = (0 in stuck, 1 in stuck)
-    gen, rows = mode_matrix(w, zc)
+    out_flag[0] = mode.flags()
     step_cache: dict[float, np.ndarray] = {}
     events_done = 0
     k = 1
@@ -303,57 +378,42 @@ def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float
         if brk is not None:
             target = brk
         tau = target - t_cur
-        if tau > 0:
-            tkey = round(tau, 15)
-            if tkey not in step_cache or len(step_cache) > 8:
-                step_cache = {} if len(step_cache) > 8 else step_cache
-                step_cache[tkey] = expm(gen * tau)
-            y_new = step_cache[tkey] @ yy
-        else:
-            y_new = yy
-        hit = [(j, e) for j, (e, _, _) in enumerate(rows) if e @ y_new >= 0.0 and e @ yy < 0.0]
+        y_new = _advance(mode.gen, yy, tau, step_cache)
+        hit = [(j, e) for j, (e, _, _) in enumerate(mode.rows) if e @ y_new >= 0.0 and e @ yy < 0.0]
         if hit:
-            flow = _local_flow(gen, yy, tau)
-            best_tau, best_j = tau, -1
-            for j, e in hit:
-                tj = brentq(lambda s_: float(e @ flow(s_)), 0.0, tau, xtol=1e-13)
-                if tj < best_tau or best_j < 0:
-                    best_tau, best_j = tj, j
-            yy = flow(best_tau)
+            best_tau, best_j, yy = _first_event(mode.gen, yy, tau, hit)
             t_cur += best_tau
             events_done += 1
             if events_done > max_events:
                 raise RuntimeError(f"more than {max_events} stick-slip events before t = {t_cur:.6g} s")
-            _, kind, i = rows[best_j]
-            y = yy[:nn]
-            if kind == "rest":
-                y[n + i] = 0.0
-                sliding.pop(i)
-                classify(y, w, zc, [i])
-            else:
-                stuck = tuple(j for j in stuck if j != i)
-                sliding[i] = -1 if kind == "break+" else 1
-            yy = np.append(y, 1.0)
-            step_cache = {}
-            gen, rows = mode_matrix(w, zc)
+            yy = mode.on_event(best_j, yy)
+            step_cache.clear()
             continue
         yy = y_new
         t_cur = target
         if brk is not None:
             bk.pop(0)
-            w, zc = sys.forcing(commands(t_cur + 1e-12))
-            step_cache = {}
-            y = yy[:nn]
-            for i in list(stuck):  # re-check the stuck coordinates under the new commands
-                stuck = tuple(j for j in stuck if j != i)
-                classify(y, w, zc, [i])
-            yy = np.append(y, 1.0)
-            gen, rows = mode_matrix(w, zc)
+            yy = mode.on_commands(commands(t_cur + 1e-12), yy)
+            step_cache.clear()
             if target < float(t_grid[k]):
                 continue
         out_y[k] = yy[:nn]
-        out_flag[k] = (0 in stuck, 1 in stuck)
+        out_flag[k] = mode.flags()
         k += 1
+    return out_y, out_flag
+
+
+def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float, dt: float | None = None,
+                   aero: Literal["quasi-steady", "wagner"] = "quasi-steady", friction: bool = True,
+                   x0: dict[str, float] | None = None, max_events: int = 20000) -> pd.DataFrame:
+    """:func:`simulate` on a :class:`DynamicModel` (see there)."""
+    dt = _check_run(lam, t_end, dt, commands)
+    sys = _System(m, lam, aero)
+    y = _initial_state(m, sys, commands, x0)
+    fr = [i for i in (0, 1) if friction and sys.friction[i] > 0]
+    breaks = sorted({float(t) for t in getattr(commands, "breakpoints", ()) if 0.0 < float(t) < t_end} | {t_end})
+    t_grid = np.arange(0.0, t_end + 0.5 * dt, dt)
+    out_y, out_flag = _march(sys, commands, y, fr, breaks, t_grid, t_end, max_events)
     return _table(m, sys, t_grid, out_y, out_flag, commands)
 
 
