@@ -595,6 +595,154 @@ def check_out_dir(out: Path) -> None:
                          ) from None
 
 
+class _BatchRun:
+    """The state of one :func:`run_batch`: its report, the index rows (by file, in discovery order), the names
+    claimed so far and the progress bar its messages are written around."""
+
+    def __init__(self, out: Path, err: IO[str], debug: bool) -> None:
+        self.out = out
+        self.err = err
+        self.debug = debug
+        self.limit = name_max(out)
+        self.report = BatchReport()
+        self.rows: dict[str, dict[str, Any]] = {}
+        self.seen: dict[str, str] = {}
+        self.bar: Any = None
+
+    def say(self, msg: str) -> None:
+        text = printable(msg)
+        if self.bar is not None:
+            self.bar.write(text, file=self.err)
+        else:
+            print(text, file=self.err)
+
+    def fail(self, file: str, name: str | None, message: str, tb: str = "") -> None:
+        self.report.failed.append((file, message))
+        self.say(message)
+        if self.debug and tb:
+            for line in tb.rstrip().splitlines():
+                self.say(line)
+        first, *more = message.splitlines() or [""]
+        reason = first + (f" (and {len(more)} more: see the batch's stderr)" if more else "")
+        self.rows[file] = index_row(name or Path(file).stem, Path(file), "failed", None, printable(reason))
+
+
+def _candidates(run: _BatchRun, problem_files: list[Path]) -> list[tuple[Path, str, str]]:
+    """(file, peeked name, inputs hash) of every file that is a readable file with a usable name."""
+    candidates: list[tuple[Path, str, str]] = []
+    for path in problem_files:
+        f = str(path)
+        run.rows[f] = {}
+        missing = not_a_file_message(path)
+        if missing is not None:
+            run.fail(f, None, missing)
+            continue
+        try:
+            got = read_inputs(path)
+            name = peek_name(path, got.problem)
+            digest = inputs_hash(path, got)
+        except (OSError, ValueError, RuntimeError) as exc:
+            run.fail(f, None, failure_message(f, exc))
+            continue
+        del got
+        bad_name = name_problem(name, run.limit)
+        if bad_name is not None:
+            run.fail(f, None, f"{f}: {bad_name}")
+            continue
+        candidates.append((path, name, digest))
+    return candidates
+
+
+def _tasks(run: _BatchRun, candidates: list[tuple[Path, str, str]], force: bool, figures: bool) -> list[Task]:
+    """The tasks to run: each candidate that claims its name and is not up to date (those are skipped)."""
+    peeked: dict[str, int] = {}
+    for _, name, _ in candidates:
+        peeked[name] = peeked.get(name, 0) + 1
+    tasks: list[Task] = []
+    for path, name, digest in candidates:
+        f = str(path)
+        if peeked[name] > 1:
+            loaded, message, tb = _load_check(f)
+            if loaded is None:
+                run.fail(f, name, message, tb)
+                continue
+            name = loaded
+        if name in run.seen:
+            run.fail(f, name, f"{f}: problem name \"{name}\" is already used by {run.seen[name]}; give each problem "
+                              "a distinct name")
+            continue
+        run.seen[name] = f
+        if not force and _up_to_date(run.out / name, digest, figures):
+            run.report.skipped.append(name)
+            run.rows[f] = index_row(name, path, "up-to-date", _folder_files(run.out / name))
+            continue
+        tasks.append(Task(file=f, figures=figures, inputs_hash=digest))
+    return tasks
+
+
+def _take(run: _BatchRun, o: Outcome) -> None:
+    """Record one worker's outcome: place its files under the results folder, or report why not."""
+    from .output import place_files
+
+    out, seen, report = run.out, run.seen, run.report
+    report.timings.append({"file": o.file, "name": o.name, "ok": o.ok, **o.timings})
+    if not (o.ok and o.files is not None and o.name is not None):
+        run.fail(o.file, o.name, o.message, o.traceback)
+    elif seen.setdefault(o.name, o.file) != o.file:
+        run.fail(o.file, o.name, f"{o.file}: problem name \"{o.name}\" is already used by {seen[o.name]}; "
+                                 "give each problem a distinct name")
+    elif (bad := name_problem(o.name, run.limit)) is not None:
+        run.fail(o.file, o.name, f"{o.file}: {bad}")
+    else:
+        t0 = time.perf_counter()
+        row = index_row(o.name, Path(o.file), "solved", o.files)
+        try:
+            place_files(o.files, out, o.name)
+        except OSError as exc:
+            run.fail(o.file, o.name, f"{o.file}: cannot write {out / o.name}: {_reason(exc)}{os_hint(exc)}")
+        else:
+            report.timings[-1]["write"] = time.perf_counter() - t0
+            report.solved.append(o.name)
+            run.rows[o.file] = row
+
+
+def _run_tasks(run: _BatchRun, tasks: list[Task], client: Any, jobs: int | str, show: bool) -> None:
+    """Run the tasks (on the Dask ``client`` if given, else in ``jobs`` local workers) and take their outcomes
+    as they arrive; the client is closed."""
+    if not tasks:
+        if client is not None:
+            client.close()
+        return
+    from tqdm import tqdm
+
+    run.bar = bar = tqdm(total=len(tasks), file=run.err, disable=not show, unit="problem", dynamic_ncols=True,
+                         desc="gearing-opt batch")
+    try:
+        outcomes: Iterable[tuple[Task, Outcome]] = (
+            _run_dask(tasks, client) if client is not None
+            else _run_local(tasks, resolve_jobs(jobs, len(tasks))))
+        client = None
+        for task, o in outcomes:
+            _take(run, o)
+            del o, task
+            bar.update(1)
+    finally:
+        bar.close()
+        run.bar = None
+        if client is not None:
+            client.close()
+
+
+def _index(run: _BatchRun) -> None:
+    """Write ``index.md`` and ``index.csv``, or say why they cannot be written."""
+    try:
+        _write_index(run.out, run.report.rows)
+    except OSError as exc:
+        msg = f"{run.out / 'index.csv'}: cannot write the index: {_reason(exc)}{os_hint(exc)}"
+        run.report.errors.append(msg)
+        run.say(msg)
+
+
 def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int | str = 1, scheduler: str | None = None,
               figures: bool = True, force: bool = False, quiet: bool = False, debug: bool = False,
               index: bool = True, stderr: IO[str] | None = None, progress: bool | None = None,
@@ -626,7 +774,7 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int | s
     ------
     BatchError   on a usage error of the batch as a whole (before any problem is run)
     """
-    from .output import place_files, remove_stale_temporaries
+    from .output import remove_stale_temporaries
 
     err = stderr if stderr is not None else sys.stderr
     t_start = time.perf_counter()
@@ -638,127 +786,20 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int | s
         remove_stale_temporaries(out)
     except OSError:
         pass  # leftovers of dead runs are only clutter
-    limit = name_max(out)
-    report = BatchReport()
-    rows: dict[str, dict[str, Any]] = {}  # by file, in discovery order
-    bar = None
+    run = _BatchRun(out, err, debug)
     show = (not quiet) and (progress if progress is not None else err.isatty())
-
-    def say(msg: str) -> None:
-        text = printable(msg)
-        if bar is not None:
-            bar.write(text, file=err)
-        else:
-            print(text, file=err)
-
-    def fail(file: str, name: str | None, message: str, tb: str = "") -> None:
-        report.failed.append((file, message))
-        say(message)
-        if debug and tb:
-            for line in tb.rstrip().splitlines():
-                say(line)
-        first, *more = message.splitlines() or [""]
-        reason = first + (f" (and {len(more)} more: see the batch's stderr)" if more else "")
-        rows[file] = index_row(name or Path(file).stem, Path(file), "failed", None, printable(reason))
 
     # A name is claimed only by a file that loads: where several files would give the same name,
     # each of them is validated here first (in discovery order), so a bad file is reported with its
     # own error and never costs a good file its name. Files with a unique name are validated by
     # their worker as usual. A name that cannot be a folder of DIR ('..', too long) is refused here,
     # before anything under DIR is read for it.
-    candidates: list[tuple[Path, str, str]] = []
-    for path in problem_files:
-        f = str(path)
-        rows[f] = {}
-        missing = not_a_file_message(path)
-        if missing is not None:
-            fail(f, None, missing)
-            continue
-        try:
-            got = read_inputs(path)
-            name = peek_name(path, got.problem)
-            digest = inputs_hash(path, got)
-        except (OSError, ValueError, RuntimeError) as exc:
-            fail(f, None, failure_message(f, exc))
-            continue
-        del got
-        bad_name = name_problem(name, limit)
-        if bad_name is not None:
-            fail(f, None, f"{f}: {bad_name}")
-            continue
-        candidates.append((path, name, digest))
-    peeked: dict[str, int] = {}
-    for _, name, _ in candidates:
-        peeked[name] = peeked.get(name, 0) + 1
-
-    seen: dict[str, str] = {}
-    tasks: list[Task] = []
-    for path, name, digest in candidates:
-        f = str(path)
-        if peeked[name] > 1:
-            loaded, message, tb = _load_check(f)
-            if loaded is None:
-                fail(f, name, message, tb)
-                continue
-            name = loaded
-        if name in seen:
-            fail(f, name, f"{f}: problem name \"{name}\" is already used by {seen[name]}; give each problem "
-                          "a distinct name")
-            continue
-        seen[name] = f
-        if not force and _up_to_date(out / name, digest, figures):
-            report.skipped.append(name)
-            rows[f] = index_row(name, path, "up-to-date", _folder_files(out / name))
-            continue
-        tasks.append(Task(file=f, figures=figures, inputs_hash=digest))
-
-    if tasks:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(tasks), file=err, disable=not show, unit="problem", dynamic_ncols=True,
-                   desc="gearing-opt batch")
-        try:
-            outcomes: Iterable[tuple[Task, Outcome]] = (
-                _run_dask(tasks, client) if client is not None
-                else _run_local(tasks, resolve_jobs(jobs, len(tasks))))
-            client = None
-            for task, o in outcomes:
-                report.timings.append({"file": o.file, "name": o.name, "ok": o.ok, **o.timings})
-                if not (o.ok and o.files is not None and o.name is not None):
-                    fail(o.file, o.name, o.message, o.traceback)
-                elif seen.setdefault(o.name, o.file) != o.file:
-                    fail(o.file, o.name, f"{o.file}: problem name \"{o.name}\" is already used by {seen[o.name]}; "
-                                         "give each problem a distinct name")
-                elif (bad := name_problem(o.name, limit)) is not None:
-                    fail(o.file, o.name, f"{o.file}: {bad}")
-                else:
-                    t0 = time.perf_counter()
-                    row = index_row(o.name, Path(o.file), "solved", o.files)
-                    try:
-                        place_files(o.files, out, o.name)
-                    except OSError as exc:
-                        fail(o.file, o.name, f"{o.file}: cannot write {out / o.name}: {_reason(exc)}{os_hint(exc)}")
-                    else:
-                        report.timings[-1]["write"] = time.perf_counter() - t0
-                        report.solved.append(o.name)
-                        rows[o.file] = row
-                del o, task
-                bar.update(1)
-        finally:
-            bar.close()
-            bar = None
-            if client is not None:
-                client.close()
-    elif client is not None:
-        client.close()
-    report.rows = [r for r in rows.values() if r]
+    tasks = _tasks(run, _candidates(run, problem_files), force, figures)
+    _run_tasks(run, tasks, client, jobs, show)
+    report = run.report
+    report.rows = [r for r in run.rows.values() if r]
     if index:
-        try:
-            _write_index(out, report.rows)
-        except OSError as exc:
-            msg = f"{out / 'index.csv'}: cannot write the index: {_reason(exc)}{os_hint(exc)}"
-            report.errors.append(msg)
-            say(msg)
+        _index(run)
     report.wall_s = time.perf_counter() - t_start
     report.preimport_s = PREIMPORT_S[0]
     return report
