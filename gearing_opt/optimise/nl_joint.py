@@ -21,13 +21,14 @@ point ``infeasible`` with ``rate_limit`` named; otherwise each point is checked 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
 from .limits import limit_specs
-from .nl_formulation import DEG, IPOPT_OPTIONS, SUCCESS, point_block
+from .nl_formulation import DEG, IPOPT_OPTIONS, SUCCESS, Block, Layout, point_block
 from .nl_setup import PointOutcome, Setup, stage_floor
 
 if TYPE_CHECKING:
@@ -44,20 +45,37 @@ R_BOUND = 1e3
 JOINT_OPTIONS: dict[str, Any] = {**IPOPT_OPTIONS, "ipopt.tol": 1e-9}
 
 
-def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list["PointOutcome"]
-                ) -> tuple[list["PointOutcome"], dict[str, Any]]:
-    """Re-solve the schedule's solved points jointly under the rate limit (see the module docstring)."""
-    from .nl_check import check_point
+@dataclass(frozen=True)
+class _Stacked:
+    """The joint NLP: variables ``W`` (each point's block and its gearing r), constraint rows and bounds, the
+    warm start, the rows of the lift floors and the objective's terms."""
 
-    problem = setup.problem
-    if problem.schedule.rate_limit is None:
-        raise ValueError("solve_joint needs [schedule] rate_limit (the joint NLP is the rate-limited schedule)")
-    rate = float(problem.schedule.rate_limit)
-    obj = problem.schedule.objective
-    part = [j for j, o in enumerate(outcomes) if o.status != "infeasible" and o.w is not None]
-    if len(part) < 2:
-        return outcomes, {"joint": "fewer than two solved points"}
-    lay = nlp.layout
+    W: Any  # CasADi SX
+    g: list[Any]
+    lbg: list[float]
+    ubg: list[float]
+    lbw: list[float]
+    ubw: list[float]
+    w0: list[float]
+    floor_rows: list[int]
+    t_terms: list[Any]
+    eb_terms: list[Any]
+    eg_terms: list[Any]
+
+
+def _warm_start(j: int, w_prev: np.ndarray | None, blk: Block, lay: Layout) -> list[float]:
+    """Point ``j``'s start: its per-point solution within the block's bounds, and its gearing."""
+    if w_prev is None:  # excluded by `part`
+        raise RuntimeError(f"point {j}: no per-point solution to warm-start the joint NLP")
+    wk = np.clip(w_prev, blk.lbw, blk.ubw)
+    bdeg = wk[lay.x(0)][1]
+    r0 = wk[lay.x(0)][2] / bdeg if abs(bdeg) > 1e-9 else 0.0
+    return list(wk) + [float(np.clip(r0, -R_BOUND, R_BOUND))]
+
+
+def _stack(setup: "Setup", lay: Layout, lam: np.ndarray, part: list[int], outcomes: list["PointOutcome"],
+           rate: float) -> _Stacked:
+    """The point blocks of ``part`` stacked with their gearing equalities, and the rate rows between them."""
     nb = lay.n + 1
     W = ca.SX.sym("W", nb * len(part))
     g: list[Any] = []  # CasADi SX expressions
@@ -67,7 +85,7 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
     ubw: list[float] = []
     w0: list[float] = []
     floor_rows: list[int] = []
-    specs = limit_specs(problem)
+    specs = limit_specs(setup.problem)
     qs = np.array([setup.models[0].dynamic_pressure(float(lam[j])) * setup.models[0].area for j in part])
     qscale = qs / qs.max()
     t_terms: list[Any] = []
@@ -88,13 +106,7 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
         ubg.append(0.0)
         lbw += list(blk.lbw) + [-R_BOUND]
         ubw += list(blk.ubw) + [R_BOUND]
-        w_prev = outcomes[j].w
-        if w_prev is None:  # excluded by `part`
-            raise RuntimeError(f"point {j}: no per-point solution to warm-start the joint NLP")
-        wk = np.clip(w_prev, blk.lbw, blk.ubw)
-        bdeg = wk[lay.x(0)][1]
-        r0 = wk[lay.x(0)][2] / bdeg if abs(bdeg) > 1e-9 else 0.0
-        w0 += list(wk) + [float(np.clip(r0, -R_BOUND, R_BOUND))]
+        w0 += _warm_start(j, outcomes[j].w, blk, lay)
         t_terms.append(qscale[k] * w[lay.t])
         eb_terms.append(w[lay.eb])
         eg_terms.append(w[lay.eg])
@@ -104,50 +116,73 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
         g.append((rs[k + 1] - rs[k]) / dl)
         lbg.append(-1.0)
         ubg.append(1.0)
-    p = ca.SX.sym("p", 3)
-    f = -p[0] * ca.sum1(ca.vertcat(*t_terms)) + 0.1 * (p[1] * ca.sum1(ca.vertcat(*eb_terms))
-                                                       + p[2] * ca.sum1(ca.vertcat(*eg_terms)))
-    solver = ca.nlpsol("gearing_joint", "ipopt", {"x": W, "p": p, "f": f, "g": ca.vertcat(*g)}, dict(JOINT_OPTIONS))
-    lbg_a, ubg_a = np.array(lbg), np.array(ubg)
-    bounds = dict(lbx=np.array(lbw), ubx=np.array(ubw), ubg=ubg_a)
-    iters = 0
+    return _Stacked(W, g, lbg, ubg, lbw, ubw, w0, floor_rows, t_terms, eb_terms, eg_terms)
 
-    def run(x0: np.ndarray, weights: list[float], floors: np.ndarray | None) -> tuple[np.ndarray, str]:
-        nonlocal iters
-        lb = lbg_a.copy()
+
+class _JointSolver:
+    """IPOPT on the stacked NLP, objective ``-p0 sum t + 0.1 (p1 sum eb + p2 sum eg)``; counts the iterations."""
+
+    def __init__(self, st: _Stacked) -> None:
+        p = ca.SX.sym("p", 3)
+        f = -p[0] * ca.sum1(ca.vertcat(*st.t_terms)) + 0.1 * (p[1] * ca.sum1(ca.vertcat(*st.eb_terms))
+                                                              + p[2] * ca.sum1(ca.vertcat(*st.eg_terms)))
+        self.solver = ca.nlpsol("gearing_joint", "ipopt", {"x": st.W, "p": p, "f": f, "g": ca.vertcat(*st.g)},
+                                dict(JOINT_OPTIONS))
+        self.lbg_a = np.array(st.lbg)
+        self.bounds = dict(lbx=np.array(st.lbw), ubx=np.array(st.ubw), ubg=np.array(st.ubg))
+        self.floor_rows = st.floor_rows
+        self.iters = 0
+
+    def run(self, x0: np.ndarray, weights: list[float], floors: np.ndarray | None) -> tuple[np.ndarray, str]:
+        """(solution, IPOPT return status) from ``x0`` with objective weights and lift floors (None: none)."""
+        lb = self.lbg_a.copy()
         if floors is not None:
-            lb[floor_rows] = floors
-        sol = solver(x0=x0, p=weights, lbg=lb, **bounds)
-        st = solver.stats()
-        iters += int(st.get("iter_count", 0))
+            lb[self.floor_rows] = floors
+        sol = self.solver(x0=x0, p=weights, lbg=lb, **self.bounds)
+        st = self.solver.stats()
+        self.iters += int(st.get("iter_count", 0))
         return np.asarray(sol["x"]).ravel(), str(st.get("return_status", "unknown"))
 
-    x0 = np.clip(np.array(w0), bounds["lbx"], bounds["ubx"])
-    if obj == "min-effort":
+
+def _run_stages(js: _JointSolver, x0: np.ndarray, setup: "Setup", outcomes: list["PointOutcome"],
+                part: list[int], nb: int, lay: Layout) -> tuple[np.ndarray, str]:
+    """Min-effort's single stage, or the lift objectives' total lift then tie-break: (solution, status)."""
+    if setup.problem.schedule.objective == "min-effort":
         best = np.array([outcomes[j].best_t for j in part])
         target_cl = setup.target_cl
         if target_cl is None:
             raise ValueError("min-effort needs the target lift (setup.target_cl is None)")
         floors = np.array([min(target_cl, stage_floor(b)) for b in best])
-        x, status = run(x0, [0.0, 0.0, 1.0], floors)
-    else:
-        x1, status = run(x0, [1.0, 0.0, 0.0], None)
-        x, status2 = x1, status
-        if status in SUCCESS:
-            tj = np.array([x1[k * nb + lay.t] for k in range(len(part))])
-            x2, status2 = run(x1, [0.0, 1.0, 1.0], np.array([stage_floor(t) for t in tj]))
-            if status2 in SUCCESS:
-                x, status = x2, status2
-    out = list(outcomes)
-    if status not in SUCCESS:
-        for j in part:
-            out[j] = PointOutcome(None, "infeasible", status, ["rate_limit"], iterations=0)
-        return out, {"joint": status, "joint_iterations": iters}
+        return js.run(x0, [0.0, 0.0, 1.0], floors)
+    x1, status = js.run(x0, [1.0, 0.0, 0.0], None)
+    x, status2 = x1, status
+    if status in SUCCESS:
+        tj = np.array([x1[k * nb + lay.t] for k in range(len(part))])
+        x2, status2 = js.run(x1, [0.0, 1.0, 1.0], np.array([stage_floor(t) for t in tj]))
+        if status2 in SUCCESS:
+            x, status = x2, status2
+    return x, status
+
+
+def _rate_binding(x: np.ndarray, rate: float, lam: np.ndarray, part: list[int], nb: int, lay: Layout
+                  ) -> np.ndarray:
+    """Per point of ``part``: is a rate row next to it binding (to 1e-6 relative)?"""
     r_val = np.array([x[k * nb + lay.n] for k in range(len(part))])
     binding = np.zeros(len(part), dtype=bool)
     for k in range(len(part) - 1):
         if abs(r_val[k + 1] - r_val[k]) >= rate * float(lam[part[k + 1]] - lam[part[k]]) * (1 - 1e-6):
             binding[k] = binding[k + 1] = True
+    return binding
+
+
+def _certified(setup: "Setup", lam: np.ndarray, outcomes: list["PointOutcome"], part: list[int], x: np.ndarray,
+               status: str, binding: np.ndarray, nb: int, lay: Layout) -> list["PointOutcome"]:
+    """The outcomes with the joint solution's points, each certified as in the per-point path."""
+    from .nl_check import check_point
+
+    problem = setup.problem
+    obj = problem.schedule.objective
+    out = list(outcomes)
     for k, j in enumerate(part):
         wv = x[k * nb:k * nb + lay.n]
         u = (wv[0] * DEG, wv[1] * DEG)
@@ -164,4 +199,29 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
             out[j] = PointOutcome(None, "infeasible", f"{status}; check failed", notes, iterations=0)
             continue
         out[j] = PointOutcome(wv, old.status, status, notes, checks, old.iterations, old.best_t)
-    return out, {"joint": status, "joint_iterations": iters}
+    return out
+
+
+def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list["PointOutcome"]
+                ) -> tuple[list["PointOutcome"], dict[str, Any]]:
+    """Re-solve the schedule's solved points jointly under the rate limit (see the module docstring)."""
+    problem = setup.problem
+    if problem.schedule.rate_limit is None:
+        raise ValueError("solve_joint needs [schedule] rate_limit (the joint NLP is the rate-limited schedule)")
+    rate = float(problem.schedule.rate_limit)
+    part = [j for j, o in enumerate(outcomes) if o.status != "infeasible" and o.w is not None]
+    if len(part) < 2:
+        return outcomes, {"joint": "fewer than two solved points"}
+    lay = nlp.layout
+    nb = lay.n + 1
+    js = _JointSolver(st := _stack(setup, lay, lam, part, outcomes, rate))
+    x0 = np.clip(np.array(st.w0), js.bounds["lbx"], js.bounds["ubx"])
+    x, status = _run_stages(js, x0, setup, outcomes, part, nb, lay)
+    if status not in SUCCESS:
+        out = list(outcomes)
+        for j in part:
+            out[j] = PointOutcome(None, "infeasible", status, ["rate_limit"], iterations=0)
+        return out, {"joint": status, "joint_iterations": js.iters}
+    binding = _rate_binding(x, rate, lam, part, nb, lay)
+    out = _certified(setup, lam, outcomes, part, x, status, binding, nb, lay)
+    return out, {"joint": status, "joint_iterations": js.iters}
