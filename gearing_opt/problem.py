@@ -210,23 +210,23 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
                            file=file) from None
 
 
-def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem:
-    found: list[ProblemError] = []
+class _Collect:
+    """The faults found so far in one problem: :meth:`stage` runs one check and keeps its error."""
 
-    def stage(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    def __init__(self) -> None:
+        self.found: list[ProblemError] = []
+
+    def stage(self, fn: Any, *args: Any, **kwargs: Any) -> Any:
+        """``fn(*args, **kwargs)``, or None with its :class:`ProblemError` kept."""
         try:
             return fn(*args, **kwargs)
         except ProblemError as exc:
-            found.append(exc)
+            self.found.append(exc)
             return None
 
-    if not isinstance(data, Mapping):
-        raise ProblemError(f"{file}: a problem must be a table of tables, got {type(data).__name__}", file=file)
-    if "surface" in data and "wing" not in data:
-        raise ProblemError(f"{file}: [[surface]] tables make an n-surface problem: load it with "
-                           "gearing_opt.surfaces_problem.load_surfaces_problem (the CLI does); the te/le keys are "
-                           "the two-surface shorthand and cannot be mixed with [[surface]]", file=file,
-                           table="surface")
+
+def _usable_tables(data: Mapping[str, Any], file: str, found: list[ProblemError]) -> set[str]:
+    """The tables that can be read; unknown top-level keys, non-tables and missing tables go to ``found``."""
     for key, value in data.items():
         if key not in _TOP and key not in _TABLES:
             near = difflib.get_close_matches(str(key), list(_TABLES) + list(_TOP), n=1, cutoff=0.5)
@@ -241,52 +241,57 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
         if t not in data:
             found.append(ProblemError(f"{file}: missing table [{t}]", file=file, table=t))
             usable.discard(t)
+    return usable
 
-    def table(name: str, fields: Mapping[str, Field], **kw: Any) -> dict[str, Any] | None:
-        if name not in usable:
-            return None
-        result: dict[str, Any] | None = stage(S.read_table, data.get(name, {}), fields, file=file, table=name, **kw)
-        return result
 
-    top = stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
-    sec_raw = table("section", _SECTION)
-    aero_raw = table("aero", _AERO)
-    act_raw = table("actuators", _ACTUATORS)
-    lim_raw = table("limits", _LIMITS)
-    sch_raw = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
-    cmp_raw = table("compare", {"gearing": Field(_check_gearings, None)})
-    inertia = stage(_inertia, data["inertia"], file) if "inertia" in data and "inertia" in usable else None
-
-    if sch_raw is not None and aero_raw is not None:
-        stage(_unused_keys, file, data, sch_raw["objective"], aero_raw["lift_model"])
-    section = Section(**sec_raw) if sec_raw is not None else None
-    aero = stage(_aero_spec, aero_raw, file, path) if aero_raw is not None else None
-    actuators = Actuators(**act_raw) if act_raw is not None else None
-    limits = Limits(
+def _limits(lim_raw: dict[str, Any]) -> Limits:
+    return Limits(
         te_deflection=lim_raw["te_deflection_deg"], le_deflection=lim_raw["le_deflection_deg"],
         te_command=lim_raw["te_command_deg"], le_command=lim_raw["le_command_deg"],
         alpha=lim_raw["alpha_deg"], le_incidence=lim_raw["le_incidence_deg"], cl_max=lim_raw["cl_max"],
         divergence_margin=lim_raw["divergence_margin"], torque=lim_raw["torque"],
         q_margin=lim_raw["q_margin"], flutter_lambda=lim_raw["flutter_lambda"],
         flutter_margin=lim_raw["flutter_margin"],
-    ) if lim_raw is not None else None
-    schedule = stage(_schedule, sch_raw, file) if sch_raw is not None else None
+    )
+
+
+def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, usable: set[str], col: _Collect
+                ) -> tuple[Any, Section | None, AeroSpec | None, Actuators | None, Limits | None, Schedule | None,
+                           Compare | None, Inertia | None]:
+    """(top-level keys, section, aero, actuators, limits, schedule, compare, inertia), each None where it fails
+    (its faults kept in ``col``) or its table is not usable."""
+
+    def table(name: str, fields: Mapping[str, Field], **kw: Any) -> dict[str, Any] | None:
+        if name not in usable:
+            return None
+        result: dict[str, Any] | None = col.stage(S.read_table, data.get(name, {}), fields, file=file, table=name,
+                                                  **kw)
+        return result
+
+    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
+    sec_raw = table("section", _SECTION)
+    aero_raw = table("aero", _AERO)
+    act_raw = table("actuators", _ACTUATORS)
+    lim_raw = table("limits", _LIMITS)
+    sch_raw = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
+    cmp_raw = table("compare", {"gearing": Field(_check_gearings, None)})
+    inertia = col.stage(_inertia, data["inertia"], file) if "inertia" in data and "inertia" in usable else None
+
+    if sch_raw is not None and aero_raw is not None:
+        col.stage(_unused_keys, file, data, sch_raw["objective"], aero_raw["lift_model"])
+    section = Section(**sec_raw) if sec_raw is not None else None
+    aero = col.stage(_aero_spec, aero_raw, file, path) if aero_raw is not None else None
+    actuators = Actuators(**act_raw) if act_raw is not None else None
+    limits = _limits(lim_raw) if lim_raw is not None else None
+    schedule = col.stage(_schedule, sch_raw, file) if sch_raw is not None else None
     compare = (Compare(tuple(cmp_raw["gearing"])) if cmp_raw["gearing"] is not None else Compare()) \
         if cmp_raw is not None else None
-    if aero is not None and limits is not None and schedule is not None:
-        stage(_cross_checks, file, aero, limits, schedule)
-    if aero is not None and section is not None and schedule is not None:
-        stage(_geometry_check, file, aero, section, schedule)
-    if aero is not None and schedule is not None:
-        stage(_work_budget, file, aero, schedule)
-    name = None
-    if top is not None:
-        name = stage(_problem_name, top["name"], file, path)
-    if found or None in (top, section, aero, actuators, limits, schedule, compare, name):
-        raise _ordered(found)
-    assert section is not None and aero is not None and actuators is not None and limits is not None
-    assert schedule is not None and compare is not None and top is not None and name is not None
+    return top, section, aero, actuators, limits, schedule, compare, inertia
 
+
+def _derivatives(file: str, aero: AeroSpec, section: Section, schedule: Schedule, actuators: Actuators,
+                 limits: Limits) -> tuple[Derivatives, tuple[tuple[str, Derivatives], ...]]:
+    """(the problem's derivative set, robust-max-lift's scenario sets); hinge coefficients where needed."""
     try:
         derivs = resolve_derivatives(aero, section)
         scen = resolve_scenarios(schedule, aero, section, derivs) if schedule.objective == "robust-max-lift" else ()
@@ -296,16 +301,50 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
     if needs_hinge and not derivs.has_hinge:
         raise ProblemError(f"{file}: [aero] hinge-moment coefficients are unknown; give ch_* keys or a "
                            "hinge_source", file=file, table="aero")
+    return derivs, scen
+
+
+def _check_mass_matrix(problem: Problem, file: str) -> None:
+    """A problem with [inertia]: its mass matrix is positive definite."""
+    from .dynamics.model import mass_matrix_error  # the dynamics (scipy.optimize, pandas) only with [inertia]
+
+    if (why := mass_matrix_error(problem)) is not None:
+        raise ProblemError(f"{file}: {why}", file=file, table="inertia", key="pitch_inertia_kg_m2")
+
+
+def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem:
+    if not isinstance(data, Mapping):
+        raise ProblemError(f"{file}: a problem must be a table of tables, got {type(data).__name__}", file=file)
+    if "surface" in data and "wing" not in data:
+        raise ProblemError(f"{file}: [[surface]] tables make an n-surface problem: load it with "
+                           "gearing_opt.surfaces_problem.load_surfaces_problem (the CLI does); the te/le keys are "
+                           "the two-surface shorthand and cannot be mixed with [[surface]]", file=file,
+                           table="surface")
+    col = _Collect()
+    usable = _usable_tables(data, file, col.found)
+    top, section, aero, actuators, limits, schedule, compare, inertia = _read_parts(data, file, path, usable, col)
+    if aero is not None and limits is not None and schedule is not None:
+        col.stage(_cross_checks, file, aero, limits, schedule)
+    if aero is not None and section is not None and schedule is not None:
+        col.stage(_geometry_check, file, aero, section, schedule)
+    if aero is not None and schedule is not None:
+        col.stage(_work_budget, file, aero, schedule)
+    name = None
+    if top is not None:
+        name = col.stage(_problem_name, top["name"], file, path)
+    if col.found or None in (top, section, aero, actuators, limits, schedule, compare, name):
+        raise _ordered(col.found)
+    assert section is not None and aero is not None and actuators is not None and limits is not None
+    assert schedule is not None and compare is not None and top is not None and name is not None
+
+    derivs, scen = _derivatives(file, aero, section, schedule, actuators, limits)
     _physical_checks(file, derivs, section, schedule)
     problem = Problem(name=name, description=top["description"], path=path, section=section, aero=aero,
                       actuators=actuators, limits=limits, schedule=schedule, compare=compare,
                       derivatives=derivs, scenario_derivatives=scen, inertia=inertia,
                       derived_for=section.geometry)
-    if inertia is not None:  # the dynamics (scipy.optimize, pandas) only for a problem with [inertia]
-        from .dynamics.model import mass_matrix_error
-
-        if (why := mass_matrix_error(problem)) is not None:
-            raise ProblemError(f"{file}: {why}", file=file, table="inertia", key="pitch_inertia_kg_m2")
+    if inertia is not None:
+        _check_mass_matrix(problem, file)
     _check_bounded(problem, file)
     return problem
 
@@ -516,6 +555,63 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
                     allow_geometry_mismatch=raw["allow_geometry_mismatch"])
 
 
+def _scenario_tables(value: list[dict[str, Any]], file: str) -> tuple[Any, ...]:
+    """The ``[[schedule.scenario]]``-style tables of ``scenarios``, with distinct names."""
+    try:
+        specs = tuple(parse_scenario_table(k + 1, v) for k, v in enumerate(value))
+    except ValueError as exc:
+        raise ProblemError(f"{file}: [schedule] scenarios {exc}", file=file, table="schedule",
+                           key="scenarios") from None
+    if len({sp.name for sp in specs}) != len(specs):
+        raise ProblemError(f"{file}: [schedule] scenarios: names must be distinct", file=file,
+                           table="schedule", key="scenarios")
+    return specs
+
+
+def _scenario_names(value: list[str], file: str) -> tuple[str, ...]:
+    """A ``scenarios`` list of distinct derivative-set names."""
+    allowed = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
+    for v in value:
+        if v not in allowed:
+            raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: entry {S.fmt_value(v)} "
+                               f"must be one of {', '.join(allowed)}", file=file, table="schedule",
+                               key="scenarios")
+    if len(set(value)) != len(value):
+        raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: names must be distinct",
+                           file=file, table="schedule", key="scenarios")
+    return tuple(value)
+
+
+def _scenarios(raw: dict[str, Any], file: str, objective: str, box_sigma: Any
+               ) -> tuple[tuple[str, ...], tuple[Any, ...]]:
+    """(scenario names, scenario tables) of ``[schedule] scenarios`` (required by robust-max-lift only)."""
+    if "scenarios" not in raw:
+        if objective == "robust-max-lift":
+            raise ProblemError(f"{file}: [schedule] missing required key 'scenarios' (objective = "
+                               "\"robust-max-lift\")", file=file, table="schedule", key="scenarios")
+        return (), ()
+    value = raw["scenarios"]
+    specs: tuple[Any, ...] = ()
+    if value == "box":
+        scenarios: tuple[str, ...] = ("box",)
+        if box_sigma is None:
+            raise ProblemError(f"{file}: [schedule] missing required key 'box_sigma' (scenarios = \"box\")",
+                               file=file, table="schedule", key="box_sigma")
+    elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        specs = _scenario_tables(value, file)
+        scenarios = tuple(sp.name for sp in specs)
+    elif isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+        scenarios = _scenario_names(value, file)
+    else:
+        raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: must be \"box\", a "
+                           "non-empty list of derivative-set names or of scenario tables", file=file,
+                           table="schedule", key="scenarios")
+    if objective != "robust-max-lift":
+        raise ProblemError(f"{file}: [schedule] scenarios is only used with objective = \"robust-max-lift\"",
+                           file=file, table="schedule", key="scenarios")
+    return scenarios, specs
+
+
 def _schedule(raw: dict[str, Any], file: str) -> Schedule:
     lam, vel = raw["lambda"], raw["velocity_m_s"]
     if (lam is None) == (vel is None):
@@ -525,47 +621,8 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
     variable: ScheduleVariable = "lambda" if lam is not None else "velocity_m_s"
     low, high = lam if lam is not None else vel
     objective = raw["objective"]
-    scenarios: tuple[str, ...] = ()
-    specs: tuple[Any, ...] = ()
     box_sigma = raw["box_sigma"]
-    if "scenarios" in raw:
-        value = raw["scenarios"]
-        if value == "box":
-            scenarios = ("box",)
-            if box_sigma is None:
-                raise ProblemError(f"{file}: [schedule] missing required key 'box_sigma' (scenarios = \"box\")",
-                                   file=file, table="schedule", key="box_sigma")
-        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
-            try:
-                specs = tuple(parse_scenario_table(k + 1, v) for k, v in enumerate(value))
-            except ValueError as exc:
-                raise ProblemError(f"{file}: [schedule] scenarios {exc}", file=file, table="schedule",
-                                   key="scenarios") from None
-            if len({sp.name for sp in specs}) != len(specs):
-                raise ProblemError(f"{file}: [schedule] scenarios: names must be distinct", file=file,
-                                   table="schedule", key="scenarios")
-            scenarios = tuple(sp.name for sp in specs)
-        elif isinstance(value, list) and value and all(isinstance(v, str) for v in value):
-            allowed = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
-            for v in value:
-                if v not in allowed:
-                    raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: entry {S.fmt_value(v)} "
-                                       f"must be one of {', '.join(allowed)}", file=file, table="schedule",
-                                       key="scenarios")
-            if len(set(value)) != len(value):
-                raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: names must be distinct",
-                                   file=file, table="schedule", key="scenarios")
-            scenarios = tuple(value)
-        else:
-            raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: must be \"box\", a "
-                               "non-empty list of derivative-set names or of scenario tables", file=file,
-                               table="schedule", key="scenarios")
-        if objective != "robust-max-lift":
-            raise ProblemError(f"{file}: [schedule] scenarios is only used with objective = \"robust-max-lift\"",
-                               file=file, table="schedule", key="scenarios")
-    elif objective == "robust-max-lift":
-        raise ProblemError(f"{file}: [schedule] missing required key 'scenarios' (objective = \"robust-max-lift\")",
-                           file=file, table="schedule", key="scenarios")
+    scenarios, specs = _scenarios(raw, file, objective, box_sigma)
     if box_sigma is not None and scenarios != ("box",):
         raise ProblemError(f"{file}: [schedule] box_sigma is only used with scenarios = \"box\"",
                            file=file, table="schedule", key="box_sigma")
