@@ -45,12 +45,12 @@ import numpy as np
 from scipy import sparse
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
-from ..model.response import linear_maps, response_from_model
+from ..model.response import LinearMaps, linear_maps, response_from_model
 from .assemble import build_result, empty_response, merge_response
 from .certify import CertificationError, held_te_basis, held_te_screen
 from .continuity import rate_cost as lift_given_up
-from .continuity import (VIOLATION_TOL, Continuity, LazyCoupling, PairRows, continuity_of, continuity_summary,
-                         dense_check, grid_block, pairs_of, schedule_coupling)
+from .continuity import (VIOLATION_TOL, BetweenCheck, Continuity, LazyCoupling, PairRows, continuity_of,
+                         continuity_summary, dense_check, grid_block, pairs_of, schedule_coupling)
 from .formulate import (LimitBlock, capped_lift_lp, floor_values, lift_lp, min_gamma_lp, objective_scale,
                         solve_tie_break, tie_break_lp)
 from .margin import exclusion_status, flutter_limit, included_points
@@ -273,17 +273,25 @@ def _rate_breaks(screen_lo: np.ndarray, screen_hi: np.ndarray, lam: np.ndarray, 
     return drop
 
 
-def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Backend, objective: str,
-             gidx: np.ndarray | None = None, cont: Continuity | None = None) -> SolveOutcome:
-    """max-control-power and min-effort: actual beta held at schedule.te_deflection."""
-    b = problem.schedule.held_te_deflection()
-    n = lam.shape[0]
-    gidx = gidx if gidx is not None else np.arange(n)
-    cont = cont if cont is not None else continuity_of(problem, held_te=b)
-    u = np.full((n, 2), np.nan)
-    status = ["infeasible"] * n
-    notes: list[list[str]] = [[] for _ in range(n)]
-    prices: dict[str, np.ndarray] = {}
+@dataclass(frozen=True)
+class _HeldSub:
+    """The held-TE problem on its screened-feasible points ``idx``: maps, limit block, coupling rows (lazy),
+    objective scale and min-effort's lift target [N] per point."""
+
+    idx: np.ndarray
+    sub: LinearMaps
+    lb: LimitBlock
+    crow: PairRows | None
+    lz: LazyCoupling | None
+    coupled: bool
+    scale: np.ndarray
+    target: np.ndarray
+
+
+def _held_te_feasible(problem: "Problem", m: SectionModel, lam: np.ndarray, b: float, gidx: np.ndarray,
+                      cont: Continuity, notes: list[list[str]]) -> np.ndarray:
+    """Per point: can the limits (and the LE rate between neighbours) hold with the TE at ``b``? The conflicts
+    of the others go to ``notes``."""
     maps = linear_maps(m, lam)
     lb_all = grid_block(problem, m, lam, cont.q_margin, maps, cont.q_samples)
     rows_all = [r for r in _block_rows(lb_all)]
@@ -296,9 +304,11 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
         for j in _rate_breaks(screen.lo[idx0], screen.hi[idx0], lam[idx0], pairs_of(gidx[idx0]), cont.rate_le):
             feasible[idx0[j]] = False
             notes[idx0[j]] = ["rate_limit"]
-    idx = np.flatnonzero(feasible)
-    if idx.size == 0:
-        return SolveOutcome(u=u, status=status, notes=notes, solver_status="infeasible")
+    return feasible
+
+
+def _held_sub(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndarray, gidx: np.ndarray,
+              cont: Continuity, b: float) -> _HeldSub:
     sub = linear_maps(m, lam[idx])
     lb = grid_block(problem, m, lam[idx], cont.q_margin, sub, cont.q_samples)
     pairs = pairs_of(gidx[idx])
@@ -306,34 +316,81 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
     lz = _lazy(crow, idx.size)
     coupled = crow is not None
     scale = objective_scale(sub.lift, uniform=coupled)
-    iters, t = 0, 0.0
     q = m.dynamic_pressure(lam[idx])
     target = problem.schedule.target * q * m.area * m.d.cl_beta * b
-    # stage 1: the largest lift (max-control-power's objective; min-effort's reachability); coupled
-    # min-effort: the largest total of min(lift, target)
-    if objective == "min-effort" and coupled:
-        s1 = _solve_lazy(lambda: capped_lift_lp(lb, sub.lift, scale, sub.beta, b, target, lz.fn(3) if lz else None),
-                         lz, backend)
-    else:
-        s1 = _solve_lazy(lambda: lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None), lz, backend)
+    return _HeldSub(idx, sub, lb, crow, lz, coupled, scale, target)
+
+
+def _largest_lift(hs: _HeldSub, objective: str, b: float, backend: Backend) -> LPSolution:
+    """Stage 1: the largest lift (max-control-power's objective; min-effort's reachability); coupled
+    min-effort: the largest total of min(lift, target)."""
+    lb, sub, scale, lz = hs.lb, hs.sub, hs.scale, hs.lz
+    if objective == "min-effort" and hs.coupled:
+        return _solve_lazy(lambda: capped_lift_lp(lb, sub.lift, scale, sub.beta, b, hs.target,
+                                                  lz.fn(3) if lz else None), lz, backend)
+    return _solve_lazy(lambda: lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None), lz, backend)
+
+
+def _least_gamma(hs: _HeldSub, best: np.ndarray, b: float, backend: Backend) -> tuple[LPSolution, np.ndarray]:
+    """min-effort's stage 2: the least |gamma| with each lift at least min(target, its largest lift);
+    (solution, target reachable per point)."""
+    lb, sub, scale, lz, target = hs.lb, hs.sub, hs.scale, hs.lz, hs.target
+    reach = best >= target - 1e-9 * np.abs(target)
+    floor = np.where(reach, np.minimum(target, floor_values(best, scale)), floor_values(best, scale))
+    s3 = _solve_lazy(lambda: min_gamma_lp(lb, sub.lift, scale, sub.gamma, sub.beta, b, floor,
+                                          lz.fn(3) if lz else None), lz, backend)
+    return s3, reach
+
+
+def _target_notes(hs: _HeldSub, x: np.ndarray, reach: np.ndarray, notes: list[list[str]]) -> None:
+    """``target_lift`` on every reachable point whose lift sits at the target."""
+    target = hs.target
+    lift_now = np.einsum("ni,ni->n", hs.sub.lift, x)
+    for j, i in enumerate(hs.idx):
+        if reach[j] and lift_now[j] <= target[j] + 1e-6 * max(abs(target[j]), 1e-12):
+            notes[i].append("target_lift")
+
+
+def _held_exactly(m: SectionModel, lam: np.ndarray, hs: _HeldSub, b: float, x: np.ndarray) -> np.ndarray:
+    """The held TE exactly: commands re-derived from (b, actual gamma) through the model (removes the
+    solver's ~1e-9 residual on the equality row, which would otherwise grow with the problem's size)."""
+    ub, ug = held_te_basis(m, lam[hs.idx])
+    g_act = np.einsum("ni,ni->n", hs.sub.gamma, x)
+    return ub * b + ug * g_act[:, None]
+
+
+def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Backend, objective: str,
+             gidx: np.ndarray | None = None, cont: Continuity | None = None) -> SolveOutcome:
+    """max-control-power and min-effort: actual beta held at schedule.te_deflection."""
+    b = problem.schedule.held_te_deflection()
+    n = lam.shape[0]
+    gidx = gidx if gidx is not None else np.arange(n)
+    cont = cont if cont is not None else continuity_of(problem, held_te=b)
+    u = np.full((n, 2), np.nan)
+    status = ["infeasible"] * n
+    notes: list[list[str]] = [[] for _ in range(n)]
+    idx = np.flatnonzero(_held_te_feasible(problem, m, lam, b, gidx, cont, notes))
+    if idx.size == 0:
+        return SolveOutcome(u=u, status=status, notes=notes, solver_status="infeasible")
+    hs = _held_sub(problem, m, lam, idx, gidx, cont, b)
+    sub, scale = hs.sub, hs.scale
+    iters, t = 0, 0.0
+    s1 = _largest_lift(hs, objective, b, backend)
     iters, t = iters + s1.iterations, t + s1.solve_time
     if s1.status == "infeasible":
         return _coupling_infeasible(u, status, notes, idx, s1, cont)
     best = np.einsum("ni,ni->n", sub.lift, s1.x[:, :2])
-    if objective == "min-effort" and coupled:
+    if objective == "min-effort" and hs.coupled:
         best = np.minimum(best, s1.x[:, 2] * scale)
     final_status = np.array(["optimal"] * idx.size, dtype=object)
     inaccurate = s1.status == "almost"
     if objective == "max-control-power":
-        prices = _prices(s1, lb.names, lb.bounds, scale)
-        x, it2, t2, solver_status = _tie_break(lb, sub.lift, scale, best, sub.beta, sub.gamma, b, backend,
-                                               lz, x1=s1.x)
+        prices = _prices(s1, hs.lb.names, hs.lb.bounds, scale)
+        x, it2, t2, solver_status = _tie_break(hs.lb, sub.lift, scale, best, sub.beta, sub.gamma, b, backend,
+                                               hs.lz, x1=s1.x)
         iters, t = iters + it2, t + t2
     else:
-        reach = best >= target - 1e-9 * np.abs(target)
-        floor = np.where(reach, np.minimum(target, floor_values(best, scale)), floor_values(best, scale))
-        s3 = _solve_lazy(lambda: min_gamma_lp(lb, sub.lift, scale, sub.gamma, sub.beta, b, floor,
-                                              lz.fn(3) if lz else None), lz, backend)
+        s3, reach = _least_gamma(hs, best, b, backend)
         iters, t = iters + s3.iterations, t + s3.solve_time
         if s3.status == "infeasible":
             return _coupling_infeasible(u, status, notes, idx, s3, cont)
@@ -341,23 +398,16 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
         x = s3.x[:, :2]
         final_status[~reach] = "target-unreachable"
         # |gamma| [rad] saved per unit of each limit (floor row and epigraph rows follow the limits)
-        prices = _prices(s3, lb.names, lb.bounds, np.ones(idx.size))
-        lift_now = np.einsum("ni,ni->n", sub.lift, x)
-        for j, i in enumerate(idx):
-            if reach[j] and lift_now[j] <= target[j] + 1e-6 * max(abs(target[j]), 1e-12):
-                notes[i].append("target_lift")
+        prices = _prices(s3, hs.lb.names, hs.lb.bounds, np.ones(idx.size))
+        _target_notes(hs, x, reach, notes)
         solver_status = s3.solver_status
     if inaccurate and solver_status == "optimal":
         solver_status = "optimal-inaccurate"
-    # the held TE exactly: commands re-derived from (b, actual gamma) through the model (removes the
-    # solver's ~1e-9 residual on the equality row, which would otherwise grow with the problem's size)
-    ub, ug = held_te_basis(m, lam[idx])
-    g_act = np.einsum("ni,ni->n", sub.gamma, x)
-    x = ub * b + ug * g_act[:, None]
+    x = _held_exactly(m, lam, hs, b, x)
     u[idx] = x
     for j, i in enumerate(idx):
         status[i] = str(final_status[j])
-    _pair_notes(crow, x, notes, idx)
+    _pair_notes(hs.crow, x, notes, idx)
     full_prices = {k: _scatter(v, idx, n) for k, v in prices.items()}
     return SolveOutcome(u=u, status=status, notes=notes, prices=full_prices, solver_status=solver_status,
                         iterations=iters, solver_time=t)
@@ -456,6 +506,52 @@ def _certify_points(problem: "Problem", m: SectionModel, lam: np.ndarray, out: S
     return u, status, reasons
 
 
+def _solve_refined(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndarray, backend: Backend,
+                   cont: Continuity, held: float | None
+                   ) -> tuple[SolveOutcome, np.ndarray, list[str], list[str], BetweenCheck, Continuity]:
+    """Solve and certify the included points ``lam[idx]``, re-solving on denser samples (at most REFINE_ROUNDS
+    times) while the dense check between points exceeds VIOLATION_TOL: (outcome, certified commands,
+    statuses, reasons, dense check, continuity used)."""
+    lim = problem.limits
+    for attempt in range(REFINE_ROUNDS + 1):
+        out = optimise_points(problem, m, lam[idx], idx, backend, cont)
+        u_in, st_in, reasons = _certify_points(problem, m, lam[idx], out, held)
+        solved = np.array([s in ("optimal", "target-unreachable") for s in st_in], dtype=bool)
+        # the schedule's continuity: the dense check of the interpolated schedule between solved points
+        chk = dense_check(problem, m, lam[idx], np.where(solved[:, None], u_in, np.nan), pairs_of(idx),
+                          lim.q_margin)
+        if chk.max_violation <= VIOLATION_TOL or not (cont.between or cont.q_margin > 0) or attempt == REFINE_ROUNDS:
+            break
+        cont = cont.refined(lam[idx], pairs_of(idx))  # a coarse grid: sample four times denser and re-solve
+    return out, u_in, st_in, reasons, chk, cont
+
+
+def _point_status(excl: list[str], idx: np.ndarray, st_in: list[str], binding: list[list[str]],
+                  notes: list[list[str]]) -> tuple[list[str], list[list[str]]]:
+    """(status, active constraints) of every point of the schedule."""
+    status = [e for e in excl]
+    active: list[list[str]] = [[] for _ in range(len(excl))]
+    for j, i in enumerate(idx):
+        status[i] = st_in[j]
+        here = binding[j] if st_in[j] in ("optimal", "target-unreachable") else []
+        # "<limit>@between": the limit binds between this point and a neighbour (not already at the point)
+        active[i] = here + [a for a in notes[j] if not (a.endswith("@between") and a[:-8] in here)]
+    return status, active
+
+
+def _pointwise_lift(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndarray, backend: Backend,
+                    cont: Continuity, held: float | None) -> np.ndarray:
+    """Each point's lift [N] without the rate rows (NaN where not solved)."""
+    nall = lam.shape[0]
+    pw = optimise_points(problem, m, lam[idx], idx, backend, cont.without_rate())
+    pu, pst, _ = _certify_points(problem, m, lam[idx], pw, held)
+    plift = np.full(nall, np.nan)
+    okp = np.array([s in ("optimal", "target-unreachable") for s in pst]) & np.all(np.isfinite(pu), axis=1)
+    if okp.any():
+        plift[idx[okp]] = response_from_model(m, lam[idx][okp], pu[okp, 0], pu[okp, 1]).lift
+    return plift
+
+
 def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_samples: int | None = None
                  ) -> Result:
     """Optimise a problem's schedule with the convex path; see the module docstring.
@@ -491,39 +587,17 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     obj = problem.schedule.objective
     held = problem.schedule.held_te_deflection() if obj in ("max-control-power", "min-effort") else None
     cont = continuity_of(problem, samples=interior_samples, held_te=held)
-    for attempt in range(REFINE_ROUNDS + 1):
-        out = optimise_points(problem, m, lam[idx], idx, backend, cont)
-        u_in, st_in, reasons = _certify_points(problem, m, lam[idx], out, held)
-        solved = np.array([s in ("optimal", "target-unreachable") for s in st_in], dtype=bool)
-        # the schedule's continuity: the dense check of the interpolated schedule between solved points
-        chk = dense_check(problem, m, lam[idx], np.where(solved[:, None], u_in, np.nan), pairs_of(idx),
-                          lim.q_margin)
-        if chk.max_violation <= VIOLATION_TOL or not (cont.between or cont.q_margin > 0) or attempt == REFINE_ROUNDS:
-            break
-        cont = cont.refined(lam[idx], pairs_of(idx))  # a coarse grid: sample four times denser and re-solve
+    out, u_in, st_in, reasons, chk, cont = _solve_refined(problem, m, lam, idx, backend, cont, held)
     if out.reason:
         reasons.insert(0, out.reason)
     resp_in = response_from_model(m, lam[idx], u_in[:, 0], u_in[:, 1])
     resp = merge_response(empty_response(m, lam), resp_in, idx)
-    status = [e for e in excl]
-    active: list[list[str]] = [[] for _ in range(nall)]
-    binding = binding_limits(problem, resp_in)
-    for j, i in enumerate(idx):
-        status[i] = st_in[j]
-        here = binding[j] if st_in[j] in ("optimal", "target-unreachable") else []
-        # "<limit>@between": the limit binds between this point and a neighbour (not already at the point)
-        active[i] = here + [a for a in out.notes[j] if not (a.endswith("@between") and a[:-8] in here)]
+    status, active = _point_status(excl, idx, st_in, binding_limits(problem, resp_in), out.notes)
     rate_cost = None
     pointwise = None
     if cont.has_rate and idx.size:
-        pw = optimise_points(problem, m, lam[idx], idx, backend, cont.without_rate())
-        pu, pst, _ = _certify_points(problem, m, lam[idx], pw, held)
-        plift = np.full(nall, np.nan)
-        okp = np.array([s in ("optimal", "target-unreachable") for s in pst]) & np.all(np.isfinite(pu), axis=1)
-        if okp.any():
-            plift[idx[okp]] = response_from_model(m, lam[idx][okp], pu[okp, 0], pu[okp, 1]).lift
-        pointwise = plift
-        rate_cost = lift_given_up(lam, np.asarray(resp.lift, float), plift)
+        pointwise = _pointwise_lift(problem, m, lam, idx, backend, cont, held)
+        rate_cost = lift_given_up(lam, np.asarray(resp.lift, float), pointwise)
     solve_time = time.perf_counter() - t0
     # min-effort's objective is |gamma| and its unreachable points sit at a degenerate vertex (the lift floor
     # pins the one free variable), so its duals are no lift prices: reported for the lift objectives only
