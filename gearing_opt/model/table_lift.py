@@ -78,48 +78,38 @@ def _cell_error(path: Path, line: int, column: str, cell: str) -> TableError:
     return TableError(f"{path}: line {line}, column {column}: {what}; {_ALLOWED}")
 
 
-def read_table(path: str | Path) -> _Grid:
-    """Read and validate a lift table (see the module docstring); axes returned in [rad].
-
-    Cheap (no interpolant is built), so a problem loader can call it to validate the file.
-
-    Raises
-    ------
-    TableError
-        (a ``ValueError``) with a one-line message naming the file and, where it applies, the line
-        number and column: unreadable file, no header or no data rows, missing or repeated columns,
-        a row with the wrong number of fields, an empty, non-numeric or non-finite value, a repeated
-        grid point, a grid that is not full, fewer than four distinct values on an axis.
-    """
+def _csv_rows(path: Path, lines: list[tuple[int, str]]) -> list[list[str]]:
+    """The CSV fields of each data line."""
     import csv
 
-    path = Path(path)
-    lines = _data_lines(path)
-    need = f"a lift table needs a header line with the columns {', '.join(TABLE_COLUMNS)} and one row per grid point"
-    if not lines:
-        raise TableError(f"{path}: the lift table is empty; {need}")
     try:
         rows = list(csv.reader(body for _, body in lines))
     except csv.Error as exc:
         raise TableError(f"{path}: cannot read the lift table (bad CSV: {exc})") from None
     if len(rows) != len(lines):  # a quoted field spanning lines; line numbers would be wrong
         raise TableError(f"{path}: cannot read the lift table (a quoted field spans several lines)")
-    header_line = lines[0][0]
-    header = [h.strip() for h in rows[0]]
+    return rows
+
+
+def _check_layout(path: Path, header_line: int, header: list[str], body: list[list[str]], numbers: list[int],
+                  need: str) -> None:
+    """Every column once in the header, at least one data row, each with the header's number of fields."""
     missing = [c for c in TABLE_COLUMNS if c not in header]
     if missing:
         raise TableError(f"{path}: line {header_line}: missing column(s) {', '.join(missing)}; {need}")
     for c in TABLE_COLUMNS:
         if header.count(c) > 1:
             raise TableError(f"{path}: line {header_line}: column {c} appears {header.count(c)} times in the header")
-    body = rows[1:]
-    numbers = [lno for lno, _ in lines[1:]]
     if not body:
         raise TableError(f"{path}: no data rows after the header on line {header_line}; {need}")
     for lno, r in zip(numbers, body):
         if len(r) != len(header):
             raise TableError(f"{path}: line {lno} has {len(r)} fields, the header (line {header_line}) has "
                              f"{len(header)}")
+
+
+def _values(path: Path, header: list[str], body: list[list[str]], numbers: list[int]) -> np.ndarray:
+    """The table's finite numbers, one column per entry of TABLE_COLUMNS."""
     cols = [header.index(c) for c in TABLE_COLUMNS]
     values = np.empty((len(body), len(cols)))
     for k, (col, name) in enumerate(zip(cols, TABLE_COLUMNS)):
@@ -137,13 +127,23 @@ def read_table(path: str | Path) -> _Grid:
         if bad.size:
             i = int(bad[0])
             raise _cell_error(path, numbers[i], name, cells[i])
+    return values
 
+
+def _axes(path: Path, values: np.ndarray) -> list[np.ndarray]:
+    """The distinct alpha, beta, gamma values [deg], at least _MIN_AXIS_POINTS each."""
     axes = [np.unique(values[:, k]) for k in range(3)]
     for name, ax in zip(TABLE_COLUMNS[:3], axes):
         if ax.size < _MIN_AXIS_POINTS:
             shown = ", ".join(f"{v:g}" for v in ax)
             raise TableError(f"{path}: column {name} has {ax.size} distinct value(s) ({shown}); the cubic "
                              f"B-spline of a lift table needs at least {_MIN_AXIS_POINTS} per axis")
+    return axes
+
+
+def _grid_index(path: Path, values: np.ndarray, axes: list[np.ndarray], numbers: list[int]
+                ) -> tuple[np.ndarray, tuple[int, int, int]]:
+    """(flat grid index of each row, grid shape); each grid point exactly once."""
     shape = (axes[0].size, axes[1].size, axes[2].size)
     n = shape[0] * shape[1] * shape[2]
     idx = [np.searchsorted(ax, values[:, k]) for k, ax in enumerate(axes)]
@@ -157,13 +157,45 @@ def read_table(path: str | Path) -> _Grid:
                 raise TableError(f"{path}: line {numbers[i]} repeats the grid point {point} of line "
                                  f"{numbers[seen[key]]}; each (alpha, beta, gamma) must appear exactly once")
             seen[key] = i
-    if len(body) != n:
+    rows = values.shape[0]
+    if rows != n:
         present = np.zeros(n, dtype=bool)
         present[flat] = True
         a, b, g = np.unravel_index(int(np.flatnonzero(~present)[0]), shape)
         point = ", ".join(f"{c}={ax[j]:g}" for c, ax, j in zip(TABLE_COLUMNS[:3], axes, (a, b, g)))
-        raise TableError(f"{path}: not a full grid: {len(body)} rows for {shape[0]} x {shape[1]} x {shape[2]} = {n} "
-                         f"(alpha, beta, gamma) combinations; missing {point} ({n - len(body)} missing in all)")
+        raise TableError(f"{path}: not a full grid: {rows} rows for {shape[0]} x {shape[1]} x {shape[2]} = {n} "
+                         f"(alpha, beta, gamma) combinations; missing {point} ({n - rows} missing in all)")
+    return flat, shape
+
+
+def read_table(path: str | Path) -> _Grid:
+    """Read and validate a lift table (see the module docstring); axes returned in [rad].
+
+    Cheap (no interpolant is built), so a problem loader can call it to validate the file.
+
+    Raises
+    ------
+    TableError
+        (a ``ValueError``) with a one-line message naming the file and, where it applies, the line
+        number and column: unreadable file, no header or no data rows, missing or repeated columns,
+        a row with the wrong number of fields, an empty, non-numeric or non-finite value, a repeated
+        grid point, a grid that is not full, fewer than four distinct values on an axis.
+    """
+    path = Path(path)
+    lines = _data_lines(path)
+    need = f"a lift table needs a header line with the columns {', '.join(TABLE_COLUMNS)} and one row per grid point"
+    if not lines:
+        raise TableError(f"{path}: the lift table is empty; {need}")
+    rows = _csv_rows(path, lines)
+    header_line = lines[0][0]
+    header = [h.strip() for h in rows[0]]
+    body = rows[1:]
+    numbers = [lno for lno, _ in lines[1:]]
+    _check_layout(path, header_line, header, body, numbers, need)
+    values = _values(path, header, body, numbers)
+    axes = _axes(path, values)
+    flat, shape = _grid_index(path, values, axes, numbers)
+    n = shape[0] * shape[1] * shape[2]
     cl = np.empty(n)
     cm = np.empty(n)
     cl[flat] = values[:, 3]
