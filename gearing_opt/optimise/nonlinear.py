@@ -50,6 +50,8 @@ from .result import Result
 from ..spec import TABLE_MULTISTART  # default extra starts with a table lift model (the one definition)
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..spec import Problem
 
 __all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART", "NEAR_DEG"]
@@ -273,10 +275,9 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
                     **joint_info}, linear_schedule)
 
 
-def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], outcomes: list[PointOutcome],
-            lam_div_eff: float, t0: float, info: dict[str, Any], linear_schedule: dict[str, list[float]] | None = None
-            ) -> Result:
-    problem = setup.problem
+def _per_point(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], outcomes: list[PointOutcome]
+               ) -> tuple[list[str], list[str], list[list[str]], list[StaticResponse], int]:
+    """(status, IPOPT status, notes of the infeasible points, each scenario's response, total iterations)."""
     n = lam.shape[0]
     status = list(excl)
     ipopt = ["not-solved"] * n
@@ -294,37 +295,53 @@ def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], out
         for s, c in enumerate(o.checks):
             assert c.resp is not None
             per_scen[s] = merge_response(per_scen[s], c.resp, np.array([i]))
-    # the reported response: the worst scenario's (lowest lift) at each point
+    return status, ipopt, active, per_scen, iters
+
+
+def _worst_response(per_scen: list[StaticResponse], n: int) -> StaticResponse:
+    """The reported response: the worst scenario's (lowest lift) at each point."""
     worst = np.zeros(n, dtype=int)
     if len(per_scen) > 1:
         lifts = np.stack([np.where(np.isfinite(r.lift), r.lift, np.inf) for r in per_scen])
         worst = np.argmin(lifts, axis=0)
-    resp = _pick(per_scen, worst)
+    return _pick(per_scen, worst)
+
+
+def _binding(setup: Setup, per_scen: list[StaticResponse], n: int) -> list[list[str]]:
+    """The limits binding at each point in any scenario (robust-max-lift, as the convex path: limit@scenario)."""
+    problem = setup.problem
     binding: list[list[str]] = [[] for _ in range(n)]
-    for s, r in enumerate(per_scen):
-        b = binding_limits(problem, r)
-        for i in range(n):
-            binding[i] += [x for x in b[i] if x not in binding[i]]
-    robust = problem.schedule.objective == "robust-max-lift"
-    if robust:  # as the convex path: limit@scenario
-        binding = [[] for _ in range(n)]
+    if problem.schedule.objective == "robust-max-lift":
         for name, r in zip(setup.names, per_scen):
             b = binding_limits(problem, r)
             for i in range(n):
                 binding[i] += [f"{x}@{name}" for x in b[i]]
-    for j, i in enumerate(idx):
-        if status[i] != "infeasible":
-            active[i] = binding[i] + [x for x in outcomes[j].notes if x not in binding[i]]
-    scen_frame = None
-    if problem.schedule.objective == "robust-max-lift":
-        frames = []
-        for name, r, (_, d) in zip(setup.names, per_scen, problem.scenario_derivatives):
-            f = schedule_frame(problem, r, status, [binding_limits(problem, r)[i] for i in range(n)], derivatives=d)
-            f.insert(0, "scenario", name)
-            frames.append(f)
-        import pandas as pd
+        return binding
+    for r in per_scen:
+        b = binding_limits(problem, r)
+        for i in range(n):
+            binding[i] += [x for x in b[i] if x not in binding[i]]
+    return binding
 
-        scen_frame = pd.concat(frames, ignore_index=True)
+
+def _scenario_frame(setup: Setup, per_scen: list[StaticResponse], status: list[str], n: int
+                    ) -> "pd.DataFrame | None":
+    """robust-max-lift's ``scenarios.csv`` frame (every scenario's response), else None."""
+    problem = setup.problem
+    if problem.schedule.objective != "robust-max-lift":
+        return None
+    frames = []
+    for name, r, (_, d) in zip(setup.names, per_scen, problem.scenario_derivatives):
+        f = schedule_frame(problem, r, status, [binding_limits(problem, r)[i] for i in range(n)], derivatives=d)
+        f.insert(0, "scenario", name)
+        frames.append(f)
+    import pandas as pd
+
+    return pd.concat(frames, ignore_index=True)
+
+
+def _overall_status(ipopt: list[str], status: list[str]) -> tuple[dict[str, int], str]:
+    """(count of each IPOPT status, the summary's solver status)."""
     counts: dict[str, int] = {}
     for ist in ipopt:
         counts[ist] = counts.get(ist, 0) + 1
@@ -332,7 +349,14 @@ def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], out
     overall = "not-solved" if not solved else (
         "optimal" if all(s == "optimal" for s in solved) else
         "optimal-inaccurate" if all(s in ("optimal", "optimal-inaccurate") for s in solved) else "partly-solver-failed")
-    n_solved = max(1, len(idx))
+    return counts, overall
+
+
+def _extra_summary(problem: "Problem", lam: np.ndarray, status: list[str], ipopt: list[str], iters: int,
+                   n_solved: int, info: dict[str, Any], linear_schedule: dict[str, list[float]] | None
+                   ) -> tuple[dict[str, Any], str]:
+    """(the summary's nonlinear-path entries, the summary's solver status)."""
+    counts, overall = _overall_status(ipopt, status)
     info = dict(info)
     timing = {"build_s": float(info.pop("build_s", 0.0)), "points_s": float(info.pop("points_s", 0.0))}
     timing["ms_per_point"] = 1e3 * timing["points_s"] / n_solved
@@ -345,6 +369,22 @@ def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], out
                              "between_points": False}
     if linear_schedule and problem.aero.lift_model != "linear":
         extra["linear_schedule"] = linear_schedule  # the same problem with linear lift, for the report
+    return extra, overall
+
+
+def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], outcomes: list[PointOutcome],
+            lam_div_eff: float, t0: float, info: dict[str, Any], linear_schedule: dict[str, list[float]] | None = None
+            ) -> Result:
+    problem = setup.problem
+    n = lam.shape[0]
+    status, ipopt, active, per_scen, iters = _per_point(setup, lam, idx, excl, outcomes)
+    resp = _worst_response(per_scen, n)
+    binding = _binding(setup, per_scen, n)
+    for j, i in enumerate(idx):
+        if status[i] != "infeasible":
+            active[i] = binding[i] + [x for x in outcomes[j].notes if x not in binding[i]]
+    scen_frame = _scenario_frame(setup, per_scen, status, n)
+    extra, overall = _extra_summary(problem, lam, status, ipopt, iters, max(1, len(idx)), info, linear_schedule)
     result = build_result(problem, lam, resp, status, active, solver_name="nonlinear", solver_status=overall,
                           solve_time=time.perf_counter() - t0, extra_summary=extra,
                           lambda_divergence_effective=lam_div_eff, scenarios=scen_frame,
