@@ -396,21 +396,11 @@ def default_lambda_range(problem: "Problem") -> tuple[float, float]:
     return 0.01, max(3.0, 2.0 * float(np.max(problem.lambdas())))
 
 
-def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
-    """Flutter search of a :class:`DynamicModel` on an increasing lambda grid (see the module docstring)."""
-    lam_grid = np.asarray(lam_grid, dtype=float)
-    if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
-        raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
-    f = list(m.free)
-    w2, vecs = np.linalg.eig(np.linalg.solve(m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]))
-    order = np.argsort(np.abs(w2.real))
-    guesses = 1j * np.sqrt(np.abs(w2.real[order]))
-    unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
-    mode_names, mode_labels = _mode_names(m, vecs, order)
+def _sweep(red: _Reduced, lam_grid: np.ndarray, guesses: np.ndarray, shapes: list[np.ndarray]) -> np.ndarray:
+    """The p-k roots of every mode along the lambda grid (rows: lambda, columns: mode; NaN where not found),
+    from the still-air ``guesses`` and mode ``shapes``, each step predicted from the two before."""
     n = len(guesses)
     roots = np.empty((lam_grid.size, n), dtype=complex)
-    red = _Reduced(m)
-    shapes: list[np.ndarray] = [vecs[:, j].astype(complex) * unit for j in order]
     last = guesses.copy()
     for i, lam in enumerate(lam_grid):
         if i >= 2:  # linear predictor along the sweep: fewer p-k iterations
@@ -424,8 +414,14 @@ def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
         shapes = [got_shapes[j] if ok[j] else shapes[j] for j in range(n)]
         if i % 5 == 4:  # the iteration computes shapes only where roots are close: refresh the references
             shapes = [_shape_at(red, float(lam), complex(got[j])) if ok[j] else shapes[j] for j in range(n)]
+    return roots
+
+
+def _vg_table(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray, mode_names: list[str],
+              mode_labels: list[str]) -> pd.DataFrame:
+    """The V-g table: damping and frequency of every mode at every lambda."""
     rows = []
-    for j in range(n):
+    for j in range(roots.shape[1]):
         p = roots[:, j]
         om = np.abs(p.imag)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -436,10 +432,14 @@ def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
             "mode_name": mode_names[j], "mode_label": mode_labels[j], "damping_g": g,
             "damping_ratio": -p.real / np.maximum(np.abs(p), 1e-300), "real_part_1_s": p.real,
             "frequency_rad_s": om, "frequency_Hz": om / (2 * math.pi)}))
-    vg = pd.concat(rows, ignore_index=True)
-    div = dynamic_divergence_lambda(m)
+    return pd.concat(rows, ignore_index=True)
+
+
+def _first_flutter(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray
+                   ) -> tuple[float, float, np.ndarray, int] | None:
+    """(lambda, frequency [rad/s], mode shape, mode) of the lowest onset the exact determinant confirms."""
     best: tuple[float, float, np.ndarray, int] | None = None
-    for j in range(n):
+    for j in range(roots.shape[1]):
         for lam0, om0, lo, hi in _onsets(lam_grid, roots[:, j]):
             ref = _refine(m, lam0, om0, (lo, hi))
             if ref is None:  # not confirmed by the exact determinant: no flutter point here
@@ -447,11 +447,12 @@ def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
             if best is None or ref[0] < best[0]:
                 best = (ref[0], ref[1], ref[2], j)
             break
-    lr = (float(lam_grid[0]), float(lam_grid[-1]))
-    if best is None:
-        return FlutterResult(found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
-                             frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg,
-                             lam_range=lr)  # undamped_lambda, limit_lambda: inf by default
+    return best
+
+
+def _flutter_found(m: DynamicModel, best: tuple[float, float, np.ndarray, int], div: float, vg: pd.DataFrame,
+                   lr: tuple[float, float]) -> FlutterResult:
+    """The result at the flutter point ``best``, its mode shape scaled to alpha = 1 (else the largest surface)."""
     lam_f, om_f, vec, j = best
     names = m.dof_names
     ref_i = names.index("alpha") if np.abs(vec[names.index("alpha")]) > 1e-12 else int(np.argmax(np.abs(vec[1:]))) + 1
@@ -461,6 +462,31 @@ def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
                          lambda_=lam_f, frequency_rad_s=om_f, mode={nm: complex(v) for nm, v in zip(names, vec)},
                          critical_mode=j, divergence_lambda=div, vg=vg, lam_range=lr, undamped_lambda=lam_f,
                          undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f)
+
+
+def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
+    """Flutter search of a :class:`DynamicModel` on an increasing lambda grid (see the module docstring)."""
+    lam_grid = np.asarray(lam_grid, dtype=float)
+    if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
+        raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
+    f = list(m.free)
+    w2, vecs = np.linalg.eig(np.linalg.solve(m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]))
+    order = np.argsort(np.abs(w2.real))
+    guesses = 1j * np.sqrt(np.abs(w2.real[order]))
+    unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
+    mode_names, mode_labels = _mode_names(m, vecs, order)
+    red = _Reduced(m)
+    shapes: list[np.ndarray] = [vecs[:, j].astype(complex) * unit for j in order]
+    roots = _sweep(red, lam_grid, guesses, shapes)
+    vg = _vg_table(m, lam_grid, roots, mode_names, mode_labels)
+    div = dynamic_divergence_lambda(m)
+    best = _first_flutter(m, lam_grid, roots)
+    lr = (float(lam_grid[0]), float(lam_grid[-1]))
+    if best is None:
+        return FlutterResult(found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
+                             frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg,
+                             lam_range=lr)  # undamped_lambda, limit_lambda: inf by default
+    return _flutter_found(m, best, div, vg, lr)
 
 
 def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, points: int = 200,
