@@ -238,7 +238,8 @@ class SurfacesSolution(_FolderSolution):
         from .report.figures import make_surfaces_figure
         from .report.surfaces_report import surfaces_landmarks
 
-        return make_surfaces_figure(kind, self.problem, self.schedule, surfaces_landmarks(self.result))
+        return make_surfaces_figure(kind, self.problem, self.schedule, surfaces_landmarks(self.result),
+                                    self.tables.get("baselines.csv"))
 
 
 @dataclass(frozen=True, eq=False)
