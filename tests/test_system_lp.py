@@ -391,9 +391,12 @@ def test_working_set_equals_every_row(objective: str) -> None:
             assert ws.status == full.status
             ok = np.array([s is Status.OPTIMAL for s in ws.status])
             scale = float(np.max(np.abs(full.objective[ok]), initial=1e-12))
-            # 1e-7: where the optimum is an edge (C_L at its limit) both are tie-broken on a slab below the optimum,
-            # 1e-9 thick, or 1e-8 / 1e-7 where Clarabel cannot close that (formulate.FLOOR_LADDER)
-            np.testing.assert_allclose(ws.objective[ok], full.objective[ok], rtol=0, atol=1e-7 * scale)
+            # 1e-6 (the project's agreement standard with HiGHS): all points are ONE Clarabel LP, whose duality-gap
+            # tolerance (1e-9) is on the sum of the points' scaled objectives, so one point of 120 may end up to
+            # ~1e-6 of its own optimum below it (measured 4.3e-7: 6 surfaces, C_L at its limit, the working-set
+            # LP 102.425849 N against 102.425893 N for every row and HiGHS alone at that point); the tie-break slab
+            # (formulate.FLOOR_LADDER, 1e-9..1e-7) adds to it
+            np.testing.assert_allclose(ws.objective[ok], full.objective[ok], rtol=0, atol=1e-6 * scale)
             pscale = float(np.max(np.abs(full.prices[ok]), initial=1e-12))
             np.testing.assert_allclose(ws.prices[ok], full.prices[ok], rtol=0, atol=1e-5 * pscale)
 
