@@ -36,13 +36,19 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-__all__ = ["LinearAeroelasticSystem", "OutputMaps", "SingularSystemError", "NAME_PATTERN", "DIVERGENCE_NOISE"]
+__all__ = ["LinearAeroelasticSystem", "OutputMaps", "SingularSystemError", "NAME_PATTERN", "PREFIX_PATTERN",
+           "QUALIFIED_PATTERN", "DIVERGENCE_NOISE"]
 
 #: divergence pressures above this multiple of ||K|| / ||A|| are rounding noise (divergence_pressures)
 DIVERGENCE_NOISE = 1e6
 
 #: names of states, inputs and outputs: lower-case letters, digits and '_', starting with a letter
 NAME_PATTERN = r"[a-z][a-z0-9_]*"
+#: a prefix of a stacked system's states and outputs (a scenario name, :mod:`gearing_opt.system.stack`)
+PREFIX_PATTERN = r"[a-z0-9][a-z0-9_-]*"
+#: names of states and outputs: a name, optionally after ``<prefix>:`` prefixes (``"nominal:lift"``);
+#: inputs are always plain names
+QUALIFIED_PATTERN = rf"(?:{PREFIX_PATTERN}:)*{NAME_PATTERN}"
 
 #: a point is singular when |det| of the row-scaled system is below this (as model/equilibrium.py)
 _SINGULAR_REL = 1e-13
@@ -52,13 +58,14 @@ class SingularSystemError(ValueError):
     """The static system has no unique equilibrium at some ``q`` (at a divergence pressure)."""
 
 
-def _names(kind: str, names: tuple[str, ...], size: int) -> tuple[str, ...]:
+def _names(kind: str, names: tuple[str, ...], size: int, pattern: str = NAME_PATTERN) -> tuple[str, ...]:
     names = tuple(names)
     if len(names) != size:
         raise ValueError(f"{kind} names: need {size}, got {len(names)} ({names!r})")
     for n in names:
-        if not isinstance(n, str) or re.fullmatch(NAME_PATTERN, n) is None:
-            raise ValueError(f"{kind} name {n!r} must match {NAME_PATTERN} (lower-case letters, digits, '_')")
+        if not isinstance(n, str) or re.fullmatch(pattern, n) is None:
+            raise ValueError(f"{kind} name {n!r} must match {pattern} (lower-case letters, digits, '_'"
+                             + (", after optional '<prefix>:' prefixes)" if pattern != NAME_PATTERN else ")"))
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ValueError(f"{kind} names must be unique, repeated: {', '.join(dup)}")
@@ -120,7 +127,8 @@ class LinearAeroelasticSystem:
     B1 : (n, m)   command loads per unit q [load/(Pa rad)] (aerodynamics of rigidly driven surfaces)
     C0, C1 : (p, n)   outputs per unit state, at q = 0 and per unit q [unit / state unit, unit/(Pa ...)]
     D0, D1 : (p, m)   outputs per unit command, at q = 0 and per unit q
-    states, inputs, outputs : tuple[str, ...]   names (:data:`NAME_PATTERN`, unique within each)
+    states, inputs, outputs : tuple[str, ...]   names, unique within each: inputs :data:`NAME_PATTERN`, states and
+                                                outputs :data:`QUALIFIED_PATTERN` (``"nominal:lift"`` in a stack)
     output_units : tuple[str, ...]              unit of each output ("rad", "-", "N", "N m", "m")
 
     ``n`` may be 0 (every surface rigid and no structural state), in which case outputs are ``D u``.
@@ -142,9 +150,9 @@ class LinearAeroelasticSystem:
     def __post_init__(self) -> None:
         n, m, p = len(self.states), len(self.inputs), len(self.outputs)
         setattr_ = object.__setattr__
-        setattr_(self, "states", _names("state", self.states, n))
+        setattr_(self, "states", _names("state", self.states, n, QUALIFIED_PATTERN))
         setattr_(self, "inputs", _names("input", self.inputs, m))
-        setattr_(self, "outputs", _names("output", self.outputs, p))
+        setattr_(self, "outputs", _names("output", self.outputs, p, QUALIFIED_PATTERN))
         if len(self.output_units) != p:
             raise ValueError(f"output_units: need {p}, got {len(self.output_units)}")
         setattr_(self, "output_units", tuple(self.output_units))
