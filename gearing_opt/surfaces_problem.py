@@ -19,12 +19,13 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   ``<name>_incidence`` = alpha - delta), ``cl_max``, ``torque`` (true: the surfaces' torque limits apply),
   ``divergence_margin`` (0.2), ``flutter_lambda``, ``flutter_margin`` (0.15).
 - ``[schedule]``: ``lambda`` = [lo, hi] or ``velocity_m_s`` = [lo, hi], ``points``, ``objective`` =
-  "max-lift" | "max-control-power" | "min-effort", ``reference`` (required: the surface gearings are
+  "max-lift" | "max-control-power" | "min-effort" | "robust-max-lift" (with ``[[schedule.scenarios]]``
+  tables, :mod:`gearing_opt.surface_scenarios`), ``reference`` (required: the surface gearings are
   relative to, held by max-control-power and min-effort), ``held_deg`` (the reference's held actual
   deflection; default its ``deflection_deg``), ``target`` (min-effort: lift >= target x the rigid
   section's lift of the reference alone at ``held_deg``; 1.0).
 
-Not available for ``[[surface]]`` files yet (refused with a message naming the key): robust scenarios,
+Not available for ``[[surface]]`` files yet (refused with a message naming the key): the ``"box"`` scenarios,
 rate limits, between-points limits, ``q_margin``, fixed-gearing baselines (``[compare]``), ``[inertia]``,
 the nonlinear solver and non-linear lift models.
 """
@@ -45,6 +46,7 @@ from .file_kind import is_surfaces_file, problem_kind
 from .problem_file import check_tables, read_problem_file
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
+from .surface_scenarios import SurfaceScenario, read_scenarios
 from .surface_table import SurfaceSpec, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
@@ -54,7 +56,9 @@ __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_di
            "OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
 
 #: schedule objectives of a ``[[surface]]`` file
-OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort")
+OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
+#: the objectives that hold no reference deflection
+_FREE = ("max-lift", "robust-max-lift")
 #: derivative sources of a ``[[surface]]`` file
 AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
 _HINGE_SOURCES = ("thin-airfoil", "none")
@@ -99,7 +103,7 @@ _SHORTHAND = {
 NOT_YET: Mapping[str, tuple[str, ...]] = {
     "": ("compare", "inertia", "actuators"),
     "limits": ("q_margin",),
-    "schedule": ("rate_limit", "deflection_rate_deg", "between_points", "box_sigma", "scenarios", "solver",
+    "schedule": ("rate_limit", "deflection_rate_deg", "between_points", "box_sigma", "solver",
                  "multistart"),
     "aero": ("lift_model", "cl_saturation", "airfoil", "panels", "table", "reynolds"),
 }
@@ -123,6 +127,8 @@ class SurfacesProblem:
     target : float                      min-effort's lift target, relative to the reference-only rigid lift [-]
     divergence_margin, flutter_margin : float   [-]
     flutter_lambda : float or None      [-]
+    scenarios : tuple[SurfaceScenario, ...]   robust-max-lift: every scenario, ``"nominal"`` (the file's own
+                                        section and surfaces) first; () for the other objectives
     """
 
     file: str
@@ -140,6 +146,7 @@ class SurfacesProblem:
     divergence_margin: float
     flutter_margin: float
     flutter_lambda: float | None
+    scenarios: tuple[SurfaceScenario, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -279,7 +286,7 @@ def _lambdas(sch: dict[str, Any], sec: dict[str, Any], file: str) -> np.ndarray:
 
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
-    if sch["objective"] == "max-lift":
+    if sch["objective"] in _FREE:
         return None
     if sch["held_deg"] is not None:
         return float(sch["held_deg"])
@@ -301,7 +308,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     if aero["source"] == "table" and aero["cl_alpha"] is None:
         raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
     lim = S.read_table(data.get("limits", {}), _LIMITS, file=file, table="limits")
-    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule")
+    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule", extra_ok=("scenarios",))
     specs = read_surfaces(data["surface"], file=file)
     names = tuple(s.name for s in specs)
     if sch["reference"] not in names:
@@ -318,4 +325,20 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            lambdas=_lambdas(sch, sec, file), air_density=sec["air_density"],
                            objective=sch["objective"], held=_held(sch, specs, sch["reference"], file),
                            target=sch["target"], divergence_margin=lim["divergence_margin"],
-                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"])
+                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
+                           scenarios=_scenarios(sch, section, surfaces, file))
+
+
+def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[Surface, ...],
+               file: str) -> tuple[SurfaceScenario, ...]:
+    """robust-max-lift's scenarios (nominal first); () for the other objectives, which may not have any."""
+    robust = sch["objective"] == "robust-max-lift"
+    if "scenarios" not in sch:
+        if robust:
+            raise _err(file, "schedule", "scenarios", "objective = \"robust-max-lift\" needs scenarios: add "
+                       "[[schedule.scenarios]] tables (name = ..., and the overrides of that scenario)")
+        return ()
+    if not robust:
+        raise _err(file, "schedule", "scenarios", f"scenarios are for objective = \"robust-max-lift\", "
+                   f"not \"{sch['objective']}\": remove them or change the objective")
+    return read_scenarios(sch["scenarios"], file=file, section=section, surfaces=surfaces, points=sch["points"])
