@@ -41,7 +41,8 @@ from .inputs import inputs_hash as _inputs_hash_of
 from .jsonutil import to_jsonable
 from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
-from .report.surface_tables import SURFACES_FIRST_COLUMNS, surfaces_schedule_frame, with_shorthand_surface_columns
+from .report.surface_tables import (SURFACES_FIRST_COLUMNS, surfaces_scenarios_frame, surfaces_schedule_frame,
+                                   with_shorthand_surface_columns)
 
 try:
     import fcntl
@@ -366,7 +367,7 @@ def hash_record(inputs_hash: str, figures: bool) -> bytes:
 def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> dict[str, bytes]:
     """Every file of an n-surface result folder (``[[surface]]`` problems) as ``{relative path: bytes}``:
     ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`), ``summary.json``,
-    ``report.md`` and, with ``figures``, ``figures/lift.png, deflections.png, gearings.png, limits.png``."""
+    ``scenarios.csv`` (robust-max-lift), ``report.md`` and, with ``figures``, ``figures/lift.png, deflections.png, gearings.png, limits.png``."""
     from .report.surfaces_report import surfaces_landmarks, surfaces_report_markdown, surfaces_summary
 
     schedule = surfaces_schedule_frame(result)
@@ -374,6 +375,8 @@ def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> di
     summary["versions"] = package_versions()
     files: dict[str, bytes] = {"schedule.csv": csv_bytes(schedule, SURFACES_FIRST_COLUMNS),
                                "summary.json": to_json(summary)}
+    if result.scenarios:  # robust-max-lift
+        files["scenarios.csv"] = csv_bytes(surfaces_scenarios_frame(result), ("scenario", *SURFACES_FIRST_COLUMNS))
     captions: list[tuple[str, str]] = []
     if figures:
         from .report.figures import render_surfaces_figures

@@ -7,7 +7,11 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 
 - n-surface problems: :func:`surfaces_schedule_frame` -- ``lambda, velocity_m_s, dynamic_pressure_Pa,
   lift_N, cl, alpha_deg, status, active_constraints``, then the per-surface columns, then ``plunge_m``
-  (finite ``k_h``) and ``lift_target_N`` (min-effort).
+  (finite ``k_h``) and ``lift_target_N`` (min-effort); robust-max-lift: the nominal scenario's columns, then
+  ``worst_lift_N`` (the smallest scenario lift) and ``worst_scenario`` (the scenario that has it).
+- robust-max-lift's ``scenarios.csv``: :func:`surfaces_scenarios_frame` -- ``scenario``, then the columns of
+  ``schedule.csv`` for that scenario's response (``active_constraints``: its own binding limits), scenario by
+  scenario (long format; the te/le ``scenarios.csv`` likewise).
 - the te/le shorthand: :func:`with_shorthand_surface_columns` appends ``te_deg, te_cmd_deg, te_gearing,
   le_deg, le_cmd_deg, le_gearing`` after every existing column (``le_gearing`` is ``r``; the hinge-moment columns
   ``te_hinge_moment_Nm``, ``le_hinge_moment_Nm`` exist already); nothing else changes.
@@ -15,6 +19,7 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,7 +30,7 @@ from ..optimise.assemble import BETA_AT_REST
 if TYPE_CHECKING:
     from ..optimise.surfaces_schedule import SurfacesResult
 
-__all__ = ["SURFACES_FIRST_COLUMNS", "SURFACE_COLUMN_SUFFIXES", "surface_columns", "surfaces_schedule_frame",
+__all__ = ["SURFACES_FIRST_COLUMNS", "surfaces_scenarios_frame", "SURFACE_COLUMN_SUFFIXES", "surface_columns", "surfaces_schedule_frame",
            "with_shorthand_surface_columns", "gearing"]
 
 #: the leading columns of an n-surface ``schedule.csv``
@@ -68,7 +73,21 @@ def surfaces_schedule_frame(res: "SurfacesResult") -> pd.DataFrame:
         cols["plunge_m"] = res.output("plunge")
     if res.target is not None:
         cols["lift_target_N"] = res.target
+    if res.scenarios:
+        cols["worst_lift_N"] = res.worst_lift
+        cols["worst_scenario"] = ["" if w is None else w for w in res.worst_scenario]
     return pd.DataFrame(cols)
+
+
+def surfaces_scenarios_frame(res: "SurfacesResult") -> pd.DataFrame:
+    """robust-max-lift's ``scenarios.csv`` (module docstring); an empty frame for the other objectives."""
+    frames = []
+    for sc in res.scenarios:
+        one = dataclasses.replace(res, system=sc.system, values=sc.values, active=sc.active, scenarios=())
+        f = surfaces_schedule_frame(one)
+        f.insert(0, "scenario", sc.name)
+        frames.append(f)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"scenario": []})
 
 
 def with_shorthand_surface_columns(schedule: pd.DataFrame) -> pd.DataFrame:

@@ -18,7 +18,7 @@ from ..optimise.surfaces_schedule import SurfacesResult
 from .markdown import fmt
 from .validity import POINTWISE_NOTE, Landmarks
 
-__all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown"]
+__all__ = ["surfaces_landmarks", "robust_summary", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown"]
 
 
 def reversal_lambda_reference_only(res: SurfacesResult) -> float:
@@ -41,8 +41,9 @@ def surfaces_landmarks(res: SurfacesResult) -> Landmarks:
     """The marks of the figures: the system's divergence lambda (servos as given), lambda_F, the margins."""
     p = res.problem
     lf = p.flutter_lambda if p.flutter_lambda is not None else math.inf
+    label = f"smallest over the {len(res.scenarios)} scenarios" if res.scenarios else "the section's system"
     return Landmarks(lambda_divergence=res.lambda_divergence, lambda_divergence_effective=res.lambda_divergence,
-                     effective_label="the section's system", divergence_margin=p.divergence_margin,
+                     effective_label=label, divergence_margin=p.divergence_margin,
                      lambda_flutter=lf, flutter_source="[limits] flutter_lambda" if math.isfinite(lf) else "",
                      flutter_margin=p.flutter_margin, lambda_reversal_r0=reversal_lambda_reference_only(res))
 
@@ -66,7 +67,22 @@ def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
             "divergence_margin": p.divergence_margin, "flutter_margin": p.flutter_margin,
             "limits": {lim.output: lim.bound for lim in p.limits},
             "status_counts": _count(res.status), "solver_status": lp.solver_status if lp else "",
-            "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0}
+            "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0,
+            **robust_summary(res)}
+
+
+def robust_summary(res: SurfacesResult) -> dict[str, Any]:
+    """robust-max-lift's ``summary.json`` keys ({} for the other objectives): ``scenarios`` (names, nominal
+    first), ``lambda_divergence_scenarios`` {name: lambda_DIV} (``lambda_divergence`` is the smallest),
+    ``worst_scenario_counts`` {name: solved points where it has the smallest lift}, ``scenario_changes``
+    {name: [what differs from the nominal]}."""
+    if not res.scenarios:
+        return {}
+    changes = {sc.name: list(sc.changes) for sc in res.problem.scenarios}
+    return {"scenarios": [sc.name for sc in res.scenarios],
+            "lambda_divergence_scenarios": {sc.name: sc.lambda_divergence for sc in res.scenarios},
+            "worst_scenario_counts": _count(w for w in res.worst_scenario if w is not None),
+            "scenario_changes": changes}
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
@@ -119,6 +135,27 @@ def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> list[str]:
     return ["## Schedule", "", *_table(header, rows), ""]
 
 
+def _scenarios_section(res: SurfacesResult) -> list[str]:
+    """robust-max-lift: the scenarios and, per lambda, each scenario's lift at the robust commands."""
+    if not res.scenarios:
+        return []
+    changes = {sc.name: sc.changes for sc in res.problem.scenarios}
+    worst = _count(w for w in res.worst_scenario if w is not None)
+    rows = [(f"`{sc.name}`", "; ".join(changes.get(sc.name, ())) or "the file's section and surfaces",
+             fmt(sc.lambda_divergence), worst.get(sc.name, 0)) for sc in res.scenarios]
+    out = ["## Scenarios", "",
+           f"robust-max-lift: one set of commands per lambda satisfies every limit in all {len(res.scenarios)} "
+           "scenarios and maximises the smallest scenario lift (each scenario's own system re-solved at the "
+           "commands and certified). The schedule's columns are the nominal scenario's; `worst_lift_N` and "
+           "`worst_scenario` in schedule.csv, every scenario's response in scenarios.csv.", "",
+           *_table(("scenario", "changes from the nominal", "lambda_DIV", "points where it is the worst"), rows), ""]
+    lam, w, ws = res.problem.lambdas, res.worst_lift, res.worst_scenario
+    body = [[fmt(lam[i]), fmt(w[i]), ws[i] or "-", *(fmt(sc.output("lift")[i]) for sc in res.scenarios),
+             res.status[i]] for i in range(lam.shape[0])]
+    header = ["lambda", "worst lift [N]", "worst scenario", *(f"lift `{sc.name}` [N]" for sc in res.scenarios), "status"]
+    return out + _table(header, body) + [""]
+
+
 def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
     """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
@@ -132,6 +169,7 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
     if captions:
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]
+    out += _scenarios_section(res)
     out += _schedule_section(res, schedule)
     return "\n".join(out)
 
