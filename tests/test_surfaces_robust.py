@@ -52,8 +52,9 @@ REL = 1e-6  # against HiGHS: its primal feasibility tolerance is 1e-7
 # -- the independent reference -----------------------------------------------------------------------------------
 
 def highs_robust(Ys: list[np.ndarray], systems: list[LinearAeroelasticSystem],
-                 limits: list[OutputLimit]) -> tuple[str, float]:
-    """max t s.t. t <= lift_s u and |y_s,lim u| <= bound for every scenario s and limit (variables u, t)."""
+                 limits: list[OutputLimit]) -> tuple[str, float, np.ndarray]:
+    """max t s.t. t <= lift_s u and |y_s,lim u| <= bound for every scenario s and limit (variables u, t):
+    (status, optimum, commands)."""
     m = Ys[0].shape[1]
     rows, rhs = [], []
     for Y, sys in zip(Ys, systems):
@@ -68,9 +69,9 @@ def highs_robust(Ys: list[np.ndarray], systems: list[LinearAeroelasticSystem],
     res = linprog(c, A_ub=np.array(rows), b_ub=np.array(rhs), bounds=[(None, None)] * (m + 1), method="highs",
                   options={"presolve": False})
     if res.status == 3:
-        return "unbounded", math.inf
+        return "unbounded", math.inf, np.full(m, np.nan)
     assert res.status == 0, res.message
-    return "optimal", -res.fun
+    return "optimal", -res.fun, res.x[:m]
 
 
 def random_scenarios(rng: np.random.Generator, sec: SectionParameters, surfs: list[Surface], k: int
@@ -119,20 +120,32 @@ def _lambda_div(sec: SectionParameters, sys: LinearAeroelasticSystem) -> float:
     return sys.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
 
 
+#: random cases whose robust optimum needs a command beyond this [rad] are drawn again: with few limits the
+#: scenarios' lifts can cancel only at thousands of radians, where the limit rows cancel terms 1e4 times their
+#: bound and no LP solver meets the 1e-7 certification (seen: 6700 rad, 25 kN on a 0.4 m section)
+PHYSICAL_COMMAND = 1.0
+
+
 def random_robust_case(rng: np.random.Generator, n_surf: int, sparse: bool
-                       ) -> tuple[SurfacesProblem, list[LinearAeroelasticSystem], list[OutputLimit], float]:
-    """A random robust problem (from a dict), its scenario systems built here, its limits, min lambda_DIV."""
+                       ) -> tuple[SurfacesProblem, list[LinearAeroelasticSystem], list[OutputLimit], float, list]:
+    """A random robust problem (from a dict), its scenario systems built here, its limits, min lambda_DIV and
+    the HiGHS answer at each point (None where excluded)."""
     while True:
         sec, surfs = random_section(rng), random_surfaces(rng, n_surf)
         tables, models = random_scenarios(rng, sec, surfs, int(rng.integers(1, 4)))
         systems = [section_system(sec, surfs)] + [section_system(s, f) for s, f in models]
         lam_div = min(_lambda_div(s, y) for s, y in zip([sec] + [s for s, _ in models], systems))
-        if lam_div > 0.05:
-            break
-    data, limits, _ = random_file(rng, sec, surfs, float(min(1.1 * lam_div, 3.0)), "max-lift", sparse=sparse)
-    data["schedule"]["objective"] = "robust-max-lift"
-    data["schedule"]["scenarios"] = tables
-    return surfaces_problem_from_dict(data, file="random.toml"), systems, limits, lam_div
+        if lam_div <= 0.05:
+            continue
+        data, limits, _ = random_file(rng, sec, surfs, float(min(1.1 * lam_div, 3.0)), "max-lift", sparse=sparse)
+        data["schedule"]["objective"] = "robust-max-lift"
+        data["schedule"]["scenarios"] = tables
+        p = surfaces_problem_from_dict(data, file="random.toml")
+        Ys = [unit_responses(sys, p.q) for sys in systems]
+        ref = [highs_robust([Y[i] for Y in Ys], systems, limits) if lam <= 0.8 * lam_div else None
+               for i, lam in enumerate(p.lambdas)]
+        if all(r is None or r[0] != "optimal" or np.max(np.abs(r[2])) <= PHYSICAL_COMMAND for r in ref):
+            return p, systems, limits, lam_div, ref
 
 
 @pytest.mark.parametrize("n_surf", [3, 4])
@@ -140,16 +153,15 @@ def test_random_robust_problems_against_per_point_highs(n_surf: int) -> None:
     rng = np.random.default_rng(500 + n_surf)
     seen: dict[str, int] = {}
     for case in range(8):
-        p, systems, limits, lam_div = random_robust_case(rng, n_surf, sparse=case % 4 == 0)
+        p, systems, limits, lam_div, ref = random_robust_case(rng, n_surf, sparse=case % 4 == 0)
         res = solve_surfaces(p)
         assert [sc.name for sc in res.scenarios] == ["nominal"] + [f"sc-{j}" for j in range(len(systems) - 1)]
-        Ys = [unit_responses(sys, p.q) for sys in systems]
         for i, lam in enumerate(p.lambdas):
             if lam > 0.8 * lam_div:
-                assert res.status[i] == "excluded-divergence"
+                assert res.status[i] == "excluded-divergence" and ref[i] is None
                 seen["excluded-divergence"] = seen.get("excluded-divergence", 0) + 1
                 continue
-            hs, hv = highs_robust([Y[i] for Y in Ys], systems, limits)
+            hs, hv, _ = ref[i]
             assert res.status[i] == hs, (case, i, res.status[i], hs)
             seen[hs] = seen.get(hs, 0) + 1
             if hs == "optimal":
@@ -170,7 +182,7 @@ def test_robust_lies_between_the_single_scenario_optima() -> None:
     rng = np.random.default_rng(77)
     checked_upper = checked_lower = 0
     for case in range(8):
-        p, systems, limits, _ = random_robust_case(rng, 3 + case % 2, sparse=False)
+        p, systems, limits, _, _ = random_robust_case(rng, 3 + case % 2, sparse=False)
         res = solve_surfaces(p)
         ok = np.array([s == "optimal" for s in res.status])
         for k in range(len(p.scenarios)):
@@ -185,9 +197,10 @@ def test_robust_lies_between_the_single_scenario_optima() -> None:
                 ys = [sys.response(p.q[i:i + 1], u)[0] for sys in systems]
                 feasible = all(abs(y[sys.find_output(lim.output)]) <= lim.bound * (1 + 1e-9)
                                for sys, y in zip(systems, ys) for lim in limits)
-                if feasible:  # scenario k's optimum is a robust candidate: robust can only do better
+                if feasible:  # scenario k's optimum is a robust candidate: robust can only do better (up to the
+                    # tie-break's floor, 1e-9 below the optimum, and the interior-point tolerance)
                     worst = min(y[sys.find_output("lift")] for sys, y in zip(systems, ys))
-                    assert res.worst_lift[i] >= worst - 1e-9 * abs(worst) - 1e-12
+                    assert res.worst_lift[i] >= worst - 1e-8 * abs(worst) - 1e-12
                     checked_lower += 1
         nominal = solve_surfaces(_single(p, 0))
         assert np.all(res.worst_lift[ok] <= nominal.output("lift")[ok] * (1 + 1e-9) + 1e-12)
@@ -208,6 +221,8 @@ def test_a_scenario_that_changes_nothing_is_max_lift_on_the_nominal() -> None:
         assert ok.any()
         np.testing.assert_allclose(rob.worst_lift[ok], plain.output("lift")[ok], rtol=1e-8, atol=1e-12)
         np.testing.assert_allclose(rob.output("lift")[ok], plain.output("lift")[ok], rtol=1e-8, atol=1e-12)
+        # the same tie-break (the nominal's sum |delta_s|): the same commands (observed 1.4e-7 rad at most)
+        np.testing.assert_allclose(rob.commands[ok], plain.commands[ok], rtol=0, atol=1e-6)
 
 
 def test_certification_refuses_a_perturbed_answer(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -243,7 +258,8 @@ def test_shipped_robust_problem_outputs() -> None:
     np.testing.assert_allclose(sched["worst_lift_N"].to_numpy(), by.min(axis=1).to_numpy(), rtol=1e-12)
     solved = sched["status"] == "optimal"
     assert solved.sum() >= 15
-    assert list(sched.loc[solved, "worst_scenario"]) == list(by.idxmin(axis=1)[solved.to_numpy()])
+    for i in np.flatnonzero(solved.to_numpy()):  # the named worst scenario has the smallest lift (ties: any of them)
+        assert by.iloc[i][sched["worst_scenario"][i]] == pytest.approx(by.iloc[i].min(), rel=1e-9)
     nominal = scen[scen["scenario"] == "nominal"].drop(columns="scenario").reset_index(drop=True)
     for col in ("lift_N", "alpha_deg", "te_deg", "le_deg", "tab_deg", "le_hinge_moment_Nm"):
         np.testing.assert_allclose(nominal[col].to_numpy(), sched[col].to_numpy(), rtol=1e-12)

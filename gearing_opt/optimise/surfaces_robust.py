@@ -4,7 +4,9 @@ Every scenario of the problem (``SurfacesProblem.scenarios``, ``"nominal"`` firs
 :func:`~gearing_opt.system.stack.stack_systems` puts them side by side as ONE system driven by the same
 commands, with outputs ``<scenario>:<output>``. Each of the file's limits applies to every scenario's output
 (``OutputLimit("<scenario>:alpha", bound)``, ...), and :func:`solve_system_lp`'s ``max-min-output`` maximises
-the smallest of the scenarios' lifts ``<scenario>:lift``. Its divergence pressure is the smallest scenario's
+the smallest of the scenarios' lifts ``<scenario>:lift``; where several commands give that optimum, the one
+with the smallest sum of the nominal scenario's ``|delta_s|`` (the stack's outputs named by the surfaces are
+the nominal's deflections, :func:`~gearing_opt.system.stack.with_aliases`; as the te/le robust path). Its divergence pressure is the smallest scenario's
 (the stack's pencil is block diagonal), so the divergence margin applies to the smallest.
 
 Certification (beyond the stack's own, inside ``solve_system_lp``): at the returned commands every scenario's
@@ -24,7 +26,7 @@ import numpy as np
 from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
-from ..system.stack import scenario_output, stack_systems
+from ..system.stack import scenario_output, stack_systems, with_aliases
 from .certify import CertificationError
 from .lp import Backend
 from .system_lp import CHECK_TOL, SystemLPResult, solve_system_lp
@@ -131,9 +133,12 @@ def solve_robust_points(systems: Mapping[str, LinearAeroelasticSystem], limits: 
     commands (NaN / () where the point is not solved).
     """
     names = tuple(systems)
-    stack = stack_systems(systems)
-    lp = solve_system_lp(stack, q, stacked_limits(names, limits), "max-min-output",
-                         outputs=[scenario_output(n, "lift") for n in names], divergence_margin=0.0,
+    stack = stack_systems(systems)  # the tie-break minimises the first (nominal) scenario's sum |delta_s|
+    stack = with_aliases(stack, {s: scenario_output(names[0], s) for s in stack.inputs
+                                 if scenario_output(names[0], s) in stack.outputs})
+    lifts = [scenario_output(n, "lift") for n in names]
+    lp = solve_system_lp(stack, q, stacked_limits(names, limits), "max-min-output", output=lifts[0], outputs=lifts,
+                         divergence_margin=0.0,
                          backend=backend, working_set=working_set)
     solved = np.flatnonzero(np.all(np.isfinite(lp.commands), axis=1))
     values = [np.full((q.shape[0], len(sys.outputs)), np.nan) for sys in systems.values()]

@@ -27,7 +27,7 @@ import numpy as np
 
 from .linear import PREFIX_PATTERN, LinearAeroelasticSystem
 
-__all__ = ["stack_systems", "scenario_output", "SEPARATOR"]
+__all__ = ["stack_systems", "with_aliases", "scenario_output", "SEPARATOR"]
 
 #: between a scenario's name and its state or output names
 SEPARATOR = ":"
@@ -101,3 +101,20 @@ def stack_systems(systems: Mapping[str, LinearAeroelasticSystem]) -> LinearAeroe
         states=tuple(scenario_output(name, s) for name, sys in items for s in sys.states),
         outputs=tuple(scenario_output(name, o) for name, sys in items for o in sys.outputs),
         output_units=tuple(u for _, sys in items for u in sys.output_units))
+
+
+def with_aliases(system: LinearAeroelasticSystem, aliases: Mapping[str, str]) -> LinearAeroelasticSystem:
+    """``system`` with extra outputs, ``new`` repeating the row of the existing output ``aliases[new]``.
+
+    The optimiser's convention is that input ``s``'s actual deflection is the output named ``s`` (its
+    tie-break and min-effort sum ``|delta_s|``); a stack has only ``<scenario>:s``, so
+    ``with_aliases(stack, {s: "nominal:s" for s in stack.inputs})`` makes the first scenario's deflections
+    the ones those stages use (as the te/le robust path, which tie-breaks on the first scenario's).
+    """
+    rows = [system.find_output(old) for old in aliases.values()]
+    return LinearAeroelasticSystem(
+        K=system.K, A=system.A, B0=system.B0, B1=system.B1, C0=np.vstack([system.C0, system.C0[rows]]),
+        C1=np.vstack([system.C1, system.C1[rows]]), D0=np.vstack([system.D0, system.D0[rows]]),
+        D1=np.vstack([system.D1, system.D1[rows]]), states=system.states, inputs=system.inputs,
+        outputs=system.outputs + tuple(aliases),
+        output_units=system.output_units + tuple(system.output_units[r] for r in rows))
