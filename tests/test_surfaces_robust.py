@@ -267,10 +267,18 @@ def test_shipped_robust_problem_outputs() -> None:
     for s, bound in (("te", 10.0), ("le", 20.0), ("tab", 15.0)):
         assert np.nanmax(np.abs(scen[f"{s}_deg"])) <= bound * (1 + 1e-7)
     assert "## Scenarios" in files["report.md"].decode()
-    # the robust worst lift never beats the nominal max-lift schedule
+    # the robust worst lift never beats the nominal max-lift schedule, and that schedule's commands are not
+    # admissible in every scenario (the reason for the robust one; the description quantifies both)
     plain = solve_surfaces(dataclasses.replace(p, objective="max-lift", scenarios=()))
     ok = solved.to_numpy() & np.array([s == "optimal" for s in plain.status])
     assert np.all(sched["worst_lift_N"].to_numpy()[ok] <= plain.output("lift")[ok] * (1 + 1e-9))
+    worst_ratio = 0.0
+    for sc in p.scenarios[1:]:
+        sys = section_system(sc.section, sc.surfaces)
+        y = sys.response(p.q[ok], plain.commands[ok])
+        for lim in p.limits:
+            worst_ratio = max(worst_ratio, float(np.max(np.abs(y[:, sys.find_output(lim.output)]) / lim.bound)))
+    assert worst_ratio > 1.05
 
 
 # -- the file format ------------------------------------------------------------------------------------------------

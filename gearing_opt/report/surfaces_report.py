@@ -116,7 +116,8 @@ def _landmarks_section(res: SurfacesResult) -> list[str]:
     lines = ["## Section and landmarks", "",
              f"chord {fmt(sec.chord)} m, span {fmt(sec.span)} m, k_alpha {fmt(sec.k_alpha)} N m/rad, "
              f"e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha {fmt(sec.cm_alpha)} /rad.", "",
-             f"- lambda_DIV (the section's system, servos as given): {fmt(m.lambda_divergence)}",
+             f"- lambda_DIV ({m.effective_label if res.scenarios else 'the section' + chr(39) + 's system'}, servos as "
+             f"given): {fmt(m.lambda_divergence)}",
              f"- lambda_REV of `{p.reference}` alone (rigid servo): {fmt(m.lambda_reversal_r0)}",
              f"- lambda_F ([limits] flutter_lambda): {fmt(m.lambda_flutter)}",
              f"- statuses: {', '.join(f'{k} {v}' for k, v in _count(res.status).items())}", ""]
