@@ -8,7 +8,7 @@ What these tests guard against:
   every limit in every scenario; rows from each scenario's ``system.response`` at unit commands, the scenario
   systems built here from the random surfaces, not from the file): statuses identical (optimal, unbounded,
   excluded-divergence occur), worst lift to 1e-6 relative;
-- the invariants: the robust worst lift is at most any one scenario's own max-lift optimum, and at least the
+- the invariants: the robust worst lift is at most any one scenario's own max-lift optimum (1e-7), and at least the
   worst-scenario lift of any one scenario's optimal commands where those hold every limit in every scenario;
   a robust file whose only extra scenario changes nothing is max-lift on the nominal;
 - a certification that trusts the stack: a perturbed answer must be refused by the per-scenario re-solve;
@@ -189,8 +189,9 @@ def test_robust_lies_between_the_single_scenario_optima() -> None:
             own = solve_surfaces(_single(p, k))
             lift_k = own.output("lift")
             both = ok & np.array([s == "optimal" for s in own.status])
-            # upper: no command does better in the worst scenario than scenario k's best in scenario k
-            assert np.all(res.worst_lift[both] <= lift_k[both] * (1 + 1e-9) + 1e-12)
+            # upper: no command does better in the worst scenario than scenario k's best in scenario k (slack: the
+            # certified commands may pass a limit by 1e-7 relative; observed excess 3.3e-10)
+            assert np.all(res.worst_lift[both] <= lift_k[both] * (1 + 1e-7) + 1e-12)
             checked_upper += int(both.sum())
             for i in np.flatnonzero(both):
                 u = own.commands[i]
@@ -203,7 +204,7 @@ def test_robust_lies_between_the_single_scenario_optima() -> None:
                     assert res.worst_lift[i] >= worst - 1e-8 * abs(worst) - 1e-12
                     checked_lower += 1
         nominal = solve_surfaces(_single(p, 0))
-        assert np.all(res.worst_lift[ok] <= nominal.output("lift")[ok] * (1 + 1e-9) + 1e-12)
+        assert np.all(res.worst_lift[ok] <= nominal.output("lift")[ok] * (1 + 1e-7) + 1e-12)
     assert checked_upper > 100 and checked_lower > 5
 
 
@@ -271,7 +272,7 @@ def test_shipped_robust_problem_outputs() -> None:
     # admissible in every scenario (the reason for the robust one; the description quantifies both)
     plain = solve_surfaces(dataclasses.replace(p, objective="max-lift", scenarios=()))
     ok = solved.to_numpy() & np.array([s == "optimal" for s in plain.status])
-    assert np.all(sched["worst_lift_N"].to_numpy()[ok] <= plain.output("lift")[ok] * (1 + 1e-9))
+    assert np.all(sched["worst_lift_N"].to_numpy()[ok] <= plain.output("lift")[ok] * (1 + 1e-7))
     worst_ratio = 0.0
     for sc in p.scenarios[1:]:
         sys = section_system(sc.section, sc.surfaces)
