@@ -19,7 +19,6 @@ What these tests guard against:
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import io
 import json
