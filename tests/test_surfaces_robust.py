@@ -367,3 +367,24 @@ def test_toml_forms_of_a_scenario() -> None:
     assert pa.scenarios[1].section.cl_alpha == 6.0 and pa.scenarios[1].surfaces[2].cl == 1.5
     assert pa.scenarios[1].surfaces[2].cm == pa.surfaces[2].cm  # untouched values are the nominal's
     assert pa.scenarios[0].surfaces == pa.surfaces and pa.scenarios[0].section == pa.section
+
+
+def test_divergence_margin_uses_the_smallest_scenario_divergence() -> None:
+    """Rigid surfaces: lambda_DIV = 1 / (e/c C_l_alpha + C_m_alpha) (Eq. 9 of the paper with the surfaces at their
+    commands); a scenario with a larger e/c diverges first and sets the excluded points, not the nominal."""
+    d = _base()
+    d["section"]["e_over_c"] = 0.10
+    d["limits"].pop("flutter_lambda")
+    d["schedule"].update(points=40, scenarios=[{"name": "aft", "e_over_c": 0.15}, {"name": "tab-weak",
+                                                                               "surface": {"tab": {"cl": 1.5}}}])
+    p = surfaces_problem_from_dict(d, file="f.toml")
+    lam_nominal = 1.0 / (0.10 * 2 * math.pi)
+    lam_aft = 1.0 / (0.15 * 2 * math.pi)  # 1.061 < 1.592
+    res = solve_surfaces(p)
+    assert res.lambda_divergence == pytest.approx(lam_aft, rel=1e-12)
+    assert [sc.lambda_divergence for sc in res.scenarios] == pytest.approx([lam_nominal, lam_aft, lam_nominal],
+                                                                            rel=1e-12)
+    excluded = p.lambdas > 0.8 * lam_aft
+    assert 0 < excluded.sum() < p.lambdas.size and np.any(p.lambdas[excluded] < 0.8 * lam_nominal)
+    assert [s == "excluded-divergence" for s in res.status] == list(excluded)
+    assert all(s == "optimal" for s, e in zip(res.status, excluded) if not e)

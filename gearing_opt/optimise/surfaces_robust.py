@@ -29,6 +29,7 @@ from ..system.section import section_system
 from ..system.stack import scenario_output, stack_systems, with_aliases
 from .certify import CertificationError
 from .lp import Backend
+from .system_continuity import SystemContinuity
 from .system_lp import CHECK_TOL, SystemLPResult, solve_system_lp
 
 if TYPE_CHECKING:
@@ -121,13 +122,17 @@ def _certify(systems: Mapping[str, LinearAeroelasticSystem], limits: Sequence[Ou
 
 
 def solve_robust_points(systems: Mapping[str, LinearAeroelasticSystem], limits: Sequence[OutputLimit],
-                        q: np.ndarray, *, backend: Backend = "clarabel", working_set: bool = True) -> RobustSolution:
+                        q: np.ndarray, *, backend: Backend = "clarabel", working_set: bool = True,
+                        continuity: SystemContinuity | None = None) -> RobustSolution:
     """robust-max-lift at the dynamic pressures ``q`` [Pa] (all inside the divergence margin; module docstring).
 
     Parameters
     ----------
     systems : mapping str -> LinearAeroelasticSystem   the scenarios (:func:`scenario_systems`)
     limits : sequence of OutputLimit   on each scenario's outputs (plain names: ``"alpha"``, ``"te"`` ...)
+    continuity : SystemContinuity, optional   passed to :func:`solve_system_lp` unchanged: its limits between
+                                 points and under an airspeed error then hold in every scenario; its ``rates``
+                                 name the stack's outputs (``"<scenario>:te"``, or ``"te"``: the nominal's)
 
     Returns the stacked LP's result and, per scenario, its outputs (n, p) and binding limits at the
     commands (NaN / () where the point is not solved).
@@ -139,7 +144,7 @@ def solve_robust_points(systems: Mapping[str, LinearAeroelasticSystem], limits: 
     lifts = [scenario_output(n, "lift") for n in names]
     lp = solve_system_lp(stack, q, stacked_limits(names, limits), "max-min-output", output=lifts[0], outputs=lifts,
                          divergence_margin=0.0,
-                         backend=backend, working_set=working_set)
+                         backend=backend, working_set=working_set, continuity=continuity)
     solved = np.flatnonzero(np.all(np.isfinite(lp.commands), axis=1))
     values = [np.full((q.shape[0], len(sys.outputs)), np.nan) for sys in systems.values()]
     if solved.size:
