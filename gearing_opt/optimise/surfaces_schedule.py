@@ -76,17 +76,23 @@ class SurfacesResult:
         """Output ``name`` at every grid point [its unit] (NaN where not solved)."""
         return self.values[:, self.system.find_output(name)]
 
+    def _scenario_lifts(self) -> np.ndarray:
+        if not self.scenarios:
+            raise ValueError(f"worst_lift and worst_scenario are robust-max-lift's; this result is "
+                             f"{self.problem.objective}'s (its lift: output('lift'))")
+        return np.stack([sc.output("lift") for sc in self.scenarios])
+
     @property
     def worst_lift(self) -> np.ndarray:
         """robust-max-lift: the smallest scenario lift at each point [N] (NaN where not solved)."""
-        lifts = np.stack([sc.output("lift") for sc in self.scenarios])
+        lifts = self._scenario_lifts()
         return np.where(np.all(np.isfinite(lifts), axis=0), np.min(np.nan_to_num(lifts, nan=np.inf), axis=0), np.nan)
 
     @property
     def worst_scenario(self) -> tuple[str | None, ...]:
         """robust-max-lift: the scenario with the smallest lift at each point (the first where tied), None
         where not solved."""
-        lifts = np.stack([sc.output("lift") for sc in self.scenarios])
+        lifts = self._scenario_lifts()
         w = np.argmin(np.nan_to_num(lifts, nan=np.inf), axis=0)
         return tuple(self.scenarios[k].name if np.isfinite(lift) else None for k, lift in zip(w, self.worst_lift))
 
