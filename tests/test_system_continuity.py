@@ -397,6 +397,10 @@ def test_two_surfaces_with_continuity_equal_the_te_le_path(name: str, q_margin: 
     idx = np.flatnonzero([not s.startswith("excluded") for s in st])
     res, sys, q, lims, cont = system_path(p, idx)
     assert res.status_values() == tuple(st[idx])
+    if p.schedule.between_points:  # the default sample count is the te/le rule when x is lambda
+        from gearing_opt.optimise.continuity import interior_samples
+
+        assert res.between_check["samples"] == interior_samples(p.lambdas()[idx], np.arange(idx.size - 1))
     ok = np.array([s in ("optimal", "target-unreachable") for s in res.status_values()])
     mine, theirs = res.output("lift")[ok], sched["lift_N"].to_numpy(float)[idx][ok]
     assert np.sum(mine) == pytest.approx(np.sum(theirs), rel=1e-8)
@@ -442,3 +446,66 @@ def test_a_rate_broken_held_chain_names_rate_limit(inc_deg: float, te_deg: float
     assert res.status_values() == tuple(status)
     ok = np.array([s == "optimal" for s in status])
     assert float(np.sum(res.output("lift")[ok])) == pytest.approx(total, rel=REL)
+
+
+# -- max-min-output point by point ------------------------------------------------------------------------------
+
+def test_max_min_output_pointwise_equals_highs() -> None:
+    """Without continuity max-min-output is per point: status (optimal / unbounded, the recession LP) and the
+    largest smallest output equal HiGHS's on the epigraph LP built here from system.response; some limit sets
+    leave it unbounded (the limits do not bound one output) and are reported so."""
+    rng = np.random.default_rng(77)
+    seen = set()
+    for k in range(8):
+        sys = random_system(rng, 3 + k % 2, compliant=k % 2 == 0)
+        q = np.linspace(0.05, 0.75, 7) * min(sys.divergence_pressure(), 3000.0)
+        limits = random_limits(rng, sys, 0.9)
+        outs = ["lift", "cl"] if k % 2 else ["lift", "s1", "alpha"]
+        if k % 4 == 1:  # one deflection limited: lift and C_L grow together without bound
+            limits = [OutputLimit("s0", math.radians(10.0))]
+        res = solve_system_lp(sys, q, limits, "max-min-output", outputs=outs)
+        for i, qi in enumerate(q):
+            st = point_status(sys, qi, limits, 0.0, "max-min-output", "lift", outs, None, None)
+            assert res.status_values()[i] == st
+            seen.add(st)
+            if st != "optimal":
+                continue
+            m = len(sys.inputs)
+            J = build_joint(sys, np.array([qi]), np.array([qi]), np.array([0]), limits, SystemContinuity(between=False),
+                            0, 1, None, None)
+            Y = unit_responses(sys, np.array([qi]))[0]
+            for o in outs:
+                J.rows.append(({**{j: -Y[sys.find_output(o), j] for j in range(m)}, m: 1.0}, 0.0))
+            c = np.zeros(m + 1)
+            c[m] = -1.0
+            _, fun, _ = J.solve(c)
+            assert res.objective[i] == pytest.approx(-fun, rel=REL, abs=1e-9)
+            assert res.objective[i] == pytest.approx(min(res.output(o)[i] for o in outs), rel=1e-12)
+    assert {"optimal", "unbounded"} <= seen
+
+
+def test_a_wing_shaped_system_with_q_as_schedule_variable() -> None:
+    """No section names and x = q (wings): max roll with a tip-twist limit, a rate on both (rigid) surfaces per
+    Pa, between-point rows (default count from 0.006 of the divergence pressure) and q_margin; the joint optimum
+    equals the HiGHS joint LP, the commands' maps being constant no deflection limit gets sampled rows, and the
+    rate binds (roll reversal makes the aileron swing)."""
+    from .test_system_lp import two_strip_wing
+
+    sys = two_strip_wing()
+    assert constant_outputs(sys) == {"ail", "le"}
+    qd = sys.divergence_pressure()
+    q = np.linspace(0.05, 0.75, 15) * qd
+    limits = [OutputLimit("tip_twist", math.radians(2.0)), OutputLimit("ail", math.radians(15.0)),
+              OutputLimit("le", math.radians(10.0))]
+    cont = SystemContinuity(rates={"ail": math.radians(3.0) / (0.1 * qd), "le": math.radians(3.0) / (0.1 * qd)},
+                            between=True, q_margin=0.02)
+    res = solve_system_lp(sys, q, limits, "max-output", output="roll", continuity=cont)
+    used = res.between_check
+    assert used is not None and used["samples"] >= 1
+    status, total, _, _ = independent(sys, q, limits, "max-output", dataclasses.replace(cont, q_samples=used["q_samples"]
+                                      or Q_SAMPLES), used["samples"], output="roll")
+    assert res.status_values() == tuple(status)
+    ok = np.array([s == "optimal" for s in status])
+    assert float(np.sum(res.output("roll")[ok])) == pytest.approx(total, rel=REL)
+    assert any("rate_limit" in a for a in res.active)
+    assert res.pointwise_objective is not None and np.nansum(res.pointwise_objective) > np.nansum(res.objective)
