@@ -189,7 +189,7 @@ def test_robust_lies_between_the_single_scenario_optima() -> None:
             lift_k = own.output("lift")
             both = ok & np.array([s == "optimal" for s in own.status])
             # upper: no command does better in the worst scenario than scenario k's best in scenario k (slack: the
-            # certified commands may pass a limit by 1e-7 relative; observed excess 3.3e-10)
+            # certified commands may pass a limit by 1e-7 relative; observed excess 2.5e-10)
             assert np.all(res.worst_lift[both] <= lift_k[both] * (1 + 1e-7) + 1e-12)
             checked_upper += int(both.sum())
             for i in np.flatnonzero(both):
@@ -221,7 +221,7 @@ def test_a_scenario_that_changes_nothing_is_max_lift_on_the_nominal() -> None:
         assert ok.any()
         np.testing.assert_allclose(rob.worst_lift[ok], plain.output("lift")[ok], rtol=1e-8, atol=1e-12)
         np.testing.assert_allclose(rob.output("lift")[ok], plain.output("lift")[ok], rtol=1e-8, atol=1e-12)
-        # the same tie-break (the nominal's sum |delta_s|): the same commands (observed 1.4e-7 rad at most)
+        # the same tie-break (the nominal's sum |delta_s|): the same commands (observed 1.5e-9 rad at most)
         np.testing.assert_allclose(rob.commands[ok], plain.commands[ok], rtol=0, atol=1e-6)
 
 
