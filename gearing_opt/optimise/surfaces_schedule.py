@@ -114,11 +114,6 @@ def _lambda_divergence(problem: SurfacesProblem, system: LinearAeroelasticSystem
     return system.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
 
 
-def _lambda_of(problem: SurfacesProblem, q_div: float) -> float:
-    sec = problem.section
-    return q_div * sec.area * sec.chord / sec.k_alpha
-
-
 def _solve_robust(problem: SurfacesProblem, backend: Backend, working_set: bool) -> SurfacesResult:
     """robust-max-lift (module docstring)."""
     systems = scenario_systems(problem)
