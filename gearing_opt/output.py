@@ -42,7 +42,7 @@ from .jsonutil import to_jsonable
 from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
 from .report.surface_tables import (BASELINES_FIRST_COLUMNS, SURFACES_FIRST_COLUMNS, surfaces_baselines_frame,
-                                    surfaces_schedule_frame, with_shorthand_surface_columns)
+                                    surfaces_scenarios_frame, surfaces_schedule_frame, with_shorthand_surface_columns)
 
 try:
     import fcntl
@@ -368,12 +368,15 @@ def hash_record(inputs_hash: str, figures: bool) -> bytes:
 
 def surfaces_tables(result: "SurfacesResult") -> dict[str, pd.DataFrame]:
     """The CSV tables of an n-surface result folder, file name -> frame (columns in the written order):
-    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`) and, when the result
-    has baselines, ``baselines.csv`` (:func:`~gearing_opt.report.surface_tables.surfaces_baselines_frame`). The
+    ``schedule.csv`` (:func:`gearing_opt.report.surface_tables.surfaces_schedule_frame`), when the result has
+    baselines ``baselines.csv`` (:func:`~gearing_opt.report.surface_tables.surfaces_baselines_frame`) and for
+    robust-max-lift ``scenarios.csv`` (:func:`~gearing_opt.report.surface_tables.surfaces_scenarios_frame`). The
     writer and the Python API (:mod:`gearing_opt.api`) both take their tables from here."""
     tables = {"schedule.csv": _ordered(surfaces_schedule_frame(result), SURFACES_FIRST_COLUMNS)}
     if result.baselines:
         tables["baselines.csv"] = _ordered(surfaces_baselines_frame(result), BASELINES_FIRST_COLUMNS)
+    if result.scenarios:
+        tables["scenarios.csv"] = _ordered(surfaces_scenarios_frame(result), ("scenario", *SURFACES_FIRST_COLUMNS))
     return tables
 
 

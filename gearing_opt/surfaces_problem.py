@@ -21,7 +21,8 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
   ``divergence_margin`` (0.2), ``flutter_lambda``, ``flutter_margin`` (0.15), ``q_margin`` (0: the limits
   also hold at lambda (1 +/- q_margin) with each point's commands; [0, 0.5] as the te/le files).
 - ``[schedule]``: ``lambda`` = [lo, hi] or ``velocity_m_s`` = [lo, hi], ``points``, ``objective`` =
-  "max-lift" | "max-control-power" | "min-effort", ``reference`` (required: the surface gearings are
+  "max-lift" | "max-control-power" | "min-effort" | "robust-max-lift" (with ``[[schedule.scenarios]]``
+  tables, :mod:`gearing_opt.surface_scenarios`), ``reference`` (required: the surface gearings are
   relative to, held by max-control-power and min-effort), ``held_deg`` (the reference's held actual
   deflection; default its ``deflection_deg``), ``target`` (min-effort: lift >= target x the rigid
   section's lift of the reference alone at ``held_deg``; 1.0), ``deflection_rate_deg`` (as the te/le
@@ -32,7 +33,7 @@ be mixed with ``[[surface]]`` in one file. Tables (SI; degrees only in keys endi
 - ``[compare]``: ``gearing`` = a list of inline tables ``{surface = ratio, ...}``: fixed-gearing baselines,
   ratios of actual deflections to the reference's (the reference 1, surfaces not named 0; |ratio| <= 1000).
 
-Not available for ``[[surface]]`` files yet (refused with a message naming the key): robust scenarios,
+Not available for ``[[surface]]`` files yet (refused with a message naming the key): the ``"box"`` scenarios,
 ``rate_limit`` on a gearing, ``[inertia]``, ``[actuators]``, the nonlinear solver and non-linear lift models.
 """
 
@@ -52,16 +53,20 @@ from .file_kind import is_surfaces_file, problem_kind
 from .problem_file import check_tables, read_problem_file
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
+from .surface_scenarios import SurfaceScenario, read_scenarios
 from .surface_table import SurfaceSpec, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 
 __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_dict", "is_surfaces_file",
            "is_surfaces_path", "problem_kind",
-           "OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
+           "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
 
 #: schedule objectives of a ``[[surface]]`` file
-OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort")
+OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
+#: the objectives that hold no reference deflection
+#: the objectives with every surface free (the others hold the reference)
+FREE_OBJECTIVES: tuple[str, ...] = ("max-lift", "robust-max-lift")
 #: derivative sources of a ``[[surface]]`` file
 AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
 _HINGE_SOURCES = ("thin-airfoil", "none")
@@ -108,7 +113,7 @@ _SHORTHAND = {
 #: keys and tables of the te/le files that the n-surface path does not have yet
 NOT_YET: Mapping[str, tuple[str, ...]] = {
     "": ("inertia", "actuators"),
-    "schedule": ("rate_limit", "box_sigma", "scenarios", "solver", "multistart"),
+    "schedule": ("rate_limit", "box_sigma", "solver", "multistart"),
     "aero": ("lift_model", "cl_saturation", "airfoil", "panels", "table", "reynolds"),
 }
 
@@ -138,6 +143,8 @@ class SurfacesProblem:
     q_margin : float                    limits also hold at lambda (1 +/- q_margin) with each point's commands [-]
     compare : tuple[mapping, ...]       ``[compare] gearing``: surface -> ratio of actual deflections to the
                                         reference's (reference 1, surfaces not named 0) [-]
+    scenarios : tuple[SurfaceScenario, ...]   robust-max-lift: every scenario, ``"nominal"`` (the file's own
+                                        section and surfaces) first; () for the other objectives
     """
 
     file: str
@@ -159,6 +166,12 @@ class SurfacesProblem:
     between_points: bool = True
     q_margin: float = 0.0
     compare: tuple[Mapping[str, float], ...] = ()
+    scenarios: tuple[SurfaceScenario, ...] = ()
+
+    @property
+    def holds_reference(self) -> bool:
+        """True when the objective holds the reference surface's deflection (max-control-power, min-effort)."""
+        return self.objective not in FREE_OBJECTIVES
 
     @property
     def continuous(self) -> bool:
@@ -302,7 +315,7 @@ def _lambdas(sch: dict[str, Any], sec: dict[str, Any], file: str) -> np.ndarray:
 
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
-    if sch["objective"] == "max-lift":
+    if sch["objective"] in FREE_OBJECTIVES:
         return None
     if sch["held_deg"] is not None:
         return float(sch["held_deg"])
@@ -351,7 +364,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     if aero["source"] == "table" and aero["cl_alpha"] is None:
         raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
     lim = S.read_table(data.get("limits", {}), _LIMITS, file=file, table="limits")
-    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule")
+    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule", extra_ok=("scenarios",))
     specs = read_surfaces(data["surface"], file=file)
     names = tuple(s.name for s in specs)
     if sch["reference"] not in names:
@@ -371,4 +384,20 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
                            deflection_rate=sch["deflection_rate_deg"], between_points=sch["between_points"],
                            q_margin=lim["q_margin"],
-                           compare=_compare(data.get("compare", {}), names, sch["reference"], file))
+                           compare=_compare(data.get("compare", {}), names, sch["reference"], file,
+                           scenarios=_scenarios(sch, section, surfaces, file))
+
+
+def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[Surface, ...],
+               file: str) -> tuple[SurfaceScenario, ...]:
+    """robust-max-lift's scenarios (nominal first); () for the other objectives, which may not have any."""
+    robust = sch["objective"] == "robust-max-lift"
+    if "scenarios" not in sch:
+        if robust:
+            raise _err(file, "schedule", "scenarios", "objective = \"robust-max-lift\" needs scenarios: add "
+                       "[[schedule.scenarios]] tables (name = ..., and the overrides of that scenario)")
+        return ()
+    if not robust:
+        raise _err(file, "schedule", "scenarios", f"scenarios are for objective = \"robust-max-lift\", "
+                   f"not \"{sch['objective']}\": remove them or change the objective")
+    return read_scenarios(sch["scenarios"], file=file, section=section, surfaces=surfaces, points=sch["points"])

@@ -103,7 +103,7 @@ def solve_surfaces_baselines(problem: SurfacesProblem, system: LinearAeroelastic
     samples = interior_samples(problem.lambdas[idx], pairs_of(idx)) if between else 0
     grid = baseline_grid(system, problem.q, problem.limits, inc, q_margin=float(getattr(problem, "q_margin", 0.0)),
                          between_samples=samples)
-    held = problem.objective != "max-lift" and problem.held is not None
+    held = problem.holds_reference and problem.held is not None
     cap = (problem.reference, abs(float(problem.held))) if held and problem.held else None
     area = problem.section.area
     out = []

@@ -6,7 +6,12 @@ Objectives of the file -> the system optimiser:
 - ``max-control-power`` -> ``max-output-held``: the reference surface's actual deflection held at
   ``held``, lift maximised;
 - ``min-effort`` -> ``min-effort``: reference held, the smallest sum of ``|delta_s|`` of the other
-  surfaces with ``lift >= target q S cl_ref held`` (the rigid section's lift of the reference alone).
+  surfaces with ``lift >= target q S cl_ref held`` (the rigid section's lift of the reference alone);
+- ``robust-max-lift`` -> ``max-min-output`` over the scenarios stacked as one system
+  (:mod:`gearing_opt.optimise.surfaces_robust`): every limit in every scenario, the smallest scenario lift
+  maximised; ``system``, ``values`` and ``active`` are then the nominal scenario's (``active`` names
+  ``<limit>@<scenario>``), ``scenarios`` holds each scenario's response and ``lambda_divergence`` is the
+  smallest scenario's.
 
 Points are excluded as by :mod:`gearing_opt.optimise.margin` for the te/le problems: ``excluded-divergence``
 above ``(1 - divergence_margin)`` times the system's divergence lambda, ``excluded-flutter`` above
@@ -37,9 +42,11 @@ from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
 from .lp import Backend
 from .margin import exclusion_status
-from .system_continuity import SystemContinuity
+from ..system.stack import scenario_output
 from .surfaces_baselines import solve_surfaces_baselines
+from .surfaces_robust import ScenarioResult, scenario_systems, solve_robust_points
 from .system_baselines import FixedGearing
+from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, SystemObjective, solve_system_lp
 
 __all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "surfaces_continuity", "lift_target",
@@ -47,7 +54,7 @@ __all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "surfaces_cont
 
 #: objective of a ``[[surface]]`` file -> objective of :func:`solve_system_lp`
 OBJECTIVE_MAP: dict[str, SystemObjective] = {"max-lift": "max-output", "max-control-power": "max-output-held",
-                                             "min-effort": "min-effort"}
+                                             "min-effort": "min-effort", "robust-max-lift": "max-min-output"}
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays
@@ -65,10 +72,13 @@ class SurfacesResult:
     values : ndarray (n, p)            every output of ``system`` [its unit], NaN where not solved
     active : tuple[tuple[str, ...], ...]  binding limits per point (output names; ``target`` for min-effort)
     target : ndarray (n,) or None      min-effort's lift target [N]
-    lambda_divergence : float          divergence lambda of the system [-] (inf if none)
+    lambda_divergence : float          divergence lambda of the system [-] (inf if none); robust-max-lift:
+                                       the smallest over the scenarios
     pointwise_lift : ndarray (n,) or None  with ``deflection_rate_deg``: the lift of the same schedule without
                                        the rate rows (the other limits, between points too, kept) [N]
+                                       (robust-max-lift: not computed)
     baselines : tuple[FixedGearing, ...]   the fixed-gearing baselines (module docstring; SI, radians)
+    scenarios : tuple[ScenarioResult, ...]   robust-max-lift: every scenario's response, nominal first; else ()
     """
 
     problem: SurfacesProblem
@@ -82,10 +92,31 @@ class SurfacesResult:
     lambda_divergence: float
     pointwise_lift: np.ndarray | None = None
     baselines: tuple[FixedGearing, ...] = ()
+    scenarios: tuple[ScenarioResult, ...] = ()
 
     def output(self, name: str) -> np.ndarray:
         """Output ``name`` at every grid point [its unit] (NaN where not solved)."""
         return self.values[:, self.system.find_output(name)]
+
+    def _scenario_lifts(self) -> np.ndarray:
+        if not self.scenarios:
+            raise ValueError(f"worst_lift and worst_scenario are robust-max-lift's; this result is "
+                             f"{self.problem.objective}'s (its lift: output('lift'))")
+        return np.stack([sc.output("lift") for sc in self.scenarios])
+
+    @property
+    def worst_lift(self) -> np.ndarray:
+        """robust-max-lift: the smallest scenario lift at each point [N] (NaN where not solved)."""
+        lifts = self._scenario_lifts()
+        return np.where(np.all(np.isfinite(lifts), axis=0), np.min(np.nan_to_num(lifts, nan=np.inf), axis=0), np.nan)
+
+    @property
+    def worst_scenario(self) -> tuple[str | None, ...]:
+        """robust-max-lift: the scenario with the smallest lift at each point (the first where tied), None
+        where not solved."""
+        lifts = self._scenario_lifts()
+        w = np.argmin(np.nan_to_num(lifts, nan=np.inf), axis=0)
+        return tuple(self.scenarios[k].name if np.isfinite(lift) else None for k, lift in zip(w, self.worst_lift))
 
 
 def surfaces_system(problem: SurfacesProblem) -> LinearAeroelasticSystem:
@@ -105,28 +136,72 @@ def _lambda_divergence(problem: SurfacesProblem, system: LinearAeroelasticSystem
     return system.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
 
 
-def surfaces_continuity(problem: SurfacesProblem, lam: np.ndarray) -> SystemContinuity:
+def surfaces_continuity(problem: SurfacesProblem, lam: np.ndarray,
+                        scenarios: tuple[str, ...] = ()) -> SystemContinuity:
     """The coupling of the schedule's points ``lam`` (the included grid points): the schedule variable is
     lambda (rates per unit lambda, samples spaced as the te/le files'), every surface's actual deflection
-    rated (not the reference's when it is held: it is constant), between points and the q margin as given."""
+    rated (not the reference's when it is held: it is constant), between points and the q margin as given.
+    ``scenarios``: robust-max-lift's scenario names; the rates then apply to every scenario's deflections
+    (the stacked outputs ``<scenario>:<surface>``), as the te/le robust path rates every model's."""
     rate = problem.deflection_rate
-    held = problem.objective != "max-lift"
-    rates = {} if rate is None else {s: rate for s in problem.names if not (held and s == problem.reference)}
+    held = problem.holds_reference
+    names = [s for s in problem.names if not (held and s == problem.reference)]
+    rated = [scenario_output(sc, s) for sc in scenarios for s in names] if scenarios else names
+    rates = {} if rate is None else {s: rate for s in rated}
     return SystemContinuity(rates=rates, x=lam, between=problem.between_points, q_margin=problem.q_margin)
 
 
 def _solve(problem: SurfacesProblem, system: LinearAeroelasticSystem, idx: np.ndarray,
            target: np.ndarray | None, cont: SystemContinuity, backend: Backend, working_set: bool) -> SystemLPResult:
-    held = problem.objective != "max-lift"
+    held = problem.holds_reference
     return solve_system_lp(system, problem.q[idx], problem.limits, OBJECTIVE_MAP[problem.objective],
                            reference=problem.reference if held else None, held=problem.held if held else None,
                            target=None if target is None else target[idx], divergence_margin=0.0,
                            backend=backend, working_set=working_set, continuity=cont)
 
 
+def _solve_robust(problem: SurfacesProblem, backend: Backend, working_set: bool, baselines: bool) -> SurfacesResult:
+    """robust-max-lift (module docstring): every scenario's limits, continuity in every scenario."""
+    systems = scenario_systems(problem)
+    lam, q = problem.lambdas, problem.q
+    divs = [_lambda_divergence(problem, sys) for sys in systems.values()]
+    lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
+    excl = exclusion_status(lam, min(divs), problem.divergence_margin, lam_f, problem.flutter_margin, problem.q_margin)
+    idx = np.flatnonzero([s == "" for s in excl])
+    n = lam.shape[0]
+    status, lp = list(excl), None
+    values = [np.full((n, len(sys.outputs)), np.nan) for sys in systems.values()]
+    active_sc: list[list[tuple[str, ...]]] = [[()] * n for _ in systems]
+    u = np.full((n, len(problem.surfaces)), np.nan)
+    if idx.size:
+        cont = surfaces_continuity(problem, lam[idx], tuple(systems))
+        sol = solve_robust_points(systems, problem.limits, q[idx], backend=backend, working_set=working_set,
+                                  continuity=cont)
+        lp = sol.lp
+        u[idx] = lp.commands
+        for j, i in enumerate(idx):
+            status[i] = lp.status[j].value
+        for v, a, sv, sa in zip(values, active_sc, sol.values, sol.active):
+            v[idx] = sv
+            for j, i in enumerate(idx):
+                a[i] = sa[j]
+    scen = tuple(ScenarioResult(name=name, system=sys, values=v, active=tuple(a), lambda_divergence=d)
+                 for (name, sys), v, a, d in zip(systems.items(), values, active_sc, divs))
+    active = tuple(tuple(f"{b}@{sc.name}" for sc in scen for b in sc.active[i]) for i in range(n))
+    # the baselines fly the nominal section under the nominal limits (te/le robust: the first scenario), which
+    # favours them: the gains understate the schedule's
+    base = solve_surfaces_baselines(problem, scen[0].system, np.array([s == "" for s in excl]),
+                                    _lambda_divergence(problem, scen[0].system)) if baselines else ()
+    return SurfacesResult(problem=problem, system=scen[0].system, lp=lp, status=tuple(status), commands=u,
+                          values=scen[0].values, active=active, target=None, lambda_divergence=min(divs),
+                          baselines=base, scenarios=scen)
+
+
 def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
                    working_set: bool = True, baselines: bool = True) -> SurfacesResult:
     """Solve the problem's schedule and (``baselines``) its fixed-gearing baselines (module docstring)."""
+    if problem.objective == "robust-max-lift":
+        return _solve_robust(problem, backend, working_set, baselines)
     system = surfaces_system(problem)
     lam, q = problem.lambdas, problem.q
     lam_div = _lambda_divergence(problem, system)

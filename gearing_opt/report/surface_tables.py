@@ -8,7 +8,12 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 - n-surface problems: :func:`surfaces_schedule_frame` -- ``lambda, velocity_m_s, dynamic_pressure_Pa,
   lift_N, cl, alpha_deg, status, active_constraints``, then the per-surface columns, then ``plunge_m``
   (finite ``k_h``), ``lift_target_N`` (min-effort) and ``pointwise_lift_N`` (with ``deflection_rate_deg``: the
-  lift of the same schedule without the rate rows, as the te/le files').
+  lift of the same schedule without the rate rows, as the te/le files'); robust-max-lift: the nominal
+  scenario's columns, then ``worst_lift_N`` (the smallest scenario lift) and ``worst_scenario`` (the scenario
+  that has it).
+- robust-max-lift's ``scenarios.csv``: :func:`surfaces_scenarios_frame` -- ``scenario``, then the columns of
+  ``schedule.csv`` for that scenario's response (``active_constraints``: its own binding limits), scenario by
+  scenario (long format; the te/le ``scenarios.csv`` likewise).
 - n-surface baselines: :func:`surfaces_baselines_frame` (``baselines.csv``, long format) -- ``baseline, lambda,
   dynamic_pressure_Pa, stick, lift_N``, ``<s>_deg`` per surface (actual deflections), ``binding`` (the limits
   fixing the baseline's magnitude, ``;``-joined; ``excluded-divergence`` / ``excluded-flutter`` where the point is
@@ -21,6 +26,7 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -35,7 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SURFACES_FIRST_COLUMNS", "SURFACE_COLUMN_SUFFIXES", "surface_columns", "surfaces_schedule_frame",
            "with_shorthand_surface_columns", "gearing", "BASELINES_FIRST_COLUMNS", "BASELINES_LAST_COLUMNS",
-           "surfaces_baselines_frame", "reference_travel"]
+           "surfaces_baselines_frame", "reference_travel", "surfaces_scenarios_frame"]
 
 #: the leading columns of an n-surface ``schedule.csv``
 SURFACES_FIRST_COLUMNS: tuple[str, ...] = ("lambda", "velocity_m_s", "dynamic_pressure_Pa", "lift_N", "cl",
@@ -82,7 +88,21 @@ def surfaces_schedule_frame(res: "SurfacesResult") -> pd.DataFrame:
         cols["lift_target_N"] = res.target
     if res.pointwise_lift is not None:
         cols["pointwise_lift_N"] = res.pointwise_lift
+    if res.scenarios:
+        cols["worst_lift_N"] = res.worst_lift
+        cols["worst_scenario"] = ["" if w is None else w for w in res.worst_scenario]
     return pd.DataFrame(cols)
+
+
+def surfaces_scenarios_frame(res: "SurfacesResult") -> pd.DataFrame:
+    """robust-max-lift's ``scenarios.csv`` (module docstring); an empty frame for the other objectives."""
+    frames = []
+    for sc in res.scenarios:
+        one = dataclasses.replace(res, system=sc.system, values=sc.values, active=sc.active, scenarios=())
+        f = surfaces_schedule_frame(one)
+        f.insert(0, "scenario", sc.name)
+        frames.append(f)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"scenario": []})
 
 
 def with_shorthand_surface_columns(schedule: pd.DataFrame) -> pd.DataFrame:
@@ -102,7 +122,7 @@ def with_shorthand_surface_columns(schedule: pd.DataFrame) -> pd.DataFrame:
 def reference_travel(problem: "SurfacesProblem") -> float:
     """The reference's full travel T [rad] every control power divides by (te/le's full-stick travel): ``held``
     for the held objectives, else the reference's deflection limit, else its command limit; NaN if none."""
-    if problem.objective != "max-lift" and problem.held:
+    if problem.holds_reference and problem.held:
         return abs(float(problem.held))
     bounds = {lim.output: lim.bound for lim in problem.limits}
     for name in (problem.reference, f"{problem.reference}_cmd"):

@@ -26,7 +26,7 @@ from .tables import first_reversal
 from .validity import VALID_RANGE_ENDS, Landmarks, continuity_sentence
 
 __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
-           "continuity_summary", "SurfacesGain", "surfaces_gains"]
+           "continuity_summary", "SurfacesGain", "surfaces_gains", "robust_summary"]
 
 
 @dataclass(frozen=True)
@@ -98,8 +98,9 @@ def surfaces_landmarks(res: SurfacesResult) -> Landmarks:
     """The marks of the figures: the system's divergence lambda (servos as given), lambda_F, the margins."""
     p = res.problem
     lf = p.flutter_lambda if p.flutter_lambda is not None else math.inf
+    label = f"smallest over the {len(res.scenarios)} scenarios" if res.scenarios else "the section's system"
     return Landmarks(lambda_divergence=res.lambda_divergence, lambda_divergence_effective=res.lambda_divergence,
-                     effective_label="the section's system", divergence_margin=p.divergence_margin,
+                     effective_label=label, divergence_margin=p.divergence_margin,
                      lambda_flutter=lf, flutter_source="[limits] flutter_lambda" if math.isfinite(lf) else "",
                      flutter_margin=p.flutter_margin, lambda_reversal_r0=reversal_lambda_reference_only(res))
 
@@ -143,7 +144,22 @@ def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
             "limits": {lim.output: lim.bound for lim in p.limits},
             "status_counts": _count(res.status), "solver_status": lp.solver_status if lp else "",
             "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0,
-            "gains": [asdict(g) for g in surfaces_gains(res)]}
+            "gains": [asdict(g) for g in surfaces_gains(res)],
+            **robust_summary(res)}
+
+
+def robust_summary(res: SurfacesResult) -> dict[str, Any]:
+    """robust-max-lift's ``summary.json`` keys ({} for the other objectives): ``scenarios`` (names, nominal
+    first), ``lambda_divergence_scenarios`` {name: lambda_DIV} (``lambda_divergence`` is the smallest),
+    ``worst_scenario_counts`` {name: solved points where it has the smallest lift}, ``scenario_changes``
+    {name: [what differs from the nominal]}."""
+    if not res.scenarios:
+        return {}
+    changes = {sc.name: list(sc.changes) for sc in res.problem.scenarios}
+    return {"scenarios": [sc.name for sc in res.scenarios],
+            "lambda_divergence_scenarios": {sc.name: sc.lambda_divergence for sc in res.scenarios},
+            "worst_scenario_counts": _count(w for w in res.worst_scenario if w is not None),
+            "scenario_changes": changes}
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
@@ -177,7 +193,8 @@ def _landmarks_section(res: SurfacesResult) -> list[str]:
     lines = ["## Section and landmarks", "",
              f"chord {fmt(sec.chord)} m, span {fmt(sec.span)} m, k_alpha {fmt(sec.k_alpha)} N m/rad, "
              f"e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha {fmt(sec.cm_alpha)} /rad.", "",
-             f"- lambda_DIV (the section's system, servos as given): {fmt(m.lambda_divergence)}",
+             f"- lambda_DIV ({m.effective_label if res.scenarios else 'the section' + chr(39) + 's system'}, servos as "
+             f"given): {fmt(m.lambda_divergence)}",
              f"- lambda_REV of `{p.reference}` alone (rigid servo): {fmt(m.lambda_reversal_r0)}",
              f"- lambda_F ([limits] flutter_lambda): {fmt(m.lambda_flutter)}",
              f"- statuses: {', '.join(f'{k} {v}' for k, v in _count(res.status).items())}", ""]
@@ -233,6 +250,8 @@ def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
             f"without the rate rows (the sum over the grid points), at most {fmt(cost['max_lift_given_up_N'])} N"
             + (f" at lambda = {fmt(at)}" if at is not None else "") + "; per point: `pointwise_lift_N - lift_N` in "
             "schedule.csv.", ""]
+
+
 def _gearing_text(g: dict[str, float]) -> str:
     return ", ".join(f"{n} {fmt(v)}" for n, v in g.items() if v != 0.0)
 
@@ -241,7 +260,7 @@ def _gains_section(res: SurfacesResult) -> list[str]:
     gains = surfaces_gains(res)
     if not gains:
         return []
-    held = res.problem.objective != "max-lift"
+    held = res.problem.holds_reference
     rows = [(g.baseline, _gearing_text(g.gearing), fmt(g.lambda_reversal) if math.isfinite(g.lambda_reversal)
              else "never", fmt(g.first_reversal) if math.isfinite(g.first_reversal) else "none on grid",
              fmt(g.stick_reversed_from) if math.isfinite(g.stick_reversed_from) else "never",
@@ -262,6 +281,27 @@ def _gains_section(res: SurfacesResult) -> list[str]:
                      "mean gain [N]", "min gain [N]", "points"), rows), ""]
 
 
+def _scenarios_section(res: SurfacesResult) -> list[str]:
+    """robust-max-lift: the scenarios and, per lambda, each scenario's lift at the robust commands."""
+    if not res.scenarios:
+        return []
+    changes = {sc.name: sc.changes for sc in res.problem.scenarios}
+    worst = _count(w for w in res.worst_scenario if w is not None)
+    rows = [(f"`{sc.name}`", "; ".join(changes.get(sc.name, ())) or "the file's section and surfaces",
+             fmt(sc.lambda_divergence), worst.get(sc.name, 0)) for sc in res.scenarios]
+    out = ["## Scenarios", "",
+           f"robust-max-lift: one set of commands per lambda satisfies every limit in all {len(res.scenarios)} "
+           "scenarios and maximises the smallest scenario lift (each scenario's own system re-solved at the "
+           "commands and certified). The schedule's columns are the nominal scenario's; `worst_lift_N` and "
+           "`worst_scenario` in schedule.csv, every scenario's response in scenarios.csv.", "",
+           *_table(("scenario", "changes from the nominal", "lambda_DIV", "points where it is the worst"), rows), ""]
+    lam, w, ws = res.problem.lambdas, res.worst_lift, res.worst_scenario
+    body = [[fmt(lam[i]), fmt(w[i]), ws[i] or "-", *(fmt(sc.output("lift")[i]) for sc in res.scenarios),
+             res.status[i]] for i in range(lam.shape[0])]
+    header = ["lambda", "worst lift [N]", "worst scenario", *(f"lift `{sc.name}` [N]" for sc in res.scenarios), "status"]
+    return out + _table(header, body) + [""]
+
+
 def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
     """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
@@ -277,6 +317,7 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]
     out += _gains_section(res)
+    out += _scenarios_section(res)
     out += _schedule_section(res, schedule)
     return "\n".join(out)
 
