@@ -384,7 +384,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
                            deflection_rate=sch["deflection_rate_deg"], between_points=sch["between_points"],
                            q_margin=lim["q_margin"],
-                           compare=_compare(data.get("compare", {}), names, sch["reference"], file,
+                           compare=_compare(data.get("compare", {}), names, sch["reference"], file),
                            scenarios=_scenarios(sch, section, surfaces, file))
 
 

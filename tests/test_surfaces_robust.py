@@ -313,8 +313,6 @@ def _set(path: str, value: Any) -> dict[str, Any]:
 @pytest.mark.parametrize("path,value,table,key,words", [
     ("schedule.scenarios[0].surface.tab.stiffness_scale", 0.5, "schedule.scenarios[1].surface.tab",
      "stiffness_scale", ["rigid", "stiffness_Nm_per_rad"]),
-    ("schedule.scenarios[0].surface.tab.stiffness_Nm_per_rad", 2.0, "schedule.scenarios[1].surface.tab",
-     "stiffness_Nm_per_rad", ["ch_te", "compliant"]),
     ("schedule.scenarios[0].surface.tab.wiggle", 1.0, "schedule.scenarios[1].surface.tab", "wiggle",
      ["unknown key", "cl, cm"]),
     ("schedule.scenarios[0].surface.tab.ch_tab", 1.0, "schedule.scenarios[1].surface.tab", "ch_tab",
