@@ -99,9 +99,9 @@ def solve_surfaces_baselines(problem: SurfacesProblem, system: LinearAeroelastic
     """Every baseline of the problem on its grid (``included``: the points the schedule solves)."""
     inc = np.asarray(included, dtype=bool)
     idx = np.flatnonzero(inc)
-    between = bool(getattr(problem, "between_points", False))
+    between = problem.between_points
     samples = interior_samples(problem.lambdas[idx], pairs_of(idx)) if between else 0
-    grid = baseline_grid(system, problem.q, problem.limits, inc, q_margin=float(getattr(problem, "q_margin", 0.0)),
+    grid = baseline_grid(system, problem.q, problem.limits, inc, q_margin=problem.q_margin,
                          between_samples=samples)
     held = problem.holds_reference and problem.held is not None
     cap = (problem.reference, abs(float(problem.held))) if held and problem.held else None
