@@ -7,9 +7,13 @@
        ``solve_surfaces``: system build, divergence/flutter exclusion, ``solve_system_lp`` (recession test,
        block LP, polishing, certification by the system's own solve);
    (c) (b) plus the per-surface ``schedule.csv`` table (``surfaces_schedule_frame``).
-   Ratio (b)/(a) (issue 10: "no slower than today").
+   Ratio (b)/(a) (issue 10: "no slower than today"). Both pointwise (the te/le core has no coupling rows; the
+   [[surface]] file sets ``between_points = false``) and without baselines (``baselines=False``): the optimiser
+   alone, like with like.
 2. A six-surface ``[[surface]]`` problem (three TE and three LE compliant surfaces, hinge cross terms; every
-   deflection, command, torque, LE-incidence, alpha and C_L limit), 200 points, ``solve_surfaces`` (target < 50 ms).
+   deflection, command, torque, LE-incidence, alpha and C_L limit), 200 points, ``solve_surfaces`` pointwise and
+   without baselines (target < 50 ms); then the same problem as a user gets it by default (limits between grid
+   points, fixed-gearing baselines), for the record.
 
 Run: ``python benchmarks/bench_surfaces.py [--points 200] [--repeat 20]``
 """
@@ -17,6 +21,7 @@ Run: ``python benchmarks/bench_surfaces.py [--points 200] [--repeat 20]``
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -53,7 +58,7 @@ def as_surfaces(p: Any) -> dict[str, Any]:
             "limits": {"alpha_deg": math.degrees(lim.alpha), "le_incidence_deg": math.degrees(lim.le_incidence),
                        "cl_max": lim.cl_max, "divergence_margin": lim.divergence_margin},
             "schedule": {"lambda": [sch.low, sch.high], "points": sch.points, "objective": "max-lift",
-                         "reference": "te"},
+                         "reference": "te", "between_points": False},
             "surface": surf}
 
 
@@ -75,7 +80,8 @@ def six_surfaces(points: int) -> dict[str, Any]:
                                              "e_over_c": -0.08595},
             "aero": {"source": "table", "cl_alpha": 6.757, "hinge_source": "none"},
             "limits": {"alpha_deg": 8.0, "le_incidence_deg": 12.0, "cl_max": 1.0, "divergence_margin": 0.2},
-            "schedule": {"lambda": [0.05, 1.4], "points": points, "objective": "max-lift", "reference": "te1"},
+            "schedule": {"lambda": [0.05, 1.4], "points": points, "objective": "max-lift", "reference": "te1",
+                         "between_points": False},
             "surface": surf}
 
 
@@ -87,10 +93,12 @@ def main() -> None:
     p = problem_from_dict({**PROBLEM, "schedule": {**PROBLEM["schedule"], "points": args.points}}, file="<bench>")
     sp = surfaces_problem_from_dict(as_surfaces(p), file="<bench>")
     six = surfaces_problem_from_dict(six_surfaces(args.points), file="<bench>")
-    today_core(p), solve_surfaces(sp), solve_surfaces(six)  # warm-up
-    (t_a, c_a, u_a), (t_b, c_b, r_b), (t_c, c_c, _), (t_6, c_6, r_6) = _time(
-        [lambda: today_core(p), lambda: solve_surfaces(sp), lambda: surfaces_schedule_frame(solve_surfaces(sp)),
-         lambda: solve_surfaces(six)], args.repeat)
+    six_default = dataclasses.replace(six, between_points=True)
+    today_core(p), solve_surfaces(sp), solve_surfaces(six), solve_surfaces(six_default)  # warm-up
+    (t_a, c_a, u_a), (t_b, c_b, r_b), (t_c, c_c, _), (t_6, c_6, r_6), (t_d, c_d, _) = _time(
+        [lambda: today_core(p), lambda: solve_surfaces(sp, baselines=False),
+         lambda: surfaces_schedule_frame(solve_surfaces(sp, baselines=False)),
+         lambda: solve_surfaces(six, baselines=False), lambda: solve_surfaces(six_default)], args.repeat)
     sysm = r_b.system
     ok = np.all(np.isfinite(r_b.commands), axis=1)
     lift_a = sysm.response(sp.q[ok], u_a[ok])[:, sysm.find_output("lift")]
@@ -105,6 +113,8 @@ def main() -> None:
     st = {s: r_6.status.count(s) for s in set(r_6.status)}
     print(f"  6 surfaces ({len(six.limits)} limits), solve_surfaces        {t_6 * 1e3:7.2f} / {c_6 * 1e3:7.2f} ms"
           f"   (target < 50 ms; statuses {st})")
+    print(f"  6 surfaces, defaults (between points, 7 baselines)     {t_d * 1e3:7.2f} / {c_d * 1e3:7.2f} ms"
+          f"   (for the record: {t_d / t_6:.1f}x the pointwise solve)")
 
 
 if __name__ == "__main__":
