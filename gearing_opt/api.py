@@ -229,16 +229,19 @@ class SurfacesSolution(_FolderSolution):
 
         Parameters
         ----------
-        kind : one of ``gearing_opt.report.figures.SURFACES_FIGURE_KINDS`` (e.g. ``"surfaces_lift"``)
+        kind : one of ``gearing_opt.report.figures.SURFACES_FIGURE_KINDS`` (e.g. ``"surfaces_lift"``), or the
+               stem of the figure's file in the result folder (``"lift"``, ``"deflections"``, ``"gearings"``,
+               ``"limits"``), as the te/le and wing results take them
 
         Raises
         ------
         ValueError   an unknown ``kind`` (the message lists the valid ones)
         """
-        from .report.figures import make_surfaces_figure
+        from .report.figures import SURFACES_FIGURES, make_surfaces_figure
         from .report.surfaces_report import surfaces_landmarks
 
-        return make_surfaces_figure(kind, self.problem, self.schedule, surfaces_landmarks(self.result),
+        stems = {name.rsplit(".", 1)[0]: k for name, (k, _) in SURFACES_FIGURES.items()}
+        return make_surfaces_figure(stems.get(kind, kind), self.problem, self.schedule, surfaces_landmarks(self.result),
                                     self.tables.get("baselines.csv"))
 
 

@@ -246,6 +246,13 @@ def _cmd_check(args: argparse.Namespace) -> int:
             assert isinstance(p, WingProblem)
             for warning in wing_warnings(p):
                 _err(warning)
+        elif type(p).__name__ == "SurfacesProblem":
+            from .optimise.surfaces_warnings import surfaces_warnings
+            from .surfaces_problem import SurfacesProblem
+
+            assert isinstance(p, SurfacesProblem)
+            for warning in surfaces_warnings(p):
+                _err(warning)
     return 1 if bad else 0
 
 

@@ -64,7 +64,6 @@ __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_di
 
 #: schedule objectives of a ``[[surface]]`` file
 OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
-#: the objectives that hold no reference deflection
 #: the objectives with every surface free (the others hold the reference)
 FREE_OBJECTIVES: tuple[str, ...] = ("max-lift", "robust-max-lift")
 #: derivative sources of a ``[[surface]]`` file
@@ -349,6 +348,9 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tup
                            f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
             if key == reference and v != 1:
                 raise _err(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
+        if not any(key != reference for key in entry):
+            raise _err(file, "compare", "gearing", f"gearing entry {k + 1} = {entry!r}: names no surface other than "
+                       f"the reference \"{reference}\" (the reference alone is a default baseline already)")
         out.append({n: float(entry.get(n, 1.0 if n == reference else 0.0)) for n in names})
     return tuple(out)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .tables import DerivedNumbers, GainRow, first_reversal
-from .validity import VALID_RANGE_ENDS, Landmarks, landmarks, valid_range
+from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, valid_range
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -248,6 +248,7 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
     u_lo, u_hi = (float(v) for v in velocity_from_lambda(problem.section, [vr.lambda_low, vr.lambda_high]))
     why = _ENDS.get(vr.ends_by, vr.ends_by).format(m=marks.divergence_margin, lim=fmt(marks.divergence_limit),
                                                     mf=marks.flutter_margin, flim=fmt(marks.flutter_limit))
+    why += q_margin_clause(vr.ends_by, problem.limits.q_margin)
     text = (f"**Valid range:** the schedule is valid for lambda = {fmt(vr.lambda_low)} to {fmt(vr.lambda_high)} "
             f"(U = {u_lo:.3g} to {u_hi:.3g} m/s); it ends there because {why}.")
     lde = marks.lambda_divergence_effective
@@ -270,7 +271,9 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
     if viol is not None:
         try:
             v = float(viol)
-            text += (f" Between grid points (commands interpolated linearly, dense check) the largest limit "
+            where = ("Between grid points and across each point's q-margin range" if problem.limits.q_margin > 0
+                     else "Between grid points")
+            text += (f" {where} (commands interpolated linearly, dense check) the largest limit "
                      f"violation is {v:.3g} (relative to the limit).")
         except (TypeError, ValueError):
             pass
@@ -402,6 +405,8 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     lines += _headline(schedule, gains) + [""]
     lines += _problem_section(problem) + [""] + _derived_section(derived, marks, problem) + [""]
     lines += _gains_section(schedule, gains) + [""]
+    if problem.schedule.deflection_rate is not None:
+        lines += [BASELINE_RATE_NOTE, ""]
     if problem.schedule.objective == "robust-max-lift":
         lines += [f"Robust schedule: its lift is the worst scenario's, while the baselines are evaluated with one "
                   f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "

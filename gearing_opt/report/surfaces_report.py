@@ -23,7 +23,7 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from .markdown import fmt
 from .tables import first_reversal
-from .validity import VALID_RANGE_ENDS, Landmarks, continuity_sentence
+from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, Landmarks, continuity_sentence, q_margin_clause
 
 __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
            "continuity_summary", "SurfacesGain", "surfaces_gains", "robust_summary"]
@@ -225,6 +225,7 @@ def _validity_paragraph(res: SurfacesResult, summary: dict[str, Any]) -> str:
     u = {float(lv): float(v) for lv, v in zip(p.lambdas, p.velocity)}
     why = VALID_RANGE_ENDS.get(vr["ends_by"], vr["ends_by"]).format(
         m=m.divergence_margin, lim=fmt(m.divergence_limit), mf=m.flutter_margin, flim=fmt(m.flutter_limit))
+    why += q_margin_clause(vr["ends_by"], p.q_margin)
     text = (f"**Valid range:** the schedule is valid for lambda = {fmt(vr['lambda_low'])} to "
             f"{fmt(vr['lambda_high'])} (U = {u[vr['lambda_low']]:.3g} to {u[vr['lambda_high']]:.3g} m/s); it ends "
             f"there because {why}.")
@@ -276,6 +277,12 @@ def _gains_section(res: SurfacesResult) -> list[str]:
         text += (f" Held objective: every baseline's reference deflection is also capped at the held "
                  f"{fmt(math.degrees(res.problem.held or 0.0))} deg (`{HELD_CAP_NAME}`), so it flies the reference "
                  "as the schedule does wherever its other limits allow: like with like.")
+    if res.problem.deflection_rate is not None:
+        text += f" {BASELINE_RATE_NOTE}"
+    if res.scenarios:
+        text += (" Robust schedule: the baselines fly the nominal scenario under the nominal limits only (a "
+                 "baseline may break another scenario's limits) and the gains compare nominal lifts, which favours "
+                 "the baselines.")
     return ["## Gains over the baselines", "", text, "",
             *_table(("baseline", "gearing", "lambda_REV", "reverses on grid", "stick reversed from",
                      "mean gain [N]", "min gain [N]", "points"), rows), ""]

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
-           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "continuity_sentence", "caption_note"]
+           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "BASELINE_RATE_NOTE", "q_margin_clause", "continuity_sentence", "caption_note"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
 #: (``[schedule] between_points = false`` and no deflection rate)
@@ -42,6 +42,14 @@ VALID_RANGE_ENDS: dict[str, str] = {
     "infeasible": "the next point is infeasible (no command set meets every limit)",
     "target-unreachable": "the next point cannot reach the target lift within the limits",
 }
+
+
+def q_margin_clause(ends_by: str, q_margin: float) -> str:
+    """What a valid-range sentence adds after :data:`VALID_RANGE_ENDS` when ``q_margin`` moves the margins: a
+    point is excluded when lambda (1 + q_margin) lies above the limit, not lambda itself ("" otherwise)."""
+    if q_margin > 0 and ends_by in ("divergence-margin", "flutter-margin"):
+        return f", applied at lambda (1 + q_margin) with q_margin = {q_margin:g}"
+    return ""
 
 
 def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: str) -> str:
@@ -71,9 +79,17 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
         parts.append(f"Each point's commands also meet every limit at {variable} (1 +/- {qm:g}) (q_margin).")
     viol = summary.get("between_points_max_violation")
     if viol is not None and math.isfinite(_float(viol, math.nan)):
-        parts.append(f"Between grid points (commands interpolated linearly, dense check) the largest limit "
+        where = "Between grid points and across each point's q-margin range" if qm > 0 else "Between grid points"
+        parts.append(f"{where} (commands interpolated linearly, dense check) the largest limit "
                      f"violation is {_float(viol, math.nan):.3g} (relative to the limit).")
     return " ".join(parts)
+
+
+#: what every report adds to its baselines' description when the schedule's deflections are rate-limited
+BASELINE_RATE_NOTE = ("The baselines are not rate-limited: a fixed gearing's magnitude is chosen point by point "
+                      "(under the schedule's limits, between grid points too), so where it reverses its stick it "
+                      "does so within one grid interval, which the schedule's deflection rate does not allow; the "
+                      "gains credit the baselines with that freedom.")
 
 
 def caption_note(continuous: bool) -> str:

@@ -27,7 +27,7 @@ import pandas as pd
 
 from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
-from .validity import caption_note, continuity_sentence
+from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
            "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
@@ -225,7 +225,8 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     lines += ["", "## Fixed gearings (baselines)", "",
               "Each gearing is scaled at each q to the largest deflection every limit allows.", "",
               "Above its roll reversal a baseline is flown with the stick reversed (commands -t g, `stick` = -1 "
-              "in baselines.csv), as the section's fair baselines are.", "",
+              "in baselines.csv), as the section's fair baselines are."
+              + (f" {BASELINE_RATE_NOTE}" if res.problem.deflection_rate is not None else ""), "",
               "| baseline | gearing | roll reversal [Pa] | stick reversed |", "|---|---|---|---|"]
     for b in res.baselines:
         gear = ", ".join(f"{k} {v:.4g}" for k, v in b.gearing.items() if v != 0)

@@ -1,0 +1,73 @@
+"""What ``gearing-opt check`` reports without failing for a ``[[surface]]`` file (the te/le files' warnings,
+:func:`gearing_opt.problem.problem_warnings`, for n surfaces), one line each:
+
+- grid points that will be ``excluded-divergence`` / ``excluded-flutter`` (the margins applied at
+  lambda (1 + q_margin), as the solve applies them);
+- a ``[limits] flutter_lambda`` with compliant servos (a published flutter point is normally the rigid-servo
+  one; compliant surfaces can flutter lower), or compliant servos and no flutter point at all;
+- a surface with neither ``deflection_deg`` nor ``command_deg``: only the other limits (alpha, LE incidence,
+  torque, C_L) then bound it, and the linear derivatives are used at whatever deflection they allow.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.margin import exclusion_status
+from ..surfaces_problem import SurfacesProblem
+from .surfaces_schedule import surfaces_system
+
+__all__ = ["surfaces_warnings"]
+
+
+def _margins(problem: SurfacesProblem, file: str) -> list[str]:
+    sec = problem.section
+    lam = problem.lambdas
+    lam_div = surfaces_system(problem).divergence_pressure() * sec.area * sec.chord / sec.k_alpha
+    lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
+    status = np.array(exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin,
+                                       problem.q_margin))
+    qm = f" at lambda (1 + q_margin), q_margin = {problem.q_margin:g}" if problem.q_margin > 0 else ""
+    out = []
+    for kind, what in (("excluded-divergence", f"the divergence margin ({problem.divergence_margin:g} of "
+                                               f"lambda_DIV {lam_div:.4g}{qm})"),
+                       ("excluded-flutter", f"the flutter margin ({problem.flutter_margin:g} of lambda_F "
+                                            f"{lam_f:.4g}{qm})")):
+        hit = status == kind
+        if np.any(hit):
+            out.append(f"{file}: warning: [schedule] {int(hit.sum())} of {lam.size} points (lambda "
+                       f"{lam[hit].min():.4g}..{lam[hit].max():.4g}) lie past {what}; they will be reported as "
+                       f"{kind}")
+    return out
+
+
+def _flutter(problem: SurfacesProblem, file: str) -> list[str]:
+    compliant = [s.name for s in problem.surfaces if math.isfinite(s.stiffness)]
+    if not compliant:
+        return []
+    names = ", ".join(compliant)
+    if problem.flutter_lambda is not None:
+        return [f"{file}: warning: [limits] flutter_lambda = {problem.flutter_lambda:.4g} with compliant servos "
+                f"({names}) may be unconservative: a published flutter point is normally the rigid-servo one, and "
+                "compliant surfaces can flutter lower (docs/dynamics.md)"]
+    return [f"{file}: warning: compliant servos ({names}) and no flutter point ([limits] flutter_lambda): the "
+            "schedule is not limited by flutter, which compliant surfaces can bring low (docs/dynamics.md)"]
+
+
+def _unlimited(problem: SurfacesProblem, file: str) -> list[str]:
+    limited = {lim.output for lim in problem.limits}
+    out = []
+    for s in problem.surfaces:
+        if s.name not in limited and f"{s.name}_cmd" not in limited:
+            out.append(f"{file}: warning: [[surface]] \"{s.name}\" has neither deflection_deg nor command_deg: only "
+                       "the other limits bound it, and its linear derivatives are used at whatever deflection "
+                       "they allow")
+    return out
+
+
+def surfaces_warnings(problem: SurfacesProblem) -> list[str]:
+    """The check's warnings of a ``[[surface]]`` problem (module docstring); [] when there are none."""
+    file = problem.file
+    return _margins(problem, file) + _flutter(problem, file) + _unlimited(problem, file)
