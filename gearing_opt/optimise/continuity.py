@@ -336,8 +336,14 @@ def schedule_coupling(problem: "Problem", models: "list[SectionModel]", lam: np.
 
 
 def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], lam_f: float, f_src: str,
-                       chk: Any, rate_cost: dict[str, Any] | None, reasons: list[str]) -> dict[str, Any]:
-    """The summary keys of continuity and validity (shared by the convex and robust paths)."""
+                       chk: Any, rate_cost: dict[str, Any] | None, reasons: list[str],
+                       shortfall: tuple[float | None, float | None] = (None, None)) -> dict[str, Any]:
+    """The summary keys of continuity and validity (shared by the convex and robust paths).
+
+    ``shortfall = (s*, lambda)``: the continuity guard's smallest worst relative shortfall against each
+    point's pointwise optimum [-] (0 without coupling rows, None where not guarded: min-effort, the
+    nonlinear path) and the lambda where the schedule's relative shortfall is largest (None where s* is
+    within 1e-9 of 0) (``continuity_shortfall``, ``continuity_shortfall_lambda``)."""
     sch = problem.schedule
     return {
         "lambda_flutter": lam_f,
@@ -351,6 +357,8 @@ def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], l
         "between_points_check": None if chk is None else {"lambda": chk.lam, "limit": chk.limit,
                                                           "points": chk.points},
         "rate_cost": rate_cost,
+        "continuity_shortfall": shortfall[0],
+        "continuity_shortfall_lambda": shortfall[1],
         "solver_failures": reasons,
     }
 

@@ -55,6 +55,7 @@ from .formulate import (LimitBlock, capped_lift_lp, floor_values, lift_lp, min_g
                         solve_tie_break, tie_break_lp)
 from .margin import exclusion_status, flutter_limit, included_points
 from .limits import CHECK_TOL, binding_limits, check_limits
+from .guard import Guard, shortfall_of, solve_guarded
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .result import Result
 
@@ -82,6 +83,9 @@ class SolveOutcome:
     solver_status : str            package vocabulary (:data:`~gearing_opt.optimise.lp.STATUS_MAP`)
     iterations : int
     solver_time : float            [s] inside the solver
+    shortfall : float or None      the continuity guard's s* [-] (0 without coupling rows; None: not guarded)
+    shortfall_at : int or None     local index of the point where the final schedule's relative shortfall
+                                   is largest (None where s* <= ZERO_SHORTFALL)
     """
 
     u: np.ndarray
@@ -92,6 +96,8 @@ class SolveOutcome:
     iterations: int = 0
     solver_time: float = 0.0
     reason: str = ""
+    shortfall: float | None = None
+    shortfall_at: int | None = None
 
 
 def _prices(sol: LPSolution, names: tuple[str, ...], bounds: np.ndarray, scale: np.ndarray,
@@ -238,16 +244,29 @@ def _max_lift(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Bac
     rows = schedule_coupling(problem, [m], lam, [maps], pairs, cont)
     lz = _lazy(rows, n)
     scale = objective_scale(maps.lift, uniform=rows is not None)
-    s1 = _solve_lazy(lambda: lift_lp(lb, maps.lift, scale, coupling=lz.fn(2) if lz else None), lz, backend)
+    s1, guard = _stage_one(lambda: lift_lp(lb, maps.lift, scale, coupling=lz.fn(2) if lz else None), lz, backend)
     best = np.einsum("ni,ni->n", maps.lift, s1.x)
     u, it2, t2, st2 = _tie_break(lb, maps.lift, scale, best, maps.beta, maps.gamma, None, backend, lz, x1=s1.x)
     if s1.status == "almost" and st2 == "optimal":
         st2 = "optimal-inaccurate"
     notes: list[list[str]] = [[] for _ in range(n)]
     _pair_notes(rows, u, notes, np.arange(n))
+    sf, at = shortfall_of(guard, np.einsum("ni,ni->n", maps.lift, u) / scale)
     return SolveOutcome(u=u, status=["optimal"] * n, notes=notes,
                         prices=_prices(s1, lb.names, lb.bounds, scale), solver_status=st2,
-                        iterations=s1.iterations + it2, solver_time=s1.solve_time + t2)
+                        iterations=s1.iterations + it2, solver_time=s1.solve_time + t2, shortfall=sf,
+                        shortfall_at=at)
+
+
+def _stage_one(make: Callable[[], BlockLP], lz: LazyCoupling | None, backend: Backend
+               ) -> tuple[LPSolution, Guard | None]:
+    """The maximising objective's optimum: per point without coupling; with coupling rows the guarded
+    stages (:func:`gearing_opt.optimise.guard.solve_guarded`). (solution, guard or None)."""
+    if lz is None:
+        return _solve_lazy(make, None, backend), None
+    g = solve_guarded(make, lz, backend)
+    return (g.sol, g) if isinstance(g, Guard) else (g, None)
+
 
 
 def _rate_breaks(screen_lo: np.ndarray, screen_hi: np.ndarray, lam: np.ndarray, pairs: np.ndarray,
@@ -321,14 +340,17 @@ def _held_sub(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndar
     return _HeldSub(idx, sub, lb, crow, lz, coupled, scale, target)
 
 
-def _largest_lift(hs: _HeldSub, objective: str, b: float, backend: Backend) -> LPSolution:
-    """Stage 1: the largest lift (max-control-power's objective; min-effort's reachability); coupled
-    min-effort: the largest total of min(lift, target)."""
+def _largest_lift(hs: _HeldSub, objective: str, b: float, backend: Backend) -> tuple[LPSolution, Guard | None]:
+    """Stage 1: the largest lift (max-control-power's objective, guarded where coupled; min-effort's
+    reachability); coupled min-effort: the largest total of min(lift, target). (solution, guard or None)."""
     lb, sub, scale, lz = hs.lb, hs.sub, hs.scale, hs.lz
     if objective == "min-effort" and hs.coupled:
         return _solve_lazy(lambda: capped_lift_lp(lb, sub.lift, scale, sub.beta, b, hs.target,
-                                                  lz.fn(3) if lz else None), lz, backend)
-    return _solve_lazy(lambda: lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None), lz, backend)
+                                                  lz.fn(3) if lz else None), lz, backend), None
+    make = lambda: lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None)  # noqa: E731
+    if objective == "max-control-power":
+        return _stage_one(make, lz, backend)
+    return _solve_lazy(make, lz, backend), None
 
 
 def _least_gamma(hs: _HeldSub, best: np.ndarray, b: float, backend: Backend) -> tuple[LPSolution, np.ndarray]:
@@ -375,7 +397,7 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
     hs = _held_sub(problem, m, lam, idx, gidx, cont, b)
     sub, scale = hs.sub, hs.scale
     iters, t = 0, 0.0
-    s1 = _largest_lift(hs, objective, b, backend)
+    s1, guard = _largest_lift(hs, objective, b, backend)
     iters, t = iters + s1.iterations, t + s1.solve_time
     if s1.status == "infeasible":
         return _coupling_infeasible(u, status, notes, idx, s1, cont)
@@ -409,8 +431,11 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
         status[i] = str(final_status[j])
     _pair_notes(hs.crow, x, notes, idx)
     full_prices = {k: _scatter(v, idx, n) for k, v in prices.items()}
+    sf, at = (None, None) if objective == "min-effort" else \
+        shortfall_of(guard, np.einsum("ni,ni->n", sub.lift, x) / scale)
     return SolveOutcome(u=u, status=status, notes=notes, prices=full_prices, solver_status=solver_status,
-                        iterations=iters, solver_time=t)
+                        iterations=iters, solver_time=t, shortfall=sf,
+                        shortfall_at=None if at is None else int(idx[at]))
 
 
 def _block_rows(lb: LimitBlock) -> list[Any]:
@@ -593,6 +618,7 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     resp_in = response_from_model(m, lam[idx], u_in[:, 0], u_in[:, 1])
     resp = merge_response(empty_response(m, lam), resp_in, idx)
     status, active = _point_status(excl, idx, st_in, binding_limits(problem, resp_in), out.notes)
+    shortfall = (out.shortfall, None if out.shortfall_at is None else float(lam[idx][out.shortfall_at]))
     rate_cost = None
     pointwise = None
     if cont.has_rate and idx.size:
@@ -604,7 +630,7 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     prices = ({} if obj == "min-effort" else {k: _scatter(v, idx, nall) for k, v in out.prices.items()})
     extra = {"solver_detail": {"backend": backend, "iterations": out.iterations},
              "timing": {"solver_s": out.solver_time}, "shadow_prices": prices,
-             **continuity_summary(problem, lam, status, lam_f, f_src, chk, rate_cost, reasons)}
+             **continuity_summary(problem, lam, status, lam_f, f_src, chk, rate_cost, reasons, shortfall)}
     res = build_result(problem, lam, resp, status, active, solver_name="convex",
                        solver_status=summary_status([status[i] for i in idx], out.solver_status) if idx.size else "not-solved",
                        solve_time=solve_time, extra_summary=extra, lambda_divergence_effective=lam_div_eff,

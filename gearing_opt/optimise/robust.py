@@ -31,8 +31,9 @@ from .assemble import build_result, empty_response, merge_response, schedule_fra
 from .continuity import (Continuity, LazyCoupling, continuity_of, continuity_summary, dense_check, grid_block,
                          pairs_of, schedule_coupling)
 from .formulate import LimitBlock, floor_values, objective_scale, robust_lp, solve_tie_break, tie_break_lp
+from .guard import Guard, shortfall_of, solve_guarded, solve_lazy
 from .limits import CHECK_TOL, binding_limits, check_limits
-from .lp import Backend, BlockLP, LPSolverError, solve_block_lp
+from .lp import Backend, BlockLP, LPSolverError
 from .margin import exclusion_status, flutter_limit
 from .result import Result
 
@@ -79,6 +80,7 @@ class _Points:
     prices: dict[str, np.ndarray]
     reasons: list[str]
     failed: np.ndarray
+    shortfall: tuple[float | None, int | None] = (None, None)
 
 
 def _robust_blocks(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray,
@@ -97,11 +99,16 @@ def _robust_blocks(scen: list[tuple[str, "Problem"]], models: list[SectionModel]
 
 def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.ndarray], scale: np.ndarray,
                lz: LazyCoupling | None, backend: Backend
-               ) -> tuple[np.ndarray, int, float, str, dict[str, np.ndarray]]:
-    """The robust LP and its tie-break: (commands, iterations, solver time [s], status, prices by limit)."""
-    s1 = solve_block_lp(robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None), backend)
-    while lz is not None and s1.status != "infeasible" and lz.update(s1.x[:, :2]):
-        s1 = solve_block_lp(robust_lp(blocks, lifts, scale, lz.fn(3)), backend)
+               ) -> tuple[np.ndarray, int, float, str, dict[str, np.ndarray], tuple[float, int | None]]:
+    """The robust LP (guarded where coupled, :mod:`gearing_opt.optimise.guard`) and its tie-break: (commands,
+    iterations, solver time [s], status, prices by limit, (s*, local index where the shortfall is largest))."""
+    make = lambda: robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None)  # noqa: E731
+    guard = solve_guarded(make, lz, backend) if lz is not None else None
+    if guard is None:
+        s1 = solve_lazy(make, None, backend)
+    else:
+        s1 = guard.sol if isinstance(guard, Guard) else guard
+    guard = guard if isinstance(guard, Guard) else None
     worst = s1.x[:, 2] * scale
     g_all = np.concatenate([b.G for b in blocks], axis=1)
 
@@ -129,7 +136,8 @@ def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.
             v = scale * s1.z[:, off + j] / b.bounds[:, j]
             prices[name] = prices.get(name, 0.0) + v
         off += b.m
-    return u, iters, t_solver, solver_status, prices
+    worst_now = np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale
+    return u, iters, t_solver, solver_status, prices, shortfall_of(guard, worst_now)
 
 
 def _certify(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray, u: np.ndarray,
@@ -157,10 +165,12 @@ def _points(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: n
     prices: dict[str, np.ndarray] = {}
     reasons: list[str] = []
     failed = np.zeros(n, dtype=bool)
+    shortfall: tuple[float | None, int | None] = (None, None)
     if n:
         maps, blocks, lifts, scale, lz = _robust_blocks(scen, models, li, pairs, cont)
         try:
-            u, iters, t_solver, solver_status, prices = _solve_lps(maps, blocks, lifts, scale, lz, backend)
+            u, iters, t_solver, solver_status, prices, shortfall = _solve_lps(maps, blocks, lifts, scale, lz,
+                                                                              backend)
         except LPSolverError as exc:
             u = np.full((n, 2), np.nan)
             failed[:] = True
@@ -168,7 +178,7 @@ def _points(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: n
             reasons.append(str(exc))
         _certify(scen, models, li, u, failed, reasons)
         u = np.where(failed[:, None], np.nan, u)
-    return _Points(u, iters, t_solver, solver_status, prices, reasons, failed)
+    return _Points(u, iters, t_solver, solver_status, prices, reasons, failed, shortfall)
 
 
 def _scenario_frames(scen: list[tuple[str, "Problem"]], models: list[SectionModel], lam: np.ndarray,
@@ -269,7 +279,8 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
     extra = {"solver_detail": {"backend": backend, "iterations": pts.iterations},
              "timing": {"solver_s": pts.solver_s},
              "shadow_prices": _full_prices(pts.prices, idx, n_all),
-             **continuity_summary(problem, lam, status, lam_f, f_src, chk, None, pts.reasons),
+             **continuity_summary(problem, lam, status, lam_f, f_src, chk, None, pts.reasons,
+                                 (pts.shortfall[0], None if pts.shortfall[1] is None else float(li[pts.shortfall[1]]))),
              "scenarios": {name: d.as_dict() for name, d in problem.scenario_derivatives},
              "worst_scenario": [names[w[i]] if status[i] == "optimal" else None for i in range(n_all)]}
     res = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex",
