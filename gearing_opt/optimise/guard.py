@@ -105,12 +105,13 @@ def floored_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray, s: float) -> Block
                                h=np.concatenate([lp.h, -floor[:, None]], axis=1))
 
 
-def solve_lazy(make: Callable[[], BlockLP], lz: LazyCoupling | None, backend: Backend) -> LPSolution:
+def solve_lazy(make: Callable[[], BlockLP], lz: LazyCoupling | None, backend: Backend,
+               retry_almost: bool = False) -> LPSolution:
     """Solve ``make()``, adding the coupling rows its commands (the first two variables) violate until none
     is (``make`` reads the active rows each call); iterations and solver time summed over the rounds."""
     iters, t = 0, 0.0
     while True:
-        sol = solve_block_lp(make(), backend)
+        sol = solve_block_lp(make(), backend, retry_almost)
         iters, t = iters + sol.iterations, t + sol.solve_time
         if lz is None or sol.status == "infeasible" or not lz.update(sol.x[:, :2]):
             return dataclasses.replace(sol, iterations=iters, solve_time=t)
@@ -134,7 +135,7 @@ def solve_guarded(make: Callable[[], BlockLP], lz: LazyCoupling, backend: Backen
         if s1.status == "infeasible":
             return s1
         s = max(0.0, float(np.max(realised_shortfall(lstar, w, _objective_value(make(), s1.x)))))
-    s2 = solve_lazy(lambda: floored_lp(make(), lstar, w, s), lz, backend)
+    s2 = solve_lazy(lambda: floored_lp(make(), lstar, w, s), lz, backend, retry_almost=True)
     s2 = dataclasses.replace(s2, iterations=pw.iterations + s1.iterations + s2.iterations,
                              solve_time=pw.solve_time + s1.solve_time + s2.solve_time)
     return s2 if s2.status == "infeasible" else Guard(lstar=lstar, w=w, s=s, sol=s2)

@@ -146,14 +146,24 @@ def _assemble(lp: BlockLP) -> tuple[sparse.csc_matrix, np.ndarray, np.ndarray, i
     return a, np.concatenate(rhs), lp.c.ravel().astype(float), n * me, n * mi + mc
 
 
-def solve_block_lp(lp: BlockLP, backend: Backend = "clarabel") -> LPSolution:
+def solve_block_lp(lp: BlockLP, backend: Backend = "clarabel", retry_almost: bool = False) -> LPSolution:
     """Solve a batch of LPs in one call.
 
     Returns ``status="infeasible"`` on a primal-infeasibility certificate; raises
-    :class:`LPSolverError` on any other failure (iteration limit, numerical error).
+    :class:`LPSolverError` on any other failure (iteration limit, numerical error). ``retry_almost``
+    (Clarabel): a reduced-accuracy stop is solved once more with equilibration and iterative refinement
+    (the guarded stage 2 of :mod:`gearing_opt.optimise.guard`, whose floors leave a slab ~1e-7 wide).
     """
     if backend == "clarabel":
-        return _solve_clarabel(lp)
+        sol = _solve_clarabel(lp)
+        if retry_almost and sol.status == "almost":
+            try:
+                again = _clarabel_once(lp, careful=True)
+            except LPSolverError:
+                return sol
+            if again.status == "solved":
+                return again
+        return sol
     if backend == "cvxpy":
         return _solve_cvxpy(lp)
     raise ValueError(f"backend must be 'clarabel' or 'cvxpy', got {backend!r}")
