@@ -98,11 +98,15 @@ def shortfall_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray) -> BlockLP:
     return BlockLP(c=c, G=G, h=h, E=pad(lp.E), f=lp.f, coupling=(chain, d))
 
 
-def floored_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray, s: float) -> BlockLP:
-    """Stage 2: ``lp`` with ``-c_i @ x_i >= L*_i - (s (1 + GUARD_REL) + GUARD_ABS) w_i`` after its rows."""
+def floored_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray, s: float, maps: np.ndarray | None = None
+               ) -> BlockLP:
+    """Stage 2: ``lp`` with ``-c_i @ x_i >= L*_i - (s (1 + GUARD_REL) + GUARD_ABS) w_i`` after its rows; with
+    ``maps`` (n, k, nv) each ``maps[i, j] @ x_i`` is floored instead (robust: every scenario's lift, so the
+    worst lift itself holds the floor, not only its epigraph variable)."""
     floor = lstar - (s * (1.0 + GUARD_REL) + GUARD_ABS) * w
-    return dataclasses.replace(lp, G=np.concatenate([lp.G, lp.c[:, None, :]], axis=1),
-                               h=np.concatenate([lp.h, -floor[:, None]], axis=1))
+    rows = lp.c[:, None, :] if maps is None else -maps
+    return dataclasses.replace(lp, G=np.concatenate([lp.G, rows], axis=1),
+                               h=np.concatenate([lp.h, np.repeat(-floor[:, None], rows.shape[1], axis=1)], axis=1))
 
 
 def solve_lazy(make: Callable[[], BlockLP], lz: LazyCoupling | None, backend: Backend,
@@ -117,15 +121,22 @@ def solve_lazy(make: Callable[[], BlockLP], lz: LazyCoupling | None, backend: Ba
             return dataclasses.replace(sol, iterations=iters, solve_time=t)
 
 
-def solve_guarded(make: Callable[[], BlockLP], lz: LazyCoupling, backend: Backend) -> Guard | LPSolution:
+def solve_guarded(make: Callable[[], BlockLP], lz: LazyCoupling, backend: Backend,
+                  value: Callable[[np.ndarray], np.ndarray] | None = None,
+                  maps: np.ndarray | None = None) -> Guard | LPSolution:
     """The two guarded stages of the coupled LP ``make()`` (coupling rows from ``lz``).
+
+    ``value(u)``: the per-point objective [scaled units] at commands ``u`` (n, 2), exact where the LP's
+    objective is an epigraph variable (robust: the worst scenario's lift; default ``-c_i @ x_i``), so L*_i is
+    the value the pointwise solution reaches, not the solver's lower bound on it; ``maps``: the rows floored
+    in stage 2 (:func:`floored_lp`).
 
     Returns a :class:`Guard` (its ``sol`` is stage 2's solution, iterations and time summed over the three
     solves), or the infeasible :class:`LPSolution` where the coupled rows admit no schedule."""
     pw = solve_block_lp(dataclasses.replace(make(), coupling=None), backend)
     if pw.status == "infeasible":
         return pw
-    lstar = _objective_value(make(), pw.x)
+    lstar = _objective_value(make(), pw.x) if value is None else value(pw.x[:, :2])
     w = guard_weights(lstar)
     if not np.any(w > 0):  # every pointwise optimum is 0: nothing to give up
         s = 0.0
@@ -134,8 +145,9 @@ def solve_guarded(make: Callable[[], BlockLP], lz: LazyCoupling, backend: Backen
         s1 = solve_lazy(lambda: shortfall_lp(make(), lstar, w), lz, backend)
         if s1.status == "infeasible":
             return s1
-        s = max(0.0, float(np.max(realised_shortfall(lstar, w, _objective_value(make(), s1.x)))))
-    s2 = solve_lazy(lambda: floored_lp(make(), lstar, w, s), lz, backend, retry_almost=True)
+        got = _objective_value(make(), s1.x) if value is None else value(s1.x[:, :2])
+        s = max(0.0, float(np.max(realised_shortfall(lstar, w, got))))
+    s2 = solve_lazy(lambda: floored_lp(make(), lstar, w, s, maps), lz, backend, retry_almost=True)
     s2 = dataclasses.replace(s2, iterations=pw.iterations + s1.iterations + s2.iterations,
                              solve_time=pw.solve_time + s1.solve_time + s2.solve_time)
     return s2 if s2.status == "infeasible" else Guard(lstar=lstar, w=w, s=s, sol=s2)

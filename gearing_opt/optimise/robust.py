@@ -103,7 +103,11 @@ def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.
     """The robust LP (guarded where coupled, :mod:`gearing_opt.optimise.guard`) and its tie-break: (commands,
     iterations, solver time [s], status, prices by limit, (s*, local index where the shortfall is largest))."""
     make = lambda: robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None)  # noqa: E731
-    guard = solve_guarded(make, lz, backend) if lz is not None else None
+    value = lambda u: np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale  # noqa: E731
+    fl = np.zeros((scale.shape[0], len(lifts), 3))
+    for k, lf in enumerate(lifts):
+        fl[:, k, :2] = lf / scale[:, None]
+    guard = solve_guarded(make, lz, backend, value, fl) if lz is not None else None
     if guard is None:
         s1 = solve_lazy(make, None, backend)
     else:
@@ -136,8 +140,7 @@ def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.
             v = scale * s1.z[:, off + j] / b.bounds[:, j]
             prices[name] = prices.get(name, 0.0) + v
         off += b.m
-    worst_now = np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale
-    return u, iters, t_solver, solver_status, prices, shortfall_of(guard, worst_now)
+    return u, iters, t_solver, solver_status, prices, shortfall_of(guard, value(u))
 
 
 def _certify(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray, u: np.ndarray,
