@@ -109,8 +109,8 @@ CASES = [(s, obj, rate, qm) for s in range(4) for obj in ("max-lift", "max-contr
 
 @pytest.mark.parametrize("seed,objective,rate,qm", CASES)
 def test_coupled_schedule_matches_joint_highs(seed: int, objective: str, rate: float | None, qm: float) -> None:
-    """Random compliant problems, rate rows and/or q_margin, interior samples: the optimiser's total lift equals
-    the joint HiGHS LP's to 1e-6 relative, statuses agree (solved where HiGHS solves), and the commands meet every
+    """Random compliant problems, rate rows and/or q_margin, interior samples: the optimiser's total lift is at
+    most the joint HiGHS LP's (the unguarded sum; equal to 1e-6 relative where the guard costs nothing), statuses agree (solved where HiGHS solves), and the commands meet every
     rate row on the actual deflections (re-evaluated by static_response)."""
     p = _problem(100 + seed, objective, rate, qm)
     res = solve_convex(p, interior_samples=K)
@@ -123,7 +123,11 @@ def test_coupled_schedule_matches_joint_highs(seed: int, objective: str, rate: f
     assert hst == 0
     assert np.array_equal(solved, inc), sch[["lambda", "status", "active_constraints"]]
     got = float(sch["lift_N"][solved].sum())
-    assert abs(got - total) <= RTOL * max(abs(total), 1e-3), (got, total)
+    # the schedule is guarded (every point within s* of its own optimum; stages 1 and 2 against HiGHS in
+    # tests/test_continuity_guard.py): its total is at most the unguarded joint optimum, and equal where s* = 0
+    assert got <= total + RTOL * max(abs(total), 1e-3), (got, total)
+    if res.summary["continuity_shortfall"] <= 1e-9:
+        assert abs(got - total) <= RTOL * max(abs(total), 1e-3), (got, total)
     if rate is not None:
         lam = sch["lambda"].to_numpy()[solved]
         bc, gc = np.radians(sch["beta_cmd_deg"].to_numpy()[solved]), np.radians(sch["gamma_cmd_deg"].to_numpy()[solved])

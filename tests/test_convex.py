@@ -254,6 +254,13 @@ def test_min_effort_meets_target_with_least_le() -> None:
     d3["schedule"]["objective"] = "max-control-power"
     d3["schedule"].pop("target")
     mcp = _solve(problem_from_dict(d3, file="<mcp>")).schedule
+    # coupled (between_points): min-effort's largest total of min(lift, target) is the unguarded sum, which
+    # max-control-power's guarded schedule (docs/schedule.md, "The continuity guard") cannot exceed
+    assert mcp["lift_N"].sum() <= un["lift_N"].sum() * (1 + 1e-8)
+    for dd in (d2, d3):  # pointwise: the same largest lift at every point
+        dd["schedule"]["between_points"] = False
+    un = _solve(problem_from_dict(d2, file="<unreachable>")).schedule
+    mcp = _solve(problem_from_dict(d3, file="<mcp>")).schedule
     np.testing.assert_allclose(un["lift_N"], mcp["lift_N"], rtol=1e-8)
 
 

@@ -347,7 +347,10 @@ def _largest_lift(hs: _HeldSub, objective: str, b: float, backend: Backend) -> t
     if objective == "min-effort" and hs.coupled:
         return _solve_lazy(lambda: capped_lift_lp(lb, sub.lift, scale, sub.beta, b, hs.target,
                                                   lz.fn(3) if lz else None), lz, backend), None
-    make = lambda: lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None)  # noqa: E731
+
+    def make() -> BlockLP:
+        return lift_lp(lb, sub.lift, scale, sub.beta, b, lz.fn(2) if lz else None)
+
     if objective == "max-control-power":
         return _stage_one(make, lz, backend)
     return _solve_lazy(make, lz, backend), None

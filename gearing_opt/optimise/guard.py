@@ -73,11 +73,16 @@ def _widen(cmat: sparse.spmatrix, n: int, nv: int) -> sparse.csr_matrix:
 def _chain(n: int, nv1: int) -> tuple[sparse.csr_matrix, np.ndarray]:
     """``s_{i+1} - s_i <= 0`` (i < n-1) and ``-s_{n-1} <= 0``; ``s`` is the last of ``nv1`` variables."""
     r = np.arange(n - 1)
-    s = lambda k: k * nv1 + nv1 - 1  # noqa: E731
+    last = nv1 - 1
     rows = np.concatenate([r, r, [n - 1]])
-    cols = np.concatenate([s(r + 1), s(r), [s(n - 1)]])
+    cols = np.concatenate([(r + 1) * nv1 + last, r * nv1 + last, [(n - 1) * nv1 + last]])
     vals = np.concatenate([np.ones(n - 1), -np.ones(n - 1), [-1.0]])
     return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n * nv1)), np.zeros(n)
+
+
+def _pad1(a: np.ndarray) -> np.ndarray:
+    """``a`` with one zero column more on its last axis."""
+    return np.concatenate([a, np.zeros(a.shape[:-1] + (1,))], axis=-1)
 
 
 def shortfall_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray) -> BlockLP:
@@ -85,9 +90,8 @@ def shortfall_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray) -> BlockLP:
 
     Variables ``(x, s)`` (nv + 1); the guard row follows ``lp``'s inequality rows."""
     n, nv, mi, me = lp.shape
-    pad = lambda a: np.concatenate([a, np.zeros(a.shape[:-1] + (1,))], axis=-1)  # noqa: E731
     row = np.concatenate([lp.c, -w[:, None]], axis=1)[:, None, :]
-    G = np.concatenate([pad(lp.G), row], axis=1)
+    G = np.concatenate([_pad1(lp.G), row], axis=1)
     h = np.concatenate([lp.h, -lstar[:, None]], axis=1)
     c = np.zeros((n, nv + 1))
     c[0, nv] = 1.0
@@ -95,7 +99,7 @@ def shortfall_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray) -> BlockLP:
     if lp.coupling is not None:
         chain = sparse.vstack([_widen(lp.coupling[0], n, nv), chain], format="csr")
         d = np.concatenate([np.asarray(lp.coupling[1], float), d])
-    return BlockLP(c=c, G=G, h=h, E=pad(lp.E), f=lp.f, coupling=(chain, d))
+    return BlockLP(c=c, G=G, h=h, E=_pad1(lp.E), f=lp.f, coupling=(chain, d))
 
 
 def floored_lp(lp: BlockLP, lstar: np.ndarray, w: np.ndarray, s: float, maps: np.ndarray | None = None

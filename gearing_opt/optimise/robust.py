@@ -102,8 +102,13 @@ def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.
                ) -> tuple[np.ndarray, int, float, str, dict[str, np.ndarray], tuple[float, int | None]]:
     """The robust LP (guarded where coupled, :mod:`gearing_opt.optimise.guard`) and its tie-break: (commands,
     iterations, solver time [s], status, prices by limit, (s*, local index where the shortfall is largest))."""
-    make = lambda: robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None)  # noqa: E731
-    value = lambda u: np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale  # noqa: E731
+
+    def make() -> BlockLP:
+        return robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None)
+
+    def value(u: np.ndarray) -> np.ndarray:  # the worst scenario's lift [scaled]
+        return np.asarray(np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale)
+
     fl = np.zeros((scale.shape[0], len(lifts), 3))
     for k, lf in enumerate(lifts):
         fl[:, k, :2] = lf / scale[:, None]
