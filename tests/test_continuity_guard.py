@@ -222,7 +222,7 @@ def test_no_coupling_rows_reports_zero_and_min_effort_null() -> None:
     assert solve_convex(q).summary["continuity_shortfall"] is None
 
 
-def test_paper_problem_no_longer_sacrifices_one_point() -> None:
+def test_paper_problem_no_longer_sacrifices_one_point(tmp_path) -> None:
     """The review's case: paper-ec-m0.08595 (rate 100) gave up 0.234 N at lambda 0.95 alone (its whole cost).
     Guarded, no point gives up more than s* of its own pointwise optimum (pointwise_lift_N here keeps the
     between-point rows, so it is at most that optimum) and the largest single loss is smaller."""
@@ -234,3 +234,15 @@ def test_paper_problem_no_longer_sacrifices_one_point() -> None:
     gap = (sch["pointwise_lift_N"] - sch["lift_N"]).to_numpy()
     assert gap.max() < 0.2
     assert np.all(sch["lift_N"].to_numpy() >= (1 - s) * sch["pointwise_lift_N"].to_numpy() - 1e-6)
+    # summary.json and report.md say it, with the number
+    from gearing_opt.output import write_result
+
+    import json
+
+    folder = write_result(res, tmp_path / "out", figures=False)
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["continuity_shortfall"] == pytest.approx(s, rel=1e-9)
+    assert summary["continuity_shortfall_lambda"] == pytest.approx(0.95)
+    md = (folder / "report.md").read_text()
+    cost = md.split("## Cost of continuity")[1]
+    assert f"Every point reaches at least (1 - s*) = {1 - s:.4g} of its own pointwise optimum" in cost

@@ -279,11 +279,25 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
     return [text]
 
 
+def _guard_sentence(summary: Mapping[str, Any]) -> str:
+    """The continuity guard's sentence (``continuity_shortfall`` s*), or "" where not guarded or s* = 0."""
+    s = _f(summary.get("continuity_shortfall"))
+    if not math.isfinite(s) or s <= 1e-9:
+        return ""
+    at = _f(summary.get("continuity_shortfall_lambda"))
+    return (f"Every point reaches at least (1 - s*) = {fmt(1.0 - s)} of its own pointwise optimum (its limits "
+            f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}"
+            + (f", reached at lambda = {fmt(at)}" if math.isfinite(at) else "")
+            + "): the schedule first gives up as little as it can at its worst point, then maximises the total.")
+
+
 def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    """With ``[schedule] deflection_rate_deg``: the lift given up against the pointwise optimum."""
+    """With ``[schedule] deflection_rate_deg``: the lift given up against the pointwise optimum; with any
+    coupling rows the continuity guard's sentence (:func:`_guard_sentence`)."""
     cost = summary.get("rate_cost")
+    guard = _guard_sentence(summary)
     if not isinstance(cost, Mapping):
-        return []
+        return ["## Cost of continuity", "", guard] if guard else []
     ok = (schedule["status"].astype(str) == "optimal").to_numpy()
     lam = schedule["lambda"].to_numpy(float)[ok]
     if "pointwise_lift_N" in schedule.columns:
@@ -295,7 +309,7 @@ def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> li
            f"With the deflection rate limited (`deflection_rate_deg`) the schedule gives up "
            f"{_newton(_f(cost.get('total_lift_given_up_N')))} N of lift in total against the pointwise optimum "
            f"(the sum over the grid points), at most {_newton(_f(cost.get('max_lift_given_up_N')))} N at lambda = "
-           f"{fmt(_f(cost.get('lambda_at_max')))}.", ""]
+           f"{fmt(_f(cost.get('lambda_at_max')))}." + (f" {guard}" if guard else ""), ""]
     # the two LPs agree to their tolerance only (~1e-6 relative): smaller differences are not a cost
     scale = float(np.nanmax(np.abs(pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)),
                             initial=0.0))
