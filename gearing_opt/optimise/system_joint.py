@@ -13,6 +13,20 @@ of the per-point minima; min-effort: the total of min(output, target)); (2) the 
 total sum |delta_s| over every surface with the total objective kept within 1e-9 relative (a row on
 every point's ``t``; without coupling, per point), or min-effort's smallest total sum |delta_s| over the
 non-reference surfaces with each point's output kept at its stage-1 floor (as the te/le path).
+
+The guard (maximising objectives, whenever pair rows exist: rates or between-point samples; per-point rows
+alone couple nothing): a sum alone may sacrifice single points, so stage (1) is preceded by
+
+- (0a) ``y*_i``: each point's own optimum without the pair rows (its grid and q-margin rows kept; the same LP
+  without coupling, which decomposes per point);
+- (0b) the smallest worst relative shortfall ``s*``: minimise ``s`` subject to every row and
+  ``t_i >= (y*_i - s w_i) / S``, ``w_i = max(|y*_i|, 1e-6 max_j |y*_j|)`` (``s`` a variable per point tied
+  to point 0's by the coupling rows ``s_i <= s_0``, the objective ``s_0``);
+
+and stage (1) and the tie-break keep ``t_i >= (y*_i - (s* (1 + 1e-6) + 1e-9) w_i) / S`` at every point: each
+point reaches at least (1 - s*) of its own pointwise optimum, the sum is maximised among such schedules.
+``s* <= 1e-9`` (reported 0.0): the coupling costs nothing and every point keeps its pointwise optimum. The
+lazy rows carry over from stage to stage.
 """
 
 from __future__ import annotations
@@ -31,7 +45,7 @@ from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible", "reached"]
+           "phase_one_feasible", "reached", "Guard", "guard", "GUARD_REL", "GUARD_ABS"]
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
@@ -170,7 +184,13 @@ class JointOutcome:
     iterations: int
     solver_status: str
     tie_broken: bool
+    shortfall: float | None = None
+    shortfall_index: int | None = None
 
+
+#: the guard's floors: s* (1 + GUARD_REL) + GUARD_ABS (solver tolerance on the stage-0b optimum)
+GUARD_REL = 1e-6
+GUARD_ABS = 1e-9
 
 #: lazy generation: per-point (q-margin) rows join at this relative slack (the between-point rows at LAZY_NEAR)
 POINT_NEAR = 1e-3
@@ -285,6 +305,8 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
     n, _, m = d.G.shape
     lazy = JointLazy(coupling, n, warm) if coupling is not None else None
     effort = kind == "effort"
+    if not effort and _couples(coupling):
+        return _solve_guarded(d, coupling, lazy, backend)
     s1, iters = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1), cap=effort), lazy, m, backend)
     if s1.status == "infeasible":
         return JointOutcome("infeasible", np.full((n, m), np.nan), np.full(n, np.nan), np.zeros((n, 0)), {}, iters,
@@ -304,7 +326,95 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
     z1, zp1 = s1.z, (lazy.point_duals(s1.zc) if lazy is not None else {})
     u, status, it2 = _tie_break(d, lazy, s1.x[:, :m], value, backend)
     return JointOutcome("solved", u, value, z1, zp1, iters + it2, s1.solver_status if status else
-                        "optimal-not-tie-broken", status)
+                        "optimal-not-tie-broken", status, shortfall=0.0 if coupling is not None else None)
+
+
+def _couples(coupling: Coupling | None) -> bool:
+    """Pair rows exist (rates or between-point samples): the points are coupled."""
+    return coupling is not None and coupling.rows is not None and coupling.rows.m > 0
+
+
+def _infeasible(n: int, m: int, iters: int, word: str) -> JointOutcome:
+    return JointOutcome("infeasible", np.full((n, m), np.nan), np.full(n, np.nan), np.zeros((n, 0)), {}, iters,
+                        word, False)
+
+
+def _guard_weights(ystar: np.ndarray) -> np.ndarray:
+    """w_i = max(|y*_i|, 1e-6 max_j |y*_j|) (a tiny floor where every optimum is 0)."""
+    big = float(np.max(np.abs(ystar), initial=0.0))
+    return np.maximum(np.abs(ystar), max(1e-6 * big, 1e-300))
+
+
+def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None, ystar: np.ndarray,
+                  w: np.ndarray) -> BlockLP:
+    """Stage 0b on variables (u, t, s): the rows of :func:`_stage_lp` and ``-t - (w / S) s <= -y* / S``;
+    objective ``s_0``, the coupling rows plus ``s_i - s_0 <= 0`` (i >= 1)."""
+    base = _stage_lp(d, None, cap=False)
+    n, _, nv0 = base.G.shape
+    m, nv = nv0 - 1, nv0 + 1
+    row = np.zeros((n, 1, nv))
+    row[:, 0, m], row[:, 0, m + 1] = -1.0, -w / d.scale
+    G = np.concatenate([_pad(base.G, nv), row], axis=1)
+    h = np.concatenate([base.h, (-ystar / d.scale)[:, None]], axis=1)
+    c = np.zeros((n, nv))
+    c[0, m + 1] = 1.0
+    k = np.arange(1, n)
+    link = sparse.csr_matrix((np.r_[np.ones(k.size), -np.ones(k.size)],
+                              (np.r_[k - 1, k - 1], np.r_[k * nv + m + 1, np.full(k.size, m + 1)])),
+                             shape=(max(n - 1, 0), n * nv))
+    mats = ([coupling] if coupling is not None else []) + [(link, np.zeros(n - 1))]
+    cp = (sparse.vstack([a for a, _ in mats], format="csr"), np.concatenate([b for _, b in mats]))
+    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f, coupling=cp)
+
+
+@dataclass(frozen=True, eq=False)
+class Guard:
+    """The guard of the module docstring: ``ystar`` (n,) each point's own optimum, ``w`` (n,) its weight,
+    ``shortfall`` s* (0.0 when <= 1e-9), ``floor`` (n,) the kept objective [output unit]."""
+
+    ystar: np.ndarray
+    w: np.ndarray
+    shortfall: float
+    floor: np.ndarray
+
+
+def guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> tuple[Guard | None, int]:
+    """Stages 0a and 0b (module docstring); (None, iterations) where the rows leave no schedule."""
+    n, _, m = d.G.shape
+    own = JointLazy(dataclasses.replace(coupling, rows=None), n)
+    s0, iters = _solve_lazy(lambda: _stage_lp(d, own.fn(m + 1), cap=False), own, m, backend)
+    if s0.status == "infeasible":
+        return None, iters
+    lazy.active |= own.active  # the per-point rows the pointwise optima reach
+    ystar = s0.x[:, m] * d.scale
+    w = _guard_weights(ystar)
+    s1, it1 = _solve_lazy(lambda: _shortfall_lp(d, lazy.fn(m + 2), ystar, w), lazy, m, backend)
+    iters += it1
+    if s1.status == "infeasible":
+        return None, iters
+    s_raw = max(float(s1.x[0, m + 1]), 0.0)
+    floor = ystar - (s_raw * (1.0 + GUARD_REL) + GUARD_ABS) * w
+    return Guard(ystar=ystar, w=w, shortfall=0.0 if s_raw <= GUARD_ABS else s_raw, floor=floor), iters
+
+
+def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> JointOutcome:
+    """The maximising objectives with pair rows: the guard, then stage 1 and the tie-break on its floors."""
+    n, _, m = d.G.shape
+    g, iters = guard(d, coupling, lazy, backend)
+    if g is None:
+        return _infeasible(n, m, iters, "infeasible")
+    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
+    iters += it1
+    if s1.status == "infeasible":
+        raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
+    value = s1.x[:, m] * d.scale
+    z1, zp1 = s1.z, lazy.point_duals(s1.zc)
+    u, status, it2 = _tie_break(d, lazy, s1.x[:, :m], value, backend, g.floor)
+    with np.errstate(invalid="ignore"):
+        short = (g.ystar - value) / g.w
+    idx = int(np.argmax(short)) if g.shortfall > 0.0 else None
+    return JointOutcome("solved", u, value, z1, zp1, iters + it2, s1.solver_status if status else
+                        "optimal-not-tie-broken", status, shortfall=g.shortfall, shortfall_index=idx)
 
 
 def _pinned(d: JointData, u: np.ndarray, lazy: JointLazy | None) -> np.ndarray:
@@ -357,9 +467,10 @@ def _take(d: JointData, sel: np.ndarray) -> JointData:
 
 
 def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray, value: np.ndarray,
-            rel: float) -> BlockLP:
+            rel: float, floor: np.ndarray | None = None) -> BlockLP:
     """Stage 2 on the points ``sel``: their own rows (grid rows, active per-point rows) dense, the pair rows with
-    the other points' commands as constants, the total (coupled) or per-point floor on their objective."""
+    the other points' commands as constants, the total (coupled) or per-point floor on their objective; ``floor``
+    (n,): the guard's per-point floors, kept too."""
     m = d.G.shape[2]
     sub = _take(d, sel)
     if lazy is None:
@@ -368,11 +479,12 @@ def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray
     nv = m + 1 + d.surf.shape[1]
     tot = float(np.sum(value[sel]))
     ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])
-    return _stage_lp(sub, _fixed_rows(lazy.pair, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf)
+    return _stage_lp(sub, _fixed_rows(lazy.pair, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf,
+                     floor_pt=None if floor is None else floor[sel])
 
 
-def _tie_break(d: JointData, lazy: JointLazy | None, u1: np.ndarray, value: np.ndarray, backend: Backend
-               ) -> tuple[np.ndarray, bool, int]:
+def _tie_break(d: JointData, lazy: JointLazy | None, u1: np.ndarray, value: np.ndarray, backend: Backend,
+               floor: np.ndarray | None = None) -> tuple[np.ndarray, bool, int]:
     """Stage 2 of the maximising objectives at the points not pinned by their own active rows (the others keep
     their commands, constants in the coupling rows): the least total sum |delta_s| over every surface with the
     selected points' total objective kept within 1e-9 relative (per point when nothing couples them)."""
@@ -385,7 +497,7 @@ def _tie_break(d: JointData, lazy: JointLazy | None, u1: np.ndarray, value: np.n
     for rel in FLOOR_LADDER:
         try:
             while True:
-                s2 = solve_block_lp(_tie_lp(d, lazy, sel, u, value, rel), backend)
+                s2 = solve_block_lp(_tie_lp(d, lazy, sel, u, value, rel, floor), backend)
                 iters += s2.iterations
                 if s2.status != "solved":
                     break

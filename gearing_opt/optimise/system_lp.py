@@ -48,7 +48,10 @@ rounding, not to the solver's 1e-9.
 Continuity (``continuity=SystemContinuity(...)``, :mod:`.system_continuity`): deflection-rate rows between
 neighbours, limits at interior samples of every interval and under an airspeed error (``q_margin``) make the
 schedule ONE LP over every point (:mod:`.system_joint`; objective the sum of the per-point objectives, rows
-generated lazily from each point's own optimum, the tie-break at the points their own rows do not pin), checked
+generated lazily from each point's own optimum, the tie-break at the points their own rows do not pin; for the
+maximising objectives with rate or between-point rows the sum is guarded: first the smallest worst relative
+shortfall s* of any point against its own pointwise optimum, ``continuity_shortfall``, then the sum with every
+point kept within s* of it, so no point is sacrificed to the total), checked
 densely between points (``between_max_violation``) and re-solved once with four times denser samples above
 1e-3. Held chains a rate breaks: the first point of a prefix without a command is ``infeasible`` naming
 ``rate_limit``. ``continuity=None``: every point alone, as described above. max-min-output always takes the
@@ -131,6 +134,14 @@ class SystemLPResult:
     between_check : dict or None       where: ``{"q" [Pa], "x", "limit", "points"}``
     pointwise_objective : ndarray (n,) or None   with rate rows: each point's objective without them (same other
                                        rows; the cost of continuity is its difference from ``objective``)
+    continuity_shortfall : float or None   with ``continuity``, maximising objectives: s*, the smallest worst
+                                       relative shortfall of any point against its own pointwise optimum (grid
+                                       and q-margin rows kept, no rate or between-point rows) that the coupling
+                                       rows allow; every point reaches at least (1 - s*) of it (module docstring);
+                                       0.0 when nothing couples the points or the coupling costs nothing
+                                       (s* <= 1e-9); None for min-effort and without ``continuity``
+    continuity_shortfall_index : int or None   the point (index into ``q``) where the returned schedule's
+                                       shortfall is largest (reaches s*); None where s* is 0.0 or None
     """
 
     q: np.ndarray
@@ -149,6 +160,8 @@ class SystemLPResult:
     between_max_violation: float | None = None
     between_check: dict[str, object] | None = None
     pointwise_objective: np.ndarray | None = None
+    continuity_shortfall: float | None = None
+    continuity_shortfall_index: int | None = None
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -682,6 +695,7 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
         return res
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
     return dataclasses.replace(res, between_max_violation=chk.max_violation,
+                               continuity_shortfall=None if objective == "min-effort" else 0.0,
                                between_check={**chk.as_dict(), "samples": 0, "q_samples": (), "refined": False},
                                solve_time=time.perf_counter() - t0)
 
@@ -899,6 +913,8 @@ class _Round:
     notes: list[tuple[str, ...]]
     prices: np.ndarray
     pairs: np.ndarray
+    shortfall: float | None = None
+    shortfall_index: int | None = None
 
 
 def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
@@ -966,6 +982,8 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
             rd.status[i], rd.notes[i] = Status.INFEASIBLE, why
         return rd
     _fill_round(rd, sp, d, cp, jo, pts)
+    rd.shortfall = jo.shortfall if kind == "max" else None
+    rd.shortfall_index = None if jo.shortfall_index is None else int(pts[jo.shortfall_index])
     return rd
 
 
@@ -1034,7 +1052,10 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
                           between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
                                          if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
                                          else (), "refined": cur is not cont},
-                          pointwise_objective=pointwise if cont.coupled else None)
+                          pointwise_objective=pointwise if cont.coupled else None,
+                          continuity_shortfall=(None if sp.objective == "min-effort" else
+                                                rd.shortfall if rd.shortfall is not None else 0.0),
+                          continuity_shortfall_index=rd.shortfall_index)
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
