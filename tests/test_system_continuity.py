@@ -8,7 +8,8 @@ What these tests guard against:
   3- and 4-surface sections, rigid and compliant, against a joint LP written here and solved by HiGHS, its
   rows from ``system.response`` at unit commands (every limit, also the constant ones, at every sample;
   commands interpolated linearly in q): total objective to 1e-6 relative and identical statuses, every
-  objective (max-min-output over two outputs too);
+  objective (max-min-output over two outputs too; the maximising ones guarded, as
+  tests/test_system_continuity_guard.py's two-stage LP);
 - ``continuity=None`` changing today's pointwise answers (identical arrays);
 - the n-surface path departing from the te/le path at n = 2 with rate rows, between-point rows and q_margin:
   the shipped problems against ``solve_convex``;
@@ -282,6 +283,12 @@ def test_joint_optimum_equals_an_independent_joint_highs_lp(objective: str, n_su
             mine = float(np.sum(res.objective[ok]))
         else:
             mine = float(np.sum(res.output("lift")[ok]))
+        if objective != "min-effort" and pts.size >= 2:  # the guarded sum (tests/test_system_continuity_guard.py)
+            from .test_system_continuity_guard import guarded
+
+            objs = list(kw["outputs"]) if objective == "max-min-output" else ["lift"]
+            total = guarded(sys, q, pts, limits, dataclasses.replace(cont, q_samples=used["q_samples"] or Q_SAMPLES),
+                            used["samples"], objs, kw.get("reference"), kw.get("held"))[3]
         assert mine == pytest.approx(total, rel=REL, abs=REL * float(np.sum(np.abs(res.values[ok][:, 0]))))
     assert "optimal" in seen
     if objective != "min-effort":  # the coupling rows bind somewhere, so the comparison tests them
@@ -506,6 +513,10 @@ def test_a_wing_shaped_system_with_q_as_schedule_variable() -> None:
                                       or Q_SAMPLES), used["samples"], output="roll")
     assert res.status_values() == tuple(status)
     ok = np.array([s == "optimal" for s in status])
+    from .test_system_continuity_guard import guarded
+
+    total = guarded(sys, q, np.flatnonzero(ok), limits, dataclasses.replace(cont, q_samples=used["q_samples"] or
+                    Q_SAMPLES), used["samples"], ["roll"], None, None)[3]  # the guarded sum
     assert float(np.sum(res.output("roll")[ok])) == pytest.approx(total, rel=REL)
     assert any("rate_limit" in a for a in res.active)
     assert res.pointwise_objective is not None and np.nansum(res.pointwise_objective) > np.nansum(res.objective)
