@@ -20,12 +20,13 @@ alone couple nothing): a sum alone may sacrifice single points, so stage (1) is 
 - (0a) ``y*_i``: each point's own optimum without the pair rows (its grid and q-margin rows kept; the same LP
   without coupling, which decomposes per point);
 - (0b) the smallest worst relative shortfall ``s*``: minimise ``s`` subject to every row and
-  ``t_i >= (y*_i - s w_i) / S``, ``w_i = max(|y*_i|, 1e-6 max_j |y*_j|)`` (``s`` a variable per point tied
+  ``t_i >= (y*_i - s w_i) / S``, ``w_i = max(|y*_i|, 1e-6 max_j |y*_j|)`` (:func:`~.guard.guard_weights`, as
+  the te/le path's guard; ``s`` a variable per point tied
   to point 0's by the coupling rows ``s_i <= s_0``, the objective ``s_0``);
 
 and stage (1) and the tie-break keep ``t_i >= (y*_i - (s* (1 + 1e-6) + 1e-9) w_i) / S`` at every point: each
 point reaches at least (1 - s*) of its own pointwise optimum, the sum is maximised among such schedules.
-``s* <= 1e-9`` (reported 0.0): the coupling costs nothing and every point keeps its pointwise optimum. The
+``s* <= 1e-9`` (:data:`~.guard.ZERO_SHORTFALL`; reported 0.0): the coupling costs nothing and every point keeps its pointwise optimum. The
 lazy rows carry over from stage to stage.
 """
 
@@ -42,10 +43,11 @@ from scipy.optimize import linprog
 from ..system.recession import recession
 from .continuity import LAZY_MAX_ROUNDS, LAZY_NEAR, LazyCoupling, PairRows
 from .formulate import FLOOR_LADDER, floor_values
+from .guard import GUARD_ABS, GUARD_REL, ZERO_SHORTFALL, guard_weights
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible", "reached", "Guard", "guard", "GUARD_REL", "GUARD_ABS"]
+           "phase_one_feasible", "reached", "JointGuard", "joint_guard"]
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
@@ -188,10 +190,6 @@ class JointOutcome:
     shortfall_index: int | None = None
 
 
-#: the guard's floors: s* (1 + GUARD_REL) + GUARD_ABS (solver tolerance on the stage-0b optimum)
-GUARD_REL = 1e-6
-GUARD_ABS = 1e-9
-
 #: lazy generation: per-point (q-margin) rows join at this relative slack (the between-point rows at LAZY_NEAR)
 POINT_NEAR = 1e-3
 
@@ -250,12 +248,14 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
                    coupling=cp)
 
 
-def _solve_lazy(make: Callable[[], BlockLP], lazy: "JointLazy | None", m: int, backend: Backend) -> tuple[LPSolution, int]:
-    """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations)."""
+def _solve_lazy(make: Callable[[], BlockLP], lazy: "JointLazy | None", m: int, backend: Backend,
+                retry_almost: bool = False) -> tuple[LPSolution, int]:
+    """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations).
+    ``retry_almost``: as :func:`~.lp.solve_block_lp` (the guarded stage, whose floors leave a thin slab)."""
     iters = 0
     while True:
         lp = make()
-        sol = solve_block_lp(lp, backend)
+        sol = solve_block_lp(lp, backend, retry_almost)
         iters += sol.iterations
         if sol.status == "infeasible" or lazy is None or not lazy.update(sol.x[:, :m]):
             return sol, iters
@@ -339,12 +339,6 @@ def _infeasible(n: int, m: int, iters: int, word: str) -> JointOutcome:
                         word, False)
 
 
-def _guard_weights(ystar: np.ndarray) -> np.ndarray:
-    """w_i = max(|y*_i|, 1e-6 max_j |y*_j|) (a tiny floor where every optimum is 0)."""
-    big = float(np.max(np.abs(ystar), initial=0.0))
-    return np.maximum(np.abs(ystar), max(1e-6 * big, 1e-300))
-
-
 def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None, ystar: np.ndarray,
                   w: np.ndarray) -> BlockLP:
     """Stage 0b on variables (u, t, s): the rows of :func:`_stage_lp` and ``-t - (w / S) s <= -y* / S``;
@@ -368,7 +362,7 @@ def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | N
 
 
 @dataclass(frozen=True, eq=False)
-class Guard:
+class JointGuard:
     """The guard of the module docstring: ``ystar`` (n,) each point's own optimum, ``w`` (n,) its weight,
     ``shortfall`` s* (0.0 when <= 1e-9), ``floor`` (n,) the kept objective [output unit]."""
 
@@ -378,7 +372,8 @@ class Guard:
     floor: np.ndarray
 
 
-def guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> tuple[Guard | None, int]:
+def joint_guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend
+                ) -> tuple[JointGuard | None, int]:
     """Stages 0a and 0b (module docstring); (None, iterations) where the rows leave no schedule."""
     n, _, m = d.G.shape
     own = JointLazy(dataclasses.replace(coupling, rows=None), n)
@@ -387,23 +382,27 @@ def guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -
         return None, iters
     lazy.active |= own.active  # the per-point rows the pointwise optima reach
     ystar = s0.x[:, m] * d.scale
-    w = _guard_weights(ystar)
-    s1, it1 = _solve_lazy(lambda: _shortfall_lp(d, lazy.fn(m + 2), ystar, w), lazy, m, backend)
-    iters += it1
-    if s1.status == "infeasible":
-        return None, iters
-    s_raw = max(float(s1.x[0, m + 1]), 0.0)
+    w = guard_weights(ystar)
+    s_raw = 0.0
+    if np.any(w > 0):  # else every pointwise optimum is 0: nothing to give up
+        s1, it1 = _solve_lazy(lambda: _shortfall_lp(d, lazy.fn(m + 2), ystar, w), lazy, m, backend)
+        iters += it1
+        if s1.status == "infeasible":
+            return None, iters
+        s_raw = max(float(s1.x[0, m + 1]), 0.0)
     floor = ystar - (s_raw * (1.0 + GUARD_REL) + GUARD_ABS) * w
-    return Guard(ystar=ystar, w=w, shortfall=0.0 if s_raw <= GUARD_ABS else s_raw, floor=floor), iters
+    return JointGuard(ystar=ystar, w=np.where(w > 0, w, 1.0), shortfall=0.0 if s_raw <= ZERO_SHORTFALL else s_raw,
+                      floor=floor), iters
 
 
 def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> JointOutcome:
     """The maximising objectives with pair rows: the guard, then stage 1 and the tie-break on its floors."""
     n, _, m = d.G.shape
-    g, iters = guard(d, coupling, lazy, backend)
+    g, iters = joint_guard(d, coupling, lazy, backend)
     if g is None:
         return _infeasible(n, m, iters, "infeasible")
-    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
+    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend,
+                          retry_almost=True)
     iters += it1
     if s1.status == "infeasible":
         raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
