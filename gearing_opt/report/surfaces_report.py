@@ -23,10 +23,10 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from .markdown import fmt
 from .tables import first_reversal
-from .validity import VALID_RANGE_ENDS, Landmarks, continuity_sentence
+from .validity import VALID_RANGE_ENDS, Landmarks, continuity_sentence, shortfall_sentence
 
 __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
-           "continuity_summary", "SurfacesGain", "surfaces_gains", "robust_summary"]
+           "continuity_summary", "SurfacesGain", "surfaces_gains", "robust_summary", "shortfall_summary"]
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,8 @@ def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
     ``between_points``, ``q_margin``, ``deflection_rate_deg`` [deg per unit lambda] or None,
     ``between_points_max_violation`` (the dense check of the interpolated schedule, relative to each limit) and
     ``between_points_check = {"lambda", "limit", "points"}``, ``rate_cost`` (lift given up to the rate rows
-    against the same schedule without them [N]) or None."""
+    against the same schedule without them [N]) or None; the guard's ``continuity_shortfall`` and
+    ``continuity_shortfall_lambda`` (:func:`shortfall_summary`)."""
     p = res.problem
     lp = res.lp
     chk = lp.between_check if lp is not None else None
@@ -128,7 +129,19 @@ def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
             "between_points_max_violation": None if lp is None else lp.between_max_violation,
             "between_points_check": None if chk is None else {"lambda": chk["x"], "limit": chk["limit"],
                                                               "points": chk["points"]},
-            "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift)}
+            "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift),
+            **shortfall_summary(res)}
+
+
+def shortfall_summary(res: SurfacesResult) -> dict[str, Any]:
+    """``continuity_shortfall`` (the guard's s* [-], :class:`~gearing_opt.optimise.system_lp.SystemLPResult`;
+    None for min-effort and where nothing is solved) and ``continuity_shortfall_lambda`` (where the schedule's
+    relative shortfall is largest; None when s* is 0 or None)."""
+    lp = res.lp
+    s = None if lp is None else lp.continuity_shortfall
+    k = None if lp is None else lp.continuity_shortfall_index
+    lam = None if k is None else float(res.problem.lambdas[int(np.argmin(np.abs(res.problem.q - lp.q[k])))])
+    return {"continuity_shortfall": s, "continuity_shortfall_lambda": lam}
 
 
 def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
@@ -241,15 +254,22 @@ def _validity_paragraph(res: SurfacesResult, summary: dict[str, Any]) -> str:
 
 def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
     cost = summary.get("rate_cost")
-    if not cost:
+    coupled = summary.get("between_points") or summary.get("deflection_rate_deg") is not None
+    lam = summary.get("continuity_shortfall_lambda")
+    guard = shortfall_sentence(summary, "" if lam is None else f"lambda = {fmt(lam)}") if coupled else ""
+    if not cost and not guard:
         return []
-    at = cost["lambda_at_max"]
-    return ["## Cost of continuity", "",
-            f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])}) the "
-            f"schedule gives up {fmt(cost['total_lift_given_up_N'])} N of lift in total against the same schedule "
-            f"without the rate rows (the sum over the grid points), at most {fmt(cost['max_lift_given_up_N'])} N"
-            + (f" at lambda = {fmt(at)}" if at is not None else "") + "; per point: `pointwise_lift_N - lift_N` in "
-            "schedule.csv.", ""]
+    out = ["## Cost of continuity", ""]
+    if cost:
+        at = cost["lambda_at_max"]
+        out += [f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])}) "
+                f"the schedule gives up {fmt(cost['total_lift_given_up_N'])} N of lift in total against the same "
+                f"schedule without the rate rows (the sum over the grid points), at most "
+                f"{fmt(cost['max_lift_given_up_N'])} N" + (f" at lambda = {fmt(at)}" if at is not None else "") +
+                "; per point: `pointwise_lift_N - lift_N` in schedule.csv.", ""]
+    if guard:
+        out += [guard, ""]
+    return out
 
 
 def _gearing_text(g: dict[str, float]) -> str:

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
-           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "continuity_sentence", "caption_note"]
+           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "continuity_sentence", "caption_note", "shortfall_sentence"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
 #: (``[schedule] between_points = false`` and no deflection rate)
@@ -74,6 +74,22 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
         parts.append(f"Between grid points (commands interpolated linearly, dense check) the largest limit "
                      f"violation is {_float(viol, math.nan):.3g} (relative to the limit).")
     return " ".join(parts)
+
+
+def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
+    """The continuity guard in one sentence, from ``summary["continuity_shortfall"]`` (s*; "" where None: not
+    guarded); ``at``: where the largest shortfall is reached ("lambda = 0.95"; "" when s* is 0)."""
+    s = summary.get("continuity_shortfall")
+    if s is None:
+        return ""
+    s = float(s)
+    if s <= 0.0:
+        return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum (its limits "
+                "at the point and under the airspeed error, no rate or between-point rows; `continuity_shortfall` = 0).")
+    return (f"No point is sacrificed to the total: every point reaches at least (1 - s*) = {1.0 - s:.4g} of its own "
+            f"pointwise optimum (its limits at the point and under the airspeed error, no rate or between-point rows; "
+            f"`continuity_shortfall` s* = {s:.4g}, the smallest worst shortfall the coupling allows, reached at {at}), "
+            "and among such schedules the total is the largest.")
 
 
 def caption_note(continuous: bool) -> str:

@@ -27,7 +27,7 @@ import pandas as pd
 
 from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
-from .validity import caption_note, continuity_sentence
+from .validity import caption_note, continuity_sentence, shortfall_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
            "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
@@ -97,7 +97,10 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
     ``valid_range`` ({"dynamic_pressure_low_Pa", "dynamic_pressure_high_Pa", "ends_by"}), ``between_points``,
     ``q_margin``, ``deflection_rate_deg_per_kPa`` (None without), ``between_points_max_violation`` (the dense
     check, relative to each limit; None for min-load, solved point by point), ``between_points_check``
-    ({"dynamic_pressure_Pa", "limit", "points"}), ``rate_cost`` (:func:`rate_cost`)."""
+    ({"dynamic_pressure_Pa", "limit", "points"}), ``rate_cost`` (:func:`rate_cost`), the guard's
+    ``continuity_shortfall`` (s* [-], :class:`~gearing_opt.optimise.system_lp.SystemLPResult`; None for
+    min-effort and min-load) and ``continuity_shortfall_dynamic_pressure_Pa`` (where the schedule's relative
+    shortfall is largest; None when s* is 0 or None)."""
     p, s = res.problem, res.schedule
     vr = valid_range(p.q, list(s.status_values()))
     chk = s.between_check
@@ -109,7 +112,10 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
             "between_points_max_violation": s.between_max_violation,
             "between_points_check": None if chk is None else {"dynamic_pressure_Pa": chk["q"], "limit": chk["limit"],
                                                               "points": chk["points"]},
-            "rate_cost": rate_cost(res)}
+            "rate_cost": rate_cost(res),
+            "continuity_shortfall": s.continuity_shortfall,
+            "continuity_shortfall_dynamic_pressure_Pa": None if s.continuity_shortfall_index is None
+            else float(s.q[s.continuity_shortfall_index])}
 
 
 def baseline_table(res: WingResult) -> pd.DataFrame:
@@ -265,6 +271,10 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                   f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
                   f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
                   f"; per point: `pointwise_{cost['output']}` in schedule.csv."]
+    at_q = cont["continuity_shortfall_dynamic_pressure_Pa"]
+    guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")  # type: ignore[arg-type]
+    if guard and (p.between_points or rate is not None):
+        lines += ["", guard]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
               "(docs/wing.md).", ""]
