@@ -248,14 +248,12 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
                    coupling=cp)
 
 
-def _solve_lazy(make: Callable[[], BlockLP], lazy: "JointLazy | None", m: int, backend: Backend,
-                retry_almost: bool = False) -> tuple[LPSolution, int]:
-    """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations).
-    ``retry_almost``: as :func:`~.lp.solve_block_lp` (the guarded stage, whose floors leave a thin slab)."""
+def _solve_lazy(make: Callable[[], BlockLP], lazy: "JointLazy | None", m: int, backend: Backend) -> tuple[LPSolution, int]:
+    """Solve, adding the lazy rows the answer violates, until it violates none; (solution, iterations)."""
     iters = 0
     while True:
         lp = make()
-        sol = solve_block_lp(lp, backend, retry_almost)
+        sol = solve_block_lp(lp, backend)
         iters += sol.iterations
         if sol.status == "infeasible" or lazy is None or not lazy.update(sol.x[:, :m]):
             return sol, iters
@@ -401,8 +399,9 @@ def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: B
     g, iters = joint_guard(d, coupling, lazy, backend)
     if g is None:
         return _infeasible(n, m, iters, "infeasible")
-    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend,
-                          retry_almost=True)
+    # Clarabel's reduced-accuracy stop is taken as it is (certified afterwards): its careful re-solve, rescaled,
+    # stopped further from the HiGHS optimum on a random max-min-output case (1.2e-6 relative against 1e-8)
+    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
     iters += it1
     if s1.status == "infeasible":
         raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
