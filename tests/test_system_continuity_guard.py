@@ -177,3 +177,45 @@ def test_the_reviewers_negative_lift_case_now_lifts_at_every_point() -> None:
                     None, None)
     assert np.all(lift >= ys * (1 - s_star * (1 + 1e-6) - 1e-6))
     assert np.min(lift / ys) == pytest.approx(1 - s_star, abs=1e-6)
+
+
+def test_the_summaries_report_the_shortfall_of_the_shipped_schedules() -> None:
+    """three-surfaces and wing-uniform-aileron-le: summary.json's continuity_shortfall is 1 - the smallest ratio of
+    the schedule's objective to each point's own optimum (HiGHS per point), reached where the summary says, and
+    report.md states (1 - s*)."""
+    import json
+    from pathlib import Path
+
+    from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
+    from gearing_opt.optimise.wing_schedule import solve_wing
+    from gearing_opt.output import render_surfaces_result
+    from gearing_opt.report.wing_report import continuity_summary, wing_report_markdown
+    from gearing_opt.surfaces_problem import load_surfaces_problem
+    from gearing_opt.wing.builder import wing_system
+    from gearing_opt.wing.problem import load_wing_problem
+
+    p = load_surfaces_problem(Path(ROOT / "problems" / "three-surfaces.toml"))
+    res = solve_surfaces(p, baselines=False)
+    files = render_surfaces_result(res, figures=False)
+    summary = json.loads(files["summary.json"])
+    pts = np.flatnonzero([s == "optimal" for s in res.status])
+    ys = own_optima(surfaces_system(p), p.q, pts, list(p.limits), SystemContinuity(between=False,
+                    q_margin=p.q_margin), ["lift"], None, None)
+    ratio = res.output("lift")[pts] / ys
+    s = summary["continuity_shortfall"]
+    assert s == pytest.approx(1 - float(np.min(ratio)), abs=1e-6) and s > 0.01
+    at = summary["continuity_shortfall_lambda"]
+    assert ratio[int(np.argmin(np.abs(p.lambdas[pts] - at)))] == pytest.approx(1 - s, abs=1e-6)
+    assert f"(1 - s*) = {1 - s:.4g}" in files["report.md"].decode()
+
+    w = load_wing_problem(ROOT / "problems" / "wing-uniform-aileron-le.toml")
+    wr = solve_wing(w)
+    c = continuity_summary(wr)
+    ok = np.flatnonzero([st == "optimal" for st in wr.schedule.status_values()])
+    yw = own_optima(wing_system(w.model), w.q, ok, list(w.limits), SystemContinuity(between=False, q_margin=w.q_margin),
+                    ["roll_moment"], None, None)
+    rw = wr.schedule.output("roll_moment")[ok] / yw
+    assert c["continuity_shortfall"] == pytest.approx(1 - float(np.min(rw)), abs=1e-6)
+    k = int(np.argmin(np.abs(w.q[ok] - c["continuity_shortfall_dynamic_pressure_Pa"])))
+    assert rw[k] == pytest.approx(1 - c["continuity_shortfall"], abs=1e-6)
+    assert f"(1 - s*) = {1 - c['continuity_shortfall']:.4g}" in wing_report_markdown(wr, figures=False)
