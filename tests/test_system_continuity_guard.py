@@ -18,7 +18,6 @@ What these tests guard against:
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 
 import numpy as np
@@ -27,7 +26,7 @@ import pytest
 from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.system_continuity import SystemContinuity
 from gearing_opt.optimise.system_lp import solve_system_lp
-from gearing_opt.system import LinearAeroelasticSystem, OutputLimit
+from gearing_opt.system import LinearAeroelasticSystem
 
 from ._cli_helpers import ROOT
 from .test_system_continuity import build_joint, case_kwargs, independent, random_system

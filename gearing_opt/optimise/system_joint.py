@@ -303,7 +303,7 @@ def solve_joint(d: JointData, coupling: Coupling | None, kind: str, backend: Bac
     n, _, m = d.G.shape
     lazy = JointLazy(coupling, n, warm) if coupling is not None else None
     effort = kind == "effort"
-    if not effort and _couples(coupling):
+    if not effort and coupling is not None and lazy is not None and _couples(coupling):
         return _solve_guarded(d, coupling, lazy, backend)
     s1, iters = _solve_lazy(lambda: _stage_lp(d, _lazy_fn(lazy, m + 1), cap=effort), lazy, m, backend)
     if s1.status == "infeasible":

@@ -138,8 +138,9 @@ def shortfall_summary(res: SurfacesResult) -> dict[str, Any]:
     None for min-effort and where nothing is solved) and ``continuity_shortfall_lambda`` (where the schedule's
     relative shortfall is largest; None when s* is 0 or None)."""
     lp = res.lp
-    s = None if lp is None else lp.continuity_shortfall
-    k = None if lp is None else lp.continuity_shortfall_index
+    if lp is None:
+        return {"continuity_shortfall": None, "continuity_shortfall_lambda": None}
+    s, k = lp.continuity_shortfall, lp.continuity_shortfall_index
     lam = None if k is None else float(res.problem.lambdas[int(np.argmin(np.abs(res.problem.q - lp.q[k])))])
     return {"continuity_shortfall": s, "continuity_shortfall_lambda": lam}
 
