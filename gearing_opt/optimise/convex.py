@@ -25,9 +25,10 @@ conflicting limits in ``active_constraints``.
 Continuity (:mod:`gearing_opt.optimise.continuity`, docs/schedule.md): limits between grid points
 (``between_points``, default on), under an airspeed error (``q_margin``) and deflection rate rows
 (``deflection_rate_deg``; ``rate_limit`` on r with the TE held) couple neighbouring points, and the
-schedule is then ONE LP whose objective is the sum of the per-point objectives: max-lift and
-max-control-power the total lift; min-effort first the total of min(lift, target) (the schedule that
-falls least short of the target), then the total |gamma|. Where the rate rows alone make a held-TE
+schedule is then ONE LP: max-lift and max-control-power guarded (:mod:`gearing_opt.optimise.guard`: the
+smallest worst relative shortfall s* against each point's pointwise optimum, then the total lift with every
+point held there; ``summary["continuity_shortfall"]``); min-effort first the total of min(lift, target) (the
+schedule that falls least short of the target), then the total |gamma|. Where the rate rows alone make a held-TE
 chain infeasible (the LE cannot move fast enough between two points' feasible intervals) the later
 point is ``infeasible`` with ``rate_limit`` named and the chain restarts after it. Where the solver
 stops without an answer, or a returned point fails certification, the points are ``solver-failed``.

@@ -165,8 +165,6 @@ def realised_shortfall(lstar: np.ndarray, w: np.ndarray, value: np.ndarray) -> n
 def shortfall_of(guard: Guard | None, value: np.ndarray) -> tuple[float, int | None]:
     """(s*, index of the point with the largest relative shortfall of the final objective values ``value``
     (scaled units), or None where s* <= :data:`ZERO_SHORTFALL`); (0, None) without a guard (no coupling)."""
-    if guard is None:
+    if guard is None or guard.s <= ZERO_SHORTFALL:
         return 0.0, None
-    if guard.s <= ZERO_SHORTFALL:
-        return guard.s, None
     return guard.s, int(np.argmax(realised_shortfall(guard.lstar, guard.w, value)))

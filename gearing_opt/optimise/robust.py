@@ -257,7 +257,8 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
 
     With ``between_points`` / ``q_margin`` / ``deflection_rate_deg`` the limit rows between points, at the
     q-margin samples and the rate rows are enforced in every scenario, and the objective is the sum over
-    points of the worst scenario's lift.
+    points of the worst scenario's lift, guarded (:mod:`gearing_opt.optimise.guard`): every point's worst lift
+    within s* (``summary["continuity_shortfall"]``) of its own pointwise robust optimum.
     """
     t0 = time.perf_counter()
     scen = scenario_problems(problem)
