@@ -172,8 +172,12 @@ def test_control_power_same_reference_for_every_curve(res_0: go.Result) -> None:
     cp_s, cp_r = s.loc[common, "control_power_N_per_deg"], rigid.loc[common, "control_power_N_per_deg"]
     np.testing.assert_allclose(cp_s / cp_r, s.loc[common, "lift_N"] / rigid.loc[common, "lift_N"], rtol=1e-9)
     assert float(np.abs(rigid.loc[common, "beta_deg"]).min()) < 10.0  # some point stops short of full travel
-    assert s.loc[0.95, "beta_deg"] == 0.0 and np.isfinite(s.loc[0.95, "control_power_N_per_deg"])
-    assert s.loc[0.95, "control_power_N_per_deg"] == pytest.approx(s.loc[0.95, "lift_N"] / 10.0, rel=1e-12)
+    # where beta passes 0 (the guarded schedule: -1.5 deg at lambda 0.95, the smallest |beta|; lift / |beta|
+    # would be ~7x the curve there)
+    ok = s[s["status"] == "optimal"]
+    k = ok.index[int(np.argmin(np.abs(ok["beta_deg"].to_numpy())))]
+    assert abs(s.loc[k, "beta_deg"]) < 2.0 and np.isfinite(s.loc[k, "control_power_N_per_deg"])
+    assert s.loc[k, "control_power_N_per_deg"] == pytest.approx(s.loc[k, "lift_N"] / 10.0, rel=1e-12)
     # the rigid gearing gives less lift than the schedule over the range, so its curve lies below now
     assert float(np.mean(cp_r < cp_s)) > 0.8
 
