@@ -387,6 +387,34 @@ class LazyCoupling:
             return None
         return self.rows.matrix(self.n, nv, np.flatnonzero(self.active))
 
+    def fixed_rows(self, sel: np.ndarray, u: np.ndarray, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
+        """The active rows touching the points ``sel``, on their variables only (``nv`` per point, the commands
+        first), the other points' commands ``u`` (n, m) moved to the right-hand side; None when no active row
+        touches ``sel`` (the tie-break stages, which re-solve some points with their neighbours fixed)."""
+        rows = self.rows
+        act = np.flatnonzero(self.active)
+        pos = np.full(self.n, -1)
+        pos[sel] = np.arange(sel.size)
+        k, lf, rt, rhs = rows.k[act], rows.left[act], rows.right[act], rows.rhs[act]
+        a, b = pos[k] >= 0, pos[k + 1] >= 0
+        keep = a | b
+        if not keep.any():
+            return None
+        k, lf, rt, rhs, a, b = k[keep], lf[keep], rt[keep], rhs[keep], a[keep], b[keep]
+        uu = np.nan_to_num(u)
+        rhs = rhs - np.where(a, 0.0, np.einsum("ri,ri->r", lf, uu[k])) \
+            - np.where(b, 0.0, np.einsum("ri,ri->r", rt, uu[k + 1]))
+        m = lf.shape[1]
+        r = np.arange(k.size)
+        ra, rb = np.repeat(r[a], m), np.repeat(r[b], m)
+        ca = (pos[k[a]] * nv)[:, None] + np.arange(m)[None, :]
+        cb = (pos[k[b] + 1] * nv)[:, None] + np.arange(m)[None, :]
+        vals = np.concatenate([lf[a].ravel(), rt[b].ravel()])
+        rows_i, cols = np.concatenate([ra, rb]), np.concatenate([ca.ravel(), cb.ravel()])
+        nz = vals != 0.0
+        mat = sparse.csr_matrix((vals[nz], (rows_i[nz], cols[nz])), shape=(k.size, sel.size * nv))
+        return mat, rhs
+
     def update(self, u: np.ndarray) -> bool:
         if not np.all(np.isfinite(u)):
             return False

@@ -152,7 +152,7 @@ def _tie_break(lb: LimitBlock, lift: np.ndarray, scale: np.ndarray, best: np.nda
 
     def build(rel: float) -> BlockLP:
         # coupled: the points not selected keep their stage-1 commands (constants in the coupling rows)
-        cp = _fixed_coupling(lazy, sel, u, 4) if lazy is not None else None
+        cp = lazy.fixed_rows(sel, u, 4) if lazy is not None else None
         return tie_break_lp(lb.G[sel], np.ones((sel.size, lb.m)), lift[sel, None, :],
                             floor_values(best[sel], scale[sel], rel)[:, None], scale[sel], beta[sel], gamma[sel],
                             beta[sel] if b_held is not None else None, b_held, cp)
@@ -176,34 +176,6 @@ def _underdetermined(G: np.ndarray, x: np.ndarray, eq: np.ndarray | None) -> np.
     the held-TE equality): their optimum is set through the coupling rows, so the tie-break must see them."""
     active = (1.0 - np.einsum("nmi,ni->nm", G, x[:, :2])) <= 1e-6
     return active.sum(axis=1) < (1 if eq is not None else 2)
-
-
-def _fixed_coupling(lazy: LazyCoupling, sel: np.ndarray, u: np.ndarray, nv: int
-                    ) -> tuple[sparse.csr_matrix, np.ndarray] | None:
-    """The active coupling rows on the variables of the points ``sel`` only, the other points' commands
-    ``u`` moved to the right-hand side (rows touching no selected point are dropped)."""
-    rows = lazy.rows
-    act = np.flatnonzero(lazy.active)
-    if act.size == 0:
-        return None
-    pos = np.full(lazy.n, -1)
-    pos[sel] = np.arange(sel.size)
-    k, lf, rt, rhs = rows.k[act], rows.left[act], rows.right[act], rows.rhs[act]
-    a, b = pos[k] >= 0, pos[k + 1] >= 0
-    keep = a | b
-    if not keep.any():
-        return None
-    k, lf, rt, rhs, a, b = k[keep], lf[keep], rt[keep], rhs[keep], a[keep], b[keep]
-    rhs = rhs - np.where(a, 0.0, np.einsum("mi,mi->m", lf, np.nan_to_num(u[k]))) \
-        - np.where(b, 0.0, np.einsum("mi,mi->m", rt, np.nan_to_num(u[k + 1])))
-    r = np.arange(k.size)
-    ra, rb = r[a], r[b]
-    rows_i = np.concatenate([ra, ra, rb, rb])
-    cols = np.concatenate([pos[k[a]] * nv, pos[k[a]] * nv + 1, pos[k[b] + 1] * nv, pos[k[b] + 1] * nv + 1])
-    vals = np.concatenate([lf[a, 0], lf[a, 1], rt[b, 0], rt[b, 1]])
-    nz = vals != 0.0
-    mat = sparse.csr_matrix((vals[nz], (rows_i[nz], cols[nz])), shape=(k.size, sel.size * nv))
-    return mat, rhs
 
 
 def _solve_lazy(make: Callable[[], BlockLP], lazy: LazyCoupling | None, backend: Backend) -> LPSolution:

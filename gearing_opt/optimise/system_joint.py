@@ -430,35 +430,6 @@ def _pinned(d: JointData, u: np.ndarray, lazy: JointLazy | None) -> np.ndarray:
     return w[:, 0] > 1e-9 * np.maximum(w[:, -1], 1e-300)
 
 
-def _fixed_rows(lazy: LazyCoupling | None, sel: np.ndarray, u: np.ndarray, nv: int
-                ) -> tuple[sparse.csr_matrix, np.ndarray] | None:
-    """The active pair rows touching the points ``sel``, on their variables only; the other points'
-    commands ``u`` moved to the right-hand side."""
-    if lazy is None:
-        return None
-    rows = lazy.rows
-    act = np.flatnonzero(lazy.active)
-    pos = np.full(lazy.n, -1)
-    pos[sel] = np.arange(sel.size)
-    k, lf, rt, rhs = rows.k[act], rows.left[act], rows.right[act], rows.rhs[act]
-    a, b = pos[k] >= 0, pos[k + 1] >= 0
-    keep = a | b
-    if not keep.any():
-        return None
-    k, lf, rt, rhs, a, b = k[keep], lf[keep], rt[keep], rhs[keep], a[keep], b[keep]
-    uu = np.nan_to_num(u)
-    rhs = rhs - np.where(a, 0.0, np.einsum("ri,ri->r", lf, uu[k])) - np.where(b, 0.0, np.einsum("ri,ri->r", rt, uu[k + 1]))
-    m = lf.shape[1]
-    r = np.arange(k.size)
-    ra, rb = np.repeat(r[a], m), np.repeat(r[b], m)
-    ca = (pos[k[a]] * nv)[:, None] + np.arange(m)[None, :]
-    cb = (pos[k[b] + 1] * nv)[:, None] + np.arange(m)[None, :]
-    vals = np.concatenate([lf[a].ravel(), rt[b].ravel()])
-    mat = sparse.csr_matrix((vals, (np.concatenate([ra, rb]), np.concatenate([ca.ravel(), cb.ravel()]))),
-                            shape=(k.size, sel.size * nv))
-    return mat, rhs
-
-
 def _take(d: JointData, sel: np.ndarray) -> JointData:
     return JointData(G=d.G[sel], names=d.names, Y=d.Y[sel], scale=d.scale[sel], E=d.E[sel], f=d.f[sel],
                      surf=d.surf[sel], effort=d.effort[sel], cap=None if d.cap is None else d.cap[sel])
@@ -477,8 +448,8 @@ def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray
     nv = m + 1 + d.surf.shape[1]
     tot = float(np.sum(value[sel]))
     ft = float(floor_values(np.array([tot]), np.array([float(d.scale[0]) * sel.size]), rel)[0])
-    return _stage_lp(sub, _fixed_rows(lazy.pair, sel, u, nv), cap=False, floor_total=ft, epi=sub.surf,
-                     floor_pt=None if floor is None else floor[sel])
+    fixed = lazy.pair.fixed_rows(sel, u, nv) if lazy.pair is not None else None
+    return _stage_lp(sub, fixed, cap=False, floor_total=ft, epi=sub.surf, floor_pt=None if floor is None else floor[sel])
 
 
 def _tie_break(d: JointData, lazy: JointLazy | None, u1: np.ndarray, value: np.ndarray, backend: Backend,
