@@ -209,21 +209,6 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
                            file=file) from None
 
 
-class _Collect:
-    """The faults found so far in one problem: :meth:`stage` runs one check and keeps its error."""
-
-    def __init__(self) -> None:
-        self.found: list[ProblemError] = []
-
-    def stage(self, fn: Any, *args: Any, **kwargs: Any) -> Any:
-        """``fn(*args, **kwargs)``, or None with its :class:`ProblemError` kept."""
-        try:
-            return fn(*args, **kwargs)
-        except ProblemError as exc:
-            self.found.append(exc)
-            return None
-
-
 def _usable_tables(data: Mapping[str, Any], file: str, found: list[ProblemError]) -> set[str]:
     """The tables that can be read; unknown top-level keys, non-tables and missing tables go to ``found``."""
     for key, value in data.items():
@@ -254,7 +239,7 @@ def _limits(lim_raw: dict[str, Any]) -> Limits:
     )
 
 
-def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, usable: set[str], col: _Collect
+def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, usable: set[str], col: S.Collector
                 ) -> tuple[Any, Section | None, AeroSpec | None, Actuators | None, Limits | None, Schedule | None,
                            Compare | None, Inertia | None]:
     """(top-level keys, section, aero, actuators, limits, schedule, compare, inertia), each None where it fails
@@ -319,7 +304,7 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
                            "gearing_opt.surfaces_problem.load_surfaces_problem (the CLI does); the te/le keys are "
                            "the two-surface shorthand and cannot be mixed with [[surface]]", file=file,
                            table="surface")
-    col = _Collect()
+    col = S.Collector()
     usable = _usable_tables(data, file, col.found)
     top, section, aero, actuators, limits, schedule, compare, inertia = _read_parts(data, file, path, usable, col)
     if aero is not None and limits is not None and schedule is not None:
@@ -332,7 +317,7 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
     if top is not None:
         name = col.stage(_problem_name, top["name"], file, path)
     if col.found or None in (top, section, aero, actuators, limits, schedule, compare, name):
-        raise _ordered(col.found)
+        raise S.ordered_error(col.found)
     assert section is not None and aero is not None and actuators is not None and limits is not None
     assert schedule is not None and compare is not None and top is not None and name is not None
 
@@ -346,24 +331,6 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
         _check_mass_matrix(problem, file)
     _check_bounded(problem, file)
     return problem
-
-
-_UNKNOWN_RE = re.compile(r": (\[[^\]]*\] )?unknown (key|table) ")
-_MISSING_RE = re.compile(r": (\[[^\]]*\] )?missing (required key|table) ")
-
-
-def _ordered(found: list[ProblemError]) -> ProblemError:
-    """One error of all found, the most important first: unknown tables and keys (a misspelling, with
-    the nearest name), then missing tables and keys, then bad values and combinations (file order)."""
-    lines = [(exc, line) for exc in found for line in exc.errors]
-
-    def rank(line: str) -> int:
-        return 0 if _UNKNOWN_RE.search(line) else 1 if _MISSING_RE.search(line) else 2
-
-    lines.sort(key=lambda item: rank(item[1]))
-    first = lines[0][0]
-    unique = list(dict.fromkeys(line for _, line in lines))
-    return ProblemError(unique[0], file=first.file, table=first.table, key=first.key, errors=unique)
 
 
 def _problem_name(given: str | None, file: str, path: Path | None) -> str:

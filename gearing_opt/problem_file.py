@@ -16,7 +16,7 @@ from typing import Any
 from . import schema as S
 from .schema import ProblemError
 
-__all__ = ["read_problem_file", "path_problem", "check_tables"]
+__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables"]
 
 _OS_HINTS = {
     "ENAMETOOLONG": "the path or one of its names is too long for the file system; use a shorter path",
@@ -74,13 +74,31 @@ def check_tables(data: Mapping[str, Any], file: str, top: Collection[str], table
                  arrays: Collection[str] = ("surface",)) -> None:
     """Every top-level name of a parsed file is a known key (``top``) or a known table (``tables``, the nearest
     one suggested), and every table is a table (``arrays``: arrays of tables such as ``[[surface]]``);
-    :class:`ProblemError` on the first that is not."""
+    one :class:`ProblemError` with a line for each that is not (unknown names first)."""
+    found: list[ProblemError] = []
     for key, value in data.items():
         if key in top:
             continue
         if key not in tables:
             near = difflib.get_close_matches(key, list(tables), n=1, cutoff=0.5)
             hint = f" (did you mean '{near[0]}'?)" if near else f" (valid tables: {', '.join(tables)})"
-            raise ProblemError(f"{file}: unknown table [{key}]{hint}", file=file, table="", key=key)
-        if key not in arrays and not isinstance(value, dict):
-            raise ProblemError(f"{file}: '{key}' must be a table ([{key}])", file=file, table=key)
+            found.append(ProblemError(f"{file}: unknown table [{key}]{hint}", file=file, table="", key=key))
+        elif key not in arrays and not isinstance(value, dict):
+            found.append(ProblemError(f"{file}: '{key}' must be a table ([{key}])", file=file, table=key))
+    if found:
+        raise S.ordered_error(found)
+
+
+def usable_tables(data: Mapping[str, Any], tables: Collection[str], arrays: Collection[str] = ("surface",)
+                  ) -> dict[str, Any]:
+    """The tables of ``data`` that can be read: a table that is absent reads as ``{}``, one that is not a
+    table is left out (:func:`check_tables` reports it); an array (``arrays``) is passed on as given when
+    present (its reader checks it)."""
+    out: dict[str, Any] = {}
+    for t in tables:
+        if t in arrays:
+            if t in data:
+                out[t] = data[t]
+        elif isinstance(data.get(t, {}), dict):
+            out[t] = data.get(t, {})
+    return out

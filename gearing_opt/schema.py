@@ -11,11 +11,12 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+import re
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 __all__ = ["ProblemError", "Field", "read_table", "fmt_value", "fmt_key", "MISSING", "Range", "DegRange",
-           "MAX_ECHO", "MAX_PATH_ECHO"]
+           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error"]
 
 #: the longest rendering of an input value an error message echoes (longer ones end in an ellipsis)
 MAX_ECHO = 80
@@ -60,6 +61,46 @@ class ProblemError(ValueError):
                     lines.append(line)
         first = found[0]
         return cls(lines[0], file=first.file, table=first.table, key=first.key, errors=lines)
+
+
+_UNKNOWN_RE = re.compile(r": (\[[^\]]*\] )?unknown (key|table) ")
+_MISSING_RE = re.compile(r": (\[[^\]]*\] )?missing (required key|table) ")
+
+
+def ordered_error(found: Sequence[ProblemError]) -> ProblemError:
+    """One error of all ``found``, the most important first: unknown tables and keys (a misspelling, with
+    the nearest name), then missing tables and keys, then bad values and combinations (file order);
+    ``file``/``table``/``key`` are the first line's, duplicate lines dropped."""
+    lines = [(exc, line) for exc in found for line in exc.errors]
+
+    def rank(line: str) -> int:
+        return 0 if _UNKNOWN_RE.search(line) else 1 if _MISSING_RE.search(line) else 2
+
+    lines.sort(key=lambda item: rank(item[1]))
+    first = lines[0][0]
+    unique = list(dict.fromkeys(line for _, line in lines))
+    return ProblemError(unique[0], file=first.file, table=first.table, key=first.key, errors=unique)
+
+
+class Collector:
+    """The faults found so far in one problem file (every loader's one collector): :meth:`stage` runs one
+    check and keeps its error; :meth:`raise_found` raises them all as one :func:`ordered_error`."""
+
+    def __init__(self) -> None:
+        self.found: list[ProblemError] = []
+
+    def stage(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        """``fn(*args, **kwargs)``, or None with its :class:`ProblemError` kept."""
+        try:
+            return fn(*args, **kwargs)
+        except ProblemError as exc:
+            self.found.append(exc)
+            return None
+
+    def raise_found(self) -> None:
+        """Raise every fault found so far as one :class:`ProblemError` (nothing when there is none)."""
+        if self.found:
+            raise ordered_error(self.found)
 
 
 class _Missing:

@@ -109,28 +109,40 @@ def read_surfaces(raw: Any, *, file: str, with_span: bool = False) -> tuple[Surf
                            file=file, table="surface")
     names = [t.get("name") for t in raw]
     fields = dict(SURFACE_FIELDS) | (dict(SPAN_FIELD) if with_span else {})
+    col = S.Collector()
     out: list[SurfaceSpec] = []
     for k, table in enumerate(raw):
-        label = f"surface[{k + 1}]"
-        others = tuple(f"ch_{n}" for n in names if isinstance(n, str) and n != table.get("name"))
-        v = S.read_table(table, fields, file=file, table=label, extra_ok=others)
-        if v["name"] in [s.name for s in out]:
-            raise ProblemError(f"{file}: [{label}] name = \"{v['name']}\": surface names must be unique",
-                               file=file, table=label, key="name")
-        cross: dict[str, float] = {}
-        for key in others:
-            if key in v:
-                try:
-                    cross[key[3:]] = S.real(-100.0, 100.0)(v[key])
-                except ValueError as exc:
-                    raise ProblemError(f"{file}: [{label}] {key} = {S.fmt_value(v[key])}: {exc}", file=file,
-                                       table=label, key=key) from None
-        out.append(SurfaceSpec(name=v["name"], edge=v["edge"], chord_fraction=v["chord_fraction"],
-                               deflection=v["deflection_deg"], command=v["command_deg"],
-                               stiffness=v["stiffness_Nm_per_rad"], torque_limit=v["torque_limit_Nm"], cl=v["cl"],
-                               cm=v["cm"], ch_alpha=v["ch_alpha"], ch_self=v["ch_self"],
-                               ch_cross=MappingProxyType(cross), span=v.get("span")))
+        spec = col.stage(_read_one, table, names, fields, [s.name for s in out], file, f"surface[{k + 1}]")
+        if spec is not None:
+            out.append(spec)
+    col.raise_found()
     return tuple(out)
+
+
+def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Field], seen: list[str], file: str,
+              label: str) -> SurfaceSpec:
+    """One ``[[surface]]`` table (``seen``: the names of the valid tables before it)."""
+    others = tuple(f"ch_{n}" for n in names if isinstance(n, str) and n != table.get("name"))
+    v = S.read_table(table, fields, file=file, table=label, extra_ok=others)
+    if v["name"] in seen:
+        raise ProblemError(f"{file}: [{label}] name = \"{v['name']}\": surface names must be unique",
+                           file=file, table=label, key="name")
+    cross: dict[str, float] = {}
+    found: list[ProblemError] = []
+    for key in others:
+        if key in v:
+            try:
+                cross[key[3:]] = S.real(-100.0, 100.0)(v[key])
+            except ValueError as exc:
+                found.append(ProblemError(f"{file}: [{label}] {key} = {S.fmt_value(v[key])}: {exc}", file=file,
+                                          table=label, key=key))
+    if found:
+        raise ProblemError.combine(found)
+    return SurfaceSpec(name=v["name"], edge=v["edge"], chord_fraction=v["chord_fraction"],
+                       deflection=v["deflection_deg"], command=v["command_deg"],
+                       stiffness=v["stiffness_Nm_per_rad"], torque_limit=v["torque_limit_Nm"], cl=v["cl"],
+                       cm=v["cm"], ch_alpha=v["ch_alpha"], ch_self=v["ch_self"],
+                       ch_cross=MappingProxyType(cross), span=v.get("span"))
 
 
 def surface_names(specs: Sequence[SurfaceSpec]) -> tuple[str, ...]:

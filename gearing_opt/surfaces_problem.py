@@ -50,7 +50,7 @@ import numpy as np
 from . import schema as S
 from .aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from .file_kind import is_surfaces_file, problem_kind
-from .problem_file import check_tables, read_problem_file
+from .problem_file import check_tables, read_problem_file, usable_tables
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
@@ -210,27 +210,48 @@ def _err(file: str, table: str, key: str, message: str) -> ProblemError:
 
 
 def _refuse(data: Mapping[str, Any], file: str) -> None:
-    """The shorthand's keys (never mixed with ``[[surface]]``) and the keys not available yet."""
+    """The shorthand's keys (never mixed with ``[[surface]]``) and the keys not available yet: one
+    :class:`ProblemError` with a line for each."""
+    found: list[ProblemError] = []
     for table, keys in _SHORTHAND.items():
         raw = data.get(table)
         for key in keys:
             if isinstance(raw, dict) and key in raw:
-                raise _err(file, table, key, f"'{key}' belongs to the te/le shorthand and cannot be mixed with "
-                           "[[surface]] tables: give it in the surface's own [[surface]] table")
+                found.append(_err(file, table, key, f"'{key}' belongs to the te/le shorthand and cannot be mixed "
+                                  "with [[surface]] tables: give it in the surface's own [[surface]] table"))
     for table, keys in NOT_YET.items():
         raw = data if table == "" else data.get(table)
         for key in keys:
             if isinstance(raw, dict) and key in raw:
                 what = f"[{key}]" if table == "" else f"'{key}'"
-                raise _err(file, table, key, f"{what} is not available for [[surface]] problems yet (issue 10); "
-                           "the te/le shorthand has it")
+                found.append(_err(file, table, key, f"{what} is not available for [[surface]] problems yet "
+                                  "(issue 10); the te/le shorthand has it"))
+    if found:
+        raise ProblemError.combine(found)
+
+
+def _without_refused(data: Mapping[str, Any]) -> dict[str, Any]:
+    """``data`` without the keys :func:`_refuse` reports (so they are not reported again as unknown)."""
+    out = {k: v for k, v in data.items() if k not in NOT_YET[""]}
+    for table in set(_SHORTHAND) | set(NOT_YET):
+        raw = out.get(table)
+        if table and isinstance(raw, dict):
+            drop = set(_SHORTHAND.get(table, ())) | set(NOT_YET.get(table, ()))
+            out[table] = {k: v for k, v in raw.items() if k not in drop}
+    return out
 
 
 def _tables(data: Mapping[str, Any], file: str) -> None:
-    check_tables(data, file, _TOP, _TABLES)
+    found: list[ProblemError] = []
+    try:
+        check_tables(data, file, _TOP, _TABLES)
+    except ProblemError as exc:
+        found.append(exc)
     for t in ("section", "schedule"):
         if t not in data:
-            raise ProblemError(f"{file}: missing table [{t}]", file=file, table=t)
+            found.append(ProblemError(f"{file}: missing table [{t}]", file=file, table=t))
+    if found:
+        raise S.ordered_error(found)
 
 
 def _thin_airfoil(sp: SurfaceSpec) -> tuple[float, float, float, float]:
@@ -357,37 +378,97 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tup
 
 def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                                path: Path | None = None) -> SurfacesProblem:
-    """Validate an already-parsed ``[[surface]]`` problem (module docstring)."""
-    _refuse(data, file)
-    _tables(data, file)
-    top = S.read_table({k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
-    sec = S.read_table(data["section"], _SECTION, file=file, table="section")
-    aero = S.read_table(data.get("aero", {}), _AERO, file=file, table="aero")
-    if aero["source"] == "table" and aero["cl_alpha"] is None:
-        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
-    lim = S.read_table(data.get("limits", {}), _LIMITS, file=file, table="limits")
-    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule", extra_ok=("scenarios",))
-    specs = read_surfaces(data["surface"], file=file)
-    names = tuple(s.name for s in specs)
-    if sch["reference"] not in names:
-        raise _err(file, "schedule", "reference", f"reference = \"{sch['reference']}\": must be one of the "
-                   f"surfaces ({', '.join(names)})")
-    surfaces = tuple(_surface(sp, specs, aero, file, k) for k, sp in enumerate(specs))
-    section = SectionParameters(chord=sec["chord"], span=sec["span"], k_alpha=sec["k_alpha"],
-                                e_over_c=sec["e_over_c"], k_h=sec["k_h"],
-                                cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
-                                cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
+    """Validate an already-parsed ``[[surface]]`` problem (module docstring).
+
+    Every fault is collected: each table (and each ``[[surface]]``) is checked on its own, a stage that
+    needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
+    col = S.Collector()
+    col.stage(_refuse, data, file)
+    data = _without_refused(data)
+    col.stage(_tables, data, file)
+    raw = usable_tables(data, _TABLES)
+
+    def table(name: str, fields: Mapping[str, Field], **kw: Any) -> dict[str, Any] | None:
+        if name not in raw or (name in ("section", "schedule") and name not in data):
+            return None
+        result: dict[str, Any] | None = col.stage(S.read_table, raw[name], fields, file=file, table=name, **kw)
+        return result
+
+    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
+    sec = table("section", _SECTION)
+    aero = table("aero", _AERO)
+    if aero is not None:
+        aero = col.stage(_aero_table, aero, file)
+    lim = table("limits", _LIMITS)
+    sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
+    specs = col.stage(read_surfaces, raw.get("surface"), file=file)
+    parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw.get("compare"), file)
+    col.raise_found()
+    assert top is not None and parts is not None and sec is not None and lim is not None and sch is not None
+    section, surfaces, limits, compare, scenarios = parts
     return SurfacesProblem(file=file, name=top["name"] or (path.stem if path else "surfaces"),
                            description=top["description"], section=section, surfaces=surfaces,
-                           reference=sch["reference"], limits=_limits(specs, surfaces, lim, file),
+                           reference=sch["reference"], limits=limits,
                            lambdas=_lambdas(sch, sec, file), air_density=sec["air_density"],
                            objective=sch["objective"], held=_held(sch, specs, sch["reference"], file),
                            target=sch["target"], divergence_margin=lim["divergence_margin"],
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
-                           deflection_rate=sch["deflection_rate_deg"], between_points=sch["between_points"],
-                           q_margin=lim["q_margin"],
-                           compare=_compare(data.get("compare", {}), names, sch["reference"], file),
-                           scenarios=_scenarios(sch, section, surfaces, file))
+                           deflection_rate=sch["deflection_rate_deg"],
+                           between_points=sch["between_points"], q_margin=lim["q_margin"],
+                           compare=compare, scenarios=scenarios)
+
+
+def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
+    if aero["source"] == "table" and aero["cl_alpha"] is None:
+        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
+    return aero
+
+
+def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any] | None, lim: dict[str, Any] | None,
+              sch: dict[str, Any] | None, specs: tuple[SurfaceSpec, ...] | None, compare_raw: Any, file: str
+              ) -> tuple[SectionParameters, tuple[Surface, ...], tuple[OutputLimit, ...],
+                         tuple[Mapping[str, float], ...], tuple[SurfaceScenario, ...]] | None:
+    """The stages that combine tables, each run when its inputs are valid (faults kept in ``col``);
+    None when any failed or was skipped."""
+    names = tuple(s.name for s in specs) if specs is not None else None
+    ref_ok = None
+    if sch is not None and names is not None:
+        ref_ok = col.stage(_reference, sch["reference"], names, file)
+    surfaces = None
+    if specs is not None and aero is not None:
+        made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]
+        surfaces = tuple(made) if None not in made else None
+    section = None
+    if sec is not None and aero is not None:
+        section = SectionParameters(chord=sec["chord"], span=sec["span"], k_alpha=sec["k_alpha"],
+                                    e_over_c=sec["e_over_c"], k_h=sec["k_h"],
+                                    cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
+                                    cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
+    limits = col.stage(_limits, specs, surfaces, lim, file) if None not in (specs, surfaces, lim) else None
+    if sch is not None and sec is not None:
+        col.stage(_lambdas, sch, sec, file)
+    if sch is not None and specs is not None and ref_ok:
+        col.stage(_held, sch, specs, sch["reference"], file)
+    compare = None
+    if compare_raw is not None and names is not None and sch is not None:
+        compare = col.stage(_compare, compare_raw, names, sch["reference"], file)
+    elif compare_raw is not None:  # the table's own keys, without the surfaces to check the entries against
+        col.stage(S.read_table, compare_raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
+    scenarios = None
+    if sch is not None and section is not None and surfaces is not None:
+        scenarios = col.stage(_scenarios, sch, section, surfaces, file)
+    if None in (section, surfaces, limits, compare, scenarios, ref_ok):
+        return None
+    assert section is not None and surfaces is not None and limits is not None
+    assert compare is not None and scenarios is not None
+    return section, surfaces, limits, compare, scenarios
+
+
+def _reference(reference: str, names: tuple[str, ...], file: str) -> bool:
+    if reference not in names:
+        raise _err(file, "schedule", "reference", f"reference = \"{reference}\": must be one of the "
+                   f"surfaces ({', '.join(names)})")
+    return True
 
 
 def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[Surface, ...],
