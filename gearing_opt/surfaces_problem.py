@@ -444,7 +444,7 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
                                     e_over_c=sec["e_over_c"], k_h=sec["k_h"],
                                     cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
                                     cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
-    limits = col.stage(_limits, specs, surfaces, lim, file) if None not in (specs, surfaces, lim) else None
+    limits = col.stage(_limits, specs, surfaces, lim, file) if all(x is not None for x in (specs, surfaces, lim)) else None
     if sch is not None and sec is not None:
         col.stage(_lambdas, sch, sec, file)
     if sch is not None and specs is not None and ref_ok:
@@ -457,7 +457,7 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
     scenarios = None
     if sch is not None and section is not None and surfaces is not None:
         scenarios = col.stage(_scenarios, sch, section, surfaces, file)
-    if None in (section, surfaces, limits, compare, scenarios, ref_ok):
+    if any(x is None for x in (section, surfaces, limits, compare, scenarios, ref_ok)):
         return None
     assert section is not None and surfaces is not None and limits is not None
     assert compare is not None and scenarios is not None

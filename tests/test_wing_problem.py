@@ -135,8 +135,9 @@ def test_problem_errors_name_file_table_key(changes: dict[str, Any], message: st
     with pytest.raises(ProblemError) as exc:
         wing_problem_from_dict(data, file="w.toml")
     assert str(exc.value).startswith("w.toml: ")
-    assert message in str(exc.value)
-    assert "\n" not in str(exc.value)
+    assert message in exc.value.errors[0]
+    # one line per fault: a table source without cl is one fault of each surface (both lack cl)
+    assert len(exc.value.errors) == (2 if message.startswith("[surface[1]] missing") else 1), exc.value.errors
 
 
 @pytest.mark.parametrize("surface, message", [

@@ -43,7 +43,7 @@ import numpy as np
 from .. import schema as S
 from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
-from ..problem_file import check_tables, read_problem_file
+from ..problem_file import check_tables, read_problem_file, usable_tables
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, read_surfaces
@@ -189,11 +189,18 @@ def _err(file: str, table: str, key: str, message: str) -> ProblemError:
 
 
 def _tables(data: Mapping[str, Any], file: str) -> None:
-    check_tables(data, file, _TOP, _TABLES)
+    found: list[ProblemError] = []
+    try:
+        check_tables(data, file, _TOP, _TABLES)
+    except ProblemError as exc:
+        found.append(exc)
     for t in ("wing", "surface", "schedule"):
         if t not in data:
-            raise ProblemError(f"{file}: missing table [{t}]" if t != "surface" else
-                               f"{file}: missing [[surface]] (a wing needs at least one surface)", file=file, table=t)
+            found.append(ProblemError(f"{file}: missing table [{t}]" if t != "surface" else
+                                      f"{file}: missing [[surface]] (a wing needs at least one surface)", file=file,
+                                      table=t))
+    if found:
+        raise S.ordered_error(found)
 
 
 def _stiffness(w: dict[str, Any], stations: int, file: str, base: Path | None) -> tuple[Any, Any]:
@@ -267,36 +274,42 @@ def _cross(a: SurfaceSpec, b: SurfaceSpec) -> float:
 
 
 def _surfaces(specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str) -> tuple[WingSurface, ...]:
-    out = []
-    for k, sp in enumerate(specs):
-        label = f"surface[{k + 1}]"
-        cl, cm, ch_a, ch_s = _derivatives(sp, aero["source"], file, k) if (
-            aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil") else (math.nan,) * 4
-        if aero["source"] == "table":
-            for key in ("cl", "cm"):
-                if getattr(sp, key) is None:
-                    raise _err(file, label, key, f"missing '{key}' (required with [aero] source = \"table\")")
-        use_hinge = aero["hinge_source"] == "thin-airfoil"
-        cross: dict[str, float] = {}
-        assert sp.span is not None
-        for other in specs:
-            if other is sp or other.edge == sp.edge or other.span is None:
-                continue
-            if min(sp.span[1], other.span[1]) > max(sp.span[0], other.span[0]):
-                cross[other.name] = _cross(sp, other) if use_hinge and max(sp.chord_fraction,
-                                                                           other.chord_fraction) < 0.5 else math.nan
-        cross.update(sp.ch_cross)
-        surf_args = dict(cl=sp.cl if sp.cl is not None else cl, cm=sp.cm if sp.cm is not None else cm,
-                         ch_alpha=sp.ch_alpha if sp.ch_alpha is not None else (ch_a if use_hinge else math.nan),
-                         ch_self=sp.ch_self if sp.ch_self is not None else (ch_s if use_hinge else math.nan))
-        try:
-            surf = Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
-                           chord_fraction=sp.chord_fraction, ch_cross=cross, stiffness=sp.stiffness,
-                           torque_limit=sp.torque_limit, **surf_args)
-            out.append(WingSurface(surface=surf, span=sp.span))
-        except ValueError as exc:
-            raise _err(file, label, "name", f"name = \"{sp.name}\": {exc}") from None
-    return tuple(out)
+    """Every surface's :class:`WingSurface`; one :class:`ProblemError` with a line for each that fails."""
+    col = S.Collector()
+    made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]
+    col.raise_found()
+    return tuple(made)
+
+
+def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str, k: int
+             ) -> WingSurface:
+    label = f"surface[{k + 1}]"
+    cl, cm, ch_a, ch_s = _derivatives(sp, aero["source"], file, k) if (
+        aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil") else (math.nan,) * 4
+    if aero["source"] == "table":
+        for key in ("cl", "cm"):
+            if getattr(sp, key) is None:
+                raise _err(file, label, key, f"missing '{key}' (required with [aero] source = \"table\")")
+    use_hinge = aero["hinge_source"] == "thin-airfoil"
+    cross: dict[str, float] = {}
+    assert sp.span is not None
+    for other in specs:
+        if other is sp or other.edge == sp.edge or other.span is None:
+            continue
+        if min(sp.span[1], other.span[1]) > max(sp.span[0], other.span[0]):
+            cross[other.name] = _cross(sp, other) if use_hinge and max(sp.chord_fraction,
+                                                                       other.chord_fraction) < 0.5 else math.nan
+    cross.update(sp.ch_cross)
+    surf_args = dict(cl=sp.cl if sp.cl is not None else cl, cm=sp.cm if sp.cm is not None else cm,
+                     ch_alpha=sp.ch_alpha if sp.ch_alpha is not None else (ch_a if use_hinge else math.nan),
+                     ch_self=sp.ch_self if sp.ch_self is not None else (ch_s if use_hinge else math.nan))
+    try:
+        surf = Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
+                       chord_fraction=sp.chord_fraction, ch_cross=cross, stiffness=sp.stiffness,
+                       torque_limit=sp.torque_limit, **surf_args)
+        return WingSurface(surface=surf, span=sp.span)
+    except ValueError as exc:
+        raise _err(file, label, "name", f"name = \"{sp.name}\": {exc}") from None
 
 
 def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any], file: str) -> tuple[OutputLimit, ...]:
@@ -329,46 +342,42 @@ def _pressures(sch: dict[str, Any], rho: float, file: str) -> np.ndarray:
 
 
 def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Path | None = None) -> WingProblem:
-    """Validate an already-parsed wing problem (module docstring)."""
-    _tables(data, file)
-    top = S.read_table({k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
-    w = S.read_table(data["wing"], _WING, file=file, table="wing")
-    aero = S.read_table(data.get("aero", {}), _AERO, file=file, table="aero")
-    if aero["source"] == "table" and aero["cl_alpha"] is None:
-        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
-    lim = S.read_table(data.get("limits", {}), _LIMITS, file=file, table="limits")
-    sch = S.read_table(data["schedule"], _SCHEDULE, file=file, table="schedule")
-    cmp_ = S.read_table(data.get("compare", {}), {"gearing": Field(_gearings, ())}, file=file, table="compare")
-    specs = read_surfaces(data["surface"], file=file, with_span=True)
-    gj, ei = _stiffness(w, w["stations"], file, path)
-    geometry = _geometry(w, file)
-    try:
-        model = WingModel(geometry=geometry, stations=w["stations"], ei=ei, gj=gj,
-                          cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
-                          surfaces=_surfaces(specs, aero, file),
-                          root_torsion_spring=w["root_torsion_spring_Nm_per_rad"], aerodynamics=w["aerodynamics"],
-                          chordwise_panels=w["chordwise_panels"],
-                          symmetry="symmetric" if sch["objective"] == "max-lift" else "antisymmetric")
-    except ValueError as exc:
-        raise ProblemError(f"{file}: [[surface]] {exc}", file=file, table="surface") from None
-    names = model.names
-    reference = sch["reference"] if sch["reference"] is not None else names[0]
-    if reference not in names:
-        raise _err(file, "schedule", "reference", f"reference = \"{reference}\": must be one of {', '.join(names)}")
-    for k, g in enumerate(cmp_["gearing"]):
-        unknown = sorted(set(g) - set(names))
-        if unknown:
-            raise _err(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
-                       f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
-    limits = _limits(specs, model, lim, file)
-    held = sch["held_deg"]
-    if sch["objective"] in ("min-effort", "min-load") and held is None:
-        ref_spec = specs[names.index(reference)]
-        if ref_spec.deflection is None:
-            raise _err(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
-                       f"deflection_deg on the reference surface \"{reference}\"")
-        held = ref_spec.deflection
-    q = _pressures(sch, w["air_density"], file)
+    """Validate an already-parsed wing problem (module docstring).
+
+    Every fault is collected: each table (and each ``[[surface]]``) is checked on its own, a stage that
+    needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
+    col = S.Collector()
+    col.stage(_tables, data, file)
+    raw = usable_tables(data, _TABLES)
+
+    def table(name: str, fields: Mapping[str, Field]) -> dict[str, Any] | None:
+        if name not in raw or (name in ("wing", "schedule") and name not in data):
+            return None
+        result: dict[str, Any] | None = col.stage(S.read_table, raw[name], fields, file=file, table=name)
+        return result
+
+    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
+    w = table("wing", _WING)
+    aero = table("aero", _AERO)
+    if aero is not None:
+        aero = col.stage(_aero_table, aero, file)
+    lim = table("limits", _LIMITS)
+    sch = table("schedule", _SCHEDULE)
+    cmp_ = table("compare", {"gearing": Field(_gearings, ())})
+    specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
+    model = col.stage(_model, col, w, aero, sch, specs, file, path)
+    names = tuple(s.name for s in specs) if specs is not None else None
+    reference = None
+    if sch is not None and names is not None:
+        reference = col.stage(_reference, sch, names, file)
+    if cmp_ is not None and names is not None:
+        col.stage(_compare_names, cmp_["gearing"], names, file)
+    limits = col.stage(_limits, specs, model, lim, file) if all(x is not None for x in (specs, model, lim)) else None
+    held = col.stage(_held, sch, specs, reference, file) if all(x is not None for x in (sch, specs, reference)) else None
+    q = col.stage(_pressures, sch, w["air_density"], file) if sch is not None and w is not None else None
+    col.raise_found()
+    assert top is not None and w is not None and lim is not None and sch is not None and cmp_ is not None
+    assert model is not None and reference is not None and limits is not None and q is not None
     spanwise = sch["spanwise_q_Pa"] if sch["spanwise_q_Pa"] is not None else (float(q[len(q) // 2]), float(q[-1]))
     return WingProblem(file=file, name=top["name"] or (path.stem if path else "wing"),
                        description=top["description"], model=model, reference=reference, limits=limits, q=q,
@@ -378,3 +387,55 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
                        between_points=sch["between_points"], q_margin=lim["q_margin"])
+
+
+def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
+    if aero["source"] == "table" and aero["cl_alpha"] is None:
+        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
+    return aero
+
+
+def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | None, sch: dict[str, Any] | None,
+           specs: tuple[SurfaceSpec, ...] | None, file: str, path: Path | None) -> WingModel | None:
+    """The wing model, each part when its tables are valid (faults kept in ``col``); None when any failed."""
+    stiffness = col.stage(_stiffness, w, w["stations"], file, path) if w is not None else None
+    geometry = col.stage(_geometry, w, file) if w is not None else None
+    surfaces = col.stage(_surfaces, specs, aero, file) if specs is not None and aero is not None else None
+    if any(x is None for x in (w, aero, sch, stiffness, geometry, surfaces)):
+        return None
+    assert w is not None and aero is not None and sch is not None and stiffness is not None
+    gj, ei = stiffness
+    try:
+        return WingModel(geometry=geometry, stations=w["stations"], ei=ei, gj=gj,
+                         cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
+                         surfaces=surfaces, root_torsion_spring=w["root_torsion_spring_Nm_per_rad"],
+                         aerodynamics=w["aerodynamics"], chordwise_panels=w["chordwise_panels"],
+                         symmetry="symmetric" if sch["objective"] == "max-lift" else "antisymmetric")
+    except ValueError as exc:
+        raise ProblemError(f"{file}: [[surface]] {exc}", file=file, table="surface") from None
+
+
+def _reference(sch: dict[str, Any], names: tuple[str, ...], file: str) -> str:
+    reference: str = sch["reference"] if sch["reference"] is not None else names[0]
+    if reference not in names:
+        raise _err(file, "schedule", "reference", f"reference = \"{reference}\": must be one of {', '.join(names)}")
+    return reference
+
+
+def _compare_names(gearings: tuple[dict[str, float], ...], names: tuple[str, ...], file: str) -> None:
+    for k, g in enumerate(gearings):
+        unknown = sorted(set(g) - set(names))
+        if unknown:
+            raise _err(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
+                       f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
+
+
+def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
+    held: float | None = sch["held_deg"]
+    if sch["objective"] in ("min-effort", "min-load") and held is None:
+        ref_spec = specs[[s.name for s in specs].index(reference)]
+        if ref_spec.deflection is None:
+            raise _err(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
+                       f"deflection_deg on the reference surface \"{reference}\"")
+        held = ref_spec.deflection
+    return held
