@@ -34,7 +34,7 @@ from .schema import Field, ProblemError
 from .system.linear import NAME_PATTERN
 from .system.section import EDGES
 
-__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names"]
+__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -149,3 +149,16 @@ def surface_names(specs: Sequence[SurfaceSpec]) -> tuple[str, ...]:
     """The names, in order."""
     return tuple(s.name for s in specs)
 
+
+
+def given_names(raw: Any) -> tuple[str, ...] | None:
+    """The names of a ``[[surface]]`` array when every table has a valid name and they are unique, else None:
+    the stages that need only the names (``[schedule] reference``, ``[compare]``) run even when another key of
+    a surface is bad."""
+    if not isinstance(raw, list) or not raw or not all(isinstance(t, dict) for t in raw):
+        return None
+    try:
+        names = tuple(SURFACE_FIELDS["name"].check(t["name"]) for t in raw)
+    except (KeyError, ValueError):
+        return None
+    return names if len(set(names)) == len(names) else None

@@ -54,7 +54,7 @@ from .problem_file import check_tables, read_problem_file, usable_tables
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
-from .surface_table import SurfaceSpec, read_surfaces
+from .surface_table import SurfaceSpec, given_names, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 
@@ -350,7 +350,7 @@ def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, f
 COMPARE_RATIO_MAX = 1000.0
 
 
-def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tuple[Mapping[str, float], ...]:
+def _compare(raw: Any, names: tuple[str, ...], reference: str | None, file: str) -> tuple[Mapping[str, float], ...]:
     """``[compare] gearing``: each entry's ratios by surface name, reference 1 (module docstring)."""
     S.read_table(raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
     entries = raw.get("gearing", [])
@@ -369,7 +369,7 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str, file: str) -> tup
                            f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
             if key == reference and v != 1:
                 raise _err(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
-        if not any(key != reference for key in entry):
+        if reference is not None and not any(key != reference for key in entry):
             raise _err(file, "compare", "gearing", f"gearing entry {k + 1} = {entry!r}: names no surface other than "
                        f"the reference \"{reference}\" (the reference alone is a default baseline already)")
         out.append({n: float(entry.get(n, 1.0 if n == reference else 0.0)) for n in names})
@@ -402,7 +402,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     lim = table("limits", _LIMITS)
     sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     specs = col.stage(read_surfaces, raw.get("surface"), file=file)
-    parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw.get("compare"), file)
+    parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw, file)
     col.raise_found()
     assert top is not None and parts is not None and sec is not None and lim is not None and sch is not None
     section, surfaces, limits, compare, scenarios = parts
@@ -425,12 +425,13 @@ def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
 
 
 def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any] | None, lim: dict[str, Any] | None,
-              sch: dict[str, Any] | None, specs: tuple[SurfaceSpec, ...] | None, compare_raw: Any, file: str
+              sch: dict[str, Any] | None, specs: tuple[SurfaceSpec, ...] | None, raw: Mapping[str, Any], file: str
               ) -> tuple[SectionParameters, tuple[Surface, ...], tuple[OutputLimit, ...],
                          tuple[Mapping[str, float], ...], tuple[SurfaceScenario, ...]] | None:
     """The stages that combine tables, each run when its inputs are valid (faults kept in ``col``);
     None when any failed or was skipped."""
-    names = tuple(s.name for s in specs) if specs is not None else None
+    names = given_names(raw.get("surface"))
+    compare_raw = raw.get("compare")
     ref_ok = None
     if sch is not None and names is not None:
         ref_ok = col.stage(_reference, sch["reference"], names, file)
@@ -444,14 +445,15 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
                                     e_over_c=sec["e_over_c"], k_h=sec["k_h"],
                                     cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
                                     cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
-    limits = col.stage(_limits, specs, surfaces, lim, file) if all(x is not None for x in (specs, surfaces, lim)) else None
+    limits = (col.stage(_limits, specs, surfaces, lim, file) if all(x is not None for x in (specs, surfaces, lim))
+              else None)
     if sch is not None and sec is not None:
         col.stage(_lambdas, sch, sec, file)
     if sch is not None and specs is not None and ref_ok:
         col.stage(_held, sch, specs, sch["reference"], file)
     compare = None
-    if compare_raw is not None and names is not None and sch is not None:
-        compare = col.stage(_compare, compare_raw, names, sch["reference"], file)
+    if compare_raw is not None and names is not None:  # without a valid [schedule], no reference to check
+        compare = col.stage(_compare, compare_raw, names, sch["reference"] if sch is not None else None, file)
     elif compare_raw is not None:  # the table's own keys, without the surfaces to check the entries against
         col.stage(S.read_table, compare_raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
     scenarios = None

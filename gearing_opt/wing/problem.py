@@ -46,7 +46,7 @@ from ..file_kind import is_wing_file
 from ..problem_file import check_tables, read_problem_file, usable_tables
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
-from ..surface_table import SurfaceSpec, read_surfaces
+from ..surface_table import SurfaceSpec, given_names, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
 from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
@@ -366,14 +366,16 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
     model = col.stage(_model, col, w, aero, sch, specs, file, path)
-    names = tuple(s.name for s in specs) if specs is not None else None
+    names = given_names(raw.get("surface"))
     reference = None
     if sch is not None and names is not None:
         reference = col.stage(_reference, sch, names, file)
     if cmp_ is not None and names is not None:
         col.stage(_compare_names, cmp_["gearing"], names, file)
-    limits = col.stage(_limits, specs, model, lim, file) if all(x is not None for x in (specs, model, lim)) else None
-    held = col.stage(_held, sch, specs, reference, file) if all(x is not None for x in (sch, specs, reference)) else None
+    limits = (col.stage(_limits, specs, model, lim, file) if all(x is not None for x in (specs, model, lim))
+              else None)
+    held = (col.stage(_held, sch, specs, reference, file) if all(x is not None for x in (sch, specs, reference))
+            else None)
     q = col.stage(_pressures, sch, w["air_density"], file) if sch is not None and w is not None else None
     col.raise_found()
     assert top is not None and w is not None and lim is not None and sch is not None and cmp_ is not None
@@ -404,6 +406,7 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
     if any(x is None for x in (w, aero, sch, stiffness, geometry, surfaces)):
         return None
     assert w is not None and aero is not None and sch is not None and stiffness is not None
+    assert geometry is not None and surfaces is not None
     gj, ei = stiffness
     try:
         return WingModel(geometry=geometry, stations=w["stations"], ei=ei, gj=gj,
