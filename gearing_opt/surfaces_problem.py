@@ -199,7 +199,8 @@ def is_surfaces_path(path: str | Path) -> bool:
 
 
 def load_surfaces_problem(path: str | Path) -> SurfacesProblem:
-    """Read and validate a ``[[surface]]`` problem file; :class:`ProblemError` (one line) on a fault."""
+    """Read and validate a ``[[surface]]`` problem file; :class:`ProblemError` with every fault, one line each
+    (``err.errors``)."""
     data, file, path = read_problem_file(path)
     return surfaces_problem_from_dict(data, file=file, path=path)
 

@@ -174,3 +174,112 @@ def test_cli_check_reports_a_broken_file_without_traceback(tmp_path: Path) -> No
     proc = run_cli("check", str(f), cwd=ROOT)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert "missing table [schedule]" in proc.stderr and "chord = 1e-300" in proc.stderr
+
+
+# -- every kind of file: [[surface]] and wing files collect like the te/le files -------------------------------
+
+#: (fault, the text before, the text after) on problems/three-surfaces.toml: one fault in each of four tables
+SURFACE_FAULTS = {
+    "unknown schedule key": ('objective = "max-lift"', 'objective = "max-lift"\npointz = 3'),
+    "missing section key": ("k_h = 2844.0\n", ""),
+    "section value": ("chord = 0.3810", "chord = -1.0"),
+    "surface deflection": ("deflection_deg = 10.0", "deflection_deg = 120.0"),
+    "compare entry": ("between two points\n", "between two points\n[compare]\ngearing = [{le = 0.5, rudder = 1.0}]\n"),
+}
+#: the same on problems/wing-uniform-aileron-le.toml
+WING_FAULTS = {
+    "unknown schedule key": ('objective = "max-roll"', 'objective = "max-roll"\npointz = 3'),
+    "missing wing key": ("elastic_axis = 0.35 ", "#"),
+    "wing value": ("stations = 40", "stations = 0"),
+    "surface deflection": ("deflection_deg = 20.0", "deflection_deg = 120.0"),
+    "compare entry": ('reference = "aileron"', 'reference = "aileron"\n[compare]\ngearing = [{rudder = 1.0}]'),
+}
+#: the line each fault alone gives (after the file name), in the contract's order: unknown, missing, values,
+#: combinations (written from the messages' definitions, not from a run)
+SURFACE_LINES = [
+    "[schedule] unknown key 'pointz' (did you mean 'points'?)",
+    "[section] missing required key 'k_h'",
+    "[section] chord = -1.0: must be a number in [0.01, 100] m",
+    "[surface[1]] deflection_deg = 120.0: must be a number in (0, 90]",
+    "[compare] gearing entry 1: rudder = 1.0: not a surface (surfaces: te, le, tab)",
+]
+WING_LINES = [
+    "[schedule] unknown key 'pointz' (did you mean 'points'?)",
+    "[wing] missing required key 'elastic_axis'",
+    "[wing] stations = 0: must be a whole number >= 1 and <= 2000",
+    "[surface[1]] deflection_deg = 120.0: must be a number in (0, 90]",
+    "[compare] gearing entry 1 names unknown surfaces rudder (surfaces: aileron, le_out)",
+]
+
+
+def _broken(tmp_path: Path, shipped: str, faults: dict[str, tuple[str, str]], name: str) -> Path:
+    text = (PROBLEMS / shipped).read_text()
+    for old, new in faults.values():
+        assert text.count(old) >= 1, old
+        text = text.replace(old, new, 1)
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+def _load_errors(path: Path, loader: str) -> go.ProblemError:
+    with pytest.raises(go.ProblemError) as info:
+        getattr(go, loader)(path)
+    err = info.value
+    assert str(err) == "\n".join(err.errors)
+    assert all(line.startswith(f"{path}: ") for line in err.errors), err.errors
+    return err
+
+
+@pytest.mark.parametrize("shipped, faults, lines, loader, first", [
+    ("three-surfaces.toml", SURFACE_FAULTS, SURFACE_LINES, "load_surfaces_problem", ("schedule", "pointz")),
+    ("wing-uniform-aileron-le.toml", WING_FAULTS, WING_LINES, "load_wing_problem", ("schedule", "pointz")),
+])
+def test_every_error_of_a_surface_or_wing_file_at_once(tmp_path: Path, shipped: str,
+                                                        faults: dict[str, tuple[str, str]], lines: list[str],
+                                                        loader: str, first: tuple[str, str]) -> None:
+    """Five independent faults in five tables: every line, in the order unknown -> missing -> values ->
+    combinations, each the line the fault gives alone; the first error's table and key."""
+    f = _broken(tmp_path, shipped, faults, "all.toml")
+    err = _load_errors(f, loader)
+    assert [line[len(f"{f}: "):] for line in err.errors] == lines
+    assert (err.table, err.key) == first
+    for k, (what, fault) in enumerate(faults.items()):
+        alone = _broken(tmp_path, shipped, {what: fault}, f"alone-{k}.toml")
+        one = _load_errors(alone, loader)
+        assert [line[len(f"{alone}: "):] for line in one.errors] == [lines[k]], what
+
+
+def test_a_failed_surface_table_skips_the_stages_that_need_it(tmp_path: Path) -> None:
+    """A bad surface chord fraction: no derivative, limit or scenario line follows from it; a bad [aero]
+    skips the surfaces' derivatives but not the surfaces' own keys."""
+    text = (PROBLEMS / "three-surfaces.toml").read_text()
+    f = tmp_path / "s.toml"
+    f.write_text(text.replace("chord_fraction = 0.20", "chord_fraction = 1.5")
+                 .replace('\nsource = "thin-airfoil"', '\nsource = "magic"'))
+    err = _load_errors(f, "load_surfaces_problem")
+    assert len(err.errors) == 2, err.errors
+    assert '[aero] source = "magic": must be one of thin-airfoil, table' in err.errors[0]
+    assert "[surface[1]] chord_fraction = 1.5: must be a number in (0, 1)" in err.errors[1]
+
+
+def test_cli_check_prints_every_error_of_a_surface_file(tmp_path: Path) -> None:
+    f = _broken(tmp_path, "three-surfaces.toml", SURFACE_FAULTS, "bad.toml")
+    proc = run_cli("check", str(f), cwd=ROOT)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    positions = [proc.stderr.find(line) for line in SURFACE_LINES]
+    assert all(p >= 0 for p in positions) and positions == sorted(positions), proc.stderr
+
+
+def test_a_refused_key_is_one_line_among_the_others(tmp_path: Path) -> None:
+    """A te/le shorthand key in a [[surface]] file is refused once (not again as an unknown key), first as
+    before, and the other tables are still read."""
+    text = (PROBLEMS / "three-surfaces.toml").read_text()
+    f = tmp_path / "r.toml"
+    f.write_text(text.replace("chord = 0.3810", "chord = 0.3810\nte_chord_fraction = 0.2", 1)
+                 .replace("points = 26", "points = 1", 1))
+    err = _load_errors(f, "load_surfaces_problem")
+    assert len(err.errors) == 2, err.errors
+    assert "[section] 'te_chord_fraction' belongs to the te/le shorthand" in err.errors[0]
+    assert "[schedule] points = 1: must be a whole number >= 2" in err.errors[1]
+    assert (err.table, err.key) == ("section", "te_chord_fraction")

@@ -178,7 +178,8 @@ def load_wing_problem(path: str | Path) -> WingProblem:
     Raises
     ------
     ProblemError
-        one line naming the file, the table, the key, the value and what is allowed.
+        every fault of the file, one line each (``err.errors``), naming the file, the table, the key, the value
+        and what is allowed.
     """
     data, file, path = read_problem_file(path)
     return wing_problem_from_dict(data, file=file, path=path)
