@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy import sparse
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import LinearMaps, linear_maps, response_from_model
