@@ -105,7 +105,7 @@ SCHEDULE_RANGES: dict[str, Range] = {
     "target": Range(0.0, 100.0, lo_open=True),
     "rate_limit": Range(0.0, 1e6, lo_open=True),
     "box_sigma": Range(0.0, 10.0, lo_open=True),
-    "deflection_rate": DegRange(0.0, 1e6, lo_open=True),
+    "deflection_rate": DegRange(0.0, 1e6, lo_open=True, unit="deg per unit lambda"),
 }
 INERTIA_RANGES: dict[str, Range] = {
     "plunge_mass": Range(1e-6, 1e6, unit="kg"),

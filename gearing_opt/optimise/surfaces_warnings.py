@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..model.margin import exclusion_status
+from ..model.margin import MIN_MARGIN, exclusion_status
 from ..surfaces_problem import SurfacesProblem
 from .surfaces_schedule import surfaces_system
 
@@ -29,12 +29,15 @@ def _margins(problem: SurfacesProblem, file: str) -> list[str]:
     lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
     status = np.array(exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin,
                                        problem.q_margin))
-    qm = f" at lambda (1 + q_margin), q_margin = {problem.q_margin:g}" if problem.q_margin > 0 else ""
+    qm = f", at lambda (1 + q_margin), q_margin = {problem.q_margin:g}" if problem.q_margin > 0 else ""
+    edge_d = (1.0 - max(problem.divergence_margin, MIN_MARGIN)) * lam_div
+    edge_f = (1.0 - problem.flutter_margin) * lam_f
     out = []
-    for kind, what in (("excluded-divergence", f"the divergence margin ({problem.divergence_margin:g} of "
-                                               f"lambda_DIV {lam_div:.4g}{qm})"),
-                       ("excluded-flutter", f"the flutter margin ({problem.flutter_margin:g} of lambda_F "
-                                            f"{lam_f:.4g}{qm})")):
+    for kind, what in (("excluded-divergence", f"the divergence margin (lambda > {edge_d:.4g} = (1 - "
+                                               f"{max(problem.divergence_margin, MIN_MARGIN):g}) x lambda_DIV "
+                                               f"{lam_div:.4g}{qm})"),
+                       ("excluded-flutter", f"the flutter margin (lambda > {edge_f:.4g} = (1 - "
+                                            f"{problem.flutter_margin:g}) x lambda_F {lam_f:.4g}{qm})")):
         hit = status == kind
         if np.any(hit):
             out.append(f"{file}: warning: [schedule] {int(hit.sum())} of {lam.size} points (lambda "

@@ -103,7 +103,8 @@ def _derived_section(d: DerivedNumbers, marks: Landmarks, problem: "Problem") ->
          "Eq. 9; ∞ = no divergence (e <= 0)"),
         (f"lambda_DIV effective ({marks.effective_label})", d.lambda_divergence_effective, eff_source),
         ("lambda_F (flutter)", d.lambda_flutter,
-         (_no_flutter_found(problem, marks.flutter_source) if marks.flutter_source and not math.isfinite(d.lambda_flutter)
+         (_no_flutter_found(problem, marks.flutter_source)
+          if marks.flutter_source and not math.isfinite(d.lambda_flutter)
           else marks.flutter_source or "unknown: the static model cannot see flutter ([limits] flutter_lambda)")),
         ("r_REV->inf (reversal-free gearing)", d.gearing_reversal_free, "-C_m_beta / C_m_gamma"),
         ("r_Leff=1 (rigid gearing)", d.gearing_rigid, "Eq. 21"),
@@ -282,20 +283,32 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
     return [text]
 
 
+#: a continuity shortfall s* at or above this is reported as a warning (the guarantee is weak)
+GUARD_WARN = 0.5
+
+
 def _guard_sentence(summary: Mapping[str, Any]) -> str:
     """The continuity guard's sentence (``continuity_shortfall`` s*), or "" where not guarded or s* = 0."""
     s = _f(summary.get("continuity_shortfall"))
     if not math.isfinite(s) or s <= 1e-9:
         return ""
     at = _f(summary.get("continuity_shortfall_lambda"))
+    where = f", reached at lambda = {fmt(at)}" if math.isfinite(at) else ""
+    if s >= GUARD_WARN:
+        return (f"**Warning:** the coupling rows cost some point {s:.3g} of its own pointwise optimum "
+                f"(`continuity_shortfall`{where}); a shortfall this large (a point whose optimum is near zero, or a "
+                "rate the surfaces cannot follow) means the guarantee below is weak: loosen `deflection_rate_deg` or "
+                f"refine the grid. Every point reaches at least (1 - s*) = {fmt(1.0 - s)} of its own pointwise "
+                "optimum, then the total is maximised.")
     return (f"Every point reaches at least (1 - s*) = {fmt(1.0 - s)} of its own pointwise optimum (its limits "
-            f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}"
-            + (f", reached at lambda = {fmt(at)}" if math.isfinite(at) else "")
-            + "): the schedule first gives up as little as it can at its worst point, then maximises the total.")
+            f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}{where}): the schedule "
+            "first gives up as little as it can at its worst point, then maximises the total. It bounds the loss "
+            "against each point's own optimum, not the margin over each fixed gearing: the gains table's least gain "
+            "may be negative where a baseline needs no continuity to do well.")
 
 
 def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    """With ``[schedule] deflection_rate_deg``: the lift given up against the pointwise optimum; with any
+    """With ``[schedule] deflection_rate_deg``: the lift given up against the schedule without the rate rows; with any
     coupling rows the continuity guard's sentence (:func:`_guard_sentence`)."""
     cost = summary.get("rate_cost")
     guard = _guard_sentence(summary)
@@ -310,8 +323,9 @@ def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> li
         given = np.full(lam.shape, np.nan)
     out = ["## Cost of continuity", "",
            f"With the deflection rate limited (`deflection_rate_deg`) the schedule gives up "
-           f"{_newton(_f(cost.get('total_lift_given_up_N')))} N of lift in total against the pointwise optimum "
-           f"(the sum over the grid points), at most {_newton(_f(cost.get('max_lift_given_up_N')))} N at lambda = "
+           f"{_newton(_f(cost.get('total_lift_given_up_N')))} N of lift in total against the same schedule "
+           f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points), "
+           f"at most {_newton(_f(cost.get('max_lift_given_up_N')))} N at lambda = "
            f"{fmt(_f(cost.get('lambda_at_max')))}." + (f" {guard}" if guard else ""), ""]
     # the two LPs agree to their tolerance only (~1e-6 relative): smaller differences are not a cost
     scale = float(np.nanmax(np.abs(pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)),
@@ -363,7 +377,11 @@ def _shadow_price_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) ->
     return ["## What binds and what it costs", "",
             "Shadow price of each binding limit: the objective gained per unit the limit is relaxed (dual of the "
             "LP), at the grid points where it binds; for lift objectives in N per deg (angle limits), per N m "
-            "(servo torque) or per unit of C_L.", "",
+            "(servo torque) or per unit of C_L."
+            + (" Continuous schedule: at a point held by the continuity guard's floor the price is the gain with "
+               "every point's floor held fixed, and overstates what relaxing the limit there gains once the guard "
+               "is re-run (4.8x measured at one point)." if _f(summary.get("continuity_shortfall")) > 1e-9 else ""),
+            "",
             _table(["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"],
                    rows)]
 

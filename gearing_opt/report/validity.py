@@ -101,12 +101,17 @@ def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
         return ""
     s = float(s)
     if s <= 0.0:
-        return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum (its limits "
-                "at the point and under the airspeed error, no rate or between-point rows; `continuity_shortfall` = 0).")
-    return (f"No point is sacrificed to the total: every point reaches at least (1 - s*) = {1.0 - s:.4g} of its own "
-            f"pointwise optimum (its limits at the point and under the airspeed error, no rate or between-point rows; "
+        return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum (its "
+                "limits at the point and under any airspeed error, no rate or between-point rows; `continuity_shortfall` = 0).")
+    head = ("**Warning:** the coupling rows cost some point a large part of its own pointwise optimum (a point "
+            "whose optimum is near zero, or a rate the surfaces cannot follow): loosen the rate or refine the grid. "
+            if s >= 0.5 else "No point is sacrificed to the total: ")
+    return (f"{head}every point reaches at least (1 - s*) = {1.0 - s:.4g} of its own "
+            f"pointwise optimum (its limits at the point and under any airspeed error, no rate or "
+            f"between-point rows; "
             f"`continuity_shortfall` s* = {s:.4g}, the smallest worst shortfall the coupling allows, reached at {at}), "
-            "and among such schedules the total is the largest.")
+            "and among such schedules the total is the largest. It bounds the loss against each point's own "
+            "optimum, not the margin over each fixed gearing.")
 
 
 def caption_note(continuous: bool) -> str:
