@@ -23,6 +23,7 @@ import tomllib
 import numpy as np
 import pytest
 
+from gearing_opt.optimise import guard as guard_module
 from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.system_continuity import SystemContinuity
 from gearing_opt.optimise.system_lp import solve_system_lp
@@ -61,12 +62,14 @@ def own_optima(sys, q, pts, limits, cont, objs, reference, held) -> np.ndarray:
     return np.array(out)
 
 
-def guarded(sys, q, pts, limits, cont, samples, objs, reference, held) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """(y*, w, s*, stage-2 total) of the guarded schedule by HiGHS (docs/system.md, "the guard")."""
+def guarded(sys, q, pts, limits, cont, samples, objs, reference, held, weight_floor: float = 1e-6
+            ) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(y*, w, s*, stage-2 total) of the guarded schedule by HiGHS (docs/system.md, "the guard"; w_i =
+    max(|y*_i|, weight_floor max_j |y*_j|))."""
     m = len(sys.inputs)
     x = q if cont.x is None else cont.x
     ys = own_optima(sys, q, pts, limits, cont, objs, reference, held)
-    w = np.maximum(np.abs(ys), 1e-6 * np.max(np.abs(ys)))
+    w = np.maximum(np.abs(ys), weight_floor * np.max(np.abs(ys)))
     J = build_joint(sys, q, x, pts, limits, cont, samples, 2, reference, held)  # per point: u, t, s
     objective_rows(J, sys, q[pts], objs, m)
     for i in range(pts.size):
@@ -95,6 +98,20 @@ MAXIMISING = ["max-output", "max-output-held", "max-min-output"]
 @pytest.mark.parametrize("objective", MAXIMISING)
 @pytest.mark.parametrize("n_surf", [3, 4])
 def test_shortfall_and_total_equal_the_independent_two_stage_lp(objective: str, n_surf: int) -> None:
+    check_random_cases(objective, n_surf, 1e-6)
+
+
+def test_stage_1_falls_back_to_the_stage_0b_answers_own_shortfall(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With weights floored at 5 % of the largest optimum (tried in review), the solver's s* of one random
+    4-surface case sat below the stage-0b answer's own worst shortfall by its tolerance and stage 1 raised "found no
+    schedule on the stage-0b floors"; the guard now re-solves on the answer's own floors, and s*, the total and
+    every floor agree with HiGHS's stages on the same weights."""
+    monkeypatch.setattr(guard_module, "WEIGHT_FLOOR", 0.05)
+    check_random_cases("max-output-held", 4, 0.05)
+
+
+def check_random_cases(objective: str, n_surf: int, weight_floor: float) -> None:
+    """Three random systems with tight rates: the optimiser's s*, total and floors against :func:`guarded`."""
     rng = np.random.default_rng(300 + n_surf + 10 * MAXIMISING.index(objective))
     costly = 0
     for k in range(3):
@@ -114,7 +131,7 @@ def test_shortfall_and_total_equal_the_independent_two_stage_lp(objective: str, 
             continue
         objs = list(kw["outputs"]) if objective == "max-min-output" else ["lift"]
         ref, held = kw.get("reference"), kw.get("held")
-        ys, w, s_star, total = guarded(sys, q, pts, limits, cont_used, used["samples"], objs, ref, held)
+        ys, w, s_star, total = guarded(sys, q, pts, limits, cont_used, used["samples"], objs, ref, held, weight_floor)
         s_mine = res.continuity_shortfall
         assert s_mine is not None
         assert s_mine == pytest.approx(s_star if s_star > 1e-9 else 0.0, abs=1e-6)

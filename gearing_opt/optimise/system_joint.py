@@ -362,12 +362,15 @@ def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | N
 @dataclass(frozen=True, eq=False)
 class JointGuard:
     """The guard of the module docstring: ``ystar`` (n,) each point's own optimum, ``w`` (n,) its weight,
-    ``shortfall`` s* (0.0 when <= 1e-9), ``floor`` (n,) the kept objective [output unit]."""
+    ``shortfall`` s* (0.0 when <= 1e-9), ``floor`` (n,) the kept objective [output unit]; ``witness`` (n,) the
+    floors at the stage-0b answer's realised worst shortfall (>= s* by at most the solver's tolerance), the fallback
+    where the solver's s* leaves stage 1 no schedule."""
 
     ystar: np.ndarray
     w: np.ndarray
     shortfall: float
     floor: np.ndarray
+    witness: np.ndarray
 
 
 def joint_guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend
@@ -381,16 +384,19 @@ def joint_guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Back
     lazy.active |= own.active  # the per-point rows the pointwise optima reach
     ystar = s0.x[:, m] * d.scale
     w = guard_weights(ystar)
-    s_raw = 0.0
+    s_raw = s_wit = 0.0
     if np.any(w > 0):  # else every pointwise optimum is 0: nothing to give up
         s1, it1 = _solve_lazy(lambda: _shortfall_lp(d, lazy.fn(m + 2), ystar, w), lazy, m, backend)
         iters += it1
         if s1.status == "infeasible":
             return None, iters
         s_raw = max(float(s1.x[0, m + 1]), 0.0)
+        realised = (ystar - s1.x[:, m] * d.scale) / np.where(w > 0, w, 1.0)
+        s_wit = max(s_raw, float(np.max(realised[w > 0], initial=0.0)))
     floor = ystar - (s_raw * (1.0 + GUARD_REL) + GUARD_ABS) * w
+    witness = ystar - (s_wit * (1.0 + GUARD_REL) + GUARD_ABS) * w
     return JointGuard(ystar=ystar, w=np.where(w > 0, w, 1.0), shortfall=0.0 if s_raw <= ZERO_SHORTFALL else s_raw,
-                      floor=floor), iters
+                      floor=floor, witness=witness), iters
 
 
 def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> JointOutcome:
@@ -403,6 +409,11 @@ def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: B
     # stopped further from the HiGHS optimum on a random max-min-output case (1.2e-6 relative against 1e-8)
     s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
     iters += it1
+    if s1.status == "infeasible" and np.any(g.witness < g.floor):
+        # the solver's s* sits below the stage-0b answer's own shortfall by its tolerance: use the answer's
+        g = dataclasses.replace(g, floor=g.witness)
+        s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
+        iters += it1
     if s1.status == "infeasible":
         raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
     value = s1.x[:, m] * d.scale

@@ -172,7 +172,7 @@ def _headline(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
                  f"(at least {_newton(te_only.min_gain_N)} N); that wing reverses at lambda = "
                  f"{_reversal(te_only.lambda_reversal)}")
         sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-        text += (", the schedule not on the grid." if math.isnan(sched_rev)
+        text += ("; the schedule does not reverse on the grid." if math.isnan(sched_rev)
                  else f", the schedule at lambda = {fmt(sched_rev)}.")
     return [text]
 
@@ -321,16 +321,17 @@ def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> li
                  - pd.to_numeric(schedule["lift_N"], errors="coerce")).to_numpy(float)[ok]
     else:
         given = np.full(lam.shape, np.nan)
-    out = ["## Cost of continuity", "",
-           f"With the deflection rate limited (`deflection_rate_deg`) the schedule gives up "
-           f"{_newton(_f(cost.get('total_lift_given_up_N')))} N of lift in total against the same schedule "
-           f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points), "
-           f"at most {_newton(_f(cost.get('max_lift_given_up_N')))} N at lambda = "
-           f"{fmt(_f(cost.get('lambda_at_max')))}." + (f" {guard}" if guard else ""), ""]
-    # the two LPs agree to their tolerance only (~1e-6 relative): smaller differences are not a cost
+    total, most = _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N"))
     scale = float(np.nanmax(np.abs(pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)),
                             initial=0.0))
-    floor = max(1e-5 * scale, 1e-9)
+    floor = max(1e-5 * scale, 1e-9)  # the two LPs agree to their tolerance only (~1e-6 relative)
+    where = (f", at most {_newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}"
+             if math.isfinite(most) and most > floor else " (nothing beyond the solver's tolerance)")
+    out = ["## Cost of continuity", "",
+           f"With the deflection rate limited (`deflection_rate_deg`) the schedule gives up "
+           f"{_newton(total)} N of lift in total against the same schedule "
+           f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
+           f"{where}." + (f" {guard}" if guard else ""), ""]
     rows = [(lv, g) for lv, g in zip(lam, given) if math.isfinite(g) and g > floor]
     if rows and len(rows) <= 60:
         out.append(f"Grid points that give up more than {floor:.2g} N (solver tolerance):")
