@@ -44,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 from ..optimise.ratios import control_power_per_deg, full_stick_travel
+from .pole import broken_at_pole
 from .tables import DerivedNumbers, gearing_label
 from .validity import Landmarks, caption_note, X_VARIABLES, landmarks, valid_range, x_label, x_values
 
@@ -187,11 +188,7 @@ def _plot_broken_at_pole(ctx: _Ctx, ax: "Axes", df: pd.DataFrame, y: np.ndarray,
     has a pole there and a straight segment across it (e.g. r from -2.8 to +1.5) is no schedule value."""
     lam = df["lambda"].to_numpy(float)
     ok = np.isfinite(y) & np.isfinite(beta)
-    x, yy, bb = ctx.xs(lam[ok]), np.asarray(y[ok], float), np.asarray(beta[ok], float)
-    if x.size > 1:
-        cross = np.flatnonzero((np.sign(bb[:-1]) != np.sign(bb[1:])) | (bb[:-1] == 0) | (bb[1:] == 0)) + 1
-        x, yy = np.insert(x, cross, np.nan), np.insert(yy, cross, np.nan)
-    ax.plot(x, yy, **kw)
+    ax.plot(*broken_at_pole(ctx.xs(lam[ok]), np.asarray(y, float)[ok], np.asarray(beta, float)[ok]), **kw)
     return np.asarray(y[ok])
 
 
@@ -521,7 +518,8 @@ SURFACES_FIGURES: dict[str, tuple[str, str]] = {
     "deflections.png": ("surfaces_deflections", "Every surface's deflection, actual (and commanded for a compliant "
                                                 "servo), with its limits"),
     "gearings.png": ("surfaces_gearings", "Gearing of every surface relative to the reference surface, "
-                                          "δ_s / δ_reference (none where the reference is at rest)"),
+                                          "δ_s / δ_reference (none where the reference is at rest, the line "
+                                          "broken where the reference reverses)"),
     "limits.png": ("surfaces_limits", "Hinge moments against the torque limits, and where each limit binds"),
 }
 #: every kind :func:`make_surfaces_figure` draws
@@ -575,8 +573,9 @@ def _surfaces_gearings(ctx: _Ctx) -> "Figure":
     vals = []
     for k, surf in enumerate(ctx.problem.surfaces):
         if surf.name != ref:
-            vals.append(_plot(ctx, ax, s, _column(s, f"{surf.name}_gearing"), color=_COLORS[k % len(_COLORS)],
-                              lw=1.6, marker="o", ms=2.5, label=f"{surf.name} / {ref}"))
+            vals.append(_plot_broken_at_pole(ctx, ax, s, _column(s, f"{surf.name}_gearing"), _column(s, f"{ref}_deg"),
+                                             color=_COLORS[k % len(_COLORS)], lw=1.6, marker="o", ms=2.5,
+                                             label=f"{surf.name} / {ref}"))
     ax.axhline(0.0, color="0.3", lw=0.8)
     _ylim(ax, vals, -50.0, 50.0)
     _mark(ctx, ax, reversal=True)

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..optimise.wing_schedule import WingResult
 from ..wing.analysis import control_effectiveness, spanwise_distribution
+from .pole import broken_at_pole
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -35,7 +36,8 @@ WING_FIGURE_CAPTIONS: dict[str, str] = {
     "roll.png": "Roll moment of the schedule and of the fixed-gearing baselines against q",
     "roll_effectiveness.png": "Roll effectiveness (flexible / rigid) of each baseline gearing, with its reversal "
                               "and the divergence pressure",
-    "gearing.png": "Optimised gearing (delta / delta_reference, none where the reference is at rest) and "
+    "gearing.png": "Optimised gearing (delta / delta_reference, none where the reference is at rest, the line "
+                   "broken where the reference reverses) and "
                    "deflections against q",
     "spanwise.png": "Twist and lift per unit length along the span at the chosen pressures",
     "hinge_moments.png": "Hinge moment of each surface against q, with its torque limits",
@@ -114,7 +116,8 @@ def _gearing(res: WingResult) -> Figure:
     q = res.problem.q
     for n in res.problem.model.names:
         if n != res.problem.reference:
-            ax1.plot(q, res.gearing(n), "-o", ms=3, label=n)
+            ax1.plot(*broken_at_pole(q, res.gearing(n), res.schedule.output(res.problem.reference)), "-o", ms=3,
+                     label=n)
         ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, label=n)
     ax1.set_ylabel(f"gearing, delta / delta_{res.problem.reference} [-]")
     ax2.set_ylabel("actual deflection [deg]")
