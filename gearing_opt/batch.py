@@ -504,6 +504,30 @@ def _read_csv_columns(data: bytes, names: Sequence[str]) -> dict[str, list[float
     return cols
 
 
+def _wing_lambdas(summary: Mapping[str, Any], cols: dict[str, list[float]], row: dict[str, Any]) -> None:
+    """A wing's index cells in lambda = q / q_DIV (``summary["divergence_pressure_Pa"]``): ``cols`` gains
+    ``lambda`` and ``lift_N`` becomes the roll moment (max-roll, min-effort: the schedule's reversal is its roll's),
+    ``lambda_reversal_r0`` the reference surface alone's roll reversal (its baseline, "<reference> alone")."""
+    qd = _finite(summary.get("divergence_pressure_Pa"))
+    q = cols.get("dynamic_pressure_Pa")
+    if q is None or not (qd > 0.0):
+        raise KeyError("lambda")
+    cols["lambda"] = [v / qd for v in q]
+    if "roll_moment_Nm" in cols and summary.get("objective") != "max-lift":
+        cols["lift_N"] = cols["roll_moment_Nm"]
+    base = (summary.get("baselines") or {}).get(f"{summary.get('reference')} alone") or {}
+    rev = _finite(base.get("roll_reversal_pressure_Pa")) if isinstance(base, Mapping) else math.nan
+    row["lambda_reversal_r0"] = rev / qd if rev == rev else None
+
+
+def _finite(v: Any) -> float:
+    """``v`` as a float (``"inf"`` too), NaN where it is no number."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def index_row(name: str, file: Path, status: str, files: Mapping[str, bytes] | None = None,
               reason: str = "") -> dict[str, Any]:
     """One row of ``index.csv`` (:data:`INDEX_COLUMNS`) from a result folder's ``summary.json`` and
@@ -520,7 +544,7 @@ def index_row(name: str, file: Path, status: str, files: Mapping[str, bytes] | N
         s = {}
     row["objective"] = s.get("objective")
     row["lambda_reversal_r0"] = s.get("lambda_reversal_r0")
-    counts = s.get("status_counts") or {}
+    counts = s.get("status_counts") or s.get("statuses") or {}  # te/le and [[surface]]: status_counts; wings
     row["points"] = sum(int(v) for v in counts.values()) if counts else None
     row["optimal_points"] = int(counts.get("optimal", 0)) if counts else None
     for g in s.get("gains") or []:
@@ -529,11 +553,13 @@ def index_row(name: str, file: Path, status: str, files: Mapping[str, bytes] | N
             row["min_gain_over_r0_N"] = g.get("min_gain_N")
             break
     try:
-        cols = _read_csv_columns(files["schedule.csv"], ("lambda", "lift_N"))
+        cols = _read_csv_columns(files["schedule.csv"], ("lambda", "lift_N", "dynamic_pressure_Pa", "roll_moment_Nm"))
         import numpy as np
 
         from .report.tables import first_reversal
 
+        if "lambda" not in cols:  # a wing: lambda = q / q_DIV, the reversal of its roll moment
+            _wing_lambdas(s, cols, row)
         lam, lift = np.asarray(cols["lambda"], float), np.asarray(cols["lift_N"], float)
         row["lambda_min"] = float(lam.min())
         row["lambda_max"] = float(lam.max())

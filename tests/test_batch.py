@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from gearing_opt.batch import discover, inputs_hash
@@ -298,3 +299,32 @@ def test_dask_workers_in_another_folder_need_no_shared_files(tmp_path: Path) -> 
         for f in ("schedule.csv", "baselines.csv", "report.md"):
             assert (work / "out" / name / f).read_bytes() == (work / "local" / name / f).read_bytes(), (name, f)
     assert list(elsewhere.rglob("*.csv")) == [], "the workers wrote into their own folder"
+
+
+def test_a_wing_row_of_the_index_is_filled_in_lambda_of_its_divergence_pressure(tmp_path: Path) -> None:
+    """A wing's index row used to be blank but for name, status and objective: it now gives its grid in
+    lambda = q / q_DIV, its point counts, and the aileron alone's roll reversal in lambda, each computed here
+    from the problem itself (grid, the wing's divergence pressure, the reversal pressure of the reference alone),
+    not from summary.json."""
+    import csv as csv_module
+    import shutil
+
+    import gearing_opt as go
+    from gearing_opt.wing.analysis import divergence_pressure, reversal_pressure
+
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(ROOT / "problems" / "wing-uniform-aileron-le.toml", src / "wing.toml")
+    out = tmp_path / "out"
+    assert run_cli("batch", str(src), "--out", str(out), "--no-figures").returncode == 0
+    (row,) = list(csv_module.DictReader((out / "index.csv").open()))
+    p = go.load(src / "wing.toml")
+    qd = divergence_pressure(p)
+    q = np.asarray(p.q, float)
+    assert float(row["lambda_min"]) == pytest.approx(q.min() / qd, rel=1e-9)
+    assert float(row["lambda_max"]) == pytest.approx(q.max() / qd, rel=1e-9)
+    assert int(row["points"]) == q.size and 0 < int(row["optimal_points"]) <= q.size
+    gearing = {n: float(n == p.reference) for n in p.model.names}
+    assert float(row["lambda_reversal_r0"]) == pytest.approx(reversal_pressure(p, gearing, "roll") / qd, rel=1e-6)
+    assert 0.0 < float(row["lambda_reversal_r0"]) < float(row["lambda_max"])  # the aileron alone reverses on the grid
+    assert row["schedule_reversal"] == "none"  # the optimised schedule keeps its roll
