@@ -6,9 +6,9 @@ root_bending_Nm, root_torsion_Nm, status, active_constraints``, then per surface
 ``<name>_cmd_deg``, ``<name>_gearing`` (actual over the reference's) and ``<name>_hinge_moment_Nm`` (when
 its hinge slopes are known); ``roll_target_Nm`` for min-effort and min-load. Active constraints are the
 limit (output) names joined by ``;``. ``baselines.csv`` (long): ``baseline, dynamic_pressure_Pa,
-reference_command_deg, stick, roll_moment_Nm, binding``: the signed command of the reference surface (every
-surface at command times its gearing) and ``stick`` = -1 where the baseline flies the stick reversed (past its
-reversal, as the section's fair baselines do), +1 otherwise. ``gains.csv``: the schedule's roll over the best
+reference_command_deg, stick, roll_moment_Nm, binding``, then ``<name>_deg`` per surface (its actual deflection):
+the signed command of the reference surface (every surface at command times its gearing) and ``stick`` = -1 where
+the baseline flies the stick reversed (past its reversal, as the section's fair baselines do), +1 otherwise. ``gains.csv``: the schedule's roll over the best
 baseline's at each point; for min-effort the best baseline's effort (sum |delta|, rad) at the same roll target
 over the schedule's (:func:`gains_table`). CSV floats ``%.10g``; degrees only in columns ending ``_deg``.
 """
@@ -119,10 +119,21 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
 
 
 def baseline_table(res: WingResult) -> pd.DataFrame:
-    """Every baseline at every point (long format)."""
-    frames = [pd.DataFrame({"baseline": b.label, "dynamic_pressure_Pa": res.problem.q,
-                            "reference_command_deg": np.degrees(b.command), "stick": b.stick,
-                            "roll_moment_Nm": b.roll, "binding": list(b.binding)}) for b in res.baselines]
+    """Every baseline at every point (long format), with each surface's actual deflection ``<name>_deg`` last
+    (the system's response to the baseline's commands; NaN where the point is excluded)."""
+    q, names = res.problem.q, res.problem.model.names
+    frames = []
+    for b in res.baselines:
+        cmd = np.asarray(b.command, float)
+        ok = np.isfinite(cmd)
+        u = np.where(ok, cmd, 0.0)[:, None] * np.array([b.gearing[n] for n in names])[None, :]
+        y = res.system.response(q, u)
+        cols: dict[str, object] = {"baseline": b.label, "dynamic_pressure_Pa": q,
+                                   "reference_command_deg": np.degrees(cmd), "stick": b.stick,
+                                   "roll_moment_Nm": b.roll, "binding": list(b.binding)}
+        for n in names:
+            cols[f"{n}_deg"] = np.where(ok, np.degrees(y[:, res.system.find_output(n)]), np.nan)
+        frames.append(pd.DataFrame(cols))
     return pd.concat(frames, ignore_index=True)
 
 
