@@ -169,7 +169,9 @@ def test_parallel_limit_warns_and_the_shipped_wing_shows_the_le_surface() -> Non
 
 def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     """wing-csv-stiffness (min-effort): each baseline scaled by hand to the roll target with the system's own
-    solve; its effort (sum |delta| of every surface) over the schedule's is the gain where it reaches it."""
+    solve; its effort (sum |delta| of every surface) over the schedule's is the gain where it reaches it within
+    its limits with the reference at most at the held deflection (the schedule's own freedom); blank where none
+    does (the sampled points include both)."""
     from gearing_opt.report.wing_report import gains_table
 
     res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
@@ -179,6 +181,9 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     gt = gains_table(res)
     iroll = system.find_output("roll_moment")
     cols = [system.find_output(n) for n in p.model.names]
+    with open(ROOT / "problems" / "wing-csv-stiffness.toml", "rb") as f:
+        held = math.radians(float(tomllib.load(f)["schedule"]["held_deg"]))
+    unreached = 0
     for i in range(0, p.q.shape[0], 7):
         q = np.array([p.q[i]])
         y = res.schedule.values[i]
@@ -191,11 +196,16 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
             s = res.target[i] / abs(r[iroll])
             yb = system.response(q, s * g)[0]
             ok = all(abs(yb[system.find_output(lim.output)]) <= lim.bound * (1 + 1e-9) for lim in p.limits)
+            ok = ok and abs(yb[system.find_output(p.reference)]) <= held * (1 + 1e-9)
             if ok:
                 best = min(best, float(np.sum(np.abs(yb[cols]))))
-        assert math.isfinite(best)
+        if not math.isfinite(best):
+            unreached += 1
+            assert math.isnan(gt["best_baseline_effort_rad"][i]) and math.isnan(gt["gain"][i])
+            continue
         assert gt["best_baseline_effort_rad"][i] == pytest.approx(best, rel=1e-7)
         assert gt["gain"][i] == pytest.approx(best / effort, rel=1e-7)
+    assert 0 < unreached < len(range(0, p.q.shape[0], 7))
 
 
 def test_first_sentence_and_every_q_figure_carry_the_validity_limits(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -141,7 +141,8 @@ def gains_table(res: WingResult) -> pd.DataFrame:
     """The schedule's roll over the best baseline's (and which baseline) at each point.
 
     min-effort (the roll is the target, not a maximum): the effort, sum of |delta| over every surface [rad],
-    of the schedule and of each baseline scaled to the same target where it reaches it within its limits;
+    of the schedule and of each baseline scaled to the same target where it reaches it within its limits with the
+    reference's |actual deflection| at most ``held`` (the schedule holds it there: the same freedoms);
     ``gain`` is the best baseline's effort over the schedule's (> 1: the schedule needs less deflection),
     NaN where no baseline reaches the target."""
     if res.problem.objective == "min-effort" and res.target is not None:
@@ -165,6 +166,7 @@ def _effort_table(res: WingResult) -> pd.DataFrame:
     effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
     base = np.full((nq, len(res.baselines)), np.nan)
     idx = np.flatnonzero(np.isfinite(res.baselines[0].scale)) if res.baselines else np.array([], dtype=int)
+    held = math.inf if p.held is None else abs(float(p.held))
     if idx.size:
         maps = res.system.output_maps(q[idx])
         for k, b in enumerate(res.baselines):
@@ -173,7 +175,9 @@ def _effort_table(res: WingResult) -> pd.DataFrame:
             unit = np.sum(np.abs(np.stack([maps[n] @ u for n in names], axis=1)), axis=1)
             with np.errstate(all="ignore"):
                 s = res.target[idx] / r
-            reach = (r > 0) & (s <= b.scale[idx] * (1 + 1e-9))
+            # the same freedoms as the schedule: its limits, and the reference at no more than the held deflection
+            ref_at = s * np.abs(maps[p.reference] @ u)
+            reach = (r > 0) & (s <= b.scale[idx] * (1 + 1e-9)) & (ref_at <= held * (1 + 1e-9))
             base[idx, k] = np.where(reach, s * unit, np.nan)
     ok = np.isfinite(base).any(axis=1)
     best = np.where(ok, np.nanmin(np.where(np.isfinite(base), base, np.inf), axis=1), np.nan)
@@ -256,10 +260,10 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     lines += ["", "## Schedule", ""]
     if effort:
         lines += ["min-effort holds the roll at its target, so the gain is in effort: the sum of |delta| over every "
-                  "surface of the best baseline scaled to the same target (where it reaches it within its limits) "
-                  "over the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The schedule "
-                  "holds the reference at held_deg and minimises the others' deflections, so a gain below 1 is the "
-                  "total deflection the held reference costs over the best fixed gearing.", "",
+                  "surface of the best baseline scaled to the same target (where it reaches it within its limits with "
+                  "the reference deflected no more than held_deg, where the schedule holds it) over the schedule's; "
+                  "> 1: the schedule deflects less. Blank where no baseline reaches it so: past the reference's "
+                  "effectiveness loss, the reference alone needs more than held_deg.", "",
                   "| q [Pa] | status | roll [N m] | effort [deg] | best baseline effort [deg] | gain | active |",
                   "|---|---|---|---|---|---|---|"]
     else:
