@@ -5,11 +5,13 @@ rate note, the empty [compare] entry, the API's figure names."""
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from gearing_opt.optimise.surfaces_schedule import solve_surfaces
@@ -17,6 +19,8 @@ from gearing_opt.optimise.surfaces_warnings import surfaces_warnings
 from gearing_opt.output import render_surfaces_result
 from gearing_opt.schema import ProblemError
 from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+
+from ._cli_helpers import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,3 +115,29 @@ def test_api_plot_takes_the_figure_file_stems() -> None:
     with pytest.raises(ValueError, match="kind must be one of"):
         sol.plot("roll")
     assert math.isfinite(float(sol.schedule["lift_N"].max()))
+
+
+def test_report_states_how_far_an_unlimited_surface_is_deflected(tmp_path: Path) -> None:
+    """A [[surface]] without deflection_deg or command_deg (three-surfaces' tab without its 15 deg): the report's
+    first paragraph names it and its largest |deflection|, which equals schedule.csv's largest |tab_deg|; with its
+    limit, no such sentence."""
+    text = (ROOT / "problems" / "three-surfaces.toml").read_text()
+    head, tab = text.split('name = "tab"', 1)
+    assert "deflection_deg = 15.0" in tab
+    free = tmp_path / "free.toml"
+    free.write_text(head + 'name = "tab"' + tab.replace("deflection_deg = 15.0", "", 1))
+    out = tmp_path / "out"
+    r = run_cli("solve", str(free), "--out", str(out), "--no-figures")
+    assert r.returncode == 0, r.stderr
+    (folder,) = [d for d in out.iterdir() if d.is_dir()]
+    report = (folder / "report.md").read_text()
+    first = report.split("\n\n")[1]
+    assert "**Unlimited surface:** `tab`" in first
+    tab_deg = pd.read_csv(folder / "schedule.csv")["tab_deg"].abs().max()
+    m = re.search(r"`tab` has no `deflection_deg` or `command_deg`; the schedule deflects it up to ([0-9.e+-]+) deg",
+                  first)
+    assert m and float(m.group(1)) == pytest.approx(tab_deg, rel=2e-3)
+    assert tab_deg > 15.0  # freed, the tab goes past its old limit
+    r = run_cli("solve", str(ROOT / "problems" / "three-surfaces.toml"), "--out", str(tmp_path / "lim"), "--no-figures")
+    assert r.returncode == 0
+    assert "Unlimited surface" not in next((tmp_path / "lim").glob("*/report.md")).read_text()

@@ -19,7 +19,7 @@ from ..model.margin import MIN_MARGIN, exclusion_status
 from ..surfaces_problem import SurfacesProblem
 from .surfaces_schedule import surfaces_system
 
-__all__ = ["surfaces_warnings"]
+__all__ = ["surfaces_warnings", "unlimited_surfaces"]
 
 
 def _margins(problem: SurfacesProblem, file: str) -> list[str]:
@@ -59,15 +59,16 @@ def _flutter(problem: SurfacesProblem, file: str) -> list[str]:
             "schedule is not limited by flutter, which compliant surfaces can bring low (docs/dynamics.md)"]
 
 
-def _unlimited(problem: SurfacesProblem, file: str) -> list[str]:
+def unlimited_surfaces(problem: SurfacesProblem) -> tuple[str, ...]:
+    """The surfaces with neither a deflection nor a command limit (only the other limits bound them)."""
     limited = {lim.output for lim in problem.limits}
-    out = []
-    for s in problem.surfaces:
-        if s.name not in limited and f"{s.name}_cmd" not in limited:
-            out.append(f"{file}: warning: [[surface]] \"{s.name}\" has neither deflection_deg nor command_deg: only "
-                       "the other limits bound it, and its linear derivatives are used at whatever deflection "
-                       "they allow")
-    return out
+    return tuple(s.name for s in problem.surfaces if s.name not in limited and f"{s.name}_cmd" not in limited)
+
+
+def _unlimited(problem: SurfacesProblem, file: str) -> list[str]:
+    return [f"{file}: warning: [[surface]] \"{name}\" has neither deflection_deg nor command_deg: only the other "
+            "limits bound it, and its linear derivatives are used at whatever deflection they allow"
+            for name in unlimited_surfaces(problem)]
 
 
 def surfaces_warnings(problem: SurfacesProblem) -> list[str]:

@@ -21,6 +21,7 @@ from ..optimise.continuity import rate_cost
 from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
+from ..optimise.surfaces_warnings import unlimited_surfaces
 from .markdown import fmt
 from .tables import first_reversal
 from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, Landmarks, continuity_sentence, q_margin_clause, shortfall_sentence
@@ -251,7 +252,22 @@ def _validity_paragraph(res: SurfacesResult, summary: dict[str, Any]) -> str:
              if math.isfinite(lf) else " Flutter: unknown. The static model cannot see flutter; no flutter point "
              "is given (`[limits] flutter_lambda`), so the whole range is a static prediction that a flutter "
              "analysis must confirm.")
-    return f"{text} {cont}"
+    return f"{text} {cont}" + _unlimited_sentence(res)
+
+
+def _unlimited_sentence(res: SurfacesResult) -> str:
+    """" **Unlimited surface:** ..." for each surface without a deflection or command limit that the schedule
+    deflects: how far, where; the linear derivatives are used there ("" when there is none)."""
+    out = ""
+    for name in unlimited_surfaces(res.problem):
+        d = np.abs(np.degrees(res.output(name)))
+        if not np.any(np.isfinite(d)):
+            continue
+        k = int(np.nanargmax(d))
+        out += (f" **Unlimited surface:** `{name}` has no `deflection_deg` or `command_deg`; the schedule deflects it "
+                f"up to {d[k]:.3g} deg (lambda = {fmt(float(res.problem.lambdas[k]))}), where its linear derivatives "
+                "are used as they are.")
+    return out
 
 
 def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
