@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from gearing_opt.optimise import guard as guard_module
+from gearing_opt.optimise import system_joint
 from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.system_continuity import SystemContinuity
 from gearing_opt.optimise.system_lp import solve_system_lp
@@ -107,7 +108,19 @@ def test_stage_1_falls_back_to_the_stage_0b_answers_own_shortfall(monkeypatch: p
     schedule on the stage-0b floors"; the guard now re-solves on the answer's own floors, and s*, the total and
     every floor agree with HiGHS's stages on the same weights."""
     monkeypatch.setattr(guard_module, "WEIGHT_FLOOR", 0.05)
-    check_random_cases("max-output-held", 4, 0.05)
+    calls = {"stage": 0, "guarded": 0}
+    stage, guarded_fn = system_joint._stage_on, system_joint._solve_guarded
+
+    def count(key, fn):
+        def wrapped(*a, **k):
+            calls[key] += 1
+            return fn(*a, **k)
+        return wrapped
+
+    monkeypatch.setattr(system_joint, "_stage_on", count("stage", stage))
+    monkeypatch.setattr(system_joint, "_solve_guarded", count("guarded", guarded_fn))
+    check_random_cases("max-output-held", 4, 0.05)  # the reported s* holds for the final values (asserted there)
+    assert calls["stage"] > calls["guarded"] > 0, "the fallback never ran: the test tests nothing"
 
 
 def check_random_cases(objective: str, n_surf: int, weight_floor: float) -> None:

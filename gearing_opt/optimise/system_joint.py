@@ -399,6 +399,12 @@ def joint_guard(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Back
                       floor=floor, witness=witness), iters
 
 
+def _stage_on(d: JointData, lazy: JointLazy, backend: Backend, floor: np.ndarray) -> tuple[LPSolution, int]:
+    """Stage 1 with every point's objective kept at ``floor``."""
+    m = d.G.shape[2]
+    return _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=floor), lazy, m, backend)
+
+
 def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: Backend) -> JointOutcome:
     """The maximising objectives with pair rows: the guard, then stage 1 and the tie-break on its floors."""
     n, _, m = d.G.shape
@@ -407,12 +413,15 @@ def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: B
         return _infeasible(n, m, iters, "infeasible")
     # Clarabel's reduced-accuracy stop is taken as it is (certified afterwards): its careful re-solve, rescaled,
     # stopped further from the HiGHS optimum on a random max-min-output case (1.2e-6 relative against 1e-8)
-    s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
+    s1, it1 = _stage_on(d, lazy, backend, g.floor)
     iters += it1
     if s1.status == "infeasible" and np.any(g.witness < g.floor):
-        # the solver's s* sits below the stage-0b answer's own shortfall by its tolerance: use the answer's
-        g = dataclasses.replace(g, floor=g.witness)
-        s1, it1 = _solve_lazy(lambda: _stage_lp(d, lazy.fn(m + 1), cap=False, floor_pt=g.floor), lazy, m, backend)
+        # the solver's s* sits below the stage-0b answer's own shortfall by its tolerance: use the answer's floors,
+        # and report the shortfall they allow (the largest of the floors' own, never the solver's smaller s*)
+        s_wit = float(np.max((g.ystar - g.witness) / g.w))
+        s_wit = max((s_wit - GUARD_ABS) / (1.0 + GUARD_REL), 0.0)
+        g = dataclasses.replace(g, floor=g.witness, shortfall=0.0 if s_wit <= ZERO_SHORTFALL else s_wit)
+        s1, it1 = _stage_on(d, lazy, backend, g.floor)
         iters += it1
     if s1.status == "infeasible":
         raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
