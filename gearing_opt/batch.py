@@ -644,7 +644,8 @@ class _BatchRun:
 
     def fail(self, file: str, name: str | None, message: str, tb: str = "") -> None:
         self.report.failed.append((file, message))
-        self.say(message)
+        for line in message.splitlines() or [""]:  # every error of a file on its own line, as `check` prints them
+            self.say(line)
         if self.debug and tb:
             for line in tb.rstrip().splitlines():
                 self.say(line)

@@ -22,7 +22,7 @@ from . import schema as S
 from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from .aero.resolve import resolve_derivatives, resolve_scenarios
 from .model.equilibrium import SectionModel, divergence_eigen_lambda
-from .model.margin import flutter_limit, included_points
+from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
 from .problem_file import path_problem, read_problem_file
 from .schema import Field, ProblemError
@@ -765,22 +765,9 @@ def problem_warnings(problem: Problem) -> list[str]:
     out: list[str] = []
     lim = problem.limits
     lam_eff = divergence_eigen_lambda(SectionModel.from_problem(problem))
-    past = ~included_points(lam, lam_eff, lim.divergence_margin)
-    if np.any(past):
-        edge = (1.0 - max(lim.divergence_margin, 0.0)) * lam_eff
-        out.append(f"{file}: warning: [schedule] {int(past.sum())} of {lam.size} points (lambda "
-                   f"{lam[past].min():.4g}..{lam[past].max():.4g}) lie past the divergence margin (lambda > "
-                   f"{edge:.4g} = (1 - {lim.divergence_margin:g}) x lambda_DIV,eff {lam_eff:.4g}); they will be "
-                   "reported as excluded-divergence")
     lam_f, source = flutter_limit(problem)
-    if math.isfinite(lam_f):
-        edge = (1.0 - lim.flutter_margin) * lam_f
-        over = lam > edge
-        if np.any(over):
-            out.append(f"{file}: warning: [schedule] {int(over.sum())} of {lam.size} points (lambda "
-                       f"{lam[over].min():.4g}..{lam[over].max():.4g}) lie past the flutter margin (lambda > "
-                       f"{edge:.4g} = (1 - {lim.flutter_margin:g}) x lambda_F {lam_f:.4g}, {source}); they will "
-                       "be reported as excluded-flutter")
+    out += exclusion_warnings(file, lam, lam_eff, lim.divergence_margin, "lambda_DIV,eff", lam_f,
+                              lim.flutter_margin, source, lim.q_margin)
     if lim.flutter_lambda is not None and not problem.actuators.rigid and problem.inertia is None:
         out.append(f"{file}: warning: [limits] flutter_lambda = {lim.flutter_lambda:.4g} with compliant servos "
                    "and no [inertia] may be unconservative: a published flutter point is normally the rigid-servo "

@@ -63,8 +63,10 @@ class ProblemError(ValueError):
         return cls(lines[0], file=first.file, table=first.table, key=first.key, errors=lines)
 
 
-_UNKNOWN_RE = re.compile(r": (\[[^\]]*\] )?unknown (key|table) ")
-_MISSING_RE = re.compile(r": (\[[^\]]*\] )?missing (required key|table) ")
+# a table label: [limits], [surface[3]], [schedule.scenarios[2]] (one level of nested brackets)
+_LABEL = r"(\[(?:[^\[\]]|\[[^\]]*\])*\] )?"
+_UNKNOWN_RE = re.compile(r": " + _LABEL + r"unknown (key|table) ")
+_MISSING_RE = re.compile(r": " + _LABEL + r"missing (required key|table) ")
 
 
 def ordered_error(found: Sequence[ProblemError]) -> ProblemError:

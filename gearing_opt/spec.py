@@ -34,6 +34,7 @@ __all__ = [
     "SECTION_RANGES", "AERO_RANGES", "ACTUATOR_RANGES", "LIMIT_RANGES", "SCHEDULE_RANGES", "INERTIA_RANGES",
     "AERO_SOURCES", "PAPER_GEOMETRY_SOURCES", "PAPER_CHORD_FRACTIONS", "HINGE_SOURCES", "LIFT_MODELS",
     "OBJECTIVES", "SOLVERS", "NAMED_GEARINGS", "LAMBDA_MAX", "NAME_RE", "NAME_TEXT", "SCENARIO_NAMES",
+    "SERVO_STIFFNESS", "TORQUE_LIMIT", "ANGLE_LIMIT",
 ]
 
 AERO_SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel", "neuralfoil", "table")
@@ -80,18 +81,19 @@ AERO_RANGES: dict[str, Range] = {
     **{name: Range(-100.0, 100.0, unit="1/rad") for name in DERIVATIVE_FIELDS},
 }
 #: servo stiffness at the surface; "inf" = rigid
-_STIFFNESS = Range(1e-3, 1e9, unit="N m/rad", inf_ok=True)
+SERVO_STIFFNESS = Range(1e-3, 1e9, unit="N m/rad", inf_ok=True)
 #: servo torque: below 1e-6 N m no servo holds anything and the LP loses its scale
-_TORQUE = Range(1e-6, 1e4, unit="N m")
+TORQUE_LIMIT = Range(1e-6, 1e4, unit="N m")
 #: deflection, command and incidence limits: at least 0.01 deg (a smaller limit is no motion at all and
 #: leaves the LP without a usable scale), at most 90 deg
-_ANGLE = DegRange(0.01, 90.0)
+ANGLE_LIMIT = DegRange(0.01, 90.0)
 ACTUATOR_RANGES: dict[str, Range] = {
-    "te_stiffness": _STIFFNESS, "le_stiffness": _STIFFNESS, "te_torque_limit": _TORQUE, "le_torque_limit": _TORQUE,
+    "te_stiffness": SERVO_STIFFNESS, "le_stiffness": SERVO_STIFFNESS,
+    "te_torque_limit": TORQUE_LIMIT, "le_torque_limit": TORQUE_LIMIT,
 }
 LIMIT_RANGES: dict[str, Range] = {
-    "te_deflection": _ANGLE, "le_deflection": _ANGLE, "te_command": _ANGLE, "le_command": _ANGLE,
-    "alpha": _ANGLE, "le_incidence": _ANGLE,
+    "te_deflection": ANGLE_LIMIT, "le_deflection": ANGLE_LIMIT, "te_command": ANGLE_LIMIT, "le_command": ANGLE_LIMIT,
+    "alpha": ANGLE_LIMIT, "le_incidence": ANGLE_LIMIT,
     "cl_max": Range(0.01, 10.0),
     "divergence_margin": Range(0.0, 1.0, hi_open=True),
     "q_margin": Range(0.0, 0.5),
@@ -101,7 +103,7 @@ LIMIT_RANGES: dict[str, Range] = {
 SCHEDULE_RANGES: dict[str, Range] = {
     "lambda": Range(0.0, LAMBDA_MAX, lo_open=True),
     "velocity_m_s": Range(0.0, 1000.0, lo_open=True, unit="m/s"),
-    "te_deflection": _ANGLE,
+    "te_deflection": ANGLE_LIMIT,
     "target": Range(0.0, 100.0, lo_open=True),
     "rate_limit": Range(0.0, 1e6, lo_open=True),
     "box_sigma": Range(0.0, 10.0, lo_open=True),

@@ -31,6 +31,7 @@ from typing import Any
 
 from . import schema as S
 from .schema import Field, ProblemError
+from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
 from .system.section import EDGES
 
@@ -51,10 +52,10 @@ SURFACE_FIELDS: Mapping[str, Field] = MappingProxyType({
     "name": Field(S.text(NAME_PATTERN, "a name of lower-case letters, digits and '_', starting with a letter")),
     "edge": Field(S.choice(*EDGES)),
     "chord_fraction": Field(S.real(0.0, 1.0, lo_open=True, hi_open=True)),
-    "deflection_deg": Field(S.degrees(0.0, 90.0), None),
-    "command_deg": Field(S.degrees(0.0, 90.0), None),
-    "stiffness_Nm_per_rad": Field(S.positive_or_inf(), math.inf),
-    "torque_limit_Nm": Field(S.positive(), None),
+    "deflection_deg": Field(ANGLE_LIMIT, None),  # the te/le limits' ranges (gearing_opt.spec), one definition
+    "command_deg": Field(ANGLE_LIMIT, None),
+    "stiffness_Nm_per_rad": Field(SERVO_STIFFNESS, math.inf),
+    "torque_limit_Nm": Field(TORQUE_LIMIT, None),
     "cl": Field(S.real(-100.0, 100.0), None),
     "cm": Field(S.real(-100.0, 100.0), None),
     "ch_alpha": Field(S.real(-100.0, 100.0), None),

@@ -168,6 +168,18 @@ def test_check_warns_past_the_divergence_and_flutter_margins(tmp_path: Path) -> 
     assert "warning: [schedule] 3 of 40 points" in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_the_te_le_check_counts_q_margin_in_both_warnings() -> None:
+    """lambda (1 + q_margin) past (1 - m) lambda_limit, by hand on the grid 0.1..1.2 (5 points): with
+    q_margin 0.1 and lambda_F 1.145 the points 0.925 and 1.2 are past 0.85 x 1.145 / 1.1 = 0.8848."""
+    q = make_problem(limits={"flutter_lambda": 1.145, "q_margin": 0.1})
+    (flut,) = problem_warnings(q)
+    assert "2 of 5 points (lambda 0.925..1.2)" in flut and "lambda > 0.8848" in flut
+    assert "/ (1 + q_margin 0.1)" in flut
+    # the count agrees with the exclusion the solve applies
+    res = go.solve(q)
+    assert int((res.schedule["status"] == "excluded-flutter").sum()) == 2
+
+
 def test_cli_check_reports_a_broken_file_without_traceback(tmp_path: Path) -> None:
     f = tmp_path / "bad.toml"
     f.write_text("[section]\nchord = 1e-300\n")
@@ -200,14 +212,14 @@ SURFACE_LINES = [
     "[schedule] unknown key 'pointz' (did you mean 'points'?)",
     "[section] missing required key 'k_h'",
     "[section] chord = -1.0: must be a number in [0.01, 100] m",
-    "[surface[1]] deflection_deg = 120.0: must be a number in (0, 90]",
+    "[surface[1]] deflection_deg = 120.0: must be a number in [0.01, 90] deg",
     "[compare] gearing entry 1: rudder = 1.0: not a surface (surfaces: te, le, tab)",
 ]
 WING_LINES = [
     "[schedule] unknown key 'pointz' (did you mean 'points'?)",
     "[wing] missing required key 'elastic_axis'",
     "[wing] stations = 0: must be a whole number >= 1 and <= 2000",
-    "[surface[1]] deflection_deg = 120.0: must be a number in (0, 90]",
+    "[surface[1]] deflection_deg = 120.0: must be a number in [0.01, 90] deg",
     "[compare] gearing entry 1 names unknown surfaces rudder (surfaces: aileron, le_out)",
 ]
 
@@ -283,3 +295,27 @@ def test_a_refused_key_is_one_line_among_the_others(tmp_path: Path) -> None:
     assert "[section] 'te_chord_fraction' belongs to the te/le shorthand" in err.errors[0]
     assert "[schedule] points = 1: must be a whole number >= 2" in err.errors[1]
     assert (err.table, err.key) == ("section", "te_chord_fraction")
+
+
+def test_a_surface_table_takes_the_te_le_limit_ranges_and_sorts_its_unknown_key_first(tmp_path: Path) -> None:
+    """A [[surface]] limit is held to the te/le ranges (a 1e-300 deg deflection and a 1e-12 N m torque are no
+    motion and no servo, refused with their units); an unknown key in [surface[3]] comes before every value
+    error (the contract's order: unknown -> missing -> values), whatever the table label's brackets."""
+    text = (PROBLEMS / "three-surfaces.toml").read_text()
+    assert text.count("deflection_deg = 10.0") >= 1
+    broken = text.replace("deflection_deg = 10.0", "deflection_deg = 1e-300", 1).replace(
+        "chord = 0.3810", "chord = -1.0", 1)
+    broken += '\n'  # the tab is the third [[surface]]: give it a misspelt key
+    k = broken.rfind("[[surface]]")
+    broken = broken[:k] + broken[k:].replace("\n", "\ntorque_limit_nm = 1.0\n", 1)
+    f = tmp_path / "tiny.toml"
+    f.write_text(broken)
+    err = _load_errors(f, "load_surfaces_problem")
+    lines = [line[len(f"{f}: "):] for line in err.errors]
+    assert lines[0].startswith("[surface[3]] unknown key 'torque_limit_nm'"), lines
+    assert "[surface[1]] deflection_deg = 1e-300: must be a number in [0.01, 90] deg" in lines
+    assert "[section] chord = -1.0: must be a number in [0.01, 100] m" in lines
+    g = tmp_path / "torque.toml"
+    g.write_text(text.replace("deflection_deg = 10.0", "deflection_deg = 10.0\ntorque_limit_Nm = 1e-12", 1))
+    (line,) = _load_errors(g, "load_surfaces_problem").errors
+    assert line.endswith("[surface[1]] torque_limit_Nm = 1e-12: must be a number in [1e-06, 10000] N m")

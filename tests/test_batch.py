@@ -58,6 +58,20 @@ def test_good_and_bad_files(tmp_path: Path) -> None:
     assert (out / "index.md").read_text().count("[p0") == 3
 
 
+def test_a_file_with_two_errors_prints_each_on_its_own_line(tmp_path: Path) -> None:
+    """batch prints every error of a bad file one line each, as ``check`` does (not one line with the
+    newline escaped)."""
+    src = tmp_path / "problems"
+    _problems(src, 1)
+    bad = write(src / "two.toml", good_toml("two").replace("k_h =", "kh =").replace("points = 9", "points = 1"))
+    p = run_cli("batch", str(src), "--out", str(tmp_path / "out"), "--no-figures")
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    lines = p.stderr.splitlines()
+    assert any(line.startswith(f"{bad}: [section] unknown key 'kh'") for line in lines), p.stderr
+    assert any(line.startswith(f"{bad}: [schedule] points = 1") for line in lines), p.stderr
+    assert "\\n" not in p.stderr
+
+
 def test_rerun_skips_up_to_date(tmp_path: Path) -> None:
     src = tmp_path / "problems"
     files = _problems(src, 3)

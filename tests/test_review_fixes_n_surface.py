@@ -41,7 +41,9 @@ def test_check_counts_the_points_past_the_flutter_margin_with_q_margin() -> None
     warn = [w for w in surfaces_warnings(p) if "flutter margin" in w]
     assert len(warn) == 1
     assert f"{int(over.sum())} of 26 points" in warn[0] and f"lambda {lam[over].min():.4g}.." in warn[0]
-    assert "q_margin = 0.1" in warn[0]
+    # the threshold is on lambda itself, so the points counted are exactly those above it
+    assert f"lambda > {0.85 * 1.145 / 1.1:.4g} = (1 - 0.15) x lambda_F 1.145" in warn[0]
+    assert "/ (1 + q_margin 0.1)" in warn[0]
 
 
 def test_check_warns_of_an_unlimited_surface_and_of_compliant_servos() -> None:

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ..model.margin import MIN_MARGIN, exclusion_status
+from ..model.margin import exclusion_warnings
 from ..surfaces_problem import SurfacesProblem
 from .surfaces_schedule import surfaces_system
 
@@ -24,26 +22,10 @@ __all__ = ["surfaces_warnings", "unlimited_surfaces"]
 
 def _margins(problem: SurfacesProblem, file: str) -> list[str]:
     sec = problem.section
-    lam = problem.lambdas
     lam_div = surfaces_system(problem).divergence_pressure() * sec.area * sec.chord / sec.k_alpha
     lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
-    status = np.array(exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin,
-                                       problem.q_margin))
-    qm = f", at lambda (1 + q_margin), q_margin = {problem.q_margin:g}" if problem.q_margin > 0 else ""
-    edge_d = (1.0 - max(problem.divergence_margin, MIN_MARGIN)) * lam_div
-    edge_f = (1.0 - problem.flutter_margin) * lam_f
-    out = []
-    for kind, what in (("excluded-divergence", f"the divergence margin (lambda > {edge_d:.4g} = (1 - "
-                                               f"{max(problem.divergence_margin, MIN_MARGIN):g}) x lambda_DIV "
-                                               f"{lam_div:.4g}{qm})"),
-                       ("excluded-flutter", f"the flutter margin (lambda > {edge_f:.4g} = (1 - "
-                                            f"{problem.flutter_margin:g}) x lambda_F {lam_f:.4g}{qm})")):
-        hit = status == kind
-        if np.any(hit):
-            out.append(f"{file}: warning: [schedule] {int(hit.sum())} of {lam.size} points (lambda "
-                       f"{lam[hit].min():.4g}..{lam[hit].max():.4g}) lie past {what}; they will be reported as "
-                       f"{kind}")
-    return out
+    return exclusion_warnings(file, problem.lambdas, lam_div, problem.divergence_margin, "lambda_DIV", lam_f,
+                              problem.flutter_margin, "[limits] flutter_lambda", problem.q_margin)
 
 
 def _flutter(problem: SurfacesProblem, file: str) -> list[str]:
