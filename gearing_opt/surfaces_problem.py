@@ -436,6 +436,10 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
     ref_ok = None
     if sch is not None and names is not None:
         ref_ok = col.stage(_reference, sch["reference"], names, file)
+    elif names is not None:  # another [schedule] key is bad: the reference is still checked when it is a name
+        given = raw.get("schedule", {}).get("reference") if isinstance(raw.get("schedule"), dict) else None
+        if isinstance(given, str):
+            col.stage(_reference, given, names, file)
     surfaces = None
     if specs is not None and aero is not None:
         made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]

@@ -319,3 +319,25 @@ def test_a_surface_table_takes_the_te_le_limit_ranges_and_sorts_its_unknown_key_
     g.write_text(text.replace("deflection_deg = 10.0", "deflection_deg = 10.0\ntorque_limit_Nm = 1e-12", 1))
     (line,) = _load_errors(g, "load_surfaces_problem").errors
     assert line.endswith("[surface[1]] torque_limit_Nm = 1e-12: must be a number in [1e-06, 10000] N m")
+
+
+def test_a_bad_reference_is_reported_beside_another_bad_schedule_key(tmp_path: Path) -> None:
+    """[schedule] reference naming no surface is its own line even when another [schedule] key is bad."""
+    text = (PROBLEMS / "three-surfaces.toml").read_text()
+    assert 'reference = "te"' in text and "points = 26" in text
+    f = tmp_path / "ref.toml"
+    f.write_text(text.replace('reference = "te"', 'reference = "rudder"').replace("points = 26", "points = 1"))
+    lines = [line[len(f"{f}: "):] for line in _load_errors(f, "load_surfaces_problem").errors]
+    assert len(lines) == 2, lines
+    assert lines[0].startswith("[schedule] points = 1: must be a whole number >= 2")
+    assert lines[1] == '[schedule] reference = "rudder": must be one of the surfaces (te, le, tab)'
+
+
+def test_a_bad_wing_reference_is_reported_beside_another_bad_schedule_key(tmp_path: Path) -> None:
+    text = (PROBLEMS / "wing-uniform-aileron-le.toml").read_text()
+    assert 'reference = "aileron"' in text and "points = 30" in text
+    f = tmp_path / "wref.toml"
+    f.write_text(text.replace('reference = "aileron"', 'reference = "rudder"').replace("points = 30", "points = 1"))
+    lines = [line[len(f"{f}: "):] for line in _load_errors(f, "load_wing_problem").errors]
+    assert any(line.startswith("[schedule] points = 1") for line in lines), lines
+    assert '[schedule] reference = "rudder": must be one of aileron, le_out' in lines

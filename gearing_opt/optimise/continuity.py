@@ -437,12 +437,23 @@ LAZY_NEAR = 0.05
 LAZY_MAX_ROUNDS = 12
 
 
-def rate_cost(lam: np.ndarray, lift: np.ndarray, pointwise: np.ndarray) -> dict[str, Any]:
-    """Lift given up to the rate rows against the pointwise optimum (same limits, no rate rows) [N]."""
-    gap = pointwise - lift
+def _largest(lam: np.ndarray, gap: np.ndarray) -> tuple[float, float, float | None]:
+    """(sum, largest, lambda at the largest) of the finite entries of ``gap``; (0, 0, None) when none."""
     ok = np.isfinite(gap)
     if not ok.any():
-        return {"total_lift_given_up_N": 0.0, "max_lift_given_up_N": 0.0, "lambda_at_max": None}
+        return 0.0, 0.0, None
     k = int(np.nanargmax(np.where(ok, gap, -np.inf)))
-    return {"total_lift_given_up_N": float(np.sum(gap[ok])), "max_lift_given_up_N": float(gap[k]),
-            "lambda_at_max": float(lam[k])}
+    return float(np.sum(gap[ok])), float(gap[k]), float(lam[k])
+
+
+def rate_cost(lam: np.ndarray, lift: np.ndarray, pointwise: np.ndarray,
+              effort: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
+    """Lift given up to the rate rows against the pointwise optimum (same limits, no rate rows) [N]; with
+    ``effort`` = (schedule |gamma|, pointwise |gamma|) [rad] (min-effort, whose lift is held at the target) also
+    the LE deflection the rate adds, ``total_effort_added_deg`` / ``max_effort_added_deg`` / ``lambda_at_max_effort``."""
+    total, most, at = _largest(lam, pointwise - lift)
+    out: dict[str, Any] = {"total_lift_given_up_N": total, "max_lift_given_up_N": most, "lambda_at_max": at}
+    if effort is not None:
+        e_total, e_most, e_at = _largest(lam, np.degrees(effort[0] - effort[1]))
+        out.update(total_effort_added_deg=e_total, max_effort_added_deg=e_most, lambda_at_max_effort=e_at)
+    return out

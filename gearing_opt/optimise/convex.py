@@ -539,17 +539,18 @@ def _point_status(excl: list[str], idx: np.ndarray, st_in: list[str], binding: l
     return status, active
 
 
-def _pointwise_lift(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndarray, backend: Backend,
-                    cont: Continuity, held: float | None) -> np.ndarray:
-    """Each point's lift [N] without the rate rows (NaN where not solved)."""
+def _pointwise(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.ndarray, backend: Backend,
+               cont: Continuity, held: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's lift [N] and |actual gamma| [rad] without the rate rows (NaN where not solved)."""
     nall = lam.shape[0]
     pw = optimise_points(problem, m, lam[idx], idx, backend, cont.without_rate())
     pu, pst, _ = _certify_points(problem, m, lam[idx], pw, held)
-    plift = np.full(nall, np.nan)
+    plift, pgamma = np.full(nall, np.nan), np.full(nall, np.nan)
     okp = np.array([s in ("optimal", "target-unreachable") for s in pst]) & np.all(np.isfinite(pu), axis=1)
     if okp.any():
-        plift[idx[okp]] = response_from_model(m, lam[idx][okp], pu[okp, 0], pu[okp, 1]).lift
-    return plift
+        r = response_from_model(m, lam[idx][okp], pu[okp, 0], pu[okp, 1])
+        plift[idx[okp]], pgamma[idx[okp]] = r.lift, np.abs(r.gamma)
+    return plift, pgamma
 
 
 def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_samples: int | None = None
@@ -597,8 +598,9 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     rate_cost = None
     pointwise = None
     if cont.has_rate and idx.size:
-        pointwise = _pointwise_lift(problem, m, lam, idx, backend, cont, held)
-        rate_cost = lift_given_up(lam, np.asarray(resp.lift, float), pointwise)
+        pointwise, p_gamma = _pointwise(problem, m, lam, idx, backend, cont, held)
+        rate_cost = lift_given_up(lam, np.asarray(resp.lift, float), pointwise,
+                                  (np.abs(np.asarray(resp.gamma, float)), p_gamma) if obj == "min-effort" else None)
     solve_time = time.perf_counter() - t0
     # min-effort's objective is |gamma| and its unreachable points sit at a degenerate vertex (the lift floor
     # pins the one free variable), so its duals are no lift prices: reported for the lift objectives only

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .tables import DerivedNumbers, GainRow, first_reversal
-from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, valid_range
+from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -285,6 +285,9 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
 
 #: a continuity shortfall s* at or above this is reported as a warning (the guarantee is weak)
 GUARD_WARN = 0.5
+#: above this s* the floors hold points enough for the shadow-price caveat (below it the floors are within
+#: 0.1 % of each point's optimum and the prices are the pointwise ones to that order)
+SHADOW_CAVEAT = 1e-3
 
 
 def _guard_sentence(summary: Mapping[str, Any]) -> str:
@@ -294,22 +297,30 @@ def _guard_sentence(summary: Mapping[str, Any]) -> str:
         return ""
     at = _f(summary.get("continuity_shortfall_lambda"))
     where = f", reached at lambda = {fmt(at)}" if math.isfinite(at) else ""
+    floor = (f"Every point reaches at least (1 - s*) = {one_minus(s)} of its own pointwise optimum (its limits "
+             f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}{where})")
     if s >= GUARD_WARN:
-        return (f"**Warning:** the coupling rows cost some point {s:.3g} of its own pointwise optimum "
-                f"(`continuity_shortfall`{where}); a shortfall this large (a point whose optimum is near zero, or a "
-                "rate the surfaces cannot follow) means the guarantee below is weak: loosen `deflection_rate_deg` or "
-                f"refine the grid. Every point reaches at least (1 - s*) = {fmt(1.0 - s)} of its own pointwise "
-                "optimum, then the total is maximised.")
-    return (f"Every point reaches at least (1 - s*) = {fmt(1.0 - s)} of its own pointwise optimum (its limits "
-            f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}{where}): the schedule "
-            "first gives up as little as it can at its worst point, then maximises the total. It bounds the loss "
-            "against each point's own optimum, not the margin over each fixed gearing: the gains table's least gain "
-            "may be negative where a baseline needs no continuity to do well.")
+        return (f"**Warning:** {floor}, then the total is maximised. A shortfall this large (a point whose optimum "
+                "is near zero, or a rate the surfaces cannot follow) makes this guarantee weak: loosen the rate. "
+                "It bounds the loss against each point's own optimum, not the margin over each fixed gearing.")
+    return (f"{floor}: the schedule first gives up as little as it can at its worst point, then maximises the "
+            "total. It bounds the loss against each point's own optimum, not the margin over each fixed gearing: "
+            "the gains table's least gain may be negative where a baseline needs no continuity to do well.")
 
 
-def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    """With ``[schedule] deflection_rate_deg``: the lift given up against the schedule without the rate rows; with any
-    coupling rows the continuity guard's sentence (:func:`_guard_sentence`)."""
+def _rate_key(problem: Problem) -> str:
+    """The file's rate key(s) as the report names them."""
+    sch = problem.schedule
+    keys = ([f"`deflection_rate_deg` = {fmt(math.degrees(sch.deflection_rate))}"]
+            if sch.deflection_rate is not None else [])
+    keys += [f"`rate_limit` = {fmt(sch.rate_limit)} per unit lambda on r"] if sch.rate_limit is not None else []
+    return " and ".join(keys) or "the rate"
+
+
+def _rate_cost_section(problem: Problem, schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+    """With a rate (``deflection_rate_deg`` or ``rate_limit``): what the rate costs against the schedule without
+    the rate rows (lift; min-effort: LE deflection, its lift being held at the target); with any coupling rows the
+    continuity guard's sentence (:func:`_guard_sentence`)."""
     cost = summary.get("rate_cost")
     guard = _guard_sentence(summary)
     if not isinstance(cost, Mapping):
@@ -325,13 +336,27 @@ def _rate_cost_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> li
     scale = float(np.nanmax(np.abs(pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)),
                             initial=0.0))
     floor = max(1e-5 * scale, 1e-9)  # the two LPs agree to their tolerance only (~1e-6 relative)
+    total = 0.0 if abs(total) <= floor * max(len(lam), 1) else total  # solver noise, either sign
     where = (f", at most {_newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}"
              if math.isfinite(most) and most > floor else " (nothing beyond the solver's tolerance)")
-    out = ["## Cost of continuity", "",
-           f"With the deflection rate limited (`deflection_rate_deg`) the schedule gives up "
-           f"{_newton(total)} N of lift in total against the same schedule "
-           f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
-           f"{where}." + (f" {guard}" if guard else ""), ""]
+    rate = _rate_key(problem)
+    if "total_effort_added_deg" in cost:
+        e_total, e_most = _f(cost.get("total_effort_added_deg")), _f(cost.get("max_effort_added_deg"))
+        e_tol = 1e-6  # deg: the two LPs' agreement
+        e_total = 0.0 if abs(e_total) <= e_tol * max(len(lam), 1) else e_total
+        effort = (f"needs {fmt(e_total)} deg more |LE deflection| in total, at most {fmt(e_most)} deg at lambda = "
+                  f"{fmt(_f(cost.get('lambda_at_max_effort')))}," if math.isfinite(e_most) and e_most > e_tol
+                  else "needs no more |LE deflection|")
+        lift = (f"gives up {_newton(total)} N of lift{where}" if math.isfinite(most) and most > floor
+                else "gives up no lift")
+        text = (f"With {rate} the min-effort schedule (lift held at the target where reachable) {effort} and "
+                f"{lift} against the same schedule without the rate rows (sums over the grid points; differences "
+                "within the solver's tolerance count as none).")
+    else:
+        text = (f"With {rate} the schedule gives up {_newton(total)} N of lift in total against the same schedule "
+                f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
+                f"{where}.")
+    out = ["## Cost of continuity", "", text + (f" {guard}" if guard else ""), ""]
     rows = [(lv, g) for lv, g in zip(lam, given) if math.isfinite(g) and g > floor]
     if rows and len(rows) <= 60:
         out.append(f"Grid points that give up more than {floor:.2g} N (solver tolerance):")
@@ -380,8 +405,8 @@ def _shadow_price_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) ->
             "LP), at the grid points where it binds; for lift objectives in N per deg (angle limits), per N m "
             "(servo torque) or per unit of C_L."
             + (" Continuous schedule: at a point held by the continuity guard's floor the price is the gain with "
-               "every point's floor held fixed, and overstates what relaxing the limit there gains once the guard "
-               "is re-run (4.8x measured at one point)." if _f(summary.get("continuity_shortfall")) > 1e-9 else ""),
+               "every point's floor held fixed, and can overstate what relaxing the limit there gains once the "
+               "guard is re-run." if _f(summary.get("continuity_shortfall")) > SHADOW_CAVEAT else ""),
             "",
             _table(["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"],
                    rows)]
@@ -445,7 +470,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
                   f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "
                   "a negative gain does not mean that a fixed gearing does better in the worst case.", ""]
     lines += _status_section(schedule, summary) + [""]
-    for extra in (_shadow_price_section(schedule, summary), _rate_cost_section(schedule, summary),
+    for extra in (_shadow_price_section(schedule, summary), _rate_cost_section(problem, schedule, summary),
                   _friction_section(schedule, summary)):
         if extra:
             lines += extra + [""]

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
            "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "BASELINE_RATE_NOTE", "q_margin_clause",
-           "continuity_sentence", "caption_note", "shortfall_sentence"]
+           "continuity_sentence", "caption_note", "shortfall_sentence", "one_minus"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
 #: (``[schedule] between_points = false`` and no deflection rate)
@@ -93,6 +93,11 @@ BASELINE_RATE_NOTE = ("The baselines are not rate-limited: a fixed gearing's mag
                       "gains credit the baselines with that freedom.")
 
 
+def one_minus(s: float) -> str:
+    """1 - s for text, with enough digits that a small s does not print as 1 ("1 - 6.8e-06")."""
+    return f"1 - {s:.2g}" if 0.0 < s < 1e-3 else f"{1.0 - s:.4g}"
+
+
 def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
     """The continuity guard in one sentence, from ``summary["continuity_shortfall"]`` (s*; "" where None: not
     guarded); ``at``: where the largest shortfall is reached ("lambda = 0.95"; "" when s* is 0)."""
@@ -103,15 +108,15 @@ def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
     if s <= 0.0:
         return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum (its "
                 "limits at the point and under any airspeed error, no rate or between-point rows; `continuity_shortfall` = 0).")
-    head = ("**Warning:** the coupling rows cost some point a large part of its own pointwise optimum (a point "
-            "whose optimum is near zero, or a rate the surfaces cannot follow): loosen the rate or refine the grid. "
-            if s >= 0.5 else "No point is sacrificed to the total: ")
-    return (f"{head}every point reaches at least (1 - s*) = {1.0 - s:.4g} of its own "
+    head = "**Warning:** e" if s >= 0.5 else "E"
+    tail = (" A shortfall this large (a point whose optimum is near zero, or a rate the surfaces cannot follow) "
+            "makes this guarantee weak: loosen the rate." if s >= 0.5 else "")
+    return (f"{head}very point reaches at least (1 - s*) = {one_minus(s)} of its own "
             f"pointwise optimum (its limits at the point and under any airspeed error, no rate or "
             f"between-point rows; "
             f"`continuity_shortfall` s* = {s:.4g}, the smallest worst shortfall the coupling allows, reached at {at}), "
             "and among such schedules the total is the largest. It bounds the loss against each point's own "
-            "optimum, not the margin over each fixed gearing.")
+            f"optimum, not the margin over each fixed gearing.{tail}")
 
 
 def caption_note(continuous: bool) -> str:

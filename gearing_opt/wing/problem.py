@@ -371,6 +371,9 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     reference = None
     if sch is not None and names is not None:
         reference = col.stage(_reference, sch, names, file)
+    elif names is not None and isinstance(raw.get("schedule"), dict) \
+            and isinstance(raw["schedule"].get("reference"), str):  # another [schedule] key is bad
+        col.stage(_reference, {"reference": raw["schedule"]["reference"]}, names, file)
     if cmp_ is not None and names is not None:
         col.stage(_compare_names, cmp_["gearing"], names, file)
     limits = (col.stage(_limits, specs, model, lim, file) if all(x is not None for x in (specs, model, lim))
