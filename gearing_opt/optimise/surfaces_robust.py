@@ -30,7 +30,8 @@ from ..system.stack import scenario_output, stack_systems, with_aliases
 from .certify import CertificationError
 from .lp import Backend
 from .system_continuity import SystemContinuity
-from .system_lp import CHECK_TOL, SystemLPResult, solve_system_lp
+from .limits import CHECK_TOL
+from .system_lp import SystemLPResult, solve_system_lp
 
 if TYPE_CHECKING:
     from ..surfaces_problem import SurfacesProblem

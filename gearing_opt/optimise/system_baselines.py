@@ -52,7 +52,7 @@ from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from .certify import CertificationError
 from .continuity import Q_SAMPLES
-from .system_lp import CHECK_TOL
+from .limits import CHECK_TOL
 
 __all__ = ["GearingKind", "GEARING_KINDS", "BaselineGrid", "FixedGearing", "baseline_grid", "command_direction",
            "fixed_gearing_baseline", "UNBOUNDED"]

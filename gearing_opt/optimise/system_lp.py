@@ -78,6 +78,7 @@ from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..system.recession import clearly_full_rank, recession
 from .certify import CertificationError
+from .limits import CHECK_TOL
 from .continuity import VIOLATION_TOL, join_rows, pairs_of
 from .formulate import FLOOR_LADDER, floor_values, objective_scale
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
@@ -88,14 +89,17 @@ from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
                            solve_joint)
 
-__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES", "CHECK_TOL",
+__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES",
            "SystemContinuity"]
 
 SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-min-output"]
 #: the objectives, in the order of the module docstring
 OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "max-min-output")
-#: relative tolerance of the certification: |y| <= bound (1 + CHECK_TOL)
-CHECK_TOL = 1e-7
+#: a returned schedule whose largest |y| / bound is at most 1 + CONTRACT_TOL (an interior-point answer at a limit
+#: far smaller than the others, e.g. a 0.01 deg tab) is scaled by bound / |y| before certification, where the
+#: objective has no held row and no target: every limit and coupling row is |linear in u| <= constant, so the
+#: scaled commands keep all of them and give up at most CONTRACT_TOL (relative) of the objective
+CONTRACT_TOL = 1e-5
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
 _PHASE1_TOL = 1e-7
 
@@ -626,6 +630,22 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
     return t
 
 
+def _contract(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
+              objective: str, held: float | None, per_point: bool) -> np.ndarray:
+    """The commands scaled into the limits where they leave them by at most :data:`CONTRACT_TOL` (max-output and
+    max-min-output without a held row; ``per_point``: each point by its own factor, else the whole coupled
+    schedule by the smallest, which keeps the rate, between-point and q-margin rows too)."""
+    if objective not in ("max-output", "max-min-output") or held is not None or not limits or u.size == 0:
+        return u
+    y = system.response(q, u)
+    ratio = np.max(np.stack([np.abs(y[:, system.find_output(lim.output)]) / lim.bound for lim in limits], axis=1),
+                   axis=1)
+    if not np.all(ratio <= 1.0 + CONTRACT_TOL):
+        return u  # a real violation: certification names it
+    t = 1.0 / np.maximum(ratio, 1.0)
+    return u * (t[:, None] if per_point else float(np.min(t)))
+
+
 def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
              reference: str | None, held: float | None) -> np.ndarray:
     """The outputs at the returned commands by the system's own solve; raises on any violated limit."""
@@ -735,6 +755,7 @@ def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[Outp
     pts = idx[solved]
     u[pts], prices[idx] = out.u[solved], out.prices
     if pts.size:
+        u[pts] = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
         values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held)
         obj[pts] = _objective_value(system, values[pts], objective, output, reference)
         for i, bind in zip(pts, _binding(system, lims, values[pts])):
@@ -1040,6 +1061,8 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     active = list(rd.notes)
     pts = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in rd.status])
     if pts.size:
+        rd.u[pts] = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held,
+                              per_point=False)
         values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held)
         obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         for i, bind in zip(pts, _binding(system, sp.limits, values[pts])):

@@ -27,7 +27,8 @@ from .certify import CertificationError
 from .continuity import VIOLATION_TOL, join_rows, pairs_of
 from .system_continuity import (SystemContinuity, between_pair_rows, default_spacing, margin_point_rows,
                                 output_rate_rows, sample_count, system_dense_check)
-from .system_lp import CHECK_TOL, Status, SystemLPResult
+from .limits import CHECK_TOL
+from .system_lp import Status, SystemLPResult
 
 __all__ = ["min_load_continuous"]
 

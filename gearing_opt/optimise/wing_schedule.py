@@ -48,7 +48,8 @@ from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
 from .system_baselines import UNBOUNDED, BaselineGrid, baseline_grid, fixed_gearing_baseline
-from .system_lp import CHECK_TOL, Status, SystemLPResult, SystemObjective, solve_system_lp
+from .limits import CHECK_TOL
+from .system_lp import Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
 #: GEARING_AT_REST_FRACTION of that limit
