@@ -510,14 +510,14 @@ def _wing_lambdas(summary: Mapping[str, Any], cols: dict[str, list[float]], row:
     ``lambda_reversal_r0`` the reference surface alone's roll reversal (its baseline, "<reference> alone")."""
     qd = _finite(summary.get("divergence_pressure_Pa"))
     q = cols.get("dynamic_pressure_Pa")
-    if q is None or not (qd > 0.0):
+    if q is None or not (0.0 < qd < math.inf):  # a wing that does not diverge has no lambda: cells left blank
         raise KeyError("lambda")
     cols["lambda"] = [v / qd for v in q]
     if "roll_moment_Nm" in cols and summary.get("objective") != "max-lift":
         cols["lift_N"] = cols["roll_moment_Nm"]
     base = (summary.get("baselines") or {}).get(f"{summary.get('reference')} alone") or {}
     rev = _finite(base.get("roll_reversal_pressure_Pa")) if isinstance(base, Mapping) else math.nan
-    row["lambda_reversal_r0"] = rev / qd if rev == rev else None
+    row["lambda_reversal_r0"] = rev / qd if math.isfinite(rev) else None
 
 
 def _finite(v: Any) -> float:

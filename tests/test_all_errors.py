@@ -341,3 +341,15 @@ def test_a_bad_wing_reference_is_reported_beside_another_bad_schedule_key(tmp_pa
     lines = [line[len(f"{f}: "):] for line in _load_errors(f, "load_wing_problem").errors]
     assert any(line.startswith("[schedule] points = 1") for line in lines), lines
     assert '[schedule] reference = "rudder": must be one of aileron, le_out' in lines
+
+
+def test_a_wing_takes_the_angle_ranges_of_the_other_files(tmp_path: Path) -> None:
+    """held_deg and the wing's angle limits are [0.01, 90] deg as in te/le and [[surface]] files (1e-300 deg gave
+    gains of ~1e-288)."""
+    text = (PROBLEMS / "wing-csv-stiffness.toml").read_text()
+    assert "held_deg = 10.0" in text and "[limits]" in text
+    f = tmp_path / "w.toml"
+    f.write_text(text.replace("held_deg = 10.0", "held_deg = 1e-300").replace("[limits]", "[limits]\ntip_twist_deg = 1e-300", 1))
+    lines = [line[len(f"{f}: "):] for line in _load_errors(f, "load_wing_problem").errors]
+    assert "[limits] tip_twist_deg = 1e-300: must be a number in [0.01, 90] deg" in lines, lines
+    assert "[schedule] held_deg = 1e-300: must be a number in [0.01, 90] deg" in lines, lines

@@ -342,3 +342,27 @@ def test_a_wing_row_of_the_index_is_filled_in_lambda_of_its_divergence_pressure(
     assert float(row["lambda_reversal_r0"]) == pytest.approx(reversal_pressure(p, gearing, "roll") / qd, rel=1e-6)
     assert 0.0 < float(row["lambda_reversal_r0"]) < float(row["lambda_max"])  # the aileron alone reverses on the grid
     assert row["schedule_reversal"] == "none"  # the optimised schedule keeps its roll
+
+
+def test_a_wing_that_does_not_diverge_leaves_its_lambda_cells_blank(tmp_path: Path) -> None:
+    """lambda = q / q_DIV is undefined without divergence (elastic axis ahead of the aerodynamic centre): the
+    index leaves lambda_min, lambda_max and lambda_reversal_r0 blank instead of writing 0 (q / inf), and still gives
+    the point counts."""
+    import csv as csv_module
+    import math
+
+    import gearing_opt as go
+    from gearing_opt.wing.analysis import divergence_pressure
+
+    src = tmp_path / "src"
+    src.mkdir()
+    text = (ROOT / "problems" / "wing-uniform-aileron-le.toml").read_text()
+    assert "elastic_axis = 0.35" in text
+    (src / "wing.toml").write_text(text.replace("elastic_axis = 0.35", "elastic_axis = 0.2"))
+    assert math.isinf(divergence_pressure(go.load(src / "wing.toml")))
+    out = tmp_path / "out"
+    p = run_cli("batch", str(src), "--out", str(out), "--no-figures")
+    assert p.returncode == 0, p.stderr
+    (row,) = list(csv_module.DictReader((out / "index.csv").open()))
+    assert row["lambda_min"] == row["lambda_max"] == row["lambda_reversal_r0"] == ""
+    assert int(row["points"]) > 0

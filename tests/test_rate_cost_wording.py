@@ -49,11 +49,13 @@ def test_min_effort_rate_cost_is_the_le_deflection_a_separate_solve_without_the_
     section = section[:section.index("\n## ") if "\n## " in section else None]
     assert "`rate_limit` = 2 per unit lambda on r" in section and "deflection_rate_deg" not in section
     assert "more |LE deflection| in total" in section and "gives up no lift" in section
+    assert "lift at least the target where reachable" in section
     assert "-1." not in section and "e-09" not in section
 
 
 def test_one_minus_keeps_the_digits_of_a_small_shortfall() -> None:
     assert one_minus(6.8e-6) == "1 - 6.8e-06"
+    assert one_minus(1.02e-4) == "1 - 0.000102" and one_minus(1.06e-4) == "1 - 0.000106"
     assert one_minus(0.0693) == "0.9307"
     assert one_minus(0.0) == "1"
 
@@ -67,3 +69,7 @@ def test_the_guard_sentence_neither_oversells_nor_advises_a_finer_grid() -> None
     assert weak.startswith("**Warning:** every point reaches at least (1 - s*) = 0.4")
     assert "refine the grid" not in weak and "loosen the rate" in weak
     assert "refine" not in small + large
+    # the airspeed error is claimed only where the file sets q_margin
+    assert "airspeed" not in small and "q_margin" not in small
+    with_qm = shortfall_sentence({"continuity_shortfall": 0.05, "q_margin": 0.02}, "lambda = 0.5")
+    assert "its limits at the point and across q (1 +/- q_margin 0.02)" in with_qm

@@ -124,7 +124,7 @@ def test_csv_stiffness_constant_table_equals_scalars(tmp_path: Path) -> None:
     ({"compare": {"gearing": [{"rudder": 1.0}]}}, "[compare] gearing entry 1 names unknown surfaces rudder"),
     ({"aero": {"source": "table"}}, "[aero] missing 'cl_alpha'"),
     ({"aero": {"source": "table", "cl_alpha": 6.0}}, "[surface[1]] missing 'cl'"),
-    ({"limits": {"tip_twist_deg": -1.0}}, "[limits] tip_twist_deg = -1.0: must be a number in (0, 90]"),
+    ({"limits": {"tip_twist_deg": -1.0}}, "[limits] tip_twist_deg = -1.0: must be a number in [0.01, 90] deg"),
     ({"schedule": {"objective": "min-effort", "reference": "ail"}}, None),
 ])
 def test_problem_errors_name_file_table_key(changes: dict[str, Any], message: str | None) -> None:

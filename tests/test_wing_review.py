@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import math
+import pathlib
 import tomllib
 from functools import lru_cache
 from typing import Any
@@ -169,9 +170,11 @@ def test_parallel_limit_warns_and_the_shipped_wing_shows_the_le_surface() -> Non
 
 def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     """wing-csv-stiffness (min-effort): each baseline scaled by hand to the roll target with the system's own
-    solve; its effort (sum |delta| of every surface) over the schedule's is the gain where it reaches it within
-    its limits with the reference at most at the held deflection (the schedule's own freedom); blank where none
-    does (the sampled points include both)."""
+    solve; its effort (sum |delta| of every surface) over the schedule's is ``gain`` where it reaches it within its
+    limits, and ``gain_reference_held`` where it does so with the reference at most at the held deflection (the
+    schedule's own freedom; blank where none does, and the sampled points include both). The aileron alone, flown
+    a little past held_deg, needs less deflection than the schedule: ``gain`` < 1 at every sampled point (the held
+    reference's cost, which the report must not hide behind the held comparison's gains > 1)."""
     from gearing_opt.report.wing_report import gains_table
 
     res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
@@ -189,22 +192,28 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
         y = res.schedule.values[i]
         effort = float(np.sum(np.abs(y[cols])))
         assert gt["effort_rad"][i] == pytest.approx(effort, rel=1e-9)
-        best = math.inf
+        best, best_held = math.inf, math.inf
         for b in res.baselines:
             g = np.array([b.gearing[n] for n in p.model.names])
             r = system.response(q, g)[0]
             s = res.target[i] / abs(r[iroll])
             yb = system.response(q, s * g)[0]
-            ok = all(abs(yb[system.find_output(lim.output)]) <= lim.bound * (1 + 1e-9) for lim in p.limits)
-            ok = ok and abs(yb[system.find_output(p.reference)]) <= held * (1 + 1e-9)
-            if ok:
-                best = min(best, float(np.sum(np.abs(yb[cols]))))
-        if not math.isfinite(best):
-            unreached += 1
-            assert math.isnan(gt["best_baseline_effort_rad"][i]) and math.isnan(gt["gain"][i])
-            continue
+            if all(abs(yb[system.find_output(lim.output)]) <= lim.bound * (1 + 1e-9) for lim in p.limits):
+                e = float(np.sum(np.abs(yb[cols])))
+                best = min(best, e)
+                if abs(yb[system.find_output(p.reference)]) <= held * (1 + 1e-9):
+                    best_held = min(best_held, e)
+        assert math.isfinite(best)
         assert gt["best_baseline_effort_rad"][i] == pytest.approx(best, rel=1e-7)
         assert gt["gain"][i] == pytest.approx(best / effort, rel=1e-7)
+        assert gt["gain"][i] < 1.0
+        if not math.isfinite(best_held):
+            unreached += 1
+            assert math.isnan(gt["best_baseline_reference_held_effort_rad"][i])
+            assert math.isnan(gt["gain_reference_held"][i])
+            continue
+        assert gt["gain_reference_held"][i] == pytest.approx(best_held / effort, rel=1e-7)
+        assert gt["gain_reference_held"][i] >= gt["gain"][i]
     assert 0 < unreached < len(range(0, p.q.shape[0], 7))
 
 
@@ -275,3 +284,27 @@ def test_aft_swept_wing_has_no_spurious_divergence() -> None:
         assert sv[-1] / sv[0] > 1e-12
     flat = wing_system(load_wing_problem(UNIFORM).model)
     assert flat.divergence_pressure() == pytest.approx(7757.0, rel=1e-3)
+
+
+def test_check_warns_of_wing_points_past_the_divergence_margin_as_the_solve_excludes_them(tmp_path: pathlib.Path) -> None:
+    """wing-uniform-aileron-le to 7500 Pa with q_margin 0.1: the check's count equals the points the solve
+    reports excluded-divergence, and the threshold is (1 - divergence_margin) q_D / 1.1 by hand."""
+    from gearing_opt.optimise.wing_schedule import wing_warnings
+    from gearing_opt.wing.analysis import divergence_pressure
+
+    text = (ROOT / "problems" / "wing-uniform-aileron-le.toml").read_text()
+    assert "dynamic_pressure_Pa = [100.0, 6500.0]" in text and "[limits]" in text
+    text = text.replace("dynamic_pressure_Pa = [100.0, 6500.0]", "dynamic_pressure_Pa = [100.0, 7500.0]")
+    text = text.replace("[limits]", "[limits]\nq_margin = 0.1", 1)
+    f = tmp_path / "w.toml"
+    f.write_text(text)
+    p = load_wing_problem(f)
+    qd = divergence_pressure(p)
+    edge = (1.0 - p.divergence_margin) * qd / 1.1
+    over = p.q > edge
+    assert 0 < int(over.sum()) < p.q.size
+    (warn,) = [w for w in wing_warnings(p) if "divergence margin" in w]
+    assert f"{int(over.sum())} of {p.q.size} points" in warn and f"q > {edge:.4g} Pa" in warn
+    assert "/ (1 + q_margin 0.1)" in warn
+    res = solve_wing(p)
+    assert sum(s == "excluded-divergence" for s in res.schedule.status_values()) == int(over.sum())

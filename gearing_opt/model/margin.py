@@ -43,18 +43,19 @@ def included_points(lam: np.ndarray, lam_div_eff: float, margin: float, q_margin
 
 
 def exclusion_warnings(file: str, lam: np.ndarray, lam_div_eff: float, divergence_margin: float, div_label: str,
-                       lam_flutter: float, flutter_margin: float, flutter_source: str = "", q_margin: float = 0.0
-                       ) -> list[str]:
+                       lam_flutter: float, flutter_margin: float, flutter_source: str = "", q_margin: float = 0.0,
+                       variable: str = "lambda", unit: str = "") -> list[str]:
     """The check's warnings for the points :func:`exclusion_status` excludes, one line per kind: how many, their
-    lambda range, and the threshold on lambda itself (the margins and ``q_margin`` included), so the counted
-    points are exactly those above it. ``div_label`` names the divergence lambda ("lambda_DIV,eff"),
-    ``flutter_source`` where lambda_F comes from ("[limits] flutter_lambda"; "" for none)."""
+    range, and the threshold on the schedule variable itself (the margins and ``q_margin`` included), so the
+    counted points are exactly those above it. ``div_label`` names the divergence value ("lambda_DIV,eff", "q_D"),
+    ``flutter_source`` where lambda_F comes from ("[limits] flutter_lambda"; "" for none); ``variable`` and
+    ``unit`` name the grid ("lambda", ""; a wing: "q", " Pa")."""
     lam = np.asarray(lam, dtype=float)
     status = np.array(exclusion_status(lam, lam_div_eff, divergence_margin, lam_flutter, flutter_margin, q_margin))
     qm = f" / (1 + q_margin {q_margin:g})" if q_margin > 0 else ""
     m_d = max(divergence_margin, MIN_MARGIN)
     kinds = (("excluded-divergence", "divergence", (1.0 - m_d) * lam_div_eff / (1.0 + q_margin),
-              f"(1 - {m_d:g}) x {div_label} {lam_div_eff:.4g}{qm}"),
+              f"(1 - {m_d:g}) x {div_label} {lam_div_eff:.4g}{unit}{qm}"),
              ("excluded-flutter", "flutter", (1.0 - flutter_margin) * lam_flutter / (1.0 + q_margin),
               f"(1 - {flutter_margin:g}) x lambda_F {lam_flutter:.4g}" + (f", {flutter_source}" if flutter_source
                                                                               else "") + qm))
@@ -62,9 +63,9 @@ def exclusion_warnings(file: str, lam: np.ndarray, lam_div_eff: float, divergenc
     for kind, what, edge, formula in kinds:
         hit = status == kind
         if np.any(hit):
-            out.append(f"{file}: warning: [schedule] {int(hit.sum())} of {lam.size} points (lambda "
-                       f"{lam[hit].min():.4g}..{lam[hit].max():.4g}) lie past the {what} margin (lambda > "
-                       f"{edge:.4g} = {formula}); they will be reported as {kind}")
+            out.append(f"{file}: warning: [schedule] {int(hit.sum())} of {lam.size} points ({variable} "
+                       f"{lam[hit].min():.4g}..{lam[hit].max():.4g}{unit}) lie past the {what} margin ({variable} > "
+                       f"{edge:.4g}{unit} = {formula}); they will be reported as {kind}")
     return out
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from ..model.margin import exclusion_warnings
+from .margin import exclusion_warnings
 from ..surfaces_problem import SurfacesProblem
 from .surfaces_schedule import surfaces_system
 

@@ -43,7 +43,7 @@ from ..wing.builder import rigid_wing_system, wing_system
 from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
-from .margin import included_points
+from .margin import exclusion_warnings, included_points
 from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
@@ -333,16 +333,18 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     parallel to the objective's at every included point (|cos| >= 1 - 1e-9 between the rows of the output
     maps), so the limit caps the objective itself and the LP picks an arbitrary vertex among equal optima
     (an unswept wing's root_bending and roll_moment, for instance). max-roll and max-lift only."""
+    system = wing_system(problem.model)
+    q_d = system.divergence_pressure()
+    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
+                             q_margin=problem.q_margin, variable="q", unit=" Pa")
     out_name = {"max-roll": "roll_moment", "max-lift": "lift"}.get(problem.objective)
     if out_name is None:
-        return []
-    system = wing_system(problem.model)
-    inc = included_points(problem.q, system.divergence_pressure(), problem.divergence_margin)
+        return out
+    inc = included_points(problem.q, q_d, problem.divergence_margin, problem.q_margin)
     if not np.any(inc):
-        return []
+        return out
     maps = system.output_maps(problem.q[inc])
     obj = maps[out_name]
-    out = []
     for lim in problem.limits:
         row = maps[lim.output]
         num = np.abs(np.sum(row * obj, axis=1))

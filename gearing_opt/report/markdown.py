@@ -311,7 +311,7 @@ def _guard_sentence(summary: Mapping[str, Any]) -> str:
 def _rate_key(problem: Problem) -> str:
     """The file's rate key(s) as the report names them."""
     sch = problem.schedule
-    keys = ([f"`deflection_rate_deg` = {fmt(math.degrees(sch.deflection_rate))}"]
+    keys = ([f"`deflection_rate_deg` = {fmt(math.degrees(sch.deflection_rate))} deg per unit lambda"]
             if sch.deflection_rate is not None else [])
     keys += [f"`rate_limit` = {fmt(sch.rate_limit)} per unit lambda on r"] if sch.rate_limit is not None else []
     return " and ".join(keys) or "the rate"
@@ -349,7 +349,7 @@ def _rate_cost_section(problem: Problem, schedule: pd.DataFrame, summary: Mappin
                   else "needs no more |LE deflection|")
         lift = (f"gives up {_newton(total)} N of lift{where}" if math.isfinite(most) and most > floor
                 else "gives up no lift")
-        text = (f"With {rate} the min-effort schedule (lift held at the target where reachable) {effort} and "
+        text = (f"With {rate} the min-effort schedule (lift at least the target where reachable) {effort} and "
                 f"{lift} against the same schedule without the rate rows (sums over the grid points; differences "
                 "within the solver's tolerance count as none).")
     else:

@@ -95,7 +95,7 @@ BASELINE_RATE_NOTE = ("The baselines are not rate-limited: a fixed gearing's mag
 
 def one_minus(s: float) -> str:
     """1 - s for text, with enough digits that a small s does not print as 1 ("1 - 6.8e-06")."""
-    return f"1 - {s:.2g}" if 0.0 < s < 1e-3 else f"{1.0 - s:.4g}"
+    return f"1 - {s:.3g}" if 0.0 < s < 1e-3 else f"{1.0 - s:.4g}"
 
 
 def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
@@ -105,15 +105,16 @@ def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
     if s is None:
         return ""
     s = float(s)
+    qm = float(summary.get("q_margin") or 0.0)
+    own = (f"its limits at the point and across q (1 +/- q_margin {qm:g})" if qm > 0 else "its limits at the point")
     if s <= 0.0:
-        return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum (its "
-                "limits at the point and under any airspeed error, no rate or between-point rows; `continuity_shortfall` = 0).")
+        return ("The coupling rows cost no point anything: every point reaches its own pointwise optimum "
+                f"({own}, no rate or between-point rows; `continuity_shortfall` = 0).")
     head = "**Warning:** e" if s >= 0.5 else "E"
     tail = (" A shortfall this large (a point whose optimum is near zero, or a rate the surfaces cannot follow) "
             "makes this guarantee weak: loosen the rate." if s >= 0.5 else "")
     return (f"{head}very point reaches at least (1 - s*) = {one_minus(s)} of its own "
-            f"pointwise optimum (its limits at the point and under any airspeed error, no rate or "
-            f"between-point rows; "
+            f"pointwise optimum ({own}, no rate or between-point rows; "
             f"`continuity_shortfall` s* = {s:.4g}, the smallest worst shortfall the coupling allows, reached at {at}), "
             "and among such schedules the total is the largest. It bounds the loss against each point's own "
             f"optimum, not the margin over each fixed gearing.{tail}")

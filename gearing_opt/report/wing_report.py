@@ -141,10 +141,12 @@ def gains_table(res: WingResult) -> pd.DataFrame:
     """The schedule's roll over the best baseline's (and which baseline) at each point.
 
     min-effort (the roll is the target, not a maximum): the effort, sum of |delta| over every surface [rad],
-    of the schedule and of each baseline scaled to the same target where it reaches it within its limits with the
-    reference's |actual deflection| at most ``held`` (the schedule holds it there: the same freedoms);
-    ``gain`` is the best baseline's effort over the schedule's (> 1: the schedule needs less deflection),
-    NaN where no baseline reaches the target."""
+    of the schedule and of each baseline scaled to the same target where it reaches it within its limits;
+    ``gain`` is the best baseline's effort over the schedule's (> 1: the schedule needs less deflection), NaN where
+    no baseline reaches the target. The schedule holds the reference at ``held``; a baseline may deflect it further
+    (within its limit), so ``gain`` < 1 is the deflection the held reference costs. ``gain_reference_held`` (with
+    ``best_baseline_reference_held``, ``best_baseline_reference_held_effort_rad``) counts only baselines whose
+    reference stays at most at ``held``, the schedule's own freedom (>= ``gain``)."""
     if res.problem.objective == "min-effort" and res.target is not None:
         return _effort_table(res)
     rolls = np.stack([b.roll for b in res.baselines], axis=1)
@@ -159,35 +161,53 @@ def gains_table(res: WingResult) -> pd.DataFrame:
                          "gain": gain})
 
 
-def _effort_table(res: WingResult) -> pd.DataFrame:
+def _baseline_efforts(res: WingResult) -> tuple[np.ndarray, np.ndarray]:
+    """(nq, baselines) each baseline's effort at the roll target [rad] (NaN where it does not reach it within its
+    limits), and its reference's |actual deflection| there [rad]."""
     p, names = res.problem, res.problem.model.names
     assert res.target is not None
-    q, nq = p.q, p.q.shape[0]
-    effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
-    base = np.full((nq, len(res.baselines)), np.nan)
+    nq = p.q.shape[0]
+    base, ref = np.full((nq, len(res.baselines)), np.nan), np.full((nq, len(res.baselines)), np.nan)
     idx = np.flatnonzero(np.isfinite(res.baselines[0].scale)) if res.baselines else np.array([], dtype=int)
-    held = math.inf if p.held is None else abs(float(p.held))
     if idx.size:
-        maps = res.system.output_maps(q[idx])
+        maps = res.system.output_maps(p.q[idx])
         for k, b in enumerate(res.baselines):
             u = np.array([b.gearing[n] for n in names])
             r = np.abs(maps["roll_moment"] @ u)
             unit = np.sum(np.abs(np.stack([maps[n] @ u for n in names], axis=1)), axis=1)
             with np.errstate(all="ignore"):
                 s = res.target[idx] / r
-            # the same freedoms as the schedule: its limits, and the reference at no more than the held deflection
-            ref_at = s * np.abs(maps[p.reference] @ u)
-            reach = (r > 0) & (s <= b.scale[idx] * (1 + 1e-9)) & (ref_at <= held * (1 + 1e-9))
+            reach = (r > 0) & (s <= b.scale[idx] * (1 + 1e-9))
             base[idx, k] = np.where(reach, s * unit, np.nan)
+            ref[idx, k] = np.where(reach, s * np.abs(maps[p.reference] @ u), np.nan)
+    return base, ref
+
+
+def _best(base: np.ndarray, labels: list[str], effort: np.ndarray) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """(best effort, its baseline's label, gain = best / schedule effort) per point, NaN / "" where none reaches."""
     ok = np.isfinite(base).any(axis=1)
     best = np.where(ok, np.nanmin(np.where(np.isfinite(base), base, np.inf), axis=1), np.nan)
     arg = np.argmin(np.where(np.isfinite(base), base, np.inf), axis=1)
     with np.errstate(all="ignore"):
         gain = np.where(ok & (effort > 0), best / effort, np.nan)
-    return pd.DataFrame({"dynamic_pressure_Pa": q, "roll_moment_Nm": res.schedule.output("roll_moment"),
+    return best, [labels[k] if ok[i] else "" for i, k in enumerate(arg)], gain
+
+
+def _effort_table(res: WingResult) -> pd.DataFrame:
+    p, names = res.problem, res.problem.model.names
+    effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
+    base, ref = _baseline_efforts(res)
+    held = math.inf if p.held is None else abs(float(p.held))
+    labels = [b.label for b in res.baselines]
+    best, label, gain = _best(base, labels, effort)
+    with np.errstate(invalid="ignore"):
+        capped = np.where(ref <= held * (1 + 1e-9), base, np.nan)
+    best_h, label_h, gain_h = _best(capped, labels, effort)
+    return pd.DataFrame({"dynamic_pressure_Pa": p.q, "roll_moment_Nm": res.schedule.output("roll_moment"),
                          "roll_target_Nm": res.target, "effort_rad": effort, "best_baseline_effort_rad": best,
-                         "best_baseline": [res.baselines[k].label if ok[i] else "" for i, k in enumerate(arg)],
-                         "gain": gain})
+                         "best_baseline": label, "gain": gain,
+                         "best_baseline_reference_held_effort_rad": best_h, "best_baseline_reference_held": label_h,
+                         "gain_reference_held": gain_h})
 
 
 def _fmt(x: float) -> str:
@@ -260,12 +280,15 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     lines += ["", "## Schedule", ""]
     if effort:
         lines += ["min-effort holds the roll at its target, so the gain is in effort: the sum of |delta| over every "
-                  "surface of the best baseline scaled to the same target (where it reaches it within its limits with "
-                  "the reference deflected no more than held_deg, where the schedule holds it) over the schedule's; "
-                  "> 1: the schedule deflects less. Blank where no baseline reaches it so: past the reference's "
-                  "effectiveness loss, the reference alone needs more than held_deg.", "",
-                  "| q [Pa] | status | roll [N m] | effort [deg] | best baseline effort [deg] | gain | active |",
-                  "|---|---|---|---|---|---|---|"]
+                  "surface of the best baseline scaled to the same target (where it reaches it within its limits) "
+                  "over the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The "
+                  "schedule holds the reference at held_deg, a baseline may deflect it further, so a gain below 1 is "
+                  "the deflection the held reference costs against the best fixed gearing. \"held\": only baselines "
+                  "whose reference stays at most at held_deg, the schedule's own freedom (`gain_reference_held` in "
+                  "gains.csv).", "",
+                  "| q [Pa] | status | roll [N m] | effort [deg] | best baseline effort [deg] | gain | gain (held) "
+                  "| active |",
+                  "|---|---|---|---|---|---|---|---|"]
     else:
         lines += ["| q [Pa] | status | roll [N m] | best baseline [N m] | gain | active |", "|---|---|---|---|---|---|"]
     step = max(1, p.q.shape[0] // 10)
@@ -276,7 +299,11 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
         lines.append(f"| {p.q[i]:.5g} | {sched['status'][i]} | {_fmt(float(sched['roll_moment_Nm'][i]))} | "
                      f"{eff}"
                      f"{f' ({gains.best_baseline[i]})' if gains.best_baseline[i] else ''} | "
-                     f"{_fmt(float(gains['gain'][i]))} | {sched['active_constraints'][i] or '—'} |")
+                     f"{_fmt(float(gains['gain'][i]))} | "
+                     + (f"{_fmt(float(gains['gain_reference_held'][i]))}"
+                        f"{f' ({gains.best_baseline_reference_held[i]})' if gains.best_baseline_reference_held[i] else ''} | "
+                        if effort else "")
+                     + f"{sched['active_constraints'][i] or '—'} |")
     cost = cont["rate_cost"]
     if isinstance(cost, dict):
         unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),

@@ -85,8 +85,8 @@ _AERO = {
 _LIMITS = {
     "root_bending_Nm": Field(S.positive(), None),
     "root_torsion_Nm": Field(S.positive(), None),
-    "tip_twist_deg": Field(S.degrees(0.0, 90.0), None),
-    "incidence_deg": Field(S.degrees(0.0, 90.0), None),
+    "tip_twist_deg": Field(LIMIT_RANGES["alpha"], None),  # [0.01, 90] deg, the te/le angle limits
+    "incidence_deg": Field(LIMIT_RANGES["alpha"], None),
     "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
     "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
@@ -96,7 +96,7 @@ _SCHEDULE = {
     "points": Field(S.integer(2, 100_000)),
     "objective": Field(S.choice(*OBJECTIVES), "max-roll"),
     "reference": Field(S.text(None, "a surface name"), None),
-    "held_deg": Field(S.degrees(0.0, 90.0), None),
+    "held_deg": Field(SCHEDULE_RANGES["te_deflection"], None),  # [0.01, 90] deg, as the other two kinds of file
     "roll_target_Nm": Field(S.positive(), None),
     "spanwise_q_Pa": Field(lambda v: _reals(v, 0.0, 1e9), None),
     # the te/le range (deg per unit of the schedule variable), here per kPa; read in rad per kPa
