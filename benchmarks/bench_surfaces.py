@@ -6,8 +6,10 @@
    (b) the same problem written as a ``[[surface]]`` problem (its derivatives as overrides) solved by
        ``solve_surfaces``: system build, divergence/flutter exclusion, ``solve_system_lp`` (recession test,
        block LP, polishing, certification by the system's own solve);
+   (a2) (a) plus the te/le dense check between grid points, which ``solve_convex`` and ``solve_surfaces`` both run
+       (``between_points_max_violation`` is reported for pointwise schedules too);
    (c) (b) plus the per-surface ``schedule.csv`` table (``surfaces_schedule_frame``).
-   Ratio (b)/(a) (issue 10: "no slower than today"). Both pointwise (the te/le core has no coupling rows; the
+   Ratio (b)/(a2) (issue 10: "no slower than today", like with like); (b)/(a) for the record. Both pointwise (the te/le core has no coupling rows; the
    [[surface]] file sets ``between_points = false``) and without baselines (``baselines=False``): the optimiser
    alone, like with like.
 2. A six-surface ``[[surface]]`` problem (three TE and three LE compliant surfaces, hinge cross terms; every
@@ -32,6 +34,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_system import PROBLEM, _time, today_core  # noqa: E402
+
+from gearing_opt.model.equilibrium import SectionModel  # noqa: E402
+from gearing_opt.optimise.continuity import dense_check, pairs_of  # noqa: E402
 
 from gearing_opt.optimise.surfaces_schedule import solve_surfaces  # noqa: E402
 from gearing_opt.problem import problem_from_dict  # noqa: E402
@@ -85,6 +90,15 @@ def six_surfaces(points: int) -> dict[str, Any]:
             "surface": surf}
 
 
+def today_with_check(problem: Any) -> np.ndarray:
+    """(a) plus the dense check between grid points that ``solve_convex`` and ``solve_surfaces`` both run for
+    ``between_points_max_violation`` (reported also for a pointwise schedule)."""
+    u = today_core(problem)
+    lam = problem.lambdas()
+    dense_check(problem, SectionModel.from_problem(problem), lam, u, pairs_of(np.arange(lam.size)))
+    return u
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--points", type=int, default=200)
@@ -95,8 +109,8 @@ def main() -> None:
     six = surfaces_problem_from_dict(six_surfaces(args.points), file="<bench>")
     six_default = dataclasses.replace(six, between_points=True)
     today_core(p), solve_surfaces(sp), solve_surfaces(six), solve_surfaces(six_default)  # warm-up
-    (t_a, c_a, u_a), (t_b, c_b, r_b), (t_c, c_c, _), (t_6, c_6, r_6), (t_d, c_d, _) = _time(
-        [lambda: today_core(p), lambda: solve_surfaces(sp, baselines=False),
+    (t_a, c_a, u_a), (t_a2, c_a2, _), (t_b, c_b, r_b), (t_c, c_c, _), (t_6, c_6, r_6), (t_d, c_d, _) = _time(
+        [lambda: today_core(p), lambda: today_with_check(p), lambda: solve_surfaces(sp, baselines=False),
          lambda: surfaces_schedule_frame(solve_surfaces(sp, baselines=False)),
          lambda: solve_surfaces(six, baselines=False), lambda: solve_surfaces(six_default)], args.repeat)
     sysm = r_b.system
@@ -105,9 +119,11 @@ def main() -> None:
     lift_b = r_b.output("lift")[ok]
     print(f"{args.points}-point compliant max-lift schedule; median of {args.repeat} interleaved runs, wall / CPU")
     print(f"  (a) 2 surfaces, today's convex core (te/le problem)          {t_a * 1e3:7.2f} / {c_a * 1e3:7.2f} ms")
+    print(f"  (a2) (a) + the dense check between points (as solve_surfaces)  {t_a2 * 1e3:7.2f} / {c_a2 * 1e3:7.2f} ms")
     print(f"  (b) 2 surfaces, [[surface]] problem, solve_surfaces           {t_b * 1e3:7.2f} / {c_b * 1e3:7.2f} ms")
     print(f"  (c) (b) + per-surface schedule table                          {t_c * 1e3:7.2f} / {c_c * 1e3:7.2f} ms")
-    print(f"  ratio (b)/(a): wall {t_b / t_a:5.2f}, CPU {c_b / c_a:5.2f}   (issue 10: <= 1)")
+    print(f"  ratio (b)/(a): wall {t_b / t_a:5.2f}, CPU {c_b / c_a:5.2f}   (the optimiser alone: bench_system.py)")
+    print(f"  ratio (b)/(a2): wall {t_b / t_a2:5.2f}, CPU {c_b / c_a2:5.2f}   (issue 10: <= 1; like with like)")
     print(f"  max |lift| difference (b) vs (a), relative to the largest: "
           f"{np.max(np.abs(lift_b - lift_a)) / np.max(np.abs(lift_a)):.2e}")
     st = {s: r_6.status.count(s) for s in set(r_6.status)}

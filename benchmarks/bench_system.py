@@ -42,7 +42,8 @@ PROBLEM = {
     "limits": {"te_deflection_deg": 10.0, "le_deflection_deg": 20.0, "te_command_deg": 25.0,
                "le_command_deg": 25.0, "alpha_deg": 8.0, "le_incidence_deg": 12.0, "cl_max": 1.0,
                "divergence_margin": 0.2, "torque": True},
-    "schedule": {"lambda": [0.05, 1.4], "points": 200, "objective": "max-lift"},
+    "schedule": {"lambda": [0.05, 1.4], "points": 200, "objective": "max-lift",
+                 "between_points": False},  # pointwise: like with like against the general path (no coupling rows)
 }
 
 

@@ -631,25 +631,29 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
 
 
 def _contract(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
-              objective: str, held: float | None, per_point: bool) -> np.ndarray:
-    """The commands scaled into the limits where they leave them by at most :data:`CONTRACT_TOL` (max-output and
-    max-min-output without a held row; ``per_point``: each point by its own factor, else the whole coupled
-    schedule by the smallest, which keeps the rate, between-point and q-margin rows too)."""
-    if objective not in ("max-output", "max-min-output") or held is not None or not limits or u.size == 0:
-        return u
+              objective: str, held: float | None, per_point: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(commands, every output at them): the commands scaled into the limits where they leave them by at most
+    :data:`CONTRACT_TOL` (max-output and max-min-output without a held row; ``per_point``: each point by its own
+    factor, else the whole coupled schedule by the smallest, which keeps the rate, between-point and q-margin rows
+    too). The outputs are linear in the commands, so one solve serves both."""
     y = system.response(q, u)
+    if objective not in ("max-output", "max-min-output") or held is not None or not limits or u.size == 0:
+        return u, y
     ratio = np.max(np.stack([np.abs(y[:, system.find_output(lim.output)]) / lim.bound for lim in limits], axis=1),
                    axis=1)
-    if not np.all(ratio <= 1.0 + CONTRACT_TOL):
-        return u  # a real violation: certification names it
+    if not np.all(ratio <= 1.0 + CONTRACT_TOL) or np.all(ratio <= 1.0):
+        return u, y  # inside already, or a real violation (certification names it)
     t = 1.0 / np.maximum(ratio, 1.0)
-    return u * (t[:, None] if per_point else float(np.min(t)))
+    if not per_point:
+        t = np.full_like(t, float(np.min(t)))
+    return u * t[:, None], y * t[:, None]
 
 
 def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
-             reference: str | None, held: float | None) -> np.ndarray:
-    """The outputs at the returned commands by the system's own solve; raises on any violated limit."""
-    y = system.response(q, u)
+             reference: str | None, held: float | None, y: np.ndarray | None = None) -> np.ndarray:
+    """The outputs at the returned commands by the system's own solve (``y`` when given: computed so); raises on
+    any violated limit."""
+    y = system.response(q, u) if y is None else y
     for lim in limits:
         v = np.abs(y[:, system.find_output(lim.output)])
         bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
@@ -755,8 +759,8 @@ def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[Outp
     pts = idx[solved]
     u[pts], prices[idx] = out.u[solved], out.prices
     if pts.size:
-        u[pts] = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
-        values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held)
+        u[pts], y = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
+        values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held, y)
         obj[pts] = _objective_value(system, values[pts], objective, output, reference)
         for i, bind in zip(pts, _binding(system, lims, values[pts])):
             active[i] = bind + active[i]
@@ -1061,9 +1065,8 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     active = list(rd.notes)
     pts = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in rd.status])
     if pts.size:
-        rd.u[pts] = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held,
-                              per_point=False)
-        values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held)
+        rd.u[pts], y = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
+        values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held, y)
         obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         for i, bind in zip(pts, _binding(system, sp.limits, values[pts])):
             active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))

@@ -269,6 +269,9 @@ class LinearAeroelasticSystem:
         """
         if not self.states:
             return np.zeros(0)
+        cached = self.__dict__.get("_divergence_pressures")  # computed once per system (its matrices are fixed)
+        if cached is not None:
+            return cached.copy()
         import scipy.linalg  # here only: the load-time checks build systems without it (``check`` stays light)
 
         w = scipy.linalg.eigvals(self.K, self.A)
@@ -276,7 +279,9 @@ class LinearAeroelasticSystem:
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
         norm_a = float(np.linalg.norm(self.A, 2))
         cap = DIVERGENCE_NOISE * float(np.linalg.norm(self.K, 2)) / norm_a if norm_a > 0 else math.inf
-        return np.sort(real[(real > 0) & (real <= cap)])
+        out = np.sort(real[(real > 0) & (real <= cap)])
+        self.__dict__["_divergence_pressures"] = out  # frozen dataclass: the cache bypasses __setattr__
+        return out.copy()
 
     def divergence_pressure(self) -> float:
         """The smallest real positive divergence pressure [Pa], inf if there is none."""
