@@ -517,7 +517,7 @@ def _wing_lambdas(summary: Mapping[str, Any], cols: dict[str, list[float]], row:
         cols["lift_N"] = cols["roll_moment_Nm"]
     base = (summary.get("baselines") or {}).get(f"{summary.get('reference')} alone") or {}
     rev = _finite(base.get("roll_reversal_pressure_Pa")) if isinstance(base, Mapping) else math.nan
-    row["lambda_reversal_r0"] = rev / qd if math.isfinite(rev) else None
+    row["lambda_reversal_r0"] = rev / qd if rev == rev else None  # inf: the reference alone never reverses
 
 
 def _finite(v: Any) -> float:

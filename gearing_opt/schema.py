@@ -196,7 +196,8 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
     hinted: set[str] = set()
     for key in data:
         if key not in valid:
-            near = difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
+            same_case = [v for v in valid if v.lower() == str(key).lower()]  # "GJ" -> "gj"
+            near = same_case[:1] or difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
             hint = f" (did you mean '{near[0]}'?)" if near else f" (valid keys: {', '.join(valid)})"
             hinted.update(near)
             found.append(ProblemError(f"{file}: {where}unknown key '{fmt_key(key)}'{hint}", file=file,

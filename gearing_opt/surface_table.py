@@ -35,7 +35,8 @@ from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
 from .system.section import EDGES
 
-__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names"]
+__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names",
+           "held_within_limit"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -144,6 +145,16 @@ def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Fiel
                        stiffness=v["stiffness_Nm_per_rad"], torque_limit=v["torque_limit_Nm"], cl=v["cl"],
                        cm=v["cm"], ch_alpha=v["ch_alpha"], ch_self=v["ch_self"],
                        ch_cross=MappingProxyType(cross), span=v.get("span"))
+
+
+def held_within_limit(held: float, specs: Sequence[SurfaceSpec], reference: str, file: str) -> None:
+    """Raise where ``[schedule] held_deg`` [rad] exceeds the reference surface's own ``deflection_deg``: the
+    schedule could hold it nowhere (every point infeasible), as te/le's ``te_deflection_deg`` check."""
+    ref = next((sp for sp in specs if sp.name == reference), None)
+    if ref is not None and ref.deflection is not None and held > ref.deflection * (1.0 + 1e-12):
+        raise ProblemError(f"{file}: [schedule] held_deg = {math.degrees(held):g}: must not exceed the reference "
+                           f"surface \"{reference}\"'s deflection_deg = {math.degrees(ref.deflection):g}",
+                           file=file, table="schedule", key="held_deg")
 
 
 def surface_names(specs: Sequence[SurfaceSpec]) -> tuple[str, ...]:

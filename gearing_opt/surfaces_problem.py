@@ -54,7 +54,7 @@ from .problem_file import check_tables, read_problem_file, usable_tables
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
-from .surface_table import SurfaceSpec, given_names, read_surfaces
+from .surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 
@@ -339,6 +339,7 @@ def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, f
     if sch["objective"] in FREE_OBJECTIVES:
         return None
     if sch["held_deg"] is not None:
+        held_within_limit(float(sch["held_deg"]), specs, reference, file)
         return float(sch["held_deg"])
     ref = specs[[s.name for s in specs].index(reference)]
     if ref.deflection is None:

@@ -353,3 +353,32 @@ def test_a_wing_takes_the_angle_ranges_of_the_other_files(tmp_path: Path) -> Non
     lines = [line[len(f"{f}: "):] for line in _load_errors(f, "load_wing_problem").errors]
     assert "[limits] tip_twist_deg = 1e-300: must be a number in [0.01, 90] deg" in lines, lines
     assert "[schedule] held_deg = 1e-300: must be a number in [0.01, 90] deg" in lines, lines
+
+
+@pytest.mark.parametrize("shipped, loader, held_line, limit", [
+    ("wing-csv-stiffness.toml", "load_wing_problem", "held_deg = 10.0", 'surface "aileron"\'s deflection_deg = 15'),
+    ("three-surfaces.toml", "load_surfaces_problem", None, 'surface "te"\'s deflection_deg = 10'),
+])
+def test_held_deg_beyond_the_reference_limit_is_refused(tmp_path: Path, shipped: str, loader: str,
+                                                        held_line: str | None, limit: str) -> None:
+    """held_deg = 30 with the reference limited below it: every point would be infeasible; refused at load as
+    te/le's te_deflection_deg beyond [limits] te_deflection_deg is."""
+    text = (PROBLEMS / shipped).read_text()
+    if held_line is None:  # three-surfaces is max-lift: make it hold the reference
+        text = text.replace('objective = "max-lift"', 'objective = "max-control-power"\nheld_deg = 30.0', 1)
+    else:
+        assert held_line in text
+        text = text.replace(held_line, "held_deg = 30.0").replace('"../data/', f'"{PROBLEMS.parent / "data"}/')
+    f = tmp_path / "h.toml"
+    f.write_text(text)
+    lines = [line[len(f"{f}: "):] for line in _load_errors(f, loader).errors]
+    assert lines == [f"[schedule] held_deg = 30: must not exceed the reference {limit}"], lines
+
+
+def test_a_key_in_the_wrong_case_gets_its_name_suggested(tmp_path: Path) -> None:
+    text = (PROBLEMS / "wing-uniform-aileron-le.toml").read_text()
+    assert "\ngj = " in text
+    f = tmp_path / "case.toml"
+    f.write_text(text.replace("\ngj = ", "\nGJ = ", 1))
+    (line,) = _load_errors(f, "load_wing_problem").errors
+    assert line.endswith("[wing] unknown key 'GJ' (did you mean 'gj'?)"), line

@@ -366,3 +366,22 @@ def test_a_wing_that_does_not_diverge_leaves_its_lambda_cells_blank(tmp_path: Pa
     (row,) = list(csv_module.DictReader((out / "index.csv").open()))
     assert row["lambda_min"] == row["lambda_max"] == row["lambda_reversal_r0"] == ""
     assert int(row["points"]) > 0
+
+
+def test_a_wing_whose_reference_never_reverses_writes_inf(tmp_path: Path) -> None:
+    """lambda_reversal_r0 is ``inf`` where the reference alone does not reverse (the contract's "inf if none"),
+    not empty: the LE surface as the reference of the uniform wing."""
+    import csv as csv_module
+    import json
+
+    src = tmp_path / "src"
+    src.mkdir()
+    text = (ROOT / "problems" / "wing-uniform-aileron-le.toml").read_text()
+    assert 'reference = "aileron"' in text
+    (src / "wing.toml").write_text(text.replace('reference = "aileron"', 'reference = "le_out"'))
+    out = tmp_path / "out"
+    assert run_cli("batch", str(src), "--out", str(out), "--no-figures").returncode == 0
+    summary = json.loads(next(out.glob("*/summary.json")).read_text())
+    assert summary["baselines"]["le_out alone"]["roll_reversal_pressure_Pa"] == "inf"
+    (row,) = list(csv_module.DictReader((out / "index.csv").open()))
+    assert row["lambda_reversal_r0"] == "inf" and float(row["lambda_max"]) > 0

@@ -40,8 +40,14 @@ def test_a_tab_held_to_a_hundredth_of_a_degree_is_certified(continuous: bool) ->
     assert ok.sum() >= 10
     tab = np.abs(res.output("tab")[ok])
     assert np.all(tab <= math.radians(0.01) * (1 + 1e-7))
-    assert np.max(tab) > math.radians(0.01) * (1 - 1e-6)  # the tab limit binds: the case is not vacuous
+    assert np.max(tab) > math.radians(0.01) * (1 - 1e-5)  # the tab limit binds: the case is not vacuous
+    lp = res.lp
+    assert lp is not None
+    # the scaling is on record and small; binding limits are those the LP's answer reached
+    assert 1.0 - 1e-5 <= lp.contracted_by <= 1.0
+    assert sum("tab" in a for a in lp.active) >= 5
     if continuous:
+        assert lp.contracted_by < 1.0  # the case that failed certification
         return
     system = surfaces_system(p)
     q = np.asarray(res.lp.q)

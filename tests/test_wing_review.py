@@ -171,8 +171,9 @@ def test_parallel_limit_warns_and_the_shipped_wing_shows_the_le_surface() -> Non
 def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     """wing-csv-stiffness (min-effort): each baseline scaled by hand to the roll target with the system's own
     solve; its effort (sum |delta| of every surface) over the schedule's is ``gain`` where it reaches it within its
-    limits, and ``gain_reference_held`` where it does so with the reference at most at the held deflection (the
-    schedule's own freedom; blank where none does, and the sampled points include both). The aileron alone, flown
+    limits, and ``gain_reference_held`` where it does so with the reference at most at the held deflection (a cap,
+    the schedule holding it at exactly held; blank where none does, and the sampled points include both). The
+    aileron alone, flown
     a little past held_deg, needs less deflection than the schedule: ``gain`` < 1 at every sampled point (the held
     reference's cost, which the report must not hide behind the held comparison's gains > 1)."""
     from gearing_opt.report.wing_report import gains_table

@@ -95,10 +95,11 @@ __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OB
 SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-min-output"]
 #: the objectives, in the order of the module docstring
 OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "max-min-output")
-#: a returned schedule whose largest |y| / bound is at most 1 + CONTRACT_TOL (an interior-point answer at a limit
-#: far smaller than the others, e.g. a 0.01 deg tab) is scaled by bound / |y| before certification, where the
-#: objective has no held row and no target: every limit and coupling row is |linear in u| <= constant, so the
-#: scaled commands keep all of them and give up at most CONTRACT_TOL (relative) of the objective
+#: a returned schedule whose largest |y| / bound exceeds 1 + CHECK_TOL but not 1 + CONTRACT_TOL (an interior-point
+#: answer at a limit far smaller than the others, e.g. a 0.01 deg tab) is scaled by bound / |y| before
+#: certification, where the objective has no held row and no target: every limit and coupling row is
+#: |linear in u| <= constant, so the scaled commands keep all of them and give up at most CONTRACT_TOL (relative)
+#: of the objective
 CONTRACT_TOL = 1e-5
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
 _PHASE1_TOL = 1e-7
@@ -146,6 +147,9 @@ class SystemLPResult:
                                        (s* <= 1e-9); None for min-effort and without ``continuity``
     continuity_shortfall_index : int or None   the point (index into ``q``) where the returned schedule's
                                        shortfall is largest (reaches s*); None where s* is 0.0 or None
+    contracted_by : float              the smallest factor the commands were scaled by to enter the limits
+                                       (:data:`CONTRACT_TOL`; 1.0 when none was needed): every point's objective
+                                       is at least that factor times the LP's, on top of s* (the coupling's cost)
     """
 
     q: np.ndarray
@@ -166,6 +170,7 @@ class SystemLPResult:
     pointwise_objective: np.ndarray | None = None
     continuity_shortfall: float | None = None
     continuity_shortfall_index: int | None = None
+    contracted_by: float = 1.0
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -631,22 +636,24 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
 
 
 def _contract(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
-              objective: str, held: float | None, per_point: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(commands, every output at them): the commands scaled into the limits where they leave them by at most
-    :data:`CONTRACT_TOL` (max-output and max-min-output without a held row; ``per_point``: each point by its own
-    factor, else the whole coupled schedule by the smallest, which keeps the rate, between-point and q-margin rows
-    too). The outputs are linear in the commands, so one solve serves both."""
+              objective: str, held: float | None, per_point: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(commands, every output at them, factor per point): the commands scaled into the limits where they leave
+    them by at most :data:`CONTRACT_TOL` (max-output and max-min-output without a held row; ``per_point``: each
+    point by its own factor, else the whole coupled schedule by the smallest, which keeps the rate,
+    between-point and q-margin rows too); factor 1 where nothing is scaled. The outputs are linear in the
+    commands, so one solve serves both."""
     y = system.response(q, u)
+    one = np.ones(q.shape[0])
     if objective not in ("max-output", "max-min-output") or held is not None or not limits or u.size == 0:
-        return u, y
+        return u, y, one
     ratio = np.max(np.stack([np.abs(y[:, system.find_output(lim.output)]) / lim.bound for lim in limits], axis=1),
                    axis=1)
-    if not np.all(ratio <= 1.0 + CONTRACT_TOL) or np.all(ratio <= 1.0):
-        return u, y  # inside already, or a real violation (certification names it)
+    if not np.all(ratio <= 1.0 + CONTRACT_TOL) or np.all(ratio <= 1.0 + CHECK_TOL):
+        return u, y, one  # certified as it is, or a real violation (certification names it)
     t = 1.0 / np.maximum(ratio, 1.0)
     if not per_point:
         t = np.full_like(t, float(np.min(t)))
-    return u * t[:, None], y * t[:, None]
+    return u * t[:, None], y * t[:, None], t
 
 
 def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
@@ -759,15 +766,17 @@ def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[Outp
     pts = idx[solved]
     u[pts], prices[idx] = out.u[solved], out.prices
     if pts.size:
-        u[pts], y = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
+        u[pts], y, t = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
         values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held, y)
         obj[pts] = _objective_value(system, values[pts], objective, output, reference)
-        for i, bind in zip(pts, _binding(system, lims, values[pts])):
+        # binding as the LP left it (the contraction moves every scaled point off its limits by < 1e-5)
+        for i, bind in zip(pts, _binding(system, lims, values[pts] / t[:, None])):
             active[i] = bind + active[i]
     return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs, limits=names,
                           commands=u, values=values, objective=obj, prices=prices, active=tuple(active),
                           solver_status=tally.solver_status, iterations=tally.iterations,
-                          solve_time=time.perf_counter() - t0)
+                          solve_time=time.perf_counter() - t0,
+                          contracted_by=float(np.min(t)) if pts.size else 1.0)
 
 
 def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: np.ndarray) -> list[tuple[str, ...]]:
@@ -1064,12 +1073,18 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
     active = list(rd.notes)
     pts = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in rd.status])
+    factor = 1.0
     if pts.size:
-        rd.u[pts], y = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
+        rd.u[pts], y, t = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
+        factor = float(np.min(t))
         values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held, y)
         obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
-        for i, bind in zip(pts, _binding(system, sp.limits, values[pts])):
+        # binding as the LP left it (the contraction moves every point off its limits by < 1e-5)
+        for i, bind in zip(pts, _binding(system, sp.limits, values[pts] / t[:, None])):
             active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
+        if factor < 1.0:  # the dense check of the schedule as returned
+            chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
+    shortfall = None if sp.objective == "min-effort" else rd.shortfall if rd.shortfall is not None else 0.0
     return SystemLPResult(q=qv, status=tuple(rd.status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
                           prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
@@ -1079,9 +1094,8 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
                                          if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
                                          else (), "refined": cur is not cont},
                           pointwise_objective=pointwise if cont.coupled else None,
-                          continuity_shortfall=(None if sp.objective == "min-effort" else
-                                                rd.shortfall if rd.shortfall is not None else 0.0),
-                          continuity_shortfall_index=rd.shortfall_index)
+                          continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
+                          contracted_by=factor)
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .tables import DerivedNumbers, GainRow, first_reversal
-from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range
+from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range, weak_guard_advice
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -297,12 +297,14 @@ def _guard_sentence(summary: Mapping[str, Any]) -> str:
         return ""
     at = _f(summary.get("continuity_shortfall_lambda"))
     where = f", reached at lambda = {fmt(at)}" if math.isfinite(at) else ""
-    floor = (f"Every point reaches at least (1 - s*) = {one_minus(s)} of its own pointwise optimum (its limits "
-             f"and q margin only, no coupling rows; s* = `continuity_shortfall` = {s:.3g}{where})")
+    own = "its limits and q margin only" if _f(summary.get("q_margin")) > 0 else "its limits at the point only"
+    floor = (f"Every point reaches at least (1 - s*) = {one_minus(s)} of its own pointwise optimum ({own}, no "
+             f"coupling rows; s* = `continuity_shortfall` = {s:.3g}{where})")
     if s >= GUARD_WARN:
         return (f"**Warning:** {floor}, then the total is maximised. A shortfall this large (a point whose optimum "
-                "is near zero, or a rate the surfaces cannot follow) makes this guarantee weak: loosen the rate. "
-                "It bounds the loss against each point's own optimum, not the margin over each fixed gearing.")
+                "is near zero, or a rate the surfaces cannot follow) makes this guarantee weak: "
+                f"{weak_guard_advice(summary)}. It bounds the loss against each point's own optimum, not the margin "
+                "over each fixed gearing.")
     return (f"{floor}: the schedule first gives up as little as it can at its worst point, then maximises the "
             "total. It bounds the loss against each point's own optimum, not the margin over each fixed gearing: "
             "the gains table's least gain may be negative where a baseline needs no continuity to do well.")

@@ -128,6 +128,7 @@ def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
             "q_margin": p.q_margin,
             "deflection_rate_deg": None if p.deflection_rate is None else math.degrees(p.deflection_rate),
             "between_points_max_violation": None if lp is None else lp.between_max_violation,
+            "contracted_by": 1.0 if lp is None else lp.contracted_by,
             "between_points_check": None if chk is None else {"lambda": chk["x"], "limit": chk["limit"],
                                                               "points": chk["points"]},
             "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift),
@@ -270,7 +271,8 @@ def _unlimited_sentence(res: SurfacesResult) -> str:
     return out
 
 
-def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
+def _rate_cost_lines(summary: dict[str, Any], lift: np.ndarray) -> list[str]:
+    """The "Cost of continuity" section; ``lift`` the schedule's lift [N] (its scale sets the solver tolerance)."""
     cost = summary.get("rate_cost")
     coupled = summary.get("between_points") or summary.get("deflection_rate_deg") is not None
     lam = summary.get("continuity_shortfall_lambda")
@@ -280,11 +282,14 @@ def _rate_cost_lines(summary: dict[str, Any]) -> list[str]:
     out = ["## Cost of continuity", ""]
     if cost:
         at = cost["lambda_at_max"]
-        out += [f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])}) "
-                f"the schedule gives up {fmt(cost['total_lift_given_up_N'])} N of lift in total against the same "
-                f"schedule without the rate rows (the sum over the grid points), at most "
-                f"{fmt(cost['max_lift_given_up_N'])} N" + (f" at lambda = {fmt(at)}" if at is not None else "") +
-                "; per point: `pointwise_lift_N - lift_N` in schedule.csv.", ""]
+        total, most = float(cost["total_lift_given_up_N"]), float(cost["max_lift_given_up_N"])
+        tol = 1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs' agreement
+        where = (f", at most {fmt(most)} N" + (f" at lambda = {fmt(at)}" if at is not None else "")
+                 if most > tol else " (nothing beyond the solver's tolerance)")
+        out += [f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])} deg "
+                f"per unit lambda) the schedule gives up {fmt(total if abs(total) > tol * lift.size else 0.0)} N of "
+                f"lift in total against the same schedule without the rate rows (the sum over the grid points)"
+                f"{where}; per point: `pointwise_lift_N - lift_N` in schedule.csv.", ""]
     if guard:
         out += [guard, ""]
     return out
@@ -356,7 +361,7 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
     summary = continuity_summary(res)
     out = [f"# {p.name}", "", _validity_paragraph(res, summary), "", p.description, "",
            f"Objective `{p.objective}`, {len(p.surfaces)} surfaces, gearings relative to `{p.reference}`; {best}.", "",
-           *_surfaces_section(res), *_landmarks_section(res), *_rate_cost_lines(summary)]
+           *_surfaces_section(res), *_landmarks_section(res), *_rate_cost_lines(summary, res.output("lift"))]
     if captions:
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]

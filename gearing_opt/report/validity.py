@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
            "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "BASELINE_RATE_NOTE", "q_margin_clause",
-           "continuity_sentence", "caption_note", "shortfall_sentence", "one_minus"]
+           "continuity_sentence", "caption_note", "shortfall_sentence", "one_minus", "weak_guard_advice"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
 #: (``[schedule] between_points = false`` and no deflection rate)
@@ -83,6 +83,10 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
         where = "Between grid points and across each point's q-margin range" if qm > 0 else "Between grid points"
         parts.append(f"{where} (commands interpolated linearly, dense check) the largest limit "
                      f"violation is {_float(viol, math.nan):.3g} (relative to the limit).")
+    factor = _float(summary.get("contracted_by"), 1.0)
+    if factor < 1.0:
+        parts.append(f"The solver's commands left a limit by {1.0 / factor - 1.0:.2g} (relative, its tolerance) and "
+                     f"were scaled by {factor:.9g} into the limits before certification (`contracted_by`).")
     return " ".join(parts)
 
 
@@ -91,6 +95,15 @@ BASELINE_RATE_NOTE = ("The baselines are not rate-limited: a fixed gearing's mag
                       "(under the schedule's limits, between grid points too), so where it reverses its stick it "
                       "does so within one grid interval, which the schedule's deflection rate does not allow; the "
                       "gains credit the baselines with that freedom.")
+
+
+def weak_guard_advice(summary: Mapping[str, Any]) -> str:
+    """What to loosen when the guard's s* is large: the rate where the file sets one, else the between-point
+    limits' cost (no rate)."""
+    rated = any(summary.get(k) is not None for k in ("deflection_rate_deg", "deflection_rate_deg_per_kPa",
+                                                      "rate_cost"))
+    return ("loosen the rate" if rated else "no rate is set, so the between-point limits alone cost it (the "
+            "interpolated schedule must hold every limit across each grid interval)")
 
 
 def one_minus(s: float) -> str:
@@ -112,7 +125,7 @@ def shortfall_sentence(summary: Mapping[str, Any], at: str) -> str:
                 f"({own}, no rate or between-point rows; `continuity_shortfall` = 0).")
     head = "**Warning:** e" if s >= 0.5 else "E"
     tail = (" A shortfall this large (a point whose optimum is near zero, or a rate the surfaces cannot follow) "
-            "makes this guarantee weak: loosen the rate." if s >= 0.5 else "")
+            f"makes this guarantee weak: {weak_guard_advice(summary)}." if s >= 0.5 else "")
     return (f"{head}very point reaches at least (1 - s*) = {one_minus(s)} of its own "
             f"pointwise optimum ({own}, no rate or between-point rows; "
             f"`continuity_shortfall` s* = {s:.4g}, the smallest worst shortfall the coupling allows, reached at {at}), "

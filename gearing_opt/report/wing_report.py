@@ -110,6 +110,7 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
             "deflection_rate_deg_per_kPa": None if p.deflection_rate is None
             else float(f"{math.degrees(p.deflection_rate) * 1e3:.12g}"),
             "between_points_max_violation": s.between_max_violation,
+            "contracted_by": s.contracted_by,
             "between_points_check": None if chk is None else {"dynamic_pressure_Pa": chk["q"], "limit": chk["limit"],
                                                               "points": chk["points"]},
             "rate_cost": rate_cost(res),
@@ -145,8 +146,9 @@ def gains_table(res: WingResult) -> pd.DataFrame:
     ``gain`` is the best baseline's effort over the schedule's (> 1: the schedule needs less deflection), NaN where
     no baseline reaches the target. The schedule holds the reference at ``held``; a baseline may deflect it further
     (within its limit), so ``gain`` < 1 is the deflection the held reference costs. ``gain_reference_held`` (with
-    ``best_baseline_reference_held``, ``best_baseline_reference_held_effort_rad``) counts only baselines whose
-    reference stays at most at ``held``, the schedule's own freedom (>= ``gain``)."""
+    ``best_baseline_reference_held``, ``best_baseline_reference_held_effort_rad``) counts only baselines that deflect
+    the reference no more than ``held`` (the schedule holds it at exactly ``held``; a baseline may fly it lower):
+    an upper cap on the baselines, not a like-for-like comparison (>= ``gain``)."""
     if res.problem.objective == "min-effort" and res.target is not None:
         return _effort_table(res)
     rolls = np.stack([b.roll for b in res.baselines], axis=1)
@@ -284,8 +286,9 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
                   "over the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The "
                   "schedule holds the reference at held_deg, a baseline may deflect it further, so a gain below 1 is "
                   "the deflection the held reference costs against the best fixed gearing. \"held\": only baselines "
-                  "whose reference stays at most at held_deg, the schedule's own freedom (`gain_reference_held` in "
-                  "gains.csv).", "",
+                  "that deflect the reference no more than held_deg (the schedule holds it at exactly held_deg, a "
+                  "baseline may fly it lower), an upper cap on the baselines rather than a like-for-like comparison "
+                  "(`gain_reference_held` in gains.csv).", "",
                   "| q [Pa] | status | roll [N m] | effort [deg] | best baseline effort [deg] | gain | gain (held) "
                   "| active |",
                   "|---|---|---|---|---|---|---|---|"]

@@ -46,7 +46,7 @@ from ..file_kind import is_wing_file
 from ..problem_file import check_tables, read_problem_file, usable_tables
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
-from ..surface_table import SurfaceSpec, given_names, read_surfaces
+from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
 from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
@@ -439,6 +439,8 @@ def _compare_names(gearings: tuple[dict[str, float], ...], names: tuple[str, ...
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
     held: float | None = sch["held_deg"]
+    if held is not None:
+        held_within_limit(float(held), specs, reference, file)
     if sch["objective"] in ("min-effort", "min-load") and held is None:
         ref_spec = specs[[s.name for s in specs].index(reference)]
         if ref_spec.deflection is None:
