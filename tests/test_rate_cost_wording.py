@@ -65,9 +65,12 @@ def test_the_guard_sentence_neither_oversells_nor_advises_a_finer_grid() -> None
     assert "(1 - s*) = 1 - 6.8e-06" in small and small.startswith("Every point reaches")
     large = shortfall_sentence({"continuity_shortfall": 0.44}, "lambda = 0.5")
     assert "sacrificed" not in large and "(1 - s*) = 0.56" in large and large.startswith("Every point")
-    weak = shortfall_sentence({"continuity_shortfall": 0.6}, "lambda = 0.5")
+    weak = shortfall_sentence({"continuity_shortfall": 0.6, "deflection_rate_deg": 100.0}, "lambda = 0.5")
     assert weak.startswith("**Warning:** every point reaches at least (1 - s*) = 0.4")
     assert "refine the grid" not in weak and "loosen the rate" in weak
+    # without a rate in the file the advice does not name one
+    no_rate = shortfall_sentence({"continuity_shortfall": 0.6}, "lambda = 0.5")
+    assert "loosen the rate" not in no_rate and "between-point limits alone" in no_rate
     assert "refine" not in small + large
     # the airspeed error is claimed only where the file sets q_margin
     assert "airspeed" not in small and "q_margin" not in small

@@ -182,8 +182,8 @@ def random_file(rng: np.random.Generator, sec: SectionParameters, surfs: list[Su
         limits.append(OutputLimit("cl", lim["cl_max"]))
     sch: dict[str, Any] = {"lambda": [0.05, lam_hi], "points": 9, "objective": objective, "reference": "s0",
                            "between_points": False}  # per point, as the HiGHS reference
-    if objective != "max-lift":
-        sch["held_deg"] = rng.uniform(2.0, 12.0)
+    if objective != "max-lift":  # at most the reference's own limit (a larger held_deg is refused at load)
+        sch["held_deg"] = min(rng.uniform(2.0, 12.0), tables[0]["deflection_deg"])
     if objective == "min-effort":
         sch["target"] = float(rng.choice([rng.uniform(0.2, 0.9), rng.uniform(1.1, 2.0)]))
     data = {"name": "random", "section": {"chord": sec.chord, "span": sec.span, "k_alpha": sec.k_alpha,
@@ -205,6 +205,16 @@ def test_random_files_against_per_point_highs(n_surf: int, objective: str, tmp_p
         lam_div = ref_sys.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
         lam_hi = float(min(1.1 * lam_div, 3.0))
         data, limits, sch = random_file(rng, sec, surfs, lam_hi, objective, sparse=case % 3 == 0)
+        if case == 9 and objective != "max-lift":
+            # the other surfaces and alpha held to 0.05 deg: the held reference twists the section past that at
+            # the higher pressures, so infeasible points occur (a held_deg above the reference's own limit, which
+            # gave them before, is refused at load); HiGHS must agree
+            tight = {t["name"] for t in data["surface"][1:]} | {"alpha"}
+            for t in data["surface"][1:]:
+                t["deflection_deg"] = 0.05
+            data["limits"]["alpha_deg"] = 0.05
+            limits = [lim for lim in limits if lim.output not in tight] + \
+                [OutputLimit(name, math.radians(0.05)) for name in sorted(tight)]
         f = tmp_path / f"case{case}.toml"
         f.write_text(toml_text(data))
         res = solve_surfaces(load_surfaces_problem(f))

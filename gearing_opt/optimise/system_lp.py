@@ -445,8 +445,17 @@ def _polish(d: _Data, x: np.ndarray, z: np.ndarray) -> np.ndarray:
     sel, mat, rhs = sel[good], mat[good], rhs[good]
     if sel.size == 0:
         return u
-    v = np.linalg.solve(mat, rhs[..., None])[..., 0]
-    inside = np.all(_rows_at(d.G[sel], v) <= 1.0 + 1e-12, axis=1)
+    try:
+        v = np.linalg.solve(mat, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # exactly singular at some point (a held row equal to a limit row): per point
+        v = np.full(rhs.shape, np.nan)
+        for j in range(sel.size):
+            try:
+                v[j] = np.linalg.solve(mat[j], rhs[j])
+            except np.linalg.LinAlgError:
+                pass  # that point keeps the interior-point answer
+    with np.errstate(invalid="ignore"):
+        inside = np.all(_rows_at(d.G[sel], v) <= 1.0 + 1e-12, axis=1)
     better = np.einsum("nm,nm->n", d.c[sel], v) >= np.einsum("nm,nm->n", d.c[sel], u[sel]) - 1e-9 * d.scale[sel]
     keep = inside & better
     u[sel[keep]] = v[keep]
