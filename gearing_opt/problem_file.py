@@ -16,7 +16,7 @@ from typing import Any
 from . import schema as S
 from .schema import ProblemError
 
-__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables"]
+__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables", "TableReader"]
 
 _OS_HINTS = {
     "ENAMETOOLONG": "the path or one of its names is too long for the file system; use a shorter path",
@@ -102,3 +102,27 @@ def usable_tables(data: Mapping[str, Any], tables: Collection[str], arrays: Coll
         elif isinstance(data.get(t, {}), dict):
             out[t] = data.get(t, {})
     return out
+
+
+class TableReader:
+    """Reads the tables of one file into a :class:`~gearing_opt.schema.Collector` (the ``[[surface]]`` and wing
+    loaders): ``reader(name, fields)`` is the table's values, or None where it failed, is unusable or is a
+    required table (``required``) the file lacks (``check_tables`` reports that); ``reader.top(fields)`` the
+    top-level keys."""
+
+    def __init__(self, col: S.Collector, data: Mapping[str, Any], tables: Collection[str], required: Collection[str],
+                 file: str) -> None:
+        self.col, self.data, self.file, self.required = col, data, file, tuple(required)
+        self.raw = usable_tables(data, tables)
+
+    def __call__(self, name: str, fields: Mapping[str, S.Field], **kw: Any) -> dict[str, Any] | None:
+        if name not in self.raw or (name in self.required and name not in self.data):
+            return None
+        result: dict[str, Any] | None = self.col.stage(S.read_table, self.raw[name], fields, file=self.file,
+                                                       table=name, **kw)
+        return result
+
+    def top(self, fields: Mapping[str, S.Field]) -> dict[str, Any] | None:
+        result: dict[str, Any] | None = self.col.stage(
+            S.read_table, {k: v for k, v in self.data.items() if k in fields}, fields, file=self.file, table="")
+        return result

@@ -50,7 +50,7 @@ import numpy as np
 from . import schema as S
 from .aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from .file_kind import is_surfaces_file, problem_kind
-from .problem_file import check_tables, read_problem_file, usable_tables
+from .problem_file import TableReader, check_tables, read_problem_file
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
@@ -388,15 +388,9 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     col.stage(_refuse, data, file)
     data = _without_refused(data)
     col.stage(_tables, data, file)
-    raw = usable_tables(data, _TABLES)
-
-    def table(name: str, fields: Mapping[str, Field], **kw: Any) -> dict[str, Any] | None:
-        if name not in raw or (name in ("section", "schedule") and name not in data):
-            return None
-        result: dict[str, Any] | None = col.stage(S.read_table, raw[name], fields, file=file, table=name, **kw)
-        return result
-
-    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
+    table = TableReader(col, data, _TABLES, ("section", "schedule"), file)
+    raw = table.raw
+    top = table.top(_TOP)
     sec = table("section", _SECTION)
     aero = table("aero", _AERO)
     if aero is not None:

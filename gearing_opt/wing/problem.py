@@ -43,7 +43,7 @@ import numpy as np
 from .. import schema as S
 from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
-from ..problem_file import check_tables, read_problem_file, usable_tables
+from ..problem_file import TableReader, check_tables, read_problem_file
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
@@ -349,15 +349,9 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
     col = S.Collector()
     col.stage(_tables, data, file)
-    raw = usable_tables(data, _TABLES)
-
-    def table(name: str, fields: Mapping[str, Field]) -> dict[str, Any] | None:
-        if name not in raw or (name in ("wing", "schedule") and name not in data):
-            return None
-        result: dict[str, Any] | None = col.stage(S.read_table, raw[name], fields, file=file, table=name)
-        return result
-
-    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
+    table = TableReader(col, data, _TABLES, ("wing", "schedule"), file)
+    raw = table.raw
+    top = table.top(_TOP)
     w = table("wing", _WING)
     aero = table("aero", _AERO)
     if aero is not None:
