@@ -25,7 +25,7 @@ from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.convex import solve_convex
 from gearing_opt.optimise.robust import scenario_problems
 from gearing_opt.problem import problem_from_dict
-from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_problem_dict
+from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_continuity_problem, random_problem_dict
 
 #: the sum of lifts agrees with HiGHS to 1e-6 relative (issue 9, "Must show")
 RTOL = 1e-6
@@ -90,17 +90,7 @@ def _coupled_reference(p, rate: float | None, samples: int = K):
     return inc, (-res.fun if res.status == 0 else math.nan), res.status
 
 
-def _problem(seed: int, objective: str, rate_deg: float | None, q_margin: float = 0.0, compliant: bool = True,
-             scenarios: list[dict[str, object]] | None = None):
-    rng = np.random.default_rng(seed)
-    d = random_problem_dict(rng, objective, compliant, points=12, between_points=True)
-    d["limits"]["q_margin"] = q_margin
-    if scenarios is not None:
-        d["schedule"]["scenarios"] = scenarios
-        d["schedule"].pop("box_sigma", None)
-    if rate_deg is not None:
-        d["schedule"]["deflection_rate_deg"] = rate_deg
-    return problem_from_dict(d, file="<random>")
+_problem = random_continuity_problem
 
 
 CASES = [(s, obj, rate, qm) for s in range(4) for obj in ("max-lift", "max-control-power")

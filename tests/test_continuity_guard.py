@@ -22,25 +22,14 @@ import gearing_opt as go
 from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.convex import solve_convex
 from gearing_opt.optimise.robust import scenario_problems
-from gearing_opt.problem import problem_from_dict
-from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_problem_dict
+from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_continuity_problem
 
 K = 8  # interior samples per interval, passed to the optimiser and rebuilt here
 CONSTANT = ("te_command", "le_command")
 TOL = 1e-6
 
 
-def _problem(seed: int, objective: str, rate_deg: float | None, q_margin: float, between: bool = True,
-             scenarios: list[str] | None = None):
-    rng = np.random.default_rng(seed)
-    d = random_problem_dict(rng, objective, True, points=12, between_points=between)
-    d["limits"]["q_margin"] = q_margin
-    if scenarios is not None:
-        d["schedule"]["scenarios"] = scenarios
-        d["schedule"].pop("box_sigma", None)
-    if rate_deg is not None:
-        d["schedule"]["deflection_rate_deg"] = rate_deg
-    return problem_from_dict(d, file="<random>")
+_problem = random_continuity_problem
 
 
 class _Rows:

@@ -62,6 +62,21 @@ def random_problem_dict(rng: np.random.Generator, objective: str, compliant: boo
     }
 
 
+
+def random_continuity_problem(seed: int, objective: str, rate_deg: float | None, q_margin: float = 0.0,
+                              compliant: bool = True, between: bool = True, scenarios: list | None = None):
+    """A random 12-point problem (:func:`random_problem_dict`) with q_margin, an optional deflection rate
+    [deg per unit lambda], between-point rows and robust scenarios (test_continuity, test_continuity_guard)."""
+    rng = np.random.default_rng(seed)
+    d = random_problem_dict(rng, objective, compliant, points=12, between_points=between)
+    d["limits"]["q_margin"] = q_margin
+    if scenarios is not None:
+        d["schedule"]["scenarios"] = scenarios
+        d["schedule"].pop("box_sigma", None)
+    if rate_deg is not None:
+        d["schedule"]["deflection_rate_deg"] = rate_deg
+    return problem_from_dict(d, file="<random>")
+
 def random_problem(rng: np.random.Generator, objective: str, compliant: bool, points: int = 15,
                    weak_servos: bool = False, between_points: bool = False):
     return problem_from_dict(random_problem_dict(rng, objective, compliant, points, weak_servos, between_points),

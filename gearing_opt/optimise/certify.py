@@ -22,14 +22,31 @@ from ..model.equilibrium import SectionModel, system_matrices
 from .limits import CHECK_TOL, LimitRow, check_limits
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from ..model.response import StaticResponse
     from ..spec import Problem
+    from ..system.limits import OutputLimit
+    from ..system.linear import LinearAeroelasticSystem
 
-__all__ = ["CertificationError", "certify", "HeldScreen", "held_te_screen", "held_te_basis"]
+__all__ = ["CertificationError", "certify", "certify_outputs", "HeldScreen", "held_te_screen", "held_te_basis"]
 
 
 class CertificationError(RuntimeError):
     """A returned point violates a limit (a solver failure, never silently passed on)."""
+
+
+def certify_outputs(system: "LinearAeroelasticSystem", q: np.ndarray, y: np.ndarray,
+                    limits: "Sequence[OutputLimit]", what: str = "the LP's point") -> None:
+    """Raise :class:`CertificationError` where an output ``y`` (n, p) of ``system`` at pressures ``q`` [Pa]
+    breaks its limit by more than :data:`CHECK_TOL` (relative); ``what`` names the point in the message."""
+    for lim in limits:
+        v = np.abs(y[:, system.find_output(lim.output)])
+        bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
+        if bad.size:
+            i = bad[0]
+            raise CertificationError(f"{what} at q = {q[i]:.6g} Pa violates the limit on {lim.output!r}: "
+                                     f"|y| = {v[i]:.9g} > {lim.bound:.9g} (relative tolerance {CHECK_TOL:g})")
 
 
 def certify(problem: "Problem", resp: "StaticResponse", label: str = "", tol: float = CHECK_TOL) -> None:

@@ -27,7 +27,7 @@ from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
 from ..system.stack import scenario_output, stack_systems, with_aliases
-from .certify import CertificationError
+from .certify import CertificationError, certify_outputs
 from .lp import Backend
 from .system_continuity import SystemContinuity
 from .limits import CHECK_TOL
@@ -103,14 +103,7 @@ def _certify(systems: Mapping[str, LinearAeroelasticSystem], limits: Sequence[Ou
     out = []
     for name, sys in systems.items():
         y = sys.response(q, u)
-        for lim in limits:
-            v = np.abs(y[:, sys.find_output(lim.output)])
-            bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
-            if bad.size:
-                i = bad[0]
-                raise CertificationError(f"scenario {name!r}: the robust point at q = {q[i]:.6g} Pa violates the "
-                                         f"limit on {lim.output!r}: |y| = {v[i]:.9g} > {lim.bound:.9g} "
-                                         f"(relative tolerance {CHECK_TOL:g})")
+        certify_outputs(sys, q, y, limits, f"scenario {name!r}: the robust point")
         out.append(y)
     lifts = np.stack([y[:, sys.find_output("lift")] for sys, y in zip(systems.values(), out)])
     scale = np.maximum(np.max(np.abs(lifts), axis=0), 1e-300)

@@ -77,7 +77,7 @@ from numpy.typing import ArrayLike
 from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..system.recession import clearly_full_rank, recession
-from .certify import CertificationError
+from .certify import CertificationError, certify_outputs
 from .limits import CHECK_TOL
 from .continuity import VIOLATION_TOL, join_rows, pairs_of
 from .formulate import FLOOR_LADDER, floor_values, objective_scale
@@ -670,13 +670,7 @@ def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limi
     """The outputs at the returned commands by the system's own solve (``y`` when given: computed so); raises on
     any violated limit."""
     y = system.response(q, u) if y is None else y
-    for lim in limits:
-        v = np.abs(y[:, system.find_output(lim.output)])
-        bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
-        if bad.size:
-            i = bad[0]
-            raise CertificationError(f"the LP's point at q = {q[i]:.6g} Pa violates the limit on {lim.output!r}: "
-                                     f"|y| = {v[i]:.9g} > {lim.bound:.9g} (relative tolerance {CHECK_TOL:g})")
+    certify_outputs(system, q, y, limits)
     if reference is not None and held is not None:
         err = np.abs(y[:, system.find_output(reference)] - held)
         if np.any(err > CHECK_TOL * max(abs(held), 1e-3)):
