@@ -309,3 +309,25 @@ def test_check_warns_of_wing_points_past_the_divergence_margin_as_the_solve_excl
     assert "/ (1 + q_margin 0.1)" in warn
     res = solve_wing(p)
     assert sum(s == "excluded-divergence" for s in res.schedule.status_values()) == int(over.sum())
+
+
+def test_each_surface_keeps_its_colour_in_both_panels_of_the_gearing_figure() -> None:
+    """gearing.png: the top panel leaves the reference out, so a default colour cycle gave the flaperon blue on top
+    and orange below; each surface's lines now share one colour."""
+    import matplotlib.colors as mcolors
+    import matplotlib.pyplot as plt
+
+    from gearing_opt.report.wing_figures import make_wing_figure
+
+    res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
+    fig = make_wing_figure("gearing", res)
+    try:
+        top, bottom = fig.axes[:2]
+        colour = {ln.get_label(): mcolors.to_hex(ln.get_color()) for ln in bottom.get_lines()
+                  if not ln.get_label().startswith("_") and ln.get_label() in res.problem.model.names}
+        shown = [ln for ln in top.get_lines() if ln.get_label() in res.problem.model.names]
+        assert len(shown) == len(res.problem.model.names) - 1
+        for ln in shown:
+            assert mcolors.to_hex(ln.get_color()) == colour[ln.get_label()], ln.get_label()
+    finally:
+        plt.close(fig)

@@ -114,11 +114,11 @@ def _effectiveness(res: WingResult) -> Figure:
 def _gearing(res: WingResult) -> Figure:
     fig, (ax1, ax2) = _new(2)
     q = res.problem.q
-    for n in res.problem.model.names:
+    for k, n in enumerate(res.problem.model.names):  # one colour per surface in both panels
         if n != res.problem.reference:
             ax1.plot(*broken_at_pole(q, res.gearing(n), res.schedule.output(res.problem.reference)), "-o", ms=3,
-                     label=n)
-        ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, label=n)
+                     color=f"C{k}", label=n)
+        ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, color=f"C{k}", label=n)
     ax1.set_ylabel(f"gearing, delta / delta_{res.problem.reference} [-]")
     ax2.set_ylabel("actual deflection [deg]")
     ax2.set_xlabel("dynamic pressure q [Pa]")
