@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Mapping, overload
 
+from .options import BACKENDS, SOLVERS, WARM_STARTS, Backend, Solver, WarmStart
+
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
@@ -38,11 +40,6 @@ if TYPE_CHECKING:
 __all__ = ["Result", "SurfacesSolution", "WingSolution", "load", "solve", "SOLVERS", "SOLVER_OPTIONS",
            "KIND_OPTIONS", "LAMBDA_ALIAS"]
 
-SolverName = Literal["convex", "nonlinear"]
-BackendName = Literal["clarabel", "cvxpy"]
-WarmStartName = Literal["convex", "zero"]
-
-SOLVERS: tuple[str, ...] = ("convex", "nonlinear")
 #: the options of ``go.solve`` and the solver each one belongs to
 SOLVER_OPTIONS: dict[str, str] = {"backend": "convex", "multistart": "nonlinear", "seed": "nonlinear",
                                   "warm_start": "nonlinear"}
@@ -305,13 +302,13 @@ def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
 
 
 @overload
-def solve(problem: "Problem", solver: SolverName | None = None, *, backend: BackendName | None = None,
+def solve(problem: "Problem", solver: Solver | None = None, *, backend: Backend | None = None,
           multistart: int | None = None, seed: int | None = None,
-          warm_start: WarmStartName | None = None) -> Result: ...
+          warm_start: WarmStart | None = None) -> Result: ...
 
 
 @overload
-def solve(problem: "SurfacesProblem", solver: Literal["convex"] | None = None, *, backend: BackendName | None = None,
+def solve(problem: "SurfacesProblem", solver: Literal["convex"] | None = None, *, backend: Backend | None = None,
           multistart: None = None, seed: None = None, warm_start: None = None) -> SurfacesSolution: ...
 
 
@@ -320,9 +317,9 @@ def solve(problem: "WingProblem", solver: Literal["convex"] | None = None, *, ba
           multistart: None = None, seed: None = None, warm_start: None = None) -> WingSolution: ...
 
 
-def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: SolverName | None = None, *,
-          backend: BackendName | None = None, multistart: int | None = None, seed: int | None = None,
-          warm_start: WarmStartName | None = None) -> Result | SurfacesSolution | WingSolution:
+def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: Solver | None = None, *,
+          backend: Backend | None = None, multistart: int | None = None, seed: int | None = None,
+          warm_start: WarmStart | None = None) -> Result | SurfacesSolution | WingSolution:
     """Optimise a problem's schedule.
 
     Parameters
@@ -394,11 +391,11 @@ def _check_kind_options(kind: str, given: Mapping[str, Any]) -> None:
         raise ValueError(f"solve option solver={given['solver']!r} does not apply to a {kind} problem (its "
                          "schedule is an LP: solver='convex' or none)")
     if given.get("backend") is not None:
-        _check_choice("backend", given["backend"], ("clarabel", "cvxpy"))
+        _check_choice("backend", given["backend"], BACKENDS)
 
 
-def _solve_section(problem: "Problem", solver: SolverName | None, *, backend: BackendName | None,
-                   multistart: int | None, seed: int | None, warm_start: WarmStartName | None) -> Result:
+def _solve_section(problem: "Problem", solver: Solver | None, *, backend: Backend | None,
+                   multistart: int | None, seed: int | None, warm_start: WarmStart | None) -> Result:
     from .optimise.solve import solve as solve_schedule
 
     chosen = solver if solver is not None else problem.schedule.solver
@@ -410,9 +407,9 @@ def _solve_section(problem: "Problem", solver: SolverName | None, *, backend: Ba
             raise ValueError(f"solve option {k}={options[k]!r} belongs to solver {SOLVER_OPTIONS[k]!r}; this "
                              f"solve uses solver {chosen!r} (set solver={SOLVER_OPTIONS[k]!r} or drop {k})")
     if backend is not None:
-        _check_choice("backend", backend, ("clarabel", "cvxpy"))
+        _check_choice("backend", backend, BACKENDS)
     if warm_start is not None:
-        _check_choice("warm_start", warm_start, ("convex", "zero"))
+        _check_choice("warm_start", warm_start, WARM_STARTS)
     for k in ("multistart", "seed"):
         v = options.get(k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):

@@ -130,27 +130,27 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Validate problem files; print one line per file.", epilog=_FILE_EPILOG)
     c.add_argument("files", nargs="+", metavar="FILE")
 
-    from .problem import AERO_SOURCES  # noqa: F401  (cheap; keeps the option lists in one place)
+    from .options import AERO_HINGE_SOURCES, AERO_METHODS, DEFLECTION_MODELS, TRAILING_EDGES
 
     d = sub.add_parser("derivatives", parents=[common], help="print a section's aerodynamic derivatives",
                        description="Compute the derivative set of a NACA 4-digit section with LE and TE surfaces.")
     d.add_argument("--airfoil", default="naca0012", help="NACA 4-digit code (default naca0012)")
     d.add_argument("--le", type=_fraction, default=0.15, metavar="F", help="LE surface chord fraction (default 0.15)")
     d.add_argument("--te", type=_fraction, default=0.20, metavar="F", help="TE surface chord fraction (default 0.20)")
-    d.add_argument("--method", choices=("panel", "thin-airfoil", "neuralfoil"), default="panel",
+    d.add_argument("--method", choices=AERO_METHODS, default="panel",
                    help="source of the lift/moment derivatives (default panel)")
     d.add_argument("--panels", type=_positive_int, default=200, metavar="N",
                    help="panel count, even, 20 <= N <= 2000 (default 200)")
-    d.add_argument("--deflection-model", choices=("rotate", "shear"), default="rotate",
+    d.add_argument("--deflection-model", choices=DEFLECTION_MODELS, default="rotate",
                    help="how the panel and neuralfoil geometry of a deflected surface is made: rotate the surface "
                         "about its hinge, or shear it (vertical offsets; the paper's Table 2 panel numbers use "
                         "shear); thin-airfoil ignores it (default rotate)")
-    d.add_argument("--trailing-edge", choices=("closed", "open"), default=None,
+    d.add_argument("--trailing-edge", choices=TRAILING_EDGES, default=None,
                    help="NACA trailing edge; default: the method's own, closed for panel (the only one that "
                         "converges with panel count), open for neuralfoil (unreliable on a zero-thickness "
                         "TE); thin-airfoil ignores it")
     d.add_argument("--reynolds", type=float, default=3.0e5, help="Reynolds number for neuralfoil (default 3e5)")
-    d.add_argument("--hinge-source", choices=("thin-airfoil", "panel", "none"), default=None,
+    d.add_argument("--hinge-source", choices=AERO_HINGE_SOURCES, default=None,
                    help="where the hinge-moment coefficients ch_* come from: thin-airfoil (Glauert closed forms), "
                         "panel (the Hess-Smith code) or none (left unknown); default: the --method's own "
                         "(panel for neuralfoil, which gives none)")

@@ -25,6 +25,7 @@ from .model.equilibrium import SectionModel, divergence_eigen_lambda
 from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
 from .problem_file import path_problem, read_problem_file
+from .options import DEFLECTION_MODELS, TRAILING_EDGES
 from .schema import Field, ProblemError
 from .spec import (
     ACTUATOR_RANGES,
@@ -41,6 +42,7 @@ from .spec import (
     OBJECTIVES,
     PAPER_CHORD_FRACTIONS,
     PAPER_GEOMETRY_SOURCES,
+    SCENARIO_NAMES,
     SCHEDULE_RANGES,
     SECTION_RANGES,
     SOLVERS,
@@ -101,8 +103,8 @@ _AERO = {
     "source": Field(S.choice(*AERO_SOURCES), "paper-numerical"),
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
     "panels": Field(S.integer(20, 2000), 200),
-    "deflection_model": Field(S.choice("rotate", "shear"), "rotate"),
-    "trailing_edge": Field(S.choice("closed", "open"), None),
+    "deflection_model": Field(S.choice(*DEFLECTION_MODELS), "rotate"),
+    "trailing_edge": Field(S.choice(*TRAILING_EDGES), None),
     "reynolds": Field(AERO_RANGES["reynolds"], 3.0e5),
     "hinge_source": Field(S.choice(*HINGE_SOURCES), None),  # None: the source's default (aero/resolve.py)
     "lift_model": Field(S.choice(*LIFT_MODELS), "linear"),
@@ -549,11 +551,10 @@ def _scenario_tables(value: list[dict[str, Any]], file: str) -> tuple[Any, ...]:
 
 def _scenario_names(value: list[str], file: str) -> tuple[str, ...]:
     """A ``scenarios`` list of distinct derivative-set names."""
-    allowed = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
     for v in value:
-        if v not in allowed:
+        if v not in SCENARIO_NAMES:
             raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: entry {S.fmt_value(v)} "
-                               f"must be one of {', '.join(allowed)}", file=file, table="schedule",
+                               f"must be one of {', '.join(SCENARIO_NAMES)}", file=file, table="schedule",
                                key="scenarios")
     if len(set(value)) != len(value):
         raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: names must be distinct",

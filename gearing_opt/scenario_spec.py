@@ -19,12 +19,12 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+from .options import SECTION_HINGE_SOURCES
+from .options import SECTION_SCENARIO_SOURCES as SCENARIO_SOURCES
 from .schema import fmt_value
 
 __all__ = ["ScenarioSpec", "parse_scenario_table", "SCENARIO_SOURCES", "SCENARIO_KEYS"]
 
-SCENARIO_SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
-_HINGE = ("thin-airfoil", "panel")
 _CH = ("ch_te_alpha", "ch_te_beta", "ch_te_gamma", "ch_le_alpha", "ch_le_beta", "ch_le_gamma")
 SCENARIO_KEYS = ("name", "source", "hinge_source", *_CH, "te_stiffness_scale", "le_stiffness_scale",
                  "te_stiffness", "le_stiffness")
@@ -97,8 +97,8 @@ def parse_scenario_table(k: int, t: Mapping[str, Any]) -> ScenarioSpec:
     if src not in SCENARIO_SOURCES:
         raise ValueError(f"entry {k} ({name}): source = {fmt_value(src)}: must be one of {', '.join(SCENARIO_SOURCES)}")
     hs = t.get("hinge_source")
-    if hs is not None and hs not in _HINGE:
-        raise ValueError(f"entry {k} ({name}): hinge_source = {fmt_value(hs)}: must be one of {', '.join(_HINGE)}")
+    if hs is not None and hs not in SECTION_HINGE_SOURCES:
+        raise ValueError(f"entry {k} ({name}): hinge_source = {fmt_value(hs)}: must be one of {', '.join(SECTION_HINGE_SOURCES)}")
     ch = {c: _real(t[c], -100.0, 100.0, f"entry {k} ({name}): {c}") for c in _CH if c in t}
     vals: dict[str, float | None] = {}
     for s in ("te", "le"):

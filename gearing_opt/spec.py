@@ -26,6 +26,12 @@ import numpy as np
 
 from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from .aero.thin_airfoil import MAX_CHORD_FRACTION, MIN_CHORD_FRACTION
+from .options import (DEFLECTION_MODELS, LIFT_MODELS, NAMED_GEARINGS, SOLVERS, TRAILING_EDGES, DeflectionModel,
+                      LiftModelKind, SectionHingeSource, TrailingEdge)
+from .options import SECTION_AERO_SOURCES as AERO_SOURCES
+from .options import SECTION_HINGE_SOURCES as HINGE_SOURCES
+from .options import SECTION_OBJECTIVES as OBJECTIVES
+from .options import SECTION_SCENARIO_SOURCES as SCENARIO_NAMES
 from .scenario_spec import ScenarioSpec
 from .schema import DegRange, Range
 
@@ -37,29 +43,17 @@ __all__ = [
     "SERVO_STIFFNESS", "TORQUE_LIMIT", "ANGLE_LIMIT",
 ]
 
-AERO_SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel", "neuralfoil", "table")
 #: sources (and robust scenario sets) whose derivatives belong to the paper's surfaces only
 PAPER_GEOMETRY_SOURCES = ("paper-numerical", "paper-experimental", "box")
 #: (le, te) chord fractions of the paper's model (Table 1): f_LE = 0.15, f_TE = 0.20
 PAPER_CHORD_FRACTIONS = (0.15, 0.20)
-HINGE_SOURCES = ("thin-airfoil", "panel")
-LIFT_MODELS = ("linear", "saturating", "table")
-OBJECTIVES = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
-SOLVERS = ("convex", "nonlinear")
-NAMED_GEARINGS = ("reversal-free", "rigid")
-SCENARIO_NAMES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
 NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"  # no leading '.': '.', '..' and the batch's .tmp-/.old- folders
 NAME_TEXT = "letters, digits, '.', '_' or '-', starting with a letter or digit"
 #: the largest lambda a schedule may reach: far beyond any reversal or divergence pressure of a real
 #: section, and where the static system is still well conditioned
 LAMBDA_MAX = 1000.0
 
-Objective = Literal["max-lift", "max-control-power", "min-effort", "robust-max-lift"]
 ScheduleVariable = Literal["lambda", "velocity_m_s"]
-LiftModelKind = Literal["linear", "saturating", "table"]
-DeflectionModel = Literal["rotate", "shear"]
-TrailingEdge = Literal["closed", "open"]
-ProblemHingeSource = Literal["thin-airfoil", "panel"]
 
 # ---- physical ranges (one definition each; docs/contract.md, "Validation", lists them) ----------
 
@@ -214,7 +208,7 @@ class AeroSpec:
     deflection_model: DeflectionModel = "rotate"
     trailing_edge: TrailingEdge | None = None  # None: the method's default (panel closed, neuralfoil open)
     reynolds: float = 3.0e5
-    hinge_source: ProblemHingeSource | None = None  # None: panel for panel/paper sets, thin-airfoil otherwise
+    hinge_source: SectionHingeSource | None = None  # None: panel for panel/paper sets, thin-airfoil otherwise
     lift_model: LiftModelKind = "linear"
     cl_saturation: float | None = None
     table: Path | None = None
@@ -226,8 +220,8 @@ class AeroSpec:
         _check_choice(owner, "source", self.source, AERO_SOURCES)
         _check_choice(owner, "hinge_source", self.hinge_source, HINGE_SOURCES + (None,))
         _check_choice(owner, "lift_model", self.lift_model, LIFT_MODELS)
-        _check_choice(owner, "deflection_model", self.deflection_model, ("rotate", "shear"))
-        _check_choice(owner, "trailing_edge", self.trailing_edge, ("closed", "open", None))
+        _check_choice(owner, "deflection_model", self.deflection_model, DEFLECTION_MODELS)
+        _check_choice(owner, "trailing_edge", self.trailing_edge, TRAILING_EDGES + (None,))
         if isinstance(self.panels, bool) or not isinstance(self.panels, numbers.Integral) \
                 or not 20 <= self.panels <= 2000:
             raise ValueError(f"AeroSpec.panels = {self.panels!r}: must be a whole number >= 20 and <= 2000")

@@ -51,6 +51,10 @@ from . import schema as S
 from .aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from .file_kind import is_surfaces_file, problem_kind
 from .problem_file import TableReader, check_tables, read_problem_file
+from .options import SURFACES_AERO_SOURCES as AERO_SOURCES
+from .options import SURFACES_FREE_OBJECTIVES as FREE_OBJECTIVES
+from .options import SURFACES_HINGE_SOURCES
+from .options import SURFACES_OBJECTIVES as OBJECTIVES
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
@@ -62,13 +66,6 @@ __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_di
            "is_surfaces_path", "problem_kind",
            "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
 
-#: schedule objectives of a ``[[surface]]`` file
-OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
-#: the objectives with every surface free (the others hold the reference)
-FREE_OBJECTIVES: tuple[str, ...] = ("max-lift", "robust-max-lift")
-#: derivative sources of a ``[[surface]]`` file
-AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
-_HINGE_SOURCES = ("thin-airfoil", "none")
 
 _TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None), "description": Field(S.text(None, "a string"), "")}
 _TABLES = ("section", "aero", "surface", "limits", "schedule", "compare")
@@ -78,7 +75,7 @@ _AERO = {
     "source": Field(S.choice(*AERO_SOURCES), "thin-airfoil"),
     "cl_alpha": Field(S.real(0.0, 100.0, lo_open=True), None),
     "cm_alpha": Field(S.real(-100.0, 100.0), None),
-    "hinge_source": Field(S.choice(*_HINGE_SOURCES), "thin-airfoil"),
+    "hinge_source": Field(S.choice(*SURFACES_HINGE_SOURCES), "thin-airfoil"),
 }
 _LIMITS = {
     "alpha_deg": Field(LIMIT_RANGES["alpha"], None),

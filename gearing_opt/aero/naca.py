@@ -22,14 +22,13 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
+from ..options import TRAILING_EDGES, TrailingEdge
+
 __all__ = ["Naca4", "parse_naca4", "cosine_stations", "SectionNodes", "section_nodes", "MIN_PANELS", "MAX_PANELS"]
 
-TrailingEdge = Literal["closed", "open"]
-TRAILING_EDGES: tuple[str, ...] = ("closed", "open")
 MIN_PANELS = 20
 #: Upper bound applied by ``go.derivatives`` and the problem file's ``[aero] panels`` (dense N x N
 #: influence matrices: 2000 panels is ~100 MB per matrix; far more exhausts memory).

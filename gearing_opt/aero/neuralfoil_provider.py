@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import math
 from types import ModuleType
-from typing import Literal
 
 import numpy as np
 
 from gearing_opt.aero.derivatives import Derivatives
 from gearing_opt.aero.naca import TrailingEdge, section_nodes
-from gearing_opt.aero.panel import DEFLECTION_MODELS, deflect_nodes
+from gearing_opt.aero.panel import deflect_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
+from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel
 
 __all__ = ["neuralfoil_derivatives", "selig_coordinates"]
 
@@ -50,7 +50,7 @@ def neuralfoil_derivatives(
     le_chord_fraction: float = 0.15,
     te_chord_fraction: float = 0.20,
     reynolds: float = 3.0e5,
-    deflection_model: Literal["rotate", "shear"] = "rotate",
+    deflection_model: DeflectionModel = "rotate",
     trailing_edge: TrailingEdge = "open",
     step_deg: float = 2.0,
     points: int = 200,

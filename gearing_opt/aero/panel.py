@@ -43,13 +43,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from gearing_opt.aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from gearing_opt.aero.naca import Naca4, SectionNodes, TrailingEdge, section_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
+from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel
 
 __all__ = [
     "PanelSolution",
@@ -61,8 +61,6 @@ __all__ = [
     "DEFLECTION_MODELS",
 ]
 
-DeflectionModel = Literal["rotate", "shear"]
-DEFLECTION_MODELS: tuple[str, ...] = ("rotate", "shear")
 _TWO_PI = 2.0 * math.pi
 
 

@@ -10,9 +10,10 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Literal
 
 from .._paths import DATA_DIR
+from ..options import PAPER_SOURCES
+from ..options import PaperSource as PaperColumn
 from .derivatives import Derivatives
 
 __all__ = [
@@ -25,8 +26,6 @@ __all__ = [
     "paper_system_parameters",
 ]
 
-PaperColumn = Literal["paper-numerical", "paper-experimental"]
-PAPER_SOURCES: tuple[str, ...] = ("paper-numerical", "paper-experimental")
 TABLE2_DERIVATIVES: tuple[str, ...] = ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma")
 
 

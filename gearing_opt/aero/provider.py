@@ -21,22 +21,23 @@ ignores it. ``DEFAULT_TRAILING_EDGE`` holds that rule.
 
 from __future__ import annotations
 
-from typing import Literal, TypeGuard
+from typing import TypeGuard
 
 import numpy as np
 
 from gearing_opt.aero.cache import cached_derivatives
 from gearing_opt.aero.derivatives import HINGE_FIELDS, Derivatives
-from gearing_opt.aero.naca import MAX_PANELS, MIN_PANELS, TRAILING_EDGES, TrailingEdge, parse_naca4
-from gearing_opt.aero.panel import DEFLECTION_MODELS, panel_derivatives
+from gearing_opt.aero.naca import MAX_PANELS, MIN_PANELS, parse_naca4
+from gearing_opt.aero.panel import panel_derivatives
 from gearing_opt.aero.thin_airfoil import check_chord_fraction, thin_airfoil_derivatives
+from gearing_opt.options import AERO_HINGE_SOURCES as HINGE_SOURCES
+from gearing_opt.options import AERO_METHODS as METHODS
+from gearing_opt.options import DEFLECTION_MODELS, TRAILING_EDGES, DeflectionModel, TrailingEdge
+from gearing_opt.options import AeroHingeSource as HingeSource
+from gearing_opt.options import AeroMethod as Method
 
 __all__ = ["derivatives", "METHODS", "HINGE_SOURCES", "TABLE2_SETTING", "DEFAULT_TRAILING_EDGE", "check_panels"]
 
-Method = Literal["thin-airfoil", "panel", "neuralfoil"]
-HingeSource = Literal["thin-airfoil", "panel", "none"]
-METHODS: tuple[str, ...] = ("thin-airfoil", "panel", "neuralfoil")
-HINGE_SOURCES: tuple[str, ...] = ("thin-airfoil", "panel", "none")
 
 
 def is_method(value: str) -> TypeGuard[Method]:
@@ -74,7 +75,7 @@ def derivatives(
     te_chord_fraction: float = 0.20,
     method: Method = "panel",
     panels: int = 200,
-    deflection_model: Literal["rotate", "shear"] = "rotate",
+    deflection_model: DeflectionModel = "rotate",
     trailing_edge: TrailingEdge | None = None,
     reynolds: float = 3.0e5,
     hinge_source: HingeSource | None = None,
@@ -156,7 +157,7 @@ def derivatives(
 
 
 def _compute(airfoil: str, le_chord_fraction: float, te_chord_fraction: float, method: Method, panels: int,
-             deflection_model: Literal["rotate", "shear"], trailing_edge: TrailingEdge | None, reynolds: float,
+             deflection_model: DeflectionModel, trailing_edge: TrailingEdge | None, reynolds: float,
              hinge_source: HingeSource) -> Derivatives:
     """The set :func:`derivatives` returns, computed (arguments checked there)."""
     panel_kw = dict(

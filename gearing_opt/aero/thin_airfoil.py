@@ -60,6 +60,7 @@ from __future__ import annotations
 import math
 
 from gearing_opt.aero.derivatives import Derivatives
+from gearing_opt.options import SURFACE_EDGES as EDGES
 
 __all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_angles", "hinge_slope", "MIN_CHORD_FRACTION",
            "MAX_CHORD_FRACTION", "EDGES"]
@@ -68,7 +69,6 @@ __all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_angles", "
 #: forms divide by quantities that vanish with the fraction (1e-300 ended in ZeroDivisionError)
 MIN_CHORD_FRACTION = 0.01
 #: the edges of :func:`hinge_slope`
-EDGES: tuple[str, ...] = ("trailing", "leading")
 #: surfaces must not overlap: each is shorter than half the chord (open bound) [-]
 MAX_CHORD_FRACTION = 0.5
 

@@ -35,12 +35,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
+from ..options import DYNAMICS_AERO_MODELS as AERO_MODELS
+from ..options import DynamicsAeroModel
 from .commands import check_command
 from .model import DynamicModel, dynamic_model
 from .theodorsen import JONES_COEFFICIENTS
@@ -53,7 +55,6 @@ __all__ = ["simulate", "simulate_model", "friction_band", "FrictionBand", "AERO_
 #: the most output samples (t_end / dt + 1) one simulation may produce: a bound on memory (~150 B a sample) and work
 MAX_SAMPLES = 1_000_000
 
-AERO_MODELS: tuple[str, ...] = ("quasi-steady", "wagner")
 Commands = Callable[[float], tuple[float, float]]
 
 
@@ -404,7 +405,7 @@ def _march(sys: _System, commands: Commands, y: np.ndarray, fr: list[int], break
 
 
 def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float, dt: float | None = None,
-                   aero: Literal["quasi-steady", "wagner"] = "quasi-steady", friction: bool = True,
+                   aero: DynamicsAeroModel = "quasi-steady", friction: bool = True,
                    x0: dict[str, float] | None = None, max_events: int = 20000) -> pd.DataFrame:
     """:func:`simulate` on a :class:`DynamicModel` (see there)."""
     dt = _check_run(lam, t_end, dt, commands)
@@ -444,7 +445,7 @@ def _table(m: DynamicModel, sys: _System, t: np.ndarray, y: np.ndarray, flags: n
 
 
 def simulate(problem: "Problem", lam: float, commands: Commands, t_end: float, dt: float | None = None,
-             aero: Literal["quasi-steady", "wagner"] = "quasi-steady", friction: bool = True,
+             aero: DynamicsAeroModel = "quasi-steady", friction: bool = True,
              x0: dict[str, float] | None = None, friction_normal_N: float | None = None,
              pitch_friction_radius_m: float | None = None) -> pd.DataFrame:
     """Integrate the section's equations of motion at a fixed lambda for servo commands given in time.

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from ..aero.derivatives import Derivatives
+from ..options import LIFT_MODELS as LIFT_MODEL_KINDS
 from .lift_models import LiftModel, LinearLift, SaturatingLift
 from .table_lift import TableLift
 
@@ -13,7 +14,6 @@ if TYPE_CHECKING:
 
 __all__ = ["lift_model_for", "LIFT_MODEL_KINDS"]
 
-LIFT_MODEL_KINDS: tuple[str, ...] = ("linear", "saturating", "table")
 
 
 def lift_model_for(problem: "Problem", derivatives: Derivatives | None = None) -> LiftModel:

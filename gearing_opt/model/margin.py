@@ -21,6 +21,8 @@ from typing import Any, Protocol, Sequence
 
 import numpy as np
 
+from ..options import EXCLUDED_STATUSES as EXCLUDED
+from ..options import Status
 
 __all__ = ["included_points", "MIN_MARGIN", "flutter_limit", "exclusion_status", "exclusion_warnings", "valid_range",
            "EXCLUDED"]
@@ -30,8 +32,6 @@ __all__ = ["included_points", "MIN_MARGIN", "flutter_limit", "exclusion_status",
 #: amplified 1e4-fold and an LP too ill-conditioned to name its binding limits)
 MIN_MARGIN = 1e-4
 
-#: the statuses of points the optimisers do not solve
-EXCLUDED = ("excluded-divergence", "excluded-flutter")
 
 
 def included_points(lam: np.ndarray, lam_div_eff: float, margin: float, q_margin: float = 0.0) -> np.ndarray:
@@ -54,9 +54,9 @@ def exclusion_warnings(file: str, lam: np.ndarray, lam_div_eff: float, divergenc
     status = np.array(exclusion_status(lam, lam_div_eff, divergence_margin, lam_flutter, flutter_margin, q_margin))
     qm = f" / (1 + q_margin {q_margin:g})" if q_margin > 0 else ""
     m_d = max(divergence_margin, MIN_MARGIN)
-    kinds = (("excluded-divergence", "divergence", (1.0 - m_d) * lam_div_eff / (1.0 + q_margin),
+    kinds = ((Status.EXCLUDED_DIVERGENCE, "divergence", (1.0 - m_d) * lam_div_eff / (1.0 + q_margin),
               f"(1 - {m_d:g}) x {div_label} {lam_div_eff:.4g}{unit}{qm}"),
-             ("excluded-flutter", "flutter", (1.0 - flutter_margin) * lam_flutter / (1.0 + q_margin),
+             (Status.EXCLUDED_FLUTTER, "flutter", (1.0 - flutter_margin) * lam_flutter / (1.0 + q_margin),
               f"(1 - {flutter_margin:g}) x lambda_F {lam_flutter:.4g}" + (f", {flutter_source}" if flutter_source
                                                                               else "") + qm))
     out = []
@@ -135,7 +135,7 @@ def exclusion_status(lam: np.ndarray, lam_div_eff: float, divergence_margin: flo
     div = ~included_points(lam, lam_div_eff, divergence_margin, q_margin)
     flut = lam * (1.0 + q_margin) > (1.0 - flutter_margin) * lam_flutter if math.isfinite(lam_flutter) \
         else np.zeros(lam.shape, dtype=bool)
-    return ["excluded-divergence" if d else ("excluded-flutter" if f else "") for d, f in zip(div, flut)]
+    return [Status.EXCLUDED_DIVERGENCE if d else (Status.EXCLUDED_FLUTTER if f else "") for d, f in zip(div, flut)]
 
 
 def valid_range(lam: np.ndarray, status: Sequence[str]) -> dict[str, Any]:
@@ -149,12 +149,12 @@ def valid_range(lam: np.ndarray, status: Sequence[str]) -> dict[str, Any]:
     lam = np.asarray(lam, dtype=float)
     ok = np.array([s not in EXCLUDED for s in status], dtype=bool)
     if not ok.any():
-        first = status[0] if len(status) else "excluded-divergence"
+        first = status[0] if len(status) else Status.EXCLUDED_DIVERGENCE
         return {"lambda_low": None, "lambda_high": None,
-                "ends_by": "flutter-margin" if first == "excluded-flutter" else "divergence-margin"}
+                "ends_by": "flutter-margin" if first == Status.EXCLUDED_FLUTTER else "divergence-margin"}
     k = np.flatnonzero(ok)
     hi = int(k[-1])
     after = [s for s in status[hi + 1:] if s in EXCLUDED]
-    ends = "last-grid-point" if not after else ("flutter-margin" if after[0] == "excluded-flutter"
+    ends = "last-grid-point" if not after else ("flutter-margin" if after[0] == Status.EXCLUDED_FLUTTER
                                                 else "divergence-margin")
     return {"lambda_low": float(lam[k[0]]), "lambda_high": float(lam[hi]), "ends_by": ends}

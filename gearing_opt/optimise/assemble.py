@@ -23,6 +23,7 @@ from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_di
 from ..model.conversions import velocity_from_lambda
 from ..model.equilibrium import SectionModel
 from ..model.response import StaticResponse, lambda_divergence_effective
+from ..options import EXCLUDED_STATUSES, Status
 from .baselines import baseline_frame, baseline_gearings, baseline_reversal
 from .limits import limit_specs
 from .ratios import (control_power_per_deg, full_stick_travel, lift_effectiveness_stick, lift_ratios,
@@ -196,15 +197,14 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
     d = baseline_derivatives or problem.derivatives
     margin = problem.limits.divergence_margin
-    included = np.array([not s.startswith("excluded-") for s in status], dtype=bool)
+    included = np.array([s not in EXCLUDED_STATUSES for s in status], dtype=bool)
     if schedule is None:
         schedule = schedule_frame(problem, resp, status, active, derivatives=d)
     baselines = baseline_frame(problem, np.asarray(lam, float), included, derivatives=baseline_derivatives)
     extra = dict(extra_summary or {})
     prices = extra.pop("shadow_prices", {})
-    counts = {s: int(sum(1 for x in status if x == s))
-              for s in ("optimal", "excluded-divergence", "excluded-flutter", "target-unreachable", "infeasible",
-                        "solver-failed")}
+    # every status the te/le optimisers write (no unbounded point)
+    counts = {s.value: int(sum(1 for x in status if x == s)) for s in Status if s is not Status.UNBOUNDED}
     summary: dict[str, Any] = {
         "name": problem.name,
         "description": problem.description,

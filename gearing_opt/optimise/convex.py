@@ -46,6 +46,7 @@ import numpy as np
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import LinearMaps, linear_maps, response_from_model
+from ..options import SECTION_HELD_OBJECTIVES, SECTION_OBJECTIVES, SOLVED_STATUSES, Status
 from .assemble import build_result, empty_response, merge_response
 from .certify import CertificationError, held_te_basis, held_te_screen
 from .continuity import rate_cost as lift_given_up
@@ -224,7 +225,7 @@ def _max_lift(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Bac
     notes: list[list[str]] = [[] for _ in range(n)]
     _pair_notes(rows, u, notes, np.arange(n))
     sf, at = shortfall_of(guard, np.einsum("ni,ni->n", maps.lift, u) / scale)
-    return SolveOutcome(u=u, status=["optimal"] * n, notes=notes,
+    return SolveOutcome(u=u, status=[Status.OPTIMAL] * n, notes=notes,
                         prices=_prices(s1, lb.names, lb.bounds, scale), solver_status=st2,
                         iterations=s1.iterations + it2, solver_time=s1.solve_time + t2, shortfall=sf,
                         shortfall_at=at)
@@ -364,7 +365,7 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
     gidx = gidx if gidx is not None else np.arange(n)
     cont = cont if cont is not None else continuity_of(problem, held_te=b)
     u = np.full((n, 2), np.nan)
-    status = ["infeasible"] * n
+    status: list[str] = [Status.INFEASIBLE] * n
     notes: list[list[str]] = [[] for _ in range(n)]
     idx = np.flatnonzero(_held_te_feasible(problem, m, lam, b, gidx, cont, notes))
     if idx.size == 0:
@@ -379,7 +380,7 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
     best = np.einsum("ni,ni->n", sub.lift, s1.x[:, :2])
     if objective == "min-effort" and hs.coupled:
         best = np.minimum(best, s1.x[:, 2] * scale)
-    final_status = np.array(["optimal"] * idx.size, dtype=object)
+    final_status = np.array([Status.OPTIMAL] * idx.size, dtype=object)
     inaccurate = s1.status == "almost"
     if objective == "max-control-power":
         prices = _prices(s1, hs.lb.names, hs.lb.bounds, scale)
@@ -393,7 +394,7 @@ def _held_te(problem: "Problem", m: SectionModel, lam: np.ndarray, backend: Back
             return _coupling_infeasible(u, status, notes, idx, s3, cont)
         inaccurate = inaccurate or s3.status == "almost"
         x = s3.x[:, :2]
-        final_status[~reach] = "target-unreachable"
+        final_status[~reach] = Status.TARGET_UNREACHABLE
         # |gamma| [rad] saved per unit of each limit (floor row and epigraph rows follow the limits)
         prices = _prices(s3, hs.lb.names, hs.lb.bounds, np.ones(idx.size))
         _target_notes(hs, x, reach, notes)
@@ -452,25 +453,24 @@ def optimise_points(problem: "Problem", m: SectionModel, lam: np.ndarray, gidx: 
     try:
         if obj == "max-lift":
             return _max_lift(problem, m, lam, backend, gidx, cont)
-        if obj in ("max-control-power", "min-effort"):
+        if obj in SECTION_HELD_OBJECTIVES:
             if cont is None:
                 cont = continuity_of(problem, held_te=problem.schedule.held_te_deflection())
             return _held_te(problem, m, lam, backend, obj, gidx, cont)
     except LPSolverError as exc:
         return _failed(n, str(exc))
-    raise ValueError(f"objective must be one of max-lift, max-control-power, min-effort, robust-max-lift, "
-                     f"got {obj!r}")
+    raise ValueError(f"objective must be one of {', '.join(SECTION_OBJECTIVES)}, got {obj!r}")
 
 
 def _failed(n: int, reason: str) -> SolveOutcome:
-    return SolveOutcome(u=np.full((n, 2), np.nan), status=["solver-failed"] * n, notes=[[] for _ in range(n)],
+    return SolveOutcome(u=np.full((n, 2), np.nan), status=[Status.SOLVER_FAILED] * n, notes=[[] for _ in range(n)],
                         solver_status="solver-failed", reason=reason)
 
 
 def summary_status(point_status: list[str], lp_status: str) -> str:
     """The summary's solver status in the package's vocabulary: the LP's status, or ``solver-failed`` /
     ``partly-solver-failed`` where points failed."""
-    failed = sum(1 for s in point_status if s == "solver-failed")
+    failed = sum(1 for s in point_status if s == Status.SOLVER_FAILED)
     if failed and failed == len(point_status):
         return "solver-failed"
     if failed:
@@ -487,7 +487,7 @@ def _certify_points(problem: "Problem", m: SectionModel, lam: np.ndarray, out: S
     u = np.array(out.u, dtype=float, copy=True)
     status = list(out.status)
     reasons: list[str] = []
-    ok = np.array([s in ("optimal", "target-unreachable") for s in status], dtype=bool) & \
+    ok = np.array([s in SOLVED_STATUSES for s in status], dtype=bool) & \
         np.all(np.isfinite(u), axis=1)
     if not ok.any():
         return u, status, reasons
@@ -499,7 +499,7 @@ def _certify_points(problem: "Problem", m: SectionModel, lam: np.ndarray, out: S
             names = names + ["held te_deflection"]
         if names:
             i = int(k[j])
-            status[i] = "solver-failed"
+            status[i] = Status.SOLVER_FAILED
             u[i] = np.nan
             reasons.append(f"lambda = {lam[i]:.6g}: the solver's point violates {', '.join(names)} "
                            f"(beyond {CHECK_TOL:g} relative); not reported")
@@ -516,7 +516,7 @@ def _solve_refined(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np
     for attempt in range(REFINE_ROUNDS + 1):
         out = optimise_points(problem, m, lam[idx], idx, backend, cont)
         u_in, st_in, reasons = _certify_points(problem, m, lam[idx], out, held)
-        solved = np.array([s in ("optimal", "target-unreachable") for s in st_in], dtype=bool)
+        solved = np.array([s in SOLVED_STATUSES for s in st_in], dtype=bool)
         # the schedule's continuity: the dense check of the interpolated schedule between solved points
         chk = dense_check(problem, m, lam[idx], np.where(solved[:, None], u_in, np.nan), pairs_of(idx),
                           lim.q_margin)
@@ -533,7 +533,7 @@ def _point_status(excl: list[str], idx: np.ndarray, st_in: list[str], binding: l
     active: list[list[str]] = [[] for _ in range(len(excl))]
     for j, i in enumerate(idx):
         status[i] = st_in[j]
-        here = binding[j] if st_in[j] in ("optimal", "target-unreachable") else []
+        here = binding[j] if st_in[j] in SOLVED_STATUSES else []
         # "<limit>@between": the limit binds between this point and a neighbour (not already at the point)
         active[i] = here + [a for a in notes[j] if not (a.endswith("@between") and a[:-8] in here)]
     return status, active
@@ -546,7 +546,7 @@ def _pointwise(problem: "Problem", m: SectionModel, lam: np.ndarray, idx: np.nda
     pw = optimise_points(problem, m, lam[idx], idx, backend, cont.without_rate())
     pu, pst, _ = _certify_points(problem, m, lam[idx], pw, held)
     plift, pgamma = np.full(nall, np.nan), np.full(nall, np.nan)
-    okp = np.array([s in ("optimal", "target-unreachable") for s in pst]) & np.all(np.isfinite(pu), axis=1)
+    okp = np.array([s in SOLVED_STATUSES for s in pst]) & np.all(np.isfinite(pu), axis=1)
     if okp.any():
         r = response_from_model(m, lam[idx][okp], pu[okp, 0], pu[okp, 1])
         plift[idx[okp]], pgamma[idx[okp]] = r.lift, np.abs(r.gamma)

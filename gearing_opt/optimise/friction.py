@@ -34,6 +34,7 @@ import numpy as np
 
 from ..dynamics.model import dynamic_model
 from ..dynamics.simulate import friction_band
+from ..options import EXCLUDED_STATUSES
 from .ratios import full_stick_travel
 
 if TYPE_CHECKING:
@@ -43,7 +44,6 @@ __all__ = ["add_friction_columns", "FRICTION_COLUMNS"]
 
 FRICTION_COLUMNS: tuple[str, ...] = ("friction_hidden_lift_N", "friction_hidden_lift_N_per_deg", "friction_masked")
 
-_EXCLUDED = ("excluded-divergence", "excluded-flutter")
 
 
 def add_friction_columns(result: "Result") -> "Result":
@@ -63,7 +63,7 @@ def add_friction_columns(result: "Result") -> "Result":
     gc = np.radians(s["gamma_cmd_deg"].to_numpy(dtype=float))
     status = s["status"].astype(str).to_numpy()
     for i in range(n):
-        if status[i] in _EXCLUDED or not math.isfinite(lift[i]):
+        if status[i] in EXCLUDED_STATUSES or not math.isfinite(lift[i]):
             continue
         try:
             band = friction_band(problem, float(lam[i]), (float(bc[i]), float(gc[i])))

@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from scipy import sparse
 
-__all__ = ["BlockLP", "LPSolution", "solve_block_lp", "Backend", "LPSolverError", "STATUS_MAP", "package_status"]
+from ..options import Backend
 
-Backend = Literal["clarabel", "cvxpy"]
+__all__ = ["BlockLP", "LPSolution", "solve_block_lp", "Backend", "LPSolverError", "STATUS_MAP", "package_status"]
 
 #: Clarabel tolerances: tight enough that the certification (1e-7) and the HiGHS agreement (1e-6)
 #: hold with margin; the LPs are tiny and well scaled (every limit row's bound is 1). 1e-10 makes

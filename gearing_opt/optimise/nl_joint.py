@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from ..options import Status
 from .limits import limit_specs
 from .nl_formulation import DEG, IPOPT_OPTIONS, SUCCESS, Block, Layout, point_block
 from .nl_setup import PointOutcome, Setup, stage_floor
@@ -190,13 +191,13 @@ def _certified(setup: "Setup", lam: np.ndarray, outcomes: list["PointOutcome"], 
         old = outcomes[j]
         notes = [n for n in old.notes if n != "target_lift"]
         # min-effort always has a target_cl (see nonlinear._setup); the None test only narrows
-        if (obj == "min-effort" and old.status == "optimal" and setup.target_cl is not None
+        if (obj == "min-effort" and old.status == Status.OPTIMAL and setup.target_cl is not None
                 and wv[lay.t] <= setup.target_cl * (1 + 1e-6) + 1e-12):
             notes.append("target_lift")
         if binding[k]:
             notes.append("rate_limit")
         if not all(c.ok for c in checks):
-            out[j] = PointOutcome(None, "infeasible", f"{status}; check failed", notes, iterations=0)
+            out[j] = PointOutcome(None, Status.INFEASIBLE, f"{status}; check failed", notes, iterations=0)
             continue
         out[j] = PointOutcome(wv, old.status, status, notes, checks, old.iterations, old.best_t)
     return out
@@ -209,7 +210,7 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
     if problem.schedule.rate_limit is None:
         raise ValueError("solve_joint needs [schedule] rate_limit (the joint NLP is the rate-limited schedule)")
     rate = float(problem.schedule.rate_limit)
-    part = [j for j, o in enumerate(outcomes) if o.status != "infeasible" and o.w is not None]
+    part = [j for j, o in enumerate(outcomes) if o.status != Status.INFEASIBLE and o.w is not None]
     if len(part) < 2:
         return outcomes, {"joint": "fewer than two solved points"}
     lay = nlp.layout
@@ -220,7 +221,7 @@ def solve_joint(setup: "Setup", nlp: "PointNLP", lam: np.ndarray, outcomes: list
     if status not in SUCCESS:
         out = list(outcomes)
         for j in part:
-            out[j] = PointOutcome(None, "infeasible", status, ["rate_limit"], iterations=0)
+            out[j] = PointOutcome(None, Status.INFEASIBLE, status, ["rate_limit"], iterations=0)
         return out, {"joint": status, "joint_iterations": js.iters}
     binding = _rate_binding(x, rate, lam, part, nb, lay)
     out = _certified(setup, lam, outcomes, part, x, status, binding, nb, lay)

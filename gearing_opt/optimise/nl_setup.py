@@ -12,6 +12,7 @@ import numpy as np
 
 from ..model.equilibrium import SectionModel
 from ..model.lift_factory import lift_model_for
+from ..options import SECTION_HELD_OBJECTIVES as HELD
 from .formulate import FLOOR_REL
 from .nl_check import PointCheck
 
@@ -20,7 +21,6 @@ if TYPE_CHECKING:
 
 __all__ = ["PointOutcome", "Setup", "make_setup", "stage_floor", "HELD"]
 
-HELD = ("max-control-power", "min-effort")
 
 
 @dataclass

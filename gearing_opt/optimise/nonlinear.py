@@ -30,12 +30,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import TYPE_CHECKING, Any, Literal, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from ..model.equilibrium import divergence_eigen_lambda, solve_response
 from ..model.response import StaticResponse
+from ..options import EXCLUDED_STATUSES, WARM_STARTS, Status, WarmStart
 from .assemble import build_result, empty_response, merge_response, schedule_frame
 from .certify import CertificationError
 from .continuity import continuity_summary
@@ -56,8 +57,6 @@ if TYPE_CHECKING:
 
 __all__ = ["solve_nonlinear", "PointOutcome", "WarmStart", "TABLE_MULTISTART", "NEAR_DEG"]
 
-WarmStart = Literal["convex", "zero"]
-_HELD = ("max-control-power", "min-effort")
 #: a start whose commands lie within this of an optimum already found is skipped [deg]
 NEAR_DEG = 0.5
 
@@ -176,16 +175,16 @@ def _solve_point(setup: Setup, nlp: PointNLP, lam: float, starts: Sequence[np.nd
     lay = nlp.layout
     a, statuses, iters = _stage1(setup, nlp, lam, starts, near_deg)
     if a is None:
-        return PointOutcome(None, "infeasible", statuses[0] if statuses else "not solved", iterations=iters)
+        return PointOutcome(None, Status.INFEASIBLE, statuses[0] if statuses else "not solved", iterations=iters)
     best = float(a.w[lay.t])
-    status, notes = "optimal", []
+    status, notes = Status.OPTIMAL, []
     if obj == "min-effort":
         assert setup.target_cl is not None
         reach = best >= setup.target_cl - 1e-9 * abs(setup.target_cl)
         floor = min(setup.target_cl, stage_floor(best)) if reach else stage_floor(best)
         b = nlp.solve(lam, a.w, (0.0, 0.0, 1.0), floor)
         if not reach:
-            status = "target-unreachable"
+            status = Status.TARGET_UNREACHABLE
     else:
         b = nlp.solve(lam, a.w, (0.0, 1.0, 1.0), stage_floor(best))
     iters += b.iterations
@@ -193,9 +192,9 @@ def _solve_point(setup: Setup, nlp: PointNLP, lam: float, starts: Sequence[np.nd
     checks = _check(setup, lam, b.w, nlp) if b.success else []
     if not b.success or not all(c.ok for c in checks):
         final, checks = a, _check(setup, lam, a.w, nlp)  # stage 1's point is certified
-        if obj == "min-effort" and status == "optimal":
-            status = "target-unreachable" if best < setup.target_cl else status  # type: ignore[operator]
-    if obj == "min-effort" and status == "optimal":
+        if obj == "min-effort" and status is Status.OPTIMAL:
+            status = Status.TARGET_UNREACHABLE if best < setup.target_cl else status  # type: ignore[operator]
+    if obj == "min-effort" and status is Status.OPTIMAL:
         t_now = float(final.w[lay.t])
         if t_now <= setup.target_cl * (1 + 1e-6) + 1e-12:  # type: ignore[operator]
             notes.append("target_lift")
@@ -230,7 +229,7 @@ def solve_nonlinear(problem: "Problem", *, multistart: int | None = None, seed: 
         multistart = TABLE_MULTISTART if table else 0
     if multistart < 0:
         raise ValueError(f"multistart must be >= 0, got {multistart}")
-    if warm_start not in ("convex", "zero"):
+    if warm_start not in WARM_STARTS:
         raise ValueError(f"warm_start must be 'convex' or 'zero', got {warm_start!r}")
     t0 = time.perf_counter()
     setup = make_setup(problem)
@@ -288,8 +287,8 @@ def _per_point(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], 
         o = outcomes[j]
         iters += o.iterations
         status[i], ipopt[i] = o.status, package_status(o.ipopt_status.split(";")[0].strip())
-        if o.status == "infeasible" or not o.checks:
-            status[i] = "infeasible"
+        if o.status == Status.INFEASIBLE or not o.checks:
+            status[i] = Status.INFEASIBLE
             active[i] = list(o.notes)
             continue
         for s, c in enumerate(o.checks):
@@ -345,7 +344,7 @@ def _overall_status(ipopt: list[str], status: list[str]) -> tuple[dict[str, int]
     counts: dict[str, int] = {}
     for ist in ipopt:
         counts[ist] = counts.get(ist, 0) + 1
-    solved = [s for s, st in zip(ipopt, status) if not st.startswith("excluded-")]
+    solved = [s for s, st in zip(ipopt, status) if st not in EXCLUDED_STATUSES]
     overall = "not-solved" if not solved else (
         "optimal" if all(s == "optimal" for s in solved) else
         "optimal-inaccurate" if all(s in ("optimal", "optimal-inaccurate") for s in solved) else "partly-solver-failed")
@@ -381,7 +380,7 @@ def _result(setup: Setup, lam: np.ndarray, idx: np.ndarray, excl: list[str], out
     resp = _worst_response(per_scen, n)
     binding = _binding(setup, per_scen, n)
     for j, i in enumerate(idx):
-        if status[i] != "infeasible":
+        if status[i] != Status.INFEASIBLE:
             active[i] = binding[i] + [x for x in outcomes[j].notes if x not in binding[i]]
     scen_frame = _scenario_frame(setup, per_scen, status, n)
     extra, overall = _extra_summary(problem, lam, status, ipopt, iters, max(1, len(idx)), info, linear_schedule)

@@ -27,6 +27,7 @@ from ..aero.derivatives import Derivatives
 from ..aero.paper import paper_derivatives
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import LinearMaps, linear_maps, response_from_model
+from ..options import Status
 from .assemble import build_result, empty_response, merge_response, schedule_frame
 from .continuity import (Continuity, LazyCoupling, continuity_of, continuity_summary, dense_check, grid_block,
                          pairs_of, schedule_coupling)
@@ -278,7 +279,7 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
     u, failed = pts.u, pts.failed
     status = list(excl)
     for j, i in enumerate(idx):
-        status[i] = "solver-failed" if failed[j] else "optimal"
+        status[i] = Status.SOLVER_FAILED if failed[j] else Status.OPTIMAL
     chk = None
     if n:
         chks = [dense_check(p, m, li, u, pairs, cont.q_margin) for (_, p), m in zip(scen, models)]
@@ -291,7 +292,7 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
              **continuity_summary(problem, lam, status, lam_f, f_src, chk, None, pts.reasons,
                                  (pts.shortfall[0], None if pts.shortfall[1] is None else float(li[pts.shortfall[1]]))),
              "scenarios": {name: d.as_dict() for name, d in problem.scenario_derivatives},
-             "worst_scenario": [names[w[i]] if status[i] == "optimal" else None for i in range(n_all)]}
+             "worst_scenario": [names[w[i]] if status[i] == Status.OPTIMAL else None for i in range(n_all)]}
     res = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex",
                        solver_status="partly-solver-failed" if failed.any() and not failed.all()
                        else pts.solver_status,

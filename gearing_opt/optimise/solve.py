@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from ..options import SOLVERS
+
 if TYPE_CHECKING:
     from ..spec import Problem
     from .result import Result
 
 __all__ = ["solve"]
-
-SOLVERS = ("convex", "nonlinear")
 
 
 def solve(problem: "Problem", solver: str | None = None, **kwargs: Any) -> "Result":

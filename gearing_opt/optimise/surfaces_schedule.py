@@ -180,7 +180,7 @@ def _solve_robust(problem: SurfacesProblem, backend: Backend, working_set: bool,
         lp = sol.lp
         u[idx] = lp.commands
         for j, i in enumerate(idx):
-            status[i] = lp.status[j].value
+            status[i] = lp.status[j]
         for v, a, sv, sa in zip(values, active_sc, sol.values, sol.active):
             v[idx] = sv
             for j, i in enumerate(idx):
@@ -219,7 +219,7 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
         lp = _solve(problem, system, idx, target, cont, backend, working_set)
         u[idx], y[idx] = lp.commands, lp.values
         for j, i in enumerate(idx):
-            status[i], active[i] = lp.status[j].value, lp.active[j]
+            status[i], active[i] = lp.status[j], lp.active[j]
         if cont.rates:  # what the rate rows cost: the lift of the same schedule without them (te/le's rule)
             pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
             pointwise = np.full(n, np.nan)

@@ -65,15 +65,15 @@ issue 10 ("Optimisers over named variables"); docs/system.md.
 from __future__ import annotations
 
 import dataclasses
-import enum
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..options import SYSTEM_LP_OBJECTIVES as OBJECTIVES
+from ..options import SOLVED_STATUSES, Status, SystemObjective
 from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..system.recession import clearly_full_rank, recession
@@ -92,9 +92,6 @@ from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_
 __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES",
            "SystemContinuity"]
 
-SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-min-output"]
-#: the objectives, in the order of the module docstring
-OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "max-min-output")
 #: a returned schedule whose largest |y| / bound exceeds 1 + CHECK_TOL but not 1 + CONTRACT_TOL (an interior-point
 #: answer at a limit far smaller than the others, e.g. a 0.01 deg tab) is scaled by bound / |y| before
 #: certification, where the objective has no held row and no target: every limit and coupling row is
@@ -103,16 +100,6 @@ OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "m
 CONTRACT_TOL = 1e-5
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
 _PHASE1_TOL = 1e-7
-
-
-class Status(str, enum.Enum):
-    """Per-point status of a schedule (one vocabulary; the solver's own words stay in ``solver_status``)."""
-
-    OPTIMAL = "optimal"
-    INFEASIBLE = "infeasible"
-    UNBOUNDED = "unbounded"
-    EXCLUDED_DIVERGENCE = "excluded-divergence"
-    TARGET_UNREACHABLE = "target-unreachable"
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
@@ -765,7 +752,7 @@ def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[Outp
     prices, obj = np.full((n, len(lims)), np.nan), np.full(n, np.nan)
     for j, i in enumerate(idx):
         status[i], active[i] = out.status[j], out.notes[j]
-    solved = np.array([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in out.status], dtype=bool)
+    solved = np.array([s in SOLVED_STATUSES for s in out.status], dtype=bool)
     pts = idx[solved]
     u[pts], prices[idx] = out.u[solved], out.prices
     if pts.size:
@@ -845,7 +832,7 @@ class _Spec:
 def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
            lims: tuple[OutputLimit, ...], q_margin: float, status: Sequence[Status]) -> SystemCheck:
     """The dense check of the interpolated schedule between solved neighbours (and across the q margin)."""
-    ok = np.array([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in status], dtype=bool)
+    ok = np.array([s in SOLVED_STATUSES for s in status], dtype=bool)
     uu = np.where(ok[:, None], u, np.nan)
     return system_dense_check(system, q, x, uu, pairs_of(np.flatnonzero(ok)) if ok.size > 1 else np.zeros(0, int),
                               lims, q_margin)
@@ -1075,7 +1062,7 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
     values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
     active = list(rd.notes)
-    pts = np.flatnonzero([s is Status.OPTIMAL or s is Status.TARGET_UNREACHABLE for s in rd.status])
+    pts = np.flatnonzero([s in SOLVED_STATUSES for s in rd.status])
     factor = 1.0
     if pts.size:
         rd.u[pts], y, t = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
@@ -1118,7 +1105,7 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
         u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
         for j, i in enumerate(idx):
             status[i] = res.status[j]
-    ok = np.array([status[i] is Status.OPTIMAL or status[i] is Status.TARGET_UNREACHABLE for i in idx], dtype=bool)
+    ok = np.array([status[i] in SOLVED_STATUSES for i in idx], dtype=bool)
     seed = np.ones((idx.size, 2 * L), dtype=bool)
     if ok.any():
         y = sp.system.response(sp.q[idx[ok]], u[ok])

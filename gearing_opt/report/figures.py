@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from ..options import Status
 from ..optimise.ratios import control_power_per_deg, full_stick_travel
 from .pole import broken_at_pole
 from .tables import DerivedNumbers, gearing_label
@@ -371,7 +372,7 @@ def _binding_panel(ctx: _Ctx, ax2: "Axes") -> None:
     active = s["active_constraints"].fillna("").astype(str).tolist()
     names = sorted({n for a in active for n in a.split(";") if n})
     status = s["status"].astype(str).tolist()
-    rows = names + sorted({v for v in status if v != "optimal"})
+    rows = names + sorted({v for v in status if v != Status.OPTIMAL})
     for i, n in enumerate(rows):
         if n in names:
             pts = [xv for xv, a in zip(xs, active) if n in a.split(";")]

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..options import Status
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range, weak_guard_advice
 
@@ -115,14 +116,14 @@ def _derived_section(d: DerivedNumbers, marks: Landmarks, problem: "Problem") ->
 
 def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
     sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-    solved = schedule[schedule["status"] == "optimal"]["lambda"]
+    solved = schedule[schedule["status"] == Status.OPTIMAL]["lambda"]
     lam_max = float(solved.max()) if len(solved) else float(schedule["lambda"].max())
     rows = [(g.gearing, g.r, _reversal(g.lambda_reversal), _reversal(g.first_reversal, "none on grid"),
              _reversal(g.stick_reversed_from, "never"), _newton(g.mean_gain_N), _newton(g.min_gain_N), g.points)
             for g in gains]
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
             if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
-    ok = schedule[schedule["status"] == "optimal"]
+    ok = schedule[schedule["status"] == Status.OPTIMAL]
     te_reversed = ok[pd.to_numeric(ok["beta_deg"], errors="coerce") < 0]
     if not te_reversed.empty:
         note += (f" From lambda = {fmt(float(te_reversed['lambda'].min()))} the optimum deflects the TE up "
@@ -158,7 +159,7 @@ def _newton(x: float) -> str:
 def _headline(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
     """Two sentences a reader takes away: the lift the schedule reaches, what it gains over the TE-only
     wing, and where that wing and the schedule reverse."""
-    ok = schedule[schedule["status"] == "optimal"]
+    ok = schedule[schedule["status"] == Status.OPTIMAL]
     if ok.empty:
         return ["**In short:** no grid point has an optimal schedule (see Status)."]
     lam = ok["lambda"].to_numpy(float)
@@ -213,7 +214,7 @@ def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any
     lam_col, r_col = schedule["lambda"].to_numpy(float), schedule["r"].to_numpy(float)
     lift_col, status_col = schedule["lift_N"].to_numpy(float), schedule["status"].tolist()
     for i in range(min(len(schedule), len(lin["lambda"]))):
-        if status_col[i] != "optimal" or lin["status"][i] != "optimal":
+        if status_col[i] != Status.OPTIMAL or lin["status"][i] != Status.OPTIMAL:
             continue
         lift_lin = float(lin["lift_N"][i])
         ratio = lift_col[i] / lift_lin if lift_lin else float("nan")
@@ -327,7 +328,7 @@ def _rate_cost_section(problem: Problem, schedule: pd.DataFrame, summary: Mappin
     guard = _guard_sentence(summary)
     if not isinstance(cost, Mapping):
         return ["## Cost of continuity", "", guard] if guard else []
-    ok = (schedule["status"].astype(str) == "optimal").to_numpy()
+    ok = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy()
     lam = schedule["lambda"].to_numpy(float)[ok]
     if "pointwise_lift_N" in schedule.columns:
         given = (pd.to_numeric(schedule["pointwise_lift_N"], errors="coerce")

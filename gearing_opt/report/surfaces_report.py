@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..options import Status
 from ..optimise.continuity import rate_cost
 from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
@@ -62,7 +63,7 @@ def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
     p = res.problem
     lam = p.lambdas
     lift = res.output("lift")
-    ok = np.array([st == "optimal" for st in res.status]) & np.isfinite(lift)
+    ok = np.array([st == Status.OPTIMAL for st in res.status]) & np.isfinite(lift)
     out = []
     for k, b in enumerate(res.baselines):
         g = dict(zip(b.inputs, (float(v) for v in b.direction)))

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 import pandas as pd
 
+from ..options import Status
 if TYPE_CHECKING:
     from ..spec import Problem
 
@@ -162,7 +163,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         return rows
     s_lam = schedule["lambda"].to_numpy(float)
     s_lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    s_ok = (schedule["status"].astype(str).to_numpy() == "optimal") & np.isfinite(s_lift)
+    s_ok = (schedule["status"].astype(str).to_numpy() == Status.OPTIMAL) & np.isfinite(s_lift)
     order = np.argsort(s_lam, kind="stable")
     s_sorted = s_lam[order]
     labels = np.array([gearing_label(g) for g in baselines["gearing"].tolist()], dtype=object)

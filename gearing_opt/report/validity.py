@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping
 import numpy as np
 import pandas as pd
 
+from ..options import Status
 from .tables import derived_numbers
 
 if TYPE_CHECKING:
@@ -242,7 +243,7 @@ def valid_range(schedule: pd.DataFrame, summary: Mapping[str, Any] | None = None
                           str(vr.get("ends_by", "last-grid-point")))
     lam = schedule["lambda"].to_numpy(float)
     status = schedule["status"].astype(str).to_numpy()
-    ok = np.flatnonzero(status == "optimal")
+    ok = np.flatnonzero(status == Status.OPTIMAL)
     if ok.size == 0:
         return ValidRange(math.nan, math.nan, "no-valid-point")
     last = int(ok[-1])
@@ -250,7 +251,7 @@ def valid_range(schedule: pd.DataFrame, summary: Mapping[str, Any] | None = None
         ends = "last-grid-point"
     else:
         nxt = status[last + 1]
-        ends = {"excluded-divergence": "divergence-margin", "excluded-flutter": "flutter-margin"}.get(nxt, nxt)
+        ends = {Status.EXCLUDED_DIVERGENCE: "divergence-margin", Status.EXCLUDED_FLUTTER: "flutter-margin"}.get(nxt, nxt)
     return ValidRange(float(lam[ok[0]]), float(lam[last]), ends)
 
 

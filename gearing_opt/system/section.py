@@ -30,21 +30,20 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal
 
 import numpy as np
 
 from ..aero.derivatives import Derivatives
 from ..model.equilibrium import SectionModel
+from ..options import SURFACE_EDGES as EDGES
+from ..options import SurfaceEdge as Edge
 from .limits import OutputLimit
 from .linear import NAME_PATTERN, LinearAeroelasticSystem
 
 __all__ = ["Surface", "SectionParameters", "EDGES", "RESERVED_OUTPUTS", "section_system", "two_surfaces",
            "system_from_model", "torque_limits"]
 
-Edge = Literal["trailing", "leading"]
 #: the hinge-line positions a surface may have
-EDGES: tuple[str, ...] = ("trailing", "leading")
 #: section outputs a surface may not be named after
 RESERVED_OUTPUTS: tuple[str, ...] = ("alpha", "lift", "cl", "plunge")
 

@@ -18,13 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..options import WING_AERODYNAMICS as AERODYNAMICS
 from ..system.linear import NAME_PATTERN
 from ..system.section import Surface
 
 __all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS"]
-
-#: the aerodynamic models of a wing
-AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
 
 #: outputs of every wing system; no surface may be named after them
 WING_OUTPUTS: tuple[str, ...] = ("lift", "roll_moment", "root_bending", "root_torsion", "tip_twist")

@@ -44,6 +44,8 @@ from .. import schema as S
 from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
 from ..problem_file import TableReader, check_tables, read_problem_file
+from ..options import WING_AERO_SOURCES, WING_HINGE_SOURCES
+from ..options import WING_OBJECTIVES as OBJECTIVES
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
@@ -54,8 +56,6 @@ from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
            "AERODYNAMICS"]
 
-#: schedule objectives of a wing file
-OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-load")
 
 _NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"
 _TOP = {"name": Field(S.text(_NAME_RE, "letters, digits, '.', '_' or '-', starting with a letter or digit"), None),
@@ -78,9 +78,9 @@ _WING = {
     "air_density": Field(S.positive(), 1.225),
 }
 _AERO = {
-    "source": Field(S.choice("thin-airfoil", "table"), "thin-airfoil"),
+    "source": Field(S.choice(*WING_AERO_SOURCES), "thin-airfoil"),
     "cl_alpha": Field(S.real(0.0, 100.0, lo_open=True), None),
-    "hinge_source": Field(S.choice("thin-airfoil", "none"), "thin-airfoil"),
+    "hinge_source": Field(S.choice(*WING_HINGE_SOURCES), "thin-airfoil"),
 }
 _LIMITS = {
     "root_bending_Nm": Field(S.positive(), None),
