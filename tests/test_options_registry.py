@@ -38,12 +38,10 @@ def test_no_option_list_outside_the_registry() -> None:
         if path == PKG / "options.py":
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Assign):
-                targets, value = node.targets, node.value
-            elif isinstance(node, ast.AnnAssign):
-                targets, value = [node.target], node.value
-            else:
+            if not isinstance(node, (ast.Assign, ast.AnnAssign)):
                 continue
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            value = node.value
             names = [t.id for t in targets if isinstance(t, ast.Name)]
             if _string_list(value) and any(n.endswith(SUFFIXES) for n in names):
                 bad.append(f"{path.relative_to(ROOT)}:{node.lineno} {names}")

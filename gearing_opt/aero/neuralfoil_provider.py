@@ -21,10 +21,10 @@ from types import ModuleType
 import numpy as np
 
 from gearing_opt.aero.derivatives import Derivatives
-from gearing_opt.aero.naca import TrailingEdge, section_nodes
+from gearing_opt.aero.naca import section_nodes
 from gearing_opt.aero.panel import deflect_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
-from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel
+from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel, TrailingEdge
 
 __all__ = ["neuralfoil_derivatives", "selig_coordinates"]
 

@@ -47,9 +47,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearing_opt.aero.derivatives import DERIVATIVE_FIELDS, Derivatives
-from gearing_opt.aero.naca import Naca4, SectionNodes, TrailingEdge, section_nodes
+from gearing_opt.aero.naca import Naca4, SectionNodes, section_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
-from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel
+from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel, TrailingEdge
 
 __all__ = [
     "PanelSolution",
