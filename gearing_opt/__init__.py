@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imported on first use
     from .aero.derivatives import Derivatives
-    from .api import Result, SurfacesSolution, WingSolution, load, solve
+    from .api import Result, Solution, SurfacesSolution, WingSolution, load, solve
     from .model import (
         SectionModel,
         StaticResponse,
@@ -72,6 +72,7 @@ if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imp
 _LAZY: dict[str, str] = {
     "Derivatives": ".aero.derivatives",
     "Result": ".api",
+    "Solution": ".api",
     "SurfacesSolution": ".api",
     "WingSolution": ".api",
     "load": ".api",
@@ -199,6 +200,7 @@ __all__ = [
     "derivatives",
     "solve",
     "calibrate",
+    "Solution",
     "Result",
     "SurfacesSolution",
     "WingSolution",

@@ -1,17 +1,15 @@
-"""The Python API's load, solve and results: ``go.load(path)`` (any kind of problem file) and
-``go.solve(problem, ...)`` -> ``go.Result`` (te/le section), ``go.SurfacesSolution`` (``[[surface]]`` file) or
-``go.WingSolution`` (``[wing]`` file).
+"""The Python API's load, solve and result: ``go.load(path)`` (any kind of problem file) and
+``go.solve(problem, ...)`` -> :class:`Solution` (``go.Solution``) for every kind of problem (te/le section,
+``[[surface]]`` file, ``[wing]`` file) and every solver. ``go.Result``, ``go.SurfacesSolution`` and
+``go.WingSolution`` are the same class (aliases kept for scripts; ``Solution.kind`` tells the kinds apart).
 
-The optimisers return plain data (:class:`gearing_opt.optimise.result.Result`: the problem, the
-contract's tables and the summary); this module wraps it for a user: writing the result folder,
-figures as matplotlib objects, the shadow prices as a table, and a ``lam`` alias of the ``lambda``
-column (``lambda`` is a Python keyword, so ``res.schedule.query("lambda < 1")`` cannot work;
-``res.schedule.query("lam < 1")`` does). The alias is in the API's frame only, never in
-``schedule.csv``.
-
-The n-surface and wing results hold the tables of their result folder as DataFrames built by the functions
-the command line writes them with (:func:`gearing_opt.dispatch.tables_any`), write the same folder
-(:func:`gearing_opt.dispatch.write_any`) and draw the report's figures as matplotlib objects.
+The optimisers return plain data (:class:`gearing_opt.optimise.result.Result`, ``SurfacesResult``,
+``WingResult``); a :class:`Solution` wraps one for a user: the result folder's tables as DataFrames (built by the
+functions the writers use, :func:`gearing_opt.dispatch.tables_any`), ``summary.json``'s dict, the shadow prices
+as one table, figures as matplotlib objects (new, or drawn into a given Axes) and writing the result folder
+(:func:`gearing_opt.dispatch.write_any`). A te/le schedule frame carries a ``lam`` alias of the ``lambda`` column
+(``lambda`` is a Python keyword, so ``res.schedule.query("lambda < 1")`` cannot work; ``res.schedule.query("lam <
+1")`` does); the alias is in the API's frame only, never in ``schedule.csv``.
 
 Everything heavy (pandas, the optimisers, matplotlib) is imported when first used, so ``import
 gearing_opt`` stays cheap.
@@ -19,28 +17,29 @@ gearing_opt`` stays cheap.
 
 from __future__ import annotations
 
-import importlib
+import html
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Mapping, overload
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .optimise.result import Result as SolvedSchedule
-    from .optimise.surfaces_schedule import SurfacesResult
-    from .optimise.wing_schedule import WingResult
+    from .dispatch import AnyResult
     from .problem import Problem
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
 
-__all__ = ["Result", "SurfacesSolution", "WingSolution", "load", "solve", "SOLVERS", "SOLVER_OPTIONS",
-           "KIND_OPTIONS", "LAMBDA_ALIAS"]
+__all__ = ["Solution", "Result", "SurfacesSolution", "WingSolution", "load", "solve", "SOLVERS", "SOLVER_OPTIONS",
+           "KIND_OPTIONS", "PLOT_OPTIONS", "LAMBDA_ALIAS", "SHADOW_PRICE_COLUMNS"]
 
 SolverName = Literal["convex", "nonlinear"]
 BackendName = Literal["clarabel", "cvxpy"]
 WarmStartName = Literal["convex", "zero"]
+KindName = Literal["section", "surfaces", "wing"]
 
 SOLVERS: tuple[str, ...] = ("convex", "nonlinear")
 #: the options of ``go.solve`` and the solver each one belongs to
@@ -50,135 +49,97 @@ SOLVER_OPTIONS: dict[str, str] = {"backend": "convex", "multistart": "nonlinear"
 #: kinds: their schedules are LPs); any other option given for that kind is a ValueError
 KIND_OPTIONS: dict[str, tuple[str, ...]] = {"section": ("solver", "backend", "multistart", "seed", "warm_start"),
                                             "surfaces": ("solver", "backend"), "wing": ("solver",)}
+#: the options of ``Solution.plot`` each kind takes (besides ``ax``)
+PLOT_OPTIONS: dict[str, tuple[str, ...]] = {"section": ("x",), "surfaces": (), "wing": ()}
 #: the schedule frame's alias of ``lambda`` (a Python keyword) for ``DataFrame.query`` and attribute access
 LAMBDA_ALIAS = "lam"
-#: columns of :attr:`Result.shadow_prices`
-SHADOW_PRICE_COLUMNS: tuple[str, ...] = ("lambda", "limit", "price", "unit")
+#: columns of :attr:`Solution.shadow_prices`, every kind
+SHADOW_PRICE_COLUMNS: tuple[str, ...] = ("lambda", "limit", "price", "unit", "dynamic_pressure_Pa")
+#: the objective's unit of the n-surface and wing objectives, by the output maximised (``"deg"``: an effort in
+#: degrees of deflection, the LP's radians converted)
+_OBJECTIVE_OUTPUT: dict[str, str] = {"max-lift": "lift", "max-control-power": "lift", "robust-max-lift": "lift",
+                                     "max-roll": "roll_moment", "min-load": "root_bending", "min-effort": ""}
 
 
-@dataclass(frozen=True)
-class Result:
-    """A solved schedule (what :func:`gearing_opt.solve` returns).
+def plot_kinds(kind: str) -> tuple[str, ...]:
+    """The figure kinds :meth:`Solution.plot` draws for a solution of ``kind`` (``"section"``, ``"surfaces"``,
+    ``"wing"``): the report layer's ``FIGURE_KINDS``, ``SURFACES_FIGURE_KINDS``, ``WING_FIGURE_KINDS``."""
+    if kind == "section":
+        from .report.figures import FIGURE_KINDS
+
+        return FIGURE_KINDS
+    if kind == "surfaces":
+        from .report.figures import SURFACES_FIGURE_KINDS
+
+        return SURFACES_FIGURE_KINDS
+    from .report.wing_figures import WING_FIGURE_KINDS
+
+    return WING_FIGURE_KINDS
+
+
+class _PlotKinds:
+    """``Solution.PLOT_KINDS``: kind -> :func:`plot_kinds` (the report modules imported on first access)."""
+
+    def __get__(self, obj: object, owner: type | None = None) -> dict[str, tuple[str, ...]]:
+        return {k: plot_kinds(k) for k in KIND_OPTIONS}
+
+
+@dataclass(frozen=True, eq=False)  # holds DataFrames
+class Solution:
+    """A solved schedule of any kind (what :func:`gearing_opt.solve` returns); ``go.Result``,
+    ``go.SurfacesSolution`` and ``go.WingSolution`` are this class.
 
     Attributes
     ----------
-    problem : Problem
-    schedule : DataFrame        one row per lambda: the contract's ``schedule.csv`` columns, then ``lam``
-                                (the same values as ``lambda``, for ``schedule.query("lam < 1")``)
-    baselines : DataFrame       long format, the contract's ``baselines.csv`` columns
-    scenarios : DataFrame or None   robust-max-lift only: schedule columns plus ``scenario``
-    summary : dict              what ``summary.json`` holds (floats; inf and NaN as floats)
+    problem : Problem | SurfacesProblem | WingProblem
+    kind : "section" | "surfaces" | "wing"
+    schedule : DataFrame     one row per point: ``schedule.csv``'s columns and values (full precision); te/le:
+                             the solver's schedule (``schedule.csv`` without the per-surface ``te_*``/``le_*``
+                             columns) then ``lam`` (= ``lambda``, for ``schedule.query("lam < 1")``)
+    baselines : DataFrame    ``baselines.csv``'s; empty (no columns) where the folder has none
+    scenarios : DataFrame or None   ``scenarios.csv``'s (robust-max-lift); None where not robust
+    summary : dict           what ``summary.json`` holds (non-finite floats as floats)
+    tables : mapping         every CSV of the result folder, file name -> DataFrame, exactly its columns and values
+    result : the optimiser's plain result (``optimise.result.Result``, ``SurfacesResult``, ``WingResult``)
     """
 
-    problem: "Problem"
+    problem: "Problem | SurfacesProblem | WingProblem"
+    kind: KindName
     schedule: "pd.DataFrame"
     baselines: "pd.DataFrame"
     scenarios: "pd.DataFrame | None"
     summary: dict[str, Any]
+    tables: Mapping[str, "pd.DataFrame"]
+    result: "AnyResult"
+
+    #: kind -> the figure kinds :meth:`plot` draws (:func:`plot_kinds`)
+    PLOT_KINDS = _PlotKinds()
 
     @classmethod
-    def from_solved(cls, solved: "SolvedSchedule") -> "Result":
-        """The user's result of an optimiser's plain one (adds the ``lam`` column to a copy of the schedule)."""
-        sched = solved.schedule
-        if LAMBDA_ALIAS not in sched.columns and "lambda" in sched.columns:
-            sched = sched.assign(**{LAMBDA_ALIAS: sched["lambda"].to_numpy()})
-        return cls(problem=solved.problem, schedule=sched, baselines=solved.baselines, scenarios=solved.scenarios,
-                   summary=solved.summary)
-
-    def solved(self) -> "SolvedSchedule":
-        """The optimiser's plain result: the contract's tables exactly, without the ``lam`` alias."""
-        from .optimise.result import Result as SolvedSchedule
-
-        sched = self.schedule.drop(columns=[LAMBDA_ALIAS]) if LAMBDA_ALIAS in self.schedule.columns else self.schedule
-        return SolvedSchedule(problem=self.problem, schedule=sched, baselines=self.baselines,
-                              scenarios=self.scenarios, summary=self.summary)
-
-    def write(self, out_dir: str | Path, figures: bool = True) -> Path:
-        """Write ``out_dir/<name>/`` whole or not at all (tables, summary, report; figures unless
-        ``figures=False``), as ``gearing-opt solve`` does, with ``.inputs-hash`` when the problem came
-        from a file.
-
-        Returns
-        -------
-        Path   ``out_dir/<name>``
-        """
-        from .output import write_result
-
-        return write_result(self.solved(), out_dir, figures=figures)
-
-    def plot(self, kind: str, x: str | None = None) -> "Figure":
-        """One of the report's figures as a matplotlib ``Figure`` (restyle it, ``fig.savefig(...)``).
-
-        Parameters
-        ----------
-        kind : one of ``gearing_opt.report.figures.FIGURE_KINDS`` (e.g. ``"schedule"``)
-        x : the horizontal axis, ``"lambda"`` (the figures' default), or another the report layer offers
-            (velocity, dynamic pressure); None: the default
-
-        Raises
-        ------
-        ValueError   an unknown ``kind`` or ``x`` (the message lists the valid ones)
-        """
-        figures = importlib.import_module("gearing_opt.report.figures")
-        make_figure = getattr(figures, "make_figure", None)
-        if make_figure is None:
-            raise NotImplementedError("Result.plot needs gearing_opt.report.figures.make_figure, which this "
-                                      "version of the report layer does not have")
-        solved = self.solved()
-        kwargs: dict[str, Any] = {"scenarios": solved.scenarios}
-        if x is not None:
-            kwargs["x"] = x
-        fig: Figure = make_figure(kind, solved.problem, solved.schedule, solved.baselines, solved.summary, **kwargs)
-        return fig
-
-    @property
-    def shadow_prices(self) -> "pd.DataFrame":
-        """The shadow prices of the binding limits as a long table: one row per (limit, lambda) where the
-        limit binds, columns ``lambda, limit, price, unit`` (``price`` in ``unit``: the objective's
-        gain per degree of an angle limit, per N m of a torque limit, per unit of ``cl_max``; from
-        ``summary["shadow_prices"]``). Empty (with those columns) when no limit binds or the solver
-        reports no dual values (min-effort, nonlinear)."""
-        import math
-
-        import pandas as pd
-
-        lam = self.schedule["lambda"].to_numpy(dtype=float)
-        rows: list[tuple[float, str, float, str]] = []
-        prices = self.summary.get("shadow_prices") or {}
-        for limit, entry in prices.items():
-            if not isinstance(entry, dict):
-                continue
-            unit = str(entry.get("unit", ""))
-            values = entry.get("values") or []
-            for i, v in enumerate(values):
-                if i < len(lam) and v is not None and isinstance(v, (int, float)) and not math.isnan(v):
-                    rows.append((float(lam[i]), str(limit), float(v), unit))
-        frame = pd.DataFrame(rows, columns=list(SHADOW_PRICE_COLUMNS))
-        return frame.sort_values(["limit", "lambda"], kind="stable", ignore_index=True)
-
-
-@dataclass(frozen=True, eq=False)  # holds DataFrames
-class _FolderSolution:
-    """The shared part of :class:`SurfacesSolution` and :class:`WingSolution`."""
-
-    schedule: "pd.DataFrame"
-    baselines: "pd.DataFrame"
-    tables: Mapping[str, "pd.DataFrame"]
-    summary: dict[str, Any]
-
-    @staticmethod
-    def _parts(solved: "SurfacesResult | WingResult") -> dict[str, Any]:
+    def from_solved(cls, solved: "AnyResult") -> "Solution":
+        """The user's solution of an optimiser's plain result (any kind)."""
         import pandas as pd
 
         from .dispatch import summary_any, tables_any
+        from .optimise.result import Result as SolvedSchedule
+        from .optimise.wing_schedule import WingResult
 
         tables = tables_any(solved)
-        empty = pd.DataFrame()
-        return {"schedule": tables["schedule.csv"], "baselines": tables.get("baselines.csv", empty),
-                "tables": tables, "summary": summary_any(solved)}
+        summary = summary_any(solved)
+        if isinstance(solved, SolvedSchedule):
+            sched = solved.schedule
+            if LAMBDA_ALIAS not in sched.columns and "lambda" in sched.columns:
+                sched = sched.assign(**{LAMBDA_ALIAS: sched["lambda"].to_numpy()})
+            return cls(problem=solved.problem, kind="section", schedule=sched, baselines=solved.baselines,
+                       scenarios=solved.scenarios, summary=summary, tables=tables, result=solved)
+        kind: KindName = "wing" if isinstance(solved, WingResult) else "surfaces"
+        return cls(problem=solved.problem, kind=kind, schedule=tables["schedule.csv"],
+                   baselines=tables.get("baselines.csv", pd.DataFrame()), scenarios=tables.get("scenarios.csv"),
+                   summary=summary, tables=tables, result=solved)
 
-    def _solved(self) -> "SurfacesResult | WingResult":
-        raise NotImplementedError
+    def solved(self) -> "AnyResult":
+        """The optimiser's plain result (``.result``; te/le: the contract's tables exactly, without ``lam``)."""
+        return self.result
 
     def write(self, out_dir: str | Path, figures: bool = True) -> Path:
         """Write ``out_dir/<name>/`` whole or not at all, the folder ``gearing-opt solve`` writes (tables, summary,
@@ -190,100 +151,162 @@ class _FolderSolution:
         """
         from .dispatch import write_any
 
-        return write_any(self._solved(), out_dir, figures=figures)
+        return write_any(self.result, out_dir, figures=figures)
 
+    def plot(self, kind: str, ax: "Axes | None" = None, **opts: Any) -> "Figure":
+        """One of the report's figures as a matplotlib ``Figure`` (restyle it, ``fig.savefig(...)``).
 
-@dataclass(frozen=True, eq=False)
-class SurfacesSolution(_FolderSolution):
-    """A solved n-surface (``[[surface]]``) schedule (what :func:`gearing_opt.solve` returns for one).
+        Parameters
+        ----------
+        kind : one of ``Solution.PLOT_KINDS[self.kind]`` (te/le e.g. ``"schedule"``; ``[[surface]]`` e.g.
+               ``"surfaces_lift"``, or the stem of its file in the result folder, ``"lift"``; wing e.g. ``"roll"``)
+        ax : matplotlib Axes, optional
+            Draw into this Axes and return its figure (not resized or re-laid out); None: a new Figure each call.
+            Of a two-panel figure (te/le ``schedule``, ``limits``; ``surfaces_limits``; wing ``gearing``,
+            ``spanwise``) only the main, upper panel is drawn into ``ax``.
+        opts : ``PLOT_OPTIONS[self.kind]``: te/le ``x``, the horizontal axis (``"lambda"``, the default,
+               ``"velocity_m_s"``, ``"dynamic_pressure_Pa"``); none for the other kinds
 
-    Attributes
-    ----------
-    problem : SurfacesProblem
-    schedule : DataFrame     ``schedule.csv``'s columns and values (full precision), one row per lambda
-    baselines : DataFrame    ``baselines.csv``'s; empty (no columns) when the folder has no baselines.csv
-    tables : mapping         every CSV of the result folder, file name -> DataFrame (``.scenarios``:
-                             ``scenarios.csv``, None when absent)
-    summary : dict           what ``summary.json`` holds (non-finite floats as floats)
-    result : SurfacesResult  the optimiser's result (arrays in SI units, the system, the LP's status)
-    """
+        Raises
+        ------
+        ValueError   an unknown ``kind``, option or ``x`` (one line naming the valid ones)
+        TypeError    ``ax`` is not a matplotlib Axes
+        """
+        allowed = plot_kinds(self.kind)
+        stems: dict[str, str] = {}
+        if self.kind == "surfaces":
+            from .report.figures import SURFACES_FIGURES
 
-    problem: "SurfacesProblem"
-    result: "SurfacesResult"
+            stems = {name.rsplit(".", 1)[0]: k for name, (k, _) in SURFACES_FIGURES.items()}
+        kind = stems.get(kind, kind)
+        if kind not in allowed:
+            raise ValueError(f"kind must be one of {', '.join(allowed)}, got {kind!r}")
+        bad = [k for k in opts if k not in PLOT_OPTIONS[self.kind]]
+        if bad:
+            raise ValueError(f"plot option {bad[0]}={opts[bad[0]]!r} does not apply to a {self.kind} solution (its "
+                             f"options: {', '.join(('ax',) + PLOT_OPTIONS[self.kind])})")
+        if ax is not None:
+            from matplotlib.axes import Axes
 
-    @classmethod
-    def from_solved(cls, solved: "SurfacesResult") -> "SurfacesSolution":
-        """The user's result of the optimiser's."""
-        return cls(problem=solved.problem, result=solved, **cls._parts(solved))
+            if not isinstance(ax, Axes):
+                raise TypeError(f"ax must be a matplotlib Axes, got {type(ax).__name__} {ax!r} (give x= by keyword)")
+        fig: Figure
+        if self.kind == "section":
+            from .report.figures import make_figure
 
-    def _solved(self) -> "SurfacesResult":
-        return self.result
+            x = opts.get("x")
+            fig = make_figure(kind, self.problem, self.schedule, self.baselines, self.summary,  # type: ignore[arg-type]
+                              scenarios=self.scenarios, x="lambda" if x is None else x, ax=ax)
+        elif self.kind == "surfaces":
+            from .report.figures import make_surfaces_figure
+            from .report.surfaces_report import surfaces_landmarks
+
+            fig = make_surfaces_figure(kind, self.problem, self.schedule,  # type: ignore[arg-type]
+                                       surfaces_landmarks(self.result),  # type: ignore[arg-type]
+                                       self.tables.get("baselines.csv"), ax=ax)
+        else:
+            from .report.wing_figures import make_wing_figure
+
+            fig = make_wing_figure(kind, self.result, ax=ax)  # type: ignore[arg-type]
+        return fig
 
     @property
-    def scenarios(self) -> "pd.DataFrame | None":
-        """``scenarios.csv`` of a robust result (``tables["scenarios.csv"]``); None when the folder has none."""
-        return self.tables.get("scenarios.csv")
+    def shadow_prices(self) -> "pd.DataFrame":
+        """The shadow prices of the binding limits as one long table, the same columns for every kind
+        (:data:`SHADOW_PRICE_COLUMNS`): ``lambda`` (NaN for a wing, whose schedule variable is q),
+        ``limit``, ``price``, ``unit``, ``dynamic_pressure_Pa``; one row per (limit, point) where the limit binds,
+        sorted by limit then q.
 
-    def plot(self, kind: str) -> "Figure":
-        """One of the report's figures as a new matplotlib ``Figure``.
+        ``price`` is the objective gained per unit increase of the limit's bound, in ``unit``: per degree of an
+        angle limit, per N m of a torque or moment limit, per unit of a dimensionless one (``cl_max``); the
+        objective in its own unit (lift N, roll moment N m) or, for min-effort, the effort saved in degrees.
+        te/le: from ``summary["shadow_prices"]``; ``[[surface]]`` and wing: the duals the system LP returns
+        (``SystemLPResult.prices``; robust-max-lift: each scenario's limit, named ``<limit>@<scenario>`` as in
+        ``active_constraints``). Empty (with those columns) where no limit binds or the solver reports no dual
+        values (te/le min-effort and nonlinear; points not solved)."""
+        import pandas as pd
 
-        Parameters
-        ----------
-        kind : one of ``gearing_opt.report.figures.SURFACES_FIGURE_KINDS`` (e.g. ``"surfaces_lift"``), or the
-               stem of the figure's file in the result folder (``"lift"``, ``"deflections"``, ``"gearings"``,
-               ``"limits"``), as the te/le and wing results take them
+        rows = self._section_prices() if self.kind == "section" else self._system_prices()
+        frame = pd.DataFrame(rows, columns=list(SHADOW_PRICE_COLUMNS))
+        frame = frame.astype({"lambda": float, "price": float, "dynamic_pressure_Pa": float})
+        return frame.sort_values(["limit", "dynamic_pressure_Pa"], kind="stable", ignore_index=True)
 
-        Raises
-        ------
-        ValueError   an unknown ``kind`` (the message lists the valid ones)
-        """
-        from .report.figures import SURFACES_FIGURES, make_surfaces_figure
-        from .report.surfaces_report import surfaces_landmarks
+    def _section_prices(self) -> list[tuple[float, str, float, str, float]]:
+        lam = self.schedule["lambda"].to_numpy(dtype=float)
+        q = (self.schedule["dynamic_pressure_Pa"].to_numpy(dtype=float) if "dynamic_pressure_Pa" in self.schedule
+             else lam * math.nan)
+        rows: list[tuple[float, str, float, str, float]] = []
+        prices = self.summary.get("shadow_prices") or {}
+        for limit, entry in prices.items():
+            if not isinstance(entry, dict):
+                continue
+            unit = str(entry.get("unit", ""))
+            values = entry.get("values")
+            for i, v in enumerate([] if values is None else values):
+                if i < len(lam) and v is not None and isinstance(v, (int, float)) and not math.isnan(v):
+                    rows.append((float(lam[i]), str(limit), float(v), unit, float(q[i])))
+        return rows
 
-        stems = {name.rsplit(".", 1)[0]: k for name, (k, _) in SURFACES_FIGURES.items()}
-        return make_surfaces_figure(stems.get(kind, kind), self.problem, self.schedule, surfaces_landmarks(self.result),
-                                    self.tables.get("baselines.csv"))
+    def _system_prices(self) -> list[tuple[float, str, float, str, float]]:
+        from .optimise.wing_schedule import WingResult
+        from .system.stack import SEPARATOR
+
+        res = self.result
+        lp = res.schedule if isinstance(res, WingResult) else res.lp  # type: ignore[union-attr]
+        if lp is None:
+            return []
+        problem = self.problem
+        grid_q = problem.q  # type: ignore[union-attr]
+        grid_lam = getattr(problem, "lambdas", None)
+        output = _OBJECTIVE_OUTPUT[problem.objective]  # type: ignore[union-attr]
+        objective_unit = res.system.output_unit(output) if output else "deg"  # type: ignore[union-attr]
+        rows: list[tuple[float, str, float, str, float]] = []
+        for k, name in enumerate(lp.limits):
+            scenario, _, out = name.rpartition(SEPARATOR)
+            unit = res.system.output_unit(out)  # type: ignore[union-attr]
+            label = f"{out}@{scenario}" if scenario else out
+            scale = (math.pi / 180.0 if unit == "rad" else 1.0) * (180.0 / math.pi if not output else 1.0)
+            per = "deg" if unit == "rad" else (f"unit of {out}" if unit == "-" else unit)
+            for j, qv in enumerate(lp.q):
+                v = float(lp.prices[j, k])
+                if name in lp.active[j] and math.isfinite(v):
+                    i = int(abs(grid_q - qv).argmin())
+                    lam = float(grid_lam[i]) if grid_lam is not None else math.nan
+                    rows.append((lam, label, v * scale, f"{objective_unit} per {per}", float(qv)))
+        return rows
+
+    def __repr__(self) -> str:
+        counts = self._status_counts()
+        statuses = ", ".join(f"{k} {v}" for k, v in counts.items())
+        return (f"<Solution {self.kind} {self.problem.name!r}: {len(self.schedule)} points, objective "
+                f"{self._objective()}, {statuses}>")
+
+    def _repr_html_(self) -> str:
+        rows = [("kind", self.kind), ("name", self.problem.name), ("objective", self._objective()),
+                ("points", str(len(self.schedule))),
+                ("statuses", ", ".join(f"{k} {v}" for k, v in self._status_counts().items()))]
+        for key, value in self.summary.items():  # the headline numbers: the summary's top-level scalars
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and len(rows) < 16:
+                rows.append((key, f"{value:.6g}"))
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
+                       for k, v in rows)
+        return f"<table>{body}</table>"
+
+    def _objective(self) -> str:
+        obj = getattr(self.problem, "objective", None)
+        return str(obj if obj is not None else self.problem.schedule.objective)  # type: ignore[union-attr]
+
+    def _status_counts(self) -> dict[str, int]:
+        counts: dict[str, int] = {}
+        for s in self.schedule["status"].astype(str):
+            counts[s] = counts.get(s, 0) + 1
+        return counts
 
 
-@dataclass(frozen=True, eq=False)
-class WingSolution(_FolderSolution):
-    """A solved wing (``[wing]``) schedule (what :func:`gearing_opt.solve` returns for one).
-
-    Attributes
-    ----------
-    problem : WingProblem
-    schedule : DataFrame     ``schedule.csv``'s columns and values (full precision), one row per dynamic pressure
-    baselines : DataFrame    ``baselines.csv``'s (long format)
-    tables : mapping         every CSV of the result folder (``gains.csv`` too), file name -> DataFrame
-    summary : dict           what ``summary.json`` holds (non-finite floats as floats)
-    result : WingResult      the optimiser's result (the system, the baselines' arrays)
-    """
-
-    problem: "WingProblem"
-    result: "WingResult"
-
-    @classmethod
-    def from_solved(cls, solved: "WingResult") -> "WingSolution":
-        """The user's result of the optimiser's."""
-        return cls(problem=solved.problem, result=solved, **cls._parts(solved))
-
-    def _solved(self) -> "WingResult":
-        return self.result
-
-    def plot(self, kind: str) -> "Figure":
-        """One of the report's figures as a new matplotlib ``Figure``.
-
-        Parameters
-        ----------
-        kind : one of ``gearing_opt.report.wing_figures.WING_FIGURE_KINDS`` (e.g. ``"roll"``)
-
-        Raises
-        ------
-        ValueError   an unknown ``kind`` (the message lists the valid ones)
-        """
-        from .report.wing_figures import make_wing_figure
-
-        return make_wing_figure(kind, self.result)
+#: the names of the former per-kind classes, kept for scripts: one class (tell the kinds apart by ``.kind``)
+Result = Solution
+SurfacesSolution = Solution
+WingSolution = Solution
 
 
 def load(path: str | Path) -> "Problem | SurfacesProblem | WingProblem":
@@ -307,22 +330,22 @@ def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
 @overload
 def solve(problem: "Problem", solver: SolverName | None = None, *, backend: BackendName | None = None,
           multistart: int | None = None, seed: int | None = None,
-          warm_start: WarmStartName | None = None) -> Result: ...
+          warm_start: WarmStartName | None = None) -> Solution: ...
 
 
 @overload
 def solve(problem: "SurfacesProblem", solver: Literal["convex"] | None = None, *, backend: BackendName | None = None,
-          multistart: None = None, seed: None = None, warm_start: None = None) -> SurfacesSolution: ...
+          multistart: None = None, seed: None = None, warm_start: None = None) -> Solution: ...
 
 
 @overload
 def solve(problem: "WingProblem", solver: Literal["convex"] | None = None, *, backend: None = None,
-          multistart: None = None, seed: None = None, warm_start: None = None) -> WingSolution: ...
+          multistart: None = None, seed: None = None, warm_start: None = None) -> Solution: ...
 
 
 def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: SolverName | None = None, *,
           backend: BackendName | None = None, multistart: int | None = None, seed: int | None = None,
-          warm_start: WarmStartName | None = None) -> Result | SurfacesSolution | WingSolution:
+          warm_start: WarmStartName | None = None) -> Solution:
     """Optimise a problem's schedule.
 
     Parameters
@@ -347,10 +370,8 @@ def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: SolverName
 
     Returns
     -------
-    Result            te/le section: ``.schedule``, ``.baselines`` (DataFrames), ``.summary`` (dict),
-                      ``.write(out_dir)``, ``.plot(kind)``, ``.shadow_prices``
-    SurfacesSolution  n-surface problem; WingSolution: wing. ``.schedule``, ``.baselines``, ``.tables``
-                      (DataFrames), ``.summary`` (dict), ``.write(out_dir)``, ``.plot(kind)``
+    Solution   every kind: ``.kind``, ``.schedule``, ``.baselines``, ``.scenarios``, ``.tables`` (DataFrames),
+               ``.summary`` (dict), ``.shadow_prices``, ``.write(out_dir)``, ``.plot(kind, ax=None)``
 
     Raises
     ------
@@ -372,12 +393,12 @@ def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: SolverName
         _check_kind_options("wing", given)
         from .optimise.wing_schedule import solve_wing
 
-        return WingSolution.from_solved(solve_wing(problem))
+        return Solution.from_solved(solve_wing(problem))
     if isinstance(problem, SurfacesProblem):
         _check_kind_options("surfaces", given)
         from .optimise.surfaces_schedule import solve_surfaces
 
-        return SurfacesSolution.from_solved(solve_surfaces(problem, backend=backend or "clarabel"))
+        return Solution.from_solved(solve_surfaces(problem, backend=backend or "clarabel"))
     raise TypeError(f"solve takes a Problem, SurfacesProblem or WingProblem (go.load), got {type(problem).__name__}")
 
 
@@ -398,7 +419,7 @@ def _check_kind_options(kind: str, given: Mapping[str, Any]) -> None:
 
 
 def _solve_section(problem: "Problem", solver: SolverName | None, *, backend: BackendName | None,
-                   multistart: int | None, seed: int | None, warm_start: WarmStartName | None) -> Result:
+                   multistart: int | None, seed: int | None, warm_start: WarmStartName | None) -> Solution:
     from .optimise.solve import solve as solve_schedule
 
     chosen = solver if solver is not None else problem.schedule.solver
@@ -417,4 +438,4 @@ def _solve_section(problem: "Problem", solver: SolverName | None, *, backend: Ba
         v = options.get(k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
             raise ValueError(f"{k} must be an integer >= 0, got {v!r}")
-    return Result.from_solved(solve_schedule(problem, chosen, **options))
+    return Solution.from_solved(solve_schedule(problem, chosen, **options))

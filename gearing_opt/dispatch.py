@@ -101,9 +101,15 @@ def render_any(result: AnyResult, figures: bool = True, timings: dict[str, float
     return render_surfaces_result(result, figures=figures)
 
 
-def tables_any(result: "SurfacesResult | WingResult") -> dict[str, "pd.DataFrame"]:
-    """The CSV tables of an n-surface or wing result folder, file name -> frame, as :func:`render_any` writes
-    them (the same functions build both)."""
+def tables_any(result: AnyResult) -> dict[str, "pd.DataFrame"]:
+    """The CSV tables of any result folder, file name -> frame, as :func:`render_any` writes them (the same
+    functions build both)."""
+    from .optimise.result import Result
+
+    if isinstance(result, Result):
+        from .output import result_tables
+
+        return result_tables(result)
     from .optimise.wing_schedule import WingResult
 
     if isinstance(result, WingResult):
@@ -115,8 +121,14 @@ def tables_any(result: "SurfacesResult | WingResult") -> dict[str, "pd.DataFrame
     return surfaces_tables(result)
 
 
-def summary_any(result: "SurfacesResult | WingResult") -> dict[str, Any]:
-    """What ``summary.json`` of an n-surface or wing result holds (non-finite floats as floats)."""
+def summary_any(result: AnyResult) -> dict[str, Any]:
+    """What ``summary.json`` of any result holds (non-finite floats as floats)."""
+    from .optimise.result import Result
+
+    if isinstance(result, Result):
+        from .output import result_summary
+
+        return result_summary(result)
     from .optimise.wing_schedule import WingResult
 
     if isinstance(result, WingResult):

@@ -52,6 +52,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock between concurrent 
 if TYPE_CHECKING:
     from .optimise.result import Result
     from .optimise.surfaces_schedule import SurfacesResult
+    from .report.tables import DerivedNumbers, GainRow
 
 __all__ = [
     "SCHEDULE_COLUMNS",
@@ -59,6 +60,8 @@ __all__ = [
     "FLOAT_FORMAT",
     "HASH_FILE",
     "render_result",
+    "result_tables",
+    "result_summary",
     "place_files",
     "write_result",
     "to_json",
@@ -138,6 +141,43 @@ def to_json(value: Any) -> bytes:
     return (json.dumps(to_jsonable(value, 10), sort_keys=True, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
 
+def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
+    """The CSV tables of a te/le result folder, file name -> frame (columns in the written order):
+    ``schedule.csv`` (the schedule with the per-surface columns appended,
+    :func:`~gearing_opt.report.surface_tables.with_shorthand_surface_columns`), ``baselines.csv`` and for a robust
+    result ``scenarios.csv``. The writer and the Python API (:mod:`gearing_opt.api`) both take their tables from
+    here."""
+    tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(result.schedule), SCHEDULE_COLUMNS),
+              "baselines.csv": _ordered(result.baselines, BASELINE_COLUMNS)}
+    if result.scenarios is not None:
+        tables["scenarios.csv"] = _ordered(with_shorthand_surface_columns(result.scenarios),
+                                           ("scenario",) + SCHEDULE_COLUMNS)
+    return tables
+
+
+def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", list["GainRow"]]:
+    from .report import derived_numbers, gain_rows
+
+    problem, schedule = result.problem, result.schedule
+    summary = dict(result.summary)
+    derived = derived_numbers(problem, summary)
+    gains = gain_rows(problem, schedule, result.baselines)
+    summary.setdefault("name", problem.name)
+    summary.setdefault("objective", problem.schedule.objective)
+    summary.setdefault("versions", package_versions())
+    for f in dataclasses.fields(derived):
+        summary.setdefault(f.name, getattr(derived, f.name))
+    summary["gains"] = [dataclasses.asdict(g) for g in gains]
+    summary["status_counts"] = {k: int(v) for k, v in schedule["status"].astype(str).value_counts().items()}
+    return summary, derived, gains
+
+
+def result_summary(result: "Result") -> dict[str, Any]:
+    """What ``summary.json`` of a te/le result holds (the solver's summary, the derived numbers, the gains and
+    the status counts; non-finite floats as floats)."""
+    return _summary_parts(result)[0]
+
+
 def render_result(result: "Result", figures: bool = True, timings: dict[str, float] | None = None
                   ) -> dict[str, bytes]:
     """Every file of a result folder as ``{relative path: bytes}`` (nothing is written).
@@ -150,31 +190,12 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
     """
     import time
 
-    from .report import derived_numbers, gain_rows, report_markdown
+    from .report import report_markdown
 
     t0 = time.perf_counter()
-
-    problem = result.problem
-    schedule = result.schedule
-    baselines = result.baselines
-    scenarios = result.scenarios
-    files: dict[str, bytes] = {
-        "schedule.csv": csv_bytes(with_shorthand_surface_columns(schedule), SCHEDULE_COLUMNS),
-        "baselines.csv": csv_bytes(baselines, BASELINE_COLUMNS),
-    }
-    if scenarios is not None:
-        files["scenarios.csv"] = csv_bytes(with_shorthand_surface_columns(scenarios), ("scenario",) + SCHEDULE_COLUMNS)
-
-    summary = dict(result.summary)
-    derived = derived_numbers(problem, summary)
-    gains = gain_rows(problem, schedule, baselines)
-    summary.setdefault("name", problem.name)
-    summary.setdefault("objective", problem.schedule.objective)
-    summary.setdefault("versions", package_versions())
-    for f in dataclasses.fields(derived):
-        summary.setdefault(f.name, getattr(derived, f.name))
-    summary["gains"] = [dataclasses.asdict(g) for g in gains]
-    summary["status_counts"] = {k: int(v) for k, v in schedule["status"].astype(str).value_counts().items()}
+    problem, schedule, baselines, scenarios = result.problem, result.schedule, result.baselines, result.scenarios
+    files: dict[str, bytes] = {name: csv_bytes(df) for name, df in result_tables(result).items()}
+    summary, derived, gains = _summary_parts(result)
     files["summary.json"] = to_json(summary)
 
     captions: list[tuple[str, str]] = []

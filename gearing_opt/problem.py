@@ -14,7 +14,7 @@ import difflib
 import math
 import re
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, TypeVar
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from .aero.resolve import resolve_derivatives, resolve_scenarios
 from .model.equilibrium import SectionModel, divergence_eigen_lambda
 from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
-from .problem_file import path_problem, read_problem_file
+from .problem_file import changed_tables, path_problem, read_problem_file
 from .schema import Field, ProblemError
 from .spec import (
     ACTUATOR_RANGES,
@@ -55,6 +55,13 @@ from .spec import (
     Section,
     default_multistart,
 )
+
+if TYPE_CHECKING:
+    from .surfaces_problem import SurfacesProblem
+    from .wing.problem import WingProblem
+
+#: a problem of any kind (``replace_problem`` returns the kind it is given)
+AnyProblemT = TypeVar("AnyProblemT", "Problem", "SurfacesProblem", "WingProblem")
 
 __all__ = [
     "Section",
@@ -713,10 +720,11 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     return out
 
 
-def replace_problem(problem: Problem, *, name: str | None = None, description: str | None = None,
-                    **tables: Mapping[str, Any]) -> Problem:
-    """A copy of ``problem`` with some keys changed, validated as a file is and with every dependent
-    value re-derived (the derivatives of a changed geometry, the boundedness check).
+def replace_problem(problem: AnyProblemT, *, name: str | None = None, description: str | None = None,
+                    **tables: Any) -> AnyProblemT:
+    """A copy of ``problem`` (any kind: te/le ``Problem``, ``SurfacesProblem``, ``WingProblem``) with some keys
+    changed, validated as a file is (by the kind's loader) and with every dependent value re-derived (the
+    derivatives of a changed geometry, the boundedness check).
 
     Keys are those of the problem file, in its units (degrees in ``*_deg`` keys); a value ``None``
     removes the key (its default applies again)::
@@ -724,35 +732,37 @@ def replace_problem(problem: Problem, *, name: str | None = None, description: s
         p2 = go.replace_problem(p, section={"chord": 0.4, "te_chord_fraction": 0.25},
                                 aero={"source": "thin-airfoil"}, limits={"cl_max": None})
 
+    ``[[surface]]`` tables (n-surface and wing files) take a mapping surface name -> {key: value}, or a list of
+    tables that replaces them all: ``go.replace_problem(s, surface={"te": {"deflection_deg": 12.0}})``.
+
     Raises
     ------
     ProblemError
-        Every fault of the changed problem, one line each, as for a file.
+        Every fault of the changed problem, one line each, as for a file; an unknown table (one line naming the
+        valid ones).
+    TypeError
+        ``problem`` is none of the three kinds.
     """
-    data = problem_to_dict(problem)
-    if name is not None:
-        data["name"] = name
-    if description is not None:
-        data["description"] = description
-    for table, changes in tables.items():
-        if table not in _TABLES:
-            near = difflib.get_close_matches(table, list(_TABLES), n=1, cutoff=0.5)
-            hint = f" (did you mean '{near[0]}'?)" if near else f" (valid tables: {', '.join(_TABLES)})"
-            raise ProblemError(f"replace_problem: unknown table '{S.fmt_key(table)}'{hint}", table=table)
-        if not isinstance(changes, Mapping):
-            raise ProblemError(f"replace_problem: {table} must be a mapping of keys to values, got "
-                               f"{type(changes).__name__}", table=table)
-        target = data.setdefault(table, {})
-        if table == "schedule" and ("lambda" in changes or "velocity_m_s" in changes):
-            target.pop("lambda", None)
-            target.pop("velocity_m_s", None)
-        for key, value in changes.items():
-            if value is None:
-                target.pop(key, None)
-            else:
-                target[key] = value
+    if isinstance(problem, Problem):
+        data = changed_tables(problem_to_dict(problem), tables, tables=_TABLES, grid=("lambda", "velocity_m_s"),
+                              name=name, description=description, arrays=())
+        file = str(problem.path) if problem.path is not None else f"<{problem.name}>"
+        return problem_from_dict(data, file=file, path=problem.path)
+    from .surfaces_problem import TABLES as SURFACES_TABLES, SurfacesProblem, surfaces_problem_from_dict
+    from .wing.problem import TABLES as WING_TABLES, WingProblem, wing_problem_from_dict
+
+    loader: Any
+    if isinstance(problem, SurfacesProblem):
+        loader, kind_tables, grid = surfaces_problem_from_dict, SURFACES_TABLES, ("lambda", "velocity_m_s")
+    elif isinstance(problem, WingProblem):
+        loader, kind_tables, grid = wing_problem_from_dict, WING_TABLES, ("dynamic_pressure_Pa", "velocity_m_s")
+    else:
+        raise TypeError(f"replace_problem takes a Problem, SurfacesProblem or WingProblem (go.load), got "
+                        f"{type(problem).__name__}")
+    data = changed_tables(problem.source, tables, tables=kind_tables, grid=grid, name=name, description=description)
     file = str(problem.path) if problem.path is not None else f"<{problem.name}>"
-    return problem_from_dict(data, file=file, path=problem.path)
+    out: AnyProblemT = loader(data, file=file, path=problem.path)
+    return out
 
 
 def problem_warnings(problem: Problem) -> list[str]:

@@ -6,6 +6,7 @@ and what to do. Written once for the three loaders.
 
 from __future__ import annotations
 
+import copy
 import difflib
 import errno
 import tomllib
@@ -16,7 +17,7 @@ from typing import Any
 from . import schema as S
 from .schema import ProblemError
 
-__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables", "TableReader"]
+__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables", "TableReader", "changed_tables"]
 
 _OS_HINTS = {
     "ENAMETOOLONG": "the path or one of its names is too long for the file system; use a shorter path",
@@ -126,3 +127,65 @@ class TableReader:
         result: dict[str, Any] | None = self.col.stage(
             S.read_table, {k: v for k, v in self.data.items() if k in fields}, fields, file=self.file, table="")
         return result
+
+
+def changed_tables(data: Mapping[str, Any], changes: Mapping[str, Any], *, tables: Collection[str],
+                   grid: Collection[str], name: str | None = None, description: str | None = None,
+                   arrays: Collection[str] = ("surface",)) -> dict[str, Any]:
+    """A copy of a problem's tables ``data`` with ``changes`` (table -> {key: value}) applied, for
+    ``go.replace_problem`` (the caller re-validates the result with the kind's loader).
+
+    A value ``None`` removes the key (its default applies again). Giving one key of ``grid`` in
+    ``[schedule]`` (the schedule variable's range: ``lambda``, ``velocity_m_s`` ...) removes the others. An array of
+    tables (``arrays``: ``[[surface]]``) takes a list (the new tables) or a mapping surface name -> {key: value}.
+
+    Raises
+    ------
+    ProblemError   one line: an unknown table (naming the valid ones), a change that is not a mapping, a surface
+                   name the problem does not have (naming those it has)
+    """
+    out = copy.deepcopy(dict(data))
+    if name is not None:
+        out["name"] = name
+    if description is not None:
+        out["description"] = description
+    for table, change in changes.items():
+        if table not in tables:
+            near = difflib.get_close_matches(table, list(tables), n=1, cutoff=0.5)
+            hint = f"did you mean '{near[0]}'? " if near else ""
+            raise ProblemError(f"replace_problem: unknown table '{S.fmt_key(table)}' ({hint}valid tables: "
+                               f"{', '.join(tables)})", table=table)
+        if table in arrays and isinstance(change, list):
+            out[table] = copy.deepcopy(change)
+            continue
+        if not isinstance(change, Mapping):
+            allowed = "a list of tables or a mapping of names to changes" if table in arrays else \
+                "a mapping of keys to values"
+            raise ProblemError(f"replace_problem: {table} must be {allowed}, got {type(change).__name__}",
+                               table=table)
+        if table in arrays:
+            entries = out.get(table)
+            named = {e.get("name"): e for e in (entries if isinstance(entries, list) else []) if isinstance(e, dict)}
+            for entry_name, entry_change in change.items():
+                if entry_name not in named:
+                    raise ProblemError(f"replace_problem: {table} has no entry named '{S.fmt_key(entry_name)}' "
+                                       f"(names: {', '.join(str(n) for n in named)})", table=table)
+                if not isinstance(entry_change, Mapping):
+                    raise ProblemError(f"replace_problem: {table} '{entry_name}' must be a mapping of keys to "
+                                       f"values, got {type(entry_change).__name__}", table=table)
+                _apply(named[entry_name], entry_change, ())
+            continue
+        target = out.setdefault(table, {})
+        _apply(target, change, grid if table == "schedule" else ())
+    return out
+
+
+def _apply(target: dict[str, Any], change: Mapping[str, Any], grid: Collection[str]) -> None:
+    if any(k in change for k in grid):
+        for k in grid:
+            target.pop(k, None)
+    for key, value in change.items():
+        if value is None:
+            target.pop(key, None)
+        else:
+            target[key] = copy.deepcopy(value)

@@ -41,7 +41,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +61,7 @@ from .system.section import SectionParameters, Surface
 
 __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_dict", "is_surfaces_file",
            "is_surfaces_path", "problem_kind",
-           "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
+           "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET", "TABLES"]
 
 #: schedule objectives of a ``[[surface]]`` file
 OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
@@ -71,7 +72,8 @@ AERO_SOURCES: tuple[str, ...] = ("thin-airfoil", "table")
 _HINGE_SOURCES = ("thin-airfoil", "none")
 
 _TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None), "description": Field(S.text(None, "a string"), "")}
-_TABLES = ("section", "aero", "surface", "limits", "schedule", "compare")
+#: the tables of a file of this kind
+TABLES: tuple[str, ...] = ("section", "aero", "surface", "limits", "schedule", "compare")
 _SECTION = {k: Field(SECTION_RANGES[k]) for k in ("chord", "span", "k_alpha", "k_h", "e_over_c")} | {
     "air_density": Field(SECTION_RANGES["air_density"], 1.225)}
 _AERO = {
@@ -144,6 +146,8 @@ class SurfacesProblem:
                                         reference's (reference 1, surfaces not named 0) [-]
     scenarios : tuple[SurfaceScenario, ...]   robust-max-lift: every scenario, ``"nominal"`` (the file's own
                                         section and surfaces) first; () for the other objectives
+    path : Path or None                 the file it was read from
+    source : mapping                    the tables as given (what ``go.replace_problem`` changes and re-validates)
     """
 
     file: str
@@ -166,6 +170,8 @@ class SurfacesProblem:
     q_margin: float = 0.0
     compare: tuple[Mapping[str, float], ...] = ()
     scenarios: tuple[SurfaceScenario, ...] = ()
+    path: Path | None = None
+    source: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     @property
     def holds_reference(self) -> bool:
@@ -245,7 +251,7 @@ def _without_refused(data: Mapping[str, Any]) -> dict[str, Any]:
 def _tables(data: Mapping[str, Any], file: str) -> None:
     found: list[ProblemError] = []
     try:
-        check_tables(data, file, _TOP, _TABLES)
+        check_tables(data, file, _TOP, TABLES)
     except ProblemError as exc:
         found.append(exc)
     for t in ("section", "schedule"):
@@ -388,7 +394,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     col.stage(_refuse, data, file)
     data = _without_refused(data)
     col.stage(_tables, data, file)
-    table = TableReader(col, data, _TABLES, ("section", "schedule"), file)
+    table = TableReader(col, data, TABLES, ("section", "schedule"), file)
     raw = table.raw
     top = table.top(_TOP)
     sec = table("section", _SECTION)
@@ -411,7 +417,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
                            deflection_rate=sch["deflection_rate_deg"],
                            between_points=sch["between_points"], q_margin=lim["q_margin"],
-                           compare=compare, scenarios=scenarios)
+                           compare=compare, scenarios=scenarios, path=path, source=copy.deepcopy(dict(data)))
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:

@@ -35,7 +35,7 @@ def test_solve_signature_is_typed() -> None:
     assert list(sig.parameters) == ["problem", "solver", "backend", "multistart", "seed", "warm_start"]
     assert all(p.kind is p.KEYWORD_ONLY for n, p in sig.parameters.items() if n not in ("problem", "solver"))
     assert not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
-    assert sig.return_annotation == "Result | SurfacesSolution | WingSolution"  # one overload per kind
+    assert sig.return_annotation == "Solution"  # one class for every kind (an overload per kind for its options)
     doc = inspect.getdoc(go.solve) or ""
     for option in ("backend", "multistart", "seed", "warm_start", '"clarabel"', '"zero"'):
         assert option in doc
@@ -74,7 +74,7 @@ def test_lam_alias_queries_and_stays_out_of_the_csv(solved: go.Result, tmp_path:
 
 def test_shadow_prices_frame(solved: go.Result) -> None:
     sp = solved.shadow_prices
-    assert list(sp.columns) == ["lambda", "limit", "price", "unit"]
+    assert list(sp.columns) == ["lambda", "limit", "price", "unit", "dynamic_pressure_Pa"]
     raw = solved.summary["shadow_prices"]
     assert raw, "the paper problem has binding limits"
     expected = sum(1 for e in raw.values() for v in e["values"] if v is not None and not math.isnan(v))

@@ -44,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 from ..optimise.ratios import control_power_per_deg, full_stick_travel
+from .panels import is_split, panels_into, set_xlabel
 from .pole import broken_at_pole
 from .tables import DerivedNumbers, gearing_label
 from .validity import Landmarks, caption_note, X_VARIABLES, landmarks, valid_range, x_label, x_values
@@ -97,12 +98,16 @@ class _Ctx:
     marks: Landmarks
     valid_high: float
     x: str
+    ax: "Axes | None" = None  # draw the main panel into this Axes (``panels``) instead of a new figure
 
     def xs(self, lam: np.ndarray) -> np.ndarray:
         return x_values(self.problem, lam, self.x)
 
 
-def _new_figure(nrows: int = 1, height: float | None = None, left: float = 0.8) -> tuple["Figure", list["Axes"]]:
+def _new_figure(ctx: _Ctx, nrows: int = 1, height: float | None = None, left: float = 0.8
+                ) -> tuple["Figure", list["Axes"]]:
+    if ctx.ax is not None:
+        return panels_into(ctx.ax, nrows)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -126,10 +131,14 @@ def _legend(ax: "Axes", ncol: int = 1) -> None:
         ax.legend(fontsize=_LEGEND_FONTSIZE, ncol=ncol, loc="best", framealpha=0.8)
 
 
-def _legend_below(fig: "Figure", ax: "Axes", ncol: int = 3) -> None:
+def _legend_below(ctx: _Ctx, fig: "Figure", ax: "Axes", ncol: int = 3) -> None:
     """The legend below the axes (under the x label), outside the data: the figure grows at the bottom by
     the legend's rows, the axes keep their size in inches. For figures with many curves (``lift``,
-    ``control_power``), where ``loc="best"`` still covers curves."""
+    ``control_power``), where ``loc="best"`` still covers curves. In a caller's Axes (``ctx.ax``): the
+    usual legend (the caller's figure is not resized)."""
+    if ctx.ax is not None:
+        _legend(ax)
+        return
     handles, labels = ax.get_legend_handles_labels()
     if not handles:
         return
@@ -240,15 +249,16 @@ def _finish(ctx: _Ctx, fig: "Figure", axes: list["Axes"], title: str, ylabel: st
     for ax, yl in zip(axes, labels):
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel(x_label(ctx.x))
+    set_xlabel(axes, x_label(ctx.x))
     if ctx.x == "lambda":
-        axes[-1].set_xlim(0.0, None)
+        for ax in (axes[0], axes[-1]) if is_split(axes) else (axes[-1],):
+            ax.set_xlim(0.0, None)
     # y given: the title is not re-placed from the tick labels' boxes on every draw (~40 ms a figure)
     axes[0].set_title(f"{ctx.problem.name}: {title}", fontsize=10, y=1.0)
 
 
 def _lift(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     for label, r, b in _baseline_groups(ctx.baselines):
         _plot(ctx, ax, b, _column(b, "lift_N"), lw=1.4, label=_baseline_name(label, r))
     if "pointwise_lift_N" in ctx.schedule.columns:
@@ -258,12 +268,12 @@ def _lift(ctx: _Ctx) -> "Figure":
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
     _finish(ctx, fig, [ax], "lift at full stick", "lift [N]")
-    _legend_below(fig, ax)
+    _legend_below(ctx, fig, ax)
     return fig
 
 
 def _lift_effectiveness(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     vals = []
     for label, r, b in _baseline_groups(ctx.baselines):
         vals.append(_plot(ctx, ax, b, _column(b, "L_eff"), lw=1.4, label=_baseline_name(label, r)))
@@ -283,7 +293,7 @@ def _lift_effectiveness(ctx: _Ctx) -> "Figure":
 
 
 def _control_power_fig(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     travel = full_stick_travel(ctx.problem)
     for label, r, b in _baseline_groups(ctx.baselines):
         _plot(ctx, ax, b, _control_power(b, travel), lw=1.4, label=_baseline_name(label, r))
@@ -293,7 +303,7 @@ def _control_power_fig(ctx: _Ctx) -> "Figure":
     t = f"{math.degrees(travel):.4g} deg" if math.isfinite(travel) else "not given"
     _finish(ctx, fig, [ax], f"control power within the limits (full-stick TE travel {t})",
             "lift / full-stick TE travel [N/deg]")
-    _legend_below(fig, ax)
+    _legend_below(ctx, fig, ax)
     return fig
 
 
@@ -301,7 +311,7 @@ def _control_power_theory(ctx: _Ctx) -> "Figure":
     """Paper Fig. 3: L_beta = dL/dbeta at fixed r, rigid servos, no limits; NaN-split at lambda_DIV."""
     from ..model.response import control_power
 
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     lam_max = float(np.nanmax(ctx.schedule["lambda"].to_numpy(float)))
     lam = np.linspace(0.0, lam_max, 241)
     ld = ctx.marks.lambda_divergence
@@ -329,7 +339,7 @@ def _control_power_theory(ctx: _Ctx) -> "Figure":
 
 
 def _schedule_fig(ctx: _Ctx) -> "Figure":
-    fig, (ax, ax2) = _new_figure(2, 6.2)
+    fig, (ax, ax2) = _new_figure(ctx, 2, 6.2)
     s = ctx.schedule
     same_r: dict[float, list[str]] = {}  # baselines with one gearing (rigid = reversal-free at e = 0) share a line
     for label, r, _ in _baseline_groups(ctx.baselines):
@@ -387,7 +397,7 @@ def _binding_panel(ctx: _Ctx, ax2: "Axes") -> None:
 
 
 def _limits_fig(ctx: _Ctx) -> "Figure":
-    fig, (ax, ax2) = _new_figure(2, 6.2, left=1.45)
+    fig, (ax, ax2) = _new_figure(ctx, 2, 6.2, left=1.45)
     s = ctx.schedule
     act = ctx.problem.actuators
     for col, limit, color, name in (("te_hinge_moment_Nm", act.te_torque_limit, "tab:blue", "TE"),
@@ -408,7 +418,7 @@ def _limits_fig(ctx: _Ctx) -> "Figure":
 
 
 def _scenarios_fig(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     sc = ctx.scenarios
     if sc is None or sc.empty:
         raise ValueError("kind 'scenarios' needs a robust result's scenarios table, got none")
@@ -435,17 +445,20 @@ _DRAW: dict[str, Callable[[_Ctx], "Figure"]] = {
 
 
 def _context(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
-             summary: Mapping[str, Any] | None, scenarios: pd.DataFrame | None, x: str) -> _Ctx:
+             summary: Mapping[str, Any] | None, scenarios: pd.DataFrame | None, x: str,
+             ax: "Axes | None" = None) -> _Ctx:
     if x not in X_VARIABLES:
         raise ValueError(f"x must be one of {', '.join(X_VARIABLES)}, got {x!r}")
     vr = valid_range(schedule, summary)
-    return _Ctx(problem, schedule, baselines, scenarios, landmarks(problem, summary), vr.lambda_high, x)
+    return _Ctx(problem, schedule, baselines, scenarios, landmarks(problem, summary), vr.lambda_high, x, ax)
 
 
 def make_figure(kind: str, problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
                 summary: Mapping[str, Any] | None, scenarios: pd.DataFrame | None = None,
-                x: str = "lambda") -> "Figure":
-    """One figure of a result, as a new :class:`matplotlib.figure.Figure` (not tied to pyplot).
+                x: str = "lambda", ax: "Axes | None" = None) -> "Figure":
+    """One figure of a result, as a new :class:`matplotlib.figure.Figure` (not tied to pyplot), or drawn into
+    ``ax`` (:mod:`gearing_opt.report.panels`: ``ax``'s figure is returned; of the two-panel ``schedule`` and
+    ``limits`` only the upper panel is drawn there).
 
     Parameters
     ----------
@@ -456,6 +469,7 @@ def make_figure(kind: str, problem: "Problem", schedule: pd.DataFrame, baselines
     summary : mapping or None   ``Result.summary`` (landmarks, valid range; the problem's own values when absent)
     scenarios : DataFrame, optional  ``Result.scenarios`` (needed by ``"scenarios"``)
     x : str                     ``"lambda"`` [-], ``"velocity_m_s"`` [m/s] or ``"dynamic_pressure_Pa"`` [Pa]
+    ax : Axes, optional         draw into this Axes (the main panel) instead of a new figure
 
     Returns
     -------
@@ -464,7 +478,7 @@ def make_figure(kind: str, problem: "Problem", schedule: pd.DataFrame, baselines
     draw = _DRAW.get(kind)
     if draw is None:
         raise ValueError(f"kind must be one of {', '.join(FIGURE_KINDS)}, got {kind!r}")
-    return draw(_context(problem, schedule, baselines, summary, scenarios, x))
+    return draw(_context(problem, schedule, baselines, summary, scenarios, x, ax))
 
 
 def figure_png(fig: "Figure") -> bytes:
@@ -528,7 +542,7 @@ _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:
 
 
 def _surfaces_lift(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     s = ctx.schedule
     b = ctx.baselines
     if b is not None and not b.empty:  # baselines.csv of the n-surface result: one curve per baseline label
@@ -542,14 +556,14 @@ def _surfaces_lift(ctx: _Ctx) -> "Figure":
     _mark(ctx, ax, reversal=True)
     _finish(ctx, fig, [ax], f"lift, {len(ctx.problem.surfaces)} surfaces", "lift [N]")
     if b is not None and not b.empty:
-        _legend_below(fig, ax)
+        _legend_below(ctx, fig, ax)
     else:
         _legend(ax)
     return fig
 
 
 def _surfaces_deflections(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     s = ctx.schedule
     bounds = {lim.output: lim.bound for lim in ctx.problem.limits}
     for k, surf in enumerate(ctx.problem.surfaces):
@@ -568,7 +582,7 @@ def _surfaces_deflections(ctx: _Ctx) -> "Figure":
 
 
 def _surfaces_gearings(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure()
+    fig, (ax,) = _new_figure(ctx)
     s, ref = ctx.schedule, ctx.problem.reference
     vals = []
     for k, surf in enumerate(ctx.problem.surfaces):
@@ -585,7 +599,7 @@ def _surfaces_gearings(ctx: _Ctx) -> "Figure":
 
 
 def _surfaces_limits(ctx: _Ctx) -> "Figure":
-    fig, (ax, ax2) = _new_figure(2, 6.2, left=1.45)
+    fig, (ax, ax2) = _new_figure(ctx, 2, 6.2, left=1.45)
     s = ctx.schedule
     for k, surf in enumerate(ctx.problem.surfaces):
         color, name = _COLORS[k % len(_COLORS)], surf.name
@@ -615,8 +629,10 @@ _SURFACES_DRAW: dict[str, Callable[[_Ctx], "Figure"]] = {
 
 
 def make_surfaces_figure(kind: str, problem: "SurfacesProblem", schedule: pd.DataFrame,
-                         marks: Landmarks, baselines: pd.DataFrame | None = None) -> "Figure":
-    """One figure of an n-surface result (x axis lambda), as a new Figure.
+                         marks: Landmarks, baselines: pd.DataFrame | None = None, ax: "Axes | None" = None
+                         ) -> "Figure":
+    """One figure of an n-surface result (x axis lambda), as a new Figure, or drawn into ``ax`` (as
+    :func:`make_figure`; of the two-panel ``surfaces_limits`` only the upper panel is drawn there).
 
     Parameters
     ----------
@@ -625,12 +641,13 @@ def make_surfaces_figure(kind: str, problem: "SurfacesProblem", schedule: pd.Dat
     schedule : DataFrame        the result's ``schedule.csv`` table (:mod:`gearing_opt.report.surface_tables`)
     marks : Landmarks           lambda_DIV, lambda_F, the reference-only reversal point, the margins
     baselines : DataFrame or None   the result's ``baselines.csv`` table (drawn in ``surfaces_lift``)
+    ax : Axes, optional         draw into this Axes (the main panel) instead of a new figure
     """
     draw = _SURFACES_DRAW.get(kind)
     if draw is None:
         raise ValueError(f"kind must be one of {', '.join(SURFACES_FIGURE_KINDS)}, got {kind!r}")
     vr = valid_range(schedule, None)
-    return draw(_Ctx(problem, schedule, baselines, None, marks, vr.lambda_high, "lambda"))
+    return draw(_Ctx(problem, schedule, baselines, None, marks, vr.lambda_high, "lambda", ax))
 
 
 def render_surfaces_figures(problem: "SurfacesProblem", schedule: pd.DataFrame, marks: Landmarks,

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..optimise.wing_schedule import WingResult
 from ..wing.analysis import control_effectiveness, spanwise_distribution
+from .panels import panels_into, set_xlabel
 from .pole import broken_at_pole
 
 if TYPE_CHECKING:
@@ -50,7 +51,9 @@ def _png(fig: Figure) -> bytes:
     return buf.getvalue()
 
 
-def _new(rows: int = 1) -> tuple[Figure, list[Axes]]:
+def _new(rows: int = 1, into: Axes | None = None) -> tuple[Figure, list[Axes]]:
+    if into is not None:
+        return panels_into(into, rows)
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6.4, 4.2 * rows))
@@ -77,8 +80,8 @@ def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
                        label=f"{b.label[:-6]} reversal {b.reversal_pressure:.4g} Pa")
 
 
-def _roll(res: WingResult) -> Figure:
-    fig, (ax,) = _new()
+def _roll(res: WingResult, into: Axes | None) -> Figure:
+    fig, (ax,) = _new(1, into)
     q = res.problem.q
     ax.plot(q, res.schedule.output("roll_moment"), "k-o", ms=3, lw=2, label="optimised schedule")
     for k, b in enumerate(res.baselines):
@@ -90,8 +93,8 @@ def _roll(res: WingResult) -> Figure:
     return fig
 
 
-def _effectiveness(res: WingResult) -> Figure:
-    fig, (ax,) = _new()
+def _effectiveness(res: WingResult, into: Axes | None) -> Figure:
+    fig, (ax,) = _new(1, into)
     qd = res.divergence_pressure
     q_hi = float(res.problem.q[-1]) if not math.isfinite(qd) else min(float(res.problem.q[-1]), 0.98 * qd)
     q = np.linspace(0.0, q_hi, 120)
@@ -111,8 +114,8 @@ def _effectiveness(res: WingResult) -> Figure:
     return fig
 
 
-def _gearing(res: WingResult) -> Figure:
-    fig, (ax1, ax2) = _new(2)
+def _gearing(res: WingResult, into: Axes | None) -> Figure:
+    fig, (ax1, ax2) = _new(2, into)
     q = res.problem.q
     for k, n in enumerate(res.problem.model.names):  # one colour per surface in both panels
         if n != res.problem.reference:
@@ -121,15 +124,15 @@ def _gearing(res: WingResult) -> Figure:
         ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, color=f"C{k}", label=n)
     ax1.set_ylabel(f"gearing, delta / delta_{res.problem.reference} [-]")
     ax2.set_ylabel("actual deflection [deg]")
-    ax2.set_xlabel("dynamic pressure q [Pa]")
+    set_xlabel([ax1, ax2], "dynamic pressure q [Pa]")
     for ax in (ax1, ax2):
         _marks(ax, res)
         ax.legend(fontsize=7)
     return fig
 
 
-def _spanwise(res: WingResult) -> Figure:
-    fig, (ax1, ax2) = _new(2)
+def _spanwise(res: WingResult, into: Axes | None) -> Figure:
+    fig, (ax1, ax2) = _new(2, into)
     q = res.problem.q
     ok = np.isfinite(res.schedule.commands).all(axis=1)
     for qs in res.problem.spanwise_q:
@@ -141,14 +144,14 @@ def _spanwise(res: WingResult) -> Figure:
         ax2.plot(eta_m, lift, label=f"q = {q[i]:.4g} Pa")
     ax1.set_ylabel("twist (nose up) [deg]")
     ax2.set_ylabel("lift per unit length [N/m]")
-    ax2.set_xlabel("y / semi-span [-]")
+    set_xlabel([ax1, ax2], "y / semi-span [-]")
     for ax in (ax1, ax2):
         ax.legend(fontsize=7)
     return fig
 
 
-def _hinge(res: WingResult) -> Figure:
-    fig, (ax,) = _new()
+def _hinge(res: WingResult, into: Axes | None) -> Figure:
+    fig, (ax,) = _new(1, into)
     q = res.problem.q
     for ws in res.problem.model.surfaces:
         name = f"{ws.name}_hinge_moment"
@@ -166,15 +169,17 @@ def _hinge(res: WingResult) -> Figure:
 
 
 #: figure kind (the file's stem) -> its drawing function
-_DRAW: dict[str, Callable[[WingResult], "Figure"]] = {
+_DRAW: dict[str, Callable[[WingResult, "Axes | None"], "Figure"]] = {
     "roll": _roll, "roll_effectiveness": _effectiveness, "gearing": _gearing, "spanwise": _spanwise,
     "hinge_moments": _hinge}
 #: every kind :func:`make_wing_figure` draws, in report order (``WING_FIGURES`` without ``.png``)
 WING_FIGURE_KINDS: tuple[str, ...] = tuple(name[:-len(".png")] for name in WING_FIGURES)
 
 
-def make_wing_figure(kind: str, res: WingResult) -> Figure:
-    """One figure of a wing result as a new :class:`matplotlib.figure.Figure` (not tied to pyplot).
+def make_wing_figure(kind: str, res: WingResult, ax: Axes | None = None) -> Figure:
+    """One figure of a wing result as a new :class:`matplotlib.figure.Figure` (not tied to pyplot), or drawn
+    into ``ax`` (:mod:`gearing_opt.report.panels`: ``ax``'s figure is returned; of the two-panel ``gearing`` and
+    ``spanwise`` only the upper panel, the gearings and the twist, is drawn there).
 
     Raises
     ------
@@ -183,7 +188,7 @@ def make_wing_figure(kind: str, res: WingResult) -> Figure:
     draw = _DRAW.get(kind)
     if draw is None:
         raise ValueError(f"kind must be one of {', '.join(WING_FIGURE_KINDS)}, got {kind!r}")
-    return draw(res)
+    return draw(res, ax)
 
 
 def render_wing_figures(res: WingResult) -> dict[str, bytes]:

@@ -29,6 +29,7 @@ Tables (SI; degrees only in keys ending ``_deg``; see docs/wing.md for every key
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
 import math
@@ -52,7 +53,7 @@ from ..system.section import Surface
 from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
-           "AERODYNAMICS"]
+           "AERODYNAMICS", "TABLES"]
 
 #: schedule objectives of a wing file
 OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-load")
@@ -60,7 +61,8 @@ OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-load")
 _NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"
 _TOP = {"name": Field(S.text(_NAME_RE, "letters, digits, '.', '_' or '-', starting with a letter or digit"), None),
         "description": Field(S.text(None, "a string"), "")}
-_TABLES = ("wing", "aero", "surface", "limits", "schedule", "compare")
+#: the tables of a file of this kind
+TABLES: tuple[str, ...] = ("wing", "aero", "surface", "limits", "schedule", "compare")
 _WING = {
     "semi_span": Field(S.positive()),
     "chord": Field(S.positive(), None),
@@ -141,6 +143,8 @@ class WingProblem:
                                      rows void when it is held) [rad per Pa]
     between_points : bool            limits also hold between grid points (commands linear in q)
     q_margin : float                 limits also hold at q (1 +/- q_margin) with each point's commands [-]
+    path : Path or None              the file it was read from
+    source : mapping                 the tables as given (what ``go.replace_problem`` changes and re-validates)
     """
 
     file: str
@@ -160,6 +164,8 @@ class WingProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
+    path: Path | None = None
+    source: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     @property
     def continuous(self) -> bool:
@@ -192,7 +198,7 @@ def _err(file: str, table: str, key: str, message: str) -> ProblemError:
 def _tables(data: Mapping[str, Any], file: str) -> None:
     found: list[ProblemError] = []
     try:
-        check_tables(data, file, _TOP, _TABLES)
+        check_tables(data, file, _TOP, TABLES)
     except ProblemError as exc:
         found.append(exc)
     for t in ("wing", "surface", "schedule"):
@@ -349,7 +355,7 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
     col = S.Collector()
     col.stage(_tables, data, file)
-    table = TableReader(col, data, _TABLES, ("wing", "schedule"), file)
+    table = TableReader(col, data, TABLES, ("wing", "schedule"), file)
     raw = table.raw
     top = table.top(_TOP)
     w = table("wing", _WING)
@@ -386,7 +392,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        spanwise_q=tuple(spanwise), compare=tuple(MappingProxyType(g) for g in cmp_["gearing"]),
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
-                       between_points=sch["between_points"], q_margin=lim["q_margin"])
+                       between_points=sch["between_points"], q_margin=lim["q_margin"], path=path,
+                       source=copy.deepcopy(dict(data)))
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
