@@ -21,7 +21,7 @@ import html
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Mapping, overload
+from typing import TYPE_CHECKING, Any, Literal, Mapping, cast, overload
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -29,6 +29,9 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .dispatch import AnyResult
+    from .optimise.result import Result as SolvedSchedule
+    from .optimise.surfaces_schedule import SurfacesResult
+    from .optimise.wing_schedule import WingResult
     from .problem import Problem
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
@@ -194,20 +197,21 @@ class Solution:
         if self.kind == "section":
             from .report.figures import make_figure
 
+            plain = cast("SolvedSchedule", self.result)
             x = opts.get("x")
-            fig = make_figure(kind, self.problem, self.schedule, self.baselines, self.summary,  # type: ignore[arg-type]
+            fig = make_figure(kind, plain.problem, self.schedule, self.baselines, self.summary,
                               scenarios=self.scenarios, x="lambda" if x is None else x, ax=ax)
         elif self.kind == "surfaces":
             from .report.figures import make_surfaces_figure
             from .report.surfaces_report import surfaces_landmarks
 
-            fig = make_surfaces_figure(kind, self.problem, self.schedule,  # type: ignore[arg-type]
-                                       surfaces_landmarks(self.result),  # type: ignore[arg-type]
+            surf = cast("SurfacesResult", self.result)
+            fig = make_surfaces_figure(kind, surf.problem, self.schedule, surfaces_landmarks(surf),
                                        self.tables.get("baselines.csv"), ax=ax)
         else:
             from .report.wing_figures import make_wing_figure
 
-            fig = make_wing_figure(kind, self.result, ax=ax)  # type: ignore[arg-type]
+            fig = make_wing_figure(kind, cast("WingResult", self.result), ax=ax)
         return fig
 
     @property
@@ -248,29 +252,27 @@ class Solution:
         return rows
 
     def _system_prices(self) -> list[tuple[float, str, float, str, float]]:
-        from .optimise.wing_schedule import WingResult
         from .system.stack import SEPARATOR
 
-        res = self.result
-        lp = res.schedule if isinstance(res, WingResult) else res.lp  # type: ignore[union-attr]
+        res = cast("SurfacesResult | WingResult", self.result)
+        lp = cast("WingResult", res).schedule if self.kind == "wing" else cast("SurfacesResult", res).lp
         if lp is None:
             return []
-        problem = self.problem
-        grid_q = problem.q  # type: ignore[union-attr]
+        problem = res.problem
         grid_lam = getattr(problem, "lambdas", None)
-        output = _OBJECTIVE_OUTPUT[problem.objective]  # type: ignore[union-attr]
-        objective_unit = res.system.output_unit(output) if output else "deg"  # type: ignore[union-attr]
+        output = _OBJECTIVE_OUTPUT[problem.objective]
+        objective_unit = res.system.output_unit(output) if output else "deg"
         rows: list[tuple[float, str, float, str, float]] = []
         for k, name in enumerate(lp.limits):
             scenario, _, out = name.rpartition(SEPARATOR)
-            unit = res.system.output_unit(out)  # type: ignore[union-attr]
+            unit = res.system.output_unit(out)
             label = f"{out}@{scenario}" if scenario else out
             scale = (math.pi / 180.0 if unit == "rad" else 1.0) * (180.0 / math.pi if not output else 1.0)
             per = "deg" if unit == "rad" else (f"unit of {out}" if unit == "-" else unit)
             for j, qv in enumerate(lp.q):
                 v = float(lp.prices[j, k])
                 if name in lp.active[j] and math.isfinite(v):
-                    i = int(abs(grid_q - qv).argmin())
+                    i = int(abs(problem.q - qv).argmin())
                     lam = float(grid_lam[i]) if grid_lam is not None else math.nan
                     rows.append((lam, label, v * scale, f"{objective_unit} per {per}", float(qv)))
         return rows
@@ -293,8 +295,7 @@ class Solution:
         return f"<table>{body}</table>"
 
     def _objective(self) -> str:
-        obj = getattr(self.problem, "objective", None)
-        return str(obj if obj is not None else self.problem.schedule.objective)  # type: ignore[union-attr]
+        return str(self.summary.get("objective", ""))
 
     def _status_counts(self) -> dict[str, int]:
         counts: dict[str, int] = {}

@@ -1,7 +1,7 @@
 """The result of a schedule optimisation: the contract's tables as DataFrames, and the summary.
 
 Plain data: the optimisers build it, :mod:`gearing_opt.output` renders it, and the Python API wraps
-it as :class:`gearing_opt.api.Result` (``go.Result``: ``.write``, ``.plot``, ``.shadow_prices``).
+it as :class:`gearing_opt.api.Solution` (``go.Solution``: ``.write``, ``.plot``, ``.shadow_prices``).
 Nothing here imports the layers above the optimiser.
 """
 
@@ -32,7 +32,7 @@ BASELINE_COLUMNS: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class Result:
-    """A solved schedule (plain data; the user's object is :class:`gearing_opt.api.Result`).
+    """A solved schedule (plain data; the user's object is :class:`gearing_opt.api.Solution`).
 
     Attributes
     ----------
