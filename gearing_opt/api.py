@@ -125,7 +125,6 @@ class Solution:
 
         from .dispatch import summary_any, tables_any
         from .optimise.result import Result as SolvedSchedule
-        from .optimise.wing_schedule import WingResult
 
         tables = tables_any(solved)
         summary = summary_any(solved)
@@ -135,6 +134,8 @@ class Solution:
                 sched = sched.assign(**{LAMBDA_ALIAS: sched["lambda"].to_numpy()})
             return cls(problem=solved.problem, kind="section", schedule=sched, baselines=solved.baselines,
                        scenarios=solved.scenarios, summary=summary, tables=tables, result=solved)
+        from .optimise.wing_schedule import WingResult  # not for te/le: it imports the wing model (scipy.optimize)
+
         kind: KindName = "wing" if isinstance(solved, WingResult) else "surfaces"
         return cls(problem=solved.problem, kind=kind, schedule=tables["schedule.csv"],
                    baselines=tables.get("baselines.csv", pd.DataFrame()), scenarios=tables.get("scenarios.csv"),

@@ -183,6 +183,10 @@ def test_replace_problem_every_kind(kind: str, good, check, bad, old: str, new: 
         go.replace_problem(p, limtis={"x": 1.0})
     msg = str(info.value)
     assert "\n" not in msg and "unknown table 'limtis'" in msg and "limits" in msg and "schedule" in msg
+    with pytest.raises(go.ProblemError) as info:
+        go.replace_problem(p, limits={"zzz": 1.0})
+    msg = str(info.value)
+    assert "\n" not in msg and "[limits] unknown key 'zzz' (valid keys: " in msg and "divergence_margin" in msg
 
 
 def test_replace_problem_surface_names_and_gearing() -> None:
