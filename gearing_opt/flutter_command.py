@@ -8,9 +8,12 @@ Writes ``DIR/<name>/flutter/`` whole or not at all (built in a temporary folder,
   mode`` (amplitude, its ``unit`` (m for plunge, with ``amplitude_over_semichord`` h/b; rad for angles) and phase
   [deg] by degree of freedom; ``mode_normalisation``), ``lambda_divergence_dynamic``, ``lambda_range``, the
   same point without viscous damping (``lambda_flutter_undamped``, ``velocity_m_s_undamped``,
-  ``frequency_rad_s_undamped``) and the schedule's limit ``lambda_flutter_schedule_limit`` (the smaller of the two
-  unless ``[inertia] flutter_with_damping = true``);
-- ``vg.png``, ``vf.png``: damping g and frequency [Hz] against U [m/s] (matplotlib, headless).
+  ``frequency_rad_s_undamped``), the point at each sampled multiple of the stated damping
+  (``lambda_flutter_by_damping_scale``) and the schedule's limit ``lambda_flutter_schedule_limit`` with its
+  ``basis`` (the lowest over the samples unless ``[inertia] flutter_with_damping = true``);
+- ``vg.png``, ``vf.png``: damping g and frequency [Hz] against U [m/s] (matplotlib, headless), with the stated
+  damping (solid) and without viscous damping (dashed, same colour per mode) when the model has damping; the
+  legend gives each mode's in-vacuo shape with the signs of its coordinates ("h/b -0.24 (antiphase)").
 
 Errors (bad file, no ``[inertia]``, unwritable folder) are one line on stderr and exit status 1; no traceback.
 """
@@ -47,7 +50,8 @@ def _point(res: FlutterResult, semichord: float) -> dict[str, object]:
         "lambda_divergence_dynamic": num(res.divergence_lambda), "lambda_range": list(res.lam_range),
         "lambda_flutter_undamped": num(res.undamped_lambda), "velocity_m_s_undamped": num(res.undamped_velocity_m_s),
         "frequency_rad_s_undamped": num(res.undamped_frequency_rad_s),
-        "lambda_flutter_schedule_limit": num(res.limit_lambda),
+        "lambda_flutter_by_damping_scale": {f"{sc:g}": num(lam) for sc, lam in res.by_damping_scale},
+        "lambda_flutter_schedule_limit": num(res.limit_lambda), "basis": res.basis,
     }
 
 
@@ -63,20 +67,25 @@ def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichor
             "frequency_rad_s", "frequency_Hz"]
     res.vg[cols].to_csv(folder / "vg.csv", index=False)
     (folder / "flutter.json").write_text(json.dumps(_point(res, semichord), indent=2) + "\n")
+    curves = [("stated damping" if res.vg_undamped is not None else "", res.vg, "-", res.velocity_m_s, res.lambda_)]
+    if res.vg_undamped is not None:
+        curves.append(("undamped", res.vg_undamped, "--", res.undamped_velocity_m_s, res.undamped_lambda))
     for name, col, label in (("vg", "damping_g", "damping g = 2 Re(p) / Im(p) [-]"),
                              ("vf", "frequency_Hz", "frequency [Hz]")):
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        for mode, grp in res.vg.groupby("mode"):
-            ax.plot(grp["velocity_m_s"], grp[col], label=f"mode {mode}: {grp['mode_label'].iloc[0]}")
-        if res.found:
-            ax.axvline(res.velocity_m_s, color="k", ls="--", lw=0.8,
-                       label=f"flutter U = {res.velocity_m_s:.2f} m/s (lambda {res.lambda_:.3f})")
+        fig, ax = plt.subplots(figsize=(7.2, 4.8))
+        for which, table, ls, u_f, lam_f in curves:
+            tag = f" ({which})" if which else ""
+            for mode, grp in table.groupby("mode"):
+                ax.plot(grp["velocity_m_s"], grp[col], ls=ls, color=f"C{int(str(mode))}",
+                        label=f"mode {mode}{tag}: {grp['mode_label'].iloc[0]}" if ls == "-" else f"mode {mode}{tag}")
+            if math.isfinite(u_f):
+                ax.axvline(u_f, color="k", ls=ls, lw=0.8, label=f"flutter{tag} U = {u_f:.2f} m/s (lambda {lam_f:.3f})")
         if name == "vg":
             ax.axhline(0.0, color="0.5", lw=0.6)
         ax.set_xlabel("U [m/s]")
         ax.set_ylabel(label)
         ax.set_title(f"{title}: {'V-g' if name == 'vg' else 'V-f'} (p-k, Theodorsen)")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6)
         fig.tight_layout()
         fig.savefig(folder / f"{name}.png", dpi=120)
         plt.close(fig)
@@ -124,9 +133,11 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
                "m/s)")
     else:
         und = "none without viscous damping"
-    with_d = problem.inertia is not None and problem.inertia.flutter_with_damping
-    limit = (f"schedule limit lambda_F = {res.limit_lambda:.4g} ("
-             f"{'damped: flutter_with_damping = true' if with_d else 'the smaller of damped and undamped'})"
+    why = {"damped": "damped: flutter_with_damping = true, relies on the stated damping",
+           "lowest-over-damping": "the lowest over " + ", ".join(f"{sc:g}" for sc, _ in res.by_damping_scale)
+                                  + " x the stated damping",
+           "no-damping-stated": "no viscous damping stated"}[res.basis]
+    limit = (f"schedule limit lambda_F = {res.limit_lambda:.4g} ({why})"
              if math.isfinite(res.limit_lambda) else "no schedule limit")
     print(f"{head}; {und}; {limit}; results in {target}")
     return 0

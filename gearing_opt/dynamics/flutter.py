@@ -41,7 +41,16 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["FlutterResult", "flutter", "flutter_of_model", "computed_flutter_lambda", "dynamic_divergence_lambda",
-           "pk_roots", "flutter_determinant", "default_lambda_range"]
+           "pk_roots", "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
+
+#: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
+#: the limit in force is the LOWEST flutter lambda over them (the onset need not be monotonic in the damping)
+DAMPING_SCALES: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+#: what a computed flutter limit rests on: ``lowest-over-damping`` (the default: the minimum over
+#: :data:`DAMPING_SCALES` x the stated damping), ``damped`` (``[inertia] flutter_with_damping = true``: the stated
+#: damping is relied on) and ``no-damping-stated`` (the model has no viscous damping: one point)
+FLUTTER_BASES: tuple[str, ...] = ("lowest-over-damping", "damped", "no-damping-stated")
 
 
 @dataclass(frozen=True)
@@ -68,9 +77,15 @@ class FlutterResult:
                                   and the servo damping) [-] (inf when none on the range); :func:`flutter_of_model`
                                   and ``flutter(undamped=False)`` do not compute it and copy ``lambda_``
     undamped_velocity_m_s : float, undamped_frequency_rad_s : float   its U [m/s] and omega [rad/s]
-    limit_lambda : float          the schedule's flutter limit (:func:`computed_flutter_lambda`): the smaller of
-                                  ``lambda_`` and ``undamped_lambda``, or ``lambda_`` when the problem sets
-                                  ``[inertia] flutter_with_damping = true``
+    limit_lambda : float          the schedule's flutter limit (:func:`computed_flutter_lambda`): the lowest
+                                  flutter lambda over the damping scales ``by_damping_scale`` (conservative), or
+                                  ``lambda_`` when the problem sets ``[inertia] flutter_with_damping = true``
+    by_damping_scale : tuple[tuple[float, float], ...]   (scale s, lambda_F) of the same model with every viscous
+                                  damping times s, for s in :data:`DAMPING_SCALES` (inf: none on the range);
+                                  ``((1.0, lambda_),)`` when only the damped model was searched
+    vg_undamped : DataFrame or None   the V-g table of the undamped model (None when not searched or the model
+                                  has no damping: then ``vg`` is it)
+    basis : str                   what ``limit_lambda`` rests on, one of :data:`FLUTTER_BASES`
     """
 
     found: bool
@@ -87,6 +102,16 @@ class FlutterResult:
     undamped_velocity_m_s: float = math.inf
     undamped_frequency_rad_s: float = math.nan
     limit_lambda: float = math.inf
+    by_damping_scale: tuple[tuple[float, float], ...] = ()
+    vg_undamped: pd.DataFrame | None = field(default=None, repr=False)
+    basis: str = "damped"
+
+    def limit_scale(self) -> float:
+        """The damping scale whose flutter point is ``limit_lambda`` (the lowest such; 1.0 for the damped
+        basis, NaN when no flutter was found at any scale)."""
+        if self.basis != "lowest-over-damping" or not math.isfinite(self.limit_lambda):
+            return 1.0 if math.isfinite(self.limit_lambda) else math.nan
+        return min(s for s, lam in self.by_damping_scale if lam == self.limit_lambda)
 
 
 class _Reduced:
@@ -373,7 +398,8 @@ def dynamic_divergence_lambda(m: DynamicModel) -> float:
 def _mode_names(m: DynamicModel, vecs: np.ndarray, order: np.ndarray) -> tuple[list[str], list[str]]:
     """Each in-vacuo mode's name (the coordinate with the largest share of its kinetic energy, M_ii |x_i|^2, which
     is commensurate across plunge [m] and angles [rad]) and a label with its dimensionless amplitudes (plunge over
-    the semichord b, angles in rad, relative to the largest) and its in-vacuo frequency [Hz]."""
+    the semichord b, angles in rad, relative to the largest and signed: "h/b -0.24 (antiphase)" moves against the
+    largest coordinate; plunge positive up, angles as physics.md) and its in-vacuo frequency [Hz]."""
     f = list(m.free)
     mass, stiff = m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]
     unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
@@ -382,10 +408,12 @@ def _mode_names(m: DynamicModel, vecs: np.ndarray, order: np.ndarray) -> tuple[l
         x = vecs[:, j].real
         energy = np.diag(mass) * x * x
         name = m.dof_names[int(np.argmax(energy))]
-        amp = np.abs(x) * unit
-        amp = amp / amp.max()
+        amp = x * unit
+        amp = amp / amp[int(np.argmax(np.abs(amp)))]  # the largest +1: the others' signs are their phases
         om2 = float(x @ stiff @ x) / float(x @ mass @ x)
-        shape = ", ".join(f"{'h/b' if nm == 'plunge' else nm} {a:.2f}" for nm, a in zip(m.dof_names, amp))
+        shape = ", ".join(f"{'h/b' if nm == 'plunge' else nm} {a:.2f}" + (
+            "" if a == 1.0 or abs(a) < 5e-3 else " (antiphase)" if a < 0 else " (in phase)")
+            for nm, a in zip(m.dof_names, amp))
         names.append(name)
         labels.append(f"{name}-dominated ({math.sqrt(max(om2, 0.0)) / (2 * math.pi):.3g} Hz in vacuo; {shape})")
     return names, labels
@@ -504,8 +532,9 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     points : int
         Grid points of the p-k sweep (>= 2).
     undamped : bool
-        Also search the model without viscous damping (``undamped_*`` fields; a second sweep when the model has
-        damping). The paper's c_h = 27.43 kg/s is 7 % of critical in plunge and moves the onset by metres per second.
+        Also search the model with its viscous damping scaled by every :data:`DAMPING_SCALES` (0 gives the
+        ``undamped_*`` fields and ``vg_undamped``; four more sweeps when the model has damping). The paper's
+        c_h = 27.43 kg/s is 7 % of critical in plunge and moves the onset by metres per second.
 
     Returns
     -------
@@ -523,21 +552,27 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     m = dynamic_model(problem)
     grid = np.linspace(lo, hi, int(points))
     res = flutter_of_model(m, grid)
-    if undamped and np.any(m.damping != 0.0):
-        res0 = flutter_of_model(dataclasses.replace(m, damping=np.zeros_like(m.damping)), grid)
-    else:
-        res0 = res
     with_damping = problem.inertia is not None and problem.inertia.flutter_with_damping
-    limit = res.lambda_ if with_damping else min(res.lambda_, res0.lambda_)
+    if not np.any(m.damping != 0.0):
+        return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),), basis="no-damping-stated")
+    if not undamped:
+        return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),), basis="damped")
+    scaled = {s: res if s == 1.0 else flutter_of_model(dataclasses.replace(m, damping=s * m.damping), grid)
+              for s in DAMPING_SCALES}
+    res0 = scaled[0.0]
+    by_scale = tuple((s, r.lambda_) for s, r in scaled.items())
+    limit = res.lambda_ if with_damping else min(lam for _, lam in by_scale)
     return dataclasses.replace(res, undamped_lambda=res0.lambda_, undamped_velocity_m_s=res0.velocity_m_s,
-                               undamped_frequency_rad_s=res0.frequency_rad_s, limit_lambda=limit)
+                               undamped_frequency_rad_s=res0.frequency_rad_s, limit_lambda=limit,
+                               by_damping_scale=by_scale, vg_undamped=res0.vg,
+                               basis="damped" if with_damping else "lowest-over-damping")
 
 
 def computed_flutter_lambda(problem: "Problem", lam_range: tuple[float, float] | None = None) -> float:
     """The schedule's flutter limit lambda_F (inf if no flutter on the range); requires ``problem.inertia``.
 
-    The smaller of the damped and the undamped flutter lambda (the viscous damping of a rig is rarely known well,
-    and the paper's values move the onset by several m/s), or the damped one when the problem sets
+    The lowest flutter lambda over the stated viscous damping times :data:`DAMPING_SCALES` (0 .. 1: the damping of a
+    rig is rarely known well, and the paper's values move the onset by several m/s), or the damped one when the problem sets
     ``[inertia] flutter_with_damping = true`` (:attr:`FlutterResult.limit_lambda`). Points above
     ``(1 - flutter_margin) lambda_F`` are to be excluded.
     """

@@ -22,8 +22,8 @@ from typing import Any, Protocol, Sequence
 import numpy as np
 
 
-__all__ = ["included_points", "MIN_MARGIN", "flutter_limit", "exclusion_status", "exclusion_warnings", "valid_range",
-           "EXCLUDED"]
+__all__ = ["included_points", "MIN_MARGIN", "flutter_limit", "flutter_basis", "exclusion_status", "exclusion_warnings",
+           "valid_range", "EXCLUDED", "GIVEN_BASES"]
 
 #: points closer than this (relative) to the compliant divergence pressure are always excluded, whatever
 #: ``divergence_margin`` says: the static system is singular to working precision there (a response
@@ -32,6 +32,10 @@ MIN_MARGIN = 1e-4
 
 #: the statuses of points the optimisers do not solve
 EXCLUDED = ("excluded-divergence", "excluded-flutter")
+
+#: ``summary["flutter"]["basis"]`` when lambda_F is not computed: ``given`` ([limits] flutter_lambda), ``none`` (no
+#: flutter point known); a computed one is one of :data:`gearing_opt.dynamics.flutter.FLUTTER_BASES`
+GIVEN_BASES = ("given", "none")
 
 
 def included_points(lam: np.ndarray, lam_div_eff: float, margin: float, q_margin: float = 0.0) -> np.ndarray:
@@ -86,8 +90,9 @@ def flutter_limit(problem: _HasLimits) -> tuple[float, str]:
     """The flutter lambda the schedule must stay below, and where it comes from.
 
     The only reader of ``[limits] flutter_lambda``. When the problem has an ``[inertia]`` table the
-    flutter point computed from it (Theodorsen aerodynamics, p-k; :func:`gearing_opt.dynamics.flutter`)
-    replaces ``flutter_lambda`` (issue 11); it is computed once per problem object.
+    flutter point computed from it (Theodorsen aerodynamics, p-k; :func:`gearing_opt.dynamics.flutter`; its
+    ``limit_lambda``: the lowest over 0..1 x the stated damping unless ``flutter_with_damping``) replaces
+    ``flutter_lambda`` (issue 11); it is computed once per problem object (with :func:`flutter_basis`).
 
     Returns
     -------
@@ -95,26 +100,46 @@ def flutter_limit(problem: _HasLimits) -> tuple[float, str]:
         ``(inf, "")`` when no flutter point is known.
     """
     if getattr(problem, "inertia", None) is not None:
-        return _computed(problem)
+        lf, src, _ = _computed(problem)
+        return lf, src
     lf = problem.limits.flutter_lambda
     if lf is None:
         return math.inf, ""
     return float(lf), "[limits] flutter_lambda"
 
 
-#: id(problem) -> (weak reference to it, (lambda_F, source)); problems hold dicts, so they are not hashable
-_COMPUTED: dict[int, tuple["weakref.ref[Any]", tuple[float, str]]] = {}
+def flutter_basis(problem: _HasLimits) -> dict[str, Any]:
+    """``summary["flutter"]``: what the flutter limit in force rests on (docs/contract.md).
+
+    ``basis`` (``lowest-over-damping`` | ``damped`` | ``no-damping-stated`` for a computed point, ``given`` |
+    ``none`` otherwise), ``lambda_in_force`` (= ``lambda_flutter``), ``scale_in_force`` (the damping multiple whose
+    point is in force), ``lambda_damped`` / ``lambda_undamped`` (the stated damping / none) and
+    ``lambda_by_damping_scale`` ({"0": .., "0.25": .., .., "1": ..}); the computed-only keys are None otherwise.
+    """
+    if getattr(problem, "inertia", None) is not None:
+        return dict(_computed(problem)[2])
+    lf, _ = flutter_limit(problem)
+    return {"basis": GIVEN_BASES[0] if math.isfinite(lf) else GIVEN_BASES[1], "lambda_in_force": lf,
+            "scale_in_force": None, "lambda_damped": None, "lambda_undamped": None, "lambda_by_damping_scale": None}
 
 
-def _computed(problem: Any) -> tuple[float, str]:
+#: id(problem) -> (weak reference to it, (lambda_F, source, basis)); problems hold dicts, so they are not hashable
+_COMPUTED: dict[int, tuple["weakref.ref[Any]", tuple[float, str, dict[str, Any]]]] = {}
+
+
+def _computed(problem: Any) -> tuple[float, str, dict[str, Any]]:
     hit = _COMPUTED.get(id(problem))
     if hit is not None and hit[0]() is problem:
         return hit[1]
-    from ..dynamics.flutter import computed_flutter_lambda  # scipy.optimize: only with [inertia]
+    from ..dynamics.flutter import flutter  # scipy.optimize: only with [inertia]
 
-    lf = computed_flutter_lambda(problem)
+    res = flutter(problem)
+    lf = res.limit_lambda
+    basis = {"basis": res.basis, "lambda_in_force": lf, "scale_in_force": res.limit_scale(),
+             "lambda_damped": res.lambda_, "lambda_undamped": res.undamped_lambda,
+             "lambda_by_damping_scale": {f"{sc:g}": lam for sc, lam in res.by_damping_scale}}
     out = (lf, "computed from [inertia] (Theodorsen, p-k)" if math.isfinite(lf)
-           else "computed from [inertia]: no flutter found")
+           else "computed from [inertia]: no flutter found", basis)
     key = id(problem)
     _COMPUTED[key] = (weakref.ref(problem, lambda _ref: _COMPUTED.pop(key, None)), out)
     return out

@@ -33,7 +33,7 @@ from scipy import sparse
 from ..model.response import LinearMaps, linear_maps
 from .formulate import LimitBlock, limit_block
 from .limits import LimitRow, limit_rows, limit_specs
-from .margin import valid_range
+from .margin import flutter_basis, valid_range
 
 if TYPE_CHECKING:
     from ..model.equilibrium import SectionModel
@@ -348,6 +348,7 @@ def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], l
     return {
         "lambda_flutter": lam_f,
         "flutter_source": f_src,
+        "flutter": flutter_basis(problem),
         "flutter_margin": problem.limits.flutter_margin,
         "valid_range": valid_range(lam, status),
         "between_points": sch.between_points,

@@ -94,6 +94,36 @@ def _no_flutter_found(problem: "Problem", source: str) -> str:
             f"lambda = {fmt(lo)} to {fmt(hi)} ({source})")
 
 
+def _flutter_basis_sentence(problem: "Problem", basis: Any) -> str:
+    """The report's words for ``summary["flutter"]`` of a computed flutter point: undamped, with the stated
+    damping, at every sampled damping scale, and which is in force ("" for a given or unknown one)."""
+    if not isinstance(basis, Mapping) or not isinstance(basis.get("lambda_by_damping_scale"), Mapping):
+        return ""
+    from ..model.conversions import velocity_from_lambda
+
+    def at(lam: Any) -> str:
+        v = float(lam) if lam is not None else math.inf
+        if not math.isfinite(v):
+            return "none on the searched range"
+        return f"{fmt(v)} (U = {float(velocity_from_lambda(problem.section, v)):.3g} m/s)"
+
+    kind = basis.get("basis")
+    if kind == "no-damping-stated":
+        return " Flutter basis: the model states no viscous damping; the limit is its flutter point."
+    scales = basis["lambda_by_damping_scale"]
+    sens = ", ".join(f"{k} x: {fmt(float(v)) if v is not None else '—'}" for k, v in scales.items())
+    text = (f" Flutter basis: undamped the section flutters at lambda {at(basis.get('lambda_undamped'))}, with the "
+            f"stated viscous damping at {at(basis.get('lambda_damped'))}; at multiples of the stated damping {sens}.")
+    if kind == "damped":
+        low = min((float(v) for v in scales.values() if v is not None), default=math.inf)
+        return text + (" The limit in force is the damped point (`[inertia] flutter_with_damping = true`): the "
+                       "schedule relies on the stated damping" + (f"; with less of it (down to none) the limit "
+                                                                  f"would be {fmt(low)}." if low < float(
+                           basis.get("lambda_in_force") or math.inf) else "."))
+    return text + (f" The limit in force is the lowest of these (at {float(basis.get('scale_in_force') or 0.0):g} x the stated "
+                   "damping; conservative: the damping of a rig is rarely known well).")
+
+
 def _derived_section(d: DerivedNumbers, marks: Landmarks, problem: "Problem") -> list[str]:
     robust = problem.schedule.objective == "robust-max-lift"
     eff_source = ("singular system matrix of each scenario; the divergence margin uses this value" if robust
@@ -264,6 +294,8 @@ def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Map
                  f", beyond the valid range (margin {marks.flutter_margin:g} on q).")
     elif marks.flutter_source:
         text += " Flutter: " + _no_flutter_found(problem, marks.flutter_source) + "."
+    if marks.flutter_source:
+        text += _flutter_basis_sentence(problem, summary.get("flutter"))
     else:
         text += (" Flutter: unknown. The static model cannot see flutter; no flutter point is given "
                  "(`[limits] flutter_lambda`), so "
