@@ -26,7 +26,7 @@ from ..model.response import StaticResponse, lambda_divergence_effective
 from .baselines import baseline_frame, baseline_gearings, baseline_reversal
 from .limits import limit_specs
 from .ratios import (control_power_per_deg, full_stick_travel, lift_effectiveness_stick, lift_ratios,
-                     snap_deflection, stick_direction)
+                     reference_threshold, snap_deflection, stick_direction)
 from .result import SCHEDULE_COLUMNS, Result
 
 if TYPE_CHECKING:
@@ -68,19 +68,24 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
                    active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> pd.DataFrame:
     """``schedule.csv`` as a DataFrame (columns :data:`~gearing_opt.optimise.result.SCHEDULE_COLUMNS`).
 
-    ``r = gamma/beta`` and ``L_beta_N_per_deg = lift / beta_deg`` are NaN (empty in the CSV) where
-    the TE is at rest, ``|beta| <= BETA_AT_REST`` (1e-8 rad, far above the solvers' resolution and
-    far below any physical deflection: a ratio over solver noise would be meaningless);
-    ``L_eff = C_L / (C_l_beta beta + C_l_gamma gamma)`` (actual deflections, ``derivatives`` or the
-    problem's) is NaN where that denominator vanishes to rounding. After the contract's columns:
+    ``L_beta_N_per_deg = lift / beta_deg`` is NaN (empty in the CSV) where the TE is at rest,
+    ``|beta| <= BETA_AT_REST`` (1e-8 rad, far above the solvers' resolution and far below any physical
+    deflection: a ratio over solver noise would be meaningless); ``r = gamma/beta``, ``L_eff = C_L /
+    (C_l_beta beta + C_l_gamma gamma)`` (actual deflections, ``derivatives`` or the problem's; also NaN where that
+    denominator vanishes to rounding) and ``L_eff_stick`` are NaN where ``|beta| <``
+    :func:`~gearing_opt.optimise.ratios.reference_threshold` (1 % of the full-stick TE travel), where the
+    schedule is read as its commands per unit stick. After the contract's columns:
     ``stick``, ``control_power_N_per_deg`` and ``L_eff_stick`` (:mod:`gearing_opt.optimise.ratios`).
     """
     d = derivatives or problem.derivatives
     lam = np.asarray(resp.lam, dtype=float)
     beta, gamma = _snap(resp.beta), _snap(resp.gamma)
+    # the ratios over the reference deflection: not where it is small against its travel (ratios.py)
+    small = ~(np.abs(beta) >= reference_threshold(problem, BETA_AT_REST)) | (np.abs(beta) <= BETA_AT_REST)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(np.abs(beta) > BETA_AT_REST, gamma / beta, np.nan)
+        r = np.where(small, np.nan, gamma / beta)
     lbeta, leff = lift_ratios(d, beta, gamma, resp.cl, resp.lift, beta_at_rest=BETA_AT_REST, rigid_rel_tol=1e-12)
+    leff = np.where(small, np.nan, leff)
     cols = {
         "lambda": lam,
         "velocity_m_s": velocity_from_lambda(problem.section, lam),
@@ -103,7 +108,7 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
         # after the contract's columns (ratios.py): +1/-1 rigid-lift sense, lift / full-stick TE travel, stick * L_eff
         "stick": stick_direction(d, beta, gamma),
         "control_power_N_per_deg": control_power_per_deg(resp.lift, full_stick_travel(problem)),
-        "L_eff_stick": lift_effectiveness_stick(d, beta, gamma, resp.cl),
+        "L_eff_stick": np.where(small, np.nan, lift_effectiveness_stick(d, beta, gamma, resp.cl)),
     }
     return pd.DataFrame(cols, columns=[*SCHEDULE_COLUMNS, "stick", "control_power_N_per_deg", "L_eff_stick"])
 
@@ -196,10 +201,9 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
     d = baseline_derivatives or problem.derivatives
     margin = problem.limits.divergence_margin
-    included = np.array([not s.startswith("excluded-") for s in status], dtype=bool)
     if schedule is None:
         schedule = schedule_frame(problem, resp, status, active, derivatives=d)
-    baselines = baseline_frame(problem, np.asarray(lam, float), included, derivatives=baseline_derivatives)
+    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives)
     extra = dict(extra_summary or {})
     prices = extra.pop("shadow_prices", {})
     counts = {s: int(sum(1 for x in status if x == s))

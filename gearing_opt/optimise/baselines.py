@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import pandas as pd
@@ -41,10 +41,11 @@ from scipy import sparse
 from ..aero.derivatives import Derivatives
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
 from ..model.equilibrium import SectionModel
-from ..model.response import commands_for_gearing, static_response
+from ..model.response import commands_for_gearing, lambda_divergence_effective, static_response
 from .baseline_common import CAP_NAME, STICK_COLUMN, baseline_columns, choose_stick
 from .baselines_nonlinear import nonlinear_baseline
 from .continuity import between_rows, grid_block, interior_samples, pairs_of
+from .margin import exclusion_status, flutter_limit
 from .ratios import full_stick_travel
 from .result import BASELINE_COLUMNS
 
@@ -190,7 +191,7 @@ def _values(problem: "Problem", lam: np.ndarray, r: float, gidx: np.ndarray) -> 
     return nonlinear_baseline(problem, lam, r)
 
 
-def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
+def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray",
                    derivatives: Derivatives | None = None) -> pd.DataFrame:
     """The baselines table (``baselines.csv``), long format, one row per (gearing, lambda).
 
@@ -198,13 +199,18 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
     ----------
     problem : Problem
     lam : ndarray (n,)          the schedule [-]
-    included : ndarray (n,) bool  points inside the divergence margin; others get NaN and
-                                ``limiting_constraint = "excluded-divergence"``
+    status : per point          the schedule's statuses: points whose status is one of
+                                ``excluded-...`` (:data:`~gearing_opt.optimise.margin.EXCLUDED`) get NaN and that status as
+                                ``limiting_constraint`` (the same reason as the schedule's); or a boolean mask of
+                                the points solved, the others then labelled by
+                                :func:`~gearing_opt.optimise.margin.exclusion_status` (refused where it finds none)
     derivatives : Derivatives, optional  the set to use (default: the problem's)
     """
     p = problem if derivatives is None else dataclasses.replace(problem, derivatives=derivatives)
-    idx = np.flatnonzero(included)
     n = lam.shape[0]
+    reason = _exclusions(problem, lam, status)
+    included = np.array([not x for x in reason], dtype=bool)
+    idx = np.flatnonzero(included)
     columns = list(BASELINE_COLUMNS) + list(EXTRA_BASELINE_COLUMNS)
     frames = []
     for name, r in baseline_gearings(p):
@@ -212,7 +218,7 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
         vals = _values(p, lam[idx], r, idx) if idx.size and np.isfinite(r) else None
         for key in columns[3:]:
             if key == "limiting_constraint":
-                full = ["excluded-divergence" if not included[i] else "undefined-gearing" for i in range(n)]
+                full = [reason[i] or "undefined-gearing" for i in range(n)]
                 if vals is not None:
                     for j, i in enumerate(idx):
                         full[i] = vals[key][j]
@@ -224,3 +230,22 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, included: np.ndarray,
                 cols[key] = arr
         frames.append(pd.DataFrame(cols, columns=columns))
     return pd.concat(frames, ignore_index=True)
+
+
+def _exclusions(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray") -> list[str]:
+    """Per point the exclusion label ("" where the baselines are solved); see :func:`baseline_frame`."""
+    arr = np.asarray(status)
+    if arr.dtype != bool:
+        return [str(x) if str(x).startswith("excluded-") else "" for x in status]
+    out = [""] * len(arr)
+    if arr.all():
+        return out
+    lam_f, _ = flutter_limit(problem)
+    why = exclusion_status(lam, lambda_divergence_effective(problem), problem.limits.divergence_margin, lam_f,
+                           problem.limits.flutter_margin, problem.limits.q_margin)
+    for i in np.flatnonzero(~arr):
+        if not why[i]:
+            raise ValueError(f"{problem.name}: baseline point lambda = {lam[i]:g} is marked excluded but lies inside "
+                             "the divergence and flutter margins; pass the schedule's statuses instead")
+        out[i] = why[i]
+    return out

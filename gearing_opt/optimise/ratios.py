@@ -16,7 +16,10 @@ both baseline paths.
 - ``L_eff_stick = C_L / |C_l_beta beta + C_l_gamma gamma| = stick * L_eff``: the lift effectiveness
   against the stick direction; a flipped TE that still lifts upward is not drawn as a reversal.
 
-NaN where a ratio is undefined (the TE at rest, a vanishing rigid lift).
+NaN where a ratio is undefined (the TE at rest, a vanishing rigid lift). In ``schedule.csv`` ``r``, ``L_eff`` and
+``L_eff_stick`` are also NaN where the reference (TE) deflection is ill-conditioned as a denominator,
+``|beta| < REFERENCE_FRACTION x`` the full-stick TE travel (:func:`reference_threshold`): there the schedule is
+read as its commands per unit stick (``beta_cmd_deg``, ``gamma_cmd_deg``), not as a ratio.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["lift_ratios", "control_power_per_deg", "full_stick_travel", "stick_direction", "lift_effectiveness_stick",
-           "snap_deflection", "DEFLECTION_NOISE"]
+           "snap_deflection", "DEFLECTION_NOISE", "REFERENCE_FRACTION", "reference_threshold"]
 
 #: deflections [rad] at or below this are solver noise and are reported as exactly 0 (contract additions)
 DEFLECTION_NOISE = 1e-10
@@ -69,6 +72,18 @@ def full_stick_travel(problem: "Problem") -> float:
         if v is not None and v > 0:
             return float(v)
     return math.nan
+
+
+#: the reference (TE) deflection below which r, L_eff and L_eff_stick are not tabulated or drawn, as a fraction
+#: of the full-stick TE travel: ratios over a TE passing through zero jump where the schedule does not
+REFERENCE_FRACTION = 0.1
+
+
+def reference_threshold(problem: "Problem", at_rest: float) -> float:
+    """|beta| [rad] below which the schedule's ratios r, L_eff, L_eff_stick are NaN: ``REFERENCE_FRACTION`` x
+    :func:`full_stick_travel`, at least ``at_rest`` [rad] (also when no TE travel is given)."""
+    travel = full_stick_travel(problem)
+    return max(at_rest, REFERENCE_FRACTION * travel) if math.isfinite(travel) else at_rest
 
 
 def control_power_per_deg(lift: ArrayLike, travel: float) -> np.ndarray:

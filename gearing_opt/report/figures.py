@@ -43,7 +43,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from ..optimise.ratios import control_power_per_deg, full_stick_travel
+from ..optimise.assemble import BETA_AT_REST
+from ..optimise.ratios import control_power_per_deg, full_stick_travel, reference_threshold
 from .pole import broken_at_pole
 from .tables import DerivedNumbers, gearing_label
 from .validity import Landmarks, caption_note, X_VARIABLES, landmarks, valid_range, x_label, x_values
@@ -342,9 +343,11 @@ def _schedule_fig(ctx: _Ctx) -> "Figure":
     _plot_broken_at_pole(ctx, ax, s, _column(s, "r"), _column(s, "beta_deg"),
                          **{**_SCHEDULE_STYLE, "label": "schedule, actual r"})
     if not ctx.problem.actuators.rigid:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r_cmd = _column(s, "gamma_cmd_deg") / _column(s, "beta_cmd_deg")
-        _plot_broken_at_pole(ctx, ax, s, np.where(np.isfinite(r_cmd), r_cmd, np.nan), _column(s, "beta_cmd_deg"),
+        b_cmd = _column(s, "beta_cmd_deg")
+        with np.errstate(divide="ignore", invalid="ignore"):  # not drawn where r is not tabulated (ratios.py)
+            r_cmd = np.where(np.abs(b_cmd) >= math.degrees(reference_threshold(ctx.problem, BETA_AT_REST)),
+                             _column(s, "gamma_cmd_deg") / b_cmd, np.nan)
+        _plot_broken_at_pole(ctx, ax, s, np.where(np.isfinite(r_cmd), r_cmd, np.nan), b_cmd,
                              color="black", ls="--", lw=1.4, label="schedule, commanded γ_cmd / β_cmd")
     _mark(ctx, ax)
     for col, cmd_col, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "β (TE)"),

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..optimise.ratios import REFERENCE_FRACTION
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range, weak_guard_advice
 
@@ -477,7 +478,13 @@ def _schedule_table(schedule: pd.DataFrame) -> list[str]:
             "pointwise_lift_N", "L_eff", "L_eff_stick", "status", "active_constraints"]
     cols = [c for c in cols if c in schedule.columns]
     rows = [[row[c] for c in cols] for _, row in schedule.iterrows()]
-    return ["## Schedule", "", _table(cols, rows)]
+    ok = schedule["status"] == "optimal"
+    quiet = int((ok & schedule["r"].isna()).sum()) if "r" in schedule.columns else 0
+    note = ([f"`r`, `L_eff` and `L_eff_stick` are — at {quiet} solved point(s) where the TE deflection |beta| is "
+             f"below {REFERENCE_FRACTION:.0%} of its full-stick travel: a ratio over it would jump where the "
+             "schedule does not; read the schedule there as its commands per unit stick (`beta_cmd_deg`, "
+             "`gamma_cmd_deg`).", ""] if quiet else [])
+    return ["## Schedule", "", *note, _table(cols, rows)]
 
 
 def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
