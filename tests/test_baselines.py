@@ -103,9 +103,12 @@ def test_excluded_points_are_marked_in_baselines() -> None:
     p = random_problem(np.random.default_rng(5), "max-lift", True, points=10)
     lam = p.lambdas()
     inc = np.arange(lam.size) < 6
-    bl = baseline_frame(p, lam, inc)
+    # the schedule's statuses: each excluded point keeps its own reason (issue 19), not one hard-coded label
+    status = ["optimal"] * 6 + ["excluded-flutter"] * 2 + ["excluded-divergence"] * (lam.size - 8)
+    bl = baseline_frame(p, lam, status)
     ex = bl[~np.tile(inc, len(baseline_gearings(p)))]
-    assert (ex["limiting_constraint"] == "excluded-divergence").all() and ex["lift_N"].isna().all()
+    assert (ex["limiting_constraint"].to_numpy() == np.tile(status[6:], len(baseline_gearings(p)))).all()
+    assert ex["lift_N"].isna().all()
 
 
 def test_limit_rows_are_the_models_outputs() -> None:

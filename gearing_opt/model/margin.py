@@ -100,8 +100,8 @@ def flutter_limit(problem: _HasLimits) -> tuple[float, str]:
         ``(inf, "")`` when no flutter point is known.
     """
     if getattr(problem, "inertia", None) is not None:
-        lf, src, _ = _computed(problem)
-        return lf, src
+        lam_f, src, _ = _computed(problem)
+        return lam_f, src
     lf = problem.limits.flutter_lambda
     if lf is None:
         return math.inf, ""
