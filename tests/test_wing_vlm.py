@@ -112,7 +112,8 @@ def test_high_aspect_ratio_divergence_approaches_strip_theory() -> None:
 
 
 def test_spanwise_lift_integrates_to_the_lift_output() -> None:
-    """The spanwise loading of the figures (strip sums of panel forces) integrates to the system's lift."""
+    """The spanwise loading of the figures (strip sums of panel forces over the strip widths) integrates to the
+    system's lift."""
     from gearing_opt.wing.analysis import spanwise_distribution
     from gearing_opt.wing.builder import wing_system
 
@@ -121,5 +122,7 @@ def test_spanwise_lift_integrates_to_the_lift_output() -> None:
     _, _, eta, lift = spanwise_distribution(m, q, np.array([1.0]))
     system = wing_system(m)
     total = system.response(np.array([q]), np.array([1.0]))[0, system.find_output("lift")]
-    assert float(np.sum(lift) * 1.5 / 20) == pytest.approx(total, rel=1e-12)
+    edges = lattice(m, 4, "antisymmetric").y_edges  # unswept: strip widths along the EA = along y
+    assert float(np.sum(lift * np.diff(edges))) == pytest.approx(total, rel=1e-12)
     assert eta.shape == (20,)
+    assert np.allclose(eta, 0.5 * (edges[:-1] + edges[1:]) / 1.5)

@@ -199,13 +199,16 @@ def spanwise_distribution(model: WingModel, q: float, u: ArrayLike
     delta = Dx @ x + Du @ uv
     _, _, th = beam.fields(beam.nodes)
     mid = 0.5 * (beam.nodes[:-1] + beam.nodes[1:])
-    if model.aerodynamics == "vlm":  # panel forces summed per strip, over the strip's length
+    eta = mid / beam.length
+    if model.aerodynamics == "vlm":  # panel forces summed per lattice strip, over its length along the EA
         sym: Symmetry = "symmetric" if model.symmetry == "symmetric" else "antisymmetric"
-        f, _ = vlm_forms(model, beam, model.chordwise_panels, sym)
+        f, _, _ = vlm_forms(model, beam, model.chordwise_panels, sym)
         panel = float(q) * (f.lift_x @ x[:nb] + f.lift_d @ delta)
-        strip = lattice(model, model.chordwise_panels, sym).strip
-        lift = np.bincount(strip, weights=panel, minlength=model.stations) / (beam.length / model.stations)
+        lat = lattice(model, model.chordwise_panels, sym)
+        width = np.diff(lat.y_edges) / math.cos(model.geometry.sweep)
+        lift = np.bincount(lat.strip, weights=panel, minlength=model.stations) / width
+        eta = 0.5 * (lat.y_edges[:-1] + lat.y_edges[1:]) / model.geometry.semi_span
     else:
         f = section_forms(model, beam, mid)
         lift = float(q) * (f.lift_x @ x[:nb] + f.lift_d @ delta)
-    return beam.nodes / beam.length, th @ x[:nb], mid / beam.length, lift
+    return beam.nodes / beam.length, th @ x[:nb], eta, lift

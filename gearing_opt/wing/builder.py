@@ -23,7 +23,8 @@ Outputs (name: unit; for one half-wing; the integrals are over the elastic axis)
 
 The integrals use :func:`gearing_opt.wing.strip.quadrature` (exact for these polynomial integrands); with
 ``aerodynamics = "vlm"`` the loads are the lattice's panel forces (:mod:`gearing_opt.wing.vlm`), applied at
-the strip centres, and the roll arm is each panel's bound-vortex position.
+each bound vortex's middle: its station along the EA (bending arm, force rows), its offset from the EA
+(torque on the twist there) and its y (roll arm).
 """
 
 from __future__ import annotations
@@ -83,16 +84,15 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
     Dx, Du, comp = deflection_maps(model, nb)
     n = nb + len(comp)
     if model.aerodynamics == "vlm":
-        F, y = vlm_forms(model, beam, model.chordwise_panels, "symmetric" if model.symmetry == "symmetric"
-                         else "antisymmetric")
+        F, y, arm = vlm_forms(model, beam, model.chordwise_panels, "symmetric" if model.symmetry == "symmetric"
+                              else "antisymmetric")
         weight = np.ones(F.s.shape[0])
     else:
         quad = quadrature(model)
-        F, weight = section_forms(model, beam, quad.s), quad.weight
+        F, weight, arm = section_forms(model, beam, quad.s), quad.weight, quad.s
         y = quad.s * math.cos(model.geometry.sweep)
-    s = F.s
-    _, _, Th = beam.fields(s)
-    W = beam.force_rows(s)
+    _, _, Th = beam.fields(F.s)
+    W = beam.force_rows(arm)
     w = weight[:, None]
     A_b = W.T @ (w * F.lift_x) + Th.T @ (w * F.torque_x)
     B_d = W.T @ (w * F.lift_d) + Th.T @ (w * F.torque_d)
@@ -115,7 +115,7 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
             i = nb + comp.index(ws.name)
             K[i, i], B0[i, j] = ws.surface.stiffness, ws.surface.stiffness
             A[i], B1[i] = hinge[ws.name]
-    per_q = [("lift", weight), ("roll_moment", weight * y), ("root_bending", weight * s)]
+    per_q = [("lift", weight), ("roll_moment", weight * y), ("root_bending", weight * arm)]
     rows: list[tuple[str, str, bool, tuple[np.ndarray, np.ndarray]]] = [
         (name, "N" if name == "lift" else "N m", True, lift_to(wt @ F.lift_x, wt @ F.lift_d)) for name, wt in per_q]
     rows.append(("root_torsion", "N m", True, lift_to(weight @ F.torque_x, weight @ F.torque_d)))

@@ -1,0 +1,126 @@
+"""The streamwise vortex lattice (gearing_opt/wing/vlm.py) on swept, tapered wings (issue 20).
+
+- Conditioning: the influence matrix of a taper-0.45 wing swept 0, 15, 30, 45 deg has a 2-norm condition
+  number below 1e4 at the meshes docs/wing.md recommends (20 x 5, 40 x 10, 80 x 20); the earlier lattice,
+  cut normal to the swept elastic axis, had 3e10 at 40 x 10 and 1e17 at 80 x 20.
+- Mesh independence: divergence (where the wing diverges) and outboard-aileron roll reversal pressures of
+  the flexible wing change by less than 1 % from 40 x 10 to 80 x 20.
+- Sign and size: the rigid roll moment of an outboard aileron is positive and below strip theory's with the
+  thin-airfoil flap slope (the induced downwash and the tip unload the surface).
+- Independent lattice: AeroSandbox's VortexLatticeMethod (a test-only cross-check) on the rigid swept,
+  tapered wing: lift slope and spanwise loading within 2 %.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg
+
+from gearing_opt.system.section import Surface
+from gearing_opt.wing.analysis import divergence_pressure, reversal_pressure
+from gearing_opt.wing.builder import rigid_wing_system
+from gearing_opt.wing.geometry import WingGeometry, WingModel, WingSurface
+from gearing_opt.wing.vlm import influence_matrix, lattice
+
+SEMI_SPAN, ROOT_CHORD, TAPER, EA = 2.0, 0.5, 0.45, 0.4
+MESHES = ((20, 5), (40, 10), (80, 20))
+
+
+def thin_airfoil_flap_slope(f: float) -> float:
+    th = math.acos(1 - 2 * (1 - f))
+    return 2 * (math.pi - th + math.sin(th))
+
+
+def wing(sweep_deg: float, stations: int, chordwise: int, aerodynamics: str = "vlm",
+         symmetry: str = "antisymmetric") -> WingModel:
+    """Taper 0.45, outboard aileron (0.22 c, 0.70-0.97) and outboard LE surface (0.15 c, 0.55-0.97)."""
+    ail = Surface(name="ail_out", edge="trailing", chord_fraction=0.22, cl=thin_airfoil_flap_slope(0.22), cm=-0.6)
+    le = Surface(name="le_out", edge="leading", chord_fraction=0.15, cl=0.2, cm=-0.1)
+    g = WingGeometry(SEMI_SPAN, ROOT_CHORD, TAPER * ROOT_CHORD, EA, math.radians(sweep_deg))
+    return WingModel(geometry=g, stations=stations, ei=6000.0, gj=900.0, cl_alpha=2 * math.pi,
+                     surfaces=(WingSurface(ail, (0.70, 0.97)), WingSurface(le, (0.55, 0.97))),
+                     aerodynamics=aerodynamics, chordwise_panels=chordwise, symmetry=symmetry)
+
+
+def norm2(a: np.ndarray) -> float:
+    return float(scipy.sparse.linalg.svds(a, k=1, return_singular_vectors=False, random_state=0)[0])
+
+
+@pytest.mark.parametrize("mesh", MESHES)
+@pytest.mark.parametrize("sweep_deg", [0.0, 15.0, 30.0, 45.0])
+def test_influence_matrix_is_well_conditioned(sweep_deg: float, mesh: tuple[int, int]) -> None:
+    m = wing(sweep_deg, *mesh)
+    a = influence_matrix(m, mesh[1], "antisymmetric")
+    cond = norm2(a) * norm2(lattice(m, mesh[1], "antisymmetric").inverse)
+    assert cond < 1e4
+    assert np.allclose(a @ lattice(m, mesh[1], "antisymmetric").inverse, np.eye(a.shape[0]), atol=1e-9)
+
+
+def _pressures(sweep_deg: float, what: str) -> list[float]:
+    if what == "divergence":
+        return [divergence_pressure(wing(sweep_deg, *mesh)) for mesh in MESHES]
+    return [reversal_pressure(wing(sweep_deg, *mesh), {"ail_out": 1.0}, "roll") for mesh in MESHES]
+
+
+@pytest.mark.parametrize(("sweep_deg", "what"), [(-15.0, "divergence"), (0.0, "divergence"), (15.0, "divergence"),
+                                                 (0.0, "reversal"), (15.0, "reversal"), (30.0, "reversal"),
+                                                 (45.0, "reversal")])
+def test_pressures_are_mesh_independent(sweep_deg: float, what: str) -> None:
+    coarse, mid, fine = _pressures(sweep_deg, what)
+    assert all(math.isfinite(p) and p > 0 for p in (coarse, mid, fine))
+    assert abs(fine / mid - 1) < 0.01, (coarse, mid, fine)
+
+
+@pytest.mark.parametrize("sweep_deg", [0.0, 15.0, 30.0, 45.0])
+def test_rigid_roll_of_an_outboard_aileron_is_positive_and_below_strip_theory(sweep_deg: float) -> None:
+    vlm, strip = (rigid_wing_system(wing(sweep_deg, 40, 10, aero)) for aero in ("vlm", "strip"))
+    roll_vlm, roll_strip = (s.D1[s.find_output("roll_moment"), 0] for s in (vlm, strip))
+    assert 0 < roll_vlm < roll_strip
+
+
+def _streamwise_planform(sweep: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x_LE, chord) at the root (y = 0) and the tip (y = semi-span) of the streamwise-cut planform, from the
+    normal-chord definition (docs/wing.md): the leading and trailing edges are straight lines."""
+    length = SEMI_SPAN / math.cos(sweep)
+    ends = []
+    for xi in (0.0, 1.0):
+        pts = [(s * math.sin(sweep) + (xi - EA) * c * math.cos(sweep), s * math.cos(sweep) - (xi - EA) * c * math.sin(sweep))
+               for s, c in ((0.0, ROOT_CHORD), (length, TAPER * ROOT_CHORD))]
+        (x0, y0), (x1, y1) = pts
+        ends.append([x0 + (x1 - x0) * (y - y0) / (y1 - y0) for y in (0.0, SEMI_SPAN)])
+    (le_root, le_tip), (te_root, te_tip) = ends
+    return (le_root, te_root - le_root), (le_tip, te_tip - le_tip)
+
+
+@pytest.mark.parametrize("sweep_deg", [0.0, 30.0])
+def test_rigid_wing_against_aerosandbox(sweep_deg: float) -> None:
+    asb = pytest.importorskip("aerosandbox")
+    anp = pytest.importorskip("aerosandbox.numpy")
+    sweep = math.radians(sweep_deg)
+    (le0, c0), (le1, c1) = _streamwise_planform(sweep)
+    af = asb.Airfoil("naca0012")  # symmetric: a flat camber line
+    w = asb.Wing(symmetric=True, xsecs=[asb.WingXSec(xyz_le=[le0, 0.0, 0.0], chord=c0, airfoil=af),
+                                        asb.WingXSec(xyz_le=[le1, SEMI_SPAN, 0.0], chord=c1, airfoil=af)])
+    op = asb.OperatingPoint(velocity=10.0, alpha=1.0)
+    v = asb.VortexLatticeMethod(asb.Airplane(wings=[w], s_ref=w.area(), c_ref=1.0, b_ref=2 * SEMI_SPAN), op,
+                                spanwise_resolution=40, chordwise_resolution=10,
+                                spanwise_spacing_function=anp.cosspace, chordwise_spacing_function=anp.linspace)
+    cl_alpha_asb = v.run()["CL"] / math.radians(1.0)
+    y = np.round(v.vortex_centers[:, 1], 12)
+    width = np.abs(v.front_right_vertices[:, 1] - v.front_left_vertices[:, 1])
+    fz = v.forces_geometry[:, 2] / op.dynamic_pressure() / math.radians(1.0)
+    ys = np.unique(y[y > 0])
+    load_asb = np.array([fz[y == u].sum() / width[y == u][0] for u in ys])  # lift per unit span, q and alpha
+
+    lat = lattice(wing(sweep_deg, 40, 10, symmetry="symmetric"), 10, "symmetric")
+    panel = -2.0 * lat.dy * lat.inverse.sum(axis=1)  # unit streamwise incidence everywhere
+    cl_alpha = panel.sum() / lat.area.sum()
+    load = np.bincount(lat.strip, panel) / np.diff(lat.y_edges)
+    assert lat.area.sum() == pytest.approx(w.area() / 2, rel=1e-9)
+    assert cl_alpha == pytest.approx(cl_alpha_asb, rel=0.02)
+    eta = np.linspace(0.05, 0.95, 19) * SEMI_SPAN
+    ours, theirs = np.interp(eta, 0.5 * (lat.y_edges[:-1] + lat.y_edges[1:]), load), np.interp(eta, ys, load_asb)
+    assert np.max(np.abs(ours / theirs - 1)) < 0.02
