@@ -9,10 +9,13 @@
   thin-airfoil flap slope (the induced downwash and the tip unload the surface).
 - Independent lattice: AeroSandbox's VortexLatticeMethod (a test-only cross-check) on the rigid swept,
   tapered wing: lift slope and spanwise loading within 2 %.
+- ``lift_slope = "helmbold"`` (strip theory): the rigid wing's lift slope is Helmbold's equation, within 3 % of
+  the lattice's (2-D strip theory: 21-23 % above it); refused with the lattice.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -124,3 +127,48 @@ def test_rigid_wing_against_aerosandbox(sweep_deg: float) -> None:
     eta = np.linspace(0.05, 0.95, 19) * SEMI_SPAN
     ours, theirs = np.interp(eta, 0.5 * (lat.y_edges[:-1] + lat.y_edges[1:]), load), np.interp(eta, ys, load_asb)
     assert np.max(np.abs(ours / theirs - 1)) < 0.02
+
+
+def _rigid_lift_slope(m: WingModel) -> float:
+    """Lift per unit q per unit streamwise incidence of the rigid wing [m^2]: the twist-state column of the
+    lift output of a wing rigid in torsion on a root spring (theta uniform), divided by cos(Lambda) (a
+    normal-section incidence theta is the streamwise cos(Lambda) theta)."""
+    from gearing_opt.wing.builder import wing_system
+
+    rigid = WingModel(geometry=m.geometry, stations=m.stations, ei=math.inf, gj=math.inf, cl_alpha=m.cl_alpha,
+                      surfaces=m.surfaces, root_torsion_spring=1.0, aerodynamics=m.aerodynamics,
+                      chordwise_panels=m.chordwise_panels, symmetry="symmetric", lift_slope=m.lift_slope)
+    s = wing_system(rigid)
+    return float(s.C1[s.find_output("lift"), 0] / math.cos(m.geometry.sweep))
+
+
+@pytest.mark.parametrize("sweep_deg", [0.0, 30.0])
+def test_helmbold_strip_lift_slope(sweep_deg: float) -> None:
+    """lift_slope = "helmbold": the rigid strip wing's lift slope over its area is Helmbold's
+    2 pi A / (2 + sqrt(A^2 (1 + tan^2 Lambda) + 4)) (a = 2 pi), and closer to the lattice's than "2d" is."""
+    m = wing(sweep_deg, 40, 10, "strip")
+    helm = dataclasses.replace(m, lift_slope="helmbold")
+    ar = (2 * SEMI_SPAN) ** 2 / (2 * m.geometry.area)
+    expected = 2 * math.pi * ar / (2 + math.sqrt(ar**2 * (1 + math.tan(math.radians(sweep_deg)) ** 2) + 4))
+    assert _rigid_lift_slope(helm) / m.geometry.area == pytest.approx(expected, rel=1e-9)
+    assert _rigid_lift_slope(m) / m.geometry.area == pytest.approx(2 * math.pi * math.cos(math.radians(sweep_deg)))
+    lat = lattice(wing(sweep_deg, 40, 10, symmetry="symmetric"), 10, "symmetric")
+    vlm = float(np.sum(-2.0 * lat.dy * lat.inverse.sum(axis=1)) / lat.area.sum())
+    assert abs(expected / vlm - 1) < 0.03
+    assert abs(expected / vlm - 1) < abs(2 * math.pi * math.cos(math.radians(sweep_deg)) / vlm - 1) / 5
+
+
+def test_helmbold_refused_with_the_lattice() -> None:
+    from gearing_opt.wing.problem import wing_problem_from_dict
+
+    with pytest.raises(ValueError, match="corrects strip theory"):
+        dataclasses.replace(wing(0.0, 10, 4), lift_slope="helmbold")
+    data = {"wing": {"semi_span": 1.5, "chord": 0.3, "elastic_axis": 0.35, "gj": 400.0, "ei": 2000.0,
+                     "aerodynamics": "vlm", "lift_slope": "helmbold"},
+            "surface": [{"name": "ail", "edge": "trailing", "chord_fraction": 0.25, "span": [0.5, 1.0],
+                         "deflection_deg": 20.0}],
+            "schedule": {"dynamic_pressure_Pa": [100.0, 1000.0], "points": 3, "objective": "max-roll"}}
+    with pytest.raises(ValueError) as exc:
+        wing_problem_from_dict(data, file="w.toml")
+    line = str(exc.value)
+    assert "w.toml" in line and "[wing]" in line and 'lift_slope = "helmbold"' in line and "\n" not in line

@@ -7,7 +7,7 @@
 - Rectangular flat plates of low aspect ratio: within 2% of Helmbold's lifting-surface equation
   2 pi A / (2 + sqrt(A^2 + 4)) (Helmbold 1942; Anderson, *Fundamentals of Aerodynamics*, Sec. 5.3.5), which
   tends to slender-wing theory, pi A / 2 (R. T. Jones 1946), as A -> 0.
-- Rigid aileron roll converging as the lattice is refined (hinge on a panel edge).
+- Rigid aileron roll converging as the lattice is refined.
 - Very high aspect ratio: the aeroelastic VLM wing's divergence pressure approaches strip theory's.
 """
 

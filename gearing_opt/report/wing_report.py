@@ -27,11 +27,26 @@ import pandas as pd
 
 from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
+from ..wing.strip import lift_factor
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
            "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
+
+#: the aerodynamic model of each ``[wing] aerodynamics`` (and strip theory's ``lift_slope``) and what it
+#: neglects, one sentence each
+_AERO_SENTENCE = {
+    "strip": "strip theory (C_l_alpha {m.cl_alpha:.4g} /rad on {m.stations} strips normal to the elastic axis; it "
+             "neglects the spanwise induced downwash, so for moderate aspect ratio it over-predicts the lift slope "
+             "and puts reversal and divergence low)",
+    "strip-helmbold": "strip theory with Helmbold's finite-aspect-ratio factor {k:.4g} on the lift slopes (C_l_alpha "
+                      "{m.cl_alpha:.4g} /rad, {m.stations} strips normal to the elastic axis; one factor for the "
+                      "whole wing: it neglects how the induced downwash varies along the span, towards the tip and "
+                      "at surface edges)",
+    "vlm": "vortex lattice ({m.stations} x {m.chordwise_panels} panels, streamwise; it neglects thickness, "
+           "viscosity and wake roll-up (small angles, planar wake) and uses no section cl, cm or C_l_alpha)",
+}
 
 #: the first columns of schedule.csv, in order
 SCHEDULE_FIRST_COLUMNS: tuple[str, ...] = ("dynamic_pressure_Pa", "velocity_m_s", "roll_moment_Nm", "lift_N",
@@ -252,8 +267,9 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
              p.description.strip(), "",
              "## Wing", "",
              f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
-             f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} strips, strip theory, "
-             f"C_l_alpha {m.cl_alpha:.4g} /rad",
+             f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
+             + _AERO_SENTENCE[m.aerodynamics if m.lift_slope == "2d" else f"{m.aerodynamics}-{m.lift_slope}"]
+             .format(m=m, k=lift_factor(m)),
              f"- divergence pressure {_fmt(qd)} Pa" + (f" (U = {math.sqrt(2 * qd / rho):.4g} m/s at rho = {rho:g})"
                                                         if math.isfinite(qd) else ""),
              f"- objective `{p.objective}`, reference surface `{p.reference}`, {p.q.shape[0]} points from "

@@ -21,10 +21,13 @@ from numpy.typing import ArrayLike
 from ..system.linear import NAME_PATTERN
 from ..system.section import Surface
 
-__all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS"]
+__all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS",
+           "LIFT_SLOPES"]
 
 #: the aerodynamic models of a wing
 AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
+#: strip theory's lift slopes: the sections' ("2d") or Helmbold's finite-aspect-ratio correction of them
+LIFT_SLOPES: tuple[str, ...] = ("2d", "helmbold")
 
 #: outputs of every wing system; no surface may be named after them
 WING_OUTPUTS: tuple[str, ...] = ("lift", "roll_moment", "root_bending", "root_torsion", "tip_twist")
@@ -131,6 +134,8 @@ class WingModel:
                                  from the panel loads)
     chordwise_panels : int       vortex-lattice panels along the chord (vlm only), >= 1
     symmetry : "antisymmetric" | "symmetric"   load case of the mirror half-wing (vlm only): roll or lift
+    lift_slope : "2d" | "helmbold"   strip theory's section lift slopes as given, or scaled by Helmbold's
+                                 finite-aspect-ratio factor (``strip.lift_factor``; strip only)
     """
 
     geometry: WingGeometry
@@ -143,11 +148,17 @@ class WingModel:
     aerodynamics: str = "strip"
     chordwise_panels: int = 8
     symmetry: str = "antisymmetric"
+    lift_slope: str = "2d"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "surfaces", _check_surfaces(self.surfaces))
         if self.aerodynamics not in AERODYNAMICS:
             raise ValueError(f"aerodynamics must be one of {', '.join(AERODYNAMICS)}, got {self.aerodynamics!r}")
+        if self.lift_slope not in LIFT_SLOPES:
+            raise ValueError(f"lift_slope must be one of {', '.join(LIFT_SLOPES)}, got {self.lift_slope!r}")
+        if self.lift_slope != "2d" and self.aerodynamics != "strip":
+            raise ValueError(f"lift_slope = {self.lift_slope!r} corrects strip theory; the vortex lattice computes "
+                             "its own finite-wing lift (use lift_slope = \"2d\")")
         if self.symmetry not in ("antisymmetric", "symmetric"):
             raise ValueError(f"symmetry must be antisymmetric or symmetric, got {self.symmetry!r}")
         if not isinstance(self.chordwise_panels, int) or self.chordwise_panels < 1:

@@ -8,6 +8,7 @@ Tables (SI; degrees only in keys ending ``_deg``; see docs/wing.md for every key
   linearly interpolated to the strip centres), ``stations`` (40), ``sweep_deg`` (0),
   ``root_torsion_spring_Nm_per_rad`` ("inf"), ``aerodynamics`` ("strip" | "vlm"), ``chordwise_panels`` (8,
   vlm only; the lattice's mirror half-wing is symmetric for max-lift, antisymmetric otherwise),
+  ``lift_slope`` ("2d" | "helmbold", strip only: Helmbold's finite-aspect-ratio factor on the lift slopes),
   ``air_density`` [kg/m^3] (1.225).
 - ``[aero]``: ``source`` = "thin-airfoil" (C_l_alpha = 2 pi and each surface's derivatives by Glauert's
   theory, ``gearing_opt.aero.thin_airfoil``) | "table" (``cl_alpha`` required, each surface's ``cl`` and
@@ -49,7 +50,7 @@ from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
-from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
+from .geometry import AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingModel, WingSurface
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
            "AERODYNAMICS"]
@@ -75,6 +76,7 @@ _WING = {
     "root_torsion_spring_Nm_per_rad": Field(S.positive_or_inf(), math.inf),
     "aerodynamics": Field(S.choice(*AERODYNAMICS), "strip"),
     "chordwise_panels": Field(S.integer(1, 64), 8),
+    "lift_slope": Field(S.choice(*LIFT_SLOPES), "2d"),
     "air_density": Field(S.positive(), 1.225),
 }
 _AERO = {
@@ -242,6 +244,9 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
 
 
 def _geometry(w: dict[str, Any], file: str) -> WingGeometry:
+    if w["lift_slope"] != "2d" and w["aerodynamics"] != "strip":
+        raise _err(file, "wing", "lift_slope", f"lift_slope = \"{w['lift_slope']}\" corrects strip theory; with "
+                   f"aerodynamics = \"{w['aerodynamics']}\" use \"2d\" (the lattice computes its own 3-D lift)")
     if w["chord"] is not None:
         for k in ("root_chord", "tip_chord"):
             if w[k] is not None:
@@ -411,6 +416,7 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
                          cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
                          surfaces=surfaces, root_torsion_spring=w["root_torsion_spring_Nm_per_rad"],
                          aerodynamics=w["aerodynamics"], chordwise_panels=w["chordwise_panels"],
+                         lift_slope=w["lift_slope"],
                          symmetry="symmetric" if sch["objective"] == "max-lift" else "antisymmetric")
     except ValueError as exc:
         raise ProblemError(f"{file}: [[surface]] {exc}", file=file, table="surface") from None

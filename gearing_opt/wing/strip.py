@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from .beam import StructuralBeam
 from .geometry import WingModel
 
-__all__ = ["SectionForms", "section_forms", "Quadrature", "quadrature", "GAUSS_POINTS"]
+__all__ = ["SectionForms", "section_forms", "lift_factor", "Quadrature", "quadrature", "GAUSS_POINTS"]
 
 #: Gauss-Legendre points per sub-interval: exact for the polynomial integrands (degree <= 7)
 GAUSS_POINTS = 4
@@ -64,12 +64,28 @@ class SectionForms:
     hinge_d: np.ndarray
 
 
+def lift_factor(model: WingModel) -> float:
+    """The factor on the section lift slopes (``cl_alpha`` and the surfaces' ``cl``) [-]: 1 for ``lift_slope =
+    "2d"``; for "helmbold" Helmbold's lifting-surface slope, as extended to sweep (Diederich; DATCOM 4.1.3.2,
+    incompressible), C_L_alpha = 2 pi A / (2 + sqrt(A^2 (1 + tan^2 Lambda) / kappa^2 + 4)), kappa = a / (2 pi),
+    over strip theory's a cos(Lambda); A = (2 semi-span)^2 / (2 area), Lambda the EA's sweep. 1 as A -> inf."""
+    if model.lift_slope == "2d":
+        return 1.0
+    g = model.geometry
+    ar = 2.0 * g.semi_span**2 / g.area
+    kappa = model.cl_alpha / (2.0 * math.pi)
+    cla = 2.0 * math.pi * ar / (2.0 + math.sqrt(ar**2 * (1.0 + math.tan(g.sweep) ** 2) / kappa**2 + 4.0))
+    return cla / (model.cl_alpha * math.cos(g.sweep))
+
+
 def section_forms(model: WingModel, beam: StructuralBeam, s: ArrayLike) -> SectionForms:
-    """The strip loads per unit q at points ``s`` [m] (module docstring)."""
+    """The strip loads per unit q at points ``s`` [m] (module docstring); with ``lift_slope = "helmbold"``
+    the lift terms (a alpha_n, cl_j delta_j, not cm or the hinge slopes) times :func:`lift_factor`."""
     sv = np.atleast_1d(np.asarray(s, dtype=float))
     g = model.geometry
     lam = g.sweep
     qn = math.cos(lam) ** 2
+    k = lift_factor(model)
     _, wp, th = beam.fields(sv)
     alpha_x = th - math.tan(lam) * wp
     eta = sv / g.length
@@ -77,8 +93,8 @@ def section_forms(model: WingModel, beam: StructuralBeam, s: ArrayLike) -> Secti
     c, e = g.chord(sv), g.offset(sv)
     cl = np.array([ws.surface.cl for ws in model.surfaces])
     cm = np.array([ws.surface.cm for ws in model.surfaces])
-    lift_x = (qn * c * model.cl_alpha)[:, None] * alpha_x
-    lift_d = (qn * c)[:, None] * chi * cl
+    lift_x = (k * qn * c * model.cl_alpha)[:, None] * alpha_x
+    lift_d = (k * qn * c)[:, None] * chi * cl
     torque_x = e[:, None] * lift_x
     torque_d = e[:, None] * lift_d + (qn * c**2)[:, None] * chi * cm
     m = len(model.surfaces)

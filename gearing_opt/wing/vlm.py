@@ -138,7 +138,7 @@ def _divide(breaks: np.ndarray, n: int, kinks: int = 0) -> np.ndarray:
     """n + 1 points from breaks[0] to breaks[-1], equal panels in each piece between breaks, about as long as
     those of the others (n >= pieces; else n equal panels). Every break is a panel edge except a kink (a hinge
     line: inner breaks when ``kinks``), which lies on the quarter line of the panel aft of it, its bound
-    vortex: a lumped-vortex flap's lift then converges as h^2 (hinge on an edge: h, 5 % low at 10 panels)."""
+    vortex: a 2-D lumped-vortex flap's lift is then 0.3 % low at 10 panels (hinge on an edge: 5 %, first order)."""
     lengths = np.diff(breaks)
     if n < lengths.shape[0]:
         return np.linspace(breaks[0], breaks[-1], n + 1)
