@@ -21,7 +21,7 @@ __all__ = [
     "SECTION_AERO_SOURCES", "SURFACES_AERO_SOURCES", "WING_AERO_SOURCES", "PAPER_SOURCES", "AERO_METHODS",
     "SECTION_SCENARIO_SOURCES", "SECTION_HINGE_SOURCES", "AERO_HINGE_SOURCES", "SURFACES_HINGE_SOURCES",
     "WING_HINGE_SOURCES", "LIFT_MODELS", "DEFLECTION_MODELS", "TRAILING_EDGES", "SURFACE_EDGES",
-    "WING_AERODYNAMICS", "NAMED_GEARINGS", "DYNAMICS_AERO_MODELS", "Status", "EXCLUDED_STATUSES", "SOLVED_STATUSES",
+    "WING_AERODYNAMICS", "WING_LIFT_SLOPES", "NAMED_GEARINGS", "DYNAMICS_AERO_MODELS", "Status", "EXCLUDED_STATUSES", "SOLVED_STATUSES",
     "SectionObjective", "SystemObjective", "Solver", "Backend", "WarmStart", "PaperSource", "AeroMethod",
     "SectionHingeSource", "AeroHingeSource", "LiftModelKind", "DeflectionModel", "TrailingEdge", "SurfaceEdge",
     "DynamicsAeroModel",
@@ -102,6 +102,8 @@ SURFACE_EDGES: tuple[str, ...] = ("trailing", "leading")
 SurfaceEdge = Literal["trailing", "leading"]
 #: ``[wing] aerodynamics``
 WING_AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
+#: strip theory's lift slope on a wing: the sections' (``"2d"``) or Helmbold's finite-aspect-ratio correction
+WING_LIFT_SLOPES: tuple[str, ...] = ("2d", "helmbold")
 #: ``[compare] gearing`` names of a te/le file
 NAMED_GEARINGS: tuple[str, ...] = ("reversal-free", "rigid")
 #: ``dynamics.simulate(aero=...)``
