@@ -103,7 +103,8 @@ def largest_step_deg(res: WingResult) -> float:
                for n in res.problem.model.names)
 
 
-@pytest.mark.parametrize("name,jump", [("wing-uniform-aileron-le", 38.0), ("wing-tapered-swept-5-surfaces", 35.0)])
+# (swept: 32.6 deg pointwise with the LE surfaces held to 12 deg at the nose; 35.4 deg without that limit)
+@pytest.mark.parametrize("name,jump", [("wing-uniform-aileron-le", 38.0), ("wing-tapered-swept-5-surfaces", 30.0)])
 def test_the_max_roll_wings_no_longer_jump(name: str, jump: float) -> None:
     """Pointwise (between_points = false, no rate) a surface jumps by more than ``jump`` deg between two
     neighbouring points; the shipped rate limits every step to 20 deg per kPa times the spacing."""

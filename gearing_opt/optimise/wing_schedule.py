@@ -40,6 +40,7 @@ from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..wing.analysis import gearing_vector, reversal_free_gearing, reversal_pressure
 from ..wing.builder import rigid_wing_system, wing_system
+from ..wing.geometry import le_incidence_strips
 from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
@@ -332,11 +333,18 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     """What ``gearing-opt check`` reports without failing for a wing file: a limit whose output map is
     parallel to the objective's at every included point (|cos| >= 1 - 1e-9 between the rows of the output
     maps), so the limit caps the objective itself and the LP picks an arbitrary vertex among equal optima
-    (an unswept wing's root_bending and roll_moment, for instance). max-roll and max-lift only."""
+    (an unswept wing's root_bending and roll_moment, for instance; max-roll and max-lift only); a leading-edge
+    surface whose nose incidence no ``[limits] le_incidence_deg`` bounds."""
     system = wing_system(problem.model)
     q_d = system.divergence_pressure()
     out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
                              q_margin=problem.q_margin, variable="q", unit=" Pa")
+    limited = {lim.output for lim in problem.limits}
+    free = sorted({problem.model.names[j] for j, _, name in le_incidence_strips(problem.model) if name not in limited})
+    if free:
+        out.append(f"{problem.file}: warning: [limits] no le_incidence_deg: the flow angle at the drooped nose of "
+                   f"{', '.join(free)} (alpha_n - delta on its strips) is not limited, so the schedule may droop it "
+                   "past leading-edge separation (the section problems take 12 deg)")
     out_name = {"max-roll": "roll_moment", "max-lift": "lift"}.get(problem.objective)
     if out_name is None:
         return out

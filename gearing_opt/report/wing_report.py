@@ -4,7 +4,9 @@
 ``schedule.csv`` columns: ``dynamic_pressure_Pa, velocity_m_s, roll_moment_Nm, lift_N, tip_twist_deg,
 root_bending_Nm, root_torsion_Nm, status, active_constraints``, then per surface ``<name>_deg`` (actual),
 ``<name>_cmd_deg``, ``<name>_gearing`` (actual over the reference's) and ``<name>_hinge_moment_Nm`` (when
-its hinge slopes are known); ``roll_target_Nm`` for min-effort and min-load. Active constraints are the
+its hinge slopes are known), then per leading-edge surface ``<name>_incidence_deg`` (alpha_n - delta, signed, on
+the strip of its span where its magnitude is largest: what ``[limits] le_incidence_deg`` bounds);
+``roll_target_Nm`` for min-effort and min-load. Active constraints are the
 limit (output) names joined by ``;``. ``baselines.csv`` (long): ``baseline, dynamic_pressure_Pa,
 reference_command_deg, stick, roll_moment_Nm, binding``, then ``<name>_deg`` per surface (its actual deflection):
 the signed command of the reference surface (every surface at command times its gearing) and ``stick`` = -1 where
@@ -27,6 +29,7 @@ import pandas as pd
 
 from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
+from ..wing.geometry import le_incidence_strips
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
@@ -53,6 +56,9 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
         cols[f"{n}_gearing"] = res.gearing(n)
         if f"{n}_hinge_moment" in res.system.outputs:
             cols[f"{n}_hinge_moment_Nm"] = s.output(f"{n}_hinge_moment")
+    for n, names in _le_incidence_outputs(res).items():
+        y = np.stack([s.output(o) for o in names], axis=1)
+        cols[f"{n}_incidence_deg"] = np.degrees(y[np.arange(y.shape[0]), np.argmax(np.abs(y), axis=1)])
     if res.target is not None:
         cols["roll_target_Nm"] = res.target
     pw = res.pointwise
@@ -60,6 +66,14 @@ def schedule_table(res: WingResult) -> pd.DataFrame:
         name, unit = _objective(res)
         cols[f"pointwise_{name}"] = np.degrees(pw) if unit == "deg" else pw
     return pd.DataFrame(cols)
+
+
+def _le_incidence_outputs(res: WingResult) -> dict[str, list[str]]:
+    """Leading-edge surface name -> its ``<name>_incidence_<k>`` outputs (alpha_n - delta on each strip it covers)."""
+    out: dict[str, list[str]] = {}
+    for j, _, name in le_incidence_strips(res.problem.model):
+        out.setdefault(res.problem.model.names[j], []).append(name)
+    return out
 
 
 #: objective -> (column stem of its value, unit, maximised): roll, lift, min-effort's effort (sum of |delta| over the

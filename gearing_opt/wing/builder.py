@@ -18,6 +18,8 @@ Outputs (name: unit; for one half-wing; the integrals are over the elastic axis)
   the beam's root moments (global equilibrium of the half-wing);
 - ``tip_twist`` = theta(l) [rad] (about the elastic axis, nose up);
 - ``incidence_<k>`` = alpha_n at the middle of strip k = 1..stations [rad] (stall limits);
+- ``<name>_incidence_<k>`` = alpha_n - delta_name at the middle of strip k, for every leading-edge surface on the
+  strips it covers [rad] (the flow angle at the drooped nose: ``[limits] le_incidence_deg``);
 - per surface ``<name>`` (actual deflection) [rad], ``<name>_cmd`` [rad], ``<name>_hinge_moment`` [N m]
   (when its hinge slopes are known).
 
@@ -36,11 +38,11 @@ import numpy as np
 from ..system.linear import LinearAeroelasticSystem
 from ..system.section import Surface
 from .beam import StructuralBeam, assemble_beam, modal_beam, slope_beam
-from .geometry import WingModel, WingSurface
+from .geometry import WingModel, WingSurface, le_incidence_strips
 from .strip import quadrature, section_forms
 from .vlm import vlm_forms
 
-__all__ = ["wing_beam", "wing_system", "rigid_wing_system", "deflection_maps"]
+__all__ = ["wing_beam", "wing_system", "rigid_wing_system", "deflection_maps", "le_incidence_rows"]
 
 
 def wing_beam(model: WingModel) -> StructuralBeam:
@@ -125,6 +127,7 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
     for k in range(model.stations):
         rows.append((f"incidence_{k + 1}", "rad", False, (np.concatenate([mid.alpha_x[k], np.zeros(n - nb)]),
                                                            np.zeros(m))))
+    rows += le_incidence_rows(model, mid.alpha_x, Dx, Du)
     for j, ws in enumerate(model.surfaces):
         rows.append((ws.name, "rad", False, (Dx[j], Du[j])))
         rows.append((f"{ws.name}_cmd", "rad", False, (np.zeros(n), np.eye(m)[j])))
@@ -137,6 +140,18 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
     return LinearAeroelasticSystem(K=K, A=A, B0=B0, B1=B1, C0=C0, C1=C1, D0=D0, D1=D1,
                                    states=beam.states + comp, inputs=model.names,
                                    outputs=tuple(r[0] for r in rows), output_units=tuple(r[1] for r in rows))
+
+
+def le_incidence_rows(model: WingModel, alpha_x: np.ndarray, Dx: np.ndarray, Du: np.ndarray
+                      ) -> list[tuple[str, str, bool, tuple[np.ndarray, np.ndarray]]]:
+    """Output rows ``<name>_incidence_<k>`` = alpha_n(strip k) - delta [rad] of every leading-edge surface on the
+    strips it covers (:func:`~.geometry.le_incidence_strips`): the flow angle at the drooped nose, the section's
+    ``le_incidence`` (``system/section.py``: alpha - delta, positive droop lowers it) strip by strip.
+
+    ``alpha_x`` (stations, n_beam): alpha_n at the strip middles on the beam states."""
+    nb = alpha_x.shape[1]
+    return [(name, "rad", False, (np.concatenate([alpha_x[k], np.zeros(Dx.shape[1] - nb)]) - Dx[j], -Du[j]))
+            for j, k, name in le_incidence_strips(model)]
 
 
 def _rigid_surface(ws: WingSurface) -> WingSurface:

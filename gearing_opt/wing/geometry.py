@@ -21,7 +21,8 @@ from numpy.typing import ArrayLike
 from ..system.linear import NAME_PATTERN
 from ..system.section import Surface
 
-__all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS"]
+__all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS",
+           "le_incidence_strips"]
 
 #: the aerodynamic models of a wing
 AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
@@ -29,7 +30,7 @@ AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
 #: outputs of every wing system; no surface may be named after them
 WING_OUTPUTS: tuple[str, ...] = ("lift", "roll_moment", "root_bending", "root_torsion", "tip_twist")
 #: names a surface may not take (they are wing outputs or states)
-RESERVED_PATTERN = r"(lift|roll_moment|root_bending|root_torsion|tip_twist|twist|incidence_\d+|mode_\d+|w_\d+|slope_\d+|twist_\d+)"
+RESERVED_PATTERN = r"(lift|roll_moment|root_bending|root_torsion|tip_twist|twist|(.+_)?incidence_\d+|mode_\d+|w_\d+|slope_\d+|twist_\d+)"
 
 
 @dataclass(frozen=True)
@@ -201,3 +202,13 @@ def _check_surfaces(surfaces: Sequence[WingSurface]) -> tuple[WingSurface, ...]:
                 raise ValueError(f"surfaces {a.name!r} and {b.name!r} overlap in span and their chord fractions "
                                  "sum to 1 or more")
     return surfs
+
+
+def le_incidence_strips(model: WingModel) -> tuple[tuple[int, int, str], ...]:
+    """(surface index j, strip index k from 0, output name ``<name>_incidence_<k+1>``) of every leading-edge
+    surface and every strip whose middle, eta = (k + 1/2) / stations, lies in the surface's span: the strips
+    on which ``[limits] le_incidence_deg`` bounds the flow angle at the drooped nose (``wing/builder.py``)."""
+    eta = (np.arange(model.stations) + 0.5) / model.stations
+    return tuple((j, int(k), f"{ws.name}_incidence_{k + 1}") for j, ws in enumerate(model.surfaces)
+                 if ws.surface.edge == "leading"
+                 for k in np.flatnonzero((eta >= ws.span[0]) & (eta <= ws.span[1])))

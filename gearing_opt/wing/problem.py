@@ -14,6 +14,7 @@ Tables (SI; degrees only in keys ending ``_deg``; see docs/wing.md for every key
   ``cm`` required); ``cl_alpha`` overrides; ``hinge_source`` = "thin-airfoil" | "none".
 - ``[[surface]]``: :mod:`gearing_opt.surface_table` plus ``span`` = [eta0, eta1].
 - ``[limits]``: ``root_bending_Nm``, ``root_torsion_Nm``, ``tip_twist_deg``, ``incidence_deg`` (every strip),
+  ``le_incidence_deg`` (alpha_n - delta on every strip a leading-edge surface covers),
   ``divergence_margin`` (0.2); per surface its deflection, command and torque limits.
 - ``[schedule]``: ``dynamic_pressure_Pa`` = [lo, hi] or ``velocity_m_s`` = [lo, hi], ``points``,
   ``objective`` = "max-roll" | "max-lift" | "min-effort" | "min-load", ``reference`` (default the first
@@ -49,7 +50,7 @@ from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
 from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
-from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
+from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface, le_incidence_strips
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
            "AERODYNAMICS"]
@@ -87,6 +88,7 @@ _LIMITS = {
     "root_torsion_Nm": Field(S.positive(), None),
     "tip_twist_deg": Field(LIMIT_RANGES["alpha"], None),  # [0.01, 90] deg, the te/le angle limits
     "incidence_deg": Field(LIMIT_RANGES["alpha"], None),
+    "le_incidence_deg": Field(LIMIT_RANGES["le_incidence"], None),
     "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
     "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
@@ -319,6 +321,8 @@ def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any
                                                           ("tip_twist_deg", "tip_twist")) if lim[key] is not None]
     if lim["incidence_deg"] is not None:
         out += [OutputLimit(f"incidence_{k + 1}", lim["incidence_deg"]) for k in range(model.stations)]
+    if lim["le_incidence_deg"] is not None:
+        out += [OutputLimit(name, lim["le_incidence_deg"]) for _, _, name in le_incidence_strips(model)]
     for k, (sp, ws) in enumerate(zip(specs, model.surfaces)):
         if sp.deflection is not None:
             out.append(OutputLimit(sp.name, sp.deflection))
