@@ -1,4 +1,4 @@
-"""The command line ``gearing-opt``: solve | batch | check | derivatives | calibrate.
+"""The command line ``gearing-opt``: solve | batch | check | init | derivatives | calibrate | flutter | cache.
 
 Exit status: 0 everything worked; 1 some problem (or input file) failed, each named on stderr with
 its one-line reason; 2 usage error (bad option, no such path, an unusable ``--out``). No traceback
@@ -131,6 +131,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("files", nargs="+", metavar="FILE")
 
     from .problem import AERO_SOURCES  # noqa: F401  (cheap; keeps the option lists in one place)
+    from .init_file import KINDS
+
+    i = sub.add_parser("init", parents=[common], help="write a commented starting problem file",
+                       description="Write a commented starting problem file of one kind: section (te/le "
+                                   "shorthand), surfaces ([[surface]] on a section) or wing. Every key has a "
+                                   "comment with its unit and the allowed range. An existing file is never "
+                                   "overwritten (exit status 2).")
+    i.add_argument("kind", choices=KINDS, help="the kind of problem file")
+    i.add_argument("path", nargs="?", default=None, metavar="PATH", help="the file to write (default my-KIND.toml)")
 
     d = sub.add_parser("derivatives", parents=[common], help="print a section's aerodynamic derivatives",
                        description="Compute the derivative set of a NACA 4-digit section with LE and TE surfaces.")
@@ -302,6 +311,22 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _cmd_init(args: argparse.Namespace) -> int:
+    from .init_file import write_template
+
+    path = Path(args.path if args.path is not None else f"my-{args.kind}.toml")
+    try:
+        write_template(args.kind, path)
+    except FileExistsError:
+        _err(f"{PROG}: init: {path}: exists already; give another PATH (nothing is overwritten)")
+        return 2
+    except OSError as exc:
+        _err(f"{PROG}: init: {path}: cannot write the file: {exc.strerror or exc}")
+        return 2
+    _out(str(path))
+    return 0
+
+
 def _cmd_derivatives(args: argparse.Namespace) -> int:
     from .aero.derivatives import DERIVATIVE_FIELDS
 
@@ -419,6 +444,7 @@ _COMMANDS = {
     "solve": _cmd_solve,
     "batch": _cmd_batch,
     "check": _cmd_check,
+    "init": _cmd_init,
     "derivatives": _cmd_derivatives,
     "calibrate": _cmd_calibrate,
 }

@@ -26,6 +26,7 @@ from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
 from .problem_file import path_problem, read_problem_file
 from .schema import Field, ProblemError
+from .unstated import NO_FLUTTER, NOT_LIMITED, RIGID, unstated_warnings
 from .spec import (
     ACTUATOR_RANGES,
     AERO_RANGES,
@@ -115,8 +116,8 @@ _AERO = {
 _ACTUATORS = {
     "te_stiffness": Field(ACTUATOR_RANGES["te_stiffness"], math.inf),
     "le_stiffness": Field(ACTUATOR_RANGES["le_stiffness"], math.inf),
-    "te_torque_limit": Field(ACTUATOR_RANGES["te_torque_limit"], 0.654),
-    "le_torque_limit": Field(ACTUATOR_RANGES["le_torque_limit"], 0.654),
+    "te_torque_limit": Field(ACTUATOR_RANGES["te_torque_limit"], None),  # None: hinge moments not limited
+    "le_torque_limit": Field(ACTUATOR_RANGES["le_torque_limit"], None),
 }
 
 _LIMITS = {
@@ -281,7 +282,8 @@ def _derivatives(file: str, aero: AeroSpec, section: Section, schedule: Schedule
         scen = resolve_scenarios(schedule, aero, section, derivs) if schedule.objective == "robust-max-lift" else ()
     except (ValueError, ImportError) as exc:
         raise ProblemError(f"{file}: [aero] {exc}", file=file, table="aero") from None
-    needs_hinge = (not actuators.rigid) or limits.torque
+    limited = actuators.te_torque_limit is not None or actuators.le_torque_limit is not None
+    needs_hinge = (not actuators.rigid) or (limits.torque and limited)
     if needs_hinge and not derivs.has_hinge:
         raise ProblemError(f"{file}: [aero] hinge-moment coefficients are unknown; give ch_* keys or a "
                            "hinge_source", file=file, table="aero")
@@ -326,7 +328,9 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
     problem = Problem(name=name, description=top["description"], path=path, section=section, aero=aero,
                       actuators=actuators, limits=limits, schedule=schedule, compare=compare,
                       derivatives=derivs, scenario_derivatives=scen, inertia=inertia,
-                      derived_for=section.geometry)
+                      derived_for=section.geometry,
+                      unstated_stiffness=tuple(s for s in ("te", "le")
+                                               if f"{s}_stiffness" not in data.get("actuators", {})))
     if inertia is not None:
         _check_mass_matrix(problem, file)
     _check_bounded(problem, file)
@@ -696,7 +700,8 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
         "name": problem.name, "description": problem.description,
         "section": {k: getattr(s, k) for k in _SECTION},
         "aero": aero,
-        "actuators": {k: getattr(act, k) for k in _ACTUATORS},
+        "actuators": {k: getattr(act, k) for k in _ACTUATORS if getattr(act, k) is not None
+                      and k not in {f"{s}_stiffness" for s in problem.unstated_stiffness}},
         "limits": limits, "schedule": schedule,
         "compare": {"gearing": list(problem.compare.gearing)},
     }
@@ -759,7 +764,9 @@ def problem_warnings(problem: Problem) -> list[str]:
     """What ``gearing-opt check`` reports without failing, one line each: schedule points past the
     divergence margin (they will be ``excluded-divergence``), points past the ``[limits]``
     flutter margin (above ``(1 - flutter_margin) * flutter_lambda``), and a ``[limits] flutter_lambda``
-    given with compliant servos and no ``[inertia]`` (probably a rigid-servo value, maybe unconservative)."""
+    given with compliant servos and no ``[inertia]`` (probably a rigid-servo value, maybe unconservative), and
+    each physical key not given (:mod:`gearing_opt.unstated`: a servo stiffness -> rigid, a torque limit -> none,
+    no flutter point -> no flutter limit)."""
     file = str(problem.path) if problem.path is not None else problem.name
     lam = problem.lambdas()
     out: list[str] = []
@@ -776,4 +783,15 @@ def problem_warnings(problem: Problem) -> list[str]:
         out.append(f"{file}: warning: compliant servos and no flutter point ([limits] flutter_lambda or [inertia]): "
                    "the schedule is not limited by flutter, which compliant surfaces can bring low "
                    "(docs/dynamics.md)")
+    return out + unstated_warnings(file, _unstated(problem))
+
+
+def _unstated(problem: Problem) -> list[tuple[str, str]]:
+    """(key label, meaning) of each physical key the problem leaves out (see :func:`problem_warnings`)."""
+    act, lim = problem.actuators, problem.limits
+    out = [(f"[actuators] {s}_stiffness", RIGID) for s in problem.unstated_stiffness]
+    out += [(f"[actuators] {s}_torque_limit", NOT_LIMITED) for s, v in
+            (("te", act.te_torque_limit), ("le", act.le_torque_limit)) if v is None]
+    if lim.flutter_lambda is None and problem.inertia is None and act.rigid:
+        out.append(("[limits] flutter_lambda (nor [inertia])", NO_FLUTTER))
     return out

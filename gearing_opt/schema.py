@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 __all__ = ["ProblemError", "Field", "read_table", "fmt_value", "fmt_key", "MISSING", "Range", "DegRange",
-           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error"]
+           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error", "allowed"]
 
 #: the longest rendering of an input value an error message echoes (longer ones end in an ellipsis)
 MAX_ECHO = 80
@@ -178,6 +178,26 @@ class Field:
 
     check: Check
     default: Any = MISSING
+
+
+def allowed(check: Check) -> str:
+    """What ``check`` allows, in its own words: the text of its error for a value far outside any range
+    (``"a number in [0.01, 100] m"``, ``"one of strip, vlm"``); "" for a check that takes anything."""
+    if isinstance(check, Range):
+        return check.describe()
+    for probe in (-1e300, [-1e300, 1e300]):
+        try:
+            check(probe)
+        except ValueError as exc:
+            text = str(exc)
+            if text.startswith("must be a list of two") and not isinstance(probe, list):
+                continue  # a pair: its range is in the error for a list
+            return text.removeprefix("must be ")
+        except Exception:  # noqa: BLE001 -- a check that cannot take the probe at all says nothing
+            return ""
+        if not isinstance(probe, list):
+            return ""
+    return ""
 
 
 def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: str, table: str,

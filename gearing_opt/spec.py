@@ -243,13 +243,14 @@ class AeroSpec:
 
 @dataclass(frozen=True)
 class Actuators:
-    """Servo compliance and torque (``[actuators]``): stiffness at the surface [N m/rad], inf = rigid;
-    torque limits [N m] (0.654 N m: FUTABA S9402 at 5 V). Ranges in :data:`ACTUATOR_RANGES`."""
+    """Servo compliance and torque (``[actuators]``): stiffness at the surface [N m/rad], inf = rigid (a key
+    not given); torque limits [N m], None = not limited (a key not given; the paper's FUTABA S9402 at 5 V is
+    0.654 N m). Ranges in :data:`ACTUATOR_RANGES`."""
 
     te_stiffness: float = math.inf
     le_stiffness: float = math.inf
-    te_torque_limit: float = 0.654
-    le_torque_limit: float = 0.654
+    te_torque_limit: float | None = None
+    le_torque_limit: float | None = None
 
     def __post_init__(self) -> None:
         _check_ranges(self, ACTUATOR_RANGES)
@@ -419,6 +420,8 @@ class Problem:
     scenario_derivatives: tuple[tuple[str, Derivatives], ...] = ()
     inertia: Inertia | None = None
     derived_for: tuple[float, float] | None = field(default=None, compare=False, repr=False)
+    #: the servos ("te", "le") whose ``[actuators]`` stiffness the file does not give (rigid; ``check`` warns)
+    unstated_stiffness: tuple[str, ...] = field(default=(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not re.fullmatch(NAME_RE, self.name):

@@ -54,13 +54,14 @@ from .problem_file import TableReader, check_tables, read_problem_file
 from .schema import Field, ProblemError
 from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from .surface_scenarios import SurfaceScenario, read_scenarios
-from .surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
+from .surface_table import SURFACE_FIELDS, SurfaceSpec, given_names, held_within_limit, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
+from .unstated import absent_stiffness
 
 __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_dict", "is_surfaces_file",
            "is_surfaces_path", "problem_kind",
-           "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET"]
+           "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET", "SCHEMA"]
 
 #: schedule objectives of a ``[[surface]]`` file
 OBJECTIVES: tuple[str, ...] = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
@@ -102,6 +103,9 @@ _SCHEDULE = {
     "between_points": Field(S.boolean(), True),
 }
 #: keys of the te/le shorthand, per table: never in a ``[[surface]]`` file
+#: the schema of each table: key -> Field ("surface": one [[surface]] entry)
+SCHEMA: Mapping[str, Mapping[str, Field]] = {"": _TOP, "section": _SECTION, "aero": _AERO, "surface": SURFACE_FIELDS,
+                                             "limits": _LIMITS, "schedule": _SCHEDULE}
 _SHORTHAND = {
     "section": ("te_chord_fraction", "le_chord_fraction"),
     "limits": ("te_deflection_deg", "le_deflection_deg", "te_command_deg", "le_command_deg"),
@@ -144,6 +148,8 @@ class SurfacesProblem:
                                         reference's (reference 1, surfaces not named 0) [-]
     scenarios : tuple[SurfaceScenario, ...]   robust-max-lift: every scenario, ``"nominal"`` (the file's own
                                         section and surfaces) first; () for the other objectives
+    unstated_stiffness : tuple[str, ...]  the surfaces whose ``stiffness_Nm_per_rad`` the file does not give
+                                        (rigid; ``check`` warns)
     """
 
     file: str
@@ -166,6 +172,7 @@ class SurfacesProblem:
     q_margin: float = 0.0
     compare: tuple[Mapping[str, float], ...] = ()
     scenarios: tuple[SurfaceScenario, ...] = ()
+    unstated_stiffness: tuple[str, ...] = ()
 
     @property
     def holds_reference(self) -> bool:
@@ -411,7 +418,8 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
                            deflection_rate=sch["deflection_rate_deg"],
                            between_points=sch["between_points"], q_margin=lim["q_margin"],
-                           compare=compare, scenarios=scenarios)
+                           compare=compare, scenarios=scenarios,
+                           unstated_stiffness=absent_stiffness(raw["surface"]))
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:

@@ -6,7 +6,10 @@
 - a ``[limits] flutter_lambda`` with compliant servos (a published flutter point is normally the rigid-servo
   one; compliant surfaces can flutter lower), or compliant servos and no flutter point at all;
 - a surface with neither ``deflection_deg`` nor ``command_deg``: only the other limits (alpha, LE incidence,
-  torque, C_L) then bound it, and the linear derivatives are used at whatever deflection they allow.
+  torque, C_L) then bound it, and the linear derivatives are used at whatever deflection they allow;
+- each physical key not given (:mod:`gearing_opt.unstated`): ``stiffness_Nm_per_rad`` (a rigid servo),
+  ``torque_limit_Nm`` (hinge moments not limited), ``[limits] flutter_lambda`` with rigid servos (no flutter
+  limit; compliant servos have their own line above).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import math
 from .margin import exclusion_warnings
 from ..surfaces_problem import SurfacesProblem
 from .surfaces_schedule import surfaces_system
+from ..unstated import NO_FLUTTER, NOT_LIMITED, RIGID, surface_label, unstated_warnings
 
 __all__ = ["surfaces_warnings", "unlimited_surfaces"]
 
@@ -53,7 +57,18 @@ def _unlimited(problem: SurfacesProblem, file: str) -> list[str]:
             for name in unlimited_surfaces(problem)]
 
 
+def _unstated(problem: SurfacesProblem) -> list[tuple[str, str]]:
+    free = [s.name for s in problem.surfaces if s.torque_limit is None]
+    out = [(surface_label("stiffness_Nm_per_rad", problem.unstated_stiffness), RIGID)] \
+        if problem.unstated_stiffness else []
+    out += [(surface_label("torque_limit_Nm", free), NOT_LIMITED)] if free else []
+    if problem.flutter_lambda is None and all(math.isinf(s.stiffness) for s in problem.surfaces):
+        out.append(("[limits] flutter_lambda", NO_FLUTTER))
+    return out
+
+
 def surfaces_warnings(problem: SurfacesProblem) -> list[str]:
     """The check's warnings of a ``[[surface]]`` problem (module docstring); [] when there are none."""
     file = problem.file
-    return _margins(problem, file) + _flutter(problem, file) + _unlimited(problem, file)
+    return (_margins(problem, file) + _flutter(problem, file) + _unlimited(problem, file)
+            + unstated_warnings(file, _unstated(problem)))

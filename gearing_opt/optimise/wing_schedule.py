@@ -40,6 +40,7 @@ from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..wing.analysis import gearing_vector, reversal_free_gearing, reversal_pressure
 from ..wing.builder import rigid_wing_system, wing_system
+from ..unstated import NOT_LIMITED, RIGID, surface_label, unstated_warnings
 from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
@@ -332,11 +333,22 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     """What ``gearing-opt check`` reports without failing for a wing file: a limit whose output map is
     parallel to the objective's at every included point (|cos| >= 1 - 1e-9 between the rows of the output
     maps), so the limit caps the objective itself and the LP picks an arbitrary vertex among equal optima
-    (an unswept wing's root_bending and roll_moment, for instance). max-roll and max-lift only."""
+    (an unswept wing's root_bending and roll_moment, for instance; max-roll and max-lift only); and each
+    physical key not given (:mod:`gearing_opt.unstated`: a servo stiffness -> rigid, a torque limit -> none)."""
     system = wing_system(problem.model)
     q_d = system.divergence_pressure()
     out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
                              q_margin=problem.q_margin, variable="q", unit=" Pa")
+    free = [ws.name for ws in problem.model.surfaces if ws.surface.torque_limit is None]
+    unstated = [(surface_label("stiffness_Nm_per_rad", problem.unstated_stiffness), RIGID)] \
+        if problem.unstated_stiffness else []
+    unstated += [(surface_label("torque_limit_Nm", free), NOT_LIMITED)] if free else []
+    return out + _parallel_limits(problem, system, q_d) + unstated_warnings(problem.file, unstated)
+
+
+def _parallel_limits(problem: WingProblem, system: LinearAeroelasticSystem, q_d: float) -> list[str]:
+    """The lines of :func:`wing_warnings` for limits parallel to the objective."""
+    out: list[str] = []
     out_name = {"max-roll": "roll_moment", "max-lift": "lift"}.get(problem.objective)
     if out_name is None:
         return out

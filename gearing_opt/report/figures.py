@@ -393,7 +393,7 @@ def _limits_fig(ctx: _Ctx) -> "Figure":
     for col, limit, color, name in (("te_hinge_moment_Nm", act.te_torque_limit, "tab:blue", "TE"),
                                     ("le_hinge_moment_Nm", act.le_torque_limit, "tab:orange", "LE")):
         _plot(ctx, ax, s, _column(s, col), color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} hinge moment")
-        for sgn in (1, -1):
+        for sgn in (1, -1) if limit is not None else ():
             ax.axhline(sgn * limit, color=color, lw=0.9, ls=":",
                        label=f"{name} torque limit {limit:g} N m" if sgn > 0 else "_nolegend_")
     ax.axhline(0.0, color="0.3", lw=0.8)

@@ -46,6 +46,10 @@ def _deg(x: float | None) -> str:
     return "not enforced" if x is None else f"{math.degrees(x):g} deg"
 
 
+def _torque(x: float | None) -> str:
+    return "none" if x is None else f"{x:g} N m"
+
+
 def _problem_section(p: "Problem") -> list[str]:
     s, a, lim, sch = p.section, p.actuators, p.limits, p.schedule
     unit = "" if sch.variable == "lambda" else " m/s"
@@ -61,7 +65,7 @@ def _problem_section(p: "Problem") -> list[str]:
         f"e/c = {s.e_over_c:g}, LE/TE chord fractions {s.le_chord_fraction:g}/{s.te_chord_fraction:g}.",
         f"- Aerodynamics: `{p.derivatives.source}` (hinge moments: `{p.derivatives.hinge_source}`), "
         f"lift model `{p.aero.lift_model}`.",
-        f"- Actuators: {stiff}; torque limits TE {a.te_torque_limit:g} N m, LE {a.le_torque_limit:g} N m"
+        f"- Actuators: {stiff}; torque limits TE {_torque(a.te_torque_limit)}, LE {_torque(a.le_torque_limit)}"
         + ("" if lim.torque else " (not enforced)") + ".",
         f"- Limits: |beta| {_deg(lim.te_deflection)}, |gamma| {_deg(lim.le_deflection)}, "
         f"|beta_cmd| {_deg(lim.te_command)}, |gamma_cmd| {_deg(lim.le_command)}, |alpha| {_deg(lim.alpha)}, "

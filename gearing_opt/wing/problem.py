@@ -46,13 +46,14 @@ from ..file_kind import is_wing_file
 from ..problem_file import TableReader, check_tables, read_problem_file
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
-from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
+from ..surface_table import SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
+from ..unstated import absent_stiffness
 from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
-           "AERODYNAMICS"]
+           "AERODYNAMICS", "SCHEMA"]
 
 #: schedule objectives of a wing file
 OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-load")
@@ -105,6 +106,11 @@ _SCHEDULE = {
     "between_points": Field(S.boolean(), True),
 }
 
+#: the schema of each table: key -> Field ("surface": one [[surface]] entry)
+SCHEMA: Mapping[str, Mapping[str, Field]] = {"": _TOP, "wing": _WING, "aero": _AERO,
+                                             "surface": dict(SURFACE_FIELDS) | dict(SPAN_FIELD), "limits": _LIMITS,
+                                             "schedule": _SCHEDULE}
+
 
 def _reals(value: Any, lo: float, hi: float) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
@@ -141,6 +147,8 @@ class WingProblem:
                                      rows void when it is held) [rad per Pa]
     between_points : bool            limits also hold between grid points (commands linear in q)
     q_margin : float                 limits also hold at q (1 +/- q_margin) with each point's commands [-]
+    unstated_stiffness : tuple[str, ...]  surfaces whose ``stiffness_Nm_per_rad`` the file does not give (rigid;
+                                     ``check`` warns)
     """
 
     file: str
@@ -160,6 +168,7 @@ class WingProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
+    unstated_stiffness: tuple[str, ...] = ()
 
     @property
     def continuous(self) -> bool:
@@ -386,7 +395,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        spanwise_q=tuple(spanwise), compare=tuple(MappingProxyType(g) for g in cmp_["gearing"]),
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
-                       between_points=sch["between_points"], q_margin=lim["q_margin"])
+                       between_points=sch["between_points"], q_margin=lim["q_margin"],
+                       unstated_stiffness=absent_stiffness(raw.get("surface", ())))
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
