@@ -70,9 +70,13 @@ _PROG = "gearing-opt"
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 #: names a problem may not take: the batch's own files in ``DIR``
 RESERVED_NAMES: tuple[str, ...] = ("index.md", "index.csv")
+#: the columns of ``index.csv`` (docs/contract.md, "index.csv"): ``lambda_*`` and ``schedule_reversal`` are
+#: lambda = q S c / k_alpha, on section rows only (blank on wing rows); ``q_*_Pa`` are dynamic pressures [Pa] on
+#: every row where they are defined
 INDEX_COLUMNS: tuple[str, ...] = (
     "name", "status", "file", "objective", "lambda_min", "lambda_max", "optimal_points", "points",
-    "lambda_reversal_r0", "schedule_reversal", "mean_gain_over_r0_N", "min_gain_over_r0_N", "reason",
+    "lambda_reversal_r0", "schedule_reversal", "mean_gain_over_r0_N", "min_gain_over_r0_N",
+    "q_min_Pa", "q_max_Pa", "q_divergence_Pa", "q_reversal_r0_Pa", "q_reversal_schedule_Pa", "reason",
 )
 
 
@@ -504,20 +508,31 @@ def _read_csv_columns(data: bytes, names: Sequence[str]) -> dict[str, list[float
     return cols
 
 
-def _wing_lambdas(summary: Mapping[str, Any], cols: dict[str, list[float]], row: dict[str, Any]) -> None:
-    """A wing's index cells in lambda = q / q_DIV (``summary["divergence_pressure_Pa"]``): ``cols`` gains
-    ``lambda`` and ``lift_N`` becomes the roll moment (max-roll, min-effort: the schedule's reversal is its roll's),
-    ``lambda_reversal_r0`` the reference surface alone's roll reversal (its baseline, "<reference> alone")."""
+def _wing_pressures(summary: Mapping[str, Any], cols: dict[str, list[float]], row: dict[str, Any]) -> None:
+    """A wing row's ``q_*_Pa`` cells: the divergence pressure (``summary["divergence_pressure_Pa"]``), the
+    reference surface alone's roll reversal (its baseline, "<reference> alone"); ``cols`` gains ``q`` and
+    ``lift_N`` becomes the roll moment (max-roll, min-effort, min-load: the schedule's reversal is its roll's)."""
     qd = _finite(summary.get("divergence_pressure_Pa"))
-    q = cols.get("dynamic_pressure_Pa")
-    if q is None or not (0.0 < qd < math.inf):  # a wing that does not diverge has no lambda: cells left blank
-        raise KeyError("lambda")
-    cols["lambda"] = [v / qd for v in q]
-    if "roll_moment_Nm" in cols and summary.get("objective") != "max-lift":
-        cols["lift_N"] = cols["roll_moment_Nm"]
+    row["q_divergence_Pa"] = qd if qd == qd else None
     base = (summary.get("baselines") or {}).get(f"{summary.get('reference')} alone") or {}
     rev = _finite(base.get("roll_reversal_pressure_Pa")) if isinstance(base, Mapping) else math.nan
-    row["lambda_reversal_r0"] = rev / qd if rev == rev else None  # inf: the reference alone never reverses
+    row["q_reversal_r0_Pa"] = rev if rev == rev else None  # inf: the reference alone never reverses
+    if "roll_moment_Nm" in cols and summary.get("objective") != "max-lift":
+        cols["lift_N"] = cols["roll_moment_Nm"]
+
+
+def _section_pressures(summary: Mapping[str, Any], cols: dict[str, list[float]], row: dict[str, Any]) -> None:
+    """A section row's ``q_*_Pa`` cells from its lambda cells, q = lambda k_alpha / (S c) (the ratio of the
+    schedule's ``dynamic_pressure_Pa`` and ``lambda`` columns); the divergence is the effective one (with
+    compliant servos) where the summary has it."""
+    pairs = [(q, lam) for q, lam in zip(cols.get("dynamic_pressure_Pa", []), cols["lambda"]) if lam > 0 and q == q]
+    if not pairs:
+        return
+    per_lambda = pairs[-1][0] / pairs[-1][1]
+    div = summary.get("lambda_divergence_effective", summary.get("lambda_divergence"))
+    for key, lam in (("q_divergence_Pa", _finite(div)), ("q_reversal_r0_Pa", _finite(row["lambda_reversal_r0"]))):
+        row[key] = lam * per_lambda if lam == lam else None
+    cols["q"] = [lam * per_lambda for lam in cols["lambda"]]
 
 
 def _finite(v: Any) -> float:
@@ -558,13 +573,20 @@ def index_row(name: str, file: Path, status: str, files: Mapping[str, bytes] | N
 
         from .report.tables import first_reversal
 
-        if "lambda" not in cols:  # a wing: lambda = q / q_DIV, the reversal of its roll moment
-            _wing_lambdas(s, cols, row)
-        lam, lift = np.asarray(cols["lambda"], float), np.asarray(cols["lift_N"], float)
-        row["lambda_min"] = float(lam.min())
-        row["lambda_max"] = float(lam.max())
-        rev = first_reversal(lam, lift)
-        row["schedule_reversal"] = rev if rev == rev else "none"
+        if "lambda" in cols:  # a section: its lambda cells, then the same in Pa
+            lam, lift = np.asarray(cols["lambda"], float), np.asarray(cols["lift_N"], float)
+            row["lambda_min"], row["lambda_max"] = float(lam.min()), float(lam.max())
+            rev = first_reversal(lam, lift)
+            row["schedule_reversal"] = rev if rev == rev else "none"
+            _section_pressures(s, cols, row)
+        else:  # a wing: no lambda; the reversal of its roll moment
+            row["lambda_reversal_r0"] = None
+            cols["q"] = cols["dynamic_pressure_Pa"]
+            _wing_pressures(s, cols, row)
+        q, lift = np.asarray(cols["q"], float), np.asarray(cols["lift_N"], float)
+        row["q_min_Pa"], row["q_max_Pa"] = float(q.min()), float(q.max())
+        rev = first_reversal(q, lift)
+        row["q_reversal_schedule_Pa"] = rev if rev == rev else "none"
     except (KeyError, ValueError, IndexError, UnicodeDecodeError):
         pass
     return row

@@ -89,12 +89,13 @@ KINDS = ("section", "surfaces", "wing")
 
 def _schema(kind: str) -> Mapping[str, Mapping[str, Field]]:
     if kind == "section":
-        from .problem import SCHEMA
+        from . import problem as module
     elif kind == "surfaces":
-        from .surfaces_problem import SCHEMA
+        from . import surfaces_problem as module  # type: ignore[no-redef]
     else:
-        from .wing.problem import SCHEMA
-    return SCHEMA
+        from .wing import problem as module  # type: ignore[no-redef]
+    schema: Mapping[str, Mapping[str, Field]] = module.SCHEMA
+    return schema
 
 
 def _toml(value: Any) -> str:

@@ -34,6 +34,12 @@ e_over_c = {e_over_c}
 [aero]
 source = "paper-numerical"
 
+[actuators]
+te_stiffness = "inf"
+le_stiffness = "inf"
+te_torque_limit = 0.654
+le_torque_limit = 0.654
+
 [limits]
 te_deflection_deg = 10.0
 le_deflection_deg = 20.0

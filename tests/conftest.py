@@ -19,7 +19,8 @@ PROBLEMS = ROOT / "problems"
 BASE: dict[str, Any] = {
     "section": {"chord": 0.3810, "span": 0.5945, "k_alpha": 7.445, "k_h": 2844.0, "e_over_c": -0.08595},
     "aero": {"source": "paper-numerical", "hinge_source": "thin-airfoil"},
-    "actuators": {"te_torque_limit": 0.654, "le_torque_limit": 0.654},  # the paper's servos (FUTABA S9402, 5 V)
+    # the paper's servos, rigid, 0.654 N m (FUTABA S9402 at 5 V): stated, as a problem file must
+    "actuators": {"te_stiffness": "inf", "le_stiffness": "inf", "te_torque_limit": 0.654, "le_torque_limit": 0.654},
     "limits": {"te_deflection_deg": 10.0, "le_deflection_deg": 20.0},
     "schedule": {"lambda": [0.1, 1.2], "points": 5},
 }

@@ -155,14 +155,15 @@ def test_bad_problem_paths_are_one_line(tmp_path: Path, kind: str) -> None:
 def test_check_warns_past_the_divergence_and_flutter_margins(tmp_path: Path) -> None:
     """issue 13.6: check says ok (exit 0) and warns about points that will be excluded."""
     p = go.load_problem(PROBLEMS / "paper-ec-0.06365.toml")
-    (div,) = problem_warnings(p)
+    div, no_flutter = problem_warnings(p)  # the paper gives no flutter point for it: not limited by flutter
+    assert "no [limits] flutter_lambda" in no_flutter
     assert "3 of 40 points" in div and "divergence margin" in div and "lambda_DIV,eff 2.325" in div
     q = make_problem(limits={"flutter_lambda": 1.145})
     (flut,) = problem_warnings(q)
     # the integration's wording names lambda_F and its source ([limits] flutter_lambda or [inertia])
     assert "1 of 5 points (lambda 1.2..1.2)" in flut and "flutter margin" in flut
     assert "(1 - 0.15) x lambda_F 1.145, [limits] flutter_lambda" in flut and "0.9732" in flut
-    assert problem_warnings(make_problem()) == []
+    assert [w for w in problem_warnings(make_problem()) if "warning: no [" not in w] == []  # only keys left out
     proc = run_cli("check", str(PROBLEMS / "paper-ec-0.06365.toml"), cwd=ROOT)
     assert proc.returncode == 0 and "ok" in proc.stdout
     assert "warning: [schedule] 3 of 40 points" in proc.stderr and "Traceback" not in proc.stderr

@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
 from gearing_opt.batch import discover, inputs_hash
@@ -315,39 +314,10 @@ def test_dask_workers_in_another_folder_need_no_shared_files(tmp_path: Path) -> 
     assert list(elsewhere.rglob("*.csv")) == [], "the workers wrote into their own folder"
 
 
-def test_a_wing_row_of_the_index_is_filled_in_lambda_of_its_divergence_pressure(tmp_path: Path) -> None:
-    """A wing's index row used to be blank but for name, status and objective: it now gives its grid in
-    lambda = q / q_DIV, its point counts, and the aileron alone's roll reversal in lambda, each computed here
-    from the problem itself (grid, the wing's divergence pressure, the reversal pressure of the reference alone),
-    not from summary.json."""
-    import csv as csv_module
-    import shutil
-
-    import gearing_opt as go
-    from gearing_opt.wing.analysis import divergence_pressure, reversal_pressure
-
-    src = tmp_path / "src"
-    src.mkdir()
-    shutil.copy(ROOT / "problems" / "wing-uniform-aileron-le.toml", src / "wing.toml")
-    out = tmp_path / "out"
-    assert run_cli("batch", str(src), "--out", str(out), "--no-figures").returncode == 0
-    (row,) = list(csv_module.DictReader((out / "index.csv").open()))
-    p = go.load(src / "wing.toml")
-    qd = divergence_pressure(p)
-    q = np.asarray(p.q, float)
-    assert float(row["lambda_min"]) == pytest.approx(q.min() / qd, rel=1e-9)
-    assert float(row["lambda_max"]) == pytest.approx(q.max() / qd, rel=1e-9)
-    assert int(row["points"]) == q.size and 0 < int(row["optimal_points"]) <= q.size
-    gearing = {n: float(n == p.reference) for n in p.model.names}
-    assert float(row["lambda_reversal_r0"]) == pytest.approx(reversal_pressure(p, gearing, "roll") / qd, rel=1e-6)
-    assert 0.0 < float(row["lambda_reversal_r0"]) < float(row["lambda_max"])  # the aileron alone reverses on the grid
-    assert row["schedule_reversal"] == "none"  # the optimised schedule keeps its roll
-
-
 def test_a_wing_that_does_not_diverge_leaves_its_lambda_cells_blank(tmp_path: Path) -> None:
-    """lambda = q / q_DIV is undefined without divergence (elastic axis ahead of the aerodynamic centre): the
-    index leaves lambda_min, lambda_max and lambda_reversal_r0 blank instead of writing 0 (q / inf), and still gives
-    the point counts."""
+    """A wing row has no lambda cells (they are lambda = q S c / k_alpha, section rows only); a wing without
+    divergence (elastic axis ahead of the aerodynamic centre) writes q_divergence_Pa = inf and still gives its
+    grid in Pa and the point counts."""
     import csv as csv_module
     import math
 
@@ -365,11 +335,12 @@ def test_a_wing_that_does_not_diverge_leaves_its_lambda_cells_blank(tmp_path: Pa
     assert p.returncode == 0, p.stderr
     (row,) = list(csv_module.DictReader((out / "index.csv").open()))
     assert row["lambda_min"] == row["lambda_max"] == row["lambda_reversal_r0"] == ""
+    assert row["q_divergence_Pa"] == "inf" and float(row["q_max_Pa"]) == 6500.0
     assert int(row["points"]) > 0
 
 
 def test_a_wing_whose_reference_never_reverses_writes_inf(tmp_path: Path) -> None:
-    """lambda_reversal_r0 is ``inf`` where the reference alone does not reverse (the contract's "inf if none"),
+    """q_reversal_r0_Pa is ``inf`` where the reference alone does not reverse (the contract's "inf if none"),
     not empty: the LE surface as the reference of the uniform wing."""
     import csv as csv_module
     import json
@@ -384,4 +355,4 @@ def test_a_wing_whose_reference_never_reverses_writes_inf(tmp_path: Path) -> Non
     summary = json.loads(next(out.glob("*/summary.json")).read_text())
     assert summary["baselines"]["le_out alone"]["roll_reversal_pressure_Pa"] == "inf"
     (row,) = list(csv_module.DictReader((out / "index.csv").open()))
-    assert row["lambda_reversal_r0"] == "inf" and float(row["lambda_max"]) > 0
+    assert row["q_reversal_r0_Pa"] == "inf" and float(row["q_max_Pa"]) > 0 and row["lambda_reversal_r0"] == ""

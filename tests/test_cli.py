@@ -61,7 +61,8 @@ def test_check_bad_file_is_one_line(files: dict[str, Path], which: str, pieces: 
 def test_check_mixed_names_every_bad_file(files: dict[str, Path]) -> None:
     p = run_cli("check", *(str(f) for f in files.values()))
     assert p.returncode == 1
-    assert len(p.stderr.strip().splitlines()) == 3
+    # the good file's one warning (no flutter point) is not a failure line
+    assert len([ln for ln in p.stderr.strip().splitlines() if ": warning: " not in ln]) == 3
     for k in ("bad_key", "bad_value", "not_toml"):
         assert f"{k}.toml" in p.stderr
 
@@ -93,7 +94,7 @@ def test_check_missing_file_and_folder_fail_one_line_each(files: dict[str, Path]
     """A FILE argument of check/solve that is not a file is a failed problem (1), not a usage error."""
     p = run_cli("check", str(tmp_path / "missing.toml"), str(tmp_path), str(files["good"]))
     assert p.returncode == 1
-    lines = p.stderr.strip().splitlines()
+    lines = [ln for ln in p.stderr.strip().splitlines() if ": warning: " not in ln]  # the good file's flutter
     assert lines == [f"{tmp_path / 'missing.toml'}: no such file",
                      f"{tmp_path}: is a folder, not a problem file ('gearing-opt batch' searches folders)"]
     assert "good.toml: ok" in p.stdout

@@ -57,7 +57,7 @@ def test_shipped_paper_problems_load(path):
 def test_good_file_defaults_are_the_documented_ones(tmp_path):
     p = go.load_problem(write(tmp_path, GOOD))
     assert p.section.air_density == 1.225 and p.section.le_chord_fraction == 0.15
-    assert p.actuators.te_torque_limit == 0.654 and math.isinf(p.actuators.te_stiffness)
+    assert p.actuators.te_torque_limit is None and math.isinf(p.actuators.te_stiffness)  # not limited, rigid
     assert p.limits.divergence_margin == 0.2 and p.limits.torque is True
     assert p.limits.te_deflection == pytest.approx(math.radians(10.0))  # degrees at the edge, radians inside
     assert p.schedule.objective == "max-lift" and p.schedule.solver == "convex"
@@ -132,8 +132,12 @@ def test_unbounded_lift_names_missing_limit(tmp_path):
     text = GOOD.replace("le_deflection_deg = 20.0\n", "torque = false\n")
     err = error_of(tmp_path, text)
     assert "unbounded" in str(err) and "le_deflection_deg" in str(err) and err.table == "limits"
-    # the servo torque limits (default, enforced) or the separation limits bound it: accepted
-    go.load_problem(write(tmp_path, GOOD.replace("le_deflection_deg = 20.0\n", "")))
+    # no torque limit is assumed: without one the LE is free again; the servo's torque limit, stated, or the
+    # separation limits bound it: accepted
+    err = error_of(tmp_path, GOOD.replace("le_deflection_deg = 20.0\n", ""))
+    assert "unbounded" in str(err) and "le_deflection_deg" in str(err)
+    go.load_problem(write(tmp_path, GOOD.replace("le_deflection_deg = 20.0\n", "") + "[actuators]\n"
+                          "le_torque_limit = 0.654\n"))
     go.load_problem(write(tmp_path, GOOD.replace("te_deflection_deg = 10.0\nle_deflection_deg = 20.0\n",
                                                  "alpha_deg = 8.0\nle_incidence_deg = 12.0\ntorque = false\n")))
 
