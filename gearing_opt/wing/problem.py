@@ -51,13 +51,14 @@ from ..options import WING_AERO_SOURCES, WING_HINGE_SOURCES
 from ..options import WING_OBJECTIVES as OBJECTIVES
 from ..schema import Field, ProblemError
 from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
-from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
+from ..surface_table import SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
+from ..unstated import absent_stiffness
 from .geometry import AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingModel, WingSurface, le_incidence_strips
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
-           "AERODYNAMICS", "TABLES"]
+           "AERODYNAMICS", "TABLES", "SCHEMA"]
 
 
 _NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"
@@ -111,6 +112,11 @@ _SCHEDULE = {
     "between_points": Field(S.boolean(), True),
 }
 
+#: the schema of each table: key -> Field ("surface": one [[surface]] entry)
+SCHEMA: Mapping[str, Mapping[str, Field]] = {"": _TOP, "wing": _WING, "aero": _AERO,
+                                             "surface": dict(SURFACE_FIELDS) | dict(SPAN_FIELD), "limits": _LIMITS,
+                                             "schedule": _SCHEDULE}
+
 
 def _reals(value: Any, lo: float, hi: float) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
@@ -149,6 +155,8 @@ class WingProblem:
     q_margin : float                 limits also hold at q (1 +/- q_margin) with each point's commands [-]
     path : Path or None              the file it was read from
     source : mapping                 the tables as given (what ``go.replace_problem`` changes and re-validates)
+    unstated_stiffness : tuple[str, ...]  surfaces whose ``stiffness_Nm_per_rad`` the file does not give (rigid;
+                                     ``check`` warns)
     """
 
     file: str
@@ -170,6 +178,7 @@ class WingProblem:
     q_margin: float = 0.0
     path: Path | None = None
     source: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    unstated_stiffness: tuple[str, ...] = ()
 
     @property
     def continuous(self) -> bool:
@@ -402,7 +411,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
                        between_points=sch["between_points"], q_margin=lim["q_margin"], path=path,
-                       source=copy.deepcopy(dict(data)))
+                       source=copy.deepcopy(dict(data)),
+                       unstated_stiffness=absent_stiffness(raw.get("surface", ())))
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
