@@ -30,8 +30,10 @@ def _problem(compliant: bool, **sched):
                     "le_incidence_deg": 12.0, "cl_max": 1.0, "torque": True},
          "schedule": {"lambda": [0.1, 1.3], "points": 7, "objective": "max-lift", **sched},
          "compare": {"gearing": [-2.0, "rigid", 0.0, 1.5]}}
+    # the paper's servos' torque limits, stated (a file without them has none)
+    d["actuators"] = {"te_torque_limit": 0.654, "le_torque_limit": 0.654}
     if compliant:
-        d["actuators"] = {"te_stiffness": 1.5, "le_stiffness": 3.0}
+        d["actuators"].update({"te_stiffness": 1.5, "le_stiffness": 3.0})
     return problem_from_dict(d, file="<baselines>")
 
 

@@ -399,7 +399,7 @@ def _mode_names(m: DynamicModel, vecs: np.ndarray, order: np.ndarray) -> tuple[l
     """Each in-vacuo mode's name (the coordinate with the largest share of its kinetic energy, M_ii |x_i|^2, which
     is commensurate across plunge [m] and angles [rad]) and a label with its dimensionless amplitudes (plunge over
     the semichord b, angles in rad, relative to the largest and signed: "h/b -0.24 (antiphase)" moves against the
-    largest coordinate; plunge positive up, angles as physics.md) and its in-vacuo frequency [Hz]."""
+    largest coordinate; plunge positive up, angles as docs/physics.md) and its in-vacuo frequency [Hz]."""
     f = list(m.free)
     mass, stiff = m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]
     unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
