@@ -436,7 +436,7 @@ def test_check_warns_of_a_rigid_servo_flutter_point_with_compliant_servos() -> N
     (w,) = flags("robust-hinge-stiffness")
     assert "flutter_lambda = 0.98" in w and "unconservative" in w and "\n" not in w
     (w,) = flags("paper-ec-m0.08595-compliant")
-    assert "flutter_lambda = 0.91" in w and "unconservative" in w
+    assert "flutter_lambda = 0.66" in w and "unconservative" in w
     p = go.replace_problem(go.load_problem(ROOT / "problems" / "paper-ec-m0.08595-compliant.toml"),
                            limits={"flutter_lambda": None})
     (w,) = [w for w in problem_warnings(p) if "compliant servos" in w]

@@ -81,7 +81,7 @@ def test_schedule_beats_every_fixed_gearing(results: Path, name: str) -> None:
     sched = pd.read_csv(results / name / "schedule.csv")
     base = pd.read_csv(results / name / "baselines.csv")
     assert set(base["stick"].dropna()) <= {1.0, -1.0}
-    if name != "paper-ec-m0.08595-compliant":  # its flutter limit (0.91) ends the schedule before any reversal
+    if name != "paper-ec-m0.08595-compliant":  # its flutter limit (0.66) ends the schedule before any reversal
         assert (base["stick"] == -1).any()
     col = "pointwise_lift_N" if "pointwise_lift_N" in sched.columns else "lift_N"
     ok = sched[sched.status == "optimal"].set_index("lambda")[col]
