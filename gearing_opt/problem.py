@@ -182,6 +182,15 @@ _TOP = {
 }
 _TABLES = ("section", "aero", "actuators", "limits", "schedule", "compare", "inertia")
 #: the schema of each table: key -> Field (the checks are the Range objects of gearing_opt.spec)
+#: the same keys under the names every kind of file uses (unit in the name, as ``[[surface]]`` and wing files):
+#: table -> {that name: the te/le shorthand's key}; a file gives either name of a key, not both (docs/contract.md,
+#: "Keys")
+ALIASES: dict[str, Mapping[str, str]] = {
+    "actuators": {"te_stiffness_Nm_per_rad": "te_stiffness", "le_stiffness_Nm_per_rad": "le_stiffness",
+                  "te_torque_limit_Nm": "te_torque_limit", "le_torque_limit_Nm": "le_torque_limit"},
+    "schedule": {"held_deg": "te_deflection_deg"},
+}
+
 SCHEMA: dict[str, Mapping[str, Field]] = {"": _TOP, "section": _SECTION, "aero": _AERO, "actuators": _ACTUATORS,
                                           "limits": _LIMITS, "schedule": _SCHEDULE, "inertia": _INERTIA}
 _REQUIRED_TABLES = ("section", "schedule")
@@ -259,7 +268,7 @@ def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, usable: s
         if name not in usable:
             return None
         result: dict[str, Any] | None = col.stage(S.read_table, data.get(name, {}), fields, file=file, table=name,
-                                                  **kw)
+                                                  aliases=ALIASES.get(name), **kw)
         return result
 
     top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")

@@ -201,18 +201,33 @@ def allowed(check: Check) -> str:
 
 
 def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: str, table: str,
-               extra_ok: Sequence[str] = ()) -> dict[str, Any]:
+               extra_ok: Sequence[str] = (), aliases: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Validate one table; return ``{key: converted value}`` with defaults filled in.
 
-    ``extra_ok`` names keys that are accepted and returned unconverted (checked by the caller).
+    ``extra_ok`` names keys that are accepted and returned unconverted (checked by the caller). ``aliases``
+    maps another accepted name of a key to the key of ``fields`` (``te_stiffness_Nm_per_rad`` ->
+    ``te_stiffness``): a table may give either, not both; errors name the key as the file wrote it.
 
     Every fault of the table is reported: unknown keys first (with the nearest valid name; a
     missing key that an unknown one is a misspelling of is not reported again), then missing keys,
     then bad values, all in one :class:`ProblemError` (``errors``: one line each).
     """
     where = f"[{table}] " if table else ""
-    valid = list(fields) + list(extra_ok)
     found: list[ProblemError] = []
+    written: dict[str, str] = {}  # key of ``fields`` -> the name the file gave it by
+    if aliases:
+        data = dict(data)
+        for alias, key in aliases.items():
+            if alias not in data:
+                continue
+            if key in data:
+                found.append(ProblemError(f"{file}: {where}{alias} and {key} are one key (give one of them)",
+                                          file=file, table=table, key=alias))
+                del data[alias]
+                continue
+            data[key] = data.pop(alias)
+            written[key] = alias
+    valid = list(fields) + list(extra_ok) + list(aliases or ())
     hinted: set[str] = set()
     for key in data:
         if key not in valid:
@@ -235,8 +250,9 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
         try:
             out[key] = field.check(value)
         except ValueError as exc:
-            found.append(ProblemError(f"{file}: {where}{key} = {fmt_value(value)}: {exc}", file=file, table=table,
-                                      key=key))
+            name = written.get(key, key)
+            found.append(ProblemError(f"{file}: {where}{name} = {fmt_value(value)}: {exc}", file=file, table=table,
+                                      key=name))
     if found:
         raise ProblemError.combine(found)
     for key in extra_ok:

@@ -97,6 +97,10 @@ _LIMITS = {
     "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
     "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
+#: the same keys under the names the section files use: table -> {that name: the wing's key} (the section's
+#: ``alpha_deg`` is the wing's strip incidence alpha_n; docs/contract.md, "Keys")
+ALIASES: dict[str, Mapping[str, str]] = {"limits": {"alpha_deg": "incidence_deg"}}
+
 _SCHEDULE = {
     "dynamic_pressure_Pa": Field(S.pair(0.0, 1e9, lo_open=False), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0, lo_open=False), None),
@@ -380,7 +384,7 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     aero = table("aero", _AERO)
     if aero is not None:
         aero = col.stage(_aero_table, aero, file)
-    lim = table("limits", _LIMITS)
+    lim = table("limits", _LIMITS, aliases=ALIASES["limits"])
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None

@@ -1,0 +1,112 @@
+"""One key vocabulary (issue 18, item 3): the same concept has the same key name and unit in every kind of file;
+the te/le file's older names stay its shorthand; docs/contract.md's "Keys" table lists every key of every kind.
+
+Guards against: an alias that loads to another value than the key it stands for; a file that gives both names of
+one key and has one silently win; an error that names a key the file did not write; a key table that drifts from
+the loaders.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from gearing_opt.dispatch import load_any
+from gearing_opt.problem import ALIASES as SECTION_ALIASES
+from gearing_opt.problem import SCHEMA as SECTION
+from gearing_opt.schema import ProblemError
+from gearing_opt.surfaces_problem import SCHEMA as SURFACES
+from gearing_opt.wing.problem import ALIASES as WING_ALIASES
+from gearing_opt.wing.problem import SCHEMA as WING
+
+from ._cli_helpers import ROOT
+
+COMPLIANT = ROOT / "problems" / "paper-ec-m0.08595-compliant.toml"
+CONTROL_POWER = ROOT / "problems" / "objective-max-control-power.toml"
+WING_FILE = ROOT / "problems" / "wing-uniform-aileron-le.toml"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    return path
+
+
+def _renamed(text: str, table: str, old: str, new: str) -> str:
+    """``text`` with key ``old`` of ``[table]`` renamed ``new`` (exactly one occurrence in that table)."""
+    head, sep, body = text.partition(f"[{table}]\n")
+    assert sep, table
+    this, nxt, rest = body.partition("\n[")
+    renamed, n = re.subn(rf"(?m)^{re.escape(old)}(\s*=)", rf"{new}\1", this)
+    assert n == 1, (table, old)
+    return head + sep + renamed + nxt + rest
+
+
+def test_section_unit_named_keys_load_as_the_shorthand(tmp_path: Path) -> None:
+    """Every alias of the compliant paper file's [actuators] loads to the same problem as its shorthand key."""
+    text = COMPLIANT.read_text()
+    new = text
+    for alias, key in SECTION_ALIASES["actuators"].items():
+        if re.search(rf"(?m)^{key}\s*=", text.partition("[actuators]\n")[2].partition("\n[")[0]):
+            new = _renamed(new, "actuators", key, alias)
+    assert new != text
+    a, b = load_any(COMPLIANT), load_any(_write(tmp_path, new))
+    assert a.actuators == b.actuators  # type: ignore[union-attr]
+
+
+def test_held_deg_is_the_section_reference_deflection(tmp_path: Path) -> None:
+    text = _renamed(CONTROL_POWER.read_text(), "schedule", "te_deflection_deg", "held_deg")
+    a, b = load_any(CONTROL_POWER), load_any(_write(tmp_path, text))
+    assert a.schedule.te_deflection == b.schedule.te_deflection  # type: ignore[union-attr]
+
+
+def test_wing_alpha_deg_is_its_strip_incidence(tmp_path: Path) -> None:
+    text = _renamed(WING_FILE.read_text(), "limits", "incidence_deg", "alpha_deg")
+    a, b = load_any(WING_FILE), load_any(_write(tmp_path, text))
+    assert a.limits == b.limits  # type: ignore[union-attr]
+
+
+def test_both_names_of_one_key_are_refused(tmp_path: Path) -> None:
+    text = COMPLIANT.read_text().replace("[actuators]\n", "[actuators]\nte_stiffness_Nm_per_rad = 0.5\n", 1)
+    assert "te_stiffness =" in text
+    with pytest.raises(ProblemError) as exc:
+        load_any(_write(tmp_path, text))
+    (line,) = [x for x in str(exc.value).splitlines() if "te_stiffness_Nm_per_rad" in x]
+    assert "te_stiffness" in line.replace("te_stiffness_Nm_per_rad", "") and "one of them" in line
+
+
+def test_a_bad_value_is_named_as_written(tmp_path: Path) -> None:
+    text = _renamed(COMPLIANT.read_text(), "actuators", "te_stiffness", "te_stiffness_Nm_per_rad")
+    text = re.sub(r"(?m)^te_stiffness_Nm_per_rad\s*=.*$", "te_stiffness_Nm_per_rad = -3.0", text)
+    with pytest.raises(ProblemError, match=r"\[actuators\] te_stiffness_Nm_per_rad = -3"):
+        load_any(_write(tmp_path, text))
+
+
+def _contract_keys() -> dict[tuple[str, str], tuple[set[str], str]]:
+    """(table, key) -> (kinds, also-written cell) from docs/contract.md's "Keys" table."""
+    text = (ROOT / "docs" / "contract.md").read_text()
+    body = text.split("### Keys\n", 1)[1].split("\n### ", 1)[0]
+    rows: dict[tuple[str, str], tuple[set[str], str]] = {}
+    for line in body.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 6 or not cells[1].startswith("`"):
+            continue
+        table = {"top level": "", "[[surface]]": "surface"}.get(cells[0], cells[0].strip("[]"))
+        rows[(table, cells[1].strip("`"))] = ({k.strip() for k in cells[2].split(",")}, cells[5])
+    return rows
+
+
+@pytest.mark.parametrize("kind,schema,aliases", [("section", SECTION, SECTION_ALIASES), ("surfaces", SURFACES, {}),
+                                                 ("wing", WING, WING_ALIASES)])
+def test_the_contract_lists_every_key(kind: str, schema: dict, aliases: dict) -> None:
+    rows = _contract_keys()
+    for table, fields in schema.items():
+        for key in fields:
+            assert (table, key) in rows, (kind, table, key)
+            assert kind in rows[(table, key)][0], (kind, table, key)
+        for alias, key in (aliases.get(table) or {}).items():
+            assert f"`{alias}` ({kind})" in rows[(table, key)][1], (kind, table, alias)
+    listed = {k for k, (kinds, _) in rows.items() if kind in kinds}
+    assert listed == {(t, k) for t, f in schema.items() for k in f}, kind
