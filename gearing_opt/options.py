@@ -16,7 +16,7 @@ import enum
 from typing import Literal
 
 __all__ = [
-    "SECTION_OBJECTIVES", "SECTION_HELD_OBJECTIVES", "SURFACES_OBJECTIVES", "SURFACES_FREE_OBJECTIVES",
+    "SECTION_OBJECTIVES", "SECTION_HELD_OBJECTIVES", "SYSTEM_LP_OBJECTIVE_OF", "SURFACES_OBJECTIVES", "SURFACES_FREE_OBJECTIVES",
     "WING_OBJECTIVES", "SYSTEM_LP_OBJECTIVES", "SOLVERS", "BACKENDS", "WARM_STARTS",
     "SECTION_AERO_SOURCES", "SURFACES_AERO_SOURCES", "WING_AERO_SOURCES", "PAPER_SOURCES", "AERO_METHODS",
     "SECTION_SCENARIO_SOURCES", "SECTION_HINGE_SOURCES", "AERO_HINGE_SOURCES", "SURFACES_HINGE_SOURCES",
@@ -42,6 +42,10 @@ WING_OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-l
 #: ``solve_system_lp(objective=...)``: the file objectives in terms of named outputs
 SYSTEM_LP_OBJECTIVES: tuple[str, ...] = ("max-output", "max-output-held", "min-effort", "max-min-output")
 SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-min-output"]
+#: the objective of a te/le or ``[[surface]]`` file -> the objective of ``solve_system_lp`` that solves it
+SYSTEM_LP_OBJECTIVE_OF: dict[str, SystemObjective] = {
+    "max-lift": "max-output", "max-control-power": "max-output-held", "min-effort": "min-effort",
+    "robust-max-lift": "max-min-output"}
 
 # ---- solvers ------------------------------------------------------------------------------------
 #: ``[schedule] solver`` of a te/le file and ``go.solve(solver=...)`` (the other kinds: "convex" only)

@@ -174,9 +174,9 @@ def test_guard_matches_highs_stages(seed: int, objective: str, rate: float, qm: 
     assert abs(got_s - max(s, 0.0)) <= TOL, (got_s, s)
     lift = _worst_lift(p, problems, sch, ok)
     assert abs(lift.sum() - total) <= TOL * max(abs(total), 1e-3), (lift.sum(), total)
-    # the solver's feasibility tolerance (1e-9 on rows scaled by the largest lift coefficient): 1e-8 of the
-    # largest pointwise optimum; measured at most 2.4e-9
-    assert np.all(lift >= lstar - max(s, 0.0) * w * (1 + 1e-6) - 1e-8 * np.abs(lstar).max())
+    # the solver's feasibility tolerance (1e-9 on rows scaled by the largest lift coefficient): 2e-8 of the
+    # largest pointwise optimum; measured at most 1.4e-8 (robust-max-lift: the stacked max-min-output LP)
+    assert np.all(lift >= lstar - max(s, 0.0) * w * (1 + 1e-6) - 2e-8 * np.abs(lstar).max())
     if s > 1e-9:  # where the schedule's relative shortfall is largest
         k = int(np.argmax((lstar - lift) / w))
         at = res.summary["continuity_shortfall_lambda"]

@@ -27,7 +27,8 @@ import pytest
 from scipy import sparse
 from scipy.optimize import linprog
 
-from gearing_opt.optimise.continuity import Q_SAMPLES, continuity_of
+from gearing_opt.optimise.continuity import Q_SAMPLES
+from gearing_opt.optimise.te_le import section_continuity
 from gearing_opt.optimise.convex import solve_convex
 from gearing_opt.optimise.system_continuity import SystemContinuity, constant_outputs
 from gearing_opt.optimise.system_lp import Status, solve_system_lp
@@ -358,13 +359,11 @@ def te_le_case(name: str, q_margin: float | None, rate_deg: float | None = None)
 
 def system_path(p, idx: np.ndarray):
     """The te/le problem through solve_system_lp: its system, limits and q at the te/le path's included points,
-    the te/le continuity as a SystemContinuity (x = lambda; with the TE held the LE rate of continuity_of)."""
+    the te/le continuity as a SystemContinuity (x = lambda; with the TE held the LE rate)."""
     lam = p.lambdas()
     obj = p.schedule.objective
     held = p.schedule.held_te_deflection() if obj != "max-lift" else None
-    c = continuity_of(p, held_te=held)
-    rates = {k: v for k, v in (("te", c.rate_te), ("le", c.rate_le)) if v is not None}
-    cont = SystemContinuity(rates=rates, x=lam[idx], between=c.between, q_margin=c.q_margin)
+    cont = section_continuity(p, lam[idx], held)
     sys, q, lims = system_from_problem(p), pressures_from_problem(p)[idx], limits_from_problem(p)
     kw: dict[str, object] = {} if held is None else {"reference": "te", "held": held}
     if obj == "min-effort":
@@ -374,55 +373,45 @@ def system_path(p, idx: np.ndarray):
     return res, sys, q, list(lims), cont
 
 
-def optimal_range(sys, q, x, lims, cont, samples: int, i: int, total: float) -> tuple[float, float]:
-    """The smallest and largest lift at point i over the schedules within 1e-9 of the optimal total lift
-    (max-lift; HiGHS): where it is wide the joint optimum is not unique there."""
-    pts = np.arange(q.size)
-    J = build_joint(sys, q, x, pts, lims, cont, samples, 0, None, None)
-    Y = unit_responses(sys, q)[:, sys.find_output("lift")]
-    J.rows.append(({j: -v for j, v in enumerate(Y.ravel())}, -total * (1 - 1e-9)))
-    c = np.zeros(Y.size)
-    c[2 * i:2 * i + 2] = Y[i]
-    return J.solve(c)[1], -J.solve(-c)[1]
-
-
 @pytest.mark.parametrize("q_margin", [None, 0.02])
 @pytest.mark.parametrize("name", SHIPPED)
-def test_two_surfaces_with_continuity_equal_the_te_le_path(name: str, q_margin: float | None) -> None:
-    """Statuses identical, total lift to 1e-9 relative, each point's lift to 1e-6 of the largest; where it is
-    not (the joint optimum is an edge along which lift moves between neighbours at a constant total: seen on
-    paper-ec-0.06365 near the reversal, 1.7e-4 N of 5.7 N), both answers lie inside the range of optimal lifts
-    at that point computed here by HiGHS. The dense check of the te/le path (continuity.dense_check, the model
-    layer) on the system path's commands is < 1e-3 and equals the system path's own."""
+def test_the_te_le_dense_check_equals_the_model_layers(name: str, q_margin: float | None) -> None:
+    """The te/le schedule's dense check (the system's own solve, summary ``between_points_max_violation``) equals
+    the same check written here on the model layer (linear_maps of the section at the interpolated lambdas and
+    at lambda (1 +/- q_margin), every te/le limit): to 1e-9, and < 1e-3; the default sample count is the te/le
+    rule (interior_samples) when x is lambda."""
     from gearing_opt.model.equilibrium import SectionModel
-    from gearing_opt.optimise.continuity import dense_check, pairs_of
+    from gearing_opt.model.response import linear_maps
+    from gearing_opt.optimise.continuity import CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, interior_samples
+    from gearing_opt.optimise.limits import limit_specs
 
     p = te_le_case(name, q_margin)
-    old = solve_convex(p)
-    sched = old.schedule
-    st = np.array(sched.status)
+    sched = solve_convex(p)
+    st = np.array(sched.schedule.status)
     idx = np.flatnonzero([not s.startswith("excluded") for s in st])
-    res, sys, q, lims, cont = system_path(p, idx)
-    assert res.status_values() == tuple(st[idx])
-    if p.schedule.between_points:  # the default sample count is the te/le rule when x is lambda
-        from gearing_opt.optimise.continuity import interior_samples
-
+    res, _, _, _, _ = system_path(p, idx)
+    if p.schedule.between_points:
         assert res.between_check["samples"] == interior_samples(p.lambdas()[idx], np.arange(idx.size - 1))
     ok = np.array([s in ("optimal", "target-unreachable") for s in res.status_values()])
-    mine, theirs = res.output("lift")[ok], sched["lift_N"].to_numpy(float)[idx][ok]
-    assert np.sum(mine) == pytest.approx(np.sum(theirs), rel=1e-8)
-    big = float(np.max(np.abs(theirs)))
-    for i in np.flatnonzero(np.abs(mine - theirs) > REL * big):
-        assert p.schedule.objective == "max-lift"
-        lo, hi = optimal_range(sys, q[ok], cont.x[ok], lims, cont, res.between_check["samples"], int(i),
-                               float(np.sum(mine)))
-        for v in (mine[i], theirs[i]):
-            assert lo - REL * big <= v <= hi + REL * big
-    lam = p.lambdas()[idx]
-    u = np.where(ok[:, None], res.commands, np.nan)
-    chk = dense_check(p, SectionModel.from_problem(p), lam, u, pairs_of(np.arange(idx.size)), p.limits.q_margin)
-    assert chk.max_violation < 1e-3
-    assert res.between_max_violation == pytest.approx(chk.max_violation, abs=1e-9)
+    lam, u = p.lambdas()[idx], res.commands
+    t = np.linspace(0.0, 1.0, CHECK_PER_INTERVAL + 1)
+    ls, us = [], []
+    for k in range(idx.size - 1):
+        if ok[k] and ok[k + 1]:
+            ls.append((1 - t) * lam[k] + t * lam[k + 1])
+            us.append((1 - t)[:, None] * u[k] + t[:, None] * u[k + 1])
+    qm = p.limits.q_margin
+    if qm > 0:
+        s = np.linspace(-1.0, 1.0, CHECK_Q_SAMPLES)
+        for k in np.flatnonzero(ok):
+            ls.append(lam[k] * (1.0 + qm * s))
+            us.append(np.repeat(u[k][None, :], s.size, axis=0))
+    lv, uv = np.concatenate(ls), np.concatenate(us)
+    maps = linear_maps(SectionModel.from_problem(p), lv)
+    worst = max(float(np.max(np.abs(np.einsum("ni,ni->n", getattr(maps, sp.output), uv)) / sp.bound - 1.0))
+                for sp in limit_specs(p))
+    assert max(worst, 0.0) < 1e-3
+    assert sched.summary["between_points_max_violation"] == pytest.approx(max(worst, 0.0), abs=1e-9)
 
 
 # -- a held chain the rate breaks ------------------------------------------------------------------------------

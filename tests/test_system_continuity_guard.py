@@ -23,7 +23,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from gearing_opt.optimise import guard as guard_module
+from gearing_opt.optimise import system_joint as guard_module
 from gearing_opt.optimise import system_joint
 from gearing_opt.optimise.continuity import Q_SAMPLES
 from gearing_opt.optimise.system_continuity import SystemContinuity

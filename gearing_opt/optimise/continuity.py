@@ -1,28 +1,17 @@
-"""Continuous schedules: rate rows, limits between grid points and under an airspeed error, and their check.
+"""Continuous schedules: the pieces every path shares (sample counts, pair rows, lazy rows, summary keys).
 
-A schedule is piecewise linear in lambda: between neighbouring grid points ``i, j = i + 1`` the servo
-commands are ``u(t) = (1 - t) u_i + t u_j`` at ``lambda(t) = (1 - t) lambda_i + t lambda_j``. Every output
-there is ``y(t) = G(lambda(t)) u(t)`` (:func:`gearing_opt.model.response.linear_maps`), linear in the two
-neighbours' commands, so a limit enforced at an interior sample ``t_k`` is a pair of LP rows on
-``(u_i, u_j)`` (:class:`PairRows`). ``G`` is a smooth function of lambda (``A(lambda)^-1``), so between
-samples a limit can be exceeded by a second-order amount; :func:`dense_check` measures that on a dense
-grid and :data:`VIOLATION_TOL` bounds it.
-
-- ``[schedule] between_points = true`` (default): limit rows at ``interior_samples(...)`` interior points
-  of every interval. The command limits (te_command, le_command) are constant rows and hold between
-  points by convexity; they are not repeated.
-- ``[limits] q_margin = m``: each point's commands also satisfy the limits at lambda (1 + m s) for
-  s in :data:`Q_SAMPLES` (both extremes and between).
-- ``[schedule] deflection_rate_deg = D``: ``|delta(lambda_j) - delta(lambda_i)| <= D (lambda_j - lambda_i)``
-  on each surface's actual deflection (``delta = map @ u``, linear).
-
-Intervals exist only between consecutive grid points that are both solved: an excluded or infeasible
-point breaks the schedule into segments (no interpolation across it).
+A schedule is piecewise linear in its variable: between neighbouring grid points ``i, j = i + 1`` the
+commands are ``u(t) = (1 - t) u_i + t u_j``. A limit enforced at an interior sample ``t_k``, a rate row and
+a q-margin row are then LP rows on ``(u_i, u_j)`` (:class:`PairRows`; built for any system by
+:mod:`.system_continuity`), generated lazily (:class:`LazyCoupling`); between samples a limit can be exceeded
+by a second-order amount, measured by the dense check (:func:`.system_continuity.system_dense_check`) and
+bounded by :data:`VIOLATION_TOL`. :func:`grid_block` and :func:`between_rows` are the te/le problem's own rows
+(its baselines, :mod:`.baselines`). Intervals exist only between consecutive grid points that are both
+solved: an excluded or infeasible point breaks the schedule into segments.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
@@ -32,7 +21,7 @@ from scipy import sparse
 
 from ..model.response import LinearMaps, linear_maps
 from .formulate import LimitBlock, limit_block
-from .limits import LimitRow, limit_rows, limit_specs
+from .limits import LimitRow, limit_rows
 from .margin import flutter_basis, valid_range
 
 if TYPE_CHECKING:
@@ -40,9 +29,9 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
-           "VIOLATION_TOL", "PairRows", "Continuity", "continuity_of", "pairs_of", "interior_samples",
-           "grid_block", "between_rows", "rate_rows", "join_rows", "dense_check", "BetweenCheck", "schedule_coupling",
-           "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR", "LAZY_MAX_ROUNDS"]
+           "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "grid_block", "between_rows", "join_rows",
+           "BetweenCheck", "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
+           "LAZY_MAX_ROUNDS"]
 
 #: interior samples per interval (at most; the issue's benchmark number)
 INTERIOR_SAMPLES = 8
@@ -58,57 +47,6 @@ CHECK_Q_SAMPLES = 41
 VIOLATION_TOL = 1e-3
 #: limits whose rows are constant in lambda: they hold for any convex combination of feasible commands
 _CONSTANT = ("te_command", "le_command")
-
-
-@dataclass(frozen=True)
-class Continuity:
-    """What couples the points of a schedule (from ``[schedule]`` and ``[limits]``).
-
-    Parameters
-    ----------
-    rate_te, rate_le : float or None   deflection rate limits [rad per unit lambda] on actual beta, gamma
-    between : bool                     limits enforced between grid points
-    samples : int or None              interior samples per interval (None: :func:`interior_samples`)
-    q_margin : float                   relative airspeed-error margin on q [-]
-    q_samples : tuple[float, ...]      fractions s of q_margin sampled (default :data:`Q_SAMPLES`)
-    """
-
-    rate_te: float | None
-    rate_le: float | None
-    between: bool
-    samples: int | None
-    q_margin: float
-    q_samples: tuple[float, ...] = Q_SAMPLES
-
-    def without_rate(self) -> "Continuity":
-        return dataclasses.replace(self, rate_te=None, rate_le=None)
-
-    def refined(self, lam: np.ndarray, pairs: np.ndarray) -> "Continuity":
-        """Four times denser sampling between points and across the q margin (used when the dense check
-        finds a violation above :data:`VIOLATION_TOL`)."""
-        k = self.samples if self.samples is not None else interior_samples(lam, pairs)
-        nq = len(self.q_samples) // 2
-        q = np.linspace(-1.0, 1.0, 2 * (4 * nq) + 1)
-        return dataclasses.replace(self, samples=4 * (k + 1) - 1, q_samples=tuple(float(x) for x in q if x != 0.0))
-
-    @property
-    def has_rate(self) -> bool:
-        return self.rate_te is not None or self.rate_le is not None
-
-
-def continuity_of(problem: "Problem", samples: int | None = None, held_te: float | None = None) -> Continuity:
-    """The :class:`Continuity` of a problem. ``held_te`` [rad]: with the TE held, ``rate_limit`` on
-    r = gamma/beta is the LE deflection rate ``rate_limit * held_te`` (the stricter of it and
-    ``deflection_rate``) and the TE rate rows are void (beta is constant)."""
-    sch = problem.schedule
-    d = sch.deflection_rate
-    le = d
-    if held_te is not None and sch.rate_limit is not None and held_te > 0:
-        r = sch.rate_limit * held_te
-        le = r if le is None else min(le, r)
-    te = None if held_te is not None else d
-    return Continuity(rate_te=te, rate_le=le, between=sch.between_points, samples=samples,
-                      q_margin=problem.limits.q_margin)
 
 
 def pairs_of(gidx: np.ndarray) -> np.ndarray:
@@ -236,33 +174,6 @@ def between_rows(problem: "Problem", m: "SectionModel", lam: np.ndarray, pairs: 
                     np.concatenate(names), np.zeros(mrows, dtype=bool))
 
 
-def rate_rows(maps: LinearMaps, lam: np.ndarray, pairs: np.ndarray, rate_te: float | None,
-              rate_le: float | None) -> PairRows:
-    """``|map @ u[k+1] - map @ u[k]| <= rate (lam[k+1] - lam[k])`` on actual beta and/or gamma, each row
-    scaled to a largest coefficient of 1."""
-    if pairs.size == 0:
-        return empty_rows()
-    left, right, k, rhs = [], [], [], []
-    dl = lam[pairs + 1] - lam[pairs]
-    for mp, rate in ((maps.beta, rate_te), (maps.gamma, rate_le)):
-        if rate is None:
-            continue
-        w = 1.0 / (rate * dl)
-        a_l, a_r = -w[:, None] * mp[pairs], w[:, None] * mp[pairs + 1]
-        big = np.maximum(np.max(np.abs(a_l), axis=1), np.max(np.abs(a_r), axis=1))
-        big = np.where(big > 0, big, 1.0)
-        for sign in (1.0, -1.0):
-            left.append(sign * a_l / big[:, None])
-            right.append(sign * a_r / big[:, None])
-            k.append(pairs)
-            rhs.append(1.0 / big)
-    if not left:
-        return empty_rows()
-    mrows = sum(x.shape[0] for x in left)
-    return PairRows(np.concatenate(left), np.concatenate(right), np.concatenate(k), np.concatenate(rhs),
-                    np.full(mrows, "rate_limit"), np.ones(mrows, dtype=bool))
-
-
 @dataclass(frozen=True)
 class BetweenCheck:
     """The largest limit violation of a schedule on the dense check grid.
@@ -279,60 +190,6 @@ class BetweenCheck:
     lam: float | None
     limit: str
     points: int
-
-
-def dense_check(problem: "Problem", m: "SectionModel", lam: np.ndarray, u: np.ndarray, pairs: np.ndarray,
-                q_margin: float = 0.0, per_interval: int = CHECK_PER_INTERVAL) -> BetweenCheck:
-    """Evaluate every limit of the interpolated schedule on a dense grid.
-
-    The grid: ``per_interval`` (>= 20) sub-intervals of every interval (k, k+1), k in ``pairs``
-    (interpolated commands), and :data:`CHECK_Q_SAMPLES` points across lambda_i (1 +/- q_margin) with each
-    point's own commands (only when q_margin > 0). Grid points themselves are included.
-
-    Parameters
-    ----------
-    lam : ndarray (n,)       solved grid points [-]
-    u : ndarray (n, 2)       their commands [rad] (rows with NaN are skipped)
-    pairs : ndarray          intervals, as from :func:`pairs_of`
-    """
-    ok = np.all(np.isfinite(u), axis=1)
-    pairs = pairs[ok[pairs] & ok[pairs + 1]] if pairs.size else pairs
-    ls_parts, u_parts = [lam[ok]], [u[ok]]
-    if pairs.size:
-        t = np.linspace(0.0, 1.0, per_interval + 1)[1:-1]
-        tt = np.broadcast_to(t[None, :], (pairs.size, t.size)).ravel()
-        kk = np.repeat(pairs, t.size)
-        ls_parts.append((1.0 - tt) * lam[kk] + tt * lam[kk + 1])
-        u_parts.append((1.0 - tt)[:, None] * u[kk] + tt[:, None] * u[kk + 1])
-    if q_margin > 0.0 and ok.any():
-        s = np.linspace(-1.0, 1.0, CHECK_Q_SAMPLES)
-        ls_parts.append((lam[ok][:, None] * (1.0 + q_margin * s[None, :])).ravel())
-        u_parts.append(np.repeat(u[ok], s.size, axis=0))
-    ls, us = np.concatenate(ls_parts), np.concatenate(u_parts)
-    if ls.size == 0:
-        return BetweenCheck(0.0, None, "", 0)
-    maps = linear_maps(m, ls)
-    worst, where, name = 0.0, None, ""
-    for spec in limit_specs(problem):
-        y = np.einsum("ni,ni->n", np.asarray(getattr(maps, spec.output), dtype=float), us)
-        v = np.abs(y) / spec.bound - 1.0
-        j = int(np.argmax(v))
-        if v[j] > worst:
-            worst, where, name = float(v[j]), float(ls[j]), spec.name
-    return BetweenCheck(max_violation=worst, lam=where, limit=name, points=int(ls.size))
-
-
-def schedule_coupling(problem: "Problem", models: "list[SectionModel]", lam: np.ndarray, maps: list[LinearMaps],
-                      pairs: np.ndarray, cont: Continuity) -> PairRows | None:
-    """The rows that couple neighbours: limits at interior samples (``between``) in every model, and the
-    deflection rate rows on every model's actual deflections. None when there are none."""
-    parts = []
-    if cont.between and pairs.size:
-        k = cont.samples if cont.samples is not None else interior_samples(lam, pairs)
-        parts += [between_rows(problem, m, lam, pairs, k) for m in models]
-    if cont.has_rate:
-        parts += [rate_rows(mp, lam, pairs, cont.rate_te, cont.rate_le) for mp in maps]
-    return join_rows(parts)
 
 
 def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], lam_f: float, f_src: str,

@@ -2,12 +2,14 @@
 scenario and maximises the worst scenario's lift.
 
 Each scenario is the problem with another derivative set (``problem.scenario_derivatives``; hinge
-coefficients shared), hence its own linear maps. Per point the LP is::
+coefficients shared), hence its own two-surface system (:func:`~gearing_opt.system.shorthand.system_from_problem`).
+The scenarios are stacked as one system driven by the same commands (:mod:`gearing_opt.system.stack`, through
+:func:`~gearing_opt.optimise.surfaces_robust.solve_robust_points`, as ``[[surface]]`` files) and
+``max-min-output`` maximises the smallest scenario lift subject to every limit in every scenario::
 
-    maximise t   subject to   t <= lift_s @ u,   |coef_s @ u| <= bound   for every scenario s
+    maximise t   subject to   t <= lift_s @ u,   |y_s @ u| <= bound   for every scenario s
 
-then the tie-break (:func:`gearing_opt.optimise.formulate.tie_break_lp`) keeps every scenario's
-lift at or above the optimum t (to 1e-9 relative) and minimises |beta| + |gamma| of the *first*
+then the tie-break keeps the optimum t (to 1e-9 relative) and minimises |beta| + |gamma| of the *first*
 scenario's actual deflections. The divergence margin uses the smallest effective divergence
 lambda of all scenarios. ``schedule.csv``'s response columns are the worst scenario's (the one
 with the least lift at that point); its ``active_constraints`` name ``limit@scenario``.
@@ -17,6 +19,7 @@ with the least lift at that point); its ``active_constraints`` name ``limit@scen
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import TYPE_CHECKING
 
@@ -26,17 +29,19 @@ import pandas as pd
 from ..aero.derivatives import Derivatives
 from ..aero.paper import paper_derivatives
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
-from ..model.response import LinearMaps, linear_maps, response_from_model
+from ..model.response import response_from_model
 from ..options import Status
+from ..system.shorthand import limits_from_problem, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response, schedule_frame
-from .continuity import (Continuity, LazyCoupling, continuity_of, continuity_summary, dense_check, grid_block,
-                         pairs_of, schedule_coupling)
-from .formulate import LimitBlock, floor_values, objective_scale, robust_lp, solve_tie_break, tie_break_lp
-from .guard import Guard, shortfall_of, solve_guarded, solve_lazy
-from .limits import CHECK_TOL, binding_limits, check_limits
-from .lp import Backend, BlockLP, LPSolverError
+from .certify import CertificationError
+from .continuity import continuity_summary, rate_cost
+from .te_le import (between_check, limit_name, scatter, section_continuity, solver_status_word, summary_status,
+                    with_other_backend)
+from .limits import binding_limits
+from .lp import Backend, LPSolverError
 from .margin import exclusion_status, flutter_limit
 from .result import Result
+from .surfaces_robust import RobustSolution, solve_robust_points
 
 if TYPE_CHECKING:
     from ..model.response import StaticResponse
@@ -68,126 +73,6 @@ def baseline_derivatives(problem: "Problem") -> Derivatives:
         return paper_derivatives("paper-experimental").with_hinge(problem.derivatives,
                                                                   problem.derivatives.hinge_source)
     return problem.scenario_derivatives[0][1]
-
-
-@dataclasses.dataclass(frozen=True)
-class _Points:
-    """The solved points of :func:`solve_robust`: commands [rad] (NaN where failed), solver counters, prices."""
-
-    u: np.ndarray
-    iterations: int
-    solver_s: float
-    solver_status: str
-    prices: dict[str, np.ndarray]
-    reasons: list[str]
-    failed: np.ndarray
-    shortfall: tuple[float | None, int | None] = (None, None)
-
-
-def _robust_blocks(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray,
-                   pairs: np.ndarray, cont: Continuity
-                   ) -> tuple[list[LinearMaps], list[LimitBlock], list[np.ndarray], np.ndarray, LazyCoupling | None]:
-    """(maps, limit blocks, lift rows, objective scale, lazy coupling rows) of every scenario at the lambdas."""
-    maps = [linear_maps(m, li) for m in models]
-    blocks = [grid_block(p, m, li, cont.q_margin, mp, cont.q_samples) for (_, p), m, mp in zip(scen, models, maps)]
-    lifts = [mp.lift for mp in maps]
-    rows = schedule_coupling(scen[0][1], models, li, maps, pairs, cont)
-    uniform = rows is not None
-    scale = np.max(np.stack([objective_scale(lf, uniform=uniform) for lf in lifts]), axis=0)
-    lz = LazyCoupling(rows, li.shape[0]) if rows is not None else None
-    return maps, blocks, lifts, scale, lz
-
-
-def _solve_lps(maps: list[LinearMaps], blocks: list[LimitBlock], lifts: list[np.ndarray], scale: np.ndarray,
-               lz: LazyCoupling | None, backend: Backend
-               ) -> tuple[np.ndarray, int, float, str, dict[str, np.ndarray], tuple[float, int | None]]:
-    """The robust LP (guarded where coupled, :mod:`gearing_opt.optimise.guard`) and its tie-break: (commands,
-    iterations, solver time [s], status, prices by limit, (s*, local index where the shortfall is largest))."""
-
-    def make() -> BlockLP:
-        return robust_lp(blocks, lifts, scale, lz.fn(3) if lz else None)
-
-    def value(u: np.ndarray) -> np.ndarray:  # the worst scenario's lift [scaled]
-        return np.asarray(np.min(np.stack([np.einsum("ni,ni->n", lf, u) for lf in lifts]), axis=0) / scale)
-
-    fl = np.zeros((scale.shape[0], len(lifts), 3))
-    for k, lf in enumerate(lifts):
-        fl[:, k, :2] = lf / scale[:, None]
-    guard = solve_guarded(make, lz, backend, value, fl) if lz is not None else None
-    if guard is None:
-        s1 = solve_lazy(make, None, backend)
-    else:
-        s1 = guard.sol if isinstance(guard, Guard) else guard
-    guard = guard if isinstance(guard, Guard) else None
-    worst = s1.x[:, 2] * scale
-    g_all = np.concatenate([b.G for b in blocks], axis=1)
-
-    def build(rel: float) -> BlockLP:
-        return tie_break_lp(g_all, np.ones(g_all.shape[:2]), np.stack(lifts, axis=1),
-                            np.repeat(floor_values(worst, scale, rel)[:, None], len(lifts), axis=1), scale,
-                            maps[0].beta, maps[0].gamma, coupling=lz.fn(4) if lz else None)
-
-    s2, _ = solve_tie_break(build, backend)
-    while s2 is not None and lz is not None and lz.update(s2.x[:, :2]):
-        s2, _ = solve_tie_break(build, backend)
-    if s2 is None:  # optimal but not tie-broken
-        u = s1.x[:, :2]
-        iters, t_solver, solver_status = s1.iterations, s1.solve_time, "optimal-not-tie-broken"
-    else:
-        u = s2.x[:, :2]
-        iters, t_solver, solver_status = s1.iterations + s2.iterations, s1.solve_time + s2.solve_time, \
-            s2.solver_status
-    if s1.status == "almost" and solver_status == "optimal":
-        solver_status = "optimal-inaccurate"
-    prices: dict[str, np.ndarray] = {}
-    off = 0
-    for b in blocks:
-        for j, name in enumerate(b.names):
-            v = scale * s1.z[:, off + j] / b.bounds[:, j]
-            prices[name] = prices.get(name, 0.0) + v
-        off += b.m
-    return u, iters, t_solver, solver_status, prices, shortfall_of(guard, value(u))
-
-
-def _certify(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray, u: np.ndarray,
-             failed: np.ndarray, reasons: list[str]) -> None:
-    """Certification in every scenario: a point that fails in any is marked in ``failed`` (not reported)."""
-    for (name, p), m in zip(scen, models):
-        ok = ~failed
-        if not ok.any():
-            break
-        r_chk = response_from_model(m, li[ok], u[ok, 0], u[ok, 1])
-        for jj, bad in zip(np.flatnonzero(ok), check_limits(p, r_chk, CHECK_TOL)):
-            j = int(jj)
-            if bad:
-                failed[j] = True
-                reasons.append(f"lambda = {li[j]:.6g}: the solver's point violates {', '.join(bad)} in "
-                               f"scenario {name} (beyond {CHECK_TOL:g} relative); not reported")
-
-
-def _points(scen: list[tuple[str, "Problem"]], models: list[SectionModel], li: np.ndarray, pairs: np.ndarray,
-            cont: Continuity, backend: Backend) -> _Points:
-    """Solve and certify the robust problem at the admitted lambdas ``li``."""
-    n = li.shape[0]
-    iters, t_solver, solver_status = 0, 0.0, "not-solved"
-    u = np.zeros((0, 2))
-    prices: dict[str, np.ndarray] = {}
-    reasons: list[str] = []
-    failed = np.zeros(n, dtype=bool)
-    shortfall: tuple[float | None, int | None] = (None, None)
-    if n:
-        maps, blocks, lifts, scale, lz = _robust_blocks(scen, models, li, pairs, cont)
-        try:
-            u, iters, t_solver, solver_status, prices, shortfall = _solve_lps(maps, blocks, lifts, scale, lz,
-                                                                              backend)
-        except LPSolverError as exc:
-            u = np.full((n, 2), np.nan)
-            failed[:] = True
-            solver_status = "solver-failed"
-            reasons.append(str(exc))
-        _certify(scen, models, li, u, failed, reasons)
-        u = np.where(failed[:, None], np.nan, u)
-    return _Points(u, iters, t_solver, solver_status, prices, reasons, failed, shortfall)
 
 
 def _scenario_frames(scen: list[tuple[str, "Problem"]], models: list[SectionModel], lam: np.ndarray,
@@ -229,37 +114,14 @@ def _worst_schedule(frames: list[pd.DataFrame], resps: list["StaticResponse"], s
     return sched, w
 
 
-def _full_prices(prices: dict[str, np.ndarray], idx: np.ndarray, n_all: int) -> dict[str, np.ndarray]:
-    """The shadow prices on every lambda (NaN where not solved)."""
-    full_prices = {}
-    for k, v in prices.items():
-        arr = np.full(n_all, np.nan)
-        arr[idx] = v
-        full_prices[k] = arr
-    return full_prices
-
-
-def _with_rate_cost(res: Result, problem: "Problem", backend: Backend, interior_samples: int | None,
-                    lam: np.ndarray) -> Result:
-    """The lift given up to the rate rows: the same robust problem without them (same limits)."""
-    from .continuity import rate_cost
-
-    free = dataclasses.replace(problem, schedule=dataclasses.replace(problem.schedule, deflection_rate=None))
-    pw = solve_robust(free, backend, interior_samples=interior_samples).schedule["lift_N"].to_numpy(float)
-    res.schedule["pointwise_lift_N"] = pw
-    summary = dict(res.summary)
-    summary["rate_cost"] = rate_cost(lam, res.schedule["lift_N"].to_numpy(float), pw)
-    return dataclasses.replace(res, summary=summary)
-
-
 def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_samples: int | None = None
                  ) -> Result:
     """Solve a robust-max-lift problem; see the module docstring. Certified in every scenario.
 
     With ``between_points`` / ``q_margin`` / ``deflection_rate_deg`` the limit rows between points, at the
     q-margin samples and the rate rows are enforced in every scenario, and the objective is the sum over
-    points of the worst scenario's lift, guarded (:mod:`gearing_opt.optimise.guard`): every point's worst lift
-    within s* (``summary["continuity_shortfall"]``) of its own pointwise robust optimum.
+    points of the worst scenario's lift, guarded: every point's worst lift within s*
+    (``summary["continuity_shortfall"]``) of its own pointwise robust optimum.
     """
     t0 = time.perf_counter()
     scen = scenario_problems(problem)
@@ -271,35 +133,66 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
     lim = problem.limits
     excl = exclusion_status(lam, lde, lim.divergence_margin, lam_f, lim.flutter_margin, lim.q_margin)
     idx = np.flatnonzero([e == "" for e in excl])
-    n_all, n = lam.shape[0], idx.size
+    n_all = lam.shape[0]
     li = lam[idx]
-    cont = continuity_of(problem, samples=interior_samples)
-    pairs = pairs_of(idx)
-    pts = _points(scen, models, li, pairs, cont, backend)
-    u, failed = pts.u, pts.failed
+    # the stack's scenario prefixes are s0, s1, ... (the problem's names, e.g. "box+-+--", need not be names)
+    systems = {f"s{k}": system_from_problem(p) for k, (_, p) in enumerate(scen)}
+    cont = section_continuity(problem, li, None, interior_samples, scenarios=tuple(systems))
     status = list(excl)
-    for j, i in enumerate(idx):
-        status[i] = Status.SOLVER_FAILED if failed[j] else Status.OPTIMAL
-    chk = None
-    if n:
-        chks = [dense_check(p, m, li, u, pairs, cont.q_margin) for (_, p), m in zip(scen, models)]
-        chk = max(chks, key=lambda c: c.max_violation)
-    frames, resps, plain_bind, sched_active = _scenario_frames(scen, models, lam, idx, u, status)
+    u = np.full((n_all, 2), np.nan)
+    reasons: list[str] = []
+    sol: RobustSolution | None = None
+    pointwise = None
+    if idx.size:
+        q, lims = pressures_from_problem(problem)[idx], limits_from_problem(problem)
+        try:
+            sol = with_other_backend(lambda b: solve_robust_points(systems, lims, q, backend=b, continuity=cont),
+                                     backend)
+            if cont.rates:  # what the rate rows cost: the same robust problem without them
+                free = dataclasses.replace(cont, rates={})
+                pw = with_other_backend(lambda b: solve_robust_points(systems, lims, q, backend=b, continuity=free),
+                                        backend)
+                pointwise = np.full(n_all, np.nan)
+                pointwise[idx] = pw.lp.objective
+        except (LPSolverError, CertificationError) as exc:
+            sol = None
+            reasons.append(str(exc))
+            for i in idx:
+                status[i] = Status.SOLVER_FAILED
+        if sol is not None:
+            u[idx] = sol.lp.commands
+            for j, i in enumerate(idx):
+                status[i] = sol.lp.status[j].value
+    res = sol.lp if sol is not None else None
+    frames, resps, plain_bind, sched_active = _scenario_frames(scen, models, lam, idx, u[idx], status)
     sched, w = _worst_schedule(frames, resps, sched_active)
-    extra = {"solver_detail": {"backend": backend, "iterations": pts.iterations},
-             "timing": {"solver_s": pts.solver_s},
-             "shadow_prices": _full_prices(pts.prices, idx, n_all),
-             **continuity_summary(problem, lam, status, lam_f, f_src, chk, None, pts.reasons,
-                                 (pts.shortfall[0], None if pts.shortfall[1] is None else float(li[pts.shortfall[1]]))),
+    prices: dict[str, np.ndarray] = {}
+    if res is not None:  # each limit's price summed over the scenarios
+        for c, k in enumerate(res.limits):
+            name = limit_name(k.partition(":")[2])
+            prices[name] = prices.get(name, 0.0) + res.prices[:, c]
+        prices = {k: scatter(v, idx, n_all) for k, v in prices.items()}
+    chk = between_check(res)
+    if chk is not None:
+        chk = dataclasses.replace(chk, limit=limit_name(chk.limit.partition(":")[2]) if chk.limit else "")
+    sf_i = None if res is None else res.continuity_shortfall_index
+    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(li[sf_i]))
+    cost = None
+    if pointwise is not None:
+        cost = rate_cost(lam, sched["lift_N"].to_numpy(float), pointwise)
+    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
+             "timing": {"solver_s": math.nan if res is None else res.solve_time},
+             "shadow_prices": prices,
+             **continuity_summary(problem, lam, status, lam_f, f_src, chk, cost, reasons, shortfall),
              "scenarios": {name: d.as_dict() for name, d in problem.scenario_derivatives},
              "worst_scenario": [names[w[i]] if status[i] == Status.OPTIMAL else None for i in range(n_all)]}
-    res = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex",
-                       solver_status="partly-solver-failed" if failed.any() and not failed.all()
-                       else pts.solver_status,
+    lp_status = "solver-failed" if reasons else solver_status_word(res)
+    out = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex",
+                       solver_status=summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved",
                        solve_time=time.perf_counter() - t0, extra_summary=extra,
                        lambda_divergence_effective=lde, scenarios=pd.concat(frames, ignore_index=True),
                        baseline_derivatives=baseline_derivatives(problem), schedule=sched,
                        price_binding=plain_bind)
-    if cont.has_rate and n:
-        res = _with_rate_cost(res, problem, backend, interior_samples, lam)
-    return res
+    if pointwise is not None:
+        out.schedule["pointwise_lift_N"] = pointwise
+    return out

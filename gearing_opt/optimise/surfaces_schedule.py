@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..options import SYSTEM_LP_OBJECTIVE_OF as OBJECTIVE_MAP
 from ..surfaces_problem import SurfacesProblem
 from ..system.linear import LinearAeroelasticSystem
 from ..system.section import section_system
@@ -47,14 +48,11 @@ from .surfaces_baselines import solve_surfaces_baselines
 from .surfaces_robust import ScenarioResult, scenario_systems, solve_robust_points
 from .system_baselines import FixedGearing
 from .system_continuity import SystemContinuity
-from .system_lp import SystemLPResult, SystemObjective, solve_system_lp
+from .system_lp import SystemLPResult, solve_system_lp
 
 __all__ = ["SurfacesResult", "solve_surfaces", "surfaces_system", "surfaces_continuity", "lift_target",
            "OBJECTIVE_MAP"]
 
-#: objective of a ``[[surface]]`` file -> objective of :func:`solve_system_lp`
-OBJECTIVE_MAP: dict[str, SystemObjective] = {"max-lift": "max-output", "max-control-power": "max-output-held",
-                                             "min-effort": "min-effort", "robust-max-lift": "max-min-output"}
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays

@@ -20,13 +20,12 @@ alone couple nothing): a sum alone may sacrifice single points, so stage (1) is 
 - (0a) ``y*_i``: each point's own optimum without the pair rows (its grid and q-margin rows kept; the same LP
   without coupling, which decomposes per point);
 - (0b) the smallest worst relative shortfall ``s*``: minimise ``s`` subject to every row and
-  ``t_i >= (y*_i - s w_i) / S``, ``w_i = max(|y*_i|, 1e-6 max_j |y*_j|)`` (:func:`~.guard.guard_weights`, as
-  the te/le path's guard; ``s`` a variable per point tied
+  ``t_i >= (y*_i - s w_i) / S``, ``w_i = max(|y*_i|, 1e-6 max_j |y*_j|)`` (:func:`guard_weights`; ``s`` a variable per point tied
   to point 0's by the coupling rows ``s_i <= s_0``, the objective ``s_0``);
 
 and stage (1) and the tie-break keep ``t_i >= (y*_i - (s* (1 + 1e-6) + 1e-9) w_i) / S`` at every point: each
 point reaches at least (1 - s*) of its own pointwise optimum, the sum is maximised among such schedules.
-``s* <= 1e-9`` (:data:`~.guard.ZERO_SHORTFALL`; reported 0.0): the coupling costs nothing and every point keeps its pointwise optimum. The
+``s* <= 1e-9`` (:data:`ZERO_SHORTFALL`; reported 0.0): the coupling costs nothing and every point keeps its pointwise optimum. The
 lazy rows carry over from stage to stage.
 """
 
@@ -43,11 +42,25 @@ from scipy.optimize import linprog
 from ..system.recession import recession
 from .continuity import LAZY_MAX_ROUNDS, LAZY_NEAR, LazyCoupling, PairRows
 from .formulate import FLOOR_LADDER, floor_values
-from .guard import GUARD_ABS, GUARD_REL, ZERO_SHORTFALL, guard_weights
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible", "reached", "JointGuard", "joint_guard"]
+           "phase_one_feasible", "reached", "JointGuard", "joint_guard", "GUARD_REL", "GUARD_ABS", "ZERO_SHORTFALL",
+           "WEIGHT_FLOOR", "guard_weights"]
+
+#: stage 2 keeps every point within s* (1 + GUARD_REL) + GUARD_ABS of its pointwise optimum (relative)
+GUARD_REL = 1e-6
+GUARD_ABS = 1e-9
+#: s* at or below this: the coupling costs nothing (every point at its pointwise optimum)
+ZERO_SHORTFALL = 1e-9
+#: a point's weight is at least this fraction of the largest pointwise optimum
+WEIGHT_FLOOR = 1e-6
+
+
+def guard_weights(lstar: np.ndarray) -> np.ndarray:
+    """``w_i = max(|L*_i|, 1e-6 max_j |L*_j|)``."""
+    a = np.abs(lstar)
+    return np.maximum(a, WEIGHT_FLOOR * float(np.max(a, initial=0.0)))
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
@@ -423,6 +436,15 @@ def _solve_guarded(d: JointData, coupling: Coupling, lazy: JointLazy, backend: B
         g = dataclasses.replace(g, floor=g.witness, shortfall=0.0 if s_wit <= ZERO_SHORTFALL else s_wit)
         s1, it1 = _stage_on(d, lazy, backend, g.floor)
         iters += it1
+    for extra in FLOOR_LADDER:  # still none (the interior-point tolerance): floors lowered by 1e-9 .. 1e-7 w
+        if s1.status != "infeasible":
+            break
+        floor = np.minimum(g.floor, g.witness) - extra * g.w
+        s1, it1 = _stage_on(d, lazy, backend, floor)
+        iters += it1
+        if s1.status != "infeasible":
+            s_fl = max((float(np.max((g.ystar - floor) / g.w)) - GUARD_ABS) / (1.0 + GUARD_REL), 0.0)
+            g = dataclasses.replace(g, floor=floor, shortfall=0.0 if s_fl <= ZERO_SHORTFALL else s_fl)
     if s1.status == "infeasible":
         raise LPSolverError("the guarded stage found no schedule on the stage-0b floors")
     value = s1.x[:, m] * d.scale

@@ -52,8 +52,8 @@ generated lazily from each point's own optimum, the tie-break at the points thei
 maximising objectives with rate or between-point rows the sum is guarded: first the smallest worst relative
 shortfall s* of any point against its own pointwise optimum, ``continuity_shortfall``, then the sum with every
 point kept within s* of it, so no point is sacrificed to the total), checked
-densely between points (``between_max_violation``) and re-solved once with four times denser samples above
-1e-3. Held chains a rate breaks: the first point of a prefix without a command is ``infeasible`` naming
+densely between points (``between_max_violation``) and re-solved with four times denser samples (at most
+:data:`REFINE_ROUNDS` times) while above 1e-3. Held chains a rate breaks: the first point of a prefix without a command is ``infeasible`` naming
 ``rate_limit``. ``continuity=None``: every point alone, as described above. max-min-output always takes the
 joint path (without coupling rows it decomposes into the per-point LPs).
 
@@ -98,6 +98,8 @@ __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OB
 #: |linear in u| <= constant, so the scaled commands keep all of them and give up at most CONTRACT_TOL (relative)
 #: of the objective
 CONTRACT_TOL = 1e-5
+#: re-solves with four times denser samples while the dense check exceeds VIOLATION_TOL (coarse grids)
+REFINE_ROUNDS = 2
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
 _PHASE1_TOL = 1e-7
 
@@ -1054,10 +1056,10 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     tally = _Tally()
     pointwise, seed, seed_u = _pointwise_seed(sp, idx, x_all, spacing)
     cur = cont
-    for attempt in range(2):
+    for attempt in range(REFINE_ROUNDS + 1):
         rd = _continuous_round(sp, cur, idx, x_all, spacing, tally, seed, seed_u)
         chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
-        if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == 1:
+        if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == REFINE_ROUNDS:
             break
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
     values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)

@@ -194,6 +194,8 @@ class LinearAeroelasticSystem:
         scaled = kq / np.where(scale > 0, scale, 1.0)
         det = np.abs(np.linalg.det(scaled))
         bad = ~(det > _SINGULAR_REL)
+        if np.any(bad):  # a small determinant of many states (a stack of scenarios) may still be well conditioned
+            bad[bad] = ~(np.linalg.cond(scaled[bad]) < 1.0 / _SINGULAR_REL)
         if np.any(bad):
             raise SingularSystemError(f"the static system is singular at q = {q[bad][0]:.6g} Pa: at a divergence "
                                       "pressure, or too ill-conditioned to solve (no static equilibrium)")
