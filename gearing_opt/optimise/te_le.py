@@ -51,14 +51,14 @@ def section_continuity(problem: "Problem", lam: np.ndarray, held: float | None, 
 
 def te_le_names(names: Sequence[str]) -> list[str]:
     """Active-limit names of the system (outputs, ``<output>@between``, ``target``, ``rate_limit``) as the te/le
-    names; binding limits first, then ``target_lift``, then the coupling rows' names."""
+    names; binding limits first (in ``SHORTHAND_OUTPUTS`` order), then ``target_lift``, then the coupling rows' names."""
     out: list[str] = []
     for a in names:
         base, at, where = a.partition("@")
         name = "target_lift" if a == "target" else limit_name(base) + at + where
         if name not in out:
             out.append(name)
-    first = [a for a in out if a in SHORTHAND_OUTPUTS]
+    first = sorted((a for a in out if a in SHORTHAND_OUTPUTS), key=list(SHORTHAND_OUTPUTS).index)
     return first + [a for a in out if a == "target_lift"] + [a for a in out if a not in first and a != "target_lift"]
 
 

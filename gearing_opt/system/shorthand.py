@@ -7,7 +7,8 @@ system optimiser never see one. ``[limits]`` keys map to outputs as
     le_command    -> le_cmd        alpha         -> alpha         le_incidence -> le_incidence
     cl_max        -> cl            te_torque     -> te_hinge_moment   le_torque -> le_hinge_moment
 
-(the torques only with ``torque = true``), in the order of ``optimise.limits.LIMIT_NAMES``.
+(the torques only with ``torque = true``), in the order a ``[[surface]]`` file's limits take (alpha, cl, then
+each surface's deflection, command, incidence and hinge moment).
 """
 
 from __future__ import annotations
@@ -46,11 +47,12 @@ def system_from_problem(problem: "Problem", *, rigid: bool = False) -> LinearAer
 def limits_from_problem(problem: "Problem") -> tuple[OutputLimit, ...]:
     """The problem's ``[limits]`` (and servo torques) as limits on named outputs, SI units."""
     lim, act = problem.limits, problem.actuators
+    # in the order a [[surface]] file's limits take (the section's, then each surface's): the same LP
     values: dict[str, float | None] = {
-        "te_deflection": lim.te_deflection, "le_deflection": lim.le_deflection,
-        "te_command": lim.te_command, "le_command": lim.le_command, "alpha": lim.alpha,
-        "le_incidence": lim.le_incidence, "cl_max": lim.cl_max,
+        "alpha": lim.alpha, "cl_max": lim.cl_max,
+        "te_deflection": lim.te_deflection, "te_command": lim.te_command,
         "te_torque": act.te_torque_limit if lim.torque else None,
+        "le_deflection": lim.le_deflection, "le_command": lim.le_command, "le_incidence": lim.le_incidence,
         "le_torque": act.le_torque_limit if lim.torque else None,
     }
     return tuple(OutputLimit(output=SHORTHAND_OUTPUTS[k], bound=float(v)) for k, v in values.items() if v is not None)
