@@ -51,6 +51,7 @@ __all__ = [
     "check_out_dir",
     "code_digest",
     "discover",
+    "find_problems",
     "index_row",
     "inputs_hash",
     "name_max",
@@ -131,30 +132,63 @@ class BatchReport:
 # ---- discovery and names ----------------------------------------------------------------------
 
 def discover(paths: Sequence[str | Path]) -> list[Path]:
-    """Every ``*.toml`` file under ``paths`` (files as given, folders recursively), sorted, unique.
+    """Every ``*.toml`` file under ``paths`` (files as given, folders recursively), sorted, unique; the
+    paths :func:`find_problems` skips are left out.
 
     Raises
     ------
     BatchError
         A path that does not exist, or no problem file at all.
     """
+    return find_problems(paths)[0]
+
+
+def find_problems(paths: Sequence[str | Path]) -> tuple[list[Path], list[tuple[str, str]]]:
+    """(every ``*.toml`` under ``paths``, sorted and unique; ``(path, reason)`` of each path that cannot be
+    one: a folder named ``*.toml``, a symbolic-link loop, a dangling link, a folder that cannot be searched).
+    Hidden names (``.x``) are not searched.
+
+    Raises
+    ------
+    BatchError
+        A path that does not exist, or nothing found at all.
+    """
     found: dict[Path, None] = {}
+    skipped: list[tuple[str, str]] = []
     for p in paths:
         path = Path(p)
         try:
             if path.is_dir():
-                for f in sorted(path.rglob("*.toml")):
-                    if f.is_file() and not any(part.startswith(".") for part in f.relative_to(path).parts):
-                        found.setdefault(f, None)
+                _walk(path, found, skipped)
             elif path.is_file():
                 found.setdefault(path, None)
             else:
                 raise BatchError(f"{printable(str(p))}: no such file or folder")
         except (OSError, ValueError, RuntimeError) as exc:  # unreadable folder, NUL byte, link loop
             raise BatchError(f"{printable(str(p))}: cannot search it ({_reason(exc)})") from None
-    if not found:
+    if not found and not skipped:
         raise BatchError(f"no *.toml problem files under {', '.join(printable(str(p)) for p in paths)}")
-    return sorted(found, key=lambda f: f.as_posix())
+    return sorted(found, key=lambda f: f.as_posix()), sorted(skipped)
+
+
+def _walk(root: Path, found: dict[Path, None], skipped: list[tuple[str, str]]) -> None:
+    """The ``*.toml`` under ``root`` into ``found``; ``(path, one-line reason)`` of those that cannot be read and
+    of the folders that cannot be searched into ``skipped``."""
+    def unreadable(exc: OSError) -> None:
+        shown = printable(str(exc.filename))
+        skipped.append((shown, f"{shown}: cannot search this folder ({_reason(exc)}); its problem files are "
+                               "skipped"))
+
+    for folder, dirs, files in os.walk(root, onerror=unreadable):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        for name in sorted(files) + [d for d in dirs if d.endswith(".toml")]:
+            if name.endswith(".toml") and not name.startswith("."):
+                f = Path(folder) / name
+                why = not_a_file_message(f)
+                if why is None:
+                    found.setdefault(f, None)
+                else:
+                    skipped.append((str(f), why))
 
 
 def _reason(exc: BaseException) -> str:
@@ -293,12 +327,15 @@ def failure_message(file: str, exc: BaseException) -> str:
     file) is already written for the user; anything else is shown with its type, since it means a
     bug or an environment problem rather than a bad value.
     """
+    from .input_file import InputFileError
     from .schema import ProblemError
 
     text = " ".join(str(exc).split()) or "(no message)"
     if isinstance(exc, ProblemError):  # every error of the file, one line each
         lines = [" ".join(line.split()) for line in exc.errors] or [text]
         return "\n".join(line if line.startswith(file) else f"{file}: {line}" for line in lines)
+    if isinstance(exc, InputFileError):  # the reader's phrase is written for the user
+        return f"{file}: {text}"
     if isinstance(exc, RecursionError):
         return (f"{file}: nested too deeply to read (RecursionError); a problem file needs at most a few "
                 "levels of tables and arrays")
@@ -337,6 +374,7 @@ def not_a_file_message(file: str | Path) -> str | None:
             return f"{shown}: is a folder, not a problem file ('{_PROG} batch' searches folders)"
         if os.path.lexists(path):
             path.stat()  # a dangling link or a loop: say which
+            return None  # a device, FIFO or socket: the reader says which
     except (OSError, ValueError) as exc:
         return f"{shown}: cannot read it ({_reason(exc)})"
     return f"{shown}: no such file"
@@ -805,7 +843,7 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int | s
 
     err = stderr if stderr is not None else sys.stderr
     t_start = time.perf_counter()
-    problem_files = list(files) if files is not None else discover(paths)
+    problem_files, skipped = (list(files), []) if files is not None else find_problems(paths)
     out = Path(out_dir)
     check_out_dir(out)
     client = _dask_client(scheduler) if scheduler else None
@@ -814,6 +852,9 @@ def run_batch(paths: Sequence[str | Path], out_dir: str | Path, *, jobs: int | s
     except OSError:
         pass  # leftovers of dead runs are only clutter
     run = _BatchRun(out, err, debug)
+    for where, why in skipped:  # named and counted as failed, never skipped without a word
+        run.rows[where] = {}
+        run.fail(where, None, why)
     show = (not quiet) and (progress if progress is not None else err.isatty())
 
     # A name is claimed only by a file that loads: where several files would give the same name,

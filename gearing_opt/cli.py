@@ -426,6 +426,9 @@ _COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``gearing-opt`` with ``argv`` (default: ``sys.argv[1:]``); return the exit status."""
+    for name in ("stdout", "stderr"):  # started with the stream closed (`>&-`): Python sets it to None
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115 -- lives until exit
     try:
         return _main(argv)
     except BrokenPipeError:  # `gearing-opt ... | head`: the reader has gone; say nothing more

@@ -16,6 +16,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from .input_file import MAX_PROBLEM_BYTES, InputFileError, read_bytes
+
 __all__ = ["Inputs", "code_digest", "inputs_hash", "peek_name", "read_inputs", "read_toml"]
 
 
@@ -74,16 +76,17 @@ class Inputs:
 
 
 def read_inputs(path: str | Path) -> Inputs:
-    """Read a problem file and the table it names (``OSError`` when the problem file cannot be read)."""
+    """Read a problem file and the table it names (:class:`~gearing_opt.input_file.InputFileError` when the
+    problem file cannot be read: the bounded reader of every loader)."""
     abs_path = os.path.normpath(os.path.abspath(path))
-    raw = Path(abs_path).read_bytes()
+    raw = read_bytes(abs_path, MAX_PROBLEM_BYTES)
     name = _table_name(read_toml(raw))
     if name is None:
         return Inputs(abs_path, raw)
     tpath = os.path.normpath(os.path.join(os.path.dirname(abs_path), name))
     try:  # what the loader reads: the path with its links resolved
-        data: bytes | None = (Path(os.path.dirname(abs_path)) / name).resolve().read_bytes()
-    except (OSError, ValueError, RuntimeError):  # RuntimeError: a symbolic-link loop (Python 3.11)
+        data: bytes | None = read_bytes((Path(os.path.dirname(abs_path)) / name).resolve())
+    except (InputFileError, OSError, ValueError, RuntimeError):  # RuntimeError: a link loop (Python 3.11)
         data = None
     return Inputs(abs_path, raw, tpath, data)
 

@@ -26,6 +26,7 @@ from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
 from .problem_file import path_problem, read_problem_file
 from .schema import Field, ProblemError
+from .work import MAX_GEARINGS, MAX_POINTS, MAX_SCENARIOS, check_work, estimate
 from .spec import (
     ACTUATOR_RANGES,
     AERO_RANGES,
@@ -135,7 +136,7 @@ _LIMITS = {
 }
 
 _SCHEDULE = {
-    "points": Field(S.integer(2, 100_000)),
+    "points": Field(S.integer(2, MAX_POINTS)),
     "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
     "te_deflection_deg": Field(SCHEDULE_RANGES["te_deflection"], None),
     "target": Field(SCHEDULE_RANGES["target"], 1.0),
@@ -312,7 +313,7 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
     if aero is not None and section is not None and schedule is not None:
         col.stage(_geometry_check, file, aero, section, schedule)
     if aero is not None and schedule is not None:
-        col.stage(_work_budget, file, aero, schedule)
+        col.stage(_work_budget, file, aero, schedule, compare)
     name = None
     if top is not None:
         name = col.stage(_problem_name, top["name"], file, path)
@@ -386,9 +387,15 @@ def work_size(aero: AeroSpec, schedule: Schedule) -> tuple[str, int, int]:
     return "LP points x scenarios", schedule.points * n_scen, MAX_CONVEX_POINT_SCENARIOS
 
 
-def _work_budget(file: str, aero: AeroSpec, schedule: Schedule) -> None:
+def _work_budget(file: str, aero: AeroSpec, schedule: Schedule, compare: Compare | None) -> None:
     what, size, budget = work_size(aero, schedule)
-    if size <= budget:
+    if size <= budget:  # the one estimate of every kind of file (gearing_opt.work), the convex solver's
+        n_scen = size // schedule.points if schedule.solver != "nonlinear" else 1
+        gearings = len(compare.gearing) if compare is not None else 0
+        values = {"points": schedule.points, "scenarios": n_scen, "surfaces": 2, "gearings": gearings}
+        check_work(estimate(schedule.points, scenarios=n_scen, gearings=gearings,
+                            continuous=schedule.deflection_rate is not None or schedule.between_points),
+                   file=file, values=values, tables={})
         return
     per_point = size // schedule.points
     largest = max(budget // per_point, 0)
@@ -427,6 +434,8 @@ def _check_bounded(problem: Problem, file: str) -> None:
 def _check_gearings(value: Any) -> list[float | str]:
     if not isinstance(value, list) or not value:
         raise ValueError('must be a non-empty list of numbers or "reversal-free" / "rigid"')
+    if len(value) > MAX_GEARINGS:
+        raise ValueError(f"{len(value)} gearings, at most {MAX_GEARINGS} (docs/contract.md, Limits)")
     out: list[float | str] = []
     for k, v in enumerate(value):
         if isinstance(v, str):
@@ -488,12 +497,10 @@ def _value_at_origin(axes: tuple[np.ndarray, np.ndarray, np.ndarray], values: np
 def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
     overrides = {n: raw[n] for n in DERIVATIVE_FIELDS if raw[n] is not None}
     table = None
-    table_is_file = False
     if raw["table"] is not None:
         base = path.parent if path is not None else Path.cwd()
         try:
             table = (base / raw["table"]).resolve()
-            table_is_file = table.is_file()
         except (OSError, ValueError, RuntimeError) as exc:
             raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: cannot use the path "
                                f"({path_problem(exc)})", file=file, table="aero", key="table") from None
@@ -509,16 +516,13 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
         if table is None:
             raise ProblemError(f"{file}: [aero] missing required key 'table' (lift_model = \"table\")",
                                file=file, table="aero", key="table")
-        if not table_is_file:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: no such file "
-                               f"({S.fmt_key(table, S.MAX_PATH_ECHO)})",
-                               file=file, table="aero", key="table")
         from .model.table_lift import TableError, read_table
 
         try:
             grid = read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
-        except TableError as exc:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: {exc}", file=file, table="aero",
+        except TableError as exc:  # its message starts with the table's path: the key's value names it already
+            why = str(exc).removeprefix(f"{table}: ")
+            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: {why}", file=file, table="aero",
                                key="table") from None
         cl0 = _value_at_origin(grid.axes_rad, grid.cl)
         if cl0 is not None and abs(cl0) > ZERO_LIFT_TOL:
@@ -536,6 +540,10 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
 
 def _scenario_tables(value: list[dict[str, Any]], file: str) -> tuple[Any, ...]:
     """The ``[[schedule.scenario]]``-style tables of ``scenarios``, with distinct names."""
+    if len(value) + 1 > MAX_SCENARIOS:
+        raise ProblemError(f"{file}: [schedule] scenarios: {len(value)} tables, at most {MAX_SCENARIOS - 1} (with the "
+                           f"nominal {MAX_SCENARIOS} scenarios; docs/contract.md, Limits)", file=file,
+                           table="schedule", key="scenarios")
     try:
         specs = tuple(parse_scenario_table(k + 1, v) for k, v in enumerate(value))
     except ValueError as exc:

@@ -1,45 +1,26 @@
 """Reading a problem file of any kind (te/le section, ``[[surface]]`` section, wing): bytes -> TOML dictionary,
-with every fault of the file itself (unreadable path, NUL byte, symbolic-link loop, empty, not UTF-8, not TOML,
-nested too deeply, a 4300-digit integer) as one :class:`~gearing_opt.schema.ProblemError` line naming the file
+with every fault of the file itself (unreadable path, NUL byte, symbolic-link loop, not a regular file, larger
+than :data:`~gearing_opt.input_file.MAX_PROBLEM_BYTES`, empty, not UTF-8, not TOML, nested too deeply, a
+4300-digit integer) as one :class:`~gearing_opt.schema.ProblemError` line naming the file
 and what to do. Written once for the three loaders.
 """
 
 from __future__ import annotations
 
 import difflib
-import errno
 import tomllib
 from pathlib import Path
 from collections.abc import Collection, Mapping
 from typing import Any
 
 from . import schema as S
+from .input_file import MAX_PROBLEM_BYTES, InputFileError, os_reason, read_bytes
 from .schema import ProblemError
 
 __all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables", "TableReader"]
 
-_OS_HINTS = {
-    "ENAMETOOLONG": "the path or one of its names is too long for the file system; use a shorter path",
-    "ELOOP": "a symbolic link on the path points back to itself (a loop); fix or remove the link",
-    "ENOENT": "no such file; check the path",
-    "EACCES": "permission denied; make the file readable",
-    "EISDIR": "it is a folder; name a file",
-    "ENOTDIR": "a component of the path is not a folder; check the path",
-}
-
-
-def path_problem(exc: BaseException) -> str:
-    """One phrase saying what went wrong with a path and what to do (OSError, NUL byte, link loop)."""
-    if isinstance(exc, ValueError):  # 'embedded null byte'
-        return "the path contains a NUL byte; remove it"
-    if isinstance(exc, RuntimeError):  # Path.resolve on a symbolic-link loop (Python < 3.13)
-        return _OS_HINTS["ELOOP"]
-    if isinstance(exc, OSError):
-        name = errno.errorcode.get(exc.errno or -1, "")
-        hint = _OS_HINTS.get(name)
-        reason = exc.strerror or str(exc)
-        return f"{reason}: {hint}" if hint else f"{reason}"
-    return str(exc)
+#: one phrase for an operating-system error on a path and what to do (the input reader's, one definition)
+path_problem = os_reason
 
 
 def read_problem_file(path: str | Path) -> tuple[dict[str, Any], str, Path]:
@@ -48,9 +29,9 @@ def read_problem_file(path: str | Path) -> tuple[dict[str, Any], str, Path]:
     file = S.fmt_key(path, S.MAX_PATH_ECHO)
     try:
         path = Path(path)
-        raw = path.read_bytes()
-    except (OSError, ValueError) as exc:
-        raise ProblemError(f"{file}: cannot read the file ({path_problem(exc)})", file=file) from None
+        raw = read_bytes(path, MAX_PROBLEM_BYTES)
+    except InputFileError as exc:
+        raise ProblemError(f"{file}: {exc}", file=file) from None
     if not raw.strip():
         raise ProblemError(f"{file}: the file is empty (a problem needs at least [section] or [wing], and "
                            "[schedule])", file=file)

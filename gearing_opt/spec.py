@@ -48,8 +48,10 @@ OBJECTIVES = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")
 SOLVERS = ("convex", "nonlinear")
 NAMED_GEARINGS = ("reversal-free", "rigid")
 SCENARIO_NAMES = ("paper-numerical", "paper-experimental", "thin-airfoil", "panel")
-NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"  # no leading '.': '.', '..' and the batch's .tmp-/.old- folders
-NAME_TEXT = "letters, digits, '.', '_' or '-', starting with a letter or digit"
+#: a problem's name (its results folder): no leading '.' ('.', '..' and the batch's .tmp-/.old- folders), at most
+#: 255 characters (gearing_opt.work.MAX_NAME_LENGTH: the longest file name of common file systems)
+NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]{0,254}"
+NAME_TEXT = "at most 255 letters, digits, '.', '_' or '-', starting with a letter or digit"
 #: the largest lambda a schedule may reach: far beyond any reversal or divergence pressure of a real
 #: section, and where the static system is still well conditioned
 LAMBDA_MAX = 1000.0
@@ -105,9 +107,10 @@ SCHEDULE_RANGES: dict[str, Range] = {
     "velocity_m_s": Range(0.0, 1000.0, lo_open=True, unit="m/s"),
     "te_deflection": ANGLE_LIMIT,
     "target": Range(0.0, 100.0, lo_open=True),
-    "rate_limit": Range(0.0, 1e6, lo_open=True),
+    # rates at least 1e-6 (a smaller one is a frozen schedule, and 5e-324 divided by zero in the LP rows)
+    "rate_limit": Range(1e-6, 1e6),
     "box_sigma": Range(0.0, 10.0, lo_open=True),
-    "deflection_rate": DegRange(0.0, 1e6, lo_open=True, unit="deg per unit lambda"),
+    "deflection_rate": DegRange(1e-6, 1e6, unit="deg per unit lambda"),
 }
 INERTIA_RANGES: dict[str, Range] = {
     "plunge_mass": Range(1e-6, 1e6, unit="kg"),

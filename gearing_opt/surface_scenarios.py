@@ -30,6 +30,7 @@ from . import schema as S
 from .schema import Field, ProblemError
 from .spec import SECTION_RANGES
 from .system.section import SectionParameters, Surface
+from .work import MAX_SCENARIOS  # the most scenarios one file may have (the nominal included)
 
 __all__ = ["SurfaceScenario", "read_scenarios", "NOMINAL", "SCENARIO_NAME", "MAX_SCENARIOS", "MAX_POINT_SCENARIOS", "SCENARIO_KEYS",
            "SURFACE_OVERRIDE_KEYS"]
@@ -38,8 +39,6 @@ __all__ = ["SurfaceScenario", "read_scenarios", "NOMINAL", "SCENARIO_NAME", "MAX
 NOMINAL = "nominal"
 #: a scenario's name in a file: a stacked system's prefix, at most 64 characters
 SCENARIO_NAME = r"[a-z0-9][a-z0-9_-]{0,63}"
-#: the most scenarios one file may have (the nominal included): the stacked LP grows with their number
-MAX_SCENARIOS = 32
 #: the work one file may ask for, points x scenarios (the te/le convex budget, problem.MAX_CONVEX_POINT_SCENARIOS)
 MAX_POINT_SCENARIOS = 100_000
 

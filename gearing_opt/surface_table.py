@@ -5,7 +5,7 @@ One entry per control surface::
     [[surface]]
     name = "aileron"            # unique, [a-z][a-z0-9_]*; names the input and the output columns
     edge = "trailing"           # "trailing" | "leading"
-    chord_fraction = 0.2        # c_s / c, in (0, 1)
+    chord_fraction = 0.2        # c_s / c, in [0.01, 1)
     span = [0.5, 1.0]           # wing only: fractions of the semi-span
     deflection_deg = 15.0       # optional limit on the actual deflection
     command_deg = 18.0          # optional limit on the command
@@ -31,9 +31,12 @@ from typing import Any
 
 from . import schema as S
 from .schema import Field, ProblemError
+from .aero.thin_airfoil import MIN_CHORD_FRACTION
+from .schema import Range
 from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
 from .system.section import EDGES
+from .work import MAX_SURFACES
 
 __all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names",
            "held_within_limit"]
@@ -52,7 +55,9 @@ def _span(value: Any) -> tuple[float, float]:
 SURFACE_FIELDS: Mapping[str, Field] = MappingProxyType({
     "name": Field(S.text(NAME_PATTERN, "a name of lower-case letters, digits and '_', starting with a letter")),
     "edge": Field(S.choice(*EDGES)),
-    "chord_fraction": Field(S.real(0.0, 1.0, lo_open=True, hi_open=True)),
+    # at least 1 % of the chord, as the te/le fractions (a smaller one is no control surface: 1e-300 reached
+    # the thin-airfoil theory's own refusal)
+    "chord_fraction": Field(Range(MIN_CHORD_FRACTION, 1.0, hi_open=True)),
     "deflection_deg": Field(ANGLE_LIMIT, None),  # the te/le limits' ranges (gearing_opt.spec), one definition
     "command_deg": Field(ANGLE_LIMIT, None),
     "stiffness_Nm_per_rad": Field(SERVO_STIFFNESS, math.inf),
@@ -109,6 +114,9 @@ def read_surfaces(raw: Any, *, file: str, with_span: bool = False) -> tuple[Surf
     if not isinstance(raw, list) or not raw or not all(isinstance(t, dict) for t in raw):
         raise ProblemError(f"{file}: [[surface]] must be an array of tables with at least one surface",
                            file=file, table="surface")
+    if len(raw) > MAX_SURFACES:
+        raise ProblemError(f"{file}: [[surface]] {len(raw)} surfaces, at most {MAX_SURFACES} (docs/contract.md, "
+                           "Limits)", file=file, table="surface")
     names = [t.get("name") for t in raw]
     fields = dict(SURFACE_FIELDS) | (dict(SPAN_FIELD) if with_span else {})
     col = S.Collector()

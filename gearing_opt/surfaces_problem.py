@@ -57,6 +57,7 @@ from .surface_scenarios import SurfaceScenario, read_scenarios
 from .surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
+from .work import MAX_GEARINGS, MAX_POINTS, check_work, estimate
 
 __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_dict", "is_surfaces_file",
            "is_surfaces_path", "problem_kind",
@@ -91,7 +92,7 @@ _LIMITS = {
     "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
 _SCHEDULE = {
-    "points": Field(S.integer(2, 100_000)),
+    "points": Field(S.integer(2, MAX_POINTS)),
     "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
     "lambda": Field(S.pair(0.0, SCHEDULE_RANGES["lambda"].hi), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
@@ -359,6 +360,9 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str | None, file: str)
     if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
         raise _err(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
                    "{surface = ratio, ...}")
+    if len(entries) > MAX_GEARINGS:
+        raise _err(file, "compare", "gearing", f"{len(entries)} gearings, at most {MAX_GEARINGS} (docs/contract.md, "
+                   "Limits)")
     out = []
     for k, entry in enumerate(entries):
         for key, v in entry.items():
@@ -398,6 +402,8 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     lim = table("limits", _LIMITS)
     sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     specs = col.stage(read_surfaces, raw.get("surface"), file=file)
+    if sch is not None and specs is not None:
+        col.stage(_work, sch, specs, raw, file)
     parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw, file)
     col.raise_found()
     assert top is not None and parts is not None and sec is not None and lim is not None and sch is not None
@@ -412,6 +418,19 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            deflection_rate=sch["deflection_rate_deg"],
                            between_points=sch["between_points"], q_margin=lim["q_margin"],
                            compare=compare, scenarios=scenarios)
+
+
+def _work(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], raw: Mapping[str, Any], file: str) -> None:
+    """The work estimate (:mod:`gearing_opt.work`) within its bound."""
+    scen = sch.get("scenarios")
+    n_scen = 1 + len(scen) if sch["objective"] == "robust-max-lift" and isinstance(scen, list) else 1
+    cmp_ = raw.get("compare")
+    entries = cmp_.get("gearing") if isinstance(cmp_, dict) else None
+    gearings = len(entries) if isinstance(entries, list) else 0
+    values = {"points": sch["points"], "scenarios": n_scen, "surfaces": len(specs), "gearings": gearings}
+    work = estimate(sch["points"], scenarios=n_scen, surfaces=len(specs), gearings=gearings,
+                    continuous=sch["deflection_rate_deg"] is not None or sch["between_points"])
+    check_work(work, file=file, values=values, tables={})
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:

@@ -218,7 +218,7 @@ SURFACE_LINES = [
 WING_LINES = [
     "[schedule] unknown key 'pointz' (did you mean 'points'?)",
     "[wing] missing required key 'elastic_axis'",
-    "[wing] stations = 0: must be a whole number >= 1 and <= 2000",
+    "[wing] stations = 0: must be a whole number >= 1 and <= 500",
     "[surface[1]] deflection_deg = 120.0: must be a number in [0.01, 90] deg",
     "[compare] gearing entry 1 names unknown surfaces rudder (surfaces: aileron, le_out)",
 ]
@@ -272,7 +272,7 @@ def test_a_failed_surface_table_skips_the_stages_that_need_it(tmp_path: Path) ->
     err = _load_errors(f, "load_surfaces_problem")
     assert len(err.errors) == 2, err.errors
     assert '[aero] source = "magic": must be one of thin-airfoil, table' in err.errors[0]
-    assert "[surface[1]] chord_fraction = 1.5: must be a number in (0, 1)" in err.errors[1]
+    assert "[surface[1]] chord_fraction = 1.5: must be a number in [0.01, 1)" in err.errors[1]
 
 
 def test_cli_check_prints_every_error_of_a_surface_file(tmp_path: Path) -> None:

@@ -95,7 +95,7 @@ def test_linear_table_from_generator(tmp_path: Path) -> None:
 
 def test_missing_file(tmp_path: Path) -> None:
     msg = _error(tmp_path / "nowhere.csv")
-    assert "cannot read the lift table" in msg and "No such file" in msg
+    assert "lift table: cannot read the file" in msg and "No such file" in msg
 
 
 def test_not_text(tmp_path: Path) -> None:

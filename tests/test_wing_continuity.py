@@ -150,9 +150,9 @@ def test_summary_and_report_say_what_holds() -> None:
 
 
 @pytest.mark.parametrize("table,key,value,allowed", [
-    ("schedule", "deflection_rate_deg_per_kPa", 0.0, "(0, 1e+06] deg per kPa"),
-    ("schedule", "deflection_rate_deg_per_kPa", -1.0, "(0, 1e+06] deg per kPa"),
-    ("schedule", "deflection_rate_deg_per_kPa", "20", "(0, 1e+06] deg per kPa"),
+    ("schedule", "deflection_rate_deg_per_kPa", 0.0, "[1e-06, 1e+06] deg per kPa"),
+    ("schedule", "deflection_rate_deg_per_kPa", -1.0, "[1e-06, 1e+06] deg per kPa"),
+    ("schedule", "deflection_rate_deg_per_kPa", "20", "[1e-06, 1e+06] deg per kPa"),
     ("schedule", "between_points", 0, "true or false"), ("limits", "q_margin", 0.51, "[0, 0.5]"),
     ("limits", "q_margin", -1e-3, "[0, 0.5]"), ("limits", "q_margin", math.inf, "[0, 0.5]")])
 def test_bad_continuity_values_are_one_line(table: str, key: str, value: Any, allowed: str) -> None:

@@ -66,6 +66,7 @@ Platanitis & Strganac, Eq. (22), Table 2, Fig. 8.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,6 +76,7 @@ import numpy as np
 import pandas as pd
 
 from gearing_opt.aero.derivatives import Derivatives
+from gearing_opt.input_file import InputFileError, header_words, read_text
 
 if TYPE_CHECKING:
     from gearing_opt.spec import Problem
@@ -233,17 +235,16 @@ def read_calibration_csv(path: str | Path) -> pd.DataFrame:
         If the file cannot be read or has neither the derivative nor the stiffness columns.
     """
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            records = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise ValueError(f"{path}: cannot read calibration CSV: {exc}") from exc
+        reader = csv.reader(io.StringIO(read_text(path), newline=""))
+        records = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
+    except (InputFileError, csv.Error) as exc:
+        raise ValueError(f"{path}: cannot read calibration CSV: {exc}") from None
     if not records:
         raise ValueError(f"{path}: cannot read calibration CSV: the file is empty")
     header = [c.strip() for c in records[0][1]]
     columns: dict[str, list[object]] = {c: [] for c in header}
     if len(columns) != len(header):
-        raise ValueError(f"{path}: line {records[0][0]}: repeated column name in {header}")
+        raise ValueError(f"{path}: line {records[0][0]}: a column name repeats; the file {header_words(header)}")
     for line, row in records[1:]:
         if len(row) != len(header):
             raise ValueError(f"{path}: line {line}: {len(row)} fields, the header has {len(header)}")
@@ -254,7 +255,7 @@ def read_calibration_csv(path: str | Path) -> pd.DataFrame:
                     columns[name].append(float(text) if text else math.nan)
                 except ValueError:
                     raise ValueError(
-                        f"{path}: line {line}, column {name!r}: not a number: {text!r}"
+                        f"{path}: line {line}, column {name!r}: not a number: {text[:40]!r}"
                     ) from None
             else:
                 columns[name].append(text)
@@ -262,7 +263,7 @@ def read_calibration_csv(path: str | Path) -> pd.DataFrame:
     if not (set(DERIVATIVE_COLUMNS) <= set(df.columns) or set(STIFFNESS_COLUMNS) <= set(df.columns)):
         raise ValueError(
             f"{path}: needs columns {list(DERIVATIVE_COLUMNS)} (derivatives) or "
-            f"{list(STIFFNESS_COLUMNS)} (stiffness); have {list(df.columns)}"
+            f"{list(STIFFNESS_COLUMNS)} (stiffness); the file {header_words(header)}"
         )
     return df
 

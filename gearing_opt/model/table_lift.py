@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..aero.derivatives import Derivatives
+from ..input_file import InputFileError, read_text
 
 __all__ = ["TableLift", "TableError", "read_table", "TABLE_COLUMNS"]
 
@@ -53,11 +54,9 @@ class _Grid:
 def _data_lines(path: Path) -> list[tuple[int, str]]:
     """``(line number, text)`` of the lines that are not blank or ``#`` comments (a ``#`` ends a line)."""
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise TableError(f"{path}: cannot read the lift table ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise TableError(f"{path}: cannot read the lift table (not UTF-8 text; a lift table is a CSV file)") from None
+        text = read_text(path)
+    except InputFileError as exc:
+        raise TableError(f"{path}: lift table: {exc}") from None
     out = []
     for no, line in enumerate(text.splitlines(), start=1):
         body = line.split("#", 1)[0]

@@ -43,12 +43,14 @@ import numpy as np
 from .. import schema as S
 from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
+from ..input_file import InputFileError, header_words, os_reason, read_text
 from ..problem_file import TableReader, check_tables, read_problem_file
 from ..schema import Field, ProblemError
-from ..spec import LIMIT_RANGES, SCHEDULE_RANGES
+from ..spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
 from ..surface_table import SurfaceSpec, given_names, held_within_limit, read_surfaces
 from ..system.limits import OutputLimit
 from ..system.section import Surface
+from ..work import MAX_POINTS, MAX_STATIONS, MAXIMA, check_work, estimate
 from .geometry import AERODYNAMICS, WingGeometry, WingModel, WingSurface
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
@@ -57,24 +59,23 @@ __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_win
 #: schedule objectives of a wing file
 OBJECTIVES: tuple[str, ...] = ("max-roll", "max-lift", "min-effort", "min-load")
 
-_NAME_RE = r"[A-Za-z0-9][A-Za-z0-9._-]*"
-_TOP = {"name": Field(S.text(_NAME_RE, "letters, digits, '.', '_' or '-', starting with a letter or digit"), None),
+_TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None),
         "description": Field(S.text(None, "a string"), "")}
 _TABLES = ("wing", "aero", "surface", "limits", "schedule", "compare")
 _WING = {
-    "semi_span": Field(S.positive()),
-    "chord": Field(S.positive(), None),
-    "root_chord": Field(S.positive(), None),
-    "tip_chord": Field(S.positive(), None),
+    "semi_span": Field(SECTION_RANGES["span"]),  # [0.01, 1000] m, as a section's span and chord
+    "chord": Field(SECTION_RANGES["chord"], None),
+    "root_chord": Field(SECTION_RANGES["chord"], None),
+    "tip_chord": Field(SECTION_RANGES["chord"], None),
     "elastic_axis": Field(S.real(0.0, 1.0, lo_open=True, hi_open=True)),
     "gj": Field(S.positive_or_inf(), None),
     "ei": Field(S.positive_or_inf(), None),
     "stiffness_csv": Field(S.text(None, "a path to a CSV file"), None),
-    "stations": Field(S.integer(1, 2000), 40),
+    "stations": Field(S.integer(1, MAX_STATIONS), 40),
     "sweep_deg": Field(S.real(-60.0, 60.0, lo_open=True, hi_open=True), 0.0),
     "root_torsion_spring_Nm_per_rad": Field(S.positive_or_inf(), math.inf),
     "aerodynamics": Field(S.choice(*AERODYNAMICS), "strip"),
-    "chordwise_panels": Field(S.integer(1, 64), 8),
+    "chordwise_panels": Field(S.integer(1, MAXIMA["chordwise_panels"]), 8),
     "air_density": Field(S.positive(), 1.225),
 }
 _AERO = {
@@ -93,7 +94,7 @@ _LIMITS = {
 _SCHEDULE = {
     "dynamic_pressure_Pa": Field(S.pair(0.0, 1e9, lo_open=False), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0, lo_open=False), None),
-    "points": Field(S.integer(2, 100_000)),
+    "points": Field(S.integer(2, MAX_POINTS)),
     "objective": Field(S.choice(*OBJECTIVES), "max-roll"),
     "reference": Field(S.text(None, "a surface name"), None),
     "held_deg": Field(SCHEDULE_RANGES["te_deflection"], None),  # [0.01, 90] deg, as the other two kinds of file
@@ -107,14 +108,17 @@ _SCHEDULE = {
 
 
 def _reals(value: Any, lo: float, hi: float) -> tuple[float, ...]:
-    if not isinstance(value, list) or not value:
-        raise ValueError(f"must be a non-empty list of numbers in [{lo:g}, {hi:g}]")
+    if not isinstance(value, list) or not value or len(value) > MAXIMA["spanwise_q_Pa"]:
+        raise ValueError(f"must be a non-empty list of at most {MAXIMA['spanwise_q_Pa']} numbers in "
+                         f"[{lo:g}, {hi:g}]")
     return tuple(S.real(lo, hi)(v) for v in value)
 
 
 def _gearings(value: Any) -> tuple[dict[str, float], ...]:
     if not isinstance(value, list) or not value or not all(isinstance(v, dict) and v for v in value):
         raise ValueError("must be a non-empty list of inline tables {surface = ratio, ...}")
+    if len(value) > MAXIMA["gearings"]:
+        raise ValueError(f"{len(value)} gearings, at most {MAXIMA['gearings']} (docs/contract.md, Limits)")
     return tuple({str(k): S.real(-1e3, 1e3)(x) for k, x in v.items()} for v in value)
 
 
@@ -217,17 +221,21 @@ def _stiffness(w: dict[str, Any], stations: int, file: str, base: Path | None) -
 
 
 def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) -> tuple[Any, Any]:
-    path = Path(name) if Path(name).is_absolute() or base is None else base.parent / name
-    bad = f'stiffness_csv = "{name}"'
+    bad = f"stiffness_csv = {S.fmt_value(name)}"
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(line for line in fh if not line.lstrip().startswith("#")) if r]
-    except OSError as exc:
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: cannot read {path} ({exc.strerror or exc})") from None
+        path = Path(name) if Path(name).is_absolute() or base is None else base.parent / name
+        text = read_text(path)
+        lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+        rows = list(csv.reader(lines))
+    except (InputFileError, csv.Error, ValueError) as exc:  # ValueError: a NUL byte in the name
+        why = exc if isinstance(exc, InputFileError) else ("not a CSV file" if isinstance(exc, csv.Error)
+                                                           else os_reason(exc))
+        raise _err(file, "wing", "stiffness_csv", f"{bad}: {why}") from None
     header = [h.strip() for h in rows[0]] if rows else []
     need = ["y_over_semi_span", "gj", "ei"]
     if any(h not in header for h in need):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: needs columns {', '.join(need)}, got {', '.join(header)}")
+        raise _err(file, "wing", "stiffness_csv", f"{bad}: needs columns {', '.join(need)}; the file "
+                   f"{header_words(header) if header else 'is empty'}")
     try:
         table = np.array([[float(r[header.index(h)]) for h in need] for r in rows[1:]])
     except (ValueError, IndexError):
@@ -360,7 +368,9 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
-    model = col.stage(_model, col, w, aero, sch, specs, file, path)
+    fits = (col.stage(_work, w, sch, specs, cmp_, file) if all(x is not None for x in (w, sch, specs, cmp_))
+            else None)
+    model = col.stage(_model, col, w, aero, sch, specs, file, path) if fits else None
     names = given_names(raw.get("surface"))
     reference = None
     if sch is not None and names is not None:
@@ -387,6 +397,19 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
                        between_points=sch["between_points"], q_margin=lim["q_margin"])
+
+
+def _work(w: dict[str, Any], sch: dict[str, Any], specs: tuple[SurfaceSpec, ...],
+          cmp_: dict[str, Any], file: str) -> bool:
+    """The work estimate (:mod:`gearing_opt.work`) within its bound, before the model is built."""
+    panels = w["chordwise_panels"] if w["aerodynamics"] == "vlm" else 0
+    values = {"points": sch["points"], "surfaces": len(specs), "stations": w["stations"], "chordwise_panels": panels,
+              "gearings": len(cmp_["gearing"])}
+    work = estimate(sch["points"], surfaces=len(specs), stations=w["stations"], panels=panels,
+                    gearings=len(cmp_["gearing"]),
+                    continuous=sch["deflection_rate_deg_per_kPa"] is not None or sch["between_points"])
+    check_work(work, file=file, values=values, tables={"stations": "wing", "chordwise_panels": "wing"})
+    return True
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
