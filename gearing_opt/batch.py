@@ -336,6 +336,8 @@ def failure_message(file: str, exc: BaseException) -> str:
         return "\n".join(line if line.startswith(file) else f"{file}: {line}" for line in lines)
     if isinstance(exc, InputFileError):  # the reader's phrase is written for the user
         return f"{file}: {text}"
+    if type(exc).__name__ == "SingularSystemError":  # written for the user too (system.linear; numpy not imported)
+        return f"{file}: cannot solve: {text}"
     if isinstance(exc, RecursionError):
         return (f"{file}: nested too deeply to read (RecursionError); a problem file needs at most a few "
                 "levels of tables and arrays")

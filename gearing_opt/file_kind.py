@@ -8,6 +8,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
+from .input_file import MAX_PROBLEM_BYTES, read_bytes
+
 __all__ = ["ProblemKind", "is_surfaces_file", "is_wing_file", "problem_kind"]
 
 ProblemKind = Literal["section", "surfaces", "wing"]
@@ -27,7 +29,7 @@ def problem_kind(path: str | Path) -> ProblemKind:
     """``"surfaces"`` (``[[surface]]`` tables), ``"wing"`` (a ``[wing]`` table) or ``"section"`` (the te/le
     file, also for a file that cannot be read or parsed: the te/le loader then reports why)."""
     try:
-        data = tomllib.loads(Path(path).read_bytes().decode("utf-8"))
+        data = tomllib.loads(read_bytes(path, MAX_PROBLEM_BYTES).decode("utf-8"))  # the bounded reader
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError, MemoryError):
         return "section"
     if is_wing_file(data):

@@ -146,7 +146,7 @@ _SCHEDULE = {
     "multistart": Field(S.integer(0, 64), None),
     "lambda": Field(S.pair(0.0, LAMBDA_MAX), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
-    "deflection_rate_deg": Field(S.real(0.0, 1e6, lo_open=True), None),
+    "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # read in rad per unit lambda
     "between_points": Field(S.boolean(), True),
 }
 
@@ -620,8 +620,7 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
     return Schedule(variable=variable, low=low, high=high, points=raw["points"], objective=objective,
                     te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
                     scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"], multistart=raw["multistart"],
-                    deflection_rate=None if raw["deflection_rate_deg"] is None else math.radians(
-                        raw["deflection_rate_deg"]),
+                    deflection_rate=raw["deflection_rate_deg"],
                     between_points=raw["between_points"], scenario_specs=specs)
 
 

@@ -218,7 +218,7 @@ def test_pointwise_note_only_without_continuity() -> None:
 # -- bad values ---------------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("table,key,value,allowed", [
-    ("schedule", "deflection_rate_deg", 0.0, "[1e-06, 1e+06] deg"), ("schedule", "deflection_rate_deg", -5.0, "(0"),
+    ("schedule", "deflection_rate_deg", 0.0, "[1e-06, 1e+06] deg"), ("schedule", "deflection_rate_deg", -5.0, "[1e-06"),
     ("schedule", "deflection_rate_deg", "fast", "[1e-06, 1e+06] deg"), ("schedule", "between_points", 1, "true or false"),
     ("schedule", "between_points", "yes", "true or false"), ("limits", "q_margin", 0.6, "[0, 0.5]"),
     ("limits", "q_margin", -0.01, "[0, 0.5]"), ("limits", "q_margin", math.nan, "[0, 0.5]")])

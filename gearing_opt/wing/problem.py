@@ -368,9 +368,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
-    fits = (col.stage(_work, w, sch, specs, cmp_, file) if all(x is not None for x in (w, sch, specs, cmp_))
-            else None)
-    model = col.stage(_model, col, w, aero, sch, specs, file, path) if fits else None
+    fits = col.stage(_work, w, sch, specs, cmp_, file) if all(x is not None for x in (w, sch, specs)) else True
+    model = col.stage(_model, col, w, aero, sch, specs, file, path) if fits else None  # nothing built past the bound
     names = given_names(raw.get("surface"))
     reference = None
     if sch is not None and names is not None:
@@ -400,13 +399,13 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
 
 
 def _work(w: dict[str, Any], sch: dict[str, Any], specs: tuple[SurfaceSpec, ...],
-          cmp_: dict[str, Any], file: str) -> bool:
+          cmp_: dict[str, Any] | None, file: str) -> bool:
     """The work estimate (:mod:`gearing_opt.work`) within its bound, before the model is built."""
     panels = w["chordwise_panels"] if w["aerodynamics"] == "vlm" else 0
+    gearings = len(cmp_["gearing"]) if cmp_ is not None else 0
     values = {"points": sch["points"], "surfaces": len(specs), "stations": w["stations"], "chordwise_panels": panels,
-              "gearings": len(cmp_["gearing"])}
-    work = estimate(sch["points"], surfaces=len(specs), stations=w["stations"], panels=panels,
-                    gearings=len(cmp_["gearing"]),
+              "gearings": gearings}
+    work = estimate(sch["points"], surfaces=len(specs), stations=w["stations"], panels=panels, gearings=gearings,
                     continuous=sch["deflection_rate_deg_per_kPa"] is not None or sch["between_points"])
     check_work(work, file=file, values=values, tables={"stations": "wing", "chordwise_panels": "wing"})
     return True
