@@ -28,6 +28,7 @@ from .problem_file import changed_tables, path_problem, read_problem_file
 from .options import DEFLECTION_MODELS, TRAILING_EDGES
 from .schema import Field, ProblemError
 from .unstated import NO_FLUTTER, NOT_LIMITED, RIGID, unstated_warnings
+from .work import MAX_GEARINGS, MAX_POINTS, MAX_SCENARIOS, check_work, estimate
 from .spec import (
     ACTUATOR_RANGES,
     AERO_RANGES,
@@ -145,7 +146,7 @@ _LIMITS = {
 }
 
 _SCHEDULE = {
-    "points": Field(S.integer(2, 100_000)),
+    "points": Field(S.integer(2, MAX_POINTS)),
     "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
     "te_deflection_deg": Field(SCHEDULE_RANGES["te_deflection"], None),
     "target": Field(SCHEDULE_RANGES["target"], 1.0),
@@ -155,7 +156,7 @@ _SCHEDULE = {
     "multistart": Field(S.integer(0, 64), None),
     "lambda": Field(S.pair(0.0, LAMBDA_MAX), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
-    "deflection_rate_deg": Field(S.real(0.0, 1e6, lo_open=True), None),
+    "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # read in rad per unit lambda
     "between_points": Field(S.boolean(), True),
 }
 
@@ -332,7 +333,7 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
     if aero is not None and section is not None and schedule is not None:
         col.stage(_geometry_check, file, aero, section, schedule)
     if aero is not None and schedule is not None:
-        col.stage(_work_budget, file, aero, schedule)
+        col.stage(_work_budget, file, aero, schedule, compare)
     name = None
     if top is not None:
         name = col.stage(_problem_name, top["name"], file, path)
@@ -408,9 +409,15 @@ def work_size(aero: AeroSpec, schedule: Schedule) -> tuple[str, int, int]:
     return "LP points x scenarios", schedule.points * n_scen, MAX_CONVEX_POINT_SCENARIOS
 
 
-def _work_budget(file: str, aero: AeroSpec, schedule: Schedule) -> None:
+def _work_budget(file: str, aero: AeroSpec, schedule: Schedule, compare: Compare | None) -> None:
     what, size, budget = work_size(aero, schedule)
-    if size <= budget:
+    if size <= budget:  # the one estimate of every kind of file (gearing_opt.work), the convex solver's
+        n_scen = size // schedule.points if schedule.solver != "nonlinear" else 1
+        gearings = len(compare.gearing) if compare is not None else 0
+        values = {"points": schedule.points, "scenarios": n_scen, "surfaces": 2, "gearings": gearings}
+        check_work(estimate(schedule.points, scenarios=n_scen, gearings=gearings,
+                            continuous=schedule.deflection_rate is not None or schedule.between_points),
+                   file=file, values=values, tables={})
         return
     per_point = size // schedule.points
     largest = max(budget // per_point, 0)
@@ -449,6 +456,8 @@ def _check_bounded(problem: Problem, file: str) -> None:
 def _check_gearings(value: Any) -> list[float | str]:
     if not isinstance(value, list) or not value:
         raise ValueError('must be a non-empty list of numbers or "reversal-free" / "rigid"')
+    if len(value) > MAX_GEARINGS:
+        raise ValueError(f"{len(value)} gearings, at most {MAX_GEARINGS} (docs/contract.md, Limits)")
     out: list[float | str] = []
     for k, v in enumerate(value):
         if isinstance(v, str):
@@ -510,12 +519,10 @@ def _value_at_origin(axes: tuple[np.ndarray, np.ndarray, np.ndarray], values: np
 def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
     overrides = {n: raw[n] for n in DERIVATIVE_FIELDS if raw[n] is not None}
     table = None
-    table_is_file = False
     if raw["table"] is not None:
         base = path.parent if path is not None else Path.cwd()
         try:
             table = (base / raw["table"]).resolve()
-            table_is_file = table.is_file()
         except (OSError, ValueError, RuntimeError) as exc:
             raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: cannot use the path "
                                f"({path_problem(exc)})", file=file, table="aero", key="table") from None
@@ -531,16 +538,13 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
         if table is None:
             raise ProblemError(f"{file}: [aero] missing required key 'table' (lift_model = \"table\")",
                                file=file, table="aero", key="table")
-        if not table_is_file:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: no such file "
-                               f"({S.fmt_key(table, S.MAX_PATH_ECHO)})",
-                               file=file, table="aero", key="table")
         from .model.table_lift import TableError, read_table
 
         try:
             grid = read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
-        except TableError as exc:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: {exc}", file=file, table="aero",
+        except TableError as exc:  # its message starts with the table's path: the key's value names it already
+            why = str(exc).removeprefix(f"{table}: ")
+            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: {why}", file=file, table="aero",
                                key="table") from None
         cl0 = _value_at_origin(grid.axes_rad, grid.cl)
         if cl0 is not None and abs(cl0) > ZERO_LIFT_TOL:
@@ -558,6 +562,10 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
 
 def _scenario_tables(value: list[dict[str, Any]], file: str) -> tuple[Any, ...]:
     """The ``[[schedule.scenario]]``-style tables of ``scenarios``, with distinct names."""
+    if len(value) + 1 > MAX_SCENARIOS:
+        raise ProblemError(f"{file}: [schedule] scenarios: {len(value)} tables, at most {MAX_SCENARIOS - 1} (with the "
+                           f"nominal {MAX_SCENARIOS} scenarios; docs/contract.md, Limits)", file=file,
+                           table="schedule", key="scenarios")
     try:
         specs = tuple(parse_scenario_table(k + 1, v) for k, v in enumerate(value))
     except ValueError as exc:
@@ -633,8 +641,7 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
     return Schedule(variable=variable, low=low, high=high, points=raw["points"], objective=objective,
                     te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
                     scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"], multistart=raw["multistart"],
-                    deflection_rate=None if raw["deflection_rate_deg"] is None else math.radians(
-                        raw["deflection_rate_deg"]),
+                    deflection_rate=raw["deflection_rate_deg"],
                     between_points=raw["between_points"], scenario_specs=specs)
 
 
