@@ -7,7 +7,6 @@ degrees only in problem files, tables and figures, in names ending ``_deg``.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imported on first use
@@ -149,10 +148,9 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
 
-try:
-    __version__ = version("gearing-opt")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+#: the one place the version is written (pyproject.toml reads it: ``[tool.setuptools.dynamic]``); a constant, so
+#: ``gearing-opt --version`` needs no ``importlib.metadata`` (~40 ms of imports)
+__version__ = "0.1.0"
 
 __all__ = [
     "__version__",

@@ -755,6 +755,16 @@ def _take(run: _BatchRun, o: Outcome) -> None:
             run.rows[o.file] = row
 
 
+class _NoBar:
+    """The progress bar when none is shown (``--quiet``, stderr not a terminal)."""
+
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def _run_tasks(run: _BatchRun, tasks: list[Task], client: Any, jobs: int | str, show: bool) -> None:
     """Run the tasks (on the Dask ``client`` if given, else in ``jobs`` local workers) and take their outcomes
     as they arrive; the client is closed."""
@@ -762,10 +772,12 @@ def _run_tasks(run: _BatchRun, tasks: list[Task], client: Any, jobs: int | str, 
         if client is not None:
             client.close()
         return
-    from tqdm import tqdm
+    bar: Any = _NoBar()
+    if show:  # tqdm only for a bar that is drawn
+        from tqdm import tqdm
 
-    run.bar = bar = tqdm(total=len(tasks), file=run.err, disable=not show, unit="problem", dynamic_ncols=True,
-                         desc="gearing-opt batch")
+        run.bar = bar = tqdm(total=len(tasks), file=run.err, unit="problem", dynamic_ncols=True,
+                             desc="gearing-opt batch")
     try:
         outcomes: Iterable[tuple[Task, Outcome]] = (
             _run_dask(tasks, client) if client is not None

@@ -130,15 +130,14 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Validate problem files; print one line per file.", epilog=_FILE_EPILOG)
     c.add_argument("files", nargs="+", metavar="FILE")
 
-    from .options import AERO_HINGE_SOURCES, AERO_METHODS, DEFLECTION_MODELS, TRAILING_EDGES
-    from .init_file import KINDS
+    from .options import AERO_HINGE_SOURCES, AERO_METHODS, DEFLECTION_MODELS, INIT_KINDS, TRAILING_EDGES
 
     i = sub.add_parser("init", parents=[common], help="write a commented starting problem file",
                        description="Write a commented starting problem file of one kind: section (te/le "
                                    "shorthand), surfaces ([[surface]] on a section) or wing. Every key has a "
                                    "comment with its unit and the allowed range. An existing file is never "
                                    "overwritten (exit status 2).")
-    i.add_argument("kind", choices=KINDS, help="the kind of problem file")
+    i.add_argument("kind", choices=INIT_KINDS, help="the kind of problem file")
     i.add_argument("path", nargs="?", default=None, metavar="PATH", help="the file to write (default my-KIND.toml)")
 
     d = sub.add_parser("derivatives", parents=[common], help="print a section's aerodynamic derivatives",

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .options import INIT_KINDS as KINDS
 from .schema import MISSING, Field, allowed
 
 __all__ = ["KINDS", "template", "write_template"]
@@ -84,7 +85,6 @@ _WING_KIND: list[tuple[str, list[Entry]]] = [
                     ("dynamic_pressure_Pa", [100.0, 6500.0], "q [Pa], [low, high] (or velocity_m_s)"),
                     ("points", 12, "grid points"), ("objective", "max-roll", "what the schedule optimises")]),
 ]
-KINDS = ("section", "surfaces", "wing")
 
 
 def _schema(kind: str) -> Mapping[str, Mapping[str, Field]]:

@@ -21,7 +21,7 @@ __all__ = [
     "SECTION_AERO_SOURCES", "SURFACES_AERO_SOURCES", "WING_AERO_SOURCES", "PAPER_SOURCES", "AERO_METHODS",
     "SECTION_SCENARIO_SOURCES", "SECTION_HINGE_SOURCES", "AERO_HINGE_SOURCES", "SURFACES_HINGE_SOURCES",
     "WING_HINGE_SOURCES", "LIFT_MODELS", "DEFLECTION_MODELS", "TRAILING_EDGES", "SURFACE_EDGES",
-    "WING_AERODYNAMICS", "WING_LIFT_SLOPES", "NAMED_GEARINGS", "DYNAMICS_AERO_MODELS", "Status", "EXCLUDED_STATUSES", "SOLVED_STATUSES",
+    "WING_AERODYNAMICS", "WING_LIFT_SLOPES", "NAMED_GEARINGS", "INIT_KINDS", "DYNAMICS_AERO_MODELS", "Status", "EXCLUDED_STATUSES", "SOLVED_STATUSES",
     "SectionObjective", "SystemObjective", "Solver", "Backend", "WarmStart", "PaperSource", "AeroMethod",
     "SectionHingeSource", "AeroHingeSource", "LiftModelKind", "DeflectionModel", "TrailingEdge", "SurfaceEdge",
     "DynamicsAeroModel",
@@ -106,6 +106,8 @@ WING_AERODYNAMICS: tuple[str, ...] = ("strip", "vlm")
 WING_LIFT_SLOPES: tuple[str, ...] = ("2d", "helmbold")
 #: ``[compare] gearing`` names of a te/le file
 NAMED_GEARINGS: tuple[str, ...] = ("reversal-free", "rigid")
+#: ``gearing-opt init KIND``: the kinds of problem file
+INIT_KINDS: tuple[str, ...] = ("section", "surfaces", "wing")
 #: ``dynamics.simulate(aero=...)``
 DYNAMICS_AERO_MODELS: tuple[str, ...] = ("quasi-steady", "wagner")
 DynamicsAeroModel = Literal["quasi-steady", "wagner"]

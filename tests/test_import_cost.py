@@ -54,3 +54,46 @@ def test_solve_without_figures_imports_only_pandas(tmp_path: Path) -> None:
     assert rc == 0
     assert loaded == {"pandas"}, loaded  # the tables are DataFrames; no cvxpy, matplotlib, scipy.optimize
     assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()
+
+
+# ---- issue 21 item 2: a cold command line -------------------------------------------------------------
+
+LIGHT_SCRIPT = """
+import json, sys
+from gearing_opt.cli import main
+try:
+    rc = main(sys.argv[1:])
+finally:
+    sys.stdout.flush()
+print("\\n" + json.dumps(sorted(m for m in sys.modules if m.split(".")[0] in %r or m == "importlib.metadata")))
+"""
+
+NUMERIC = ("numpy", "scipy", "pandas", "matplotlib", "cvxpy", "clarabel", "casadi", "tqdm", "dask")
+
+
+def _modules(*args: str) -> set[str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+    p = subprocess.run([sys.executable, "-c", LIGHT_SCRIPT % (NUMERIC,), *args], env=env, capture_output=True,
+                       text=True, timeout=300, cwd=ROOT)
+    return set(json.loads(p.stdout.strip().splitlines()[-1]))
+
+
+def test_version_and_help_import_no_numerical_package() -> None:
+    """`--version` and `--help` are argparse and the standard library: no numpy (~0.1 s), no pandas, and no
+    importlib.metadata (the version is a constant in gearing_opt/__init__.py, which pyproject.toml reads)."""
+    for args in (("--version",), ("--help",), ("solve", "--help"), ("init", "--help")):
+        assert _modules(*args) == set(), args
+
+
+def test_check_of_a_section_file_imports_numpy_only() -> None:
+    loaded = _modules("check", str(ROOT / "problems" / "paper-ec-m0.08595.toml"))
+    assert {m.split(".")[0] for m in loaded} == {"numpy"}, loaded  # no scipy (sparse, linalg), no tqdm, no metadata
+
+
+def test_quiet_solve_draws_no_progress_bar_and_no_figures(tmp_path: Path) -> None:
+    """`solve --no-figures --quiet` loads no matplotlib and no tqdm (no bar is drawn, so none is imported)."""
+    loaded = _modules("solve", str(ROOT / "problems" / "paper-ec-m0.08595.toml"), "--out", str(tmp_path),
+                      "--no-figures", "--quiet")
+    tops = {m.split(".")[0] for m in loaded}
+    assert "matplotlib" not in tops and "tqdm" not in tops and "cvxpy" not in tops, tops
+    assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()

@@ -27,6 +27,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+from .. import __version__
 from ..blas import single_blas_thread
 from .derivatives import DERIVATIVE_FIELDS, Derivatives
 
@@ -39,16 +40,7 @@ _FORMAT = 1  # bump when the stored layout changes
 _memory: dict[str, Derivatives] = {}
 
 
-def _package_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("gearing-opt")
-    except PackageNotFoundError:
-        return "0.0.0+unknown"
-
-
-_VERSION = _package_version()
+_VERSION: str = __version__
 
 
 def cache_enabled() -> bool:
