@@ -248,7 +248,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             for warning in problem_warnings(p):  # printed, never a failure
                 _err(warning)
         elif type(p).__name__ == "WingProblem":  # the wing modules are loaded already for a wing file
-            from .optimise.wing_schedule import wing_warnings
+            from .optimise.wing_warnings import wing_warnings
             from .wing.problem import WingProblem
 
             assert isinstance(p, WingProblem)

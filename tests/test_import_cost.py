@@ -97,3 +97,13 @@ def test_quiet_solve_draws_no_progress_bar_and_no_figures(tmp_path: Path) -> Non
     tops = {m.split(".")[0] for m in loaded}
     assert "matplotlib" not in tops and "tqdm" not in tops and "cvxpy" not in tops, tops
     assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()
+
+
+def test_check_of_surfaces_and_wing_files_imports_no_optimiser() -> None:
+    """`check` of a [[surface]] or wing file computes its warnings (divergence, parallel limits) from the
+    linear system alone: no LP solver (scipy.optimize, scipy.sparse), no pandas, no matplotlib, no cvxpy."""
+    for name in ("three-surfaces.toml", "wing-uniform-aileron-le.toml"):
+        loaded = _modules("check", str(ROOT / "problems" / name))
+        heavy = {m for m in loaded if m.split(".")[0] in ("pandas", "matplotlib", "cvxpy", "casadi", "tqdm")
+                 or m in ("scipy.optimize", "scipy.sparse")}
+        assert heavy == set(), (name, heavy)

@@ -18,7 +18,7 @@ import math
 
 from .margin import exclusion_warnings
 from ..surfaces_problem import SurfacesProblem
-from .surfaces_schedule import surfaces_system
+from ..system.section import section_system
 from ..unstated import NO_FLUTTER, NOT_LIMITED, RIGID, surface_label, unstated_warnings
 
 __all__ = ["surfaces_warnings", "unlimited_surfaces"]
@@ -26,7 +26,7 @@ __all__ = ["surfaces_warnings", "unlimited_surfaces"]
 
 def _margins(problem: SurfacesProblem, file: str) -> list[str]:
     sec = problem.section
-    lam_div = surfaces_system(problem).divergence_pressure() * sec.area * sec.chord / sec.k_alpha
+    lam_div = section_system(sec, problem.surfaces).divergence_pressure() * sec.area * sec.chord / sec.k_alpha
     lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
     return exclusion_warnings(file, problem.lambdas, lam_div, problem.divergence_margin, "lambda_DIV", lam_f,
                               problem.flutter_margin, "[limits] flutter_lambda", problem.q_margin)

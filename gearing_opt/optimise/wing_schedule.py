@@ -40,15 +40,14 @@ from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..wing.analysis import gearing_vector, reversal_free_gearing, reversal_pressure
 from ..wing.builder import rigid_wing_system, wing_system
-from ..wing.geometry import le_incidence_strips
-from ..unstated import NOT_LIMITED, RIGID, surface_label, unstated_warnings
 from ..wing.problem import WingProblem
 from .certify import CertificationError
 from .lp import LPSolverError
-from .margin import exclusion_warnings, included_points
+from .margin import included_points
 from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
+from .wing_warnings import wing_warnings  # its old place, still importable
 from .system_baselines import UNBOUNDED, BaselineGrid, baseline_grid, fixed_gearing_baseline
 from .limits import CHECK_TOL
 from .system_lp import Status, SystemLPResult, SystemObjective, solve_system_lp
@@ -328,51 +327,3 @@ def solve_wing(problem: WingProblem) -> WingResult:
                       target=target if problem.objective in ("min-effort", "min-load") else None,
                       baselines=tuple(baselines), divergence_pressure=qd, rigid_roll=rigid_roll,
                       solve_time=time.perf_counter() - t0, pointwise=pointwise)
-
-
-def wing_warnings(problem: WingProblem) -> list[str]:
-    """What ``gearing-opt check`` reports without failing for a wing file: a limit whose output map is
-    parallel to the objective's at every included point (|cos| >= 1 - 1e-9 between the rows of the output
-    maps), so the limit caps the objective itself and the LP picks an arbitrary vertex among equal optima
-    (an unswept wing's root_bending and roll_moment, for instance; max-roll and max-lift only); a leading-edge
-    surface whose nose incidence no ``[limits] le_incidence_deg`` bounds; and each physical key not given
-    (:mod:`gearing_opt.unstated`: a servo stiffness -> rigid, a torque limit -> none)."""
-    system = wing_system(problem.model)
-    q_d = system.divergence_pressure()
-    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
-                             q_margin=problem.q_margin, variable="q", unit=" Pa")
-    limited = {lim.output for lim in problem.limits}
-    nose_free = sorted({problem.model.names[j] for j, _, name in le_incidence_strips(problem.model)
-                        if name not in limited})
-    if nose_free:
-        out.append(f"{problem.file}: warning: [limits] no le_incidence_deg: the flow angle at the drooped nose of "
-                   f"{', '.join(nose_free)} (alpha_n - delta on its strips) is not limited, so the schedule may droop it "
-                   "past leading-edge separation (the section problems take 12 deg)")
-    free = [ws.name for ws in problem.model.surfaces if ws.surface.torque_limit is None]
-    unstated = [(surface_label("stiffness_Nm_per_rad", problem.unstated_stiffness), RIGID)] \
-        if problem.unstated_stiffness else []
-    unstated += [(surface_label("torque_limit_Nm", free), NOT_LIMITED)] if free else []
-    return out + _parallel_limits(problem, system, q_d) + unstated_warnings(problem.file, unstated)
-
-
-def _parallel_limits(problem: WingProblem, system: LinearAeroelasticSystem, q_d: float) -> list[str]:
-    """The lines of :func:`wing_warnings` for limits parallel to the objective."""
-    out: list[str] = []
-    out_name = {"max-roll": "roll_moment", "max-lift": "lift"}.get(problem.objective)
-    if out_name is None:
-        return out
-    inc = included_points(problem.q, q_d, problem.divergence_margin, problem.q_margin)
-    if not np.any(inc):
-        return out
-    maps = system.output_maps(problem.q[inc])
-    obj = maps[out_name]
-    for lim in problem.limits:
-        row = maps[lim.output]
-        num = np.abs(np.sum(row * obj, axis=1))
-        den = np.linalg.norm(row, axis=1) * np.linalg.norm(obj, axis=1)
-        if np.all(den > 0) and np.all(num >= (1.0 - 1e-9) * den):
-            out.append(f"{problem.file}: warning: [limits] the limit on {lim.output} is parallel to the objective "
-                       f"({out_name}) at every point: it caps the objective itself ({lim.output} <= {lim.bound:g} "
-                       "fixes it), so the optimum gains nothing over a baseline once it binds and the commands "
-                       "are an arbitrary vertex among equal optima")
-    return out

@@ -1,0 +1,94 @@
+"""Benchmark (issue 21): the cold command line, a fresh interpreter per run.
+
+For each command: the median wall time of ``--repeat`` runs (interleaved: each repeat runs every command once),
+and from one ``python -X importtime`` run the time spent importing, in total and by top-level package
+(self times summed; gearing_opt by subpackage). The problem is ``problems/paper-ec-m0.08595.toml`` (26
+points, paper derivatives: no derivative cache involved). Target: ``solve --no-figures`` under 0.5 s on an idle
+machine; the load average is printed, since a busy machine slows a cold start most.
+
+Run: ``python benchmarks/bench_cli.py [--repeat 5] [--tree DIR ...]`` (``--tree``: the source trees to compare,
+run interleaved; default this one)
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEM = str(ROOT / "problems" / "paper-ec-m0.08595.toml")
+COMMANDS: dict[str, list[str]] = {
+    "--version": ["--version"],
+    "--help": ["--help"],
+    "check": ["check", PROBLEM],
+    "solve --no-figures": ["solve", PROBLEM, "--no-figures", "--quiet", "--out", "{out}"],
+    "solve (figures)": ["solve", PROBLEM, "--quiet", "--out", "{out}"],
+}
+
+
+def _env(tree: Path) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+
+
+def _argv(args: list[str], out: str) -> list[str]:
+    return [sys.executable, "-m", "gearing_opt", *(a.replace("{out}", out) for a in args)]
+
+
+def wall_times(repeat: int, trees: list[Path]) -> dict[tuple[Path, str], float]:
+    """Median wall time [s] of each command of each source tree in a fresh process."""
+    times: dict[tuple[Path, str], list[float]] = {(t, k): [] for t in trees for k in COMMANDS}
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(repeat):
+            for name, args in COMMANDS.items():
+                for tree in trees:
+                    t = time.perf_counter()
+                    p = subprocess.run(_argv(args, out), env=_env(tree), capture_output=True, cwd=ROOT)
+                    times[tree, name].append(time.perf_counter() - t)
+                    if p.returncode != 0:
+                        raise RuntimeError(f"{tree} {name}: exit {p.returncode}: {p.stderr.decode()[-400:]}")
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def import_times(args: list[str], tree: Path = ROOT) -> tuple[float, list[tuple[str, float]]]:
+    """(total import time [s], [(package, self time [s])] largest first) of one command."""
+    with tempfile.TemporaryDirectory() as out:
+        p = subprocess.run([sys.executable, "-X", "importtime", *_argv(args, out)[1:]], env=_env(tree),
+                           capture_output=True, text=True, cwd=ROOT)
+    by: collections.Counter[str] = collections.Counter()
+    for line in p.stderr.splitlines():
+        if not line.startswith("import time:") or "self [us]" in line:
+            continue
+        own, _, name = line[len("import time:"):].split("|")
+        mod = name.strip()
+        parts = mod.split(".")
+        key = ".".join(parts[:2]) if parts[0] == "gearing_opt" and len(parts) > 1 else parts[0]
+        by[key] += int(own) * 1e-6
+    return sum(by.values()), by.most_common()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--tree", type=Path, action="append", help="a source tree to time (repeatable)")
+    args = ap.parse_args(argv)
+    trees = [t.resolve() for t in args.tree] if args.tree else [ROOT]
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; medians of {args.repeat} cold runs")
+    walls = wall_times(args.repeat, trees)
+    for tree in trees:
+        print(f"{'command':22s} {'wall [s]':>9s} {'imports [s]':>12s}  largest imports [ms]   ({tree})")
+        for name, cmd in COMMANDS.items():
+            total, parts = import_times(cmd, tree)
+            top = ", ".join(f"{k} {1e3 * v:.0f}" for k, v in parts[:5])
+            print(f"{name:22s} {walls[tree, name]:9.3f} {total:12.3f}  {top}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
