@@ -1,6 +1,7 @@
 """Benchmark (issue 21): the cold command line, a fresh interpreter per run.
 
-For each command: the median wall time of ``--repeat`` runs (interleaved: each repeat runs every command once),
+For each command: the median wall time of ``--repeat`` runs (interleaved: each repeat runs every command once) and
+the median CPU time (user + system) of the process, which a busy machine inflates much less than the wall time,
 and from one ``python -X importtime`` run the time spent importing, in total and by top-level package
 (self times summed; gearing_opt by subpackage). The problem is ``problems/paper-ec-m0.08595.toml`` (26
 points, paper derivatives: no derivative cache involved). Target: ``solve --no-figures`` under 0.5 s on an idle
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import collections
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -34,6 +36,7 @@ COMMANDS: dict[str, list[str]] = {
 
 
 def _env(tree: Path) -> dict[str, str]:
+    # run in ``tree`` too: ``python -m`` puts the working folder ahead of PYTHONPATH
     return {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
 
 
@@ -41,36 +44,43 @@ def _argv(args: list[str], out: str) -> list[str]:
     return [sys.executable, "-m", "gearing_opt", *(a.replace("{out}", out) for a in args)]
 
 
-def wall_times(repeat: int, trees: list[Path]) -> dict[tuple[Path, str], float]:
-    """Median wall time [s] of each command of each source tree in a fresh process."""
-    times: dict[tuple[Path, str], list[float]] = {(t, k): [] for t in trees for k in COMMANDS}
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def wall_times(repeat: int, trees: list[Path]) -> dict[tuple[Path, str], tuple[float, float]]:
+    """(median wall time, median CPU time) [s] of each command of each source tree in a fresh process."""
+    times: dict[tuple[Path, str], list[tuple[float, float]]] = {(t, k): [] for t in trees for k in COMMANDS}
     with tempfile.TemporaryDirectory() as out:
         for _ in range(repeat):
             for name, args in COMMANDS.items():
                 for tree in trees:
-                    t = time.perf_counter()
-                    p = subprocess.run(_argv(args, out), env=_env(tree), capture_output=True, cwd=ROOT)
-                    times[tree, name].append(time.perf_counter() - t)
+                    t, c = time.perf_counter(), _cpu()
+                    p = subprocess.run(_argv(args, out), env=_env(tree), capture_output=True, cwd=tree)
+                    times[tree, name].append((time.perf_counter() - t, _cpu() - c))
                     if p.returncode != 0:
                         raise RuntimeError(f"{tree} {name}: exit {p.returncode}: {p.stderr.decode()[-400:]}")
-    return {k: statistics.median(v) for k, v in times.items()}
+    return {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v)) for k, v in times.items()}
 
 
-def import_times(args: list[str], tree: Path = ROOT) -> tuple[float, list[tuple[str, float]]]:
-    """(total import time [s], [(package, self time [s])] largest first) of one command."""
+def import_times(args: list[str], tree: Path = ROOT) -> tuple[float, int, list[tuple[str, float]]]:
+    """(total import time [s], modules imported, [(package, self time [s])] largest first) of one command."""
     with tempfile.TemporaryDirectory() as out:
         p = subprocess.run([sys.executable, "-X", "importtime", *_argv(args, out)[1:]], env=_env(tree),
-                           capture_output=True, text=True, cwd=ROOT)
+                           capture_output=True, text=True, cwd=tree)
     by: collections.Counter[str] = collections.Counter()
+    count = 0
     for line in p.stderr.splitlines():
         if not line.startswith("import time:") or "self [us]" in line:
             continue
+        count += 1
         own, _, name = line[len("import time:"):].split("|")
         mod = name.strip()
         parts = mod.split(".")
         key = ".".join(parts[:2]) if parts[0] == "gearing_opt" and len(parts) > 1 else parts[0]
         by[key] += int(own) * 1e-6
-    return sum(by.values()), by.most_common()
+    return sum(by.values()), count, by.most_common()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -82,11 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; medians of {args.repeat} cold runs")
     walls = wall_times(args.repeat, trees)
     for tree in trees:
-        print(f"{'command':22s} {'wall [s]':>9s} {'imports [s]':>12s}  largest imports [ms]   ({tree})")
+        print(f"{'command':20s} {'wall [s]':>8s} {'cpu [s]':>8s} {'imports [s]':>11s} {'modules':>7s}  "
+              f"largest imports [ms]   ({tree})")
         for name, cmd in COMMANDS.items():
-            total, parts = import_times(cmd, tree)
+            total, count, parts = import_times(cmd, tree)
             top = ", ".join(f"{k} {1e3 * v:.0f}" for k, v in parts[:5])
-            print(f"{name:22s} {walls[tree, name]:9.3f} {total:12.3f}  {top}")
+            wall, cpu = walls[tree, name]
+            print(f"{name:20s} {wall:8.3f} {cpu:8.3f} {total:11.3f} {count:7d}  {top}")
     return 0
 
 
