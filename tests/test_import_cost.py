@@ -52,7 +52,9 @@ def test_solve_without_figures_imports_only_pandas(tmp_path: Path) -> None:
     rc, loaded = _loaded("solve", str(ROOT / "problems" / "paper-ec-m0.08595.toml"), "--out", str(tmp_path),
                          "--no-figures", "--quiet")
     assert rc == 0
-    assert loaded == {"pandas"}, loaded  # the tables are DataFrames; no cvxpy, matplotlib, scipy.optimize
+    # the tables are DataFrames; the divergence pressure is the system's generalised eigenproblem (scipy.linalg);
+    # no cvxpy, matplotlib, scipy.optimize
+    assert loaded == {"pandas", "scipy.linalg"}, loaded
     assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()
 
 

@@ -37,7 +37,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import linprog
 
 from ..system.recession import recession
 from .continuity import LAZY_MAX_ROUNDS, LAZY_NEAR, LazyCoupling, PairRows
@@ -531,6 +530,8 @@ def reached(value: np.ndarray, cap: np.ndarray, scale: np.ndarray) -> np.ndarray
 def max_min_unbounded(G: np.ndarray, Y: np.ndarray, E: np.ndarray) -> np.ndarray:
     """(n,) bool: max over the limits of min_r Y_r u has no finite value: some direction d of the recession
     cone (G d = 0, E d = 0; two-sided limits) has Y_r d > 0 for every r (an LP on the null space)."""
+    from scipy.optimize import linprog  # here only: a rare check, and scipy.optimize costs ~0.3 s to import
+
     n, _, m = G.shape
     rec = recession(G, Y[:, 0], E)
     out = np.zeros(n, dtype=bool)
