@@ -133,8 +133,7 @@ def joint_rows(problem: Any, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     maps = system.output_maps(q_all)
     grid = np.stack([maps[lim.output] for lim in limits], axis=1)  # (n, p, 2)
     p = bound.size
-    r_rows: list[np.ndarray] = []   # each row: (row block of values (m, 4), left point (m,), bound (m,))
-    c_vals: list[np.ndarray] = []
+    c_vals: list[np.ndarray] = []  # blocks of rows: values on (u_k, u_k+1) (r, 4), left point k (r,), bound (r,)
     c_left: list[np.ndarray] = []
     c_bnd: list[np.ndarray] = []
     # grid-point rows: values on (u_k, 0)
@@ -164,7 +163,6 @@ def joint_rows(problem: Any, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     vals = np.concatenate(c_vals)
     left = np.concatenate(c_left)
     bnd = np.concatenate(c_bnd)
-    m = vals.shape[0]
     cols = np.stack([2 * left, 2 * left + 1, 2 * left + 2, 2 * left + 3], axis=1)
     keep = vals != 0.0
     counts = keep.sum(axis=1)
@@ -220,11 +218,13 @@ def interleaved(methods: dict[str, Callable[[], Any]], repeat: int) -> dict[str,
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-#: profile categories of go.solve: (module path fragment, function name); the first match of a frame counts
+#: profile categories of go.solve: (module path ending, function name), none called by another of its list (a
+#: cumulative time counts once); names of older trees (certify, dense_check) kept so a before/after compares
 PROFILE_PARTS: dict[str, tuple[tuple[str, str], ...]] = {
     "baselines": (("optimise/baselines.py", "baseline_frame"),),
-    "certification": (("optimise/certify.py", "certify"), ("optimise/convex.py", "_certify_points"),
-                      ("optimise/continuity.py", "dense_check")),
+    "certification": (("optimise/certify.py", "certify_outputs"), ("optimise/system_continuity.py",
+                                                                  "system_dense_check"),
+                      ("optimise/certify.py", "certify"), ("optimise/continuity.py", "dense_check")),
     "tables": (("gearing_opt/api.py", "from_solved"), ("optimise/assemble.py", "schedule_frame")),
 }
 
