@@ -36,11 +36,12 @@ from scipy.optimize import root
 from scipy.special import hankel2
 
 from .model import DynamicModel, dynamic_model
+from .theodorsen import theodorsen_function
 
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["FlutterResult", "flutter", "flutter_of_model", "computed_flutter_lambda", "dynamic_divergence_lambda",
+__all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "computed_flutter_lambda", "dynamic_divergence_lambda",
            "pk_roots", "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
 
 #: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
@@ -86,6 +87,12 @@ class FlutterResult:
     vg_undamped : DataFrame or None   the V-g table of the undamped model (None when not searched or the model
                                   has no damping: then ``vg`` is it)
     basis : str                   what ``limit_lambda`` rests on, one of :data:`FLUTTER_BASES`
+    natural_frequencies_rad_s : tuple[float, ...]   a wing's natural (coupled, in vacuo) frequencies of the modes
+                                  kept [rad/s]; () for a section
+
+    A wing's result (:func:`gearing_opt.wing.flutter.wing_flutter`) sweeps q itself: every lambda is q [Pa]
+    (``lambda_ == dynamic_pressure_Pa``, ``divergence_lambda`` the q_D of its modes), its coordinates its natural
+    modes (``bending-1``, ``torsion-1``, ...).
     """
 
     found: bool
@@ -105,6 +112,7 @@ class FlutterResult:
     by_damping_scale: tuple[tuple[float, float], ...] = ()
     vg_undamped: pd.DataFrame | None = field(default=None, repr=False)
     basis: str = "damped"
+    natural_frequencies_rad_s: tuple[float, ...] = ()
 
     def limit_scale(self) -> float:
         """The damping scale whose flutter point is ``limit_lambda`` (the lowest such; 1.0 for the damped
@@ -114,56 +122,112 @@ class FlutterResult:
         return min(s for s, lam in self.by_damping_scale if lam == self.limit_lambda)
 
 
-class _Reduced:
-    """The model restricted to its free coordinates, with everything that does not depend on k precomputed."""
+@dataclass(frozen=True)
+class PkSystem:
+    """The linear aeroelastic model the p-k machinery solves, on its n coordinates x (a section's free ones, a
+    wing's natural modes):
 
-    def __init__(self, m: DynamicModel) -> None:
-        f = np.ix_(list(m.free), list(m.free))
-        fr = list(m.free)
-        sc = m.aero_scale()[f]
+        (p^2 M + p C + K - q A(k)) x = 0,   A(k) = R + ik B1 + (ik)^2 B2 + sum_g C(k r_g) (C0_g + ik C1_g),
+
+    k = omega b / U on the reference semichord b; lag group g (a strip) sees k r_g, r_g its semichord over b.
+    A is the generalised force per unit q [N, N m per unit coordinate per Pa]; q = lambda ``q_per_lambda``.
+
+    Attributes
+    ----------
+    mass, damping, stiffness, res, b1, b2 : ndarray (n, n)
+    lags : tuple of (r_g, C0_g, C1_g)   the circulatory groups
+    semichord : float          b [m];  air_density : float [kg/m^3];  q_per_lambda : float [Pa]
+    dof_names : tuple[str, ...]
+    unit : ndarray (n,)        scales that make the coordinates commensurate in shape comparisons (1/b on plunge)
+    """
+
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    res: np.ndarray
+    b1: np.ndarray
+    b2: np.ndarray
+    lags: tuple[tuple[float, np.ndarray, np.ndarray], ...]
+    semichord: float
+    air_density: float
+    q_per_lambda: float
+    dof_names: tuple[str, ...]
+    unit: np.ndarray
+
+    def dynamic_pressure(self, lam: float) -> float:
+        """q [Pa] at lambda."""
+        return lam * self.q_per_lambda
+
+    def velocity(self, lam: float) -> float:
+        """U = sqrt(2 q / rho) [m/s]."""
+        return math.sqrt(2.0 * self.dynamic_pressure(lam) / self.air_density)
+
+    def aero(self, k: float, lag: Callable[[float], complex] | None = None) -> np.ndarray:
+        """A(k) (class docstring); ``lag`` replaces Theodorsen's C(k)."""
+        ik = 1j * k
+        fn = _lag if lag is None else lag
+        return self.res + ik * self.b1 + ik * ik * self.b2 + sum(
+            (fn(k * r) * (c0 + ik * c1) for r, c0, c1 in self.lags), np.zeros_like(self.res, dtype=complex))
+
+    def steady(self) -> np.ndarray:
+        """A(0) [per Pa]."""
+        return self.res + sum((c0 for _, c0, _ in self.lags), np.zeros_like(self.res))
+
+
+def pk_system(m: "DynamicModel | PkSystem") -> PkSystem:
+    """The section's model on its free coordinates (``s 4 b^2 T G T``, :mod:`.model`); a PkSystem unchanged."""
+    if isinstance(m, PkSystem):
+        return m
+    f = np.ix_(list(m.free), list(m.free))
+    fr = list(m.free)
+    sc = m.aero_scale()[f]
+    return PkSystem(mass=m.mass[f], damping=m.damping[f], stiffness=m.stiffness[f], res=sc * m.residual[f],
+                    b1=sc * m.b1[f], b2=sc * m.b2[f],
+                    lags=((1.0, sc * np.outer(m.r_p[fr], m.q_p[fr]), sc * np.outer(m.r_p[fr], m.q1[fr])),),
+                    semichord=m.semichord, air_density=m.air_density, q_per_lambda=m.dynamic_pressure(1.0),
+                    dof_names=m.dof_names, unit=np.array([1.0 / m.semichord if i == 0 else 1.0 for i in fr]))
+
+
+def _lag(k: float) -> complex:
+    """Theodorsen's C(k) of one k >= 0 (:func:`.theodorsen.theodorsen_function`)."""
+    if k > 0:
+        h1, h0 = hankel2(1, k), hankel2(0, k)
+        return complex(h1 / (h1 + 1j * h0))
+    return 1.0 + 0.0j
+
+
+class _Reduced:
+    """A :class:`PkSystem` with everything that does not depend on k premultiplied by M^-1."""
+
+    def __init__(self, m: PkSystem) -> None:
         self.m = m
-        self.n = len(fr)
-        self.minv = np.linalg.inv(m.mass[f])
-        self.k = m.stiffness[f]
-        self.c = m.damping[f]
-        self.res = sc * m.residual[f]
-        self.b1 = sc * m.b1[f]
-        self.b2 = sc * m.b2[f]
-        self.circ0 = sc * np.outer(m.r_p[fr], m.q_p[fr])
-        self.circ1 = sc * np.outer(m.r_p[fr], m.q1[fr])
+        self.n = m.mass.shape[0]
+        mi = np.linalg.inv(m.mass)
         n = self.n
-        mi = self.minv
         # M^-1 times every piece, so that a state matrix costs one complex combination
-        self._mk, self._mres, self._mb1, self._mb2 = mi @ self.k, mi @ self.res, mi @ self.b1, mi @ self.b2
-        self._mc0, self._mc1 = mi @ self.circ0, mi @ self.circ1
+        self._mk, self._mres, self._mb1, self._mb2 = mi @ m.stiffness, mi @ m.res, mi @ m.b1, mi @ m.b2
+        self._mlags = tuple((r, mi @ c0, mi @ c1) for r, c0, c1 in m.lags)
+        if len(m.lags) > 1:  # many strips: C(k r_g) in one call
+            self._r = np.array([r for r, _, _ in m.lags])
+            self._c0 = np.stack([c0 for _, c0, _ in self._mlags])
+            self._c1 = np.stack([c1 for _, _, c1 in self._mlags])
         self._base = np.zeros((2 * n, 2 * n), dtype=complex)
         self._base[:n, n:] = np.eye(n)
-        self._base[n:, n:] = -(mi @ self.c)
-
-    def aero(self, lam: float, k: float, lag: complex | None = None) -> np.ndarray:
-        """q A(k) over the free coordinates [N/m, N, N m per unit coordinate]."""
-        return self.m.dynamic_pressure(lam) * (self.res + self._combine(k, lag, self.b1, self.b2, self.circ0,
-                                                                        self.circ1))
-
-    @staticmethod
-    def _lag(k: float) -> complex:
-        if k > 0:
-            h1, h0 = hankel2(1, k), hankel2(0, k)
-            return complex(h1 / (h1 + 1j * h0))
-        return 1.0 + 0.0j
-
-    def _combine(self, k: float, lag: complex | None, b1: np.ndarray, b2: np.ndarray, c0: np.ndarray,
-                 c1: np.ndarray) -> np.ndarray:
-        lg = self._lag(k) if lag is None else lag
-        ik = 1j * k
-        return ik * b1 + (ik * ik) * b2 + lg * (c0 + ik * c1)
+        self._base[n:, n:] = -(mi @ m.damping)
 
     def state(self, lam: float, k: float) -> np.ndarray:
         n = self.n
         q = self.m.dynamic_pressure(lam)
+        ik = 1j * k
+        comb = ik * self._mb1 + (ik * ik) * self._mb2
+        if len(self._mlags) == 1:
+            r, c0, c1 = self._mlags[0]
+            comb = comb + _lag(k * r) * (c0 + ik * c1)
+        else:
+            lg = theodorsen_function(k * self._r)
+            comb = comb + np.tensordot(lg, self._c0, 1) + ik * np.tensordot(lg, self._c1, 1)
         out = self._base.copy()
-        out[n:, :n] = -self._mk + q * (self._mres + self._combine(k, None, self._mb1, self._mb2, self._mc0,
-                                                                   self._mc1))
+        out[n:, :n] = -self._mk + q * (self._mres + comb)
         return out
 
 
@@ -189,7 +253,7 @@ def _pk_one(red: _Reduced, lam: float, p0: complex, ref: np.ndarray | None, tol:
     b = m.semichord
     u = m.velocity(lam)
     n = red.n
-    unit = np.array([1.0 / b if i == 0 else 1.0 for i in m.free])
+    unit = m.unit
     p = complex(p0)
     k = abs(p.imag) * b / u
     k_prev = h_prev = None
@@ -243,7 +307,7 @@ def _shape_at(red: _Reduced, lam: float, p: complex) -> np.ndarray:
     m = red.m
     ev, ew = np.linalg.eig(red.state(lam, abs(p.imag) * m.semichord / m.velocity(lam)))
     c = int(np.argmin(np.abs(ev - p)))
-    return ew[:red.n, c] * np.array([1.0 / m.semichord if i == 0 else 1.0 for i in m.free])
+    return ew[:red.n, c] * m.unit
 
 
 def _same_root(p1: complex, p2: complex) -> bool:
@@ -285,31 +349,35 @@ def _pk(red: _Reduced, lam: float, guesses: np.ndarray, tol: float, max_iter: in
     return out, vecs
 
 
-def pk_roots(m: DynamicModel, lam: float, guesses: np.ndarray, tol: float = 1e-10, max_iter: int = 100) -> np.ndarray:
+def pk_roots(m: "DynamicModel | PkSystem", lam: float, guesses: np.ndarray, tol: float = 1e-10,
+             max_iter: int = 100) -> np.ndarray:
     """p-k roots [1/s] at lambda, one per guess (each iterated from its guess; Im p >= 0).
 
     Parameters
     ----------
-    m : DynamicModel
+    m : DynamicModel or PkSystem
     lam : float          [-], > 0
     guesses : ndarray    complex starting roots [1/s]
     tol : float          relative mismatch of k(p) and the k used that ends the iteration [-]
     """
-    return _pk(_Reduced(m), lam, guesses, tol, max_iter)[0]
+    return _pk(_Reduced(pk_system(m)), lam, guesses, tol, max_iter)[0]
 
 
-def flutter_determinant(m: DynamicModel, lam: float, omega: float,
+def flutter_determinant(m: "DynamicModel | PkSystem", lam: float, omega: float,
                         lag: Callable[[float], complex] | None = None) -> complex:
     """det(-omega^2 M + i omega C + K - q A(omega b / U)) over the free coordinates, scaled by det K [-].
 
     ``lag``: a function k -> C(k) replacing Theodorsen's (e.g. Jones' approximation); default exact.
     """
-    f = list(m.free)
-    q = m.dynamic_pressure(lam)
+    ps = pk_system(m)
+    return complex(np.linalg.det(_flutter_matrix(ps, lam, omega, lag)) / np.linalg.det(ps.stiffness))
+
+
+def _flutter_matrix(m: PkSystem, lam: float, omega: float, lag: Callable[[float], complex] | None = None
+                    ) -> np.ndarray:
+    """-omega^2 M + i omega C + K - q A(omega b / U)."""
     k = abs(omega) * m.semichord / m.velocity(lam)
-    a = q * (m.aero_scale() * m.aero_matrix(k, None if lag is None else complex(lag(k))))[np.ix_(f, f)]
-    d = -omega**2 * m.mass[np.ix_(f, f)] + 1j * omega * m.damping[np.ix_(f, f)] + m.stiffness[np.ix_(f, f)] - a
-    return complex(np.linalg.det(d) / np.linalg.det(m.stiffness[np.ix_(f, f)]))
+    return -omega**2 * m.mass + 1j * omega * m.damping + m.stiffness - m.dynamic_pressure(lam) * m.aero(k, lag)
 
 
 #: a mode is unstable when its damping g = 2 Re p / Im p exceeds this [-]: a sign change of g smaller than this is
@@ -344,7 +412,7 @@ def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float, flo
     return out
 
 
-def _refine(m: DynamicModel, lam0: float, omega0: float,
+def _refine(m: PkSystem, lam0: float, omega0: float,
             bracket: tuple[float, float] | None = None) -> tuple[float, float, np.ndarray] | None:
     """The exact flutter point near (lam0, omega0): a real (lambda, omega > 0) root of the flutter determinant
     whose matrix is singular to working precision (smallest singular value < 1e-8 of the largest), with its
@@ -366,12 +434,8 @@ def _refine(m: DynamicModel, lam0: float, omega0: float,
         width = hi - lo
         if not lo - width <= lam <= hi + width:
             return None
-    f = list(m.free)
-    q = m.dynamic_pressure(lam)
-    k = om * m.semichord / m.velocity(lam)
-    d = -om**2 * m.mass[np.ix_(f, f)] + 1j * om * m.damping[np.ix_(f, f)] + m.stiffness[np.ix_(f, f)] \
-        - q * (m.aero_scale() * m.aero_matrix(k))[np.ix_(f, f)]
-    t = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])  # plunge in semichords: commensurate rows
+    d = _flutter_matrix(m, lam, om)
+    t = m.unit  # plunge in semichords: commensurate rows
     _, sv, vh = np.linalg.svd(d / t[:, None] / t[None, :])
     if not sv[-1] <= 1e-8 * sv[0]:
         return None
@@ -381,28 +445,25 @@ def _refine(m: DynamicModel, lam0: float, omega0: float,
     return lam, om, vec
 
 
-def dynamic_divergence_lambda(m: DynamicModel) -> float:
+def dynamic_divergence_lambda(m: "DynamicModel | PkSystem") -> float:
     """Lowest lambda > 0 with a zero-frequency root, det(K - q A(0)) = 0 (inf if none).
 
     ``K x = lambda (q/lambda) A(0) x``: lambda = 1 / mu for the real positive eigenvalues mu of K^-1 A(0) q/lambda.
     """
-    f = list(m.free)
-    a0 = (m.dynamic_pressure(1.0) * m.aero_scale() * m.steady_aero())[np.ix_(f, f)]
-    mu = np.linalg.eigvals(np.linalg.solve(m.stiffness[np.ix_(f, f)], a0))
+    ps = pk_system(m)
+    mu = np.linalg.eigvals(np.linalg.solve(ps.stiffness, ps.q_per_lambda * ps.steady()))
     tol = 1e-9 * max(1.0, float(np.max(np.abs(mu))))
     real = mu[np.abs(mu.imag) <= tol].real
     pos = real[real > 1e-14]
     return float(1.0 / pos.max()) if pos.size else math.inf
 
 
-def _mode_names(m: DynamicModel, vecs: np.ndarray, order: np.ndarray) -> tuple[list[str], list[str]]:
+def _mode_names(m: PkSystem, vecs: np.ndarray, order: np.ndarray) -> tuple[list[str], list[str]]:
     """Each in-vacuo mode's name (the coordinate with the largest share of its kinetic energy, M_ii |x_i|^2, which
     is commensurate across plunge [m] and angles [rad]) and a label with its dimensionless amplitudes (plunge over
     the semichord b, angles in rad, relative to the largest and signed: "h/b -0.24 (antiphase)" moves against the
     largest coordinate; plunge positive up, angles as physics.md) and its in-vacuo frequency [Hz]."""
-    f = list(m.free)
-    mass, stiff = m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]
-    unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
+    mass, stiff, unit = m.mass, m.stiffness, m.unit
     names, labels = [], []
     for j in order:
         x = vecs[:, j].real
@@ -445,7 +506,7 @@ def _sweep(red: _Reduced, lam_grid: np.ndarray, guesses: np.ndarray, shapes: lis
     return roots
 
 
-def _vg_table(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray, mode_names: list[str],
+def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: list[str],
               mode_labels: list[str]) -> pd.DataFrame:
     """The V-g table: damping and frequency of every mode at every lambda."""
     rows = []
@@ -463,7 +524,7 @@ def _vg_table(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray, mode_nam
     return pd.concat(rows, ignore_index=True)
 
 
-def _first_flutter(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray
+def _first_flutter(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray
                    ) -> tuple[float, float, np.ndarray, int] | None:
     """(lambda, frequency [rad/s], mode shape, mode) of the lowest onset the exact determinant confirms."""
     best: tuple[float, float, np.ndarray, int] | None = None
@@ -478,12 +539,17 @@ def _first_flutter(m: DynamicModel, lam_grid: np.ndarray, roots: np.ndarray
     return best
 
 
-def _flutter_found(m: DynamicModel, best: tuple[float, float, np.ndarray, int], div: float, vg: pd.DataFrame,
+def _flutter_found(m: PkSystem, best: tuple[float, float, np.ndarray, int], div: float, vg: pd.DataFrame,
                    lr: tuple[float, float]) -> FlutterResult:
-    """The result at the flutter point ``best``, its mode shape scaled to alpha = 1 (else the largest surface)."""
+    """The result at the flutter point ``best``, its mode shape scaled to alpha = 1 (else the largest surface; a
+    system without alpha: its largest coordinate)."""
     lam_f, om_f, vec, j = best
     names = m.dof_names
-    ref_i = names.index("alpha") if np.abs(vec[names.index("alpha")]) > 1e-12 else int(np.argmax(np.abs(vec[1:]))) + 1
+    if "alpha" not in names:
+        ref_i = int(np.argmax(np.abs(vec * m.unit)))
+    else:
+        ref_i = names.index("alpha") if np.abs(vec[names.index("alpha")]) > 1e-12 \
+            else int(np.argmax(np.abs(vec[1:]))) + 1
     if np.abs(vec[ref_i]) > 0:
         vec = vec / vec[ref_i]
     return FlutterResult(found=True, velocity_m_s=m.velocity(lam_f), dynamic_pressure_Pa=m.dynamic_pressure(lam_f),
@@ -492,16 +558,17 @@ def _flutter_found(m: DynamicModel, best: tuple[float, float, np.ndarray, int], 
                          undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f)
 
 
-def flutter_of_model(m: DynamicModel, lam_grid: np.ndarray) -> FlutterResult:
-    """Flutter search of a :class:`DynamicModel` on an increasing lambda grid (see the module docstring)."""
+def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> FlutterResult:
+    """Flutter search of a :class:`DynamicModel` (or any :class:`PkSystem`) on an increasing lambda grid (see the
+    module docstring)."""
     lam_grid = np.asarray(lam_grid, dtype=float)
     if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
         raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
-    f = list(m.free)
-    w2, vecs = np.linalg.eig(np.linalg.solve(m.mass[np.ix_(f, f)], m.stiffness[np.ix_(f, f)]))
+    m = pk_system(model)
+    w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
     order = np.argsort(np.abs(w2.real))
     guesses = 1j * np.sqrt(np.abs(w2.real[order]))
-    unit = np.array([1.0 / m.semichord if i == 0 else 1.0 for i in f])
+    unit = m.unit
     mode_names, mode_labels = _mode_names(m, vecs, order)
     red = _Reduced(m)
     shapes: list[np.ndarray] = [vecs[:, j].astype(complex) * unit for j in order]

@@ -37,7 +37,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Beam", "assemble_beam", "modal_beam", "SlopeBeam", "slope_beam", "StructuralBeam"]
+__all__ = ["Beam", "assemble_beam", "modal_beam", "mass_matrix", "SlopeBeam", "slope_beam", "StructuralBeam"]
 
 
 class StructuralBeam(Protocol):
@@ -194,6 +194,28 @@ def assemble_beam(length: float, stations: int, ei: ArrayLike, gj: ArrayLike,
     for a in (K, T, nodes):
         a.setflags(write=False)
     return Beam(length=float(length), nodes=nodes, K=K, T=T, states=names)
+
+
+def mass_matrix(beam: Beam, mass: ArrayLike, static_moment: ArrayLike, inertia: ArrayLike) -> np.ndarray:
+    """The consistent mass matrix on the beam's states, ``M = int N^T [[m, -S], [-S, I]] N ds`` with ``N`` the
+    rows of (w, theta) (:meth:`Beam.fields`: Hermite bending, linear torsion) [kg per state unit^2].
+
+    Per element (constant over it): ``mass`` m [kg/m], ``static_moment`` S = m x_theta [kg] (x_theta the centre
+    of gravity aft of the elastic axis [m]: a nose-up twist lowers it, hence -S) and ``inertia`` I [kg m] about the
+    elastic axis, per unit length. Gauss-Legendre with 4 points per element: exact (cubic x cubic). The bending
+    block is the textbook m h/420 [[156, 22h, 54, -13h], ...], the torsion block I h/6 [[2, 1], [1, 2]]."""
+    N = beam.stations
+    h = beam.length / N
+    m, sm, i_a = (np.broadcast_to(np.asarray(v, dtype=float), (N,)) for v in (mass, static_moment, inertia))
+    xg, wg = np.polynomial.legendre.leggauss(4)
+    s = (beam.nodes[:-1, None] + 0.5 * h * (xg[None, :] + 1.0)).ravel()
+    w = np.repeat(0.5 * h * wg[None, :], N, axis=0).ravel()
+    rows_w, _, rows_t = beam.fields(s)
+    m_g, s_g, i_g = (np.repeat(v, xg.size) * w for v in (m, sm, i_a))
+    out = rows_w.T @ (m_g[:, None] * rows_w) + rows_t.T @ (i_g[:, None] * rows_t)
+    cross = rows_w.T @ (s_g[:, None] * rows_t)
+    out = out - cross - cross.T
+    return np.asarray(0.5 * (out + out.T))
 
 
 def modal_beam(beam: Beam) -> Beam:

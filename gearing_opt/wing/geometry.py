@@ -23,7 +23,7 @@ from ..options import WING_LIFT_SLOPES as LIFT_SLOPES
 from ..system.linear import NAME_PATTERN
 from ..system.section import Surface
 
-__all__ = ["WingGeometry", "WingSurface", "WingModel", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS",
+__all__ = ["WingGeometry", "WingSurface", "WingModel", "WingInertia", "WING_OUTPUTS", "RESERVED_PATTERN", "AERODYNAMICS",
            "LIFT_SLOPES", "le_incidence_strips"]
 
 #: outputs of every wing system; no surface may be named after them
@@ -183,6 +183,24 @@ class WingModel:
             if s.name == name:
                 return s
         raise KeyError(f"no surface named {name!r}; the surfaces are: {', '.join(self.names)}")
+
+
+@dataclass(frozen=True)
+class WingInertia:
+    """The wing's inertia per unit length, per beam element (root to tip).
+
+    Attributes
+    ----------
+    mass : tuple[float, ...]           m [kg/m]
+    cg_axis : tuple[float, ...]        centre of gravity, fraction of the chord from the leading edge [-]
+    pitch_inertia : tuple[float, ...]  I_alpha about the elastic axis [kg m]
+    modes : int                        natural modes kept in flutter (``[wing] flutter_modes``)
+    """
+
+    mass: tuple[float, ...]
+    cg_axis: tuple[float, ...]
+    pitch_inertia: tuple[float, ...]
+    modes: int = 6
 
 
 def _check_surfaces(surfaces: Sequence[WingSurface]) -> tuple[WingSurface, ...]:

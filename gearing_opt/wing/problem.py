@@ -9,14 +9,16 @@ Tables (SI; degrees only in keys ending ``_deg``; see docs/wing.md for every key
   ``root_torsion_spring_Nm_per_rad`` ("inf"), ``aerodynamics`` ("strip" | "vlm"), ``chordwise_panels`` (8,
   vlm only; the lattice's mirror half-wing is symmetric for max-lift, antisymmetric otherwise),
   ``lift_slope`` ("2d" | "helmbold", strip only: Helmbold's finite-aspect-ratio factor on the lift slopes),
-  ``air_density`` [kg/m^3] (1.225).
+  ``air_density`` [kg/m^3] (1.225); for flutter (``wing/flutter.py``) ``mass_kg_per_m``, ``cg_axis`` (fraction of the
+  chord from the leading edge) and ``pitch_inertia_kg_m`` (about the elastic axis, per unit span), all three or none,
+  numbers or optional columns of the same names in ``stiffness_csv``, and ``flutter_modes`` (6).
 - ``[aero]``: ``source`` = "thin-airfoil" (C_l_alpha = 2 pi and each surface's derivatives by Glauert's
   theory, ``gearing_opt.aero.thin_airfoil``) | "table" (``cl_alpha`` required, each surface's ``cl`` and
   ``cm`` required); ``cl_alpha`` overrides; ``hinge_source`` = "thin-airfoil" | "none".
 - ``[[surface]]``: :mod:`gearing_opt.surface_table` plus ``span`` = [eta0, eta1].
 - ``[limits]``: ``root_bending_Nm``, ``root_torsion_Nm``, ``tip_twist_deg``, ``incidence_deg`` (every strip),
   ``le_incidence_deg`` (alpha_n - delta on every strip a leading-edge surface covers),
-  ``divergence_margin`` (0.2); per surface its deflection, command and torque limits.
+  ``divergence_margin`` (0.2), ``flutter_margin`` (0.15; with inertia keys); per surface its deflection, command and torque limits.
 - ``[schedule]``: ``dynamic_pressure_Pa`` = [lo, hi] or ``velocity_m_s`` = [lo, hi], ``points``,
   ``objective`` = "max-roll" | "max-lift" | "min-effort" | "min-load", ``reference`` (default the first
   surface), ``held_deg`` (min-effort / min-load: the reference's held deflection; default its deflection
@@ -55,7 +57,8 @@ from ..surface_table import SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, given_names
 from ..system.limits import OutputLimit
 from ..system.section import Surface
 from ..unstated import absent_stiffness
-from .geometry import AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingModel, WingSurface, le_incidence_strips
+from .geometry import (AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingInertia, WingModel, WingSurface,
+                       le_incidence_strips)
 
 __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_wing_file", "OBJECTIVES",
            "AERODYNAMICS", "TABLES", "SCHEMA"]
@@ -82,7 +85,13 @@ _WING = {
     "chordwise_panels": Field(S.integer(1, 64), 8),
     "lift_slope": Field(S.choice(*LIFT_SLOPES), "2d"),
     "air_density": Field(S.positive(), 1.225),
+    "mass_kg_per_m": Field(S.positive(), None),
+    "cg_axis": Field(S.real(0.0, 1.0, lo_open=True, hi_open=True), None),
+    "pitch_inertia_kg_m": Field(S.positive(), None),
+    "flutter_modes": Field(S.integer(1, 200), 6),
 }
+#: the inertia keys of [wing] (and optional stiffness_csv columns), WingInertia's fields in order
+INERTIA_KEYS: tuple[str, ...] = ("mass_kg_per_m", "cg_axis", "pitch_inertia_kg_m")
 _AERO = {
     "source": Field(S.choice(*WING_AERO_SOURCES), "thin-airfoil"),
     "cl_alpha": Field(S.real(0.0, 100.0, lo_open=True), None),
@@ -95,6 +104,7 @@ _LIMITS = {
     "incidence_deg": Field(LIMIT_RANGES["alpha"], None),
     "le_incidence_deg": Field(LIMIT_RANGES["le_incidence"], None),
     "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
+    "flutter_margin": Field(LIMIT_RANGES["flutter_margin"], 0.15),
     "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
 }
 _SCHEDULE = {
@@ -157,6 +167,9 @@ class WingProblem:
     source : mapping                 the tables as given (what ``go.replace_problem`` changes and re-validates)
     unstated_stiffness : tuple[str, ...]  surfaces whose ``stiffness_Nm_per_rad`` the file does not give (rigid;
                                      ``check`` warns)
+    inertia : WingInertia or None    the inertia keys (flutter); None: no flutter, the schedule is bounded by
+                                     divergence only
+    flutter_margin : float           points with q (1 + q_margin) > (1 - flutter_margin) q_F are excluded [-]
     """
 
     file: str
@@ -179,6 +192,8 @@ class WingProblem:
     path: Path | None = None
     source: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
     unstated_stiffness: tuple[str, ...] = ()
+    inertia: WingInertia | None = None
+    flutter_margin: float = 0.15
 
     @property
     def continuous(self) -> bool:
@@ -223,19 +238,52 @@ def _tables(data: Mapping[str, Any], file: str) -> None:
         raise S.ordered_error(found)
 
 
-def _stiffness(w: dict[str, Any], stations: int, file: str, base: Path | None) -> tuple[Any, Any]:
+def _stiffness(w: dict[str, Any], stations: int, file: str, base: Path | None) -> tuple[Any, Any, dict[str, Any]]:
+    """(gj, ei, the inertia columns given by stiffness_csv or the [wing] inertia keys (key -> per-element values))."""
     given = [k for k in ("gj", "ei") if w[k] is not None]
     if w["stiffness_csv"] is not None:
         if given:
             raise _err(file, "wing", given[0], f"{given[0]} and stiffness_csv: give one or the other")
-        return _read_stiffness_csv(w["stiffness_csv"], stations, file, base)
+        gj, ei, cols = _read_stiffness_csv(w["stiffness_csv"], stations, file, base)
+        both = [k for k in INERTIA_KEYS if k in cols and w[k] is not None]
+        if both:
+            raise _err(file, "wing", both[0], f"{both[0]} is also a column of stiffness_csv: give one or the other")
+        return gj, ei, cols | {k: (w[k],) * stations for k in INERTIA_KEYS if w[k] is not None}
     for k in ("gj", "ei"):
         if w[k] is None:
             raise _err(file, "wing", k, f"missing required key '{k}' (or give stiffness_csv)")
-    return w["gj"], w["ei"]
+    return w["gj"], w["ei"], {k: (w[k],) * stations for k in INERTIA_KEYS if w[k] is not None}
 
 
-def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) -> tuple[Any, Any]:
+def _inertia(w: dict[str, Any], cols: dict[str, Any], geometry: WingGeometry, file: str) -> WingInertia | None:
+    """The wing's inertia (flutter) from the columns :func:`_stiffness` found; None when none is given."""
+    if not cols:
+        return None
+    missing = [k for k in INERTIA_KEYS if k not in cols]
+    if missing:
+        raise _err(file, "wing", missing[0], f"missing '{missing[0]}': wing flutter needs {', '.join(INERTIA_KEYS)} "
+                   "(all three, as keys or stiffness_csv columns), or none of them (no flutter)")
+    key = next(k for k in INERTIA_KEYS if w[k] is not None) if any(w[k] is not None for k in INERTIA_KEYS) \
+        else "stiffness_csv"
+    if geometry.sweep != 0.0 or w["aerodynamics"] != "strip":
+        raise _err(file, "wing", key, f"{key}: wing flutter is built for unswept wings with aerodynamics = \"strip\" "
+                   f"(got sweep_deg = {w['sweep_deg']:g}, aerodynamics = \"{w['aerodynamics']}\"); remove the inertia "
+                   "keys for a schedule bounded by divergence only")
+    m, cg, i_a = (np.asarray(cols[k], dtype=float) for k in INERTIA_KEYS)
+    stations = m.shape[0]
+    mid = geometry.length * (np.arange(stations) + 0.5) / stations
+    x_theta = (cg - geometry.elastic_axis) * geometry.chord(mid)
+    bad = np.flatnonzero(i_a <= m * x_theta**2)
+    if bad.size:
+        k = int(bad[0])
+        raise _err(file, "wing", key, f"pitch_inertia_kg_m = {i_a[k]:.6g} must exceed mass_kg_per_m x (cg_axis - "
+                   f"elastic_axis)^2 chord^2 = {m[k] * x_theta[k] ** 2:.6g} kg m on element {k + 1} (the mass matrix "
+                   "is not positive definite: no real wing has these values)")
+    return WingInertia(mass=tuple(m.tolist()), cg_axis=tuple(cg.tolist()), pitch_inertia=tuple(i_a.tolist()),
+                       modes=w["flutter_modes"])
+
+
+def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) -> tuple[Any, Any, dict[str, Any]]:
     path = Path(name) if Path(name).is_absolute() or base is None else base.parent / name
     bad = f'stiffness_csv = "{name}"'
     try:
@@ -257,7 +305,17 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
     if not (np.all(np.isfinite(table)) and np.all(gj > 0) and np.all(ei > 0)):
         raise _err(file, "wing", "stiffness_csv", f"{bad}: gj and ei must be finite and > 0 N m^2")
     mid = (np.arange(stations) + 0.5) / stations
-    return tuple(np.interp(mid, eta, gj)), tuple(np.interp(mid, eta, ei))
+    extra = [h for h in INERTIA_KEYS if h in header]
+    try:
+        more = {h: np.array([float(r[header.index(h)]) for r in rows[1:]]) for h in extra}
+    except (ValueError, IndexError):
+        raise _err(file, "wing", "stiffness_csv", f"{bad}: every row needs a number in {', '.join(extra)}") from None
+    for h, v in more.items():
+        if not (np.all(np.isfinite(v)) and np.all(v > 0.0) and (h != "cg_axis" or np.all(v < 1.0))):
+            raise _err(file, "wing", "stiffness_csv", f"{bad}: {h} must be finite and " +
+                       ("in (0, 1) (fraction of the chord)" if h == "cg_axis" else "> 0"))
+    return (tuple(np.interp(mid, eta, gj)), tuple(np.interp(mid, eta, ei)),
+            {h: tuple(np.interp(mid, eta, v)) for h, v in more.items()})
 
 
 def _geometry(w: dict[str, Any], file: str) -> WingGeometry:
@@ -384,7 +442,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
-    model = col.stage(_model, col, w, aero, sch, specs, file, path)
+    made = col.stage(_model, col, w, aero, sch, specs, file, path)
+    model, inertia = made if made is not None else (None, None)
     names = given_names(raw.get("surface"))
     reference = None
     if sch is not None and names is not None:
@@ -412,7 +471,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
                        between_points=sch["between_points"], q_margin=lim["q_margin"], path=path,
                        source=copy.deepcopy(dict(data)),
-                       unstated_stiffness=absent_stiffness(raw.get("surface", ())))
+                       unstated_stiffness=absent_stiffness(raw.get("surface", ())), inertia=inertia,
+                       flutter_margin=lim["flutter_margin"])
 
 
 def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
@@ -422,8 +482,10 @@ def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
 
 
 def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | None, sch: dict[str, Any] | None,
-           specs: tuple[SurfaceSpec, ...] | None, file: str, path: Path | None) -> WingModel | None:
-    """The wing model, each part when its tables are valid (faults kept in ``col``); None when any failed."""
+           specs: tuple[SurfaceSpec, ...] | None, file: str, path: Path | None
+           ) -> tuple[WingModel, WingInertia | None] | None:
+    """The wing model and its inertia, each part when its tables are valid (faults kept in ``col``); None when any
+    failed."""
     stiffness = col.stage(_stiffness, w, w["stations"], file, path) if w is not None else None
     geometry = col.stage(_geometry, w, file) if w is not None else None
     surfaces = col.stage(_surfaces, specs, aero, file) if specs is not None and aero is not None else None
@@ -431,14 +493,17 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
         return None
     assert w is not None and aero is not None and sch is not None and stiffness is not None
     assert geometry is not None and surfaces is not None
-    gj, ei = stiffness
+    gj, ei, cols = stiffness
+    inertia = col.stage(_inertia, w, cols, geometry, file)
+    if cols and inertia is None:
+        return None
     try:
         return WingModel(geometry=geometry, stations=w["stations"], ei=ei, gj=gj,
                          cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
                          surfaces=surfaces, root_torsion_spring=w["root_torsion_spring_Nm_per_rad"],
                          aerodynamics=w["aerodynamics"], chordwise_panels=w["chordwise_panels"],
                          lift_slope=w["lift_slope"],
-                         symmetry="symmetric" if sch["objective"] == "max-lift" else "antisymmetric")
+                         symmetry="symmetric" if sch["objective"] == "max-lift" else "antisymmetric"), inertia
     except ValueError as exc:
         raise ProblemError(f"{file}: [[surface]] {exc}", file=file, table="surface") from None
 
