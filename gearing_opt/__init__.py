@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imported on first use
     from .aero.derivatives import Derivatives
-    from .api import Result, Solution, SurfacesSolution, WingSolution, load, solve
+    from .api import Result, Solution, SurfacesSolution, WingSolution, flutter, load, solve
     from .model import (
         SectionModel,
         StaticResponse,
@@ -37,7 +37,6 @@ if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imp
         FlutterResult,
         FrictionBand,
         computed_flutter_lambda,
-        flutter,
         friction_band,
         incremental_steps,
         simulate,
@@ -98,7 +97,7 @@ _LAZY: dict[str, str] = {
     "FlutterResult": ".dynamics",
     "FrictionBand": ".dynamics",
     "computed_flutter_lambda": ".dynamics",
-    "flutter": ".dynamics",
+    "flutter": ".api",
     "friction_band": ".dynamics",
     "incremental_steps": ".dynamics",
     "simulate": ".dynamics",

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .dispatch import AnyResult
+    from .dynamics.flutter import FlutterResult
     from .optimise.result import Result as SolvedSchedule
     from .optimise.surfaces_schedule import SurfacesResult
     from .optimise.wing_schedule import WingResult
@@ -39,7 +40,7 @@ if TYPE_CHECKING:
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
 
-__all__ = ["Solution", "Result", "SurfacesSolution", "WingSolution", "load", "solve", "SOLVERS", "SOLVER_OPTIONS",
+__all__ = ["Solution", "Result", "SurfacesSolution", "WingSolution", "load", "solve", "flutter", "SOLVERS", "SOLVER_OPTIONS",
            "KIND_OPTIONS", "PLOT_OPTIONS", "LAMBDA_ALIAS", "SHADOW_PRICE_COLUMNS"]
 
 #: the options of ``go.solve`` and the solver each one belongs to
@@ -319,6 +320,23 @@ def load(path: str | Path) -> "Problem | SurfacesProblem | WingProblem":
     from .dispatch import load_any
 
     return load_any(path)
+
+
+def flutter(problem: "Problem | WingProblem", lam_range: tuple[float, float] | None = None, points: int = 200,
+            **options: Any) -> "FlutterResult":
+    """``go.flutter``: the lowest flutter point of a te/le section with ``[inertia]``
+    (:func:`gearing_opt.dynamics.flutter.flutter`; ``undamped=``) or of a wing with ``[wing]`` inertia keys
+    (:func:`gearing_opt.wing.flutter.wing_flutter`; ``lam_range`` is then a q range [Pa], ``modes=`` the natural
+    modes kept). Both return :class:`~gearing_opt.dynamics.flutter.FlutterResult`."""
+    from .wing.problem import WingProblem
+
+    if isinstance(problem, WingProblem):
+        from .wing.flutter import wing_flutter
+
+        return wing_flutter(problem, lam_range, points, **options)
+    from .dynamics.flutter import flutter as section_flutter
+
+    return section_flutter(problem, lam_range, points, **options)
 
 
 def _check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:

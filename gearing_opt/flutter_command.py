@@ -15,7 +15,12 @@ Writes ``DIR/<name>/flutter/`` whole or not at all (built in a temporary folder,
   damping (solid) and without viscous damping (dashed, same colour per mode) when the model has damping; the
   legend gives each mode's in-vacuo shape with the signs of its coordinates ("h/b -0.24 (antiphase)").
 
-Errors (bad file, no ``[inertia]``, unwritable folder) are one line on stderr and exit status 1; no traceback.
+A wing file (``[wing]`` with its inertia keys, :func:`gearing_opt.wing.flutter.wing_flutter`) writes the same
+files; its sweep variable is q itself, so every ``lambda`` there is q [Pa] and ``--lambda LO HI`` is a q range [Pa],
+and the mode is by natural mode (``bending-1``, ``torsion-1``, ...; amplitudes of the mass-normalised modes).
+
+Errors (bad file, no ``[inertia]`` or wing inertia keys, unwritable folder) are one line on stderr and exit status
+1; no traceback.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import tempfile
 from pathlib import Path
 
 from .dynamics.flutter import FlutterResult, flutter
+from .dynamics.theodorsen import DOF_NAMES
 
 __all__ = ["run_flutter_command", "write_flutter_outputs"]
 
@@ -41,7 +47,7 @@ def _point(res: FlutterResult, semichord: float) -> dict[str, object]:
         "found": res.found, "lambda_flutter": num(res.lambda_), "velocity_m_s": num(res.velocity_m_s),
         "dynamic_pressure_Pa": num(res.dynamic_pressure_Pa), "frequency_rad_s": num(res.frequency_rad_s),
         "frequency_Hz": num(res.frequency_rad_s / (2 * math.pi)),
-        "mode": {k: {"amplitude": abs(v), "unit": "m" if k == "plunge" else "rad",
+        "mode": {k: {"amplitude": abs(v), "unit": "m" if k == "plunge" else "rad" if k in DOF_NAMES else "modal",
                      **({"amplitude_over_semichord": abs(v) / semichord} if k == "plunge" else {}),
                      "phase_deg": math.degrees(math.atan2(v.imag, v.real))}
                  for k, v in res.mode.items()},
@@ -94,26 +100,39 @@ def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichor
 def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[float, float] | None = None,
                         points: int = 200) -> int:
     """The ``flutter`` subcommand: 0 on success, 1 on an expected error (one line on stderr)."""
+    from .file_kind import problem_kind
     from .problem import ProblemError, load_problem
+    from .wing.problem import load_wing_problem
 
     path = Path(path)
     try:
         if not path.is_file():
             raise ProblemError(f"{path}: no such file")
-        problem = load_problem(path)
-        if problem.inertia is None:
-            raise ValueError(f"{path}: flutter needs an [inertia] table (masses, inertias; see docs/dynamics.md)")
-        res = flutter(problem, lam_range, points)
+        if problem_kind(path) == "wing":
+            wing = load_wing_problem(path)
+            if wing.inertia is None:
+                raise ValueError(f"{path}: wing flutter needs [wing] mass_kg_per_m, cg_axis and pitch_inertia_kg_m "
+                                 "(see docs/dynamics.md)")
+            from .wing.flutter import wing_flutter
+
+            name, semichord = wing.name, 0.25 * (wing.model.geometry.root_chord + wing.model.geometry.tip_chord)
+            res = wing_flutter(wing, lam_range, points)
+        else:
+            problem = load_problem(path)
+            if problem.inertia is None:
+                raise ValueError(f"{path}: flutter needs an [inertia] table (masses, inertias; see docs/dynamics.md)")
+            name, semichord = problem.name, 0.5 * problem.section.chord
+            res = flutter(problem, lam_range, points)
     except (ProblemError, ValueError, OSError) as exc:
         text = " ".join(str(exc).split())
         print(text if text.startswith(str(path)) else f"{path}: {text}", file=sys.stderr)
         return 1
-    target = Path(out_dir) / problem.name / "flutter"
+    target = Path(out_dir) / name / "flutter"
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".flutter-", dir=target.parent))
         try:
-            write_flutter_outputs(res, tmp, problem.name, 0.5 * problem.section.chord)
+            write_flutter_outputs(res, tmp, name, semichord)
             if target.exists():
                 shutil.rmtree(target)
             os.replace(tmp, target)
@@ -123,13 +142,14 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
     except OSError as exc:
         print(f"{target}: cannot write: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
+    var = "q" if res.natural_frequencies_rad_s else "lambda"
     if res.found:
-        head = (f"{problem.name}: flutter at lambda = {res.lambda_:.4g} (U = {res.velocity_m_s:.3g} m/s, "
+        head = (f"{name}: flutter at {var} = {res.lambda_:.4g} (U = {res.velocity_m_s:.3g} m/s, "
                 f"{res.frequency_rad_s / (2 * math.pi):.3g} Hz)")
     else:
-        head = f"{problem.name}: no flutter for lambda in [{res.lam_range[0]:.3g}, {res.lam_range[1]:.3g}]"
+        head = f"{name}: no flutter for {var} in [{res.lam_range[0]:.3g}, {res.lam_range[1]:.3g}]"
     if math.isfinite(res.undamped_lambda):
-        und = (f"without viscous damping at lambda = {res.undamped_lambda:.4g} (U = {res.undamped_velocity_m_s:.3g} "
+        und = (f"without viscous damping at {var} = {res.undamped_lambda:.4g} (U = {res.undamped_velocity_m_s:.3g} "
                "m/s)")
     else:
         und = "none without viscous damping"
@@ -137,7 +157,7 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
            "lowest-over-damping": "the lowest over " + ", ".join(f"{sc:g}" for sc, _ in res.by_damping_scale)
                                   + " x the stated damping",
            "no-damping-stated": "no viscous damping stated"}[res.basis]
-    limit = (f"schedule limit lambda_F = {res.limit_lambda:.4g} ({why})"
+    limit = (f"schedule limit {var}_F = {res.limit_lambda:.4g} ({why})"
              if math.isfinite(res.limit_lambda) else "no schedule limit")
     print(f"{head}; {und}; {limit}; results in {target}")
     return 0

@@ -476,7 +476,9 @@ def _mode_names(m: PkSystem, vecs: np.ndarray, order: np.ndarray) -> tuple[list[
             "" if a == 1.0 or abs(a) < 5e-3 else " (antiphase)" if a < 0 else " (in phase)")
             for nm, a in zip(m.dof_names, amp))
         names.append(name)
-        labels.append(f"{name}-dominated ({math.sqrt(max(om2, 0.0)) / (2 * math.pi):.3g} Hz in vacuo; {shape})")
+        hz = f"{math.sqrt(max(om2, 0.0)) / (2 * math.pi):.3g} Hz in vacuo"
+        # natural modes (a wing's coordinates) are uncoupled in vacuo: the name says it all
+        labels.append(f"{name}-dominated ({hz}; {shape})" if "alpha" in m.dof_names else f"{name} ({hz})")
     return names, labels
 
 

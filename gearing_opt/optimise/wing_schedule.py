@@ -23,6 +23,10 @@ Baselines: fixed gearing vectors g (each surface alone, the reversal-free gearin
 the user's ``[compare]`` sets), scaled at each q to the largest multiple t g that satisfies every
 limit, t = min_k b_k / |M_k g|, with the sign giving positive roll; their roll is |t M_roll g|.
 All results are SI; every point returned is re-evaluated with the system's own solve.
+
+Flutter (a wing with ``[wing]`` inertia keys, :func:`gearing_opt.wing.flutter.wing_flutter`): the points with
+q (1 + q_margin) > (1 - flutter_margin) q_F are ``excluded-flutter`` (the section's rule,
+:func:`~gearing_opt.optimise.margin.exclusion_status`); the schedule and the baselines are solved on the others.
 """
 
 from __future__ import annotations
@@ -43,9 +47,11 @@ from ..wing.builder import rigid_wing_system, wing_system
 from ..wing.geometry import le_incidence_strips
 from ..unstated import NOT_LIMITED, RIGID, surface_label, unstated_warnings
 from ..wing.problem import WingProblem
+from ..wing.flutter import wing_flutter
+from ..dynamics.flutter import FlutterResult
 from .certify import CertificationError
 from .lp import LPSolverError
-from .margin import exclusion_warnings, included_points
+from .margin import exclusion_status, exclusion_warnings, included_points
 from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
@@ -110,6 +116,7 @@ class WingResult:
     solve_time : float               [s]
     pointwise : ndarray (nq,) or None   with a deflection rate: the objective of the same schedule without the
                                      rate rows (``schedule.objective``'s units; NaN where not solved)
+    flutter : FlutterResult or None  the wing's flutter point (lambda = q [Pa]); None without inertia keys
     """
 
     problem: WingProblem
@@ -121,6 +128,12 @@ class WingResult:
     rigid_roll: np.ndarray
     solve_time: float
     pointwise: np.ndarray | None = None
+    flutter: FlutterResult | None = None
+
+    @property
+    def flutter_pressure(self) -> float:
+        """q_F [Pa] of the schedule's flutter limit (inf: none known)."""
+        return math.inf if self.flutter is None else float(self.flutter.limit_lambda)
 
     def gearing(self, name: str) -> np.ndarray:
         """Actual deflection of ``name`` over the reference's at each point [-]; NaN where the reference is at
@@ -303,12 +316,18 @@ def solve_wing(problem: WingProblem) -> WingResult:
     rigid_roll = np.asarray(rigid.D1[rigid.find_output("roll_moment")]).copy()
     target = wing_target(problem, rigid_roll)
     cont = wing_continuity(problem)
-    sched = _schedule(problem, system, target, cont)
+    qd = system.divergence_pressure()
+    flut = wing_flutter(problem) if problem.inertia is not None else None
+    keep = _below_flutter(problem, qd, math.inf if flut is None else flut.limit_lambda)
+    sub = problem if keep.all() else dataclasses.replace(problem, q=problem.q[keep])
+    sched = _padded(_schedule(sub, system, target[keep], cont) if keep.any() else _empty(system, problem), keep,
+                    problem.q)
     pointwise = None  # what the rate rows cost: the same schedule without them
     if cont.rates:
-        pointwise = _schedule(problem, system, target, dataclasses.replace(cont, rates={})).objective
-    qd = system.divergence_pressure()
-    inc = included_points(problem.q, qd, problem.divergence_margin, problem.q_margin)
+        pointwise = np.full(problem.q.shape, np.nan)
+        if keep.any():
+            pointwise[keep] = _schedule(sub, system, target[keep], dataclasses.replace(cont, rates={})).objective
+    inc = included_points(problem.q, qd, problem.divergence_margin, problem.q_margin) & keep
     baselines = []
     grid = wing_baseline_grid(problem, system, cont, inc)
     maps = grid.maps if np.any(inc) else None
@@ -327,7 +346,45 @@ def solve_wing(problem: WingProblem) -> WingResult:
     return WingResult(problem=problem, system=system, schedule=sched,
                       target=target if problem.objective in ("min-effort", "min-load") else None,
                       baselines=tuple(baselines), divergence_pressure=qd, rigid_roll=rigid_roll,
-                      solve_time=time.perf_counter() - t0, pointwise=pointwise)
+                      solve_time=time.perf_counter() - t0, pointwise=pointwise, flutter=flut)
+
+
+def _below_flutter(problem: WingProblem, q_d: float, q_f: float) -> np.ndarray:
+    """Mask of the points not ``excluded-flutter`` (module docstring)."""
+    status = exclusion_status(problem.q, q_d, problem.divergence_margin, q_f, problem.flutter_margin, problem.q_margin)
+    return np.array([s != Status.EXCLUDED_FLUTTER for s in status], dtype=bool)
+
+
+def _empty(system: LinearAeroelasticSystem, problem: WingProblem) -> SystemLPResult:
+    """A schedule of no points (every point is excluded-flutter)."""
+    m, p, nl = len(system.inputs), len(system.outputs), len(problem.limits)
+    return SystemLPResult(q=problem.q[:0], status=(), inputs=system.inputs, outputs=system.outputs,
+                          limits=tuple(lim.output for lim in problem.limits), commands=np.zeros((0, m)),
+                          values=np.zeros((0, p)), objective=np.zeros(0), prices=np.zeros((0, nl)), active=(),
+                          solver_status="not solved", iterations=0, solve_time=0.0)
+
+
+def _padded(res: SystemLPResult, keep: np.ndarray, q: np.ndarray) -> SystemLPResult:
+    """``res`` (solved at ``q[keep]``) on the whole grid: the other points ``excluded-flutter``, NaN."""
+    if keep.all():
+        return res
+    idx = np.flatnonzero(keep)
+
+    def put(a: np.ndarray) -> np.ndarray:
+        out = np.full((q.shape[0],) + a.shape[1:], np.nan)
+        out[idx] = a
+        return out
+
+    status: list[Status] = [Status.EXCLUDED_FLUTTER] * q.shape[0]
+    active: list[tuple[str, ...]] = [()] * q.shape[0]
+    for j, i in enumerate(idx):
+        status[i], active[i] = res.status[j], res.active[j]
+    k = res.continuity_shortfall_index
+    return dataclasses.replace(res, q=q, status=tuple(status), commands=put(res.commands), values=put(res.values),
+                               objective=put(res.objective), prices=put(res.prices), active=tuple(active),
+                               pointwise_objective=None if res.pointwise_objective is None
+                               else put(res.pointwise_objective),
+                               continuity_shortfall_index=None if k is None else int(idx[k]))
 
 
 def wing_warnings(problem: WingProblem) -> list[str]:
@@ -339,8 +396,11 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     (:mod:`gearing_opt.unstated`: a servo stiffness -> rigid, a torque limit -> none)."""
     system = wing_system(problem.model)
     q_d = system.divergence_pressure()
-    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
-                             q_margin=problem.q_margin, variable="q", unit=" Pa")
+    q_f = math.inf if problem.inertia is None else wing_flutter(problem).limit_lambda
+    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", q_f,
+                             problem.flutter_margin if math.isfinite(q_f) else 0.0,
+                             "q_F [Pa] from the wing's inertia (natural modes, Theodorsen, p-k)" if math.isfinite(q_f)
+                             else "", q_margin=problem.q_margin, variable="q", unit=" Pa")
     limited = {lim.output for lim in problem.limits}
     nose_free = sorted({problem.model.names[j] for j, _, name in le_incidence_strips(problem.model)
                         if name not in limited})

@@ -33,7 +33,7 @@ from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
-__all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
+__all__ = ["validity_sentence", "flutter_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
            "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
@@ -267,6 +267,19 @@ def validity_sentence(res: WingResult) -> str:
             f"; roll reversal of each surface alone: {rev}; {valid}.")
 
 
+def flutter_sentence(res: WingResult) -> str:
+    """The flutter point beside divergence (wings with inertia keys; "" without)."""
+    f, p = res.flutter, res.problem
+    if f is None:
+        return ""
+    qm = f" (1 + q_margin {p.q_margin:g})" if p.q_margin > 0 else ""
+    return (f"Flutter at q_F = {_fmt(f.dynamic_pressure_Pa)} Pa (U = {f.velocity_m_s:.4g} m/s, omega = "
+            f"{f.frequency_rad_s:.4g} rad/s; {len(f.natural_frequencies_rad_s)} natural modes, Theodorsen strip theory, "
+            f"p-k, control surfaces held): points with q{qm} above (1 - {p.flutter_margin:g}) q_F = "
+            f"{(1 - p.flutter_margin) * f.dynamic_pressure_Pa:.5g} Pa are excluded-flutter." if f.found else
+            f"No flutter up to q = {f.lam_range[1]:.5g} Pa (natural modes, Theodorsen strip theory, p-k).")
+
+
 def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     """report.md: the wing, its surfaces, divergence and reversal pressures, the schedule and the gains."""
     p, m = res.problem, res.problem.model
@@ -276,7 +289,7 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     cont = continuity_summary(res)
     rate = cont["deflection_rate_deg_per_kPa"]
     lines = [f"# {p.name}: wing gearing schedule", "",
-             validity_sentence(res) + " " + continuity_sentence(cont, "q", "" if rate is None else
+             validity_sentence(res) + (" " + flutter_sentence(res) if res.flutter else "") + " " + continuity_sentence(cont, "q", "" if rate is None else
                                                                 f"{rate:.4g} deg per kPa of q"), "",
              p.description.strip(), "",
              "## Wing", "",
@@ -397,7 +410,11 @@ def wing_summary(res: WingResult) -> dict[str, object]:
             **continuity_summary(res),
             "statuses": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
             "baselines": {b.label: {"gearing": dict(b.gearing), "roll_reversal_pressure_Pa": float(b.reversal_pressure)}
-                          for b in res.baselines}}
+                          for b in res.baselines},
+            **({} if res.flutter is None else {"flutter": {
+                "found": res.flutter.found, "basis": res.flutter.basis, "dynamic_pressure_Pa": res.flutter.dynamic_pressure_Pa,
+                "velocity_m_s": res.flutter.velocity_m_s, "frequency_rad_s": res.flutter.frequency_rad_s,
+                "flutter_margin": res.problem.flutter_margin, "modes": len(res.flutter.natural_frequencies_rad_s)}})}
 
 
 def render_wing_result(res: WingResult, figures: bool = True) -> dict[str, bytes]:
