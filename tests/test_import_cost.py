@@ -39,7 +39,7 @@ def test_import_gearing_opt_is_light() -> None:
     assert p.returncode == 0, p.stderr
     first, second = p.stdout.splitlines()
     assert first == "[]"
-    assert second == "gearing_opt.problem gearing_opt.dynamics.flutter gearing_opt.api"  # still reachable
+    assert second == "gearing_opt.problem gearing_opt.api gearing_opt.api"  # still reachable (go.flutter: any kind)
 
 
 def test_check_imports_no_heavy_package() -> None:

@@ -43,16 +43,17 @@ def make(**changes: Any) -> dict[str, Any]:
 
 
 def test_three_shipped_wing_problems() -> None:
-    assert [p.name for p in SHIPPED] == ["wing-csv-stiffness.toml", "wing-tapered-swept-5-surfaces.toml",
-                                         "wing-uniform-aileron-le.toml"]
+    assert [p.name for p in SHIPPED] == ["wing-csv-stiffness.toml", "wing-goland.toml",
+                                         "wing-tapered-swept-5-surfaces.toml", "wing-uniform-aileron-le.toml"]
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_shipped_problem_solves_and_writes(path: Path, tmp_path: Path) -> None:
-    """Every point optimal and certified; schedule.csv has the contract's columns; the folder is whole."""
+    """Every point optimal and certified (but those past a wing's flutter margin: excluded-flutter); schedule.csv has
+    the contract's columns; the folder is whole."""
     problem = load_wing_problem(path)
     res = solve_wing(problem)
-    assert set(res.schedule.status_values()) == {"optimal"}
+    assert set(res.schedule.status_values()) == ({"optimal", "excluded-flutter"} if problem.inertia else {"optimal"})
     out = write_wing_result(res, tmp_path / problem.name)
     df = pd.read_csv(out / "schedule.csv")
     assert tuple(df.columns[: len(SCHEDULE_FIRST_COLUMNS)]) == SCHEDULE_FIRST_COLUMNS
@@ -74,8 +75,9 @@ def test_shipped_problem_solves_and_writes(path: Path, tmp_path: Path) -> None:
     pointwise = solve_wing(dataclasses.replace(problem, between_points=False, deflection_rate=None))
     roll = pointwise.schedule.output("roll_moment")
     base = pd.read_csv(out / "baselines.csv")
+    ok = np.isfinite(roll)
     for b, grp in base.groupby("baseline"):
-        assert np.all(roll >= grp["roll_moment_Nm"].to_numpy() * (1 - 1e-7) - 1e-9), b
+        assert np.all(roll[ok] >= grp["roll_moment_Nm"].to_numpy()[ok] * (1 - 1e-7) - 1e-9), b
 
 
 def test_uniform_problem_is_the_closed_form_wing() -> None:
