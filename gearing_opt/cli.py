@@ -178,13 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="problem file giving geometry and hinge coefficients for a stiffness fit")
     k.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
-    fl = sub.add_parser("flutter", parents=[common], help="flutter point, V-g and V-f plots (needs [inertia])",
+    fl = sub.add_parser("flutter", parents=[common], help="flutter point, V-g and V-f plots (needs [inertia], or a wing's inertia keys)",
                         description="p-k flutter analysis with Theodorsen aerodynamics; writes DIR/<name>/flutter/ "
                                     "(vg.csv, flutter.json, vg.png, vf.png). See docs/dynamics.md.")
     fl.add_argument("file", metavar="FILE")
     fl.add_argument("--out", metavar="DIR", default="results", help="output folder (default: results)")
     fl.add_argument("--lambda", dest="lam_range", nargs=2, type=float, metavar=("LO", "HI"), default=None,
-                    help="searched lambda range (default 0.01 to max(3, 2 x the schedule's largest))")
+                    help="searched lambda range (default 0.01 to max(3, 2 x the schedule's largest); a wing file: "
+                         "a q range [Pa], default q_max/200 to q_max = max(1 kPa, 2 x the schedule's largest q))")
     fl.add_argument("--points", type=_positive_int, default=200, help="p-k sweep points (default 200)")
 
     ca = sub.add_parser("cache", parents=[common], help="show or clear the derivative cache",
