@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imported on first use
     from .aero.derivatives import Derivatives
-    from .api import Result, Solution, SurfacesSolution, WingSolution, load, solve
+    from .api import Result, Solution, SurfacesSolution, WingSolution, flutter, load, solve
     from .model import (
         SectionModel,
         StaticResponse,
@@ -36,7 +36,6 @@ if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imp
         FlutterResult,
         FrictionBand,
         computed_flutter_lambda,
-        flutter,
         friction_band,
         incremental_steps,
         simulate,
@@ -97,7 +96,7 @@ _LAZY: dict[str, str] = {
     "FlutterResult": ".dynamics",
     "FrictionBand": ".dynamics",
     "computed_flutter_lambda": ".dynamics",
-    "flutter": ".dynamics",
+    "flutter": ".api",
     "friction_band": ".dynamics",
     "incremental_steps": ".dynamics",
     "simulate": ".dynamics",

@@ -61,8 +61,8 @@ def exclusion_warnings(file: str, lam: np.ndarray, lam_div_eff: float, divergenc
     kinds = ((Status.EXCLUDED_DIVERGENCE, "divergence", (1.0 - m_d) * lam_div_eff / (1.0 + q_margin),
               f"(1 - {m_d:g}) x {div_label} {lam_div_eff:.4g}{unit}{qm}"),
              (Status.EXCLUDED_FLUTTER, "flutter", (1.0 - flutter_margin) * lam_flutter / (1.0 + q_margin),
-              f"(1 - {flutter_margin:g}) x lambda_F {lam_flutter:.4g}" + (f", {flutter_source}" if flutter_source
-                                                                              else "") + qm))
+              f"(1 - {flutter_margin:g}) x {'q_F' if variable == 'q' else 'lambda_F'} {lam_flutter:.4g}{unit}"
+              + (f", {flutter_source}" if flutter_source else "") + qm))
     out = []
     for kind, what, edge, formula in kinds:
         hit = status == kind

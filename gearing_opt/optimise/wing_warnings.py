@@ -26,8 +26,15 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     (:mod:`gearing_opt.unstated`: a servo stiffness -> rigid, a torque limit -> none)."""
     system = wing_system(problem.model)
     q_d = system.divergence_pressure()
-    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", math.inf, 0.0,
-                             q_margin=problem.q_margin, variable="q", unit=" Pa")
+    q_f = math.inf
+    if problem.inertia is not None:
+        from ..wing.flutter import wing_flutter  # the unsteady model only for a wing that has inertia keys
+
+        q_f = wing_flutter(problem).limit_lambda
+    out = exclusion_warnings(problem.file, problem.q, q_d, problem.divergence_margin, "q_D", q_f,
+                             problem.flutter_margin if math.isfinite(q_f) else 0.0,
+                             "from the wing's inertia (natural modes, Theodorsen, p-k)" if math.isfinite(q_f)
+                             else "", q_margin=problem.q_margin, variable="q", unit=" Pa")
     limited = {lim.output for lim in problem.limits}
     nose_free = sorted({problem.model.names[j] for j, _, name in le_incidence_strips(problem.model)
                         if name not in limited})
@@ -46,7 +53,7 @@ def _parallel_limits(problem: WingProblem, system: LinearAeroelasticSystem, q_d:
     """The lines of :func:`wing_warnings` for limits parallel to the objective."""
     out: list[str] = []
     out_name = {"max-roll": "roll_moment", "max-lift": "lift"}.get(problem.objective)
-    if out_name is None:
+    if out_name is None or len(problem.model.names) < 2:  # one surface: every map is parallel, the optimum unique
         return out
     inc = included_points(problem.q, q_d, problem.divergence_margin, problem.q_margin)
     if not np.any(inc):
