@@ -156,7 +156,7 @@ def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
 
 
 def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", list["GainRow"]]:
-    from .report import derived_numbers, gain_rows
+    from .report import derived_numbers, gain_rows, section_summary_entries
 
     problem, schedule = result.problem, result.schedule
     summary = dict(result.summary)
@@ -169,6 +169,7 @@ def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", 
         summary.setdefault(f.name, getattr(derived, f.name))
     summary["gains"] = [dataclasses.asdict(g) for g in gains]
     summary["status_counts"] = {k: int(v) for k, v in schedule["status"].astype(str).value_counts().items()}
+    summary.update(section_summary_entries(problem, summary, schedule, gains))
     return summary, derived, gains
 
 

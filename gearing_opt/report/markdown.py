@@ -11,37 +11,19 @@ import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
+from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, headline_markdown,
+                       headline_summary, normal_rate_cost,
+                       table)
 from .tables import DerivedNumbers, GainRow, first_reversal
-from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, q_margin_clause, Landmarks, landmarks, one_minus, valid_range, weak_guard_advice
+from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
 
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["report_markdown", "index_markdown", "fmt"]
+__all__ = ["report_markdown", "index_markdown", "fmt", "section_headline", "section_summary_entries"]
 
 
-def fmt(x: Any, digits: int = 4) -> str:
-    """A number for a table: ``%.{digits}g``, inf as ``inf``, nan/None as an em dash."""
-    if x is None:
-        return "—"
-    if isinstance(x, str):
-        return x
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    if math.isnan(v):
-        return "—"
-    if math.isinf(v):
-        return "∞" if v > 0 else "−∞"
-    return f"{v:.{digits}g}"
-
-
-def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    for row in rows:
-        lines.append("| " + " | ".join(fmt(v) for v in row) + " |")
-    return "\n".join(lines)
+_table = table
 
 
 def _deg(x: float | None) -> str:
@@ -61,6 +43,7 @@ def _problem_section(p: "Problem") -> list[str]:
     out = [
         "## The problem",
         "",
+        *([p.description, ""] if p.description else []),
         f"- File: `{p.path.name if p.path else '—'}`; objective **{sch.objective}**, solver `{sch.solver}`.",
         f"- Schedule: {sch.points} points, {var} from {sch.low:g} to {sch.high:g}{unit}.",
         f"- Section: c = {s.chord:g} m, s = {s.span:g} m, k_alpha = {s.k_alpha:g} N m/rad, k_h = {s.k_h:g} N/m, "
@@ -191,28 +174,6 @@ def _newton(x: float) -> str:
     return fmt(0.0 if abs(x) < 1e-9 else x)
 
 
-def _headline(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
-    """Two sentences a reader takes away: the lift the schedule reaches, what it gains over the TE-only
-    wing, and where that wing and the schedule reverse."""
-    ok = schedule[schedule["status"] == Status.OPTIMAL]
-    if ok.empty:
-        return ["**In short:** no grid point has an optimal schedule (see Status)."]
-    lam = ok["lambda"].to_numpy(float)
-    lift = ok["lift_N"].to_numpy(float)
-    text = (f"**In short:** over lambda {fmt(lam.min())} to {fmt(lam.max())} ({len(ok)} of {len(schedule)} points "
-            f"optimal) the schedule's lift is {_newton(lift.min())} to {_newton(lift.max())} N.")
-    te_only = next((g for g in gains if g.r == 0.0), None)
-    if te_only is not None:
-        text += (f" Against the TE-only wing (r = 0, its stick reversed where that lifts more) it gains "
-                 f"{fmt(te_only.mean_gain_N)} N on average "
-                 f"(at least {_newton(te_only.min_gain_N)} N); that wing reverses at lambda = "
-                 f"{_reversal(te_only.lambda_reversal)}")
-        sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-        text += ("; the schedule does not reverse on the grid." if math.isnan(sched_rev)
-                 else f", the schedule at lambda = {fmt(sched_rev)}.")
-    return [text]
-
-
 def _reversal(x: float, none: str = "never") -> str:
     v = float(x)
     return none if (math.isnan(v) or math.isinf(v) or v <= 0) else fmt(v)
@@ -271,81 +232,19 @@ def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any
     return out
 
 
-_ENDS = VALID_RANGE_ENDS  # one definition (report/validity.py), shared with the [[surface]] report
-
-
-def _validity_paragraph(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any],
-                        marks: Landmarks) -> list[str]:
-    """The report's first paragraph: where the schedule is valid, why it ends there, and what lies beyond."""
-    vr = valid_range(schedule, summary)
-    if vr.ends_by == "no-valid-point" or not math.isfinite(vr.lambda_high):
-        return ["**Valid range:** none: no grid point has an optimal schedule (see Status)."]
-    from ..model.conversions import velocity_from_lambda
-
-    u_lo, u_hi = (float(v) for v in velocity_from_lambda(problem.section, [vr.lambda_low, vr.lambda_high]))
-    why = _ENDS.get(vr.ends_by, vr.ends_by).format(m=marks.divergence_margin, lim=fmt(marks.divergence_limit),
-                                                    mf=marks.flutter_margin, flim=fmt(marks.flutter_limit))
-    why += q_margin_clause(vr.ends_by, problem.limits.q_margin)
-    text = (f"**Valid range:** the schedule is valid for lambda = {fmt(vr.lambda_low)} to {fmt(vr.lambda_high)} "
-            f"(U = {u_lo:.3g} to {u_hi:.3g} m/s); it ends there because {why}.")
-    lde = marks.lambda_divergence_effective
-    text += (f" Divergence: lambda_DIV effective ({marks.effective_label}) = {fmt(lde)}."
-             if math.isfinite(lde) else " Divergence: none at q > 0 (lambda_DIV effective = ∞).")
-    lf = marks.lambda_flutter
-    if math.isfinite(lf):
-        text += f" Flutter: lambda_F = {fmt(lf)}" + (f" ({marks.flutter_source})" if marks.flutter_source else "")
-        above = vr.lambda_high > marks.flutter_limit * (1 + 1e-12)
-        text += (f"; points above (1 - {marks.flutter_margin:g}) lambda_F = {fmt(marks.flutter_limit)} are static "
-                 "predictions only, which the static model cannot check." if above else
-                 f", beyond the valid range (margin {marks.flutter_margin:g} on q).")
-    elif marks.flutter_source:
-        text += " Flutter: " + _no_flutter_found(problem, marks.flutter_source) + "."
-    if marks.flutter_source:
-        text += _flutter_basis_sentence(problem, summary.get("flutter"))
-    else:
-        text += (" Flutter: unknown. The static model cannot see flutter; no flutter point is given "
-                 "(`[limits] flutter_lambda`), so "
-                 "the whole range is a static prediction that a flutter analysis must confirm.")
-    viol = summary.get("between_points_max_violation")
-    if viol is not None:
-        try:
-            v = float(viol)
-            where = ("Between grid points and across each point's q-margin range" if problem.limits.q_margin > 0
-                     else "Between grid points")
-            text += (f" {where} (commands interpolated linearly, dense check) the largest limit "
-                     f"violation is {v:.3g} (relative to the limit).")
-        except (TypeError, ValueError):
-            pass
-    elif problem.schedule.points > 1:
-        text += " The limits are certified at the grid points only."
-    return [text]
-
-
-#: a continuity shortfall s* at or above this is reported as a warning (the guarantee is weak)
-GUARD_WARN = 0.5
 #: above this s* the floors hold points enough for the shadow-price caveat (below it the floors are within
 #: 0.1 % of each point's optimum and the prices are the pointwise ones to that order)
 SHADOW_CAVEAT = 1e-3
 
 
 def _guard_sentence(summary: Mapping[str, Any]) -> str:
-    """The continuity guard's sentence (``continuity_shortfall`` s*), or "" where not guarded or s* = 0."""
+    """The continuity guard's sentence (:func:`~.validity.shortfall_sentence`), "" where not guarded, s* = 0 or
+    nothing couples the points."""
     s = _f(summary.get("continuity_shortfall"))
     if not math.isfinite(s) or s <= 1e-9:
         return ""
     at = _f(summary.get("continuity_shortfall_lambda"))
-    where = f", reached at lambda = {fmt(at)}" if math.isfinite(at) else ""
-    own = "its limits and q margin only" if _f(summary.get("q_margin")) > 0 else "its limits at the point only"
-    floor = (f"Every point reaches at least (1 - s*) = {one_minus(s)} of its own pointwise optimum ({own}, no "
-             f"coupling rows; s* = `continuity_shortfall` = {s:.3g}{where})")
-    if s >= GUARD_WARN:
-        return (f"**Warning:** {floor}, then the total is maximised. A shortfall this large (a point whose optimum "
-                "is near zero, or a rate the surfaces cannot follow) makes this guarantee weak: "
-                f"{weak_guard_advice(summary)}. It bounds the loss against each point's own optimum, not the margin "
-                "over each fixed gearing.")
-    return (f"{floor}: the schedule first gives up as little as it can at its worst point, then maximises the "
-            "total. It bounds the loss against each point's own optimum, not the margin over each fixed gearing: "
-            "the gains table's least gain may be negative where a baseline needs no continuity to do well.")
+    return shortfall_sentence(summary, f"lambda = {fmt(at)}" if math.isfinite(at) else "its worst point")
 
 
 def _rate_key(problem: Problem) -> str:
@@ -502,11 +401,9 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     figures : sequence of (file name under ``figures/``, caption); empty with ``--no-figures``
     """
     marks = landmarks(problem, {**_derived_summary(derived), **summary})
-    lines = [f"# {problem.name}", ""]
-    lines += _validity_paragraph(problem, schedule, summary, marks) + [""]
-    if problem.description:
-        lines += [problem.description, ""]
-    lines += _headline(schedule, gains) + [""]
+    head = section_headline(problem, summary, schedule, gains, marks)
+    lines = [f"# {problem.name}", "", *headline_markdown(head), "", _prose(problem, head), ""]
+    lines += _validity_section(problem, summary, marks) + [""]
     lines += _problem_section(problem) + [""] + _derived_section(derived, marks, problem) + [""]
     lines += _gains_section(schedule, gains) + [""]
     if problem.schedule.deflection_rate is not None:
@@ -534,6 +431,76 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
               + ("`scenarios.csv` (each robust scenario), " if problem.schedule.objective == "robust-max-lift" else "")
               + "`summary.json` (derived numbers, solver status, versions).", ""]
     return "\n".join(lines)
+
+
+def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+                     gains: Sequence[GainRow], marks: Landmarks | None = None) -> Headline:
+    """The headline figures of a te/le result (:mod:`.headline`): lambda [-], lift gains [N]."""
+    from ..model.conversions import velocity_from_lambda
+
+    marks = marks or landmarks(problem, summary)
+    vr = valid_range(schedule, summary)
+    ok = vr.ends_by != "no-valid-point" and math.isfinite(vr.lambda_high)
+    speed = (tuple(float(v) for v in velocity_from_lambda(problem.section, [vr.lambda_low, vr.lambda_high]))
+             if ok else None)
+    ends = (ends_text(vr.ends_by, LAMBDA, (marks.divergence_margin, marks.divergence_limit, "lambda_DIV effective"),
+                      (marks.flutter_margin, marks.flutter_limit, "lambda_F"), problem.limits.q_margin)
+            if ok else "no grid point has an optimal schedule (see Status)")
+    known = bool(marks.flutter_source) or math.isfinite(marks.lambda_flutter)
+    source = (_no_flutter_found(problem, marks.flutter_source) if marks.flutter_source
+              and not math.isfinite(marks.lambda_flutter) else marks.flutter_source or "given")
+    lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
+    scale = float(np.nanmax(np.abs(lift), initial=0.0))
+    at = summary.get("continuity_shortfall_lambda")
+    good = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy() & np.isfinite(lift)
+    return Headline(
+        axis=LAMBDA, low=vr.lambda_low if ok else math.nan, high=vr.lambda_high if ok else math.nan,
+        ends_by=vr.ends_by, ends=ends, velocity=speed,  # type: ignore[arg-type]
+        divergence=marks.lambda_divergence_effective, divergence_basis=f"effective: {marks.effective_label}",
+        flutter=marks.lambda_flutter if known else None,
+        flutter_source=source if known else "the static model cannot see flutter: no flutter point is given "
+                                            "(`[limits] flutter_lambda`, `[inertia]`)",
+        flutter_limit=marks.flutter_limit, reference="te", reversal_reference=marks.lambda_reversal_r0,
+        reversal_basis="Eq. 7, the TE-only wing (r = 0), rigid servos", gain_quantity="lift", gain_unit="N",
+        schedule_range=(float(lift[good].min()), float(lift[good].max())) if good.any() else (math.nan, math.nan),
+        points=(int(good.sum()), len(schedule)),
+        gains=tuple(Gain(g.gearing, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
+                    for g in gains),
+        binding=binding_limits(schedule["lambda"].to_numpy(float), schedule["active_constraints"].tolist()),
+        shortfall=None if summary.get("continuity_shortfall") is None else _f(summary["continuity_shortfall"]),
+        shortfall_at=None if at is None else _f(at),
+        rate_cost=normal_rate_cost(summary.get("rate_cost"), LAMBDA, max(1e-5 * scale, 1e-9)))
+
+
+def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+                            gains: Sequence[GainRow]) -> dict[str, Any]:
+    """summary.json's ``headline`` and ``continuity`` of a te/le result (the keys every kind has, :mod:`.headline`)."""
+    head = section_headline(problem, summary, schedule, gains)
+    rate = problem.schedule.deflection_rate
+    return {"headline": headline_summary(head),
+            "continuity": continuity_entry(LAMBDA, summary, None if rate is None else math.degrees(rate),
+                                           head.rate_cost, head.shortfall_at)}
+
+
+def _prose(problem: "Problem", head: Headline) -> str:
+    """What the model is and the one caveat that matters (:func:`~.headline.caveat`)."""
+    sch = problem.schedule
+    servos = "rigid servos" if problem.actuators.rigid else "compliant servos"
+    return (f"A typical section with a trailing- and a leading-edge surface ({servos}, `{problem.derivatives.source}` "
+            f"derivatives, `{problem.aero.lift_model}` lift), scheduled over lambda = q S c / k_alpha: objective "
+            f"`{sch.objective}`, solver `{sch.solver}`, {sch.points} points. "
+            + caveat(head, "The model is static and quasi-steady: it holds for slow changes of q, its derivatives only "
+                           "where the flow stays attached (the |alpha| and incidence limits)."))
+
+
+def _validity_section(problem: "Problem", summary: Mapping[str, Any], marks: Landmarks) -> list[str]:
+    """What holds between grid points (:func:`~.validity.continuity_sentence`) and the flutter basis."""
+    rate = problem.schedule.deflection_rate
+    text = continuity_sentence(summary, "lambda", "" if rate is None else
+                               f"{fmt(math.degrees(rate))} deg per unit lambda")
+    if marks.flutter_source:
+        text += _flutter_basis_sentence(problem, summary.get("flutter"))
+    return ["## Validity", "", text.strip()]
 
 
 def _derived_summary(d: DerivedNumbers) -> dict[str, Any]:

@@ -10,7 +10,7 @@ Degrees appear only here and in columns ending ``_deg``.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -23,12 +23,13 @@ from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
-from .markdown import fmt
+from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
+                       headline_markdown, headline_summary, normal_rate_cost)
 from .tables import first_reversal
-from .validity import BASELINE_RATE_NOTE, VALID_RANGE_ENDS, Landmarks, continuity_sentence, q_margin_clause, shortfall_sentence
+from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
 
 __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
-           "continuity_summary", "SurfacesGain", "surfaces_gains", "robust_summary", "shortfall_summary"]
+           "continuity_summary", "surfaces_headline", "SurfacesGain", "surfaces_gains", "robust_summary", "shortfall_summary"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class SurfacesGain:
     stick_reversed_from : float    first grid lambda flown with ``stick = -1``, nan if never [-]
     mean_gain_N, min_gain_N : float   mean and least L_schedule - L_baseline [N] over the points compared
     points : int                   grid points where the schedule is optimal and both lifts are finite
+    max_gain_N : float             largest L_schedule - L_baseline [N]
+    lambda_min_gain, lambda_max_gain : float   where the least and largest gain are [-]
     """
 
     baseline: str
@@ -56,6 +59,9 @@ class SurfacesGain:
     mean_gain_N: float
     min_gain_N: float
     points: int
+    max_gain_N: float = math.nan
+    lambda_min_gain: float = math.nan
+    lambda_max_gain: float = math.nan
 
 
 def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
@@ -71,12 +77,14 @@ def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
         both = ok & np.isfinite(bl)
         diff = lift[both] - bl[both]
         rev = lam[b.stick < 0]
+        ext = gain_of(b.label, lam, np.where(both, lift - bl, np.nan))
         out.append(SurfacesGain(baseline=b.label, gearing=g, r=0.0 if b.label == f"{p.reference} alone" else None,
                                 lambda_reversal=gearing_reversal_lambda(p, g, res.lambda_divergence),
                                 first_reversal=first_reversal(lam, np.where(np.isfinite(b.stick), b.stick, 1.0) * bl),
                                 stick_reversed_from=float(rev.min()) if rev.size else math.nan,
                                 mean_gain_N=float(diff.mean()) if diff.size else math.nan,
-                                min_gain_N=float(diff.min()) if diff.size else math.nan, points=int(diff.size)))
+                                min_gain_N=float(diff.min()) if diff.size else math.nan, points=int(diff.size),
+                                max_gain_N=ext.maximum, lambda_min_gain=ext.min_at, lambda_max_gain=ext.max_at))
     return out
 
 
@@ -149,11 +157,16 @@ def shortfall_summary(res: SurfacesResult) -> dict[str, Any]:
 
 
 def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
-    """``summary.json`` of an n-surface result (SI; lambdas [-])."""
+    """``summary.json`` of an n-surface result (SI; lambdas [-]), with the ``headline`` and ``continuity`` entries
+    every kind has (:mod:`.headline`)."""
     p = res.problem
     marks = surfaces_landmarks(res)
     lp = res.lp
-    return {**continuity_summary(res),"name": p.name, "objective": p.objective, "surfaces": list(p.names), "reference": p.reference,
+    cont = continuity_summary(res)
+    head = surfaces_headline(res, cont)
+    return {**cont, "headline": headline_summary(head),
+            "continuity": continuity_entry(LAMBDA, cont, cont["deflection_rate_deg"], head.rate_cost, head.shortfall_at),
+            "name": p.name, "objective": p.objective, "surfaces": list(p.names), "reference": p.reference,
             "lambda_divergence": res.lambda_divergence, "lambda_flutter": marks.lambda_flutter,
             "lambda_reversal_reference_only": marks.lambda_reversal_r0,
             "lambda_reversal_r0": marks.lambda_reversal_r0,  # the same: every other surface at rest (index.csv)
@@ -204,16 +217,10 @@ def _surfaces_section(res: SurfacesResult) -> list[str]:
 
 
 def _landmarks_section(res: SurfacesResult) -> list[str]:
-    m = surfaces_landmarks(res)
-    p = res.problem
-    sec = p.section
-    lines = ["## Section and landmarks", "",
+    sec = res.problem.section
+    lines = ["## Section", "",
              f"chord {fmt(sec.chord)} m, span {fmt(sec.span)} m, k_alpha {fmt(sec.k_alpha)} N m/rad, "
              f"e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha {fmt(sec.cm_alpha)} /rad.", "",
-             f"- lambda_DIV ({m.effective_label if res.scenarios else 'the section' + chr(39) + 's system'}, servos as "
-             f"given): {fmt(m.lambda_divergence)}",
-             f"- lambda_REV of `{p.reference}` alone (rigid servo): {fmt(m.lambda_reversal_r0)}",
-             f"- lambda_F ([limits] flutter_lambda): {fmt(m.lambda_flutter)}",
              f"- statuses: {', '.join(f'{k} {v}' for k, v in _count(res.status).items())}", ""]
     return lines
 
@@ -230,31 +237,44 @@ def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> list[str]:
     return ["## Schedule", "", *_table(header, rows), ""]
 
 
-def _validity_paragraph(res: SurfacesResult, summary: dict[str, Any]) -> str:
-    """The report's first paragraph (as the te/le report's): where the schedule is valid and why it ends,
-    divergence and flutter, and what holds between points (:func:`~.validity.continuity_sentence`)."""
+def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headline:
+    """The headline figures of an n-surface result (:mod:`.headline`): lambda [-], lift gains [N]."""
     p, m = res.problem, surfaces_landmarks(res)
     vr = summary["valid_range"]
+    ok = vr["lambda_high"] is not None
+    u = {float(lv): float(v) for lv, v in zip(p.lambdas, p.velocity)}
+    lift = res.output("lift")
+    good = np.array([st == Status.OPTIMAL for st in res.status]) & np.isfinite(lift)
+    lf = m.lambda_flutter
+    at = summary.get("continuity_shortfall_lambda")
+    return Headline(
+        axis=LAMBDA, low=float(vr["lambda_low"]) if ok else math.nan, high=float(vr["lambda_high"]) if ok else math.nan,
+        ends_by=vr["ends_by"], velocity=(u[vr["lambda_low"]], u[vr["lambda_high"]]) if ok else None,
+        ends=ends_text(vr["ends_by"], LAMBDA, (m.divergence_margin, m.divergence_limit, "lambda_DIV"),
+                       (m.flutter_margin, m.flutter_limit, "lambda_F"), p.q_margin)
+        if ok else f"every grid point is excluded ({vr['ends_by']})",
+        divergence=m.lambda_divergence, divergence_basis=m.effective_label + ", servos as given",
+        flutter=lf if math.isfinite(lf) else None,
+        flutter_source=m.flutter_source if math.isfinite(lf) else "the static model cannot see flutter: no flutter "
+                                                                 "point is given (`[limits] flutter_lambda`)",
+        flutter_limit=m.flutter_limit, reference=p.reference, reversal_reference=m.lambda_reversal_r0,
+        reversal_basis="every other surface at rest, rigid servo (Eq. 7 for a TE reference)",
+        gain_quantity="lift", gain_unit="N",
+        schedule_range=(float(lift[good].min()), float(lift[good].max())) if good.any() else (math.nan, math.nan),
+        points=(int(good.sum()), len(res.status)),
+        gains=tuple(Gain(g.baseline, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
+                    for g in surfaces_gains(res)),
+        binding=binding_limits(p.lambdas, [";".join(a) for a in res.active]),
+        shortfall=summary.get("continuity_shortfall"), shortfall_at=None if at is None else float(at),
+        rate_cost=normal_rate_cost(summary.get("rate_cost"), LAMBDA,
+                                   1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)))
+
+
+def _validity_section(res: SurfacesResult, summary: Mapping[str, Any]) -> list[str]:
+    """What holds between grid points (:func:`~.validity.continuity_sentence`) and any unlimited surface."""
     rate = summary["deflection_rate_deg"]
     cont = continuity_sentence(summary, "lambda", "" if rate is None else f"{fmt(rate)} deg per unit lambda")
-    if vr["lambda_high"] is None:
-        return f"**Valid range:** none: every grid point is excluded ({vr['ends_by']}). {cont}"
-    u = {float(lv): float(v) for lv, v in zip(p.lambdas, p.velocity)}
-    why = VALID_RANGE_ENDS.get(vr["ends_by"], vr["ends_by"]).format(
-        m=m.divergence_margin, lim=fmt(m.divergence_limit), mf=m.flutter_margin, flim=fmt(m.flutter_limit))
-    why += q_margin_clause(vr["ends_by"], p.q_margin)
-    text = (f"**Valid range:** the schedule is valid for lambda = {fmt(vr['lambda_low'])} to "
-            f"{fmt(vr['lambda_high'])} (U = {u[vr['lambda_low']]:.3g} to {u[vr['lambda_high']]:.3g} m/s); it ends "
-            f"there because {why}.")
-    ld = m.lambda_divergence
-    text += (f" Divergence: lambda_DIV (the section's system, servos as given) = {fmt(ld)}." if math.isfinite(ld)
-             else " Divergence: none at q > 0.")
-    lf = m.lambda_flutter
-    text += (f" Flutter: lambda_F = {fmt(lf)} ([limits] flutter_lambda), margin {m.flutter_margin:g} on q."
-             if math.isfinite(lf) else " Flutter: unknown. The static model cannot see flutter; no flutter point "
-             "is given (`[limits] flutter_lambda`), so the whole range is a static prediction that a flutter "
-             "analysis must confirm.")
-    return f"{text} {cont}" + _unlimited_sentence(res)
+    return ["## Validity", "", cont + _unlimited_sentence(res), ""]
 
 
 def _unlimited_sentence(res: SurfacesResult) -> str:
@@ -356,13 +376,16 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
     """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
     p = res.problem
-    lift = schedule["lift_N"].to_numpy(float)
-    ok = np.isfinite(lift)
-    best = f"largest lift {fmt(float(np.max(lift[ok])))} N" if ok.any() else "no solved point"
     summary = continuity_summary(res)
-    out = [f"# {p.name}", "", _validity_paragraph(res, summary), "", p.description, "",
-           f"Objective `{p.objective}`, {len(p.surfaces)} surfaces, gearings relative to `{p.reference}`; {best}.", "",
-           *_surfaces_section(res), *_landmarks_section(res), *_rate_cost_lines(summary, res.output("lift"))]
+    head = surfaces_headline(res, summary)
+    prose = (f"{len(p.surfaces)} control surfaces ({', '.join(f'`{n}`' for n in p.names)}) on one typical section, "
+             f"gearings relative to `{p.reference}`, scheduled over lambda = q S c / k_alpha: objective "
+             f"`{p.objective}`, {len(p.lambdas)} points. "
+             + caveat(head, "The derivatives superpose linearly (attached flow): the |alpha|, incidence and deflection "
+                            "limits are what keep them valid."))
+    out = [f"# {p.name}", "", *headline_markdown(head), "", prose, "", *_validity_section(res, summary),
+           "## The problem", "", p.description, "", *_surfaces_section(res), *_landmarks_section(res),
+           *_rate_cost_lines(summary, res.output("lift"))]
     if captions:
         out += ["## Figures", ""]
         out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]

@@ -60,6 +60,8 @@ class GainRow:
     mean_gain_N, min_gain_N : float  mean and minimum of L_schedule - L_baseline over the grid
                                      points where both are defined [N]
     points : int             number of grid points compared
+    max_gain_N : float       largest L_schedule - L_baseline there [N]
+    lambda_min_gain, lambda_max_gain : float   the grid lambdas of the least and largest gain [-]
     """
 
     gearing: str
@@ -70,6 +72,9 @@ class GainRow:
     min_gain_N: float
     points: int
     stick_reversed_from: float = math.nan
+    max_gain_N: float = math.nan
+    lambda_min_gain: float = math.nan
+    lambda_max_gain: float = math.nan
 
 
 def gearing_label(value: Any) -> str:
@@ -184,6 +189,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         j = order[pos] if s_sorted.size else np.zeros(0, dtype=int)
         hit = (s_lam[j] == b_lam) & s_ok[j] & np.isfinite(b_lift) if s_sorted.size else np.zeros(0, bool)
         diff = s_lift[j[hit]] - b_lift[hit]
+        at = b_lam[hit]
         rows.append(GainRow(
             gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
             first_reversal=first_reversal(b_lam, np.where(np.isfinite(b_stick), b_stick, 1.0) * b_lift),
@@ -191,5 +197,8 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
             min_gain_N=float(diff.min()) if diff.size else math.nan,
             points=int(diff.size),
             stick_reversed_from=float(reversed_at.min()) if reversed_at.size else math.nan,
+            max_gain_N=float(diff.max()) if diff.size else math.nan,
+            lambda_min_gain=float(at[np.argmin(diff)]) if diff.size else math.nan,
+            lambda_max_gain=float(at[np.argmax(diff)]) if diff.size else math.nan,
         ))
     return rows

@@ -23,6 +23,7 @@ import os
 import shutil
 import uuid
 from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
@@ -31,10 +32,12 @@ from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
+from .headline import (PRESSURE, Headline, binding_limits, caveat, continuity_entry, ends_text, gain_of,
+                       headline_markdown, headline_summary, normal_rate_cost)
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
-           "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
+           "wing_report_markdown", "wing_headline", "render_wing_result", "wing_tables", "wing_summary",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
 #: the aerodynamic model of each ``[wing] aerodynamics`` (and strip theory's ``lift_slope``) and what it
@@ -252,40 +255,92 @@ def _reversal(x: float) -> str:
 
 
 def validity_sentence(res: WingResult) -> str:
-    """The report's first sentence: q_D, each surface's roll reversal alone, the range solved."""
-    p, qd = res.problem, res.divergence_pressure
+    """The roll reversal of each surface alone ("none below q_D" where it lies beyond divergence)."""
     rev = "; ".join(f"{b.label[:-6]} {_reversal(b.reversal_pressure)}" + (" Pa" if math.isfinite(b.reversal_pressure)
                                                                            else "")
                     for b in res.baselines if b.label.endswith(" alone"))
-    edge = (1.0 - p.divergence_margin) * qd
-    valid = (f"points up to (1 - {p.divergence_margin:g}) q_D = {edge:.5g} Pa are solved, those above are excluded"
-             if math.isfinite(qd) else "every point is solved")
-    if math.isfinite(qd) and p.q_margin > 0:
-        valid = (f"points whose q (1 + q_margin) = q (1 + {p.q_margin:g}) is up to (1 - {p.divergence_margin:g}) q_D "
-                 f"= {edge:.5g} Pa are solved, those above are excluded")
-    return (f"Divergence at q_D = {_fmt(qd)} Pa" + ("" if math.isfinite(qd) else " (none)") +
-            f"; roll reversal of each surface alone: {rev}; {valid}.")
+    return f"Roll reversal of each surface alone: {rev}." if rev else ""
+
+
+def _baseline_gains(res: WingResult) -> tuple[str, str, list[np.ndarray]]:
+    """(quantity, unit, per baseline the gain at each point): the schedule's roll minus the baseline's [N m]
+    (max-roll, max-lift, min-load: the roll gains.csv compares); min-effort: the baseline's effort at the roll
+    target minus the schedule's [deg] (NaN where it does not reach it)."""
+    ok = np.array([st == "optimal" for st in res.schedule.status_values()])
+    if res.problem.objective == "min-effort" and res.target is not None:
+        names = res.problem.model.names
+        effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
+        base, _ = _baseline_efforts(res)
+        return "effort", "deg", [np.where(ok, np.degrees(base[:, k] - effort), np.nan)
+                                 for k in range(len(res.baselines))]
+    roll = res.schedule.output("roll_moment")
+    return "roll", "N m", [np.where(ok & np.isfinite(b.roll), roll - b.roll, np.nan) for b in res.baselines]
+
+
+def wing_headline(res: WingResult, summary: Mapping[str, Any]) -> Headline:
+    """The headline figures of a wing result (:mod:`.headline`): q [Pa]; ``summary`` the wing summary
+    (its ``q_flutter_Pa``, ``flutter_source`` and ``flutter_margin`` where a flutter point is known)."""
+    p, qd = res.problem, res.divergence_pressure
+    vr = summary["valid_range"]
+    lo, hi = vr["dynamic_pressure_low_Pa"], vr["dynamic_pressure_high_Pa"]
+    ok = hi is not None
+    u = dict(zip(p.q.tolist(), p.velocity.tolist()))
+    qf = summary.get("q_flutter_Pa")
+    qf = None if qf is None else float(qf)
+    mf = float(summary.get("flutter_margin", 0.0) or 0.0)
+    flim = math.inf if qf is None else (1.0 - mf) * qf
+    quantity, unit, gains = _baseline_gains(res)
+    value = (np.sum(np.abs(np.degrees(np.stack([res.schedule.output(n) for n in p.model.names], axis=1))), axis=1)
+             if quantity == "effort" else res.schedule.output("roll_moment"))
+    good = np.array([st == "optimal" for st in res.schedule.status_values()]) & np.isfinite(value)
+    ref = next((b for b in res.baselines if b.label == f"{p.reference} alone"), None)
+    at = summary.get("continuity_shortfall_dynamic_pressure_Pa")
+    roll = res.schedule.output("roll_moment")
+    return Headline(
+        axis=PRESSURE, low=float(lo) if ok else math.nan, high=float(hi) if ok else math.nan, ends_by=vr["ends_by"],
+        ends=ends_text(vr["ends_by"], PRESSURE, (p.divergence_margin, (1 - p.divergence_margin) * qd, "q_D"),
+                       (mf, flim, "q_F"), p.q_margin) if ok else f"every point is excluded ({vr['ends_by']})",
+        velocity=(u[lo], u[hi]) if ok else None, divergence=qd,
+        divergence_basis="the wing's system, servos as given" + (f" (U = {math.sqrt(2 * qd / p.air_density):.4g} m/s"
+                                                                 f" at rho = {p.air_density:g}); points above (1 - "
+                                                                 f"{p.divergence_margin:g}) q_D = "
+                                                                 f"{PRESSURE.num((1 - p.divergence_margin) * qd)} are "
+                                                                 "excluded" if math.isfinite(qd) else ""),
+        flutter=qf, flutter_source=str(summary.get("flutter_source") or "") if qf is not None else
+        "the static model cannot see flutter: no flutter point is given",
+        flutter_limit=flim, reference=p.reference,
+        reversal_reference=math.inf if ref is None else float(ref.reversal_pressure),
+        reversal_basis="roll reversal, every other surface at rest", gain_quantity=quantity, gain_unit=unit,
+        schedule_range=(float(value[good].min()), float(value[good].max())) if good.any() else (math.nan, math.nan),
+        points=(int(good.sum()), len(p.q)),
+        gains=tuple(gain_of(b.label, p.q, g) for b, g in zip(res.baselines, gains)),
+        binding=binding_limits(p.q, [";".join(a) for a in res.schedule.active]),
+        shortfall=summary.get("continuity_shortfall"), shortfall_at=None if at is None else float(at),
+        rate_cost=normal_rate_cost(summary.get("rate_cost"), PRESSURE,
+                                   1e-6 * max(float(np.nanmax(np.abs(roll), initial=0.0)), 1e-9)))
 
 
 def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     """report.md: the wing, its surfaces, divergence and reversal pressures, the schedule and the gains."""
     p, m = res.problem, res.problem.model
     g = m.geometry
-    rho = p.air_density
-    qd = res.divergence_pressure
     cont = continuity_summary(res)
     rate = cont["deflection_rate_deg_per_kPa"]
-    lines = [f"# {p.name}: wing gearing schedule", "",
-             validity_sentence(res) + " " + continuity_sentence(cont, "q", "" if rate is None else
-                                                                f"{rate:.4g} deg per kPa of q"), "",
-             p.description.strip(), "",
-             "## Wing", "",
+    head = wing_headline(res, _summary_core(res))
+    prose = (f"A {m.stations}-element beam wing ({'strip theory' if m.aerodynamics == 'strip' else m.aerodynamics}) "
+             f"with {len(m.surfaces)} control surfaces, gearings relative to `{p.reference}`, scheduled over the "
+             f"dynamic pressure q: objective `{p.objective}`, {p.q.shape[0]} points; roll moments of one half-wing. "
+             + caveat(head, "Strip theory ignores the spanwise induced downwash (docs/wing.md)." if m.aerodynamics
+                      == "strip" else "The aerodynamics are linear (attached flow, small angles)."))
+    lines = [f"# {p.name}", "", *headline_markdown(head), "", prose, "",
+             "## Validity", "",
+             " ".join(t for t in (validity_sentence(res), continuity_sentence(cont, "q", "" if rate is None else
+                                                                                f"{rate:.4g} deg per kPa of q")) if t),
+             "", "## Wing", "", p.description.strip(), "",
              f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
              f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
              + _AERO_SENTENCE[m.aerodynamics if m.lift_slope == "2d" else f"{m.aerodynamics}-{m.lift_slope}"]
              .format(m=m, k=lift_factor(m)),
-             f"- divergence pressure {_fmt(qd)} Pa" + (f" (U = {math.sqrt(2 * qd / rho):.4g} m/s at rho = {rho:g})"
-                                                        if math.isfinite(qd) else ""),
              f"- objective `{p.objective}`, reference surface `{p.reference}`, {p.q.shape[0]} points from "
              f"{p.q[0]:.4g} to {p.q[-1]:.4g} Pa; points above (1 - {p.divergence_margin:g}) q_div are excluded", "",
              "| surface | edge | chord fraction | span (eta) | cl [1/rad] | cm [1/rad] | servo | torque limit [N m] |",
@@ -390,7 +445,18 @@ def wing_tables(res: WingResult) -> dict[str, pd.DataFrame]:
 
 
 def wing_summary(res: WingResult) -> dict[str, object]:
-    """``summary.json`` of a wing result (SI; non-finite floats as floats here, as strings in the file)."""
+    """``summary.json`` of a wing result (SI; non-finite floats as floats here, as strings in the file), with the
+    ``headline`` and ``continuity`` entries every kind has (:mod:`.headline`)."""
+    core = _summary_core(res)
+    rate = core["deflection_rate_deg_per_kPa"]
+    head = wing_headline(res, core)
+    return {**core, "headline": headline_summary(head),
+            "continuity": continuity_entry(PRESSURE, core, None if rate is None else float(rate) * 1e-3,
+                                           head.rate_cost, head.shortfall_at)}
+
+
+def _summary_core(res: WingResult) -> dict[str, Any]:
+    """The wing's own summary keys."""
     statuses = res.schedule.status_values()
     return {"name": res.problem.name, "objective": res.problem.objective,
             "divergence_pressure_Pa": float(res.divergence_pressure), "reference": res.problem.reference,
