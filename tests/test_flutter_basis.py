@@ -75,7 +75,7 @@ def test_opting_in_keeps_the_damped_point_and_the_report_says_it_is_relied_on(sh
     assert s["flutter"]["basis"] == "damped" and s["flutter"]["scale_in_force"] == 1.0
     assert set(s["flutter"]["lambda_by_damping_scale"]) == {f"{x:g}" for x in DAMPING_SCALES}
     md = render_result(res, figures=False)["report.md"].decode()
-    first = md.split("\n\n")[1]
+    first = "\n## ".join(md.split("\n## ")[:2])  # the headline table, the prose and the Validity section
     assert "relies on the stated damping" in first and "0.7064" in first and "1.145" in first
     assert "by construction" in md.lower()  # the description: masses fitted to the paper's point
 

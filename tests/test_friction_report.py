@@ -70,7 +70,7 @@ def test_report_shows_flutter_point_and_friction_section(problem: go.Problem, tm
     np.testing.assert_array_equal(excluded.to_numpy(), lam > 0.85 * fl.lambda_)
     out = res.write(tmp_path, figures=False)
     text = (out / "report.md").read_text()
-    assert "lambda_F = 1.145 (computed from [inertia]" in text
+    assert "| flutter, lambda_F [-] | 1.145 | computed from [inertia]" in text
     assert "## Friction (static measurements)" in text
     n_ok = int((res.schedule["status"] == "optimal").sum())
     n_masked = res.summary["friction_band"]["points_masked"]

@@ -1,5 +1,5 @@
-"""report.md findings of issue 9 (items 6, 7, 9): the first paragraph states where the schedule is valid and
-why it ends there; shadow prices of the binding limits as a table; the lift given up for continuity; the
+"""report.md findings of issue 9 (items 6, 7, 9): the first screen (the headline table, issue 18) states where
+the schedule is valid and why it ends there; shadow prices of the binding limits as a table; the lift given up for continuity; the
 effective-divergence row says what it is (robust-box: the smallest over the box scenarios, rigid servos).
 
 Guards against: a report that oversells its range (every point "optimal" past a flutter point nobody
@@ -29,7 +29,8 @@ def _md(res: object) -> str:
 
 
 def _first_paragraph(md: str) -> str:
-    return md.split("\n\n")[1]
+    """The first screen (headline table and prose) and the Validity section: everything before the second heading."""
+    return "\n## ".join(md.split("\n## ")[:2])
 
 
 @pytest.fixture(scope="module")
@@ -41,11 +42,11 @@ def test_first_paragraph_divergence_margin(paper_p: go.Result) -> None:
     """e/c = 0.06365: valid to the last point below (1 - 0.2) x 2.325 = 1.86 (paper's lambda_DIV), ended by the
     divergence margin; flutter unknown is said, not hidden."""
     para = _first_paragraph(_md(paper_p))
-    assert para.startswith("**Valid range:**")
+    assert "\n| valid range, lambda [-] | 0.05 to " in para
     lam = paper_p.schedule["lambda"].to_numpy()
     last = lam[lam <= 0.8 * 2.325].max()
     assert f"to {last:.4g}" in para and "divergence margin" in para and "1.86" in para
-    assert "Flutter: unknown" in para
+    assert "| flutter, lambda_F [-] | unknown |" in para and "Flutter is unknown" in para
 
 
 def test_first_paragraph_flutter_past_the_margin(tmp_path) -> None:  # type: ignore[no-untyped-def]
@@ -55,7 +56,7 @@ def test_first_paragraph_flutter_past_the_margin(tmp_path) -> None:  # type: ign
     res = fake_result(p)
     res = dataclasses.replace(res, summary={**res.summary, "lambda_flutter": 1.145, "flutter_source": "paper"})
     para = _first_paragraph(_md(res))
-    assert "lambda_F = 1.145 (paper)" in para
+    assert "| flutter, lambda_F [-] | 1.145 | paper;" in para
     assert "0.973" in para and "static predictions only" in para
 
 
@@ -79,7 +80,8 @@ def test_valid_range_from_summary_wins(tmp_path) -> None:  # type: ignore[no-unt
     summary = {**res.summary, "valid_range": {"lambda_low": 0.1, "lambda_high": 0.9, "ends_by": "flutter-margin"},
                "lambda_flutter": 1.145, "flutter_source": "paper, Fig. 9", "between_points_max_violation": 2e-4}
     para = _first_paragraph(_md(dataclasses.replace(res, summary=summary)))
-    assert "lambda = 0.1 to 0.9" in para and "flutter margin" in para and "(paper, Fig. 9)" in para
+    assert "| valid range, lambda [-] | 0.1 to 0.9 |" in para and "flutter margin" in para
+    assert "| 1.145 | paper, Fig. 9" in para
     assert "largest limit violation is 0.0002 (relative to the limit)" in para
 
 
@@ -90,8 +92,8 @@ def test_robust_box_effective_divergence_row() -> None:
     res = go.solve(p)
     md = _md(res)
     expect = min(go.lambda_divergence(d, p.section.e_over_c) for _, d in p.scenario_derivatives)
-    row = next(line for line in md.splitlines() if line.startswith("| lambda_DIV effective"))
-    assert "smallest over the 32 scenarios, rigid servos" in row
+    row = next(line for line in md.splitlines() if line.startswith("| divergence, lambda_DIV [-]"))
+    assert "effective: smallest over the 32 scenarios, rigid servos" in row
     value = float(row.split("|")[2])
     assert value == pytest.approx(expect, rel=5e-4)  # printed to 4 significant digits
     assert "compliant servos" not in row
@@ -162,7 +164,7 @@ def test_inertia_without_flutter_says_none_found() -> None:
     md = _md(res)
     para = _first_paragraph(md)
     assert "Flutter: unknown" not in para and "no flutter point is given" not in para
-    assert "Flutter: none found by the p-k analysis of `[inertia]`" in para
+    assert "| flutter, lambda_F [-] | none found | none found by the p-k analysis of `[inertia]`" in para
     assert "lambda = 0.01 to 3" in para
-    row = next(line for line in md.splitlines() if line.startswith("| lambda_F (flutter)"))
+    row = next(line for line in md.splitlines() if line.startswith("| flutter, lambda_F [-]"))
     assert "none found" in row and "unknown" not in row

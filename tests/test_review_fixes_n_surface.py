@@ -64,8 +64,8 @@ def test_valid_range_sentence_names_the_q_margin() -> None:
     d["limits"]["q_margin"] = 0.1
     res = solve_surfaces(surfaces_problem_from_dict(d, file="f.toml"), baselines=False)
     md = render_surfaces_result(res, figures=False)["report.md"].decode()
-    first = md.split("\n\n")[1]
-    assert "ends there because the flutter margin" in first
+    first = "\n## ".join(md.split("\n## ")[:2])  # the headline table, the prose and the Validity section
+    assert "ends because the flutter margin" in first
     assert "applied at lambda (1 + q_margin) with q_margin = 0.1" in first
     lam_hi = max(lv for lv, s in zip(res.problem.lambdas, res.status) if s == "optimal")
     assert lam_hi * 1.1 <= 0.85 * 1.145 < (lam_hi + 0.05) * 1.1
@@ -133,7 +133,7 @@ def test_report_states_how_far_an_unlimited_surface_is_deflected(tmp_path: Path)
     assert r.returncode == 0, r.stderr
     (folder,) = [d for d in out.iterdir() if d.is_dir()]
     report = (folder / "report.md").read_text()
-    first = report.split("\n\n")[1]
+    first = report.split("## Validity\n\n")[1].split("\n\n")[0]
     assert "**Unlimited surface:** `tab`" in first
     tab_deg = pd.read_csv(folder / "schedule.csv")["tab_deg"].abs().max()
     m = re.search(r"`tab` has no `deflection_deg` or `command_deg`; the schedule deflects it up to ([0-9.e+-]+) deg",

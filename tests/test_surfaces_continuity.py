@@ -191,8 +191,10 @@ def test_three_surfaces_no_longer_jumps_and_reports_its_cost() -> None:
     assert np.nansum(gap) >= -1e-6 * np.nanmax(np.abs(sched["lift_N"]))
     assert summary["rate_cost"]["total_lift_given_up_N"] == pytest.approx(np.nansum(gap), rel=1e-6, abs=1e-9)
     assert summary["rate_cost"]["total_lift_given_up_N"] > 0
-    first = files["report.md"].decode().split("\n\n")[1]
-    assert first.startswith("**Valid range:**") and "Continuous schedule" in first
+    md = files["report.md"].decode()
+    assert "\n| valid range, lambda [-] | 0.05 to 0.95 |" in md.split("\n## ")[0]
+    first = md.split("## Validity\n\n")[1].split("\n\n")[0]
+    assert "Continuous schedule" in first
     assert "no continuity between points" not in first
     assert f"{summary['between_points_max_violation']:.3g}" in first
 
@@ -204,7 +206,7 @@ def test_pointwise_note_only_without_continuity() -> None:
     res = solve_surfaces(surfaces_problem_from_dict(data, file="three-surfaces.toml"))
     files = render_surfaces_result(res, figures=True)
     md = files["report.md"].decode()
-    assert "no continuity between points" in md.split("\n\n")[1]
+    assert "no continuity between points" in md.split("## Validity\n\n")[1].split("\n\n")[0]
     assert "pointwise_lift_N" not in pd.read_csv(io.BytesIO(files["schedule.csv"])).columns
     for f in ("lift.png", "deflections.png", "gearings.png", "limits.png"):
         caption = md.split(f"](figures/{f})", 1)[1].split("\n\n", 2)[1]

@@ -145,7 +145,7 @@ def test_summary_and_report_say_what_holds() -> None:
     # between-point rows couple them too)
     assert np.nansum(gap) >= -1e-6 * np.nanmax(np.abs(sched["roll_moment_Nm"]))
     assert summary["rate_cost"]["total_given_up"] == pytest.approx(np.nansum(gap), rel=1e-6)
-    first = files["report.md"].decode().split("\n\n")[1]
+    first = files["report.md"].decode().split("## Validity\n\n")[1].split("\n\n")[0]
     assert "Continuous schedule" in first and "no continuity between points" not in first
     assert f"{summary['between_points_max_violation']:.3g}" in first
 

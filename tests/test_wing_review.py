@@ -39,8 +39,8 @@ def _uniform_files() -> dict[str, bytes]:
 
 
 def _first_paragraph(md: str) -> str:
-    blocks = [b for b in md.split("\n\n") if b.strip()]
-    return blocks[1]  # after the title
+    """The first screen (headline table and prose) and the Validity section: everything before the second heading."""
+    return "\n## ".join(md.split("\n## ")[:2])
 
 
 def test_reports_say_the_schedule_is_pointwise() -> None:
@@ -232,7 +232,7 @@ def test_first_sentence_and_every_q_figure_carry_the_validity_limits(monkeypatch
     lo, hi = system.response(np.array([0.99 * ail.reversal_pressure, 1.01 * ail.reversal_pressure]), u)[:, iroll]
     assert lo > 0 > hi
     first = _first_paragraph(_uniform_files()["report.md"].decode())
-    assert first.startswith(f"Divergence at q_D = {res.divergence_pressure:.5g} Pa")
+    assert f"\n| divergence, q_D [Pa] | {res.divergence_pressure:.5g} |" in first
     assert f"aileron {ail.reversal_pressure:.5g} Pa" in first and "le_out none below q_D" in first
     assert f"{0.9 * res.divergence_pressure:.5g} Pa" in first
     calls: list[str] = []

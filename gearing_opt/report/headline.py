@@ -123,7 +123,7 @@ class Binding:
     last: float
 
 
-def binding_limits(x: Sequence[float], active: Sequence[Any]) -> tuple[Binding, ...]:
+def binding_limits(x: Sequence[float] | np.ndarray, active: Sequence[Any]) -> tuple[Binding, ...]:
     """The limits of ``active`` (``active_constraints`` per point, names joined by ";"), most binding first."""
     seen: dict[str, list[float]] = {}
     for xv, names in zip(x, active):
@@ -309,7 +309,8 @@ def headline_summary(h: Headline) -> dict[str, Any]:
         by = {g.baseline: {"value": getattr(g, "minimum" if which == "min" else "maximum"),
                            "at": getattr(g, f"{which}_at")} for g in h.gains}
         ok = [(k, v) for k, v in by.items() if math.isfinite(v["value"])]
-        pick = (min if which == "min" else max)(ok, key=lambda kv: kv[1]["value"], default=(None, {}))
+        pick: tuple[str | None, dict[str, Any]] = (min if which == "min" else max)(
+            ok, key=lambda kv: kv[1]["value"], default=(None, {}))
         return {**on, "quantity": h.gain_quantity, "quantity_unit": h.gain_unit, "baseline": pick[0],
                 "value": pick[1].get("value"), "at": pick[1].get("at"), "by_baseline": by}
 

@@ -113,21 +113,14 @@ def _flutter_basis_sentence(problem: "Problem", basis: Any) -> str:
                    "damping; conservative: the damping of a rig is rarely known well).")
 
 
-def _derived_section(d: DerivedNumbers, marks: Landmarks, problem: "Problem") -> list[str]:
-    robust = problem.schedule.objective == "robust-max-lift"
-    eff_source = ("singular system matrix of each scenario; the divergence margin uses this value" if robust
-                  else "singular system matrix" + ("" if not problem.actuators.rigid else " (rigid servos)"))
+def _derived_section(d: DerivedNumbers, problem: "Problem") -> list[str]:
+    """The closed forms the headline table does not show (lambda_DIV effective, lambda_F and lambda_REV at r = 0
+    are its rows)."""
     rows: list[tuple[str, Any, str]] = [
         (f"lambda_DIV (rigid servos, `{problem.derivatives.source}` set)", d.lambda_divergence,
          "Eq. 9; ∞ = no divergence (e <= 0)"),
-        (f"lambda_DIV effective ({marks.effective_label})", d.lambda_divergence_effective, eff_source),
-        ("lambda_F (flutter)", d.lambda_flutter,
-         (_no_flutter_found(problem, marks.flutter_source)
-          if marks.flutter_source and not math.isfinite(d.lambda_flutter)
-          else marks.flutter_source or "unknown: the static model cannot see flutter ([limits] flutter_lambda)")),
         ("r_REV->inf (reversal-free gearing)", d.gearing_reversal_free, "-C_m_beta / C_m_gamma"),
         ("r_Leff=1 (rigid gearing)", d.gearing_rigid, "Eq. 21"),
-        ("lambda_REV at r = 0 (TE only)", d.lambda_reversal_r0, "Eq. 7"),
     ]
     return ["## Derived numbers", "", _table(["quantity", "value", "source"], rows)]
 
@@ -182,12 +175,6 @@ def _reversal(x: float, none: str = "never") -> str:
 def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
     counts = schedule["status"].astype(str).value_counts()
     parts = ", ".join(f"{k}: {int(counts[k])}" for k in sorted(counts.index))
-    active = schedule["active_constraints"].fillna("").astype(str)
-    binds: dict[str, int] = {}
-    for a in active:
-        for n in a.split(";"):
-            if n:
-                binds[n] = binds.get(n, 0) + 1
     solver = summary.get("solver", "—")
     status = summary.get("solver_status", "—")
     if isinstance(solver, Mapping):
@@ -195,9 +182,6 @@ def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[
     out = ["## Status", "",
            f"- Solver: `{solver}`, status `{status}`.",
            f"- Grid points by status: {parts}."]
-    if binds:
-        out.append("- Binding limits (number of grid points): "
-                   + ", ".join(f"{k} {binds[k]}" for k in sorted(binds)) + ".")
     return out
 
 
@@ -404,7 +388,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     head = section_headline(problem, summary, schedule, gains, marks)
     lines = [f"# {problem.name}", "", *headline_markdown(head), "", _prose(problem, head), ""]
     lines += _validity_section(problem, summary, marks) + [""]
-    lines += _problem_section(problem) + [""] + _derived_section(derived, marks, problem) + [""]
+    lines += _problem_section(problem) + [""] + _derived_section(derived, problem) + [""]
     lines += _gains_section(schedule, gains) + [""]
     if problem.schedule.deflection_rate is not None:
         lines += [BASELINE_RATE_NOTE, ""]

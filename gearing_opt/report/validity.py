@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
-           "x_label", "POINTWISE_NOTE", "VALID_RANGE_ENDS", "BASELINE_RATE_NOTE", "q_margin_clause",
+           "x_label", "POINTWISE_NOTE", "BASELINE_RATE_NOTE",
            "continuity_sentence", "caption_note", "shortfall_sentence", "one_minus", "weak_guard_advice"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
@@ -32,27 +32,6 @@ __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "
 POINTWISE_NOTE = ("Pointwise optimum at each q: no continuity between points and no limits between them "
                   "([schedule] between_points = false and no deflection rate); the schedule may jump between "
                   "points.")
-
-#: why a valid range ends (``valid_range(...).ends_by`` -> text; ``{m}``, ``{lim}``, ``{mf}``, ``{flim}``
-#: are the divergence margin and limit, the flutter margin and limit); the te/le and [[surface]] reports
-VALID_RANGE_ENDS: dict[str, str] = {
-    "divergence-margin": "the divergence margin excludes the points above (1 - {m:g}) x lambda_DIV effective = "
-                         "{lim} (status excluded-divergence)",
-    "flutter-margin": "the flutter margin excludes the points above (1 - {mf:g}) x lambda_F = {flim} "
-                      "(status excluded-flutter)",
-    "last-grid-point": "it is the last grid point (the schedule was asked for no more)",
-    "infeasible": "the next point is infeasible (no command set meets every limit)",
-    "target-unreachable": "the next point cannot reach the target lift within the limits",
-}
-
-
-def q_margin_clause(ends_by: str, q_margin: float) -> str:
-    """What a valid-range sentence adds after :data:`VALID_RANGE_ENDS` when ``q_margin`` moves the margins: a
-    point is excluded when lambda (1 + q_margin) lies above the limit, not lambda itself ("" otherwise)."""
-    if q_margin > 0 and ends_by in ("divergence-margin", "flutter-margin"):
-        return f", applied at lambda (1 + q_margin) with q_margin = {q_margin:g}"
-    return ""
-
 
 def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: str) -> str:
     """What a wing or [[surface]] report says about continuity, from its ``summary``: the

@@ -341,8 +341,7 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
              f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
              + _AERO_SENTENCE[m.aerodynamics if m.lift_slope == "2d" else f"{m.aerodynamics}-{m.lift_slope}"]
              .format(m=m, k=lift_factor(m)),
-             f"- objective `{p.objective}`, reference surface `{p.reference}`, {p.q.shape[0]} points from "
-             f"{p.q[0]:.4g} to {p.q[-1]:.4g} Pa; points above (1 - {p.divergence_margin:g}) q_div are excluded", "",
+             "",
              "| surface | edge | chord fraction | span (eta) | cl [1/rad] | cm [1/rad] | servo | torque limit [N m] |",
              "|---|---|---|---|---|---|---|---|"]
     for ws in m.surfaces:
