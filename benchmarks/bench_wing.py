@@ -1,32 +1,31 @@
-"""Benchmark of the wing schedule (issue 12): 40 stations, 6 surfaces, 200 dynamic pressures, strip theory.
+"""Benchmark of the wing schedule end to end (issue 20 item 7): 40 stations, 6 surfaces, 200 dynamic pressures.
 
-Times the whole schedule the way ``solve_wing`` runs it, in stages: the system build (beam, modal basis,
-strip quadrature, outputs), the LP (``solve_system_lp``: output maps, recession test, block LP, polishing,
-certification by the system's own solve) and the baselines (each surface alone, the reversal-free gearing:
-fixed-gearing scaling and the reversal eigenproblems). Two wings: unswept (the bending states are not
-observed and are dropped, 40 twist states) and swept 15 deg (bending-torsion coupling, 120 beam states),
-and the unswept wing with the vortex lattice (40 x 8 panels; the lattice is built once and cached).
-Limits: every surface's deflection and servo torque, every strip's incidence, root bending and torsion;
-q from 200 Pa to 9 kPa or 0.75 q_div, whichever is lower (every point solved).
-Target (issue 12): whole schedule under 200 ms.
+``go.solve`` of a wing problem, the way a user's script runs it: the system build, the schedule LP with its
+certification and dense check, the refined-mesh check (the wing with 80 stations), the 7 baselines with their
+reversal pressures and the tables (``Solution.tables``). Four wings: unswept and swept 15 deg, strip theory and
+the vortex lattice (40 x 8 panels). Limits: every surface's deflection and servo torque, every strip's incidence,
+root bending and torsion; q from 200 Pa to 9 kPa or 0.75 q_div, whichever is lower (every point solved).
+The machine's default BLAS settings (the solve itself runs on one BLAS thread). Best of 5 per wing.
 
-Run ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_wing.py`` (the machines are shared; BLAS threads on a
-loaded machine cost ten times more than they give on these 40-120 state systems). Best of 5 per stage.
+Target (issue 20): under 200 ms with the lattice and with strip theory.
+
+``python benchmarks/bench_wing.py [--against TREE]``: with ``--against`` (a source tree, e.g. another
+checkout of main) the same wings are also solved by that tree's code in a subprocess (``PYTHONPATH=TREE``),
+alternating with this tree's runs, and the ratio this / that is printed.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-import numpy as np  # noqa: E402
-
-from gearing_opt.optimise.wing_schedule import solve_wing  # noqa: E402
-from gearing_opt.wing.problem import wing_problem_from_dict  # noqa: E402
+CASES = (("strip", 0.0), ("strip", 15.0), ("vlm", 0.0), ("vlm", 15.0))
 
 
 def problem(sweep_deg: float, q_hi: float = 9000.0, aerodynamics: str = "strip") -> dict[str, object]:
@@ -45,36 +44,61 @@ def problem(sweep_deg: float, q_hi: float = 9000.0, aerodynamics: str = "strip")
                          "reference": "ail_out"}}
 
 
-def best_of(fn: object, repeat: int = 5) -> tuple[float, object]:
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()  # type: ignore[operator]
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+def _problems() -> list[object]:
+    from gearing_opt.wing.builder import wing_system
+    from gearing_opt.wing.problem import wing_problem_from_dict
+
+    out = []
+    for aero, sweep in CASES:
+        q_div = wing_system(wing_problem_from_dict(problem(sweep, aerodynamics=aero), file="<bench>").model
+                            ).divergence_pressure()
+        out.append(wing_problem_from_dict(problem(sweep, min(9000.0, 0.75 * q_div), aero), file="<bench>"))
+    return out
+
+
+def timings(repeat: int) -> list[float]:
+    """Best of ``repeat`` end-to-end solves [s] of each case, with this process's ``gearing_opt``."""
+    import gearing_opt as go
+
+    best = []
+    for p in _problems():
+        go.solve(p).tables  # noqa: B018  -- warm-up (imports, lattice cache)
+        t = math.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            go.solve(p).tables  # noqa: B018
+            t = min(t, time.perf_counter() - t0)
+        best.append(t)
+    return best
+
+
+def _other(tree: str, repeat: int) -> list[float]:
+    env = {**os.environ, "PYTHONPATH": tree}
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--json", "--repeat", str(repeat)],
+                         env=env, cwd=tree, capture_output=True, text=True, check=True)
+    return [float(x) for x in json.loads(out.stdout.splitlines()[-1])]
 
 
 def main() -> None:
-    from gearing_opt.optimise.wing_schedule import solve_wing_lp
-    from gearing_opt.wing.builder import wing_system
-
-    for sweep, aero in ((0.0, "strip"), (15.0, "strip"), (0.0, "vlm")):
-        t0 = time.perf_counter()
-        q_div = wing_system(wing_problem_from_dict(problem(sweep, aerodynamics=aero), file="<bench>").model
-                            ).divergence_pressure()
-        t_first = time.perf_counter() - t0
-        p = wing_problem_from_dict(problem(sweep, min(9000.0, 0.75 * q_div), aero), file="<bench>")
-        t_build, system = best_of(lambda: wing_system(p.model))
-        t_lp, res = best_of(lambda: solve_wing_lp(system, p.q, p.limits, "max-output", output="roll_moment",  # type: ignore[arg-type]
-                                                  divergence_margin=p.divergence_margin))
-        t_all, full = best_of(lambda: solve_wing(p))
-        n = len(system.states)  # type: ignore[attr-defined]
-        statuses = {s: full.schedule.status_values().count(s) for s in set(full.schedule.status_values())}  # type: ignore[attr-defined]
-        print(f"{aero:5s} sweep {sweep:4.1f} deg: {n} states, {len(p.limits)} limits, 200 points: build {1e3 * t_build:6.1f} ms, "
-              f"schedule LP {1e3 * t_lp:6.1f} ms, build + LP {1e3 * (t_build + t_lp):6.1f} ms; "
-              f"solve_wing with 7 baselines {1e3 * t_all:6.1f} ms; first build + divergence {1e3 * t_first:6.1f} ms; "
-              f"statuses {statuses}; "
-              f"max roll {np.nanmax(res.objective):.1f} N m")  # type: ignore[attr-defined]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--against", help="another source tree to time in a subprocess (PYTHONPATH=TREE)")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.json:
+        print(json.dumps(timings(a.repeat)))
+        return
+    rounds = 2 if a.against else 1  # alternate the trees: a shared machine's load changes by the second
+    mine, theirs = [math.inf] * len(CASES), [math.inf] * len(CASES)
+    for _ in range(rounds):
+        if a.against:
+            theirs = [min(x, y) for x, y in zip(theirs, _other(a.against, a.repeat))]
+        mine = [min(x, y) for x, y in zip(mine, timings(a.repeat))]
+    for k, (aero, sweep) in enumerate(CASES):
+        line = f"{aero:5s} sweep {sweep:4.1f} deg, 40 stations x 6 surfaces x 200 points: {1e3 * mine[k]:7.1f} ms"
+        if a.against:
+            line += f"; {a.against}: {1e3 * theirs[k]:7.1f} ms; ratio {mine[k] / theirs[k]:.3f}"
+        print(line)
 
 
 if __name__ == "__main__":

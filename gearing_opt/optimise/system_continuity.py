@@ -236,7 +236,7 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
     n = len(system.states)
     if n == 0:
         return np.zeros((q.shape[0], 0))
-    rhs0, rhs1 = np.einsum("ni,ki->nk", u, system.B0), np.einsum("ni,ki->nk", u, system.B1)
+    rhs0, rhs1 = u @ system.B0.T, u @ system.B1.T
     fast = _states_by_eigen(system, q, rhs0, rhs1)
     probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
     exact = _states_direct(system, q[probe], rhs0[probe] + q[probe, None] * rhs1[probe])
@@ -273,9 +273,9 @@ def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.nd
     if eig is None:
         return None
     d, v, w = eig
-    a0, a1 = np.einsum("ni,ji->nj", rhs0, w), np.einsum("ni,ji->nj", rhs1, w)
+    a0, a1 = rhs0 @ w.T, rhs1 @ w.T
     z = (a0 + q[:, None] * a1) / (1.0 - q[:, None] * d[None, :])
-    return np.einsum("nj,ij->ni", z, v).real
+    return (z @ v.T).real
 
 
 @dataclass(frozen=True)
@@ -328,8 +328,8 @@ def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.nda
         return SystemCheck(0.0, None, None, "", int(qs.size))
     xs_state = _states(system, qs, us)
     ks = [system.find_output(lim.output) for lim in limits]
-    y = (np.einsum("ni,ki->nk", xs_state, system.C0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", xs_state, system.C1[ks])
-         + np.einsum("ni,ki->nk", us, system.D0[ks]) + qs[:, None] * np.einsum("ni,ki->nk", us, system.D1[ks]))
+    y = (xs_state @ system.C0[ks].T + qs[:, None] * (xs_state @ system.C1[ks].T)
+         + us @ system.D0[ks].T + qs[:, None] * (us @ system.D1[ks].T))
     v = np.abs(y) / np.array([lim.bound for lim in limits])[None, :] - 1.0
     j, c = np.unravel_index(int(np.argmax(v)), v.shape)
     if not v[j, c] > 0.0:

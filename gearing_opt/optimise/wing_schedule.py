@@ -23,6 +23,13 @@ Baselines: fixed gearing vectors g (each surface alone, the reversal-free gearin
 the user's ``[compare]`` sets), scaled at each q to the largest multiple t g that satisfies every
 limit, t = min_k b_k / |M_k g|, with the sign giving positive roll; their roll is |t M_roll g|.
 All results are SI; every point returned is re-evaluated with the system's own solve.
+
+Refined mesh: the schedule's commands are also checked on the wing rebuilt with twice the stations
+(:mod:`gearing_opt.optimise.wing_refined`), reported apart from the model's own dense check.
+
+One solve builds the wing system once (shared by the schedule, its certification, the baselines and their
+reversal pressures; the baselines' responses are kept for the report), the rigid reference once and the refined
+wing once, all with one BLAS thread (:func:`gearing_opt.blas.single_blas_thread`: the same digits in any process).
 """
 
 from __future__ import annotations
@@ -36,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
+from ..blas import single_blas_thread
 from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..wing.analysis import gearing_vector, reversal_free_gearing, reversal_pressure
@@ -49,7 +57,8 @@ from .margin import exclusion_warnings, included_points
 from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
 from .wing_min_load import min_load_continuous
-from .system_baselines import UNBOUNDED, BaselineGrid, baseline_grid, fixed_gearing_baseline
+from .system_baselines import UNBOUNDED, BaselineGrid, FixedGearing, baseline_grid, fixed_gearing_baseline
+from .wing_refined import RefinedCheck, refined_mesh_check
 from .limits import CHECK_TOL
 from .system_lp import Status, SystemLPResult, SystemObjective, solve_system_lp
 
@@ -77,6 +86,8 @@ class Baseline:
     sign : ndarray (nq,)             +1 where t g gives positive roll, -1 where -t g does; NaN excluded
     stick : ndarray (nq,)            sign relative to the rigid wing's: -1 where the stick is flown reversed
                                      (past the gearing's reversal), +1 otherwise; NaN excluded
+    values : ndarray (nq, p) or None   every output of the system at the commands (its own solve, the
+                                     certification's); NaN where excluded or unbounded
     """
 
     label: str
@@ -87,6 +98,7 @@ class Baseline:
     reversal_pressure: float
     sign: np.ndarray
     stick: np.ndarray
+    values: np.ndarray | None = None
 
     @property
     def command(self) -> np.ndarray:
@@ -110,6 +122,8 @@ class WingResult:
     solve_time : float               [s]
     pointwise : ndarray (nq,) or None   with a deflection rate: the objective of the same schedule without the
                                      rate rows (``schedule.objective``'s units; NaN where not solved)
+    refined : RefinedCheck or None   the schedule's limits on the wing with twice the stations
+                                     (:mod:`~gearing_opt.optimise.wing_refined`)
     """
 
     problem: WingProblem
@@ -121,6 +135,7 @@ class WingResult:
     rigid_roll: np.ndarray
     solve_time: float
     pointwise: np.ndarray | None = None
+    refined: RefinedCheck | None = None
 
     def gearing(self, name: str) -> np.ndarray:
         """Actual deflection of ``name`` over the reference's at each point [-]; NaN where the reference is at
@@ -144,16 +159,18 @@ def wing_target(problem: WingProblem, rigid_roll: np.ndarray) -> np.ndarray:
     return np.asarray(problem.q * rigid_roll[j] * held)
 
 
-def baseline_gearings(problem: WingProblem) -> tuple[tuple[str, dict[str, float]], ...]:
+def baseline_gearings(problem: WingProblem, system: LinearAeroelasticSystem | None = None
+                      ) -> tuple[tuple[str, dict[str, float]], ...]:
     """(label, gearing) of each baseline: every surface alone, reversal-free, then ``[compare]``.
 
     The least-squares moment-cancelling gearing is labelled "reversal-free" only where
-    :func:`reversal_pressure` finds no reversal below divergence; otherwise "least-moment (reverses)"."""
+    :func:`reversal_pressure` finds no reversal below divergence; otherwise "least-moment (reverses)".
+    ``system``: the problem's wing system if already built."""
     out: list[tuple[str, dict[str, float]]] = [(f"{n} alone", {n: 1.0}) for n in problem.model.names]
     if len(problem.model.names) > 1:
         free = reversal_free_gearing(problem)
         # least squares need not cancel the moment (TE surfaces on disjoint spans): check it does not reverse
-        rev = reversal_pressure(problem, free, "roll")
+        rev = reversal_pressure(problem, free, "roll", system)
         out.append(("reversal-free" if math.isinf(rev) else "least-moment (reverses)", free))
     for k, g in enumerate(problem.compare):
         out.append((f"compare {k + 1}", {problem.reference: 1.0, **dict(g)}))
@@ -173,7 +190,11 @@ def fixed_gearing(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[
     q margin and between-point samples; it replaces ``limits``, ``included`` and ``maps``)."""
     if grid is None:
         grid = baseline_grid(system, q, limits, included, maps=maps if np.any(included) else None)
-    base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command")
+    return _scaled(fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command"))
+
+
+def _scaled(base: FixedGearing) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """(scale, roll, binding) of :func:`fixed_gearing` from the baseline."""
     roll = np.where(np.isfinite(base.magnitude), np.abs(base.objective), base.objective)
     binding = tuple(b[0] if b and b[0] != UNBOUNDED else "" for b in base.binding)
     return base.magnitude, roll, binding
@@ -289,13 +310,15 @@ def wing_baseline_grid(problem: WingProblem, system: LinearAeroelasticSystem, co
     return baseline_grid(system, problem.q, problem.limits, included, q_margin=problem.q_margin, between_samples=k)
 
 
+@single_blas_thread()
 def solve_wing(problem: WingProblem) -> WingResult:
     """The wing's schedule and baselines (module docstring).
 
     Returns
     -------
     WingResult
-        certified: every limit holds to 1e-7 relative at every returned point (the system's own solve).
+        certified: every limit holds to 1e-7 relative at every returned point (the system's own solve);
+        ``refined``: the schedule's largest violation on the wing with twice the stations.
     """
     t0 = time.perf_counter()
     system = wing_system(problem.model)
@@ -312,22 +335,24 @@ def solve_wing(problem: WingProblem) -> WingResult:
     baselines = []
     grid = wing_baseline_grid(problem, system, cont, inc)
     maps = grid.maps if np.any(inc) else None
-    for label, g in baseline_gearings(problem):
+    for label, g in baseline_gearings(problem, system):
         ref = problem.reference if problem.reference in g else next(iter(g))
         u = gearing_vector(problem.model, g, ref)
-        scale, roll, binding = fixed_gearing(system, problem.q, problem.limits, u, inc, grid=grid)
+        base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command")
+        scale, roll, binding = _scaled(base)
         sign = np.full(problem.q.shape, np.nan)
         if maps is not None:
             sign[inc] = np.where(maps["roll_moment"] @ u >= 0, 1.0, -1.0)
         stick = sign * (1.0 if float(rigid_roll @ u) >= 0 else -1.0)
         baselines.append(Baseline(label=label, gearing=dict(zip(problem.model.names, u.tolist())), scale=scale,
-                                  roll=roll, binding=binding, sign=sign, stick=stick,
+                                  roll=roll, binding=binding, sign=sign, stick=stick, values=base.values,
                                   reversal_pressure=reversal_pressure(problem.model, dict(zip(problem.model.names, u)),
-                                                                      "roll") if np.any(u) else math.inf))
+                                                                      "roll", system) if np.any(u) else math.inf))
+    refined = refined_mesh_check(problem.model, problem.q, problem.limits, sched, problem.q_margin)
     return WingResult(problem=problem, system=system, schedule=sched,
                       target=target if problem.objective in ("min-effort", "min-load") else None,
                       baselines=tuple(baselines), divergence_pressure=qd, rigid_roll=rigid_roll,
-                      solve_time=time.perf_counter() - t0, pointwise=pointwise)
+                      solve_time=time.perf_counter() - t0, pointwise=pointwise, refined=refined)
 
 
 def wing_warnings(problem: WingProblem) -> list[str]:

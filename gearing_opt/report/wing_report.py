@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..blas import single_blas_thread
 from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
@@ -34,7 +35,8 @@ from ..wing.strip import lift_factor
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
 __all__ = ["validity_sentence", "continuity_summary", "rate_cost", "schedule_table", "baseline_table", "gains_table",
-           "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary",
+           "wing_report_markdown", "render_wing_result", "wing_tables", "wing_summary", "refined_summary",
+           "refined_sentence",
            "write_wing_result", "SCHEDULE_FIRST_COLUMNS"]
 
 #: the aerodynamic model of each ``[wing] aerodynamics`` (and strip theory's ``lift_slope``) and what it
@@ -148,16 +150,39 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
             else float(s.q[s.continuity_shortfall_index])}
 
 
+def refined_summary(res: WingResult) -> dict[str, object]:
+    """The summary keys of the refined-mesh check (docs/contract.md): ``refined_mesh_max_violation`` (relative to
+    each limit, clipped at 0), ``refined_mesh`` ({"stations", "chordwise_panels"}) and ``refined_mesh_check``
+    ({"dynamic_pressure_Pa", "limit", "points"}); None where the result has no check."""
+    r = res.refined
+    return {"refined_mesh_max_violation": None if r is None else r.max_violation,
+            "refined_mesh": None if r is None else {"stations": r.stations, "chordwise_panels": r.chordwise_panels},
+            "refined_mesh_check": None if r is None else r.as_dict()}
+
+
+def refined_sentence(res: WingResult) -> str:
+    """The report's line on the refined-mesh check ("" without one)."""
+    r = res.refined
+    if r is None:
+        return ""
+    own = res.schedule.between_max_violation
+    where = f" ({r.limit} at q = {r.q:.5g} Pa)" if r.q is not None else " (no limit exceeded)"
+    return (f"On the same wing with twice the stations ({r.stations}; per-strip limits from the coarse strip "
+            f"containing each strip) the schedule's largest limit violation is {r.max_violation:.3g}{where}"
+            + ("" if own is None else f", against {own:.3g} on the model's own {res.problem.model.stations} stations") + ".")
+
+
 def baseline_table(res: WingResult) -> pd.DataFrame:
     """Every baseline at every point (long format), with each surface's actual deflection ``<name>_deg`` last
-    (the system's response to the baseline's commands; NaN where the point is excluded)."""
+    (the system's response to the baseline's commands, kept from its certification where the result has it;
+    NaN where the point is excluded)."""
     q, names = res.problem.q, res.problem.model.names
     frames = []
     for b in res.baselines:
         cmd = np.asarray(b.command, float)
         ok = np.isfinite(cmd)
         u = np.where(ok, cmd, 0.0)[:, None] * np.array([b.gearing[n] for n in names])[None, :]
-        y = res.system.response(q, u)
+        y = res.system.response(q, u) if b.values is None else b.values
         cols: dict[str, object] = {"baseline": b.label, "dynamic_pressure_Pa": q,
                                    "reference_command_deg": np.degrees(cmd), "stick": b.stick,
                                    "roll_moment_Nm": b.roll, "binding": list(b.binding)}
@@ -351,6 +376,8 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")  # type: ignore[arg-type]
     if guard and (p.between_points or rate is not None):
         lines += ["", guard]
+    if res.refined is not None:
+        lines += ["", refined_sentence(res)]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
               "(docs/wing.md).", ""]
@@ -382,6 +409,7 @@ def _json(value: object) -> bytes:
     return (json.dumps(clean(value), indent=2, sort_keys=True) + "\n").encode("utf-8")
 
 
+@single_blas_thread()
 def wing_tables(res: WingResult) -> dict[str, pd.DataFrame]:
     """The CSV tables of a wing result folder, file name -> frame: ``schedule.csv``, ``baselines.csv``,
     ``gains.csv`` (module docstring). The writer and the Python API (:mod:`gearing_opt.api`) both take their
@@ -394,12 +422,13 @@ def wing_summary(res: WingResult) -> dict[str, object]:
     statuses = res.schedule.status_values()
     return {"name": res.problem.name, "objective": res.problem.objective,
             "divergence_pressure_Pa": float(res.divergence_pressure), "reference": res.problem.reference,
-            **continuity_summary(res),
+            **continuity_summary(res), **refined_summary(res),
             "statuses": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
             "baselines": {b.label: {"gearing": dict(b.gearing), "roll_reversal_pressure_Pa": float(b.reversal_pressure)}
                           for b in res.baselines}}
 
 
+@single_blas_thread()
 def render_wing_result(res: WingResult, figures: bool = True) -> dict[str, bytes]:
     """Every file of the result folder as bytes (pure: no file is written)."""
     files = {name: _csv(df) for name, df in wing_tables(res).items()}

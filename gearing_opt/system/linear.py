@@ -184,24 +184,44 @@ class LinearAeroelasticSystem:
     # -- matrices at q -----------------------------------------------------------------------------
     def matrices(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``K - q A`` (nq, n, n), ``B(q)`` (nq, n, m), ``C(q)`` (nq, p, n), ``D(q)`` (nq, p, m)."""
-        qv = _pressures(q)[:, None, None]
-        return (self.K - qv * self.A, self.B0 + qv * self.B1, self.C0 + qv * self.C1, self.D0 + qv * self.D1)
+        qv = _pressures(q)
+        return self._state_matrices(qv) + self._output_matrices(qv)
+
+    def _state_matrices(self, qv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``K - q A``, ``B(q)`` at checked pressures ``qv`` (the solve needs no C, D: forming all four on every
+        call cost half the wing solve)."""
+        q3 = qv[:, None, None]
+        return self.K - q3 * self.A, self.B0 + q3 * self.B1
+
+    def _output_matrices(self, qv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``C(q)``, ``D(q)`` at checked pressures ``qv``."""
+        q3 = qv[:, None, None]
+        return self.C0 + q3 * self.C1, self.D0 + q3 * self.D1
 
     def _check_regular(self, q: np.ndarray, kq: np.ndarray) -> None:
+        """:class:`SingularSystemError` where ``K - q A`` is singular; pressures found regular before are not
+        tested again (the matrices are fixed; the baselines and the certification solve at the same q)."""
         if kq.shape[-1] == 0:
             return
-        scale = np.max(np.abs(kq), axis=2, keepdims=True)
-        scaled = kq / np.where(scale > 0, scale, 1.0)
+        seen = self.__dict__.get("_regular_q")
+        new = np.ones(q.shape, dtype=bool) if seen is None else ~np.isin(q, seen)
+        if not np.any(new):
+            return
+        kn = kq[new]
+        scale = np.max(np.abs(kn), axis=2, keepdims=True)
+        scaled = kn / np.where(scale > 0, scale, 1.0)
         det = np.abs(np.linalg.det(scaled))
         bad = ~(det > _SINGULAR_REL)
         if np.any(bad):
-            raise SingularSystemError(f"the static system is singular at q = {q[bad][0]:.6g} Pa: at a divergence "
+            raise SingularSystemError(f"the static system is singular at q = {q[new][bad][0]:.6g} Pa: at a divergence "
                                       "pressure, or too ill-conditioned to solve (no static equilibrium)")
+        found = np.unique(q[new]) if seen is None else np.union1d(seen, q[new])
+        self.__dict__["_regular_q"] = found  # frozen dataclass: the cache bypasses __setattr__
 
     def state_maps(self, q: ArrayLike) -> np.ndarray:
         """``G(q) = (K - q A)^-1 B(q)``, (nq, n, m): the states per unit command [state unit/rad]."""
         qv = _pressures(q)
-        kq, bq, _, _ = self.matrices(qv)
+        kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
             return np.zeros((qv.shape[0], 0, len(self.inputs)))
@@ -211,7 +231,7 @@ class LinearAeroelasticSystem:
         """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D)."""
         qv = _pressures(q)
         g = self.state_maps(qv)
-        _, _, cq, dq = self.matrices(qv)
+        cq, dq = self._output_matrices(qv)
         return OutputMaps(q=qv, matrix=cq @ g + dq, outputs=self.outputs, inputs=self.inputs)
 
     # -- evaluation --------------------------------------------------------------------------------
@@ -223,7 +243,7 @@ class LinearAeroelasticSystem:
         """
         qv = _pressures(q)
         uv = self._commands(qv, u)
-        kq, bq, _, _ = self.matrices(qv)
+        kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
             return np.zeros((qv.shape[0], 0))
@@ -234,7 +254,7 @@ class LinearAeroelasticSystem:
         qv = _pressures(q)
         uv = self._commands(qv, u)
         xv = np.asarray(x, dtype=float).reshape(qv.shape[0], len(self.states))
-        _, _, cq, dq = self.matrices(qv)
+        cq, dq = self._output_matrices(qv)
         return (cq @ xv[..., None])[..., 0] + (dq @ uv[..., None])[..., 0]
 
     def response(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
@@ -246,7 +266,7 @@ class LinearAeroelasticSystem:
         qv = _pressures(q)
         uv = self._commands(qv, u)
         xv = np.asarray(x, dtype=float).reshape(qv.shape[0], len(self.states))
-        kq, bq, _, _ = self.matrices(qv)
+        kq, bq = self._state_matrices(qv)
         return (kq @ xv[..., None])[..., 0] - (bq @ uv[..., None])[..., 0]
 
     def _commands(self, q: np.ndarray, u: ArrayLike) -> np.ndarray:

@@ -116,13 +116,13 @@ def control_effectiveness(problem: WingModel | HasWing, q: ArrayLike, gearing: M
 
 
 def reversal_pressure(problem: WingModel | HasWing, gearing: Mapping[str, float],
-                      output: EffectivenessOutput = "roll") -> float:
+                      output: EffectivenessOutput = "roll", system: LinearAeroelasticSystem | None = None) -> float:
     """Smallest dynamic pressure > 0, below divergence, where ``output`` of ``gearing`` vanishes [Pa];
-    inf if none (module docstring)."""
+    inf if none (module docstring). ``system``: the model's :func:`wing_system` if already built."""
     model, ref = _model_ref(problem)
     name = _output(output)
     u = gearing_vector(model, gearing, ref)
-    system = wing_system(model)
+    system = wing_system(model) if system is None else system
     k = system.find_output(name)
     n = len(system.states)
     M0 = np.zeros((n + 1, n + 1))
