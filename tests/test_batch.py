@@ -210,13 +210,15 @@ def test_dask_local_cluster_equals_local(tmp_path: Path, monkeypatch: pytest.Mon
     distributed = pytest.importorskip("distributed")
     src = tmp_path / "problems"
     _problems(src, 3)
+    swept = "wing-tapered-swept-5-surfaces"  # differed in the last digits on a worker (OMP_NUM_THREADS=1) until
+    write(src / f"{swept}.toml", (ROOT / "problems" / f"{swept}.toml").read_text())  # the wing solve took 1 thread
     assert run_cli("batch", str(src), "--out", str(tmp_path / "local"), "--no-figures").returncode == 0
     monkeypatch.setenv("PYTHONPATH", str(ROOT))  # the workers import gearing_opt from the source tree
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         p = run_cli("batch", str(src), "--out", str(tmp_path / "dask"), "--no-figures", "--scheduler",
                     cluster.scheduler_address)
     assert p.returncode == 0, p.stderr
-    for name in ("p00", "p01", "p02"):
+    for name in ("p00", "p01", "p02", swept):
         for f in ("schedule.csv", "baselines.csv", "report.md"):
             assert (tmp_path / "local" / name / f).read_bytes() == (tmp_path / "dask" / name / f).read_bytes()
 

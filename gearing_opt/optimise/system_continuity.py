@@ -230,21 +230,20 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
     """``(K - q A) x = (B0 + q B1) u`` at every check point (the system's equations).
 
     By the eigen-decomposition ``K^-1 A = V diag(d) V^-1``: ``(K - q A)^-1 = V diag(1 / (1 - q d)) V^-1 K^-1``,
-    so each point costs two small products instead of a solve. Checked against the direct solve at up to 64 of
-    the points (1e-10 relative); where K is singular, V ill-conditioned or the check fails, every point is solved
-    directly."""
+    so each point costs two small products instead of a solve (``V^-1 K^-1 B`` formed once: the products are with
+    the m commands, not the n states). Checked against the direct solve at up to 64 of the points (1e-10
+    relative); where K is singular, V ill-conditioned or the check fails, every point is solved directly."""
     n = len(system.states)
     if n == 0:
         return np.zeros((q.shape[0], 0))
-    rhs0, rhs1 = u @ system.B0.T, u @ system.B1.T
-    fast = _states_by_eigen(system, q, rhs0, rhs1)
+    fast = _states_by_eigen(system, q, u)
     probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
-    exact = _states_direct(system, q[probe], rhs0[probe] + q[probe, None] * rhs1[probe])
+    exact = _states_direct(system, q[probe], u[probe] @ system.B0.T + q[probe, None] * (u[probe] @ system.B1.T))
     if fast is not None:
         err = np.max(np.abs(fast[probe] - exact)) / max(float(np.max(np.abs(exact))), 1e-300)
         if err <= 1e-10:
             return fast
-    return _states_direct(system, q, rhs0 + q[:, None] * rhs1)
+    return _states_direct(system, q, u @ system.B0.T + q[:, None] * (u @ system.B1.T))
 
 
 def _eigen(system: LinearAeroelasticSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -266,16 +265,35 @@ def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarr
     return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
 
 
-def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, rhs0: np.ndarray, rhs1: np.ndarray
-                     ) -> np.ndarray | None:
+def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray | None:
     """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
     eig = _eigen(system)
     if eig is None:
         return None
     d, v, w = eig
-    a0, a1 = rhs0 @ w.T, rhs1 @ w.T
-    z = (a0 + q[:, None] * a1) / (1.0 - q[:, None] * d[None, :])
-    return (z @ v.T).real
+    wb0, wb1 = w @ system.B0, w @ system.B1
+    if np.iscomplexobj(d):
+        return _states_by_pairs(d, v, wb0, wb1, q, u)
+    return ((u @ wb0.T + q[:, None] * (u @ wb1.T)) / (1.0 - q[:, None] * d[None, :])) @ v.T
+
+
+def _states_by_pairs(d: np.ndarray, v: np.ndarray, wb0: np.ndarray, wb1: np.ndarray, q: np.ndarray,
+                     u: np.ndarray) -> np.ndarray:
+    """:func:`_states_by_eigen` for a spectrum with complex pairs, in real arithmetic (a fifth of the complex
+    products' time on a swept wing): a conjugate pair's modes sum to ``2 Re(z_j v_j)``, so only the member with
+    Im d > 0 is kept, as its real and imaginary parts (LAPACK lists a real matrix's pairs as neighbours)."""
+    real, pos = np.flatnonzero(d.imag == 0.0), np.flatnonzero(d.imag > 0.0)
+    qc = q[:, None]
+    if real.size + 2 * pos.size != d.size or not np.all(d[np.minimum(pos + 1, d.size - 1)] == d[pos].conj()):
+        return (((u @ wb0.T + qc * (u @ wb1.T)) / (1.0 - qc * d[None, :])) @ v.T).real
+    zr = (u @ wb0[real].real.T + qc * (u @ wb1[real].real.T)) / (1.0 - qc * d[real].real)
+    nr = u @ wb0[pos].real.T + qc * (u @ wb1[pos].real.T)
+    ni = u @ wb0[pos].imag.T + qc * (u @ wb1[pos].imag.T)
+    c, sn = 1.0 - qc * d[pos].real, qc * d[pos].imag  # 1 - q d = c - i sn
+    den = c * c + sn * sn
+    z = np.concatenate([zr, (nr * c - ni * sn) / den, (nr * sn + ni * c) / den], axis=1)
+    vs = np.concatenate([v[:, real].real, 2.0 * v[:, pos].real, -2.0 * v[:, pos].imag], axis=1)
+    return z @ vs.T
 
 
 @dataclass(frozen=True)

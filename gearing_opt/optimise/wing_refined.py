@@ -7,7 +7,7 @@ rebuilt with twice the stations (:func:`refined_model`): what the mesh leaves ou
 
 - The refined wing: ``stations`` doubled; a stiffness given per element (``stiffness_csv``) is held on each
   coarse element's two halves (the piecewise-constant wing the model describes); the lattice keeps its chordwise
-  panels (doubling them too costs five times the lattice build: 2.2 s against 0.4 s at 80 strips).
+  panels (doubling them too costs five times the refined lattice's build, measured at 80 x 16 against 80 x 8).
 - Limits named per strip (``incidence_<k>``, ``<name>_incidence_<k>``) do not map one to one onto the finer mesh:
   each refined strip takes the limit of the coarse strip containing its middle (that strip's bound); a refined
   strip of a leading-edge surface whose containing coarse strip has no ``<name>_incidence_<k>`` (its middle lies
