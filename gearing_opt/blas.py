@@ -5,7 +5,9 @@ split their blocks by the number of threads, so the panel method's derivatives d
 (1e-15 to 1e-13 relative) between ``OMP_NUM_THREADS=1`` (Dask workers) and the default; through the schedule
 LP that showed as CSV bytes that differed between a Dask and a local batch. :func:`single_blas_thread` sets
 every loaded OpenBLAS (numpy's and scipy's own copies) and MKL to one thread for the duration of a block and
-restores the previous counts; the derivative computations run inside it (:mod:`gearing_opt.aero.cache`).
+restores the previous counts; the derivative computations run inside it (:mod:`gearing_opt.aero.cache`),
+and so do the wing solve and its tables (``solve_wing``, ``wing_tables``: the swept wing's degenerate LP amplified
+the threaded LU's last digits to 7e-6 relative).
 
 Only libraries already loaded when the block starts are set (the derivative cache imports ``scipy.linalg``
 first, whose BLAS the panel solve uses). The libraries are found in ``/proc/self/maps`` (Linux). Where that does not exist the block runs with the
