@@ -32,15 +32,13 @@ from .spec import SECTION_RANGES
 from .system.section import SectionParameters, Surface
 from .work import MAX_SCENARIOS  # the most scenarios one file may have (the nominal included)
 
-__all__ = ["SurfaceScenario", "read_scenarios", "NOMINAL", "SCENARIO_NAME", "MAX_SCENARIOS", "MAX_POINT_SCENARIOS", "SCENARIO_KEYS",
+__all__ = ["SurfaceScenario", "read_scenarios", "NOMINAL", "SCENARIO_NAME", "MAX_SCENARIOS", "SCENARIO_KEYS",
            "SURFACE_OVERRIDE_KEYS"]
 
 #: the name of the file's own section and surfaces, always the first scenario
 NOMINAL = "nominal"
 #: a scenario's name in a file: a stacked system's prefix, at most 64 characters
 SCENARIO_NAME = r"[a-z0-9][a-z0-9_-]{0,63}"
-#: the work one file may ask for, points x scenarios (the te/le convex budget, problem.MAX_CONVEX_POINT_SCENARIOS)
-MAX_POINT_SCENARIOS = 100_000
 
 
 def _table(value: Any) -> dict[str, Any]:
@@ -181,7 +179,8 @@ def _one(k: int, raw: Any, section: SectionParameters, surfaces: tuple[Surface, 
 def read_scenarios(raw: Any, *, file: str, section: SectionParameters, surfaces: tuple[Surface, ...],
                    points: int) -> tuple[SurfaceScenario, ...]:
     """The nominal and every ``[[schedule.scenarios]]`` table of ``raw`` (module docstring), in file order;
-    ``points`` (the schedule's) times the number of scenarios is at most :data:`MAX_POINT_SCENARIOS`."""
+    ``points`` is the schedule's (the work of points x scenarios is bounded at load by the one estimate of
+    :mod:`gearing_opt.work`)."""
     if not isinstance(raw, list) or not raw or any(isinstance(t, str) for t in raw):
         raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(raw)}: must be an array of tables "
                            "[[schedule.scenarios]] (name = ..., and the overrides) with at least one scenario; "
@@ -190,11 +189,6 @@ def read_scenarios(raw: Any, *, file: str, section: SectionParameters, surfaces:
     if len(raw) + 1 > MAX_SCENARIOS:
         raise ProblemError(f"{file}: [schedule] scenarios: {len(raw)} tables, at most {MAX_SCENARIOS - 1} (with the "
                            f"nominal {MAX_SCENARIOS} scenarios)", file=file, table="schedule", key="scenarios")
-    size = points * (len(raw) + 1)
-    if size > MAX_POINT_SCENARIOS:
-        raise ProblemError(f"{file}: [schedule] points = {points}: {size} LP points x scenarios exceeds the budget "
-                           f"of {MAX_POINT_SCENARIOS} one problem may use; the largest points that fits is "
-                           f"{MAX_POINT_SCENARIOS // (len(raw) + 1)}", file=file, table="schedule", key="points")
     out = [SurfaceScenario(name=NOMINAL, section=section, surfaces=surfaces)]
     for k, table in enumerate(raw, start=1):
         out.append(_one(k, table, section, surfaces, file, [s.name for s in out]))

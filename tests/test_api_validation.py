@@ -150,11 +150,16 @@ def test_work_budget_names_points_and_the_largest_that_fits() -> None:
     with pytest.raises(go.ProblemError, match=r"\[schedule\] points = 100000: 3200000 LP points x scenarios "
                                               r"exceeds the budget of 100000 .* the largest points that fits is 3125"):
         replace_problem(box, schedule={"points": 100_000})
-    assert replace_problem(box, schedule={"points": MAX_CONVEX_POINT_SCENARIOS // 32}).schedule.points == 3125
+    # below the count budget, the one time-and-memory estimate of every kind of file (gearing_opt.work) decides
+    with pytest.raises(go.ProblemError, match=r"points = 3125: the work asked for .* is estimated at"):
+        replace_problem(box, schedule={"points": MAX_CONVEX_POINT_SCENARIOS // 32})
+    assert replace_problem(box, schedule={"points": 200}).schedule.points == 200
     table = go.load_problem(PROBLEMS / "nonlinear-table.toml")
     with pytest.raises(go.ProblemError, match=r"200000 nonlinear solves .* largest points that fits is 1000"):
         replace_problem(table, schedule={"points": 100_000})
-    # a plain convex problem keeps the schema's 1e5 points
-    assert make_problem(schedule={"points": 100_000}).schedule.points == 100_000
+    # a plain convex problem: the estimate refuses 1e5 points (about 1,600 s), 2,000 points fit
+    with pytest.raises(go.ProblemError, match=r"points = 100000: the work asked for .* is estimated at"):
+        make_problem(schedule={"points": 100_000})
+    assert make_problem(schedule={"points": 2_000}).schedule.points == 2_000
     data = dict(BASE)
     assert data["schedule"]["points"] == 5  # BASE untouched

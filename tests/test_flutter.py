@@ -177,8 +177,9 @@ def test_soft_te_servo_surface_flutter_disappears_when_stiffened() -> None:
 
 def test_shipped_problem_reproduces_paper_flutter_points() -> None:
     """flutter-paper-ec-m0.08595: lambda_F = 1.145 (U = 12.7 m/s), paper p. 5; the same wing moved to e/c = 0
-    (S_alpha, I_alpha by the parallel-axis theorem) gives 1.275 (13.4 m/s). Tolerance 0.5 % (inputs rounded)."""
-    p = go.load_problem(PROBLEM)
+    (S_alpha, I_alpha by the parallel-axis theorem) gives 1.275 (13.4 m/s), both with Table 1's damping (opted in
+    here: the shipped file takes the conservative undamped point). Tolerance 0.5 % (inputs rounded)."""
+    p = go.replace_problem(go.load_problem(PROBLEM), inertia={"flutter_with_damping": True})
     res = flutter(p)
     assert res.found
     assert res.lambda_ == pytest.approx(1.145, rel=5e-3)
@@ -239,11 +240,11 @@ def test_flutter_command_writes_table_and_plots(tmp_path: Path, capsys: pytest.C
     assert {p.name for p in folder.iterdir()} == {"vg.csv", "flutter.json", "vg.png", "vf.png"}
     point = json.loads((folder / "flutter.json").read_text())
     assert point["found"] and point["lambda_flutter"] == pytest.approx(1.145, rel=5e-3)
-    # the undamped point next to it, and the limit the schedule uses (the shipped file opts in to the damped one)
+    # the undamped point next to it, and the limit the schedule uses (the shipped file takes the conservative one)
     assert point["lambda_flutter_undamped"] == pytest.approx(0.706, rel=5e-3)
-    assert point["lambda_flutter_schedule_limit"] == pytest.approx(point["lambda_flutter"], rel=1e-12)
+    assert point["lambda_flutter_schedule_limit"] == pytest.approx(point["lambda_flutter_undamped"], rel=1e-12)
     out = capsys.readouterr().out
-    assert "without viscous damping at lambda = 0.706" in out and "schedule limit lambda_F = 1.145" in out
+    assert "without viscous damping at lambda = 0.706" in out and "schedule limit lambda_F = 0.706" in out
     table = pd.read_csv(folder / "vg.csv")
     assert len(table) == 60 * 2 and table["velocity_m_s"].is_monotonic_increasing is False
     capsys.readouterr()
@@ -371,8 +372,9 @@ def test_undamped_flutter_is_reported_and_the_limit_is_conservative_unless_opted
     """The shipped masses were fitted with Table 1's viscous damping (paper's 12.7 m/s read as damped); without it
     (c_h = c_alpha = 0, set here through the problem file's keys, an independent route to the undamped model) the
     wing flutters lower. The schedule limit is the smaller value unless [inertia] flutter_with_damping = true."""
-    p = go.load_problem(PROBLEM)
+    p = go.replace_problem(go.load_problem(PROBLEM), inertia={"flutter_with_damping": True})
     assert p.inertia is not None and p.inertia.flutter_with_damping
+    assert go.load_problem(PROBLEM).inertia.flutter_with_damping is False  # the shipped file: conservative
     res = flutter(p)
     bare = flutter(go.replace_problem(p, inertia={"plunge_damping_kg_s": 0.0, "pitch_damping_N_m_s": 0.0}))
     assert res.undamped_lambda == pytest.approx(bare.lambda_, rel=1e-9)

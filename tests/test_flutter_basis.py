@@ -28,7 +28,8 @@ C_H, C_ALPHA = 27.43, 0.036
 
 @pytest.fixture(scope="module")
 def shipped() -> go.Problem:
-    return go.load_problem(PROBLEM)
+    """The shipped flutter problem opted in to the damped point (the file itself takes the conservative default)."""
+    return go.replace_problem(go.load_problem(PROBLEM), inertia={"flutter_with_damping": True})
 
 
 @pytest.fixture(scope="module")

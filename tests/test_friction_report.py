@@ -19,7 +19,9 @@ G = 9.80665
 
 @pytest.fixture(scope="module")
 def problem() -> go.Problem:
-    return go.load_problem(FLUTTER_FILE)
+    """The shipped flutter problem opted in to the damped flutter point (1.145, the paper's), the file itself
+    taking the conservative undamped 0.706."""
+    return go.replace_problem(go.load_problem(FLUTTER_FILE), inertia={"flutter_with_damping": True})
 
 
 def test_without_pitch_friction_the_hidden_lift_is_the_plunge_friction_force(problem: go.Problem) -> None:

@@ -330,7 +330,7 @@ def _set(path: str, value: Any) -> dict[str, Any]:
     ("schedule.scenarios", ["paper-numerical"], "schedule", "scenarios", ["te/le shorthand", "[[schedule.scenarios]]"]),
     ("schedule.scenarios", None, "schedule", "scenarios", ["robust-max-lift", "[[schedule.scenarios]]"]),
     ("schedule.objective", "max-lift", "schedule", "scenarios", ["robust-max-lift", "max-lift"]),
-    ("schedule.points", 30000, "schedule", "points", ["30000", "budget", "20000"]),
+    ("schedule.points", 30000, "schedule", "points", ["30000", "estimated", "reduce points"]),
 ])
 def test_faults_name_file_table_key_value(path: str, value: Any, table: str, key: str, words: list[str]) -> None:
     err = _error(_set(path, value))
