@@ -11,12 +11,16 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-__all__ = ["RIGID", "NOT_LIMITED", "NO_FLUTTER", "absent_stiffness", "unstated_warnings", "surface_label"]
+__all__ = ["RIGID", "NOT_LIMITED", "NO_FLUTTER", "NO_WING_FLUTTER", "absent_stiffness", "unstated_warnings", "surface_label"]
 
 RIGID = "taken as rigid (hinge moments do not deflect the surface)"
 NOT_LIMITED = "hinge moments are not limited"
 NO_FLUTTER = ("the schedule is not limited by flutter, which a static model cannot see (give the flutter point, "
               "or [inertia] to compute it; docs/dynamics.md)")
+
+
+NO_WING_FLUTTER = ("the schedule is bounded by divergence only, not by flutter, which a static model cannot see "
+                   "(give the three to compute the wing's bending-torsion flutter; docs/dynamics.md)")
 
 
 def absent_stiffness(tables: Iterable[Any], key: str = "stiffness_Nm_per_rad") -> tuple[str, ...]:

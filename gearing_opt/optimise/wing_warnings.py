@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..system.linear import LinearAeroelasticSystem
-from ..unstated import NOT_LIMITED, RIGID, surface_label, unstated_warnings
+from ..unstated import NO_WING_FLUTTER, NOT_LIMITED, RIGID, surface_label, unstated_warnings
 from ..wing.builder import wing_system
 from ..wing.geometry import le_incidence_strips
 from ..wing.problem import WingProblem
@@ -46,6 +46,8 @@ def wing_warnings(problem: WingProblem) -> list[str]:
     unstated = [(surface_label("stiffness_Nm_per_rad", problem.unstated_stiffness), RIGID)] \
         if problem.unstated_stiffness else []
     unstated += [(surface_label("torque_limit_Nm", free), NOT_LIMITED)] if free else []
+    if problem.inertia is None:
+        unstated.append(("[wing] mass_kg_per_m, cg_axis, pitch_inertia_kg_m", NO_WING_FLUTTER))
     return out + _parallel_limits(problem, system, q_d) + unstated_warnings(problem.file, unstated)
 
 

@@ -433,6 +433,12 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
     known = bool(marks.flutter_source) or math.isfinite(marks.lambda_flutter)
     source = (_no_flutter_found(problem, marks.flutter_source) if marks.flutter_source
               and not math.isfinite(marks.lambda_flutter) else marks.flutter_source or "given")
+    basis = summary.get("flutter") or {}
+    if basis.get("basis") == "damped":
+        source += (f"; with the stated damping: the schedule relies on it (undamped "
+                   f"{LAMBDA.num(basis['lambda_undamped'])})")
+    elif basis.get("basis"):
+        source += (f"; the lowest over 0-1 x the stated damping (damped {LAMBDA.num(basis['lambda_damped'])})")
     lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
     scale = float(np.nanmax(np.abs(lift), initial=0.0))
     at = summary.get("continuity_shortfall_lambda")

@@ -172,7 +172,8 @@ def refined_sentence(res: WingResult) -> str:
     where = f" ({r.limit} at q = {r.q:.5g} Pa)" if r.q is not None else " (no limit exceeded)"
     return (f"On the same wing with twice the stations ({r.stations}; per-strip limits from the coarse strip "
             f"containing each strip) the schedule's largest limit violation is {r.max_violation:.3g}{where}"
-            + ("" if own is None else f", against {own:.3g} on the model's own {res.problem.model.stations} stations") + ".")
+            + ("" if own is None else f", against {own:.3g} on the model's own {res.problem.model.stations} stations")
+            + (": the limits are met to the model's discretisation, not beyond it." if r.max_violation > 1e-3 else "."))
 
 
 def baseline_table(res: WingResult) -> pd.DataFrame:
@@ -374,7 +375,7 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
              "## Validity", "",
              " ".join(t for t in (validity_sentence(res), flutter_sentence(res) if res.flutter else "",
                                   continuity_sentence(cont, "q", "" if rate is None else
-                                                      f"{rate:.4g} deg per kPa of q")) if t),
+                                                      f"{rate:.4g} deg per kPa of q"), refined_sentence(res)) if t),
              "", "## Wing", "", p.description.strip(), "",
              f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
              f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
@@ -444,8 +445,6 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
     guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")  # type: ignore[arg-type]
     if guard and (p.between_points or rate is not None):
         lines += ["", guard]
-    if res.refined is not None:
-        lines += ["", refined_sentence(res)]
     lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
               "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
               "(docs/wing.md).", ""]
