@@ -349,7 +349,8 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
                       derivatives=derivs, scenario_derivatives=scen, inertia=inertia,
                       derived_for=section.geometry,
                       unstated_stiffness=tuple(s for s in ("te", "le")
-                                               if f"{s}_stiffness" not in data.get("actuators", {})))
+                                               if not _given(data, "actuators", f"{s}_stiffness")),
+                      unstated_paper=tuple(f"[{t}] {k}" for t, k in _PAPER_DEFAULTS if not _given(data, t, k)))
     if inertia is not None:
         _check_mass_matrix(problem, file)
     _check_bounded(problem, file)
@@ -693,6 +694,8 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     aero: dict[str, Any] = {"source": a.source, "airfoil": a.airfoil, "panels": a.panels,
                             "deflection_model": a.deflection_model, "reynolds": a.reynolds,
                             "lift_model": a.lift_model}
+    if "[aero] source" in problem.unstated_paper:
+        del aero["source"]  # the default again (replace_problem keeps check's warning)
     optional_aero = {"hinge_source": a.hinge_source, "trailing_edge": a.trailing_edge,
                      "cl_saturation": a.cl_saturation,
                      "table": None if a.table is None else str(a.table),
@@ -722,7 +725,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     schedule.update({k: v for k, v in optional_sch.items() if v is not None})
     out: dict[str, Any] = {
         "name": problem.name, "description": problem.description,
-        "section": {k: getattr(s, k) for k in _SECTION},
+        "section": {k: getattr(s, k) for k in _SECTION if f"[section] {k}" not in problem.unstated_paper},
         "aero": aero,
         "actuators": {k: getattr(act, k) for k in _ACTUATORS if getattr(act, k) is not None
                       and k not in {f"{s}_stiffness" for s in problem.unstated_stiffness}},
@@ -813,10 +816,26 @@ def problem_warnings(problem: Problem) -> list[str]:
     return out + unstated_warnings(file, _unstated(problem))
 
 
+#: keys whose default is the paper's wind-tunnel model (Tables 1-2): a file that leaves them out gets its
+#: derivatives or surface sizes, which ``check`` says (table, key)
+_PAPER_DEFAULTS = (("aero", "source"), ("section", "le_chord_fraction"), ("section", "te_chord_fraction"))
+_PAPER_MEANING = {"[aero] source": "the paper's numerical derivatives (Table 2, paper-numerical) are used",
+                  "[section] le_chord_fraction": "the paper's LE surface, 0.15 of the chord",
+                  "[section] te_chord_fraction": "the paper's TE surface, 0.20 of the chord"}
+
+
+def _given(data: Mapping[str, Any], table: str, key: str) -> bool:
+    """True when the file gives ``[table] key`` under its name or an alias (:data:`ALIASES`)."""
+    given = data.get(table, {})
+    names = {key} | {a for a, k in (ALIASES.get(table) or {}).items() if k == key}
+    return isinstance(given, Mapping) and any(n in given for n in names)
+
+
 def _unstated(problem: Problem) -> list[tuple[str, str]]:
     """(key label, meaning) of each physical key the problem leaves out (see :func:`problem_warnings`)."""
     act, lim = problem.actuators, problem.limits
-    out = [(f"[actuators] {s}_stiffness", RIGID) for s in problem.unstated_stiffness]
+    out = [(label, _PAPER_MEANING[label]) for label in problem.unstated_paper]
+    out += [(f"[actuators] {s}_stiffness", RIGID) for s in problem.unstated_stiffness]
     out += [(f"[actuators] {s}_torque_limit", NOT_LIMITED) for s, v in
             (("te", act.te_torque_limit), ("le", act.le_torque_limit)) if v is None]
     if lim.flutter_lambda is None and problem.inertia is None and act.rigid:

@@ -419,6 +419,9 @@ class Problem:
     derived_for: tuple[float, float] | None = field(default=None, compare=False, repr=False)
     #: the servos ("te", "le") whose ``[actuators]`` stiffness the file does not give (rigid; ``check`` warns)
     unstated_stiffness: tuple[str, ...] = field(default=(), compare=False, repr=False)
+    #: the keys whose default is the paper's model that the file does not give ("[aero] source", "[section]
+    #: le_chord_fraction", ...; ``check`` warns)
+    unstated_paper: tuple[str, ...] = field(default=(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not re.fullmatch(NAME_RE, self.name):

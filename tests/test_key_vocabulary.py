@@ -110,3 +110,32 @@ def test_the_contract_lists_every_key(kind: str, schema: dict, aliases: dict) ->
             assert f"`{alias}` ({kind})" in rows[(table, key)][1], (kind, table, alias)
     listed = {k for k, (kinds, _) in rows.items() if kind in kinds}
     assert listed == {(t, k) for t, f in schema.items() for k in f}, kind
+
+
+def test_a_stiffness_given_by_its_unit_name_is_stated(tmp_path: Path) -> None:
+    """The unit-named stiffness is a stated stiffness: no 'taken as rigid' warning, and go.replace_problem keeps it
+    (problem_to_dict writes what the file stated)."""
+    import gearing_opt as go
+    from gearing_opt.problem import problem_warnings
+
+    text = _renamed(COMPLIANT.read_text(), "actuators", "te_stiffness", "te_stiffness_Nm_per_rad")
+    p = load_any(_write(tmp_path, text))
+    assert p.unstated_stiffness == ()  # type: ignore[union-attr]
+    assert not [w for w in problem_warnings(p) if "taken as rigid" in w]  # type: ignore[arg-type]
+    q = go.replace_problem(p, name="renamed")
+    assert q.actuators.te_stiffness == p.actuators.te_stiffness  # type: ignore[union-attr]
+
+
+def test_the_paper_defaults_are_named_by_check(tmp_path: Path) -> None:
+    """A te/le file that leaves out [aero] source or the chord fractions gets the paper's (Tables 1-2): check says
+    so, one line each; stated, nothing is said."""
+    from gearing_opt.problem import problem_warnings
+
+    text = COMPLIANT.read_text()
+    stated = [w for w in problem_warnings(load_any(COMPLIANT)) if "the paper's" in w]  # type: ignore[arg-type]
+    assert stated == []
+    bare = re.sub(r"(?m)^(le|te)_chord_fraction\s*=.*\n", "", text)
+    bare = re.sub(r'(?m)^source\s*=\s*"paper-numerical"\s*\n', "", bare)
+    lines = [w for w in problem_warnings(load_any(_write(tmp_path, bare))) if "the paper's" in w]  # type: ignore[arg-type]
+    assert [w.split("warning: no ")[1].split(":")[0] for w in lines] == [
+        "[aero] source", "[section] le_chord_fraction", "[section] te_chord_fraction"]
