@@ -251,9 +251,13 @@ def _rows(h: Headline) -> list[tuple[str, str, str]]:
     rows.append((f"reversal of `{h.reference}` alone, {ax.symbol}_REV {unit}",
                  _point(h.reversal_reference, "none" if ax.symbol == "lambda" else "none below q_D", ax.digits),
                  h.reversal_basis))
+    scale = max([1.0] + [abs(v) for v in h.schedule_range if math.isfinite(v)])
     for g in h.gains:
-        value = "—" if math.isnan(g.minimum) else f"{_small(g.minimum, 1e-9)} to {_small(g.maximum, 1e-9)}"
-        where = "" if math.isnan(g.minimum) else f"least at {ax.at(g.min_at)}, most at {ax.at(g.max_at)}"
+        tol = 1e-9 * scale  # solver noise of the schedule's own size (relative 1e-9)
+        value = "—" if math.isnan(g.minimum) else f"{_small(g.minimum, tol)} to {_small(g.maximum, tol)}"
+        where = "" if math.isnan(g.minimum) else (
+            "the schedule is this baseline (to solver noise)" if max(abs(g.minimum), abs(g.maximum)) <= tol
+            else f"least at {ax.at(g.min_at)}, most at {ax.at(g.max_at)}")
         rows.append((f"gain over `{g.baseline}`, {h.gain_quantity} [{h.gain_unit}]", value, where))
     binds = h.binding[:4]
     more = f"; {len(h.binding) - 4} more (`active_constraints`)" if len(h.binding) > 4 else ""
