@@ -4,7 +4,8 @@ Writes ``DIR/<name>/flutter/`` whole or not at all (built in a temporary folder,
 
 - ``vg.csv``: the p-k sweep, one row per (mode, lambda): ``mode, mode_name, mode_label, lambda, velocity_m_s, dynamic_pressure_Pa,
   damping_g, damping_ratio, real_part_1_s, frequency_rad_s, frequency_Hz``;
-- ``flutter.json``: ``found, lambda_flutter, velocity_m_s, dynamic_pressure_Pa, frequency_rad_s, frequency_Hz,
+- ``flutter.json`` (a wing's keys name q [Pa] where a section's name lambda: ``q_flutter_Pa``, ...):
+  ``found, lambda_flutter, velocity_m_s, dynamic_pressure_Pa, frequency_rad_s, frequency_Hz,
   mode`` (amplitude, its ``unit`` (m for plunge, with ``amplitude_over_semichord`` h/b; rad for angles) and phase
   [deg] by degree of freedom; ``mode_normalisation``), ``lambda_divergence_dynamic``, ``lambda_range``, the
   same point without viscous damping (``lambda_flutter_undamped``, ``velocity_m_s_undamped``,
@@ -39,7 +40,23 @@ from .dynamics.theodorsen import DOF_NAMES
 __all__ = ["run_flutter_command", "write_flutter_outputs"]
 
 
-def _point(res: FlutterResult, semichord: float) -> dict[str, object]:
+#: flutter.json keys of a section (lambda) -> of a wing, whose flutter result's "lambda" is q [Pa]
+_WING_KEYS = {"lambda_flutter": "q_flutter_Pa", "lambda_divergence_dynamic": "q_divergence_dynamic_Pa",
+              "lambda_range": "q_range_Pa", "lambda_flutter_undamped": "q_flutter_undamped_Pa",
+              "lambda_flutter_by_damping_scale": "q_flutter_by_damping_scale_Pa",
+              "lambda_flutter_schedule_limit": "q_flutter_schedule_limit_Pa"}
+
+
+def _point(res: FlutterResult, semichord: float, wing: bool = False) -> dict[str, object]:
+    """flutter.json: a section's keys in lambda; a wing's (``wing``) in q [Pa] (:data:`_WING_KEYS`)."""
+    point = _section_point(res, semichord)
+    if not wing:
+        return point
+    point["mode_normalisation"] = "amplitudes of the natural modes (modal), the largest 1"
+    return {_WING_KEYS.get(k, k): v for k, v in point.items()}
+
+
+def _section_point(res: FlutterResult, semichord: float) -> dict[str, object]:
     def num(v: float) -> object:
         return v if math.isfinite(v) else ("inf" if v > 0 else None if math.isnan(v) else "-inf")
 
@@ -61,7 +78,7 @@ def _point(res: FlutterResult, semichord: float) -> dict[str, object]:
     }
 
 
-def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichord: float) -> None:
+def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichord: float, wing: bool = False) -> None:
     """Write the table, the point and both plots of a :class:`FlutterResult` into ``folder`` (must exist);
     ``semichord`` b [m] makes the plunge amplitude dimensionless (h/b)."""
     import matplotlib
@@ -72,7 +89,7 @@ def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichor
     cols = ["mode", "mode_name", "mode_label", "lambda", "velocity_m_s", "dynamic_pressure_Pa", "damping_g", "damping_ratio", "real_part_1_s",
             "frequency_rad_s", "frequency_Hz"]
     res.vg[cols].to_csv(folder / "vg.csv", index=False)
-    (folder / "flutter.json").write_text(json.dumps(_point(res, semichord), indent=2) + "\n")
+    (folder / "flutter.json").write_text(json.dumps(_point(res, semichord, wing), indent=2) + "\n")
     curves = [("stated damping" if res.vg_undamped is not None else "", res.vg, "-", res.velocity_m_s, res.lambda_)]
     if res.vg_undamped is not None:
         curves.append(("undamped", res.vg_undamped, "--", res.undamped_velocity_m_s, res.undamped_lambda))
@@ -85,7 +102,8 @@ def write_flutter_outputs(res: FlutterResult, folder: Path, title: str, semichor
                 ax.plot(grp["velocity_m_s"], grp[col], ls=ls, color=f"C{int(str(mode))}",
                         label=f"mode {mode}{tag}: {grp['mode_label'].iloc[0]}" if ls == "-" else f"mode {mode}{tag}")
             if math.isfinite(u_f):
-                ax.axvline(u_f, color="k", ls=ls, lw=0.8, label=f"flutter{tag} U = {u_f:.2f} m/s (lambda {lam_f:.3f})")
+                ax.axvline(u_f, color="k", ls=ls, lw=0.8, label=f"flutter{tag} U = {u_f:.2f} m/s" + (
+                    f" (q {lam_f:.5g} Pa)" if wing else f" (lambda {lam_f:.3f})"))
         if name == "vg":
             ax.axhline(0.0, color="0.5", lw=0.6)
         ax.set_xlabel("U [m/s]")
@@ -132,7 +150,7 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".flutter-", dir=target.parent))
         try:
-            write_flutter_outputs(res, tmp, name, semichord)
+            write_flutter_outputs(res, tmp, name, semichord, wing=problem_kind(path) == "wing")
             if target.exists():
                 shutil.rmtree(target)
             os.replace(tmp, target)

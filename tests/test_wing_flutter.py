@@ -275,4 +275,7 @@ def test_flutter_command_takes_wing_files(tmp_path: Path) -> None:
     assert run_flutter_command(GOLAND, tmp_path) == 0
     out = json.loads((tmp_path / "wing-goland" / "flutter" / "flutter.json").read_text())
     assert out["velocity_m_s"] == pytest.approx(137.0, rel=0.02)
+    # a wing's point is a dynamic pressure: its keys say q [Pa], none says lambda
+    assert out["q_flutter_Pa"] == pytest.approx(out["dynamic_pressure_Pa"], rel=1e-12)
+    assert not [k for k in out if k.startswith("lambda")]
     assert (tmp_path / "wing-goland" / "flutter" / "vg.png").is_file()
