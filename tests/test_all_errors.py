@@ -159,7 +159,7 @@ def test_check_warns_past_the_divergence_and_flutter_margins(tmp_path: Path) -> 
     assert "no [limits] flutter_lambda" in no_flutter
     assert "3 of 40 points" in div and "divergence margin" in div and "lambda_DIV,eff 2.325" in div
     q = make_problem(limits={"flutter_lambda": 1.145})
-    (flut,) = problem_warnings(q)
+    (flut,) = [w for w in problem_warnings(q) if "flutter margin" in w]
     # the integration's wording names lambda_F and its source ([limits] flutter_lambda or [inertia])
     assert "1 of 5 points (lambda 1.2..1.2)" in flut and "flutter margin" in flut
     assert "(1 - 0.15) x lambda_F 1.145, [limits] flutter_lambda" in flut and "0.9732" in flut
@@ -173,7 +173,7 @@ def test_the_te_le_check_counts_q_margin_in_both_warnings() -> None:
     """lambda (1 + q_margin) past (1 - m) lambda_limit, by hand on the grid 0.1..1.2 (5 points): with
     q_margin 0.1 and lambda_F 1.145 the points 0.925 and 1.2 are past 0.85 x 1.145 / 1.1 = 0.8848."""
     q = make_problem(limits={"flutter_lambda": 1.145, "q_margin": 0.1})
-    (flut,) = problem_warnings(q)
+    (flut,) = [w for w in problem_warnings(q) if "flutter margin" in w]
     assert "2 of 5 points (lambda 0.925..1.2)" in flut and "lambda > 0.8848" in flut
     assert "/ (1 + q_margin 0.1)" in flut
     # the count agrees with the exclusion the solve applies

@@ -70,6 +70,8 @@ def test_check_names_every_physical_key_left_out() -> None:
     stated["actuators"] = {"te_stiffness": "inf", "le_stiffness": "inf", "te_torque_limit": 50.0,
                            "le_torque_limit": 50.0}
     stated["limits"]["flutter_lambda"] = 2.0
+    stated["section"].update({"le_chord_fraction": 0.15, "te_chord_fraction": 0.20})  # the paper's, stated
+    stated.setdefault("aero", {}).setdefault("source", "paper-numerical")
     assert problem_warnings(problem_from_dict(stated, file="big.toml")) == []
     # replace_problem keeps what the file left out (a stiffness not given stays unstated)
     p = go.replace_problem(problem_from_dict(copy.deepcopy(_BIG), file="big.toml"), limits={"cl_max": 1.5})
@@ -103,7 +105,10 @@ def test_surface_and_wing_files_warn_of_keys_left_out() -> None:
     assert [w for w in warn if w.split("warning: ", 1)[1].startswith("no ")] == [
         'w.toml: warning: no stiffness_Nm_per_rad on [[surface]] "le_out": taken as rigid (hinge moments do not '
         "deflect the surface)",
-        'w.toml: warning: no torque_limit_Nm on [[surface]] "aileron": hinge moments are not limited']
+        'w.toml: warning: no torque_limit_Nm on [[surface]] "aileron": hinge moments are not limited',
+        "w.toml: warning: no [wing] mass_kg_per_m, cg_axis, pitch_inertia_kg_m: the schedule is bounded by divergence "
+        "only, not by flutter, which a static model cannot see (give the three to compute the wing's bending-torsion "
+        "flutter; docs/dynamics.md)"]
 
 
 @pytest.mark.parametrize("kind", ["section", "surfaces", "wing"])

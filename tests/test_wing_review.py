@@ -156,10 +156,10 @@ def test_parallel_limit_warns_and_the_shipped_wing_shows_the_le_surface() -> Non
         y = system.response(q, np.eye(len(system.inputs))[j])
         np.testing.assert_allclose(y[:, system.find_output("root_bending")], y[:, system.find_output("roll_moment")],
                                    rtol=1e-9)
-    warns = wing_warnings(p)
+    warns = [w for w in wing_warnings(p) if "parallel" in w]
     assert len(warns) == 1 and "root_bending" in warns[0]
     shipped = solve_wing(wing_problem_from_dict(_uniform_data(pointwise=True)))  # the baselines are pointwise too
-    assert not wing_warnings(shipped.problem)
+    assert not [w for w in wing_warnings(shipped.problem) if "parallel" in w]
     assert all(lim.output != "root_bending" for lim in shipped.problem.limits)
     roll = shipped.schedule.output("roll_moment")
     best = np.max(np.stack([b.roll for b in shipped.baselines]), axis=0)
