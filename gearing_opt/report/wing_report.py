@@ -502,6 +502,8 @@ def _summary_core(res: WingResult) -> dict[str, Any]:
             "divergence_pressure_Pa": float(res.divergence_pressure), "reference": res.problem.reference,
             **continuity_summary(res), **refined_summary(res),
             "statuses": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
+            # the same counts under the name every kind's summary uses (`statuses` stays for the scripts that read it)
+            "status_counts": {s: int(sum(1 for x in statuses if x == s)) for s in sorted(set(statuses))},
             "baselines": {b.label: {"gearing": dict(b.gearing), "roll_reversal_pressure_Pa": float(b.reversal_pressure)}
                           for b in res.baselines},
             **({} if res.flutter is None else {"flutter": {
