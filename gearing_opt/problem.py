@@ -350,7 +350,9 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
                       derived_for=section.geometry,
                       unstated_stiffness=tuple(s for s in ("te", "le")
                                                if not _given(data, "actuators", f"{s}_stiffness")),
-                      unstated_paper=tuple(f"[{t}] {k}" for t, k in _PAPER_DEFAULTS if not _given(data, t, k)))
+                      unstated_paper=tuple(f"[{t}] {k}" for t, k in _PAPER_DEFAULTS if not _given(data, t, k)
+                                           and not (k == "source" and all(_given(data, "aero", d)
+                                                                          for d in DERIVATIVE_FIELDS))))
     if inertia is not None:
         _check_mass_matrix(problem, file)
     _check_bounded(problem, file)
@@ -819,7 +821,8 @@ def problem_warnings(problem: Problem) -> list[str]:
 #: keys whose default is the paper's wind-tunnel model (Tables 1-2): a file that leaves them out gets its
 #: derivatives or surface sizes, which ``check`` says (table, key)
 _PAPER_DEFAULTS = (("aero", "source"), ("section", "le_chord_fraction"), ("section", "te_chord_fraction"))
-_PAPER_MEANING = {"[aero] source": "the paper's numerical derivatives (Table 2, paper-numerical) are used",
+_PAPER_MEANING = {"[aero] source": "the paper's numerical derivatives (Table 2, paper-numerical) are used where [aero] "
+                                   "gives none",
                   "[section] le_chord_fraction": "the paper's LE surface, 0.15 of the chord",
                   "[section] te_chord_fraction": "the paper's TE surface, 0.20 of the chord"}
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-__all__ = ["RIGID", "NOT_LIMITED", "NO_FLUTTER", "NO_WING_FLUTTER", "absent_stiffness", "unstated_warnings", "surface_label"]
+__all__ = ["RIGID", "NOT_LIMITED", "NO_FLUTTER", "NO_GIVEN_FLUTTER", "NO_WING_FLUTTER", "absent_stiffness", "unstated_warnings", "surface_label"]
 
 RIGID = "taken as rigid (hinge moments do not deflect the surface)"
 NOT_LIMITED = "hinge moments are not limited"
@@ -19,6 +19,8 @@ NO_FLUTTER = ("the schedule is not limited by flutter, which a static model cann
               "or [inertia] to compute it; docs/dynamics.md)")
 
 
+NO_GIVEN_FLUTTER = ("the schedule is not limited by flutter, which a static model cannot see (give the flutter "
+                    "point from a flutter analysis; docs/dynamics.md)")
 NO_WING_FLUTTER = ("the schedule is bounded by divergence only, not by flutter, which a static model cannot see "
                    "(give the three to compute the wing's bending-torsion flutter; docs/dynamics.md)")
 

@@ -19,7 +19,7 @@ import math
 from .margin import exclusion_warnings
 from ..surfaces_problem import SurfacesProblem
 from ..system.section import section_system
-from ..unstated import NO_FLUTTER, NOT_LIMITED, RIGID, surface_label, unstated_warnings
+from ..unstated import NO_GIVEN_FLUTTER, NOT_LIMITED, RIGID, surface_label, unstated_warnings
 
 __all__ = ["surfaces_warnings", "unlimited_surfaces"]
 
@@ -63,7 +63,7 @@ def _unstated(problem: SurfacesProblem) -> list[tuple[str, str]]:
         if problem.unstated_stiffness else []
     out += [(surface_label("torque_limit_Nm", free), NOT_LIMITED)] if free else []
     if problem.flutter_lambda is None and all(math.isinf(s.stiffness) for s in problem.surfaces):
-        out.append(("[limits] flutter_lambda", NO_FLUTTER))
+        out.append(("[limits] flutter_lambda", NO_GIVEN_FLUTTER))  # a [[surface]] file takes no [inertia] yet
     return out
 
 

@@ -437,8 +437,10 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
     if basis.get("basis") == "damped":
         source += (f"; with the stated damping: the schedule relies on it (undamped "
                    f"{LAMBDA.num(basis['lambda_undamped'])})")
-    elif basis.get("basis"):
+    elif basis.get("basis") == "lowest-over-damping":
         source += (f"; the lowest over 0-1 x the stated damping (damped {LAMBDA.num(basis['lambda_damped'])})")
+    elif basis.get("basis"):
+        source += "; no viscous damping stated"
     lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
     scale = float(np.nanmax(np.abs(lift), initial=0.0))
     at = summary.get("continuity_shortfall_lambda")
