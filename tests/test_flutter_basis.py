@@ -148,3 +148,21 @@ def test_mode_labels_carry_the_relative_sign(shipped: go.Problem) -> None:
     for lab, hb in zip(labels, ratios):
         assert f"h/b {hb:.2f} ({'antiphase' if hb < 0 else 'in phase'})" in lab, (lab, hb)
     assert ratios[0] < 0 < ratios[1]
+
+
+def _flutter_row(problem: go.Problem, tmp_path: Path) -> str:
+    out = go.solve(problem).write(tmp_path, figures=False)
+    (row,) = [line for line in (out / "report.md").read_text().splitlines() if line.startswith("| flutter, lambda_F")]
+    return row
+
+
+def test_the_headline_names_the_basis_of_a_computed_flutter_point(shipped: go.Problem, tmp_path: Path) -> None:
+    """The first screen says what the flutter limit rests on: the lowest over 0-1 x the stated damping (the
+    default), the damped point the schedule relies on (opted in), and nothing of damping for a flutter point the
+    file states ([limits] flutter_lambda: its basis is the file's)."""
+    default = _flutter_row(go.load_problem(PROBLEM), tmp_path / "a")
+    assert "the lowest over 0-1 x the stated damping" in default and "| 0.7064 |" in default
+    opted = _flutter_row(shipped, tmp_path / "b")
+    assert "the schedule relies on it" in opted and "| 1.145 |" in opted
+    stated = _flutter_row(go.load_problem(PROBLEM.parent / "paper-ec-m0.08595.toml"), tmp_path / "c")
+    assert "[limits] flutter_lambda" in stated and "damping" not in stated

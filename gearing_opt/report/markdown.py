@@ -433,7 +433,7 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
     known = bool(marks.flutter_source) or math.isfinite(marks.lambda_flutter)
     source = (_no_flutter_found(problem, marks.flutter_source) if marks.flutter_source
               and not math.isfinite(marks.lambda_flutter) else marks.flutter_source or "given")
-    basis = summary.get("flutter") or {}
+    basis = (summary.get("flutter") or {}) if problem.inertia is not None else {}  # a computed point's basis only
     if basis.get("basis") == "damped":
         source += (f"; with the stated damping: the schedule relies on it (undamped "
                    f"{LAMBDA.num(basis['lambda_undamped'])})")
