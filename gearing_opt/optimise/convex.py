@@ -33,7 +33,6 @@ solved is ``solver-failed`` (the reason in ``summary["solver_failures"]``).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from typing import TYPE_CHECKING, Any
@@ -42,18 +41,16 @@ import numpy as np
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import response_from_model
-from ..options import Status
 from ..system.shorthand import limits_from_problem, min_effort_target, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response
-from .certify import CertificationError
 from .continuity import continuity_summary, rate_cost
-from .lp import Backend, LPSolverError
+from .lp import Backend
 from .margin import exclusion_status, flutter_limit
 from .result import Result
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, solve_system_lp
 from .te_le import (OBJECTIVE_MAP, between_check, limit_name, scatter, section_continuity, solver_status_word,
-                    summary_status, te_le_names, with_other_backend)
+                    solve_with_rate_cost, summary_status, te_le_names)
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -112,17 +109,10 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     res: SystemLPResult | None = None
     pointwise, p_gamma = None, None
     if idx.size:
-        try:
-            res = with_other_backend(lambda b: _solve(problem, idx, cont, held, b), backend)
-            if cont.rates:  # what the rate rows cost: the same schedule without them
-                free = dataclasses.replace(cont, rates={})
-                pw = with_other_backend(lambda b: _solve(problem, idx, free, held, b), backend)
-                pointwise, p_gamma = scatter(pw.output("lift"), idx, nall), scatter(np.abs(pw.output("le")), idx, nall)
-        except (LPSolverError, CertificationError) as exc:
-            res = None
-            reasons.append(str(exc))
-            for i in idx:
-                status[i] = Status.SOLVER_FAILED
+        res, pw = solve_with_rate_cost(lambda c, b: _solve(problem, idx, c, held, b), cont, backend, idx, status,
+                                       reasons)
+        if pw is not None:  # what the rate rows cost: the same schedule without them
+            pointwise, p_gamma = scatter(pw.output("lift"), idx, nall), scatter(np.abs(pw.output("le")), idx, nall)
         if res is not None:
             u[idx] = res.commands
             for j, i in enumerate(idx):

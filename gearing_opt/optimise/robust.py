@@ -33,12 +33,11 @@ from ..model.response import response_from_model
 from ..options import Status
 from ..system.shorthand import limits_from_problem, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response, schedule_frame
-from .certify import CertificationError
 from .continuity import continuity_summary, rate_cost
-from .te_le import (between_check, limit_name, scatter, section_continuity, solver_status_word, summary_status,
-                    with_other_backend)
+from .te_le import (between_check, limit_name, scatter, section_continuity, solve_with_rate_cost, solver_status_word,
+                    summary_status)
 from .limits import binding_limits
-from .lp import Backend, LPSolverError
+from .lp import Backend
 from .margin import exclusion_status, flutter_limit
 from .result import Result
 from .surfaces_robust import RobustSolution, solve_robust_points
@@ -145,20 +144,11 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
     pointwise = None
     if idx.size:
         q, lims = pressures_from_problem(problem)[idx], limits_from_problem(problem)
-        try:
-            sol = with_other_backend(lambda b: solve_robust_points(systems, lims, q, backend=b, continuity=cont),
-                                     backend)
-            if cont.rates:  # what the rate rows cost: the same robust problem without them
-                free = dataclasses.replace(cont, rates={})
-                pw = with_other_backend(lambda b: solve_robust_points(systems, lims, q, backend=b, continuity=free),
-                                        backend)
-                pointwise = np.full(n_all, np.nan)
-                pointwise[idx] = pw.lp.objective
-        except (LPSolverError, CertificationError) as exc:
-            sol = None
-            reasons.append(str(exc))
-            for i in idx:
-                status[i] = Status.SOLVER_FAILED
+        sol, pw = solve_with_rate_cost(lambda c, b: solve_robust_points(systems, lims, q, backend=b, continuity=c),
+                                       cont, backend, idx, status, reasons)
+        if pw is not None:  # what the rate rows cost: the same robust problem without them
+            pointwise = np.full(n_all, np.nan)
+            pointwise[idx] = pw.lp.objective
         if sol is not None:
             u[idx] = sol.lp.commands
             for j, i in enumerate(idx):

@@ -7,6 +7,7 @@ te/le problem to its two-surface system (:mod:`gearing_opt.system.shorthand`) an
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, TypeVar
 
@@ -15,6 +16,7 @@ import numpy as np
 from ..options import SYSTEM_LP_OBJECTIVE_OF as OBJECTIVE_MAP
 from ..options import Status
 from ..system.shorthand import SHORTHAND_OUTPUTS
+from .certify import CertificationError
 from .continuity import BetweenCheck
 from .lp import Backend, LPSolverError
 from .system_continuity import SystemContinuity
@@ -103,6 +105,23 @@ def scatter(v: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
     out = np.full(n, np.nan)
     out[idx] = v
     return out
+
+
+def solve_with_rate_cost(run: Callable[[SystemContinuity, Backend], T], cont: SystemContinuity, backend: Backend,
+                         idx: np.ndarray, status: list[str], reasons: list[str]) -> tuple[T | None, T | None]:
+    """(the schedule, the same schedule without its rate rows or None without rates: what the rates cost), each by
+    ``run(continuity, backend)`` through :func:`with_other_backend`. Where either fails (the LP solver, or the
+    certification) the points ``idx`` become ``solver-failed`` in ``status``, the reason goes to ``reasons`` and
+    both are None."""
+    try:
+        res = with_other_backend(lambda b: run(cont, b), backend)
+        free = dataclasses.replace(cont, rates={})
+        return res, (with_other_backend(lambda b: run(free, b), backend) if cont.rates else None)
+    except (LPSolverError, CertificationError) as exc:
+        reasons.append(str(exc))
+        for i in idx:
+            status[i] = Status.SOLVER_FAILED
+        return None, None
 
 
 def with_other_backend(solve: Callable[[Backend], T], backend: Backend) -> T:
