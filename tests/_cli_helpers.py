@@ -62,16 +62,59 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def run_cli(*args: str, cwd: Path | None = None, timeout: float = 300, env: dict[str, str] | None = None
-            ) -> subprocess.CompletedProcess[str]:
-    """``python -m gearing_opt <args>`` as a user would run it (source tree on PYTHONPATH)."""
-    e = dict(os.environ)
-    e["PYTHONPATH"] = str(ROOT) + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
-    e.setdefault("MPLBACKEND", "Agg")
-    if env:
-        e.update(env)
-    return subprocess.run([sys.executable, "-m", "gearing_opt", *args], cwd=cwd or ROOT, env=e,
-                          capture_output=True, text=True, timeout=timeout)
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 300, env: dict[str, str] | None = None,
+            fresh: bool = False) -> subprocess.CompletedProcess[str]:
+    """``gearing-opt <args>`` as a user would run it; returns its exit status, stdout and stderr.
+
+    By default in this process (``gearing_opt.cli.main`` with the working folder, environment, streams and
+    warning filters of a new interpreter, all restored afterwards): a new interpreter costs about a second
+    of imports per call, most of the suite's command-line time. ``fresh=True`` (or the environment variable
+    ``GEARING_OPT_TEST_SUBPROCESS=1`` for every call) runs ``python -m gearing_opt`` in a new process, for
+    what only a new process shows: import cost, signals, closed streams, exit at interpreter shutdown.
+    """
+    if fresh or os.environ.get("GEARING_OPT_TEST_SUBPROCESS") == "1":
+        e = dict(os.environ)
+        e["PYTHONPATH"] = str(ROOT) + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
+        e.setdefault("MPLBACKEND", "Agg")
+        if env:
+            e.update(env)
+        return subprocess.run([sys.executable, "-m", "gearing_opt", *args], cwd=cwd or ROOT, env=e,
+                              capture_output=True, text=True, timeout=timeout)
+    return _run_in_process(list(args), cwd or ROOT, env or {})
+
+
+def _run_in_process(args: list[str], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    import contextlib
+    import io
+    import warnings
+
+    from gearing_opt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    saved_env, saved_cwd, saved_np = dict(os.environ), os.getcwd(), np.geterr()
+    try:
+        os.environ.setdefault("MPLBACKEND", "Agg")
+        os.environ.update(env)
+        os.chdir(cwd)
+        with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(out), \
+                contextlib.redirect_stderr(err):
+            warnings.resetwarnings()  # a new interpreter's filters: shown once per place, deprecations hidden
+            warnings.simplefilter("default")
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+                warnings.simplefilter("ignore", category)
+            try:
+                status = main(args)
+            except SystemExit as exc:
+                status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        for w in caught:  # what the interpreter would have printed to stderr
+            err.write(warnings.formatwarning(w.message, w.category, w.filename, w.lineno, w.line))
+    finally:
+        os.chdir(saved_cwd)
+        os.environ.clear()
+        os.environ.update(saved_env)
+        np.seterr(**saved_np)
+    return subprocess.CompletedProcess([sys.executable, "-m", "gearing_opt", *args], status, out.getvalue(),
+                                       err.getvalue())
 
 
 @dataclass(frozen=True)

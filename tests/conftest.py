@@ -60,3 +60,9 @@ def paper_0() -> go.Problem:
 @pytest.fixture(scope="session")
 def paper_p() -> go.Problem:
     return go.load_problem(PROBLEMS / "paper-ec-0.06365.toml")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Tests marked ``slow`` run first (stable order otherwise): with ``pytest -n auto`` a long test
+    started last would leave the other workers idle at the end of the run (longest-first scheduling)."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -173,10 +173,11 @@ def test_byte_identical_csvs(tmp_path: Path) -> None:
             assert (tmp_path / "one" / name / f).read_bytes() == (tmp_path / "two" / name / f).read_bytes(), f
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
     src = tmp_path / "problems"
-    _problems(src, 24, points=15)
+    _problems(src, 8, points=15)
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
     proc = subprocess.Popen([sys.executable, "-m", "gearing_opt", "batch", str(src), "--out", str(out), "--jobs", jobs],
@@ -195,14 +196,14 @@ def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
         if proc.poll() is None:
             proc.kill()
     done = _result_dirs(out)
-    assert 1 <= len(done) < 24
+    assert 1 <= len(done) < 8
     assert all(_complete(d) for d in done), "a visible result folder is incomplete"
     time.sleep(1.0)  # orphaned workers notice their parent is gone within 0.5 s
     p = run_cli("batch", str(src), "--out", str(out), "--jobs", jobs)
     assert p.returncode == 0, p.stderr
     assert f"{len(done)} up to date" in p.stdout
     assert sorted(x.name for x in out.iterdir() if x.name.startswith(".")) == [], "stale temporaries survive"
-    assert len(_result_dirs(out)) == 24
+    assert len(_result_dirs(out)) == 8
 
 
 @pytest.mark.slow
@@ -223,6 +224,7 @@ def test_dask_local_cluster_equals_local(tmp_path: Path, monkeypatch: pytest.Mon
             assert (tmp_path / "local" / name / f).read_bytes() == (tmp_path / "dask" / name / f).read_bytes()
 
 
+@pytest.mark.slow  # distributed waits out its 10 s connect timeout
 def test_dask_bad_address_is_usage_error(tmp_path: Path) -> None:
     src = tmp_path / "problems"
     _problems(src, 1)

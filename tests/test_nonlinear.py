@@ -127,6 +127,7 @@ def _brute_max_lift(problem, lam: float, n: int = 161) -> float:
     return best
 
 
+@pytest.mark.slow
 def test_saturating_matches_brute_force() -> None:
     """Saturating lift (C_L = 1.0 tanh(C_L,lin / 1.0)): max-lift within 0.1 % of grid + polish (issue 5)."""
     rng = np.random.default_rng(11)
@@ -212,6 +213,7 @@ def test_paper_wing_with_neuralfoil_table() -> None:
     assert np.any(tab.lift_N < 0.9 * lin.lift_N)
 
 
+@pytest.mark.slow
 def test_shipped_table_problem_matches_brute_force() -> None:
     """problems/nonlinear-table.toml around the TE reversal switch (lambda 1.05-1.25, 0.05 apart, as in the
     26-point schedule): every point within 0.1 % of grid + polish. At lambda 1.15 the convex warm start

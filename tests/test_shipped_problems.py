@@ -39,11 +39,13 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     shutil.copytree(ROOT / "problems", work / "problems")
     shutil.copytree(ROOT / "data", work / "data")
     out = work / "results"
-    proc = run_cli("batch", str(work / "problems"), "--out", str(out), "--jobs", "2", "--quiet", cwd=ROOT)
+    proc = run_cli("batch", str(work / "problems"), "--out", str(out), "--jobs", "2", "--quiet", cwd=ROOT,
+                   fresh=True)  # the README's main job in a new process, as a user runs it
     assert proc.returncode == 0, proc.stderr
     return out
 
 
+@pytest.mark.slow
 def test_every_shipped_problem_has_a_report(results: Path) -> None:
     names = {_name(p) for p in SHIPPED}
     assert len(names) == len(SHIPPED) >= 11
@@ -59,6 +61,7 @@ def test_every_shipped_problem_has_a_report(results: Path) -> None:
     assert all(f"[{n}]({n}/report.md)" in index for n in names)
 
 
+@pytest.mark.slow
 def test_paper_baselines_are_the_paper_gearings(results: Path) -> None:
     """baselines.csv of paper-ec-m0.08595 holds r = 0, -6.686 and -11.45 (paper Figs. 3-4)."""
     base = pd.read_csv(results / "paper-ec-m0.08595" / "baselines.csv")
@@ -73,6 +76,7 @@ def test_paper_baselines_are_the_paper_gearings(results: Path) -> None:
 
 @pytest.mark.parametrize("name", ["paper-ec-m0.08595", "paper-ec-0", "paper-ec-0.06365",
                                   "paper-ec-m0.08595-compliant"])
+@pytest.mark.slow
 def test_schedule_beats_every_fixed_gearing(results: Path, name: str) -> None:
     """The pointwise optimum is at least every baseline's lift at every scheduled lambda (the baselines
     are feasible points of the same limits, at fixed actual r, with the stick reversed where that lifts
@@ -94,6 +98,7 @@ def test_schedule_beats_every_fixed_gearing(results: Path, name: str) -> None:
 
 
 @pytest.mark.parametrize("name", ["paper-ec-m0.08595", "paper-ec-m0.08595-compliant", "paper-ec-0.06365"])
+@pytest.mark.slow
 def test_reported_points_satisfy_their_limits(results: Path, name: str) -> None:
     """Re-solve the reported commands with the model layer: the actual deflections, lift and hinge
     moments in schedule.csv are reproduced and no limit is violated (independent of the optimiser)."""
@@ -113,6 +118,7 @@ def test_reported_points_satisfy_their_limits(results: Path, name: str) -> None:
     assert np.all(ok["lambda"] <= (1 - p.limits.divergence_margin) * lam_eff + 1e-12)
 
 
+@pytest.mark.slow
 def test_positive_e_excludes_points_near_divergence(results: Path) -> None:
     """e/c = 0.06365: lambda_DIV = 2.325 with a 20 % margin, so points above 1.86 are excluded."""
     sched = pd.read_csv(results / "paper-ec-0.06365" / "schedule.csv")
@@ -166,6 +172,7 @@ def _same_cell(a: str, b: str) -> bool:
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in REFERENCE.iterdir()) if REFERENCE.is_dir() else [])
+@pytest.mark.slow
 def test_csvs_are_unchanged_except_for_added_columns(results: Path, name: str) -> None:
     """schedule.csv and baselines.csv against the reference files (:data:`REFERENCE`): every reference column
     has the same text, cell by cell, in the same order (numbers to :data:`CELL_RTOL`: other machines end the

@@ -1,7 +1,8 @@
 """The package type-checks: ``python -m mypy gearing_opt`` with the ``[tool.mypy]`` configuration.
 
 mypy's incremental cache is the default ``.mypy_cache/`` at the repository root (git-ignored), so
-only the first run is slow (about 10 s); later runs take about 2 s.
+only the first run is slow (about 18 s on the 2-core machine: third-party packages are not followed,
+``[tool.mypy.overrides]``); later runs take about 2 s.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ pytest.importorskip("mypy")
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_mypy_passes() -> None:
     env = dict(os.environ)
     env.pop("MYPYPATH", None)
