@@ -13,7 +13,7 @@ import pytest
 
 from gearing_opt.model.equilibrium import SectionModel, residual
 from gearing_opt.model.lift_factory import lift_model_for
-from gearing_opt.optimise.baselines import _one
+from gearing_opt.optimise.baselines import baseline_frame, gearing_name
 from gearing_opt.optimise.baselines_nonlinear import nonlinear_baseline, states_at_gearing
 
 from .conftest import make_problem
@@ -25,11 +25,13 @@ LIMITS = {"te_deflection_deg": 10.0, "le_deflection_deg": 20.0, "alpha_deg": 6.0
 @pytest.mark.parametrize("compliant", [False, True])
 def test_scan_reproduces_closed_form_for_linear_lift(r, compliant):
     """For the linear model the scan-and-bisect baseline equals the closed-form one (outputs linear
-    in b) to 1e-8 deg, and names the same limiting constraint."""
+    in b; baselines.csv's, through the system baselines) to 1e-8 deg, and names the same limiting constraint."""
     act = {"te_stiffness": 0.8, "le_stiffness": 1.5} if compliant else {}
-    p = make_problem(limits=LIMITS, actuators=act, schedule={"between_points": False})  # pointwise, as the scan
+    p = make_problem(limits=LIMITS, actuators=act, schedule={"between_points": False},  # pointwise, as the scan
+                     compare={"gearing": [r]})
     lam = np.linspace(0.1, 1.2, 7)
-    closed = _one(p, lam, r)
+    full = baseline_frame(p, lam, np.ones(lam.shape, bool))  # the linear baselines' public path
+    closed = full[full["gearing"] == gearing_name(r)]
     scanned = nonlinear_baseline(p, lam, r)
     np.testing.assert_allclose(scanned["beta_deg"], closed["beta_deg"], atol=1e-8)
     np.testing.assert_allclose(scanned["lift_N"], closed["lift_N"], rtol=1e-7, atol=1e-10)

@@ -4,10 +4,15 @@ actual gearing r = gamma/beta, under the same limits as the schedule: at the gri
 ``[schedule] between_points``, between grid points for the baseline's own interpolated commands
 (``<limit>@between``; the sample sets are :mod:`gearing_opt.optimise.continuity`'s).
 
-With the actual deflections ``beta = b``, ``gamma = r b`` the commands follow by pre-compensation
-(:func:`gearing_opt.model.response.commands_for_gearing`) and every output is ``b`` times its value
-at ``b = 1``, so the largest TE magnitude is ``min over limits of bound / |output at b = 1|``,
-capped at ``[schedule] te_deflection_deg`` where given. The baseline may reverse its stick (both
+Under the linear lift model the baselines are those of any system
+(:mod:`gearing_opt.optimise.system_baselines`) on the problem's two-surface system
+(:func:`gearing_opt.system.shorthand.system_from_problem`, the schedule's): the direction ``(te, le) = (1, r)`` of
+the actual deflections, the commands ``M_delta(q)^-1 (1, r)`` (pre-compensation), every output ``b`` times its
+value at ``b = 1``, so the largest TE magnitude is ``min over limits of bound / |output at b = 1|`` (one ratio
+test at every point at once), capped at ``[schedule] te_deflection_deg`` where given (``schedule_te_deflection``);
+an LP only where the between-point rows cut the pointwise magnitudes. The limit names map back to the te/le
+ones (:func:`~gearing_opt.optimise.te_le.limit_name`), listed in ``LIMIT_NAMES`` order, the ``@q_margin`` ones
+after them, then the cap, then the ``@between`` ones (after the pointwise names they cut). The baseline may reverse its stick (both
 deflections change sign) wherever that gives more lift, as the schedule may: ``beta = stick * b`` with
 ``stick`` (+1 TE down, -1 reversed) in the ``stick`` column, so past its reversal a fixed gearing flies
 with the TE up and positive lift (a pilot of the TE-only wing would reverse the stick), while its
@@ -31,23 +36,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 import pandas as pd
 
-from scipy import sparse
-
 from ..aero.derivatives import Derivatives
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
-from ..model.equilibrium import SectionModel
-from ..model.response import commands_for_gearing, lambda_divergence_effective, static_response
-from .baseline_common import CAP_NAME, STICK_COLUMN, baseline_columns, choose_stick
+from ..model.conversions import dynamic_pressure_from_lambda
+from ..model.response import lambda_divergence_effective, static_response
+from ..system.shorthand import SHORTHAND_OUTPUTS, limits_from_problem, system_from_problem
+from .baseline_common import CAP_NAME, STICK_COLUMN, baseline_columns
 from .baselines_nonlinear import nonlinear_baseline
-from .continuity import between_rows, grid_block, interior_samples, pairs_of
+from .continuity import interior_samples, pairs_of
 from .margin import exclusion_status, flutter_limit
 from .ratios import full_stick_travel
 from .result import BASELINE_COLUMNS
+from .system_baselines import BaselineGrid, baseline_grid, fixed_gearing_baseline
+from .te_le import limit_name
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -91,104 +97,51 @@ def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[
             for name, r in baseline_gearings(problem, d)}
 
 
-def _one(problem: "Problem", lam: np.ndarray, r: float,
-         gidx: np.ndarray | None = None) -> dict[str, np.ndarray | list[str]]:
-    """Linear lift: every output is ``b`` times its value at ``beta = 1, gamma = r`` and every limit is
-    symmetric, so the largest magnitude ``b`` is the same for both stick directions and the stick is the
-    sign of the unit lift (+1 where it is >= 0).
+#: te/le limit names in the order baselines.csv lists them (the rows' order: LIMIT_NAMES)
+_ORDER = {name: k for k, name in enumerate(SHORTHAND_OUTPUTS)}
 
-    The limits are those the schedule obeys (:func:`gearing_opt.optimise.continuity.grid_block`): at each
-    point's lambda and, with ``[limits] q_margin = m``, at lambda (1 + s m) for s in
-    :data:`~gearing_opt.optimise.continuity.Q_SAMPLES` with the same commands (``<limit>@q_margin``), so
-    ``b = min over those rows of bound / |unit output|``. With ``[schedule] between_points`` the baseline is
-    flown as a schedule too (its commands interpolated between neighbouring grid points: those whose
-    indices ``gidx`` on the full grid are consecutive; default all of ``lam``) and must also hold every limit at the schedule's interior samples
-    (:func:`~gearing_opt.optimise.continuity.between_rows`, ``<limit>@between``); where those rows cut the
-    pointwise magnitudes, ``b`` is the LP optimum of the total lift (the schedule's objective)."""
-    n = lam.shape[0]
-    bc1, gc1 = commands_for_gearing(problem, lam, np.ones(n), np.full(n, r))
-    unit = static_response(problem, lam, bc1, gc1)
-    u1 = np.stack([bc1, gc1], axis=1)
-    m = SectionModel.from_problem(problem)
-    blk = grid_block(problem, m, lam, problem.limits.q_margin)
-    base_m = grid_block(problem, m, lam[:1]).m
-    y = np.einsum("nri,ni->nr", blk.G, u1)  # normalised rows: b * y <= 1
-    with np.errstate(divide="ignore"):
-        per_row = np.where(y > 0, 1.0 / np.where(y > 0, y, 1.0), np.inf)
-    row_names = [name if k < base_m else f"{name}@q_margin" for k, name in enumerate(blk.names)]
-    cands = [(row_names[k], per_row[:, k]) for k in range(per_row.shape[1])]
+
+def _grid(problem: "Problem", lam: np.ndarray, idx: np.ndarray) -> BaselineGrid:
+    """The maps every linear baseline shares, on the problem's two-surface system (:mod:`gearing_opt.system.shorthand`):
+    its limits (in te/le row order), the ``q_margin`` samples and, with ``[schedule] between_points``, the
+    schedule's interior samples of each interval of consecutive included points ``idx``."""
+    system = system_from_problem(problem)
+    limits = sorted(limits_from_problem(problem), key=lambda lim: _ORDER[limit_name(lim.output)])
+    samples = interior_samples(lam[idx], pairs_of(idx)) if problem.schedule.between_points else 0
+    inc = np.zeros(lam.shape, dtype=bool)
+    inc[idx] = True
+    q = dynamic_pressure_from_lambda(problem.section, lam)
+    return baseline_grid(system, q, limits, inc, q_margin=problem.limits.q_margin, between_samples=samples)
+
+
+def _te_le_binding(names: Sequence[str]) -> str:
+    """The system's binding names as te/le ``limiting_constraint``: the grid-point limits, ``<limit>@q_margin``,
+    the cap, then ``<limit>@between``, each group in te/le row order."""
+    def key(name: str) -> tuple[int, int]:
+        base, _, where = name.partition("@")
+        group = {"": 0, "q_margin": 1, "between": 3}.get(where, 2) if name != CAP_NAME else 2
+        return group, _ORDER.get(base, len(_ORDER))
+
+    te_le = [limit_name(n.partition("@")[0]) + n[len(n.partition("@")[0]):] for n in names]
+    return ";".join(sorted(te_le, key=key))
+
+
+def _one(problem: "Problem", grid: BaselineGrid, lam: np.ndarray, r: float) -> dict[str, np.ndarray | list[str]]:
+    """Linear lift: the fixed actual gearing ``(beta, gamma) = (1, r)`` of the two-surface system at its largest
+    magnitude (:func:`~gearing_opt.optimise.system_baselines.fixed_gearing_baseline`: every limit at the grid
+    point, at the ``q_margin`` samples (``<limit>@q_margin``) and between points (``<limit>@between``), the cap
+    ``[schedule] te_deflection_deg``), the stick the sign of the unit lift; the columns at the included points
+    (``lam``: the full grid of ``grid``)."""
     cap = problem.schedule.te_deflection
-    if cap is not None:
-        cands.append((CAP_NAME, np.full(n, cap)))
-    bmax = np.full(n, np.inf)
-    for _, v in cands:
-        bmax = np.minimum(bmax, v)
-    names: list[list[str]] = [[] for _ in range(n)]
-    for name, v in cands:
-        hit = np.isfinite(v) & (v <= bmax * (1 + 1e-9))
-        for i in np.flatnonzero(hit):
-            if name not in names[i]:
-                names[i].append(name)
-    stick = choose_stick(unit.lift, -unit.lift)
-    b = np.where(np.isfinite(bmax), bmax, np.nan)
-    if problem.schedule.between_points:
-        g = np.arange(n) if gidx is None else np.asarray(gidx)
-        b = _between_cut(problem, m, lam, g, u1 * stick[:, None], np.abs(unit.lift), b, names)
-    sb = stick * b
-    resp = static_response(problem, lam, sb * bc1, sb * gc1)
-    out = baseline_columns(problem.derivatives, resp, stick, full_stick_travel(problem))
-    out["limiting_constraint"] = [";".join(nm) if np.isfinite(b[i]) else "unbounded" for i, nm in enumerate(names)]
+    fg = fixed_gearing_baseline(grid, np.array([1.0, r]), objective="lift", kind="actual",
+                                cap=None if cap is None else ("te", float(cap)), cap_name=CAP_NAME,
+                                keep_pointwise=True, label=gearing_name(r))
+    idx = grid.idx
+    cmd = fg.commands[idx]
+    resp = static_response(problem, lam[idx], cmd[:, 0], cmd[:, 1])
+    out = baseline_columns(problem.derivatives, resp, fg.stick[idx], full_stick_travel(problem))
+    out["limiting_constraint"] = [_te_le_binding(fg.binding[i]) for i in idx]
     return out
-
-
-def _between_cut(problem: "Problem", m: SectionModel, lam: np.ndarray, gidx: np.ndarray, u1: np.ndarray,
-                 weight: np.ndarray, b: np.ndarray, names: list[list[str]]) -> np.ndarray:
-    """The magnitudes ``b`` (n,) [rad] of the commands ``b * u1`` (u1 (n, 2): unit commands with the stick)
-    cut so that every limit also holds at the schedule's interior samples of each interval: unchanged when
-    the pointwise magnitudes already do, else the LP ``max sum weight_i b_i`` (``weight`` [N/rad]: |unit
-    lift|) subject to the interior rows and ``0 <= b_i <= b_pointwise_i``; ``names`` gains
-    ``<limit>@between`` where an interior row cuts a point."""
-    ok = np.isfinite(b)
-    pairs = pairs_of(gidx)
-    pairs = pairs[ok[pairs] & ok[pairs + 1]]
-    if pairs.size == 0:
-        return b
-    rows = between_rows(problem, m, lam, pairs, interior_samples(lam, pairs))
-    if rows.m == 0:
-        return b
-    cl = np.einsum("mi,mi->m", rows.left, u1[rows.k])
-    cr = np.einsum("mi,mi->m", rows.right, u1[rows.k + 1])
-    bz = np.where(ok, b, 0.0)
-    slack = rows.rhs - (cl * bz[rows.k] + cr * bz[rows.k + 1])
-    if np.all(slack >= -1e-12 * np.maximum(1.0, np.abs(rows.rhs))):
-        return b
-    n = b.shape[0]
-    r_idx = np.arange(rows.m)
-    a_ub = sparse.csr_matrix((np.concatenate([cl, cr]), (np.concatenate([r_idx, r_idx]),
-                                                         np.concatenate([rows.k, rows.k + 1]))), shape=(rows.m, n))
-    w = np.where(ok, weight, 0.0)
-    w = w + 1e-9 * max(float(np.max(w)), 1e-300)  # points without lift still take their largest magnitude
-    from scipy.optimize import linprog  # only where a baseline's pointwise magnitudes break a limit between points
-
-    sol = linprog(-w, A_ub=a_ub, b_ub=rows.rhs, bounds=list(zip(np.zeros(n), bz)), method="highs")
-    if sol.status != 0:
-        raise RuntimeError(f"baseline between-point LP failed: {sol.message}")
-    cut = np.clip(np.asarray(sol.x, dtype=float), 0.0, bz)
-    cut = np.where(cut >= bz * (1 - 1e-9), bz, cut)
-    tight = rows.rhs - (cl * cut[rows.k] + cr * cut[rows.k + 1]) <= 1e-9 * np.maximum(1.0, np.abs(rows.rhs))
-    for j in np.flatnonzero(tight):
-        for i in (int(rows.k[j]), int(rows.k[j]) + 1):
-            nm = f"{rows.names[j]}@between"
-            if cut[i] < bz[i] and nm not in names[i]:
-                names[i].append(nm)
-    return np.where(ok, cut, np.nan)
-
-
-def _values(problem: "Problem", lam: np.ndarray, r: float, gidx: np.ndarray) -> dict[str, Any]:
-    """Baseline columns at gearing r: closed in b for the linear lift model, scanned otherwise."""
-    if problem.aero.lift_model == "linear":
-        return _one(problem, lam, r, gidx)
-    return nonlinear_baseline(problem, lam, r)
 
 
 def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray",
@@ -213,9 +166,13 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] |
     idx = np.flatnonzero(included)
     columns = list(BASELINE_COLUMNS) + list(EXTRA_BASELINE_COLUMNS)
     frames = []
+    linear = p.aero.lift_model == "linear"
+    grid = _grid(p, lam, idx) if linear and idx.size else None
     for name, r in baseline_gearings(p):
         cols: dict[str, object] = {"gearing": [name] * n, "r": np.full(n, r), "lambda": lam}
-        vals = _values(p, lam[idx], r, idx) if idx.size and np.isfinite(r) else None
+        vals = None
+        if idx.size and np.isfinite(r):  # closed in the magnitude for the linear lift model, scanned otherwise
+            vals = _one(p, grid, lam, r) if grid is not None else nonlinear_baseline(p, lam[idx], r)
         for key in columns[3:]:
             if key == "limiting_constraint":
                 full = [reason[i] or "undefined-gearing" for i in range(n)]

@@ -5,8 +5,7 @@ commands are ``u(t) = (1 - t) u_i + t u_j``. A limit enforced at an interior sam
 a q-margin row are then LP rows on ``(u_i, u_j)`` (:class:`PairRows`; built for any system by
 :mod:`.system_continuity`), generated lazily (:class:`LazyCoupling`); between samples a limit can be exceeded
 by a second-order amount, measured by the dense check (:func:`.system_continuity.system_dense_check`) and
-bounded by :data:`VIOLATION_TOL`. :func:`grid_block` and :func:`between_rows` are the te/le problem's own rows
-(its baselines, :mod:`.baselines`). Intervals exist only between consecutive grid points that are both
+bounded by :data:`VIOLATION_TOL`. Intervals exist only between consecutive grid points that are both
 solved: an excluded or infeasible point breaks the schedule into segments.
 """
 
@@ -19,17 +18,13 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 from scipy import sparse
 
-from ..model.response import LinearMaps, linear_maps
-from .formulate import LimitBlock, limit_block
-from .limits import LimitRow, limit_rows
 from .margin import flutter_basis, valid_range
 
 if TYPE_CHECKING:
-    from ..model.equilibrium import SectionModel
     from ..spec import Problem
 
 __all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
-           "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "grid_block", "between_rows", "join_rows",
+           "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "join_rows",
            "BetweenCheck", "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
            "LAZY_MAX_ROUNDS"]
 
@@ -45,8 +40,6 @@ CHECK_PER_INTERVAL = 24
 CHECK_Q_SAMPLES = 41
 #: the largest limit violation (relative to the limit) allowed on the dense check
 VIOLATION_TOL = 1e-3
-#: limits whose rows are constant in lambda: they hold for any convex combination of feasible commands
-_CONSTANT = ("te_command", "le_command")
 
 
 def pairs_of(gidx: np.ndarray) -> np.ndarray:
@@ -120,58 +113,6 @@ def join_rows(parts: Sequence[PairRows]) -> PairRows | None:
         return None
     return PairRows(*(np.concatenate([getattr(p, f) for p in parts])
                       for f in ("left", "right", "k", "rhs", "names", "is_rate")))
-
-
-def _varying(rows: list[LimitRow]) -> list[LimitRow]:
-    return [r for r in rows if r.name not in _CONSTANT]
-
-
-def grid_block(problem: "Problem", m: "SectionModel", lam: np.ndarray, q_margin: float = 0.0,
-               maps: LinearMaps | None = None, q_samples: Sequence[float] = Q_SAMPLES) -> LimitBlock:
-    """The limit rows of each point: at its lambda, and with ``q_margin`` > 0 also at
-    lambda (1 + s q_margin), s in ``q_samples`` (same commands; rows normalised to bound 1)."""
-    n = lam.shape[0]
-    maps = maps if maps is not None else linear_maps(m, lam)
-    base = limit_block(limit_rows(problem, maps), n)
-    if q_margin <= 0.0 or n == 0:
-        return base
-    s = np.asarray(q_samples, dtype=float)
-    ls = (lam[:, None] * (1.0 + q_margin * s[None, :])).ravel()  # (n * S,)
-    rows = _varying(limit_rows(problem, linear_maps(m, ls)))
-    if not rows:
-        return base
-    extra = limit_block(rows, ls.shape[0])  # (n S, 2R, 2) -> (n, S 2R, 2)
-    ns = s.shape[0]
-    g = extra.G.reshape(n, ns * extra.m, 2)
-    bounds = extra.bounds.reshape(n, ns * extra.m)
-    names = extra.names * ns
-    return LimitBlock(G=np.concatenate([base.G, g], axis=1), names=base.names + names,
-                      bounds=np.concatenate([base.bounds, bounds], axis=1))
-
-
-def between_rows(problem: "Problem", m: "SectionModel", lam: np.ndarray, pairs: np.ndarray,
-                 samples: int) -> PairRows:
-    """Limit rows at ``samples`` interior points of every interval ``(k, k+1)``, k in ``pairs``."""
-    if pairs.size == 0 or samples <= 0:
-        return empty_rows()
-    t = np.arange(1, samples + 1) / (samples + 1)
-    tt = np.broadcast_to(t[None, :], (pairs.size, samples)).ravel()
-    kk = np.repeat(pairs, samples)
-    ls = (1.0 - tt) * lam[kk] + tt * lam[kk + 1]
-    rows = _varying(limit_rows(problem, linear_maps(m, ls)))
-    left, right, k, names = [], [], [], []
-    for row in rows:
-        a = row.coef / row.bound[:, None]
-        for sign in (1.0, -1.0):
-            left.append(sign * (1.0 - tt)[:, None] * a)
-            right.append(sign * tt[:, None] * a)
-            k.append(kk)
-            names.append(np.full(kk.size, row.name))
-    if not left:
-        return empty_rows()
-    mrows = sum(x.shape[0] for x in left)
-    return PairRows(np.concatenate(left), np.concatenate(right), np.concatenate(k), np.ones(mrows),
-                    np.concatenate(names), np.zeros(mrows, dtype=bool))
 
 
 @dataclass(frozen=True)

@@ -253,9 +253,10 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
 
 
 def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarray,
-             binding: list[list[str]]) -> np.ndarray:
+             binding: list[list[str]], keep_pointwise: bool = False) -> np.ndarray:
     """t (k,) cut so every varying limit holds at the interior samples for the interpolated commands ``t u``
-    (u (k, m): unit commands with their signs); unchanged when the pointwise t already do (module docstring)."""
+    (u (k, m): unit commands with their signs); unchanged when the pointwise t already do (module docstring).
+    Where a point is cut its binding names become the interior rows' (``keep_pointwise``: follow the pointwise ones)."""
     if grid.between_maps is None:
         return t
     ok = np.isfinite(t)
@@ -291,7 +292,7 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
     cut = np.clip(np.asarray(sol.x, dtype=float), 0.0, tz)
     cut = np.where(cut >= tz * (1 - 1e-9), tz, cut)
     tight = lf * cut[kk] + rt * cut[kk + 1] >= 1.0 - 1e-9
-    for p in np.flatnonzero(cut < tz).tolist():  # the pointwise limits no longer bind there: the interior rows do
+    for p in [] if keep_pointwise else np.flatnonzero(cut < tz).tolist():  # the interior rows bind there instead
         binding[p] = []
     for row in np.flatnonzero(tight).tolist():
         for p in (int(kk[row]), int(kk[row]) + 1):
@@ -316,7 +317,7 @@ def _certify(grid: BaselineGrid, commands: np.ndarray, rows: np.ndarray, label: 
 
 def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objective: str = "lift",
                            kind: GearingKind = "actual", cap: tuple[str, float] | None = None, cap_name: str = "cap",
-                           orientation: float = 1.0, label: str = "") -> FixedGearing:
+                           orientation: float = 1.0, label: str = "", keep_pointwise: bool = False) -> FixedGearing:
     """One fixed gearing flown at its largest admissible magnitude at every included point (module docstring).
 
     Parameters
@@ -327,6 +328,8 @@ def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objectiv
     kind : "actual" | "command"
     cap : (input name, bound [rad]) or None   ``|t g_input| <= bound`` at the grid point
     orientation : float          +1 / -1: the direction's sense on the rigid structure (``stick = sign * it``)
+    keep_pointwise : bool        where the between-point rows cut a point, list them after the pointwise limits
+                                 in ``binding`` (the te/le baselines.csv) instead of in their place
     """
     system, n, m = grid.system, grid.q.shape[0], len(grid.system.inputs)
     g = np.asarray(direction, dtype=float)
@@ -338,7 +341,7 @@ def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objectiv
     t, binding = _pointwise(grid, c, g, cap, cap_name)
     o = np.einsum("km,km->k", grid.maps.matrix[:, jo, :], c)
     sign = np.where(o < 0, -1.0, 1.0)
-    t = _between(grid, sign[:, None] * c, np.abs(o), t, binding)
+    t = _between(grid, sign[:, None] * c, np.abs(o), t, binding, keep_pointwise)
     nan_n = np.full(n, np.nan)
     mag, sgn, unit = nan_n.copy(), nan_n.copy(), np.full((n, m), np.nan)
     mag[idx], sgn[idx], unit[idx] = t, sign, c
