@@ -12,22 +12,56 @@ Run: ``python benchmarks/bench_surfaces_baselines.py [--points 200] [--repeat 20
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
+import statistics
+import time
+from typing import Any, Callable
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from gearing_opt.optimise.continuity import interior_samples, pairs_of
+from gearing_opt.optimise.margin import included_points
+from gearing_opt.optimise.surfaces_baselines import surfaces_baseline_gearings
+from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
+from gearing_opt.optimise.system_baselines import baseline_grid, fixed_gearing_baseline
+from gearing_opt.surfaces_problem import surfaces_problem_from_dict
 
-from bench_surfaces import six_surfaces  # noqa: E402
-from bench_system import _time  # noqa: E402
 
-from gearing_opt.optimise.continuity import interior_samples, pairs_of  # noqa: E402
-from gearing_opt.optimise.surfaces_baselines import surfaces_baseline_gearings  # noqa: E402
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system  # noqa: E402
-from gearing_opt.optimise.system_baselines import baseline_grid, fixed_gearing_baseline  # noqa: E402
-from gearing_opt.optimise.margin import included_points  # noqa: E402
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict  # noqa: E402
+def six_surfaces(points: int) -> dict[str, Any]:
+    """Six compliant surfaces on the paper's section, every limit (bench_surfaces.py's problem, copied here so this
+    benchmark runs on its own)."""
+    rng = np.random.default_rng(0)
+    names = ["te1", "te2", "te3", "le1", "le2", "le3"]
+    surf = []
+    for name in names:
+        te = name.startswith("te")
+        surf.append({"name": name, "edge": "trailing" if te else "leading", "chord_fraction": 0.2 if te else 0.15,
+                     "cl": rng.uniform(0.8, 1.4) if te else rng.uniform(-0.08, -0.03),
+                     "cm": rng.uniform(-0.25, -0.15) if te else rng.uniform(-0.05, -0.02),
+                     "ch_alpha": rng.uniform(-0.6, -0.2), "ch_self": rng.uniform(-0.9, -0.3) if te else 1.0,
+                     **{f"ch_{o}": rng.uniform(-0.1, 0.1) for o in names if o != name},
+                     "stiffness_Nm_per_rad": rng.uniform(1.0, 4.0), "torque_limit_Nm": 0.654,
+                     "deflection_deg": 10.0 if te else 20.0, "command_deg": 25.0})
+    return {"name": "bench-six", "section": {"chord": 0.3810, "span": 0.5945, "k_alpha": 7.445, "k_h": 2844.0,
+                                             "e_over_c": -0.08595},
+            "aero": {"source": "table", "cl_alpha": 6.757, "hinge_source": "none"},
+            "limits": {"alpha_deg": 8.0, "le_incidence_deg": 12.0, "cl_max": 1.0, "divergence_margin": 0.2},
+            "schedule": {"lambda": [0.05, 1.4], "points": points, "objective": "max-lift", "reference": "te1",
+                         "between_points": False},
+            "surface": surf}
+
+
+def _time(fns: list[Callable[[], Any]], repeat: int) -> list[tuple[float, float, Any]]:
+    """Median wall and CPU (process) time of each function, the runs interleaved (the machine is shared)."""
+    wall: list[list[float]] = [[] for _ in fns]
+    cpu: list[list[float]] = [[] for _ in fns]
+    outs: list[Any] = [None] * len(fns)
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            t0, c0 = time.perf_counter(), time.process_time()
+            outs[k] = fn()
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return [(statistics.median(w), statistics.median(c), o) for w, c, o in zip(wall, cpu, outs)]
 
 
 def with_margins(problem, system):  # type: ignore[no-untyped-def]

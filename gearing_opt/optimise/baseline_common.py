@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from ..aero.derivatives import Derivatives
-from ..model.response import StaticResponse
 from .ratios import control_power_per_deg, lift_ratios, snap_deflection
 
 __all__ = ["CAP_NAME", "STICK_COLUMN", "choose_stick", "baseline_columns"]
@@ -37,20 +36,20 @@ def choose_stick(lift_up: np.ndarray, lift_down: np.ndarray, rel_tol: float = 1e
     return np.where(np.isfinite(lift_up) | np.isfinite(lift_down), out, np.nan)
 
 
-def baseline_columns(d: Derivatives, resp: StaticResponse, stick: np.ndarray, travel: float,
-                     ok: np.ndarray | None = None) -> dict[str, Any]:
-    """The numeric columns of ``baselines.csv`` (degrees in ``*_deg``) from the responses ``resp`` at the
-    chosen stick, NaN where ``ok`` is False; ``limiting_constraint`` is added by the caller. ``travel``
-    [rad]: the full-stick TE travel of the control power (:func:`~gearing_opt.optimise.ratios.full_stick_travel`)."""
-    n = np.asarray(resp.lam).shape[0]
+def baseline_columns(d: Derivatives, beta: np.ndarray, gamma: np.ndarray, cl: np.ndarray, lift: np.ndarray,
+                     stick: np.ndarray, travel: float, ok: np.ndarray | None = None) -> dict[str, Any]:
+    """The numeric columns of ``baselines.csv`` (degrees in ``*_deg``) from the actual deflections [rad], C_L [-]
+    and lift [N] at the chosen stick, NaN where ``ok`` is False; ``limiting_constraint`` is added by the caller.
+    ``travel`` [rad]: the full-stick TE travel of the control power (:func:`~gearing_opt.optimise.ratios.full_stick_travel`)."""
+    n = np.asarray(lift).shape[0]
     ok = np.ones(n, dtype=bool) if ok is None else np.asarray(ok, dtype=bool)
-    beta, gamma = snap_deflection(resp.beta), snap_deflection(resp.gamma)
-    lbeta, leff = lift_ratios(d, beta, gamma, resp.cl, resp.lift)
-    cp = np.where(np.isfinite(beta), control_power_per_deg(resp.lift, travel), np.nan)
+    beta, gamma = snap_deflection(beta), snap_deflection(gamma)
+    lbeta, leff = lift_ratios(d, beta, gamma, cl, lift)
+    cp = np.where(np.isfinite(beta), control_power_per_deg(lift, travel), np.nan)
 
     def keep(x: np.ndarray) -> np.ndarray:
         return np.where(ok, x, np.nan)
 
-    return {"beta_deg": keep(np.degrees(beta)), "gamma_deg": keep(np.degrees(gamma)), "lift_N": keep(resp.lift),
+    return {"beta_deg": keep(np.degrees(beta)), "gamma_deg": keep(np.degrees(gamma)), "lift_N": keep(lift),
             "L_beta_N_per_deg": keep(lbeta), "L_eff": keep(leff), STICK_COLUMN: keep(stick),
             "control_power_N_per_deg": keep(cp)}

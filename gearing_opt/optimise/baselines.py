@@ -35,6 +35,7 @@ Platanitis & Strganac, Eqs. (5), (7), (15), (21).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import TYPE_CHECKING, Sequence
 
@@ -44,7 +45,7 @@ import pandas as pd
 from ..aero.derivatives import Derivatives
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
 from ..model.conversions import dynamic_pressure_from_lambda
-from ..model.response import lambda_divergence_effective, static_response
+from ..model.response import lambda_divergence_effective
 from ..system.shorthand import SHORTHAND_OUTPUTS, limits_from_problem, system_from_problem
 from .baseline_common import CAP_NAME, STICK_COLUMN, baseline_columns
 from .baselines_nonlinear import nonlinear_baseline
@@ -114,7 +115,8 @@ def _grid(problem: "Problem", lam: np.ndarray, idx: np.ndarray) -> BaselineGrid:
     return baseline_grid(system, q, limits, inc, q_margin=problem.limits.q_margin, between_samples=samples)
 
 
-def _te_le_binding(names: Sequence[str]) -> str:
+@functools.cache
+def _te_le_binding(names: tuple[str, ...]) -> str:
     """The system's binding names as te/le ``limiting_constraint``: the grid-point limits, ``<limit>@q_margin``,
     the cap, then ``<limit>@between``, each group in te/le row order."""
     def key(name: str) -> tuple[int, int]:
@@ -137,9 +139,9 @@ def _one(problem: "Problem", grid: BaselineGrid, lam: np.ndarray, r: float) -> d
                                 cap=None if cap is None else ("te", float(cap)), cap_name=CAP_NAME,
                                 keep_pointwise=True, label=gearing_name(r))
     idx = grid.idx
-    cmd = fg.commands[idx]
-    resp = static_response(problem, lam[idx], cmd[:, 0], cmd[:, 1])
-    out = baseline_columns(problem.derivatives, resp, fg.stick[idx], full_stick_travel(problem))
+    y = {name: fg.output(name)[idx] for name in ("te", "le", "cl", "lift")}  # the system's own solve (certified)
+    out = baseline_columns(problem.derivatives, y["te"], y["le"], y["cl"], y["lift"], fg.stick[idx],
+                           full_stick_travel(problem))
     out["limiting_constraint"] = [_te_le_binding(fg.binding[i]) for i in idx]
     return out
 
@@ -165,28 +167,25 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] |
     included = np.array([not x for x in reason], dtype=bool)
     idx = np.flatnonzero(included)
     columns = list(BASELINE_COLUMNS) + list(EXTRA_BASELINE_COLUMNS)
-    frames = []
+    gearings = baseline_gearings(p)
     linear = p.aero.lift_model == "linear"
     grid = _grid(p, lam, idx) if linear and idx.size else None
-    for name, r in baseline_gearings(p):
-        cols: dict[str, object] = {"gearing": [name] * n, "r": np.full(n, r), "lambda": lam}
-        vals = None
+    numeric = {key: np.full((len(gearings), n), np.nan) for key in columns[3:] if key != "limiting_constraint"}
+    unsolved = [reason[i] or "undefined-gearing" for i in range(n)]
+    limiting: list[str] = []
+    for g, (_, r) in enumerate(gearings):
+        why = list(unsolved)
         if idx.size and np.isfinite(r):  # closed in the magnitude for the linear lift model, scanned otherwise
             vals = _one(p, grid, lam, r) if grid is not None else nonlinear_baseline(p, lam[idx], r)
-        for key in columns[3:]:
-            if key == "limiting_constraint":
-                full = [reason[i] or "undefined-gearing" for i in range(n)]
-                if vals is not None:
-                    for j, i in enumerate(idx):
-                        full[i] = vals[key][j]
-                cols[key] = full
-            else:
-                arr = np.full(n, np.nan)
-                if vals is not None:
-                    arr[idx] = vals[key]
-                cols[key] = arr
-        frames.append(pd.DataFrame(cols, columns=columns))
-    return pd.concat(frames, ignore_index=True)
+            for key, arr in numeric.items():
+                arr[g, idx] = vals[key]
+            for j, i in enumerate(idx.tolist()):
+                why[i] = vals["limiting_constraint"][j]
+        limiting += why
+    cols: dict[str, object] = {"gearing": [name for name, _ in gearings for _ in range(n)],
+                               "r": np.repeat([r for _, r in gearings], n), "lambda": np.tile(lam, len(gearings)),
+                               "limiting_constraint": limiting, **{k: v.ravel() for k, v in numeric.items()}}
+    return pd.DataFrame(cols, columns=columns)
 
 
 def _exclusions(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray") -> list[str]:

@@ -163,7 +163,7 @@ def nonlinear_baseline(problem: "Problem", lam: np.ndarray, r: float) -> dict[st
     up, down = found[1.0][2], found[-1.0][2]
     resp = StaticResponse(**{f.name: np.where(pick > 0, getattr(up, f.name), getattr(down, f.name))
                              for f in dataclasses.fields(StaticResponse)})
-    out = baseline_columns(problem.derivatives, resp, np.where(b > 0, pick, np.nan), full_stick_travel(problem),
-                           ok=b > 0)
+    out = baseline_columns(problem.derivatives, resp.beta, resp.gamma, resp.cl, resp.lift, np.where(b > 0, pick, np.nan),
+                           full_stick_travel(problem), ok=b > 0)
     out["limiting_constraint"] = [";".join(found[float(pick[i])][1][i]) for i in range(lam.shape[0])]
     return out

@@ -243,13 +243,22 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     worst = np.max(ratio, axis=1) if ratio.shape[1] else np.zeros(k)
     with np.errstate(divide="ignore"):
         t = np.where(worst > 0, 1.0 / np.where(worst > 0, worst, 1.0), np.inf)
-    first = np.argmax(ratio, axis=1) if ratio.shape[1] else np.zeros(k, dtype=int)
-    hit: list[list[int]] = [[int(j)] for j in first]
-    for i, j in zip(*np.nonzero((ratio >= worst[:, None] * (1 - _TIE)) & (worst[:, None] > 0))):
-        hit[i].append(int(j))
-    binding = [list(dict.fromkeys(names[j] for j in h)) if worst[i] > 0 else [UNBOUNDED]
-               for i, h in enumerate(hit)]
-    return t, binding
+    return t, _binding_names(ratio, worst, names)
+
+
+def _binding_names(ratio: np.ndarray, worst: np.ndarray, names: list[str]) -> list[list[str]]:
+    """Per point the names of the columns of ``ratio`` (k, C) within :data:`_TIE` of its largest ``worst``: the
+    largest first, then in column order ([UNBOUNDED] where ``worst`` is 0). One name per point from arrays; the
+    few points where several columns tie are listed one by one."""
+    k, ncol = ratio.shape
+    if ncol == 0:
+        return [[UNBOUNDED] for _ in range(k)]
+    tie = (ratio >= worst[:, None] * (1 - _TIE)) & (worst[:, None] > 0)
+    first = np.argmax(ratio, axis=1)
+    out = [[names[j]] if w > 0 else [UNBOUNDED] for j, w in zip(first.tolist(), worst.tolist())]
+    for i in np.flatnonzero(tie.sum(axis=1) > 1).tolist():
+        out[i] = list(dict.fromkeys([names[first[i]]] + [names[j] for j in np.flatnonzero(tie[i]).tolist()]))
+    return out
 
 
 def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarray,
