@@ -79,6 +79,7 @@ class BaselineGrid:
     limits : tuple[OutputLimit, ...]
     idx : ndarray (k,) int           the included points
     maps : OutputMaps                at ``q[idx]``
+    grid_rows : ndarray (k, L, m)    every limit's row / bound at ``q[idx]`` (from ``maps``)
     varying : tuple[int, ...]        indices into ``limits`` of the limits whose output varies with q
     q_margin : float                 [-]
     margin_maps : ndarray (k, S, L', m) or None   varying limit rows / bound at ``q (1 + s q_margin)``
@@ -93,6 +94,7 @@ class BaselineGrid:
     limits: tuple[OutputLimit, ...]
     idx: np.ndarray
     maps: OutputMaps
+    grid_rows: np.ndarray
     varying: tuple[int, ...]
     q_margin: float
     margin_maps: np.ndarray | None
@@ -191,8 +193,11 @@ def baseline_grid(system: LinearAeroelasticSystem, q: ArrayLike, limits: Sequenc
         ql, qr = qv[idx[pairs]], qv[idx[pairs] + 1]
         qt = ((1.0 - taus[None, :]) * ql[:, None] + taus[None, :] * qr[:, None]).ravel()
         between = _rows(system, qt, lims, var).reshape(pairs.size, ns, len(var), m)
-    return BaselineGrid(system=system, q=qv, limits=lims, idx=idx, maps=maps, varying=var, q_margin=float(q_margin),
-                        margin_maps=margin, between_samples=ns, pairs=pairs, between_maps=between, taus=taus)
+    rows = (np.stack([maps[lim.output] / lim.bound for lim in lims], axis=1) if lims
+            else np.zeros((idx.size, 0, m)))
+    return BaselineGrid(system=system, q=qv, limits=lims, idx=idx, maps=maps, grid_rows=rows, varying=var,
+                        q_margin=float(q_margin), margin_maps=margin, between_samples=ns, pairs=pairs,
+                        between_maps=between, taus=taus)
 
 
 def command_direction(system: LinearAeroelasticSystem, maps: OutputMaps, direction: np.ndarray,
@@ -214,11 +219,15 @@ def command_direction(system: LinearAeroelasticSystem, maps: OutputMaps, directi
     return np.linalg.solve(md, np.broadcast_to(g, (k, g.size))[..., None])[..., 0]
 
 
-def _seen(rows: np.ndarray, c: np.ndarray, spec: str) -> np.ndarray:
-    """|rows @ c|, with rounding residuals (<= :data:`_NOISE` of |rows| @ |c|) set to 0: an output that the direction
-    leaves at rest (the deflection of a surface at 0 solved through ``M_delta^-1``) is no limit on it."""
-    v = np.abs(np.einsum(spec, rows, c))
-    return np.where(v <= _NOISE * np.einsum(spec, np.abs(rows), np.abs(c)), 0.0, v)
+def _seen(rows: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """|rows @ c| (k, ...) of rows (k, ..., m) and c (k, m) at every point at once (a batched matrix product), with
+    rounding residuals (<= :data:`_NOISE` of |rows| @ |c|) set to 0: an output that the direction leaves at rest
+    (the deflection of a surface at 0 solved through ``M_delta^-1``) is no limit on it."""
+    k, m = c.shape
+    flat = rows.reshape(k, -1, m)
+    v = np.abs(flat @ c[:, :, None])[..., 0]
+    scale = (np.abs(flat) @ np.abs(c)[:, :, None])[..., 0]
+    return np.where(v <= _NOISE * scale, 0.0, v).reshape(rows.shape[:-1])
 
 
 def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[str, float] | None,
@@ -228,12 +237,11 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     cols: list[np.ndarray] = []
     names: list[str] = []
     if lims:
-        y = np.stack([grid.maps[lim.output] for lim in lims], axis=1)  # (k, L, m)
-        cols.append(_seen(y, c, "klm,km->kl") / np.array([lim.bound for lim in lims]))
+        cols.append(_seen(grid.grid_rows, c))
         names += [lim.output for lim in lims]
     if grid.margin_maps is not None:
         s = grid.margin_maps.shape[1]
-        cols.append(_seen(grid.margin_maps, c, "ksjm,km->ksj").reshape(k, -1))
+        cols.append(_seen(grid.margin_maps, c).reshape(k, -1))
         names += [f"{lims[j].output}@q_margin" for _ in range(s) for j in grid.varying]
     if cap is not None:
         j = grid.system.find_input(cap[0])
