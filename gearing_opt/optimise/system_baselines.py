@@ -20,7 +20,11 @@ signs), and ``sign`` (+1 or -1) the one giving the larger objective output (lift
 may reverse, as the schedule may. ``stick = sign * orientation``, ``orientation`` the caller's sign of the
 direction on the rigid structure (default +1), so ``stick = -1`` means "flown against its rigid sense".
 
-Options, the same limits the schedules obey (as :mod:`gearing_opt.optimise.baselines` for the te/le shorthand):
+The magnitude is one ratio test at every point at once (batched matrix products on the limit rows the grid
+holds, :func:`baseline_grid`); an LP is solved only where the between-point rows cut it. The te/le shorthand's
+linear baselines (:mod:`gearing_opt.optimise.baselines`) are these on its two-surface system.
+
+Options, the same limits the schedules obey:
 
 - ``cap = (input, bound)``: ``|t g_input| <= bound`` at the grid point (a held reference's deflection);
   binding name ``cap_name``.
