@@ -285,3 +285,21 @@ def test_nonlinear_baseline_reverses_its_stick_too(lift_model: str) -> None:
     resp, bad = states_at_gearing(p, m, lam, b, 0.0)
     assert not any(bad)
     np.testing.assert_allclose(resp.lift * out["stick"], out["lift_N"], rtol=1e-8)
+
+
+def test_q_margin_names_only_limits_that_vary_with_q() -> None:
+    """Rigid servos: the TE deflection is its command at every q, so a baseline stopped by it at the grid point
+    names ``te_deflection`` alone (no ``te_deflection@q_margin`` copy of the same row); its TE is then at the
+    limit exactly (10 deg, by the problem file) and the hand magnitude at the q samples agrees."""
+    p = go.replace_problem(go.load_problem(PROBLEMS / "paper-ec-0.06365.toml"), limits={"q_margin": 0.05},
+                           schedule={"between_points": False})
+    lam = p.lambdas()[:6]
+    bl = baseline_frame(p, lam, np.ones(lam.shape, bool))
+    assert not bl["limiting_constraint"].str.contains("te_deflection@q_margin").any()
+    r0 = bl[bl["gearing"] == "0"]
+    te = r0[r0["limiting_constraint"] == "te_deflection"]
+    assert len(te)
+    np.testing.assert_allclose(np.abs(te["beta_deg"]), 10.0, rtol=1e-12)
+    for x in te["lambda"]:
+        assert hand_magnitude(p, float(x), *unit_commands(p, float(x), 0.0)) == pytest.approx(math.radians(10.0),
+                                                                                              rel=1e-9)
