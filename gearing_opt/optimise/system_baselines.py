@@ -20,7 +20,11 @@ signs), and ``sign`` (+1 or -1) the one giving the larger objective output (lift
 may reverse, as the schedule may. ``stick = sign * orientation``, ``orientation`` the caller's sign of the
 direction on the rigid structure (default +1), so ``stick = -1`` means "flown against its rigid sense".
 
-Options, the same limits the schedules obey (as :mod:`gearing_opt.optimise.baselines` for the te/le shorthand):
+The magnitude is one ratio test at every point at once (batched matrix products on the limit rows the grid
+holds, :func:`baseline_grid`); an LP is solved only where the between-point rows cut it. The te/le shorthand's
+linear baselines (:mod:`gearing_opt.optimise.baselines`) are these on its two-surface system.
+
+Options, the same limits the schedules obey:
 
 - ``cap = (input, bound)``: ``|t g_input| <= bound`` at the grid point (a held reference's deflection);
   binding name ``cap_name``.
@@ -79,6 +83,7 @@ class BaselineGrid:
     limits : tuple[OutputLimit, ...]
     idx : ndarray (k,) int           the included points
     maps : OutputMaps                at ``q[idx]``
+    grid_rows : ndarray (k, L, m)    every limit's row / bound at ``q[idx]`` (from ``maps``)
     varying : tuple[int, ...]        indices into ``limits`` of the limits whose output varies with q
     q_margin : float                 [-]
     margin_maps : ndarray (k, S, L', m) or None   varying limit rows / bound at ``q (1 + s q_margin)``
@@ -93,6 +98,7 @@ class BaselineGrid:
     limits: tuple[OutputLimit, ...]
     idx: np.ndarray
     maps: OutputMaps
+    grid_rows: np.ndarray
     varying: tuple[int, ...]
     q_margin: float
     margin_maps: np.ndarray | None
@@ -191,8 +197,11 @@ def baseline_grid(system: LinearAeroelasticSystem, q: ArrayLike, limits: Sequenc
         ql, qr = qv[idx[pairs]], qv[idx[pairs] + 1]
         qt = ((1.0 - taus[None, :]) * ql[:, None] + taus[None, :] * qr[:, None]).ravel()
         between = _rows(system, qt, lims, var).reshape(pairs.size, ns, len(var), m)
-    return BaselineGrid(system=system, q=qv, limits=lims, idx=idx, maps=maps, varying=var, q_margin=float(q_margin),
-                        margin_maps=margin, between_samples=ns, pairs=pairs, between_maps=between, taus=taus)
+    rows = (np.stack([maps[lim.output] / lim.bound for lim in lims], axis=1) if lims
+            else np.zeros((idx.size, 0, m)))
+    return BaselineGrid(system=system, q=qv, limits=lims, idx=idx, maps=maps, grid_rows=rows, varying=var,
+                        q_margin=float(q_margin), margin_maps=margin, between_samples=ns, pairs=pairs,
+                        between_maps=between, taus=taus)
 
 
 def command_direction(system: LinearAeroelasticSystem, maps: OutputMaps, direction: np.ndarray,
@@ -214,11 +223,15 @@ def command_direction(system: LinearAeroelasticSystem, maps: OutputMaps, directi
     return np.linalg.solve(md, np.broadcast_to(g, (k, g.size))[..., None])[..., 0]
 
 
-def _seen(rows: np.ndarray, c: np.ndarray, spec: str) -> np.ndarray:
-    """|rows @ c|, with rounding residuals (<= :data:`_NOISE` of |rows| @ |c|) set to 0: an output that the direction
-    leaves at rest (the deflection of a surface at 0 solved through ``M_delta^-1``) is no limit on it."""
-    v = np.abs(np.einsum(spec, rows, c))
-    return np.where(v <= _NOISE * np.einsum(spec, np.abs(rows), np.abs(c)), 0.0, v)
+def _seen(rows: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """|rows @ c| (k, ...) of rows (k, ..., m) and c (k, m) at every point at once (a batched matrix product), with
+    rounding residuals (<= :data:`_NOISE` of |rows| @ |c|) set to 0: an output that the direction leaves at rest
+    (the deflection of a surface at 0 solved through ``M_delta^-1``) is no limit on it."""
+    k, m = c.shape
+    flat = rows.reshape(k, -1, m)
+    v = np.abs(flat @ c[:, :, None])[..., 0]
+    scale = (np.abs(flat) @ np.abs(c)[:, :, None])[..., 0]
+    return np.where(v <= _NOISE * scale, 0.0, v).reshape(rows.shape[:-1])
 
 
 def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[str, float] | None,
@@ -228,12 +241,11 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     cols: list[np.ndarray] = []
     names: list[str] = []
     if lims:
-        y = np.stack([grid.maps[lim.output] for lim in lims], axis=1)  # (k, L, m)
-        cols.append(_seen(y, c, "klm,km->kl") / np.array([lim.bound for lim in lims]))
+        cols.append(_seen(grid.grid_rows, c))
         names += [lim.output for lim in lims]
     if grid.margin_maps is not None:
         s = grid.margin_maps.shape[1]
-        cols.append(_seen(grid.margin_maps, c, "ksjm,km->ksj").reshape(k, -1))
+        cols.append(_seen(grid.margin_maps, c).reshape(k, -1))
         names += [f"{lims[j].output}@q_margin" for _ in range(s) for j in grid.varying]
     if cap is not None:
         j = grid.system.find_input(cap[0])
@@ -243,19 +255,29 @@ def _pointwise(grid: BaselineGrid, c: np.ndarray, gdir: np.ndarray, cap: tuple[s
     worst = np.max(ratio, axis=1) if ratio.shape[1] else np.zeros(k)
     with np.errstate(divide="ignore"):
         t = np.where(worst > 0, 1.0 / np.where(worst > 0, worst, 1.0), np.inf)
-    first = np.argmax(ratio, axis=1) if ratio.shape[1] else np.zeros(k, dtype=int)
-    hit: list[list[int]] = [[int(j)] for j in first]
-    for i, j in zip(*np.nonzero((ratio >= worst[:, None] * (1 - _TIE)) & (worst[:, None] > 0))):
-        hit[i].append(int(j))
-    binding = [list(dict.fromkeys(names[j] for j in h)) if worst[i] > 0 else [UNBOUNDED]
-               for i, h in enumerate(hit)]
-    return t, binding
+    return t, _binding_names(ratio, worst, names)
+
+
+def _binding_names(ratio: np.ndarray, worst: np.ndarray, names: list[str]) -> list[list[str]]:
+    """Per point the names of the columns of ``ratio`` (k, C) within :data:`_TIE` of its largest ``worst``: the
+    largest first, then in column order ([UNBOUNDED] where ``worst`` is 0). One name per point from arrays; the
+    few points where several columns tie are listed one by one."""
+    k, ncol = ratio.shape
+    if ncol == 0:
+        return [[UNBOUNDED] for _ in range(k)]
+    tie = (ratio >= worst[:, None] * (1 - _TIE)) & (worst[:, None] > 0)
+    first = np.argmax(ratio, axis=1)
+    out = [[names[j]] if w > 0 else [UNBOUNDED] for j, w in zip(first.tolist(), worst.tolist())]
+    for i in np.flatnonzero(tie.sum(axis=1) > 1).tolist():
+        out[i] = list(dict.fromkeys([names[first[i]]] + [names[j] for j in np.flatnonzero(tie[i]).tolist()]))
+    return out
 
 
 def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarray,
-             binding: list[list[str]]) -> np.ndarray:
+             binding: list[list[str]], keep_pointwise: bool = False) -> np.ndarray:
     """t (k,) cut so every varying limit holds at the interior samples for the interpolated commands ``t u``
-    (u (k, m): unit commands with their signs); unchanged when the pointwise t already do (module docstring)."""
+    (u (k, m): unit commands with their signs); unchanged when the pointwise t already do (module docstring).
+    Where a point is cut its binding names become the interior rows' (``keep_pointwise``: follow the pointwise ones)."""
     if grid.between_maps is None:
         return t
     ok = np.isfinite(t)
@@ -291,7 +313,7 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
     cut = np.clip(np.asarray(sol.x, dtype=float), 0.0, tz)
     cut = np.where(cut >= tz * (1 - 1e-9), tz, cut)
     tight = lf * cut[kk] + rt * cut[kk + 1] >= 1.0 - 1e-9
-    for p in np.flatnonzero(cut < tz).tolist():  # the pointwise limits no longer bind there: the interior rows do
+    for p in [] if keep_pointwise else np.flatnonzero(cut < tz).tolist():  # the interior rows bind there instead
         binding[p] = []
     for row in np.flatnonzero(tight).tolist():
         for p in (int(kk[row]), int(kk[row]) + 1):
@@ -316,7 +338,7 @@ def _certify(grid: BaselineGrid, commands: np.ndarray, rows: np.ndarray, label: 
 
 def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objective: str = "lift",
                            kind: GearingKind = "actual", cap: tuple[str, float] | None = None, cap_name: str = "cap",
-                           orientation: float = 1.0, label: str = "") -> FixedGearing:
+                           orientation: float = 1.0, label: str = "", keep_pointwise: bool = False) -> FixedGearing:
     """One fixed gearing flown at its largest admissible magnitude at every included point (module docstring).
 
     Parameters
@@ -327,6 +349,8 @@ def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objectiv
     kind : "actual" | "command"
     cap : (input name, bound [rad]) or None   ``|t g_input| <= bound`` at the grid point
     orientation : float          +1 / -1: the direction's sense on the rigid structure (``stick = sign * it``)
+    keep_pointwise : bool        where the between-point rows cut a point, list them after the pointwise limits
+                                 in ``binding`` (the te/le baselines.csv) instead of in their place
     """
     system, n, m = grid.system, grid.q.shape[0], len(grid.system.inputs)
     g = np.asarray(direction, dtype=float)
@@ -338,7 +362,7 @@ def fixed_gearing_baseline(grid: BaselineGrid, direction: ArrayLike, *, objectiv
     t, binding = _pointwise(grid, c, g, cap, cap_name)
     o = np.einsum("km,km->k", grid.maps.matrix[:, jo, :], c)
     sign = np.where(o < 0, -1.0, 1.0)
-    t = _between(grid, sign[:, None] * c, np.abs(o), t, binding)
+    t = _between(grid, sign[:, None] * c, np.abs(o), t, binding, keep_pointwise)
     nan_n = np.full(n, np.nan)
     mag, sgn, unit = nan_n.copy(), nan_n.copy(), np.full((n, m), np.nan)
     mag[idx], sgn[idx], unit[idx] = t, sign, c
