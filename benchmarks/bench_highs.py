@@ -52,15 +52,18 @@ CONSTANT_OUTPUTS = ("te_cmd", "le_cmd")
 
 
 def pointwise_problem(path: Path, points: int = 200) -> Any:
-    """The paper problem with ``points`` grid points, no rows between points, no rate."""
+    """The paper problem with ``points`` grid points, no rows between points, no rate, no q margin."""
     return go.replace_problem(go.load_problem(path), schedule={"points": points, "between_points": False,
-                                                              "deflection_rate_deg": None})
+                                                              "deflection_rate_deg": None},
+                              limits={"q_margin": 0.0})
 
 
 def rate_problem(path: Path, points: int = 200) -> Any:
-    """The paper problem with ``points`` grid points, rows between points and a 100 deg per unit lambda rate."""
+    """The paper problem with ``points`` grid points, rows between points and a 100 deg per unit lambda rate
+    (no q margin)."""
     return go.replace_problem(go.load_problem(path), schedule={"points": points, "between_points": True,
-                                                              "deflection_rate_deg": RATE_DEG})
+                                                              "deflection_rate_deg": RATE_DEG},
+                              limits={"q_margin": 0.0})
 
 
 def solved_points(problem: Any) -> np.ndarray:

@@ -157,7 +157,8 @@ def test_check_warns_past_the_divergence_and_flutter_margins(tmp_path: Path) -> 
     p = go.load_problem(PROBLEMS / "paper-ec-0.06365.toml")
     div, no_flutter = problem_warnings(p)  # the paper gives no flutter point for it: not limited by flutter
     assert "no [limits] flutter_lambda" in no_flutter
-    assert "3 of 40 points" in div and "divergence margin" in div and "lambda_DIV,eff 2.325" in div
+    # q_margin 0.02: lambda (1 + 0.02) > 0.8 x 2.325 past lambda 1.824, so 1.85 ... 2.0 of the 0.05 grid
+    assert "4 of 40 points" in div and "divergence margin" in div and "lambda_DIV,eff 2.325" in div
     q = make_problem(limits={"flutter_lambda": 1.145})
     (flut,) = [w for w in problem_warnings(q) if "flutter margin" in w]
     # the integration's wording names lambda_F and its source ([limits] flutter_lambda or [inertia])
@@ -166,7 +167,7 @@ def test_check_warns_past_the_divergence_and_flutter_margins(tmp_path: Path) -> 
     assert [w for w in problem_warnings(make_problem()) if "warning: no [" not in w] == []  # only keys left out
     proc = run_cli("check", str(PROBLEMS / "paper-ec-0.06365.toml"), cwd=ROOT)
     assert proc.returncode == 0 and "ok" in proc.stdout
-    assert "warning: [schedule] 3 of 40 points" in proc.stderr and "Traceback" not in proc.stderr
+    assert "warning: [schedule] 4 of 40 points" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def test_the_te_le_check_counts_q_margin_in_both_warnings() -> None:

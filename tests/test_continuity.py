@@ -199,7 +199,7 @@ def test_between_points_off_shows_the_violation() -> None:
     """between_points = false restores grid-point-only limits, and the dense check then shows the violation the
     default removes: paper-ec-0.06365 on a 14-point grid (alpha between the points; 1.0e-3 on the shipped
     40-point grid), against the independent dense check too."""
-    base = go.load_problem("problems/paper-ec-0.06365.toml")
+    base = go.replace_problem(go.load_problem("problems/paper-ec-0.06365.toml"), limits={"q_margin": 0.0})
     base = dataclasses.replace(base, schedule=dataclasses.replace(base.schedule, points=14))
     off = dataclasses.replace(base, schedule=dataclasses.replace(base.schedule, between_points=False,
                                                                  deflection_rate=None))
@@ -213,8 +213,9 @@ def test_between_points_off_shows_the_violation() -> None:
 
 def test_alpha_overshoot_at_one_percent_more_q_is_gone() -> None:
     """Issue 9 finding: paper-ec-0.06365 at lambda 1.85, 1 % more q gave alpha = 8.41 deg against 8. With
-    q_margin = 0.01 every solved point's commands keep |alpha| <= 8 deg (1e-3) from 0.99 to 1.01 of its q."""
-    p = go.load_problem("problems/paper-ec-0.06365.toml")
+    q_margin = 0.01 every solved point's commands keep |alpha| <= 8 deg (1e-3) from 0.99 to 1.01 of its q (the
+    shipped file, which states q_margin = 0.02 for this reason, taken without it first)."""
+    p = go.replace_problem(go.load_problem("problems/paper-ec-0.06365.toml"), limits={"q_margin": 0.0})
     old = dataclasses.replace(p, schedule=dataclasses.replace(p.schedule, between_points=False, deflection_rate=None))
     s_old = go.solve(old).schedule
     k = int(np.flatnonzero(np.isclose(s_old["lambda"], 1.85))[0])

@@ -160,7 +160,12 @@ def _check_against_hand(res: go.Result, rel: float) -> None:
 
 @pytest.fixture(scope="module")
 def solved() -> dict[str, go.Result]:
-    return {n: go.solve(go.load_problem(PROBLEMS / f"{n}.toml")) for n in PAPER}
+    out = {n: go.solve(go.load_problem(PROBLEMS / f"{n}.toml")) for n in PAPER}
+    # the shipped file states q_margin = 0.02; without it the baselines' grid-point magnitudes alone break a
+    # limit between points by more (test_between_point_baselines_hold_every_limit_between_points)
+    out["paper-ec-0.06365 q_margin=0"] = go.solve(go.replace_problem(go.load_problem(
+        PROBLEMS / "paper-ec-0.06365.toml"), limits={"q_margin": 0.0}))
+    return out
 
 
 @pytest.mark.parametrize("name", PAPER)
@@ -192,7 +197,8 @@ def test_q_margin_baselines_by_hand(between: bool) -> None:
 def test_between_point_baselines_hold_every_limit_between_points(solved: dict[str, go.Result]) -> None:
     """A baseline is a fixed gearing flown as a schedule: its interpolated commands meet every limit on a
     dense grid (24 points per interval) to 1e-4 relative, by hand from the model's response; the pointwise
-    magnitudes alone (grid points only) would exceed a limit between points on paper-ec-0.06365 by more."""
+    magnitudes alone (grid points only) would exceed a limit between points on paper-ec-0.06365 (without its
+    q_margin) by more."""
     worst_pointwise = 0.0
     for name, res in solved.items():
         p = res.problem

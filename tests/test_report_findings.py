@@ -39,12 +39,12 @@ def paper_p() -> go.Result:
 
 
 def test_first_paragraph_divergence_margin(paper_p: go.Result) -> None:
-    """e/c = 0.06365: valid to the last point below (1 - 0.2) x 2.325 = 1.86 (paper's lambda_DIV), ended by the
-    divergence margin; flutter unknown is said, not hidden."""
+    """e/c = 0.06365: valid to the last point whose lambda (1 + q_margin) is below (1 - 0.2) x 2.325 = 1.86
+    (paper's lambda_DIV), ended by the divergence margin; flutter unknown is said, not hidden."""
     para = _first_paragraph(_md(paper_p))
     assert "\n| valid range, lambda [-] | 0.05 to " in para
     lam = paper_p.schedule["lambda"].to_numpy()
-    last = lam[lam <= 0.8 * 2.325].max()
+    last = lam[lam * (1 + paper_p.problem.limits.q_margin) <= 0.8 * 2.325].max()
     assert f"to {last:.4g}" in para and "divergence margin" in para and "1.86" in para
     assert "| flutter, lambda_F [-] | unknown |" in para and "Flutter is unknown" in para
 

@@ -114,16 +114,18 @@ def test_reported_points_satisfy_their_limits(results: Path, name: str) -> None:
     assert all(not v for v in check_limits(p, resp))
     excluded = sched[sched.status == "excluded-divergence"]["lambda"]
     lam_eff = go.lambda_divergence_effective(p)
-    assert np.all(excluded > (1 - p.limits.divergence_margin) * lam_eff)
-    assert np.all(ok["lambda"] <= (1 - p.limits.divergence_margin) * lam_eff + 1e-12)
+    edge = (1 - p.limits.divergence_margin) * lam_eff / (1 + p.limits.q_margin)  # margins at lambda (1 + q_margin)
+    assert np.all(excluded > edge)
+    assert np.all(ok["lambda"] <= edge + 1e-12)
 
 
 @pytest.mark.slow
 def test_positive_e_excludes_points_near_divergence(results: Path) -> None:
-    """e/c = 0.06365: lambda_DIV = 2.325 with a 20 % margin, so points above 1.86 are excluded."""
+    """e/c = 0.06365: lambda_DIV = 2.325 with a 20 % margin applied at lambda (1 + q_margin 0.02), so points
+    above 0.8 x 2.325 / 1.02 = 1.824 are excluded."""
     sched = pd.read_csv(results / "paper-ec-0.06365" / "schedule.csv")
-    assert set(sched[sched["lambda"] > 1.861]["status"]) == {"excluded-divergence"}
-    assert set(sched[sched["lambda"] < 1.859]["status"]) == {"optimal"}
+    assert set(sched[sched["lambda"] > 1.825]["status"]) == {"excluded-divergence"}
+    assert set(sched[sched["lambda"] < 1.823]["status"]) == {"optimal"}
 
 
 def test_console_script_is_installed() -> None:

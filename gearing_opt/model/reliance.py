@@ -1,0 +1,160 @@
+"""What a te/le schedule relies on near its limits: the response of the commands it flies under an error in
+the dynamic pressure and under the paper's other derivative set.
+
+A controller that reads the airspeed wrong flies the commands of the point it believes it is at: at a grid
+point lambda the true pressure is lambda (1 + e) for a relative error e in q (an airspeed error of about e / 2,
+since q ~ U^2). The schedule's servo commands are held and the static equilibrium is solved again at
+lambda (1 - e) and lambda (1 + e), and with the other column of the paper's Table 2 (``paper-numerical`` <->
+``paper-experimental``; the problem's hinge-moment coefficients kept, as robust scenarios keep them).
+
+``e`` is the problem's ``[limits] q_margin`` where it states one (the schedule is then certified to meet
+every limit over that error, so the table shows how close it comes), else :data:`REPORTED_Q_ERROR` (2 % in
+q, about 1 % in airspeed), named as such wherever it is reported.
+
+Only the linear lift model of a te/le section is evaluated (:func:`reliance` returns None otherwise); the
+other derivative set exists only for the paper's two sets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..aero.paper import paper_derivatives
+from .equilibrium import SectionModel
+from .response import StaticResponse, response_from_model
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from ..spec import Problem
+
+__all__ = ["REPORTED_Q_ERROR", "OTHER_SET", "Reliance", "reliance"]
+
+#: relative error in q reported where the file states no ``q_margin``: 2 % (about 1 % in airspeed)
+REPORTED_Q_ERROR = 0.02
+
+#: the paper's other derivative column
+OTHER_SET = {"paper-numerical": "paper-experimental", "paper-experimental": "paper-numerical"}
+
+#: (quantity, column, its limit's attribute of ``problem.limits`` [rad] or ``problem.actuators`` [N m], in degrees?)
+QUANTITIES: tuple[tuple[str, str, str, bool], ...] = (
+    ("alpha", "alpha_deg", "alpha", True),
+    ("le_incidence", "le_incidence_deg", "le_incidence", True),
+    ("te_hinge_moment", "te_hinge_moment_Nm", "te_torque_limit", False),
+    ("le_hinge_moment", "le_hinge_moment_Nm", "le_torque_limit", False),
+)
+
+
+@dataclass(frozen=True)
+class Reliance:
+    """The response of a schedule's commands at every solved point it binds (one row per point).
+
+    ``table`` columns: ``lambda``, ``active_constraints``, then per quantity ``<q>`` (nominal), ``<q>_q_error``
+    (the larger magnitude of the two signed values at lambda (1 -/+ e)) and ``<q>_other_set``, in degrees
+    (``..._deg``) or N m (``..._Nm``), and ``lift_N``, ``lift_N_q_error`` (the smaller), ``lift_N_other_set``.
+    ``limits`` gives each quantity's limit (deg or N m; None where not enforced)."""
+
+    q_error: float
+    q_error_stated: bool
+    other_set: str | None
+    limits: dict[str, float | None]
+    table: "pd.DataFrame"
+
+    def worst(self) -> dict[str, Any]:
+        """summary.json's ``reliance``: per quantity the largest magnitude under each perturbation, where, and
+        how many points then exceed the limit; the smallest lift ratio under each."""
+        t = self.table
+        out: dict[str, Any] = {"q_error": self.q_error, "q_error_stated": self.q_error_stated,
+                               "airspeed_error": math.sqrt(1.0 + self.q_error) - 1.0,
+                               "other_set": self.other_set, "points": int(len(t)), "quantities": {}}
+        for name, col, _attr, _deg in QUANTITIES:
+            if col not in t.columns:
+                continue
+            lim = self.limits.get(name)
+            entry: dict[str, Any] = {"column": col, "limit": lim}
+            for tag in ("q_error", "other_set"):
+                c = f"{col}_{tag}"
+                if c not in t.columns or t[c].isna().all():
+                    continue
+                mag = t[c].abs().to_numpy(dtype=float)
+                k = int(np.nanargmax(mag))
+                entry[tag] = {"value": float(t[c].iloc[k]), "lambda": float(t["lambda"].iloc[k]),
+                              "points_over_limit": None if lim is None else int(np.sum(mag > lim * (1 + 1e-9)))}
+            out["quantities"][name] = entry
+        for tag in ("q_error", "other_set"):
+            c = f"lift_N_{tag}"
+            if c in t.columns and not t[c].isna().all():
+                ratio = t[c].to_numpy(dtype=float) / t["lift_N"].to_numpy(dtype=float)
+                k = int(np.nanargmin(ratio))
+                out[f"lift_ratio_{tag}"] = {"min": float(ratio[k]), "lambda": float(t["lambda"].iloc[k])}
+        return out
+
+
+def _limits(problem: "Problem") -> dict[str, float | None]:
+    lim = problem.limits
+    act = problem.actuators
+    out: dict[str, float | None] = {}
+    for name, _col, attr, deg in QUANTITIES:
+        v = getattr(lim, attr) if hasattr(lim, attr) else getattr(act, attr)
+        if v is None or not math.isfinite(float(v)):
+            out[name] = None
+        else:
+            out[name] = math.degrees(float(v)) if deg else float(v)
+    if not getattr(lim, "torque", True):
+        out["te_hinge_moment"] = out["le_hinge_moment"] = None
+    return out
+
+
+def _values(r: StaticResponse) -> dict[str, np.ndarray]:
+    return {"alpha_deg": np.degrees(r.alpha), "le_incidence_deg": np.degrees(r.le_incidence),
+            "te_hinge_moment_Nm": np.asarray(r.te_hinge_moment, dtype=float),
+            "le_hinge_moment_Nm": np.asarray(r.le_hinge_moment, dtype=float),
+            "lift_N": np.asarray(r.lift, dtype=float)}
+
+
+def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
+    """The response of ``schedule``'s commands (``beta_cmd_deg``, ``gamma_cmd_deg``) at its optimal points
+    that a limit binds, under the q error and the other derivative set; None for a nonlinear lift model or a
+    schedule without commands."""
+    import pandas as pd
+
+    if getattr(problem.aero, "lift_model", "linear") != "linear" or "beta_cmd_deg" not in schedule.columns:
+        return None
+    stated = float(problem.limits.q_margin or 0.0) > 0.0
+    e = float(problem.limits.q_margin) if stated else REPORTED_Q_ERROR
+    active = schedule["active_constraints"].fillna("").astype(str)
+    rows = (schedule["status"] == "optimal").to_numpy() & (active != "").to_numpy()
+    s = schedule[rows]
+    lam = s["lambda"].to_numpy(dtype=float)
+    b, g = np.radians(s["beta_cmd_deg"].to_numpy(dtype=float)), np.radians(s["gamma_cmd_deg"].to_numpy(dtype=float))
+    model = SectionModel.from_problem(problem)
+    nominal = _values(response_from_model(model, lam, b, g))
+    low = _values(response_from_model(model, lam * (1 - e), b, g))
+    high = _values(response_from_model(model, lam * (1 + e), b, g))
+    other = OTHER_SET.get(problem.aero.source)
+    alt: dict[str, np.ndarray] | None = None
+    if other is not None:
+        d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
+        alt = _values(response_from_model(SectionModel.from_problem(problem, derivatives=d), lam, b, g))
+    data: dict[str, Any] = {"lambda": lam, "active_constraints": active[rows].to_numpy()}
+    for col in ("alpha_deg", "le_incidence_deg", "te_hinge_moment_Nm", "le_hinge_moment_Nm", "lift_N"):
+        data[col] = nominal[col]
+        if col == "lift_N":
+            data[f"{col}_q_error"] = np.minimum(low[col], high[col])
+        else:
+            data[f"{col}_q_error"] = np.where(np.abs(high[col]) >= np.abs(low[col]), high[col], low[col])
+        data[f"{col}_other_set"] = alt[col] if alt is not None else np.full(lam.shape, np.nan)
+    return Reliance(q_error=e, q_error_stated=stated, other_set=other, limits=_limits(problem),
+                    table=pd.DataFrame(data))
+
+
+def with_other_set(problem: "Problem") -> "Problem":
+    """The problem with the paper's other derivative column (hinge coefficients kept)."""
+    other = OTHER_SET[problem.aero.source]
+    d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
+    return dataclasses.replace(problem, derivatives=d)
