@@ -26,22 +26,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 from scipy.optimize import root
-from scipy.special import hankel2
 
 from .model import DynamicModel, dynamic_model
-from .theodorsen import theodorsen_function
+from .pk import PkStack, PkSystem, pk_solve, pk_sweep, pk_system
 
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "computed_flutter_lambda", "dynamic_divergence_lambda",
+__all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
            "pk_roots", "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
 
 #: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
@@ -122,233 +121,6 @@ class FlutterResult:
         return min(s for s, lam in self.by_damping_scale if lam == self.limit_lambda)
 
 
-@dataclass(frozen=True)
-class PkSystem:
-    """The linear aeroelastic model the p-k machinery solves, on its n coordinates x (a section's free ones, a
-    wing's natural modes):
-
-        (p^2 M + p C + K - q A(k)) x = 0,   A(k) = R + ik B1 + (ik)^2 B2 + sum_g C(k r_g) (C0_g + ik C1_g),
-
-    k = omega b / U on the reference semichord b; lag group g (a strip) sees k r_g, r_g its semichord over b.
-    A is the generalised force per unit q [N, N m per unit coordinate per Pa]; q = lambda ``q_per_lambda``.
-
-    Attributes
-    ----------
-    mass, damping, stiffness, res, b1, b2 : ndarray (n, n)
-    lags : tuple of (r_g, C0_g, C1_g)   the circulatory groups
-    semichord : float          b [m];  air_density : float [kg/m^3];  q_per_lambda : float [Pa]
-    dof_names : tuple[str, ...]
-    unit : ndarray (n,)        scales that make the coordinates commensurate in shape comparisons (1/b on plunge)
-    """
-
-    mass: np.ndarray
-    damping: np.ndarray
-    stiffness: np.ndarray
-    res: np.ndarray
-    b1: np.ndarray
-    b2: np.ndarray
-    lags: tuple[tuple[float, np.ndarray, np.ndarray], ...]
-    semichord: float
-    air_density: float
-    q_per_lambda: float
-    dof_names: tuple[str, ...]
-    unit: np.ndarray
-
-    def dynamic_pressure(self, lam: float) -> float:
-        """q [Pa] at lambda."""
-        return lam * self.q_per_lambda
-
-    def velocity(self, lam: float) -> float:
-        """U = sqrt(2 q / rho) [m/s]."""
-        return math.sqrt(2.0 * self.dynamic_pressure(lam) / self.air_density)
-
-    def aero(self, k: float, lag: Callable[[float], complex] | None = None) -> np.ndarray:
-        """A(k) (class docstring); ``lag`` replaces Theodorsen's C(k)."""
-        ik = 1j * k
-        fn = _lag if lag is None else lag
-        return self.res + ik * self.b1 + ik * ik * self.b2 + sum(
-            (fn(k * r) * (c0 + ik * c1) for r, c0, c1 in self.lags), np.zeros_like(self.res, dtype=complex))
-
-    def steady(self) -> np.ndarray:
-        """A(0) [per Pa]."""
-        return self.res + sum((c0 for _, c0, _ in self.lags), np.zeros_like(self.res))
-
-
-def pk_system(m: "DynamicModel | PkSystem") -> PkSystem:
-    """The section's model on its free coordinates (``s 4 b^2 T G T``, :mod:`.model`); a PkSystem unchanged."""
-    if isinstance(m, PkSystem):
-        return m
-    f = np.ix_(list(m.free), list(m.free))
-    fr = list(m.free)
-    sc = m.aero_scale()[f]
-    return PkSystem(mass=m.mass[f], damping=m.damping[f], stiffness=m.stiffness[f], res=sc * m.residual[f],
-                    b1=sc * m.b1[f], b2=sc * m.b2[f],
-                    lags=((1.0, sc * np.outer(m.r_p[fr], m.q_p[fr]), sc * np.outer(m.r_p[fr], m.q1[fr])),),
-                    semichord=m.semichord, air_density=m.air_density, q_per_lambda=m.dynamic_pressure(1.0),
-                    dof_names=m.dof_names, unit=np.array([1.0 / m.semichord if i == 0 else 1.0 for i in fr]))
-
-
-def _lag(k: float) -> complex:
-    """Theodorsen's C(k) of one k >= 0 (:func:`.theodorsen.theodorsen_function`)."""
-    if k > 0:
-        h1, h0 = hankel2(1, k), hankel2(0, k)
-        return complex(h1 / (h1 + 1j * h0))
-    return 1.0 + 0.0j
-
-
-class _Reduced:
-    """A :class:`PkSystem` with everything that does not depend on k premultiplied by M^-1."""
-
-    def __init__(self, m: PkSystem) -> None:
-        self.m = m
-        self.n = m.mass.shape[0]
-        mi = np.linalg.inv(m.mass)
-        n = self.n
-        # M^-1 times every piece, so that a state matrix costs one complex combination
-        self._mk, self._mres, self._mb1, self._mb2 = mi @ m.stiffness, mi @ m.res, mi @ m.b1, mi @ m.b2
-        self._mlags = tuple((r, mi @ c0, mi @ c1) for r, c0, c1 in m.lags)
-        if len(m.lags) > 1:  # many strips: C(k r_g) in one call
-            self._r = np.array([r for r, _, _ in m.lags])
-            self._c0 = np.stack([c0 for _, c0, _ in self._mlags])
-            self._c1 = np.stack([c1 for _, _, c1 in self._mlags])
-        self._base = np.zeros((2 * n, 2 * n), dtype=complex)
-        self._base[:n, n:] = np.eye(n)
-        self._base[n:, n:] = -(mi @ m.damping)
-
-    def state(self, lam: float, k: float) -> np.ndarray:
-        n = self.n
-        q = self.m.dynamic_pressure(lam)
-        ik = 1j * k
-        comb = ik * self._mb1 + (ik * ik) * self._mb2
-        if len(self._mlags) == 1:
-            r, c0, c1 = self._mlags[0]
-            comb = comb + _lag(k * r) * (c0 + ik * c1)
-        else:
-            lg = theodorsen_function(k * self._r)
-            comb = comb + np.tensordot(lg, self._c0, 1) + ik * np.tensordot(lg, self._c1, 1)
-        out = self._base.copy()
-        out[n:, :n] = -self._mk + q * (self._mres + comb)
-        return out
-
-
-def _mac(u: np.ndarray, v: np.ndarray) -> float:
-    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1]."""
-    den = float(np.vdot(u, u).real * np.vdot(v, v).real)
-    return float(abs(np.vdot(u, v)) ** 2 / den) if den > 0 else 0.0
-
-
-def _macs(u: np.ndarray, shapes: np.ndarray, norms: np.ndarray) -> np.ndarray:
-    """MAC of ``u`` against every column of ``shapes`` (column norms squared ``norms``)."""
-    den = float(np.vdot(u, u).real) * norms
-    num = np.abs(u.conj() @ shapes) ** 2
-    return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
-
-
-def _pk_one(red: _Reduced, lam: float, p0: complex, ref: np.ndarray | None, tol: float, max_iter: int,
-            forbidden: list[tuple[complex, np.ndarray]]) -> tuple[complex, np.ndarray]:
-    """One mode's p-k root from ``p0``: each iteration takes the eigenvalue (Im p >= 0) nearest the current root,
-    weighted by the eigenvector's likeness (MAC) to ``ref`` (the mode's shape at the previous lambda), skipping
-    the roots in ``forbidden`` (root, shape) that other modes hold. Returns (p, scaled shape)."""
-    m = red.m
-    b = m.semichord
-    u = m.velocity(lam)
-    n = red.n
-    unit = m.unit
-    p = complex(p0)
-    k = abs(p.imag) * b / u
-    k_prev = h_prev = None
-    vec = np.zeros(n, dtype=complex) if ref is None else ref
-    for _ in range(max_iter):
-        st = red.state(lam, k)
-        ev = np.linalg.eigvals(st)
-        # roots of exp(i omega t) motion with omega >= 0 only: the aerodynamic matrix is that of +k
-        keep = np.flatnonzero(ev.imag >= -1e-9 * np.maximum(1.0, np.abs(ev)))
-        if keep.size == 0:
-            return complex(math.nan, math.nan), vec
-        dist = np.abs(ev[keep] - p)
-        two = np.partition(dist, 1)[:2] if keep.size > 1 else np.array([dist[0], math.inf])
-        clear = two[0] < 0.2 * two[1] and not any(
-            np.any(np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)) for pf, _ in forbidden)
-        if clear or ref is None and not forbidden:  # one root is much the nearest: no shapes needed
-            best = int(keep[int(np.argmin(dist))])
-        else:  # ambiguous: weigh the shapes (eigenvectors) too
-            ev, ew = np.linalg.eig(st)
-            keep = np.flatnonzero(ev.imag >= -1e-9 * np.maximum(1.0, np.abs(ev)))
-            shapes = ew[:n, keep] * unit[:, None]
-            norms = np.sum(np.abs(shapes) ** 2, axis=0)
-            cost = np.abs(ev[keep] - p) / max(abs(p), 1e-6)
-            if ref is not None:
-                cost = cost + 1.0 - _macs(ref, shapes, norms)
-            for pf, vf in forbidden:  # roots other modes hold: near in p and alike in shape
-                near = np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)
-                cost = np.where(near & (_macs(vf, shapes, norms) > 0.9), np.inf, cost)
-            if keep.size == 0 or not np.isfinite(cost.min()):
-                return complex(math.nan, math.nan), vec
-            best = int(keep[int(np.argmin(cost))])
-            vec = ew[:n, best] * unit
-        p = complex(ev[best])
-        # converged when the root reproduces the reduced frequency it was computed with
-        k_new = abs(p.imag) * b / u
-        h = k_new - k
-        if abs(h) <= tol * max(k, 1e-3):
-            break
-        # secant on h(k) = k(p(k)) - k, the fixed point of the p-k iteration
-        if k_prev is not None and h_prev is not None and h != h_prev:
-            k_next = k - h * (k - k_prev) / (h - h_prev)
-            k_next = k_new if k_next < 0 else k_next
-        else:
-            k_next = k_new
-        k_prev, h_prev, k = k, h, k_next
-    return p, vec
-
-
-def _shape_at(red: _Reduced, lam: float, p: complex) -> np.ndarray:
-    """The (scaled) eigenvector of the p-k root p at lambda (state matrix at k = |Im p| b / U)."""
-    m = red.m
-    ev, ew = np.linalg.eig(red.state(lam, abs(p.imag) * m.semichord / m.velocity(lam)))
-    c = int(np.argmin(np.abs(ev - p)))
-    return ew[:red.n, c] * m.unit
-
-
-def _same_root(p1: complex, p2: complex) -> bool:
-    return abs(p1 - p2) <= 1e-7 * max(abs(p1), abs(p2), 1e-9)
-
-
-def _pk(red: _Reduced, lam: float, guesses: np.ndarray, tol: float, max_iter: int,
-        refs: list[np.ndarray] | None = None) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Every mode's p-k root at lambda, distinct: no two modes end on one root (the mode that matches its own
-    previous shape worse is re-iterated away from the root the other holds; NaN if it finds none)."""
-    n_modes = len(guesses)
-    out = np.empty(n_modes, dtype=complex)
-    vecs: list[np.ndarray] = []
-    for i, p0 in enumerate(guesses):
-        ref = None if refs is None else refs[i]
-        p, v = _pk_one(red, lam, complex(p0), ref, tol, max_iter, [])
-        out[i] = p
-        vecs.append(v)
-    for _ in range(n_modes):
-        clash = [(i, j) for i in range(n_modes) for j in range(i + 1, n_modes)
-                 if math.isfinite(out[i].real) and math.isfinite(out[j].real) and _same_root(out[i], out[j])]
-        if not clash:
-            break
-        i, j = clash[0]
-        shared = _shape_at(red, lam, complex(out[i]))
-        vecs[i] = vecs[j] = shared
-        if refs is not None:  # the one that resembles its previous shape less moves
-            loser = i if _mac(shared, refs[i]) < _mac(shared, refs[j]) else j
-        else:
-            loser = j
-        keeper = j if loser == i else i
-        held = [(complex(out[q]), vecs[q]) for q in range(n_modes) if q != loser and math.isfinite(out[q].real)]
-        ref = None if refs is None else refs[loser]
-        p, v = _pk_one(red, lam, complex(guesses[loser]), ref, tol, max_iter, held)
-        if math.isfinite(p.real) and _same_root(p, out[keeper]):
-            p = complex(math.nan, math.nan)
-        out[loser] = p
-        vecs[loser] = v
-    return out, vecs
-
-
 def pk_roots(m: "DynamicModel | PkSystem", lam: float, guesses: np.ndarray, tol: float = 1e-10,
              max_iter: int = 100) -> np.ndarray:
     """p-k roots [1/s] at lambda, one per guess (each iterated from its guess; Im p >= 0).
@@ -360,7 +132,8 @@ def pk_roots(m: "DynamicModel | PkSystem", lam: float, guesses: np.ndarray, tol:
     guesses : ndarray    complex starting roots [1/s]
     tol : float          relative mismatch of k(p) and the k used that ends the iteration [-]
     """
-    return _pk(_Reduced(pk_system(m)), lam, guesses, tol, max_iter)[0]
+    g = np.asarray(guesses, dtype=complex)
+    return pk_solve(PkStack([pk_system(m)]), lam, np.zeros(g.size, dtype=int), g, tol, max_iter)[0]
 
 
 def flutter_determinant(m: "DynamicModel | PkSystem", lam: float, omega: float,
@@ -487,27 +260,6 @@ def default_lambda_range(problem: "Problem") -> tuple[float, float]:
     return 0.01, max(3.0, 2.0 * float(np.max(problem.lambdas())))
 
 
-def _sweep(red: _Reduced, lam_grid: np.ndarray, guesses: np.ndarray, shapes: list[np.ndarray]) -> np.ndarray:
-    """The p-k roots of every mode along the lambda grid (rows: lambda, columns: mode; NaN where not found),
-    from the still-air ``guesses`` and mode ``shapes``, each step predicted from the two before."""
-    n = len(guesses)
-    roots = np.empty((lam_grid.size, n), dtype=complex)
-    last = guesses.copy()
-    for i, lam in enumerate(lam_grid):
-        if i >= 2:  # linear predictor along the sweep: fewer p-k iterations
-            t = (lam - lam_grid[i - 1]) / (lam_grid[i - 1] - lam_grid[i - 2])
-            pred = roots[i - 1] + t * (roots[i - 1] - roots[i - 2])
-            guesses = np.where(np.isfinite(pred) & (pred.imag > 0), pred, last)
-        got, got_shapes = _pk(red, float(lam), guesses, 1e-5, 100, shapes)
-        roots[i] = got
-        ok = np.isfinite(got)
-        last = np.where(ok, got, last)
-        shapes = [got_shapes[j] if ok[j] else shapes[j] for j in range(n)]
-        if i % 5 == 4:  # the iteration computes shapes only where roots are close: refresh the references
-            shapes = [_shape_at(red, float(lam), complex(got[j])) if ok[j] else shapes[j] for j in range(n)]
-    return roots
-
-
 def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: list[str],
               mode_labels: list[str]) -> pd.DataFrame:
     """The V-g table: damping and frequency of every mode at every lambda."""
@@ -563,27 +315,34 @@ def _flutter_found(m: PkSystem, best: tuple[float, float, np.ndarray, int], div:
 def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> FlutterResult:
     """Flutter search of a :class:`DynamicModel` (or any :class:`PkSystem`) on an increasing lambda grid (see the
     module docstring)."""
+    return flutter_of_models([model], lam_grid)[0]
+
+
+def flutter_of_models(models: "Sequence[DynamicModel | PkSystem]", lam_grid: np.ndarray) -> list[FlutterResult]:
+    """:func:`flutter_of_model` of several models of one size (e.g. one section at several damping scales), their
+    p-k sweeps run together (one batch of eigenvalue problems per lambda)."""
     lam_grid = np.asarray(lam_grid, dtype=float)
     if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
         raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
-    m = pk_system(model)
-    w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
-    order = np.argsort(np.abs(w2.real))
-    guesses = 1j * np.sqrt(np.abs(w2.real[order]))
-    unit = m.unit
-    mode_names, mode_labels = _mode_names(m, vecs, order)
-    red = _Reduced(m)
-    shapes: list[np.ndarray] = [vecs[:, j].astype(complex) * unit for j in order]
-    roots = _sweep(red, lam_grid, guesses, shapes)
-    vg = _vg_table(m, lam_grid, roots, mode_names, mode_labels)
-    div = dynamic_divergence_lambda(m)
-    best = _first_flutter(m, lam_grid, roots)
+    systems = [pk_system(m) for m in models]
+    guesses, shapes, names = [], [], []
+    for m in systems:
+        w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
+        order = np.argsort(np.abs(w2.real))
+        guesses.append(1j * np.sqrt(np.abs(w2.real[order])))
+        shapes.append([vecs[:, j].astype(complex) * m.unit for j in order])
+        names.append(_mode_names(m, vecs, order))
+    roots = pk_sweep(PkStack(systems), lam_grid, np.array(guesses), np.array(shapes))
     lr = (float(lam_grid[0]), float(lam_grid[-1]))
-    if best is None:
-        return FlutterResult(found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
-                             frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg,
-                             lam_range=lr)  # undamped_lambda, limit_lambda: inf by default
-    return _flutter_found(m, best, div, vg, lr)
+    out = []
+    for i, m in enumerate(systems):
+        vg = _vg_table(m, lam_grid, roots[:, i], *names[i])
+        div = dynamic_divergence_lambda(m)
+        best = _first_flutter(m, lam_grid, roots[:, i])
+        out.append(_flutter_found(m, best, div, vg, lr) if best is not None else FlutterResult(
+            found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
+            frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg, lam_range=lr))
+    return out
 
 
 def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, points: int = 200,
@@ -620,14 +379,15 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
         raise ValueError(f"points must be >= 2, got {points!r}")
     m = dynamic_model(problem)
     grid = np.linspace(lo, hi, int(points))
-    res = flutter_of_model(m, grid)
     with_damping = problem.inertia is not None and problem.inertia.flutter_with_damping
-    if not np.any(m.damping != 0.0):
-        return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),), basis="no-damping-stated")
-    if not undamped:
-        return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),), basis="damped")
-    scaled = {s: res if s == 1.0 else flutter_of_model(dataclasses.replace(m, damping=s * m.damping), grid)
-              for s in DAMPING_SCALES}
+    damped = bool(np.any(m.damping != 0.0))
+    scales = DAMPING_SCALES if damped and undamped else (1.0,)
+    scaled = dict(zip(scales, flutter_of_models(
+        [m if s == 1.0 else dataclasses.replace(m, damping=s * m.damping) for s in scales], grid)))
+    res = scaled[1.0]
+    if not damped or not undamped:
+        return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),),
+                                   basis="damped" if damped else "no-damping-stated")
     res0 = scaled[0.0]
     by_scale = tuple((s, r.lambda_) for s, r in scaled.items())
     limit = res.lambda_ if with_damping else min(lam for _, lam in by_scale)

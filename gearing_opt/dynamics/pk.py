@@ -1,0 +1,339 @@
+"""The p-k iteration (Hassig 1971): the roots p of ``det(p^2 M + p C + K - q A(k)) = 0``, k = |Im p| b / U.
+
+:class:`PkSystem` is the linear model; :class:`PkStack` holds several of the same size (a section at each damping
+scale) with M^-1 applied, so that one lambda of every system's every mode is one batch of state matrices and one
+``np.linalg.eigvals`` on the stack. Each root is iterated on k by the secant on the fixed point k(p(k)) = k from
+the mode's predicted root; an iteration whose nearest root is not clearly the nearest (within a factor 5), or whose
+system has two modes on one root, is redone root by root with the modes' shapes (MAC) as well (:func:`pk_one`, the
+same arithmetic), so the batch and the root-by-root iteration give the same roots to the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.special import hankel2
+
+from .theodorsen import theodorsen_function
+
+if TYPE_CHECKING:
+    from .model import DynamicModel
+
+__all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "lag_exact"]
+
+
+def lag_exact(k: np.ndarray) -> np.ndarray:
+    """Theodorsen's C(k) of an array of k >= 0 (1 at k = 0), without :func:`.theodorsen.theodorsen_function`'s
+    argument checks."""
+    pos = k > 0
+    kp = np.where(pos, k, 1.0)
+    h1, h0 = hankel2(1, kp), hankel2(0, kp)
+    return np.where(pos, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
+
+
+@dataclass(frozen=True)
+class PkSystem:
+    """The linear aeroelastic model the p-k machinery solves, on its n coordinates x (a section's free ones, a
+    wing's natural modes):
+
+        (p^2 M + p C + K - q A(k)) x = 0,   A(k) = R + ik B1 + (ik)^2 B2 + sum_g C(k r_g) (C0_g + ik C1_g),
+
+    k = omega b / U on the reference semichord b; lag group g (a strip) sees k r_g, r_g its semichord over b.
+    A is the generalised force per unit q [N, N m per unit coordinate per Pa]; q = lambda ``q_per_lambda``.
+
+    Attributes
+    ----------
+    mass, damping, stiffness, res, b1, b2 : ndarray (n, n)
+    lags : tuple of (r_g, C0_g, C1_g)   the circulatory groups
+    semichord : float          b [m];  air_density : float [kg/m^3];  q_per_lambda : float [Pa]
+    dof_names : tuple[str, ...]
+    unit : ndarray (n,)        scales that make the coordinates commensurate in shape comparisons (1/b on plunge)
+    """
+
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    res: np.ndarray
+    b1: np.ndarray
+    b2: np.ndarray
+    lags: tuple[tuple[float, np.ndarray, np.ndarray], ...]
+    semichord: float
+    air_density: float
+    q_per_lambda: float
+    dof_names: tuple[str, ...]
+    unit: np.ndarray
+
+    def dynamic_pressure(self, lam: float) -> float:
+        """q [Pa] at lambda."""
+        return lam * self.q_per_lambda
+
+    def velocity(self, lam: float) -> float:
+        """U = sqrt(2 q / rho) [m/s]."""
+        return math.sqrt(2.0 * self.dynamic_pressure(lam) / self.air_density)
+
+    def aero(self, k: float, lag: Callable[[float], complex] | None = None) -> np.ndarray:
+        """A(k) (class docstring); ``lag`` replaces Theodorsen's C(k)."""
+        ik = 1j * k
+        fn = (lambda x: complex(lag_exact(np.asarray(x)))) if lag is None else lag
+        return self.res + ik * self.b1 + ik * ik * self.b2 + sum(
+            (fn(k * r) * (c0 + ik * c1) for r, c0, c1 in self.lags), np.zeros_like(self.res, dtype=complex))
+
+    def steady(self) -> np.ndarray:
+        """A(0) [per Pa]."""
+        return self.res + sum((c0 for _, c0, _ in self.lags), np.zeros_like(self.res))
+
+
+def pk_system(m: "DynamicModel | PkSystem") -> PkSystem:
+    """The section's model on its free coordinates (``s 4 b^2 T G T``, :mod:`.model`); a PkSystem unchanged."""
+    if isinstance(m, PkSystem):
+        return m
+    f = np.ix_(list(m.free), list(m.free))
+    fr = list(m.free)
+    sc = m.aero_scale()[f]
+    return PkSystem(mass=m.mass[f], damping=m.damping[f], stiffness=m.stiffness[f], res=sc * m.residual[f],
+                    b1=sc * m.b1[f], b2=sc * m.b2[f],
+                    lags=((1.0, sc * np.outer(m.r_p[fr], m.q_p[fr]), sc * np.outer(m.r_p[fr], m.q1[fr])),),
+                    semichord=m.semichord, air_density=m.air_density, q_per_lambda=m.dynamic_pressure(1.0),
+                    dof_names=m.dof_names, unit=np.array([1.0 / m.semichord if i == 0 else 1.0 for i in fr]))
+
+
+class PkStack:
+    """Systems of one size (and one number of lag groups) with every k-independent piece premultiplied by M^-1;
+    :meth:`states` builds the first-order state matrices of many (system, k) pairs at one lambda."""
+
+    def __init__(self, systems: Sequence[PkSystem]) -> None:
+        self.systems = list(systems)
+        n = self.systems[0].mass.shape[0]
+        self.n = n
+        if any(m.mass.shape[0] != n or len(m.lags) != len(self.systems[0].lags) for m in self.systems):
+            raise ValueError("a PkStack needs systems of one size and one number of lag groups")
+        parts = []
+        for m in self.systems:
+            mi = np.linalg.inv(m.mass)
+            base = np.zeros((2 * n, 2 * n), dtype=complex)
+            base[:n, n:] = np.eye(n)
+            base[n:, n:] = -(mi @ m.damping)
+            parts.append((mi @ m.stiffness, mi @ m.res, mi @ m.b1, mi @ m.b2, base,
+                          [r for r, _, _ in m.lags], [mi @ c0 for _, c0, _ in m.lags], [mi @ c1 for _, _, c1 in m.lags]))
+        self.mk, self.mres, self.mb1, self.mb2, self.base, r, c0, c1 = (np.array(x) for x in zip(*parts))
+        self.single = len(self.systems[0].lags) == 1
+        self.r, self.c0, self.c1 = (r[:, 0], c0[:, 0], c1[:, 0]) if self.single else (r, c0, c1)
+        self.semichord = np.array([m.semichord for m in self.systems])
+        self.unit = np.array([m.unit for m in self.systems])
+
+    def velocity(self, lam: float) -> np.ndarray:
+        """U [m/s] of every system at lambda."""
+        return np.array([m.velocity(lam) for m in self.systems])
+
+    def states(self, lam: float, s: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The state matrices (len(s), 2n, 2n) of systems ``s`` at the reduced frequencies ``k``."""
+        n = self.n
+        q = np.array([self.systems[i].dynamic_pressure(lam) for i in s])[:, None, None]
+        ik = (1j * k)[:, None, None]
+        comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
+        if self.single:
+            comb = comb + lag_exact(k * self.r[s])[:, None, None] * (self.c0[s] + ik * self.c1[s])
+        else:  # many strips: C(k r_g) of every group at once, summed group by group
+            lg = theodorsen_function(k[:, None] * self.r[s])
+            comb = np.array([cb + np.tensordot(g, self.c0[i], 1) + iki * np.tensordot(g, self.c1[i], 1)
+                             for cb, g, i, iki in zip(comb, lg, s, ik)])
+        out = self.base[s]
+        out[:, n:, :n] = -self.mk[s] + q * (self.mres[s] + comb)
+        return out
+
+
+def _mac(u: np.ndarray, v: np.ndarray) -> float:
+    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1]."""
+    den = float(np.vdot(u, u).real * np.vdot(v, v).real)
+    return float(abs(np.vdot(u, v)) ** 2 / den) if den > 0 else 0.0
+
+
+def _macs(u: np.ndarray, shapes: np.ndarray, norms: np.ndarray) -> np.ndarray:
+    """MAC of ``u`` against every column of ``shapes`` (column norms squared ``norms``)."""
+    den = float(np.vdot(u, u).real) * norms
+    num = np.abs(u.conj() @ shapes) ** 2
+    return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _upper(ev: np.ndarray) -> np.ndarray:
+    """The roots of exp(i omega t) motion with omega >= 0 (the aerodynamic matrix is that of +k)."""
+    return ev.imag >= -1e-9 * np.maximum(1.0, np.abs(ev))
+
+
+def _secant(k: np.ndarray, h: np.ndarray, k_prev: np.ndarray, h_prev: np.ndarray, k_new: np.ndarray
+            ) -> np.ndarray:
+    """The next k of the secant on h(k) = k(p(k)) - k (k_new, the plain fixed-point step, without a previous
+    point (NaN), with h = h_prev, or when the secant step is negative)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sec = k - h * (k - k_prev) / (h - h_prev)
+    use = np.isfinite(h_prev) & (h != h_prev)
+    return np.where(use & ~(sec < 0), sec, k_new)
+
+
+def _pk_batch(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, tracked: bool, tol: float,
+              max_iter: int) -> tuple[np.ndarray, np.ndarray]:
+    """(roots, clear) of every (system ``s``, guess ``p0``) pair, iterated together while the nearest root is
+    clear; ``clear`` is False where it was not (with ``tracked`` shapes: the caller redoes those)."""
+    b, u = st.semichord[s], st.velocity(lam)[s]
+    p = p0.astype(complex)
+    k = np.abs(p.imag) * b / u
+    k_prev = np.full(k.shape, math.nan)
+    h_prev = np.full(k.shape, math.nan)
+    active = np.ones(k.shape, dtype=bool)
+    clear = np.ones(k.shape, dtype=bool)
+    for _ in range(max_iter):
+        a = np.flatnonzero(active)
+        if not a.size:
+            break
+        ev = np.linalg.eigvals(st.states(lam, s[a], k[a]))
+        keep = _upper(ev)
+        dist = np.where(keep, np.abs(ev - p[a, None]), np.inf)
+        two = np.sort(dist, axis=1)[:, :2] if ev.shape[1] > 1 else np.c_[dist, np.full(len(a), np.inf)]
+        none = ~keep.any(axis=1)
+        p[a[none]] = complex(math.nan, math.nan)
+        ok = ~none & ((two[:, 0] < 0.2 * two[:, 1]) | (not tracked))
+        clear[a[~none & ~ok]] = False
+        active[a[~ok]] = False
+        a, ev, dist = a[ok], ev[ok], dist[ok]
+        p[a] = ev[np.arange(a.size), np.argmin(dist, axis=1)]
+        k_new = np.abs(p[a].imag) * b[a] / u[a]
+        h = k_new - k[a]
+        done = np.abs(h) <= tol * np.maximum(k[a], 1e-3)
+        active[a[done]] = False
+        k_next = _secant(k[a], h, k_prev[a], h_prev[a], k_new)
+        k_prev[a], h_prev[a], k[a] = k[a], h, k_next
+    return p, clear
+
+
+def pk_one(st: PkStack, s: int, lam: float, p0: complex, ref: np.ndarray | None, tol: float, max_iter: int,
+           forbidden: list[tuple[complex, np.ndarray]]) -> tuple[complex, np.ndarray]:
+    """One mode's p-k root of system ``s`` from ``p0``: each iteration takes the eigenvalue (Im p >= 0) nearest
+    the current root, weighted by the eigenvector's likeness (MAC) to ``ref`` (the mode's shape at the previous
+    lambda) where two are near, skipping the roots in ``forbidden`` (root, shape) that other modes hold.
+    Returns (p, scaled shape)."""
+    b, u, n, unit = float(st.semichord[s]), float(st.velocity(lam)[s]), st.n, st.unit[s]
+    p = complex(p0)
+    k = np.array([abs(p.imag) * b / u])
+    k_prev = h_prev = np.array([math.nan])
+    vec = np.zeros(n, dtype=complex) if ref is None else ref
+    for _ in range(max_iter):
+        mat = st.states(lam, np.array([s]), k)[0]
+        ev = np.linalg.eigvals(mat)
+        keep = np.flatnonzero(_upper(ev))
+        if keep.size == 0:
+            return complex(math.nan, math.nan), vec
+        dist = np.abs(ev[keep] - p)
+        two = np.partition(dist, 1)[:2] if keep.size > 1 else np.array([dist[0], math.inf])
+        clear = two[0] < 0.2 * two[1] and not any(
+            np.any(np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)) for pf, _ in forbidden)
+        if clear or ref is None and not forbidden:  # one root is much the nearest: no shapes needed
+            best = int(keep[int(np.argmin(dist))])
+        else:  # ambiguous: weigh the shapes (eigenvectors) too
+            ev, ew = np.linalg.eig(mat)
+            keep = np.flatnonzero(_upper(ev))
+            shapes = ew[:n, keep] * unit[:, None]
+            norms = np.sum(np.abs(shapes) ** 2, axis=0)
+            cost = np.abs(ev[keep] - p) / max(abs(p), 1e-6)
+            if ref is not None:
+                cost = cost + 1.0 - _macs(ref, shapes, norms)
+            for pf, vf in forbidden:  # roots other modes hold: near in p and alike in shape
+                near = np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)
+                cost = np.where(near & (_macs(vf, shapes, norms) > 0.9), np.inf, cost)
+            if keep.size == 0 or not np.isfinite(cost.min()):
+                return complex(math.nan, math.nan), vec
+            best = int(keep[int(np.argmin(cost))])
+            vec = ew[:n, best] * unit
+        p = complex(ev[best])
+        # converged when the root reproduces the reduced frequency it was computed with
+        k_new = np.array([abs(p.imag) * b / u])
+        h = k_new - k
+        if abs(h[0]) <= tol * max(k[0], 1e-3):
+            break
+        k_prev, h_prev, k = k, h, _secant(k, h, k_prev, h_prev, k_new)
+    return p, vec
+
+
+def shapes_at(st: PkStack, lam: float, s: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The (scaled) eigenvectors (len(s), n) of the p-k roots ``p`` of systems ``s`` at lambda."""
+    n = st.n
+    ev, ew = np.linalg.eig(st.states(lam, s, np.abs(p.imag) * st.semichord[s] / st.velocity(lam)[s]))
+    c = np.argmin(np.abs(ev - p[:, None]), axis=1)
+    return ew[np.arange(len(s)), :n, c] * st.unit[s]
+
+
+def _same_root(p1: complex, p2: complex) -> bool:
+    return abs(p1 - p2) <= 1e-7 * max(abs(p1), abs(p2), 1e-9)
+
+
+def _separate(st: PkStack, s: int, lam: float, guesses: np.ndarray, out: np.ndarray, vecs: np.ndarray,
+              refs: np.ndarray | None, tol: float, max_iter: int) -> None:
+    """No two modes of system ``s`` on one root (in place): the mode that matches its own previous shape worse is
+    re-iterated away from the root the other holds (NaN if it finds none)."""
+    n_modes = len(guesses)
+    for _ in range(n_modes):
+        clash = [(i, j) for i in range(n_modes) for j in range(i + 1, n_modes)
+                 if math.isfinite(out[i].real) and math.isfinite(out[j].real) and _same_root(out[i], out[j])]
+        if not clash:
+            break
+        i, j = clash[0]
+        shared = shapes_at(st, lam, np.array([s]), out[i:i + 1])[0]
+        vecs[i] = vecs[j] = shared
+        # the one that resembles its previous shape less moves
+        loser = j if refs is None or _mac(shared, refs[i]) >= _mac(shared, refs[j]) else i
+        keeper = j if loser == i else i
+        held = [(complex(out[q]), vecs[q]) for q in range(n_modes) if q != loser and math.isfinite(out[q].real)]
+        p, v = pk_one(st, s, lam, complex(guesses[loser]), None if refs is None else refs[loser], tol, max_iter,
+                      held)
+        out[loser] = complex(math.nan, math.nan) if math.isfinite(p.real) and _same_root(p, out[keeper]) else p
+        vecs[loser] = v
+
+
+def pk_solve(st: PkStack, lam: float, s: np.ndarray, guesses: np.ndarray, tol: float, max_iter: int,
+             refs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Every (system ``s[i]``, guess) pair's p-k root at lambda and its shape, no two of one system on one root.
+
+    ``refs`` (len(s), n): the modes' shapes at the previous lambda (None: the nearest root, no shapes)."""
+    out, clear = _pk_batch(st, lam, s, guesses, refs is not None, tol, max_iter)
+    vecs = np.zeros((len(s), st.n), dtype=complex) if refs is None else refs.copy()
+    for i in np.flatnonzero(~clear):  # ambiguous: weigh the shapes too
+        out[i], vecs[i] = pk_one(st, int(s[i]), lam, complex(guesses[i]), None if refs is None else refs[i], tol,
+                                 max_iter, [])
+    mag = np.abs(out)
+    close = np.abs(out[:, None] - out[None, :]) <= 1e-7 * np.maximum(np.maximum(mag[:, None], mag[None, :]), 1e-9)
+    fin = np.isfinite(out.real)
+    close &= fin[:, None] & fin[None, :] & (s[:, None] == s[None, :]) & ~np.eye(len(s), dtype=bool)
+    for sys_i in np.unique(s[close.any(axis=1)]):  # two modes on one root: separate them
+        g = np.flatnonzero(s == sys_i)
+        o, v = out[g], vecs[g]
+        _separate(st, int(sys_i), lam, guesses[g], o, v, None if refs is None else refs[g], tol, max_iter)
+        out[g], vecs[g] = o, v
+    return out, vecs
+
+
+def pk_sweep(st: PkStack, lam_grid: np.ndarray, guesses: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+    """The p-k roots (lambda, system, mode) of every system's modes along the lambda grid (NaN where not found),
+    from the still-air ``guesses`` (systems, modes) and mode ``shapes`` (systems, modes, n), each step predicted
+    linearly from the two before."""
+    n_sys, n_modes = guesses.shape
+    s = np.repeat(np.arange(n_sys), n_modes)
+    start = guesses.ravel().astype(complex)
+    shapes = shapes.reshape(n_sys * n_modes, -1).astype(complex)
+    roots = np.empty((lam_grid.size, s.size), dtype=complex)
+    last, pred = start.copy(), start
+    for i, lam in enumerate(lam_grid):
+        if i >= 2:  # linear predictor along the sweep: fewer p-k iterations
+            t = (lam - lam_grid[i - 1]) / (lam_grid[i - 1] - lam_grid[i - 2])
+            pred = roots[i - 1] + t * (roots[i - 1] - roots[i - 2])
+            pred = np.where(np.isfinite(pred) & (pred.imag > 0), pred, last)
+        got, got_shapes = pk_solve(st, float(lam), s, pred, 1e-5, 100, shapes)
+        roots[i] = got
+        ok = np.isfinite(got)
+        last = np.where(ok, got, last)
+        shapes = np.where(ok[:, None], got_shapes, shapes)
+        if i % 5 == 4 and ok.any():  # shapes come from the iteration only where roots are close: refresh them
+            shapes[ok] = shapes_at(st, float(lam), s[ok], got[ok])
+    return roots.reshape(lam_grid.size, n_sys, n_modes)
