@@ -29,10 +29,9 @@ __all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "lag_exac
 def lag_exact(k: np.ndarray) -> np.ndarray:
     """Theodorsen's C(k) of an array of k >= 0 (1 at k = 0), without :func:`.theodorsen.theodorsen_function`'s
     argument checks."""
-    pos = k > 0
-    kp = np.where(pos, k, 1.0)
-    h1, h0 = hankel2(1, kp), hankel2(0, kp)
-    return np.where(pos, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
+    h1, h0 = hankel2(1, k), hankel2(0, k)  # infinite at k = 0, where C = 1
+    with np.errstate(invalid="ignore"):
+        return np.where(k > 0, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
 
 
 @dataclass(frozen=True)
@@ -124,15 +123,17 @@ class PkStack:
         self.r, self.c0, self.c1 = (r[:, 0], c0[:, 0], c1[:, 0]) if self.single else (r, c0, c1)
         self.semichord = np.array([m.semichord for m in self.systems])
         self.unit = np.array([m.unit for m in self.systems])
+        self.q_per_lambda = np.array([m.q_per_lambda for m in self.systems])
+        self.air_density = np.array([m.air_density for m in self.systems])
 
     def velocity(self, lam: float) -> np.ndarray:
-        """U [m/s] of every system at lambda."""
-        return np.array([m.velocity(lam) for m in self.systems])
+        """U [m/s] of every system at lambda (:meth:`PkSystem.velocity`)."""
+        return np.sqrt(2.0 * (lam * self.q_per_lambda) / self.air_density)
 
     def states(self, lam: float, s: np.ndarray, k: np.ndarray) -> np.ndarray:
         """The state matrices (len(s), 2n, 2n) of systems ``s`` at the reduced frequencies ``k``."""
         n = self.n
-        q = np.array([self.systems[i].dynamic_pressure(lam) for i in s])[:, None, None]
+        q = (lam * self.q_per_lambda[s])[:, None, None]
         ik = (1j * k)[:, None, None]
         comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
         if self.single:
