@@ -1,12 +1,11 @@
 """The p-k iteration (Hassig 1971): the roots p of ``det(p^2 M + p C + K - q A(k)) = 0``, k = |Im p| b / U.
 
 :class:`PkSystem` is the linear model; :class:`PkStack` holds several of the same size (a section at each damping
-scale) with M^-1 applied, so that one lambda of every system's every mode is one batch of state matrices and one
-``np.linalg.eigvals`` on the stack. Each root is iterated on k by the secant on the fixed point k(p(k)) = k from
-the mode's predicted root; an iteration whose nearest root is not clearly the nearest (within a factor 5), or whose
-system has two modes on one root, is redone root by root with the modes' shapes (MAC) as well (:func:`pk_one`, the
-same arithmetic), so the batch and the root-by-root iteration give the same roots to the last bit.
-"""
+scale) with M^-1 applied, so that one iteration at one lambda of every system's every mode is one batch of state
+matrices (C(k) of every k in one call) and one ``np.linalg.eigvals`` on the stack. Each root is iterated on k by
+the secant on the fixed point k(p(k)) = k from the mode's predicted root, taking the nearest eigenvalue; only a
+root whose nearest eigenvalue is not clearly the nearest (the second within 5x) gets its eigenvectors, to weigh
+the modes' shapes (MAC) too; no two modes of a system may end on one root (:func:`pk_solve`)."""
 
 from __future__ import annotations
 
@@ -23,7 +22,7 @@ from .theodorsen import theodorsen_function
 if TYPE_CHECKING:
     from .model import DynamicModel
 
-__all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "lag_exact"]
+__all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "shapes_at", "lag_exact"]
 
 
 def lag_exact(k: np.ndarray) -> np.ndarray:
@@ -175,87 +174,58 @@ def _secant(k: np.ndarray, h: np.ndarray, k_prev: np.ndarray, h_prev: np.ndarray
     return np.where(use & ~(sec < 0), sec, k_new)
 
 
-def _pk_batch(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, tracked: bool, tol: float,
-              max_iter: int) -> tuple[np.ndarray, np.ndarray]:
-    """(roots, clear) of every (system ``s``, guess ``p0``) pair, iterated together while the nearest root is
-    clear; ``clear`` is False where it was not (with ``tracked`` shapes: the caller redoes those)."""
-    b, u = st.semichord[s], st.velocity(lam)[s]
+def _iterate(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, refs: np.ndarray | None, tol: float,
+             max_iter: int, forbidden: Sequence[tuple[complex, np.ndarray]] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """(roots, shapes) of every (system ``s[i]``, guess ``p0[i]``) pair, iterated together: each iteration takes
+    the eigenvalue (Im p >= 0) nearest the current root; where that is not clear (the second nearest within 5x,
+    or a root other modes hold in ``forbidden`` (root, shape) near) it weighs the eigenvector's likeness (MAC) to
+    the mode's shape at the previous lambda ``refs[i]`` too, and skips the held roots alike in shape."""
+    b, u, n = st.semichord[s], st.velocity(lam)[s], st.n
     p = p0.astype(complex)
     k = np.abs(p.imag) * b / u
-    k_prev = np.full(k.shape, math.nan)
-    h_prev = np.full(k.shape, math.nan)
+    k_prev, h_prev = np.full(k.shape, math.nan), np.full(k.shape, math.nan)
+    vecs = np.zeros((len(s), n), dtype=complex) if refs is None else refs.copy()
     active = np.ones(k.shape, dtype=bool)
-    clear = np.ones(k.shape, dtype=bool)
     for _ in range(max_iter):
         a = np.flatnonzero(active)
         if not a.size:
             break
-        ev = np.linalg.eigvals(st.states(lam, s[a], k[a]))
+        mats = st.states(lam, s[a], k[a])
+        ev = np.linalg.eigvals(mats)
         keep = _upper(ev)
         dist = np.where(keep, np.abs(ev - p[a, None]), np.inf)
         two = np.sort(dist, axis=1)[:, :2] if ev.shape[1] > 1 else np.c_[dist, np.full(len(a), np.inf)]
-        none = ~keep.any(axis=1)
-        p[a[none]] = complex(math.nan, math.nan)
-        ok = ~none & ((two[:, 0] < 0.2 * two[:, 1]) | (not tracked))
-        clear[a[~none & ~ok]] = False
-        active[a[~ok]] = False
-        a, ev, dist = a[ok], ev[ok], dist[ok]
-        p[a] = ev[np.arange(a.size), np.argmin(dist, axis=1)]
+        clear = two[:, 0] < 0.2 * two[:, 1]
+        for pf, _ in forbidden:
+            clear &= ~np.any(keep & (np.abs(ev - pf) <= 1e-3 * max(abs(pf), 1e-6)), axis=1)
+        best = np.argmin(dist, axis=1)
+        fail = ~keep.any(axis=1)
+        for r in np.flatnonzero(~fail & ~clear if refs is not None or forbidden else []):
+            ev[r], ew = np.linalg.eig(mats[r])  # ambiguous: weigh the shapes (eigenvectors) too
+            kp = np.flatnonzero(_upper(ev[r]))
+            shapes = ew[:n, kp] * st.unit[s[a[r]], :, None]
+            norms = np.sum(np.abs(shapes) ** 2, axis=0)
+            cost = np.abs(ev[r, kp] - p[a[r]]) / max(abs(p[a[r]]), 1e-6)
+            if refs is not None:
+                cost = cost + 1.0 - _macs(refs[a[r]], shapes, norms)
+            for pf, vf in forbidden:  # roots other modes hold: near in p and alike in shape
+                near = np.abs(ev[r, kp] - pf) <= 1e-3 * max(abs(pf), 1e-6)
+                cost = np.where(near & (_macs(vf, shapes, norms) > 0.9), np.inf, cost)
+            fail[r] = kp.size == 0 or not np.isfinite(cost.min())
+            if not fail[r]:
+                best[r] = kp[int(np.argmin(cost))]
+                vecs[a[r]] = shapes[:, int(np.argmin(cost))]
+        p[a[fail]] = complex(math.nan, math.nan)
+        active[a[fail]] = False
+        a, ev, best = a[~fail], ev[~fail], best[~fail]
+        p[a] = ev[np.arange(a.size), best]
+        # converged when the root reproduces the reduced frequency it was computed with
         k_new = np.abs(p[a].imag) * b[a] / u[a]
         h = k_new - k[a]
-        done = np.abs(h) <= tol * np.maximum(k[a], 1e-3)
-        active[a[done]] = False
+        active[a[np.abs(h) <= tol * np.maximum(k[a], 1e-3)]] = False
         k_next = _secant(k[a], h, k_prev[a], h_prev[a], k_new)
         k_prev[a], h_prev[a], k[a] = k[a], h, k_next
-    return p, clear
-
-
-def pk_one(st: PkStack, s: int, lam: float, p0: complex, ref: np.ndarray | None, tol: float, max_iter: int,
-           forbidden: list[tuple[complex, np.ndarray]]) -> tuple[complex, np.ndarray]:
-    """One mode's p-k root of system ``s`` from ``p0``: each iteration takes the eigenvalue (Im p >= 0) nearest
-    the current root, weighted by the eigenvector's likeness (MAC) to ``ref`` (the mode's shape at the previous
-    lambda) where two are near, skipping the roots in ``forbidden`` (root, shape) that other modes hold.
-    Returns (p, scaled shape)."""
-    b, u, n, unit = float(st.semichord[s]), float(st.velocity(lam)[s]), st.n, st.unit[s]
-    p = complex(p0)
-    k = np.array([abs(p.imag) * b / u])
-    k_prev = h_prev = np.array([math.nan])
-    vec = np.zeros(n, dtype=complex) if ref is None else ref
-    for _ in range(max_iter):
-        mat = st.states(lam, np.array([s]), k)[0]
-        ev = np.linalg.eigvals(mat)
-        keep = np.flatnonzero(_upper(ev))
-        if keep.size == 0:
-            return complex(math.nan, math.nan), vec
-        dist = np.abs(ev[keep] - p)
-        two = np.partition(dist, 1)[:2] if keep.size > 1 else np.array([dist[0], math.inf])
-        clear = two[0] < 0.2 * two[1] and not any(
-            np.any(np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)) for pf, _ in forbidden)
-        if clear or ref is None and not forbidden:  # one root is much the nearest: no shapes needed
-            best = int(keep[int(np.argmin(dist))])
-        else:  # ambiguous: weigh the shapes (eigenvectors) too
-            ev, ew = np.linalg.eig(mat)
-            keep = np.flatnonzero(_upper(ev))
-            shapes = ew[:n, keep] * unit[:, None]
-            norms = np.sum(np.abs(shapes) ** 2, axis=0)
-            cost = np.abs(ev[keep] - p) / max(abs(p), 1e-6)
-            if ref is not None:
-                cost = cost + 1.0 - _macs(ref, shapes, norms)
-            for pf, vf in forbidden:  # roots other modes hold: near in p and alike in shape
-                near = np.abs(ev[keep] - pf) <= 1e-3 * max(abs(pf), 1e-6)
-                cost = np.where(near & (_macs(vf, shapes, norms) > 0.9), np.inf, cost)
-            if keep.size == 0 or not np.isfinite(cost.min()):
-                return complex(math.nan, math.nan), vec
-            best = int(keep[int(np.argmin(cost))])
-            vec = ew[:n, best] * unit
-        p = complex(ev[best])
-        # converged when the root reproduces the reduced frequency it was computed with
-        k_new = np.array([abs(p.imag) * b / u])
-        h = k_new - k
-        if abs(h[0]) <= tol * max(k[0], 1e-3):
-            break
-        k_prev, h_prev, k = k, h, _secant(k, h, k_prev, h_prev, k_new)
-    return p, vec
+    return p, vecs
 
 
 def shapes_at(st: PkStack, lam: float, s: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -287,10 +257,11 @@ def _separate(st: PkStack, s: int, lam: float, guesses: np.ndarray, out: np.ndar
         loser = j if refs is None or _mac(shared, refs[i]) >= _mac(shared, refs[j]) else i
         keeper = j if loser == i else i
         held = [(complex(out[q]), vecs[q]) for q in range(n_modes) if q != loser and math.isfinite(out[q].real)]
-        p, v = pk_one(st, s, lam, complex(guesses[loser]), None if refs is None else refs[loser], tol, max_iter,
-                      held)
+        got, v = _iterate(st, lam, np.array([s]), guesses[loser:loser + 1], None if refs is None else
+                          refs[loser:loser + 1], tol, max_iter, held)
+        p = complex(got[0])
         out[loser] = complex(math.nan, math.nan) if math.isfinite(p.real) and _same_root(p, out[keeper]) else p
-        vecs[loser] = v
+        vecs[loser] = v[0]
 
 
 def pk_solve(st: PkStack, lam: float, s: np.ndarray, guesses: np.ndarray, tol: float, max_iter: int,
@@ -298,11 +269,7 @@ def pk_solve(st: PkStack, lam: float, s: np.ndarray, guesses: np.ndarray, tol: f
     """Every (system ``s[i]``, guess) pair's p-k root at lambda and its shape, no two of one system on one root.
 
     ``refs`` (len(s), n): the modes' shapes at the previous lambda (None: the nearest root, no shapes)."""
-    out, clear = _pk_batch(st, lam, s, guesses, refs is not None, tol, max_iter)
-    vecs = np.zeros((len(s), st.n), dtype=complex) if refs is None else refs.copy()
-    for i in np.flatnonzero(~clear):  # ambiguous: weigh the shapes too
-        out[i], vecs[i] = pk_one(st, int(s[i]), lam, complex(guesses[i]), None if refs is None else refs[i], tol,
-                                 max_iter, [])
+    out, vecs = _iterate(st, lam, s, guesses, refs, tol, max_iter)
     mag = np.abs(out)
     close = np.abs(out[:, None] - out[None, :]) <= 1e-7 * np.maximum(np.maximum(mag[:, None], mag[None, :]), 1e-9)
     fin = np.isfinite(out.real)
