@@ -137,14 +137,6 @@ class DynamicModel:
         t = np.array([1.0 / b, 1.0, 1.0, 1.0])
         return 4.0 * b * b * self.span * np.outer(t, t)
 
-    def aero_matrix(self, k: float, lag: complex | None = None) -> np.ndarray:
-        """Nondimensional G(k) (4, 4) complex (module docstring); ``lag`` replaces C(k)."""
-        from .theodorsen import theodorsen_function
-
-        ck = complex(theodorsen_function(k)) if lag is None else lag
-        ik = 1j * k
-        return self.residual + ik * self.b1 + ik**2 * self.b2 + ck * np.outer(self.r_p, self.q_p + ik * self.q1)
-
     def steady_aero(self) -> np.ndarray:
         """G(0) = K_static (4, 4) [-]."""
         return self.residual + np.outer(self.r_p, self.q_p)

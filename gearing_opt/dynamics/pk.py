@@ -15,22 +15,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.special import hankel2
 
-from .theodorsen import theodorsen_function
+from .theodorsen import lag_exact, theodorsen_function
 
 if TYPE_CHECKING:
     from .model import DynamicModel
 
-__all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "shapes_at", "lag_exact"]
-
-
-def lag_exact(k: np.ndarray) -> np.ndarray:
-    """Theodorsen's C(k) of an array of k >= 0 (1 at k = 0), without :func:`.theodorsen.theodorsen_function`'s
-    argument checks."""
-    h1, h0 = hankel2(1, k), hankel2(0, k)  # infinite at k = 0, where C = 1
-    with np.errstate(invalid="ignore"):
-        return np.where(k > 0, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
+__all__ = ["PkSystem", "pk_system", "PkStack", "pk_solve", "pk_sweep", "shapes_at"]
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.special import hankel2
 
-__all__ = ["theodorsen_function", "jones_approximation", "JONES_COEFFICIENTS", "UnsteadyThinAirfoil",
+__all__ = ["theodorsen_function", "lag_exact", "jones_approximation", "JONES_COEFFICIENTS", "UnsteadyThinAirfoil",
            "unsteady_thin_airfoil", "theodorsen_flap_loads", "DOF_NAMES"]
 
 DOF_NAMES: tuple[str, ...] = ("plunge", "alpha", "beta", "gamma")
@@ -89,13 +89,14 @@ def theodorsen_function(k: ArrayLike) -> np.ndarray:
     k = np.asarray(k, dtype=float)
     if np.any(k < 0) or not np.all(np.isfinite(k)):
         raise ValueError(f"reduced frequency must be finite and >= 0, got {k!r}")
-    out = np.ones(k.shape, dtype=complex)
-    pos = k > 0
-    if np.any(pos):
-        kp = k[pos]
-        h1, h0 = hankel2(1, kp), hankel2(0, kp)
-        out[pos] = h1 / (h1 + 1j * h0)
-    return out
+    return lag_exact(k)
+
+
+def lag_exact(k: np.ndarray) -> np.ndarray:
+    """:func:`theodorsen_function` of an array of k >= 0 without its argument checks."""
+    h1, h0 = hankel2(1, k), hankel2(0, k)  # infinite at k = 0, where C = 1
+    with np.errstate(invalid="ignore"):
+        return np.where(k > 0, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
 
 
 def jones_approximation(k: ArrayLike) -> np.ndarray:
