@@ -136,15 +136,26 @@ class _System:
         self._cache[stuck] = (a, p)
         return a, p
 
-    def holding(self, y: np.ndarray, w: np.ndarray, stuck: tuple[int, ...], ydot: np.ndarray) -> np.ndarray:
-        """Friction forces the stuck coordinates need to stay put [N, N m] (M x'' = R + f on their rows)."""
+    def generator(self, stuck: tuple[int, ...], wf: np.ndarray, zc: np.ndarray) -> np.ndarray:
+        """Augmented generator [[A, c], [0, 0]] (y' = A y + c) with ``stuck`` held under the load ``wf``."""
+        a, p = self.matrices(stuck)
+        nn = a.shape[0]
+        gen = np.zeros((nn + 1, nn + 1))
+        gen[:nn, :nn] = a
+        gen[:nn, nn] = p @ wf
+        gen[2 * self.n:nn, nn] += zc
+        return gen
+
+    def hold_row(self, gen: np.ndarray, wf: np.ndarray, i: int) -> np.ndarray:
+        """e with e . [y; 1] the friction force stuck coordinate i needs to stay put [N, N m]:
+        M_i . acc - r_i, acc = (A y + c)[n:2n], r = -kd x - cd v + gz z + wf."""
         n = self.n
-        x, v = y[:n], y[n:2 * n]
-        r = -self.kd @ x - self.cd @ v + w
-        if self.nz:
-            r = r + self.gz @ y[2 * n:]
-        acc = ydot[n:2 * n]
-        return np.array([self.mass[i] @ acc - r[i] for i in stuck])
+        e = self.mass[i] @ gen[n:2 * n, :]
+        e[-1] -= wf[i]
+        e[:n] += self.kd[i]
+        e[n:2 * n] += self.cd[i]
+        e[2 * n:-1] -= self.gz[i]
+        return e
 
 
 def expm(a: np.ndarray) -> np.ndarray:
@@ -213,14 +224,11 @@ class _StickSlip:
 
     def classify(self, y: np.ndarray, cands: list[int]) -> None:
         """Stick every coordinate of ``cands`` at rest whose holding force is within its limit, else slide."""
-        sys, n, w, zc, sliding = self.sys, self.n, self.w, self.zc, self.sliding
+        sys, n, sliding = self.sys, self.n, self.sliding
         for i in cands:
             trial = tuple(sorted(set(self.stuck) | {i}))
-            a, p = sys.matrices(trial)
-            ydot = a @ y + p @ (w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}))
-            ydot[2 * n:] += zc
-            hold = sys.holding(y, w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i}), trial, ydot)
-            need = float(hold[trial.index(i)])
+            wf = self.w + _friction_load(sys, {j: s for j, s in sliding.items() if j != i})
+            need = float(sys.hold_row(sys.generator(trial, wf, self.zc), wf, i) @ np.append(y, 1.0))
             if abs(need) <= sys.friction[i]:
                 self.stuck = trial
                 sliding.pop(i, None)
@@ -268,28 +276,16 @@ class _StickSlip:
 
         Each event row e gives a value e . [y; 1] that is negative in the mode and crosses zero at the event.
         """
-        sys, n, nn, nz = self.sys, self.n, self.nn, self.sys.nz
-        a, p = sys.matrices(self.stuck)
+        sys, n, nn = self.sys, self.n, self.nn
         wf = self.w + _friction_load(sys, self.sliding)
-        c = p @ wf
-        c[2 * n:] += self.zc
-        gen = np.zeros((nn + 1, nn + 1))
-        gen[:nn, :nn] = a
-        gen[:nn, nn] = c
+        gen = sys.generator(self.stuck, wf, self.zc)
         rows: list[tuple[np.ndarray, str, int]] = []
         for i, sd in self.sliding.items():
             e = np.zeros(nn + 1)
             e[n + i] = -sd
             rows.append((e, "rest", i))
-        # holding force of stuck i: M_i . acc - r_i, acc = (A y + c)[n:2n], r = -kd x - cd v + gz z + wf
         for i in self.stuck:
-            e = np.zeros(nn + 1)
-            e[:nn] = sys.mass[i] @ a[n:2 * n, :]
-            e[nn] = sys.mass[i] @ c[n:2 * n] - wf[i]
-            e[:n] += sys.kd[i]
-            e[n:2 * n] += sys.cd[i]
-            if nz:
-                e[2 * n:nn] -= sys.gz[i]
+            e = sys.hold_row(gen, wf, i)
             for sign in (1.0, -1.0):
                 ee = sign * e
                 ee[nn] -= sys.friction[i]
@@ -421,7 +417,6 @@ def simulate_model(m: DynamicModel, lam: float, commands: Commands, t_end: float
 def _table(m: DynamicModel, sys: _System, t: np.ndarray, y: np.ndarray, flags: np.ndarray,
            commands: Commands) -> pd.DataFrame:
     n = sys.n
-    names = m.dof_names
     cmd = np.array([commands(float(tt)) for tt in t]).reshape(-1, 2)
     for col, name in ((0, "beta_cmd"), (1, "gamma_cmd")):  # a command function that leaves the range on the way
         worst = int(np.argmax(np.where(np.isfinite(cmd[:, col]), np.abs(cmd[:, col]), np.inf)))
@@ -440,7 +435,6 @@ def _table(m: DynamicModel, sys: _System, t: np.ndarray, y: np.ndarray, flags: n
            "lift_dynamic_N": lift_dyn, "alpha_deg": np.degrees(x4[:, 1]), "beta_deg": np.degrees(x4[:, 2]),
            "gamma_deg": np.degrees(x4[:, 3]), "plunge_stuck": flags[:, 0].astype(bool),
            "pitch_stuck": flags[:, 1].astype(bool)}
-    del names
     return pd.DataFrame(out)
 
 
