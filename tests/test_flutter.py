@@ -16,11 +16,49 @@ from scipy.special import hankel2
 import gearing_opt as go
 from gearing_opt.dynamics import computed_flutter_lambda, dynamic_divergence_lambda, dynamic_model, flutter
 from gearing_opt.dynamics.flutter import flutter_of_model
-from gearing_opt.dynamics.model import nondimensional_model
+from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
+from gearing_opt.dynamics.model import DynamicModel, static_aero_matrix
+from gearing_opt.dynamics.theodorsen import unsteady_thin_airfoil
 from gearing_opt.model.response import lambda_divergence_effective
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "flutter-paper-ec-m0.08595.toml"
+
+
+def nondimensional_model(mu: float, a: float, x_alpha: float, r2: float, sigma: float,
+                         n_terms: int = 2000) -> DynamicModel:
+    """Pitch-plunge section in Hodges & Pierce's parameters (b = 1 m, rho = 1 kg/m^3, omega_alpha = 1 rad/s, s = 1 m).
+
+    Thin-airfoil aerodynamics (C_l_alpha = 2 pi), rigid surfaces, no damping; velocities come out as
+    ``U / (b omega_alpha)``.
+
+    Parameters
+    ----------
+    mu : float       mass ratio m / (pi rho b^2) [-]
+    a : float        elastic axis [semichords aft of mid-chord]
+    x_alpha : float  c.g. aft of the elastic axis [semichords]
+    r2 : float       r_alpha^2 = I_alpha / (m b^2) [-]
+    sigma : float    omega_h / omega_alpha [-]
+
+    References
+    ----------
+    Hodges & Pierce, Sec. 5.5 (the case mu = 20, a = -0.2, x_theta = 0.1, r^2 = 0.24, sigma = 0.4).
+    """
+    b, rho = 1.0, 1.0
+    m = mu * math.pi * rho * b * b
+    i_a = m * r2 * b * b
+    mass = np.zeros((4, 4))
+    mass[0, 0], mass[0, 1], mass[1, 0], mass[1, 1] = m, -m * x_alpha * b, -m * x_alpha * b, i_a
+    d = thin_airfoil_derivatives(0.15, 0.20)
+    e_over_c = 0.5 * (a + 0.5)
+    plate = unsteady_thin_airfoil(a, 0.6, -0.7, n_terms)
+    r_p = plate.r.copy()
+    q_p = np.array([0.0, 1.0, d.cl_beta / d.cl_alpha, d.cl_gamma / d.cl_alpha])
+    kstat = static_aero_matrix(d, e_over_c, 0.2, 0.15)
+    return DynamicModel(mass=mass, damping=np.zeros((4, 4)), stiffness=np.diag([m * sigma**2, i_a, 0.0, 0.0]),
+                        chord=2 * b, span=1.0, air_density=rho, k_alpha=i_a, free=(0, 1), r_p=r_p, q_p=q_p,
+                        q1=plate.q1.copy(), residual=kstat - np.outer(r_p, q_p), b1=plate.b1.copy(),
+                        b2=plate.b2.copy(), plate=plate)
 
 
 def _k_method_flutter_speed(mu: float, a: float, xa: float, r2: float, sigma: float) -> tuple[float, float]:

@@ -9,8 +9,52 @@ import pytest
 
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
 from gearing_opt.dynamics.model import static_aero_matrix
-from gearing_opt.dynamics.theodorsen import (jones_approximation, theodorsen_flap_loads, theodorsen_function,
-                                             unsteady_thin_airfoil)
+from gearing_opt.dynamics.theodorsen import jones_approximation, theodorsen_function, unsteady_thin_airfoil
+
+def theodorsen_flap_loads(k: float, a: float, c: float) -> np.ndarray:
+    """Theodorsen's closed-form loads for pitch, plunge and a TE flap, in the units of :class:`UnsteadyThinAirfoil`.
+
+    Written separately from the general engine (Theodorsen 1935, Eqs. for P, M_alpha, M_beta with the T-functions
+    T1..T13) so that it can check it. Returns the (3, 3) complex matrix G with rows (lift b, moment about the axis,
+    hinge moment) and columns ``(h/b, alpha, beta)``, h UP positive, all per ``2 rho U^2 b^2``.
+
+    Parameters
+    ----------
+    k : float  reduced frequency [-]
+    a : float  elastic axis [semichords]
+    c : float  hinge [semichords]
+    """
+    sq, ac = np.sqrt(1 - c * c), np.arccos(c)
+    t1 = -sq * (2 + c * c) / 3 + c * ac
+    t3 = -(1 / 8 + c * c) * ac**2 + 0.25 * c * sq * ac * (7 + 2 * c * c) - (1 / 8) * (1 - c * c) * (5 * c * c + 4)
+    t4 = -ac + c * sq
+    t5 = -(1 - c * c) - ac**2 + 2 * c * sq * ac
+    t7 = -(1 / 8 + c * c) * ac + c * sq * (7 + 2 * c * c) / 8
+    t8 = -sq * (2 * c * c + 1) / 3 + c * ac
+    t9 = 0.5 * (sq**3 / 3 + a * t4)
+    t10 = sq + ac
+    t11 = ac * (1 - 2 * c) + sq * (2 - c)
+    t12 = sq * (2 + c) - ac * (2 * c + 1)
+    t13 = 0.5 * (-t7 - (c - a) * t1)
+    ck = complex(theodorsen_function(k))
+    w = k  # nondimensional: U = b = rho = 1
+    out = np.zeros((3, 3), dtype=complex)
+    pi = np.pi
+    for j, (hup, al, be) in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))):
+        hd = -hup  # Theodorsen's h is positive down
+        hdot, hdd = 1j * w * hd, -w * w * hd
+        ad, add = 1j * w * al, -w * w * al
+        bd, bdd = 1j * w * be, -w * w * be
+        q = al + hdot + (0.5 - a) * ad + t10 / pi * be + t11 / (2 * pi) * bd
+        lift = pi * (hdd + ad - a * add) - t4 * bd - t1 * bdd + 2 * pi * ck * q
+        mom = -(pi * (0.5 - a) * ad + pi * (1 / 8 + a * a) * add + (t4 + t10) * be
+                + (t1 - t8 - (c - a) * t4 + t11 / 2) * bd - (t7 + (c - a) * t1) * bdd - a * pi * hdd) \
+            + 2 * pi * (a + 0.5) * ck * q
+        hinge = -((-2 * t9 - t1 + t4 * (a - 0.5)) * ad + 2 * t13 * add + (t5 - t4 * t10) * be / pi
+                  - t4 * t11 * bd / (2 * pi) - t3 * bdd / pi - t1 * hdd) - t12 * ck * q
+        out[:, j] = np.array([lift, mom, hinge]) / 2.0
+    return out
+
 
 # Theodorsen's function tabulated in Bisplinghoff, Ashley & Halfman, Table 5-1 (F, G), 4 decimals.
 TABLE = [(0.1, 0.8319, -0.1723), (0.2, 0.7276, -0.1886), (0.5, 0.5979, -0.1507), (1.0, 0.5394, -0.1003),

@@ -35,13 +35,13 @@ import pandas as pd
 from scipy.optimize import root
 
 from .model import DynamicModel, dynamic_model
-from .pk import PkStack, PkSystem, pk_solve, pk_sweep, pk_system
+from .pk import PkStack, PkSystem, pk_sweep, pk_system
 
 if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
-           "pk_roots", "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
+           "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
 
 #: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
 #: the limit in force is the LOWEST flutter lambda over them (the onset need not be monotonic in the damping)
@@ -119,21 +119,6 @@ class FlutterResult:
         if self.basis != "lowest-over-damping" or not math.isfinite(self.limit_lambda):
             return 1.0 if math.isfinite(self.limit_lambda) else math.nan
         return min(s for s, lam in self.by_damping_scale if lam == self.limit_lambda)
-
-
-def pk_roots(m: "DynamicModel | PkSystem", lam: float, guesses: np.ndarray, tol: float = 1e-10,
-             max_iter: int = 100) -> np.ndarray:
-    """p-k roots [1/s] at lambda, one per guess (each iterated from its guess; Im p >= 0).
-
-    Parameters
-    ----------
-    m : DynamicModel or PkSystem
-    lam : float          [-], > 0
-    guesses : ndarray    complex starting roots [1/s]
-    tol : float          relative mismatch of k(p) and the k used that ends the iteration [-]
-    """
-    g = np.asarray(guesses, dtype=complex)
-    return pk_solve(PkStack([pk_system(m)]), lam, np.zeros(g.size, dtype=int), g, tol, max_iter)[0]
 
 
 def flutter_determinant(m: "DynamicModel | PkSystem", lam: float, omega: float,

@@ -58,7 +58,7 @@ from .theodorsen import DOF_NAMES, UnsteadyThinAirfoil, unsteady_thin_airfoil
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["DynamicModel", "static_aero_matrix", "dynamic_model", "nondimensional_model", "GRAVITY",
+__all__ = ["DynamicModel", "static_aero_matrix", "dynamic_model", "GRAVITY",
            "mass_matrix_error"]
 
 GRAVITY = 9.80665  # [m/s^2], for the normal loads of Coulomb friction
@@ -261,41 +261,3 @@ def dynamic_model(problem: "Problem", n_terms: int = 5000, friction_normal_N: fl
                         q1=plate.q1.copy(), residual=residual, b1=plate.b1.copy(), b2=plate.b2.copy(), plate=plate,
                         plunge_friction_force=inertia.plunge_friction * weight,
                         pitch_friction_moment=inertia.pitch_friction * weight * radius)
-
-
-def nondimensional_model(mu: float, a: float, x_alpha: float, r2: float, sigma: float,
-                         n_terms: int = 2000) -> DynamicModel:
-    """Pitch-plunge section in Hodges & Pierce's parameters (b = 1 m, rho = 1 kg/m^3, omega_alpha = 1 rad/s, s = 1 m).
-
-    Thin-airfoil aerodynamics (C_l_alpha = 2 pi), rigid surfaces, no damping; velocities come out as
-    ``U / (b omega_alpha)``.
-
-    Parameters
-    ----------
-    mu : float       mass ratio m / (pi rho b^2) [-]
-    a : float        elastic axis [semichords aft of mid-chord]
-    x_alpha : float  c.g. aft of the elastic axis [semichords]
-    r2 : float       r_alpha^2 = I_alpha / (m b^2) [-]
-    sigma : float    omega_h / omega_alpha [-]
-
-    References
-    ----------
-    Hodges & Pierce, Sec. 5.5 (the case mu = 20, a = -0.2, x_theta = 0.1, r^2 = 0.24, sigma = 0.4).
-    """
-    from ..aero.thin_airfoil import thin_airfoil_derivatives
-
-    b, rho = 1.0, 1.0
-    m = mu * math.pi * rho * b * b
-    i_a = m * r2 * b * b
-    mass = np.zeros((4, 4))
-    mass[0, 0], mass[0, 1], mass[1, 0], mass[1, 1] = m, -m * x_alpha * b, -m * x_alpha * b, i_a
-    d = thin_airfoil_derivatives(0.15, 0.20)
-    e_over_c = 0.5 * (a + 0.5)
-    plate = unsteady_thin_airfoil(a, 0.6, -0.7, n_terms)
-    r_p = plate.r.copy()
-    q_p = np.array([0.0, 1.0, d.cl_beta / d.cl_alpha, d.cl_gamma / d.cl_alpha])
-    kstat = static_aero_matrix(d, e_over_c, 0.2, 0.15)
-    return DynamicModel(mass=mass, damping=np.zeros((4, 4)), stiffness=np.diag([m * sigma**2, i_a, 0.0, 0.0]),
-                        chord=2 * b, span=1.0, air_density=rho, k_alpha=i_a, free=(0, 1), r_p=r_p, q_p=q_p,
-                        q1=plate.q1.copy(), residual=kstat - np.outer(r_p, q_p), b1=plate.b1.copy(),
-                        b2=plate.b2.copy(), plate=plate)
