@@ -247,20 +247,18 @@ def default_lambda_range(problem: "Problem") -> tuple[float, float]:
 
 def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: list[str],
               mode_labels: list[str]) -> pd.DataFrame:
-    """The V-g table: damping and frequency of every mode at every lambda."""
-    rows = []
-    for j in range(roots.shape[1]):
-        p = roots[:, j]
-        om = np.abs(p.imag)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            g = np.where(om > 0, 2.0 * p.real / om, np.nan)
-        rows.append(pd.DataFrame({
-            "lambda": lam_grid, "velocity_m_s": [m.velocity(x) for x in lam_grid],
-            "dynamic_pressure_Pa": [m.dynamic_pressure(x) for x in lam_grid], "mode": j,
-            "mode_name": mode_names[j], "mode_label": mode_labels[j], "damping_g": g,
-            "damping_ratio": -p.real / np.maximum(np.abs(p), 1e-300), "real_part_1_s": p.real,
-            "frequency_rad_s": om, "frequency_Hz": om / (2 * math.pi)}))
-    return pd.concat(rows, ignore_index=True)
+    """The V-g table: damping and frequency of every mode (row blocks) at every lambda."""
+    p, lam = roots.T.ravel(), np.tile(lam_grid, roots.shape[1])
+    om = np.abs(p.imag)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(om > 0, 2.0 * p.real / om, np.nan)
+    nl = lam_grid.size
+    return pd.DataFrame({
+        "lambda": lam, "velocity_m_s": np.sqrt(2.0 * (lam * m.q_per_lambda) / m.air_density),
+        "dynamic_pressure_Pa": lam * m.q_per_lambda, "mode": np.repeat(np.arange(roots.shape[1]), nl),
+        "mode_name": np.repeat(mode_names, nl), "mode_label": np.repeat(mode_labels, nl), "damping_g": g,
+        "damping_ratio": -p.real / np.maximum(np.abs(p), 1e-300), "real_part_1_s": p.real,
+        "frequency_rad_s": om, "frequency_Hz": om / (2 * math.pi)})
 
 
 def _first_flutter(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray
