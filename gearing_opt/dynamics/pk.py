@@ -220,11 +220,20 @@ def _iterate(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, refs: np.nd
 
 
 def shapes_at(st: PkStack, lam: float, s: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """The (scaled) eigenvectors (len(s), n) of the p-k roots ``p`` of systems ``s`` at lambda."""
+    """The (scaled) eigenvectors (len(s), n) of the p-k roots ``p`` of systems ``s`` at lambda: two steps of
+    inverse iteration on the state matrices at k = |Im p| b / U (a shape's scale does not matter to the MAC)."""
     n = st.n
-    ev, ew = np.linalg.eig(st.states(lam, s, np.abs(p.imag) * st.semichord[s] / st.velocity(lam)[s]))
-    c = np.argmin(np.abs(ev - p[:, None]), axis=1)
-    return ew[np.arange(len(s)), :n, c] * st.unit[s]
+    mats = st.states(lam, s, np.abs(p.imag) * st.semichord[s] / st.velocity(lam)[s])
+    mats[:, range(2 * n), range(2 * n)] -= p[:, None]
+    x = np.ones((len(s), 2 * n, 1), dtype=complex)
+    try:
+        for _ in range(2):
+            x = np.linalg.solve(mats, x)
+            x = x / np.abs(x).max(axis=1, keepdims=True)
+    except np.linalg.LinAlgError:  # p an eigenvalue to the last bit: its eigenvector directly
+        ev, ew = np.linalg.eig(mats)
+        x = ew[np.arange(len(s)), :, np.argmin(np.abs(ev), axis=1)][:, :, None]
+    return x[:, :n, 0] * st.unit[s]
 
 
 def _same_root(p1: complex, p2: complex) -> bool:
