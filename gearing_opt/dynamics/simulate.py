@@ -94,9 +94,7 @@ class _System:
         self.a0 = a0
         self.a_kp = a_k[np.ix_(f, self.pr)]
         self.k_servo = np.array([m.stiffness[i, i] for i in f])
-        self.friction = np.zeros(n)
-        self.friction[0] = m.plunge_friction_force
-        self.friction[1] = m.pitch_friction_moment
+        self.friction = np.r_[m.plunge_friction_force, m.pitch_friction_moment, np.zeros(n - 2)]
         self.nz = len(self.poles)
         self._cache: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
 
@@ -118,9 +116,7 @@ class _System:
         free = [i for i in range(n) if i not in stuck]
         a = np.zeros((2 * n + nz, 2 * n + nz))
         p = np.zeros((2 * n + nz, n))
-        a[:n, n:2 * n] = np.eye(n)
-        for i in stuck:
-            a[i, n + i] = 0.0
+        a[:n, n:2 * n] = np.diag([0.0 if i in stuck else 1.0 for i in range(n)])
         minv = np.linalg.inv(self.mass[np.ix_(free, free)])
         rows = [n + i for i in free]
         a[np.ix_(rows, range(n))] = -minv @ self.kd[free, :]
@@ -256,9 +252,8 @@ class _StickSlip:
         else:
             self.stuck = tuple(j for j in self.stuck if j != i)
             self.sliding[i] = -1 if kind == "break+" else 1
-        out = np.append(y, 1.0)
         self._update()
-        return out
+        return np.append(y, 1.0)
 
     def on_commands(self, cmd: tuple[float, float], yy: np.ndarray) -> np.ndarray:
         """New commands at the augmented state ``yy``: re-check the stuck coordinates; the new augmented state."""
@@ -267,9 +262,8 @@ class _StickSlip:
         for i in list(self.stuck):  # re-check the stuck coordinates under the new commands
             self.stuck = tuple(j for j in self.stuck if j != i)
             self.classify(y, [i])
-        out = np.append(y, 1.0)
         self._update()
-        return out
+        return np.append(y, 1.0)
 
     def _update(self) -> None:
         """Augmented generator [[A, c], [0, 0]] of the current stick/slide mode, and its event rows.
@@ -322,10 +316,8 @@ def _initial_state(m: DynamicModel, sys: _System, commands: Commands, x0: dict[s
         if key not in names:
             raise ValueError(f"x0 keys must be among {', '.join(names)}, got {key!r}")
         y[names.index(key)] = val
-    if nz:  # lag states start in their steady state for the initial displacement
-        q_in = float(sys.qd_f @ y[:n] + sys.qd_p @ np.array(commands(0.0))[[i - 2 for i in sys.pr]]) \
-            if sys.pr else float(sys.qd_f @ y[:n])
-        y[2 * n:] = q_in
+    # lag states start in their steady state for the initial displacement (and the rigid surfaces' commands)
+    y[2 * n:] = float(sys.qd_f @ y[:n] + sys.qd_p @ np.array(commands(0.0))[[i - 2 for i in sys.pr]])
     return y
 
 
