@@ -159,9 +159,8 @@ def _secant(k: np.ndarray, h: np.ndarray, k_prev: np.ndarray, h_prev: np.ndarray
             ) -> np.ndarray:
     """The next k of the secant on h(k) = k(p(k)) - k (k_new, the plain fixed-point step, without a previous
     point (NaN), with h = h_prev, or when the secant step is negative)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sec = k - h * (k - k_prev) / (h - h_prev)
     use = np.isfinite(h_prev) & (h != h_prev)
+    sec = k - h * (k - k_prev) / np.where(use, h - h_prev, 1.0)
     return np.where(use & ~(sec < 0), sec, k_new)
 
 

@@ -94,9 +94,9 @@ def theodorsen_function(k: ArrayLike) -> np.ndarray:
 
 def lag_exact(k: np.ndarray) -> np.ndarray:
     """:func:`theodorsen_function` of an array of k >= 0 without its argument checks."""
-    h1, h0 = hankel2(1, k), hankel2(0, k)  # infinite at k = 0, where C = 1
-    with np.errstate(invalid="ignore"):
-        return np.where(k > 0, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
+    kp = np.where(k > 0, k, 1.0)  # the Hankel functions are infinite at k = 0, where C = 1
+    h1, h0 = hankel2(1, kp), hankel2(0, kp)
+    return np.where(k > 0, h1 / (h1 + 1j * h0), 1.0 + 0.0j)
 
 
 def jones_approximation(k: ArrayLike) -> np.ndarray:
