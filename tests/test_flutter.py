@@ -9,13 +9,14 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.optimize import brentq
 from scipy.special import hankel2
 
 import gearing_opt as go
 from gearing_opt.dynamics import computed_flutter_lambda, dynamic_divergence_lambda, dynamic_model, flutter
-from gearing_opt.dynamics.flutter import flutter_of_model
+from gearing_opt.dynamics.flutter import flutter_of_model, flutter_of_models
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
 from gearing_opt.dynamics.model import DynamicModel, static_aero_matrix
 from gearing_opt.dynamics.theodorsen import unsteady_thin_airfoil
@@ -132,6 +133,20 @@ def test_textbook_case() -> None:
     assert res.found
     assert res.velocity_m_s == pytest.approx(2.18, abs=0.01)
     assert res.frequency_rad_s == pytest.approx(_k_method_flutter_speed(20.0, -0.2, 0.1, 0.24, 0.4)[1], rel=1e-3)
+
+
+def test_batched_sweep_equals_one_model_at_a_time() -> None:
+    """Invariant of the batched p-k (flutter_of_models): models swept together (different damping, one stack of
+    eigenproblems per iteration) give each the V-g data and flutter point it gets alone, to the last bit."""
+    m = dynamic_model(go.load_problem(PROBLEM))
+    models = [dataclasses.replace(m, damping=s * m.damping) for s in (0.0, 0.6, 1.0)]
+    grid = np.linspace(0.01, 3.0, 120)
+    together = flutter_of_models(models, grid)
+    for mod, res in zip(models, together):
+        alone = flutter_of_model(mod, grid)
+        assert res.lambda_ == alone.lambda_ and res.frequency_rad_s == alone.frequency_rad_s
+        pd.testing.assert_frame_equal(res.vg, alone.vg, check_exact=True)
+    assert len({r.lambda_ for r in together}) == 3  # the damping moves the onset: three different searches
 
 
 def _with_inertia(path: Path, **actuators: float) -> go.Problem:
