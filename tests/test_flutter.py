@@ -9,18 +9,57 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.optimize import brentq
 from scipy.special import hankel2
 
 import gearing_opt as go
 from gearing_opt.dynamics import computed_flutter_lambda, dynamic_divergence_lambda, dynamic_model, flutter
-from gearing_opt.dynamics.flutter import flutter_of_model
-from gearing_opt.dynamics.model import nondimensional_model
+from gearing_opt.dynamics.flutter import flutter_of_model, flutter_of_models
+from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
+from gearing_opt.dynamics.model import DynamicModel, static_aero_matrix
+from gearing_opt.dynamics.theodorsen import unsteady_thin_airfoil
 from gearing_opt.model.response import lambda_divergence_effective
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "flutter-paper-ec-m0.08595.toml"
+
+
+def nondimensional_model(mu: float, a: float, x_alpha: float, r2: float, sigma: float,
+                         n_terms: int = 2000) -> DynamicModel:
+    """Pitch-plunge section in Hodges & Pierce's parameters (b = 1 m, rho = 1 kg/m^3, omega_alpha = 1 rad/s, s = 1 m).
+
+    Thin-airfoil aerodynamics (C_l_alpha = 2 pi), rigid surfaces, no damping; velocities come out as
+    ``U / (b omega_alpha)``.
+
+    Parameters
+    ----------
+    mu : float       mass ratio m / (pi rho b^2) [-]
+    a : float        elastic axis [semichords aft of mid-chord]
+    x_alpha : float  c.g. aft of the elastic axis [semichords]
+    r2 : float       r_alpha^2 = I_alpha / (m b^2) [-]
+    sigma : float    omega_h / omega_alpha [-]
+
+    References
+    ----------
+    Hodges & Pierce, Sec. 5.5 (the case mu = 20, a = -0.2, x_theta = 0.1, r^2 = 0.24, sigma = 0.4).
+    """
+    b, rho = 1.0, 1.0
+    m = mu * math.pi * rho * b * b
+    i_a = m * r2 * b * b
+    mass = np.zeros((4, 4))
+    mass[0, 0], mass[0, 1], mass[1, 0], mass[1, 1] = m, -m * x_alpha * b, -m * x_alpha * b, i_a
+    d = thin_airfoil_derivatives(0.15, 0.20)
+    e_over_c = 0.5 * (a + 0.5)
+    plate = unsteady_thin_airfoil(a, 0.6, -0.7, n_terms)
+    r_p = plate.r.copy()
+    q_p = np.array([0.0, 1.0, d.cl_beta / d.cl_alpha, d.cl_gamma / d.cl_alpha])
+    kstat = static_aero_matrix(d, e_over_c, 0.2, 0.15)
+    return DynamicModel(mass=mass, damping=np.zeros((4, 4)), stiffness=np.diag([m * sigma**2, i_a, 0.0, 0.0]),
+                        chord=2 * b, span=1.0, air_density=rho, k_alpha=i_a, free=(0, 1), r_p=r_p, q_p=q_p,
+                        q1=plate.q1.copy(), residual=kstat - np.outer(r_p, q_p), b1=plate.b1.copy(),
+                        b2=plate.b2.copy(), plate=plate)
 
 
 def _k_method_flutter_speed(mu: float, a: float, xa: float, r2: float, sigma: float) -> tuple[float, float]:
@@ -94,6 +133,20 @@ def test_textbook_case() -> None:
     assert res.found
     assert res.velocity_m_s == pytest.approx(2.18, abs=0.01)
     assert res.frequency_rad_s == pytest.approx(_k_method_flutter_speed(20.0, -0.2, 0.1, 0.24, 0.4)[1], rel=1e-3)
+
+
+def test_batched_sweep_equals_one_model_at_a_time() -> None:
+    """Invariant of the batched p-k (flutter_of_models): models swept together (different damping, one stack of
+    eigenproblems per iteration) give each the V-g data and flutter point it gets alone, to the last bit."""
+    m = dynamic_model(go.load_problem(PROBLEM))
+    models = [dataclasses.replace(m, damping=s * m.damping) for s in (0.0, 0.6, 1.0)]
+    grid = np.linspace(0.01, 3.0, 120)
+    together = flutter_of_models(models, grid)
+    for mod, res in zip(models, together):
+        alone = flutter_of_model(mod, grid)
+        assert res.lambda_ == alone.lambda_ and res.frequency_rad_s == alone.frequency_rad_s
+        pd.testing.assert_frame_equal(res.vg, alone.vg, check_exact=True)
+    assert len({r.lambda_ for r in together}) == 3  # the damping moves the onset: three different searches
 
 
 def _with_inertia(path: Path, **actuators: float) -> go.Problem:
