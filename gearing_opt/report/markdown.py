@@ -1,19 +1,19 @@
-"""``report.md`` of one result and ``index.md`` of a batch: plain Markdown, no timings (so the
-same result gives the same bytes)."""
+"""The te/le section's ``report.md`` (its :class:`~.document.Document`) and a batch's ``index.md``: plain
+Markdown, no timings (so the same result gives the same bytes)."""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
-from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, headline_markdown,
-                       headline_summary, normal_rate_cost,
-                       table)
+from .document import Document, SurfaceRow, count, gain_table, newton, number, render, section
+from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt,
+                       headline_summary, normal_rate_cost, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
 
@@ -22,53 +22,214 @@ if TYPE_CHECKING:
 
 __all__ = ["report_markdown", "index_markdown", "fmt", "section_headline", "section_summary_entries"]
 
+Section = tuple[str, tuple[str, ...]]
+_f = number
 
-_table = table
+
+def _problem(p: "Problem") -> tuple[list[str], tuple[SurfaceRow, ...]]:
+    """The problem's lines and its two surfaces (``beta`` TE, ``gamma`` LE) with their limits."""
+    s, a, lim, sch, d = p.section, p.actuators, p.limits, p.schedule, p.derivatives
+    unit = "" if sch.variable == "lambda" else " m/s"
+    var = "lambda" if sch.variable == "lambda" else "velocity"
+    lines = [
+        f"- File: `{p.path.name if p.path else '—'}`; objective **{sch.objective}**, solver `{sch.solver}`.",
+        f"- Schedule: {sch.points} points, {var} from {sch.low:g} to {sch.high:g}{unit}.",
+        f"- Section: c = {s.chord:g} m, s = {s.span:g} m, k_alpha = {s.k_alpha:g} N m/rad, k_h = {s.k_h:g} N/m, "
+        f"e/c = {s.e_over_c:g}.",
+        f"- Aerodynamics: `{d.source}` (hinge moments: `{d.hinge_source}`), lift model `{p.aero.lift_model}`.",
+        f"- Limits: |alpha| {_deg(lim.alpha)}, |alpha - gamma| {_deg(lim.le_incidence)}, |C_L| "
+        f"{'not enforced' if lim.cl_max is None else f'{lim.cl_max:g}'}, divergence margin "
+        f"{lim.divergence_margin:g}; the surfaces' limits in the table"
+        + ("" if lim.torque else " (torque limits not enforced)") + "."]
+    if sch.te_deflection is not None:
+        lines.append(f"- TE deflection held at / capped at {math.degrees(sch.te_deflection):g} deg.")
+    if sch.objective == "min-effort":
+        lines.append(f"- Target: lift >= {sch.target:g} x the rigid wing's TE-only lift.")
+    if sch.rate_limit is not None:
+        lines.append(f"- Rate limit on r: {sch.rate_limit:g} per unit lambda.")
+    if sch.objective == "robust-max-lift":
+        names = ", ".join(n for n, _ in p.scenario_derivatives[:6])
+        more = "" if len(p.scenario_derivatives) <= 6 else f", ... ({len(p.scenario_derivatives)} in all)"
+        lines.append(f"- Scenarios: {names}{more}.")
+
+    def servo(k: float) -> str:
+        return "rigid" if math.isinf(k) else fmt(k)
+
+    rows = (SurfaceRow("`beta` TE (reference)", "trailing", s.te_chord_fraction, d.cl_beta, d.cm_beta,
+                       servo(a.te_stiffness), (lim.te_deflection, lim.te_command, a.te_torque_limit)),
+            SurfaceRow("`gamma` LE", "leading", s.le_chord_fraction, d.cl_gamma, d.cm_gamma, servo(a.le_stiffness),
+                       (lim.le_deflection, lim.le_command, a.le_torque_limit)))
+    return ([p.description] if p.description else []) + ["\n".join(lines)], rows
 
 
 def _deg(x: float | None) -> str:
     return "not enforced" if x is None else f"{math.degrees(x):g} deg"
 
 
-def _torque(x: float | None) -> str:
-    return "none" if x is None else f"{x:g} N m"
+def _derived(d: DerivedNumbers, problem: "Problem") -> Section:
+    """The closed forms the headline table does not show (lambda_DIV effective, lambda_F and lambda_REV at r = 0
+    are its rows)."""
+    rows = [(f"lambda_DIV (rigid servos, `{problem.derivatives.source}` set)", d.lambda_divergence,
+             "Eq. 9; ∞ = no divergence (e <= 0)"),
+            ("r_REV->inf (reversal-free gearing)", d.gearing_reversal_free, "-C_m_beta / C_m_gamma"),
+            ("r_Leff=1 (rigid gearing)", d.gearing_rigid, "Eq. 21")]
+    return section("Derived numbers", table(["quantity", "value", "source"], rows))
 
 
-def _problem_section(p: "Problem") -> list[str]:
-    s, a, lim, sch = p.section, p.actuators, p.limits, p.schedule
-    unit = "" if sch.variable == "lambda" else " m/s"
-    var = "lambda" if sch.variable == "lambda" else "velocity"
-    stiff = "rigid servos" if a.rigid else (f"servo stiffness TE {a.te_stiffness:g}, LE {a.le_stiffness:g} "
-                                            "N m/rad (at the surface)")
-    out = [
-        "## The problem",
-        "",
-        *([p.description, ""] if p.description else []),
-        f"- File: `{p.path.name if p.path else '—'}`; objective **{sch.objective}**, solver `{sch.solver}`.",
-        f"- Schedule: {sch.points} points, {var} from {sch.low:g} to {sch.high:g}{unit}.",
-        f"- Section: c = {s.chord:g} m, s = {s.span:g} m, k_alpha = {s.k_alpha:g} N m/rad, k_h = {s.k_h:g} N/m, "
-        f"e/c = {s.e_over_c:g}, LE/TE chord fractions {s.le_chord_fraction:g}/{s.te_chord_fraction:g}.",
-        f"- Aerodynamics: `{p.derivatives.source}` (hinge moments: `{p.derivatives.hinge_source}`), "
-        f"lift model `{p.aero.lift_model}`.",
-        f"- Actuators: {stiff}; torque limits TE {_torque(a.te_torque_limit)}, LE {_torque(a.le_torque_limit)}"
-        + ("" if lim.torque else " (not enforced)") + ".",
-        f"- Limits: |beta| {_deg(lim.te_deflection)}, |gamma| {_deg(lim.le_deflection)}, "
-        f"|beta_cmd| {_deg(lim.te_command)}, |gamma_cmd| {_deg(lim.le_command)}, |alpha| {_deg(lim.alpha)}, "
-        f"|alpha - gamma| {_deg(lim.le_incidence)}, |C_L| "
-        f"{'not enforced' if lim.cl_max is None else f'{lim.cl_max:g}'}, divergence margin "
-        f"{lim.divergence_margin:g}.",
-    ]
-    if sch.te_deflection is not None:
-        out.append(f"- TE deflection held at / capped at {math.degrees(sch.te_deflection):g} deg.")
-    if sch.objective == "min-effort":
-        out.append(f"- Target: lift >= {sch.target:g} x the rigid wing's TE-only lift.")
-    if sch.rate_limit is not None:
-        out.append(f"- Rate limit on r: {sch.rate_limit:g} per unit lambda.")
-    if sch.objective == "robust-max-lift":
-        names = ", ".join(n for n, _ in p.scenario_derivatives[:6])
-        more = "" if len(p.scenario_derivatives) <= 6 else f", ... ({len(p.scenario_derivatives)} in all)"
-        out.append(f"- Scenarios: {names}{more}.")
-    return out
+def _gains(problem: "Problem", schedule: pd.DataFrame, gains: Sequence[GainRow], summary: Mapping[str, Any]
+           ) -> Section:
+    sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
+    ok = schedule[schedule["status"] == Status.OPTIMAL]
+    lam_max = float(ok["lambda"].max()) if len(ok) else float(schedule["lambda"].max())
+    note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
+            if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
+    te_reversed = ok[pd.to_numeric(ok["beta_deg"], errors="coerce") < 0]
+    if not te_reversed.empty:
+        note += (f" From lambda = {fmt(float(te_reversed['lambda'].min()))} the optimum deflects the TE up "
+                 "(beta < 0) so that the wing's twist carries the lift: the paper's L_eff (C_L over the rigid lift at "
+                 "the same deflections) is then negative while the lift stays positive, so the L_eff figure draws "
+                 "the schedule against its stick direction (`L_eff_stick` = C_L / |rigid C_L|), and control power is "
+                 "the lift per degree of full-stick TE travel (`control_power_N_per_deg`), not lift / beta.")
+    text = ("Each fixed gearing flies the largest TE deflection the same limits allow and may reverse its stick "
+            "(both deflections change sign) wherever that gives more lift, as the schedule may (`stick` = -1 in "
+            "`baselines.csv`): past its reversal a pilot of a fixed-gearing wing would reverse the stick. "
+            "Lift gain = L(schedule) - L(baseline) [N] at each grid lambda where the schedule is optimal "
+            "(mean and minimum over those points). lambda_REV is the closed form (Eq. 7; 'never' where it is "
+            "infinite or negative, i.e. no reversal at q > 0); 'reverses on grid' is where the baseline's TE-down "
+            "lift (limits applied) first reaches zero; 'stick reversed from' is the first grid lambda where it flies "
+            "with the stick reversed.")
+    if problem.schedule.deflection_rate is not None:
+        text += f" {BASELINE_RATE_NOTE}"
+    if problem.schedule.objective == "robust-max-lift":
+        text += (f" Robust schedule: its lift is the worst scenario's, while the baselines are evaluated with one "
+                 f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "
+                 "a negative gain does not mean that a fixed gearing does better in the worst case.")
+    rows = [(g.gearing, f"r = {fmt(g.r)}", g.lambda_reversal, g.first_reversal, g.stick_reversed_from, g.mean_gain_N,
+             g.min_gain_N, g.points) for g in gains]
+    return section("Gains over the baselines", text, gain_table(rows), note)
+
+
+def _status(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+    counts = count(schedule["status"].astype(str))
+    solver, status = summary.get("solver", "—"), summary.get("solver_status", "—")
+    if isinstance(solver, Mapping):
+        solver, status = solver.get("name", "—"), solver.get("status", status)
+    return section("Status", f"- Solver: `{solver}`, status `{status}`.\n- Grid points by status: "
+                   + ", ".join(f"{k}: {counts[k]}" for k in sorted(counts)) + ".")
+
+
+#: above this s* the floors hold points enough for the shadow-price caveat (below it the floors are within
+#: 0.1 % of each point's optimum and the prices are the pointwise ones to that order)
+SHADOW_CAVEAT = 1e-3
+
+
+def _rate_key(problem: "Problem") -> str:
+    """The file's rate key(s) as the report names them."""
+    sch = problem.schedule
+    keys = ([f"`deflection_rate_deg` = {fmt(math.degrees(sch.deflection_rate))} deg per unit lambda"]
+            if sch.deflection_rate is not None else [])
+    keys += [f"`rate_limit` = {fmt(sch.rate_limit)} per unit lambda on r"] if sch.rate_limit is not None else []
+    return " and ".join(keys) or "the rate"
+
+
+def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+    """With a rate (``deflection_rate_deg`` or ``rate_limit``): what the rate costs against the schedule without
+    the rate rows (lift; min-effort: LE deflection, its lift being held at the target); with any coupling rows the
+    continuity guard's sentence (:func:`~.validity.shortfall_sentence`, where s* > 0)."""
+    cost = summary.get("rate_cost")
+    s_star, at = _f(summary.get("continuity_shortfall")), _f(summary.get("continuity_shortfall_lambda"))
+    guard = (shortfall_sentence(summary, f"lambda = {fmt(at)}" if math.isfinite(at) else "its worst point")
+             if math.isfinite(s_star) and s_star > 1e-9 else "")
+    if not isinstance(cost, Mapping):
+        return section("Cost of continuity", guard)
+    ok = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy()
+    lam = schedule["lambda"].to_numpy(float)[ok]
+    lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
+    given = ((pd.to_numeric(schedule["pointwise_lift_N"], errors="coerce").to_numpy(float) - lift)[ok]
+             if "pointwise_lift_N" in schedule.columns else np.full(lam.shape, np.nan))
+    total, most = _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N"))
+    floor = max(1e-5 * float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs agree to ~1e-6 relative
+    total = 0.0 if abs(total) <= floor * max(len(lam), 1) else total  # solver noise, either sign
+    gives = math.isfinite(most) and most > floor
+    where = (f", at most {newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}" if gives
+             else " (nothing beyond the solver's tolerance)")
+    rate = _rate_key(problem)
+    if "total_effort_added_deg" in cost:
+        e_total, e_most = _f(cost.get("total_effort_added_deg")), _f(cost.get("max_effort_added_deg"))
+        e_tol = 1e-6  # deg: the two LPs' agreement
+        e_total = 0.0 if abs(e_total) <= e_tol * max(len(lam), 1) else e_total
+        effort = (f"needs {fmt(e_total)} deg more |LE deflection| in total, at most {fmt(e_most)} deg at lambda = "
+                  f"{fmt(_f(cost.get('lambda_at_max_effort')))}," if math.isfinite(e_most) and e_most > e_tol
+                  else "needs no more |LE deflection|")
+        lifted = f"gives up {newton(total)} N of lift{where}" if gives else "gives up no lift"
+        text = (f"With {rate} the min-effort schedule (lift at least the target where reachable) {effort} and "
+                f"{lifted} against the same schedule without the rate rows (sums over the grid points; differences "
+                "within the solver's tolerance count as none).")
+    else:
+        text = (f"With {rate} the schedule gives up {newton(total)} N of lift in total against the same schedule "
+                f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
+                f"{where}.")
+    rows = [(lv, g) for lv, g in zip(lam, given) if math.isfinite(g) and g > floor]
+    per = (f"Grid points that give up more than {floor:.2g} N (solver tolerance):\n\n"
+           + table(["lambda", "lift given up [N]"], rows) if 0 < len(rows) <= 60 else
+           f"{len(rows)} grid points give up lift; per point: `pointwise_lift_N - lift_N` in schedule.csv."
+           if rows else "No grid point gives up lift." if np.isfinite(given).any() else "")
+    return section("Cost of continuity", text + (f" {guard}" if guard else ""), per)
+
+
+def _schedule(schedule: pd.DataFrame) -> Section:
+    if len(schedule) > 60:
+        return section("Schedule")
+    cols = [c for c in ("lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg",
+                        "lift_N", "pointwise_lift_N", "L_eff", "L_eff_stick", "status", "active_constraints")
+            if c in schedule.columns]
+    quiet = int(((schedule["status"] == "optimal") & schedule["r"].isna()).sum()) if "r" in schedule.columns else 0
+    note = (f"`r`, `L_eff` and `L_eff_stick` are — at {quiet} solved point(s) where the TE deflection |beta| is "
+            f"below {REFERENCE_FRACTION:.0%} of its full-stick travel: a ratio over it would jump where the "
+            "schedule does not; read the schedule there as its commands per unit stick (`beta_cmd_deg`, "
+            "`gamma_cmd_deg`)." if quiet else "")
+    return section("Schedule", note, table(cols, [[row[c] for c in cols] for _, row in schedule.iterrows()]))
+
+
+def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+                    derived: DerivedNumbers, gains: Sequence[GainRow],
+                    figures: Sequence[tuple[str, str]]) -> str:
+    """The text of ``report.md`` (:func:`~.document.render` of the te/le :class:`~.document.Document`).
+
+    Parameters
+    ----------
+    figures : sequence of (file name under ``figures/``, caption); empty with ``--no-figures``
+    """
+    marks = landmarks(problem, {**_derived_summary(derived), **summary})
+    head = section_headline(problem, summary, schedule, gains, marks)
+    sch = problem.schedule
+    prose = (f"A typical section with a trailing- and a leading-edge surface "
+             f"({'rigid' if problem.actuators.rigid else 'compliant'} servos, `{problem.derivatives.source}` "
+             f"derivatives, `{problem.aero.lift_model}` lift), scheduled over lambda = q S c / k_alpha: objective "
+             f"`{sch.objective}`, solver `{sch.solver}`, {sch.points} points. "
+             + caveat(head, "The model is static and quasi-steady: it holds for slow changes of q, its derivatives "
+                            "only where the flow stays attached (the |alpha| and incidence limits)."))
+    rate = sch.deflection_rate
+    validity = continuity_sentence(summary, "lambda", "" if rate is None else
+                                   f"{fmt(math.degrees(rate))} deg per unit lambda")
+    if marks.flutter_source:
+        validity += _flutter_basis_sentence(problem, summary.get("flutter"))
+    lines, rows = _problem(problem)
+    files = ("`schedule.csv` (one row per lambda), `baselines.csv` (fixed-gearing baselines, long format), "
+             + ("`scenarios.csv` (each robust scenario), " if sch.objective == "robust-max-lift" else "")
+             + "`summary.json` (derived numbers, solver status, versions).")
+    return render(Document(
+        problem.name, head, prose, validity.strip(), tuple(lines), rows,
+        (_derived(derived, problem), _gains(problem, schedule, gains, summary), _status(schedule, summary),
+         _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary), _friction(schedule, summary),
+         _linear_comparison(schedule, summary)),
+        tuple((n, f"{c}.") for n, c in figures), (_schedule(schedule), section("Files", files))))
+
+
+def _derived_summary(d: DerivedNumbers) -> dict[str, Any]:
+    return {"lambda_divergence": d.lambda_divergence, "lambda_divergence_effective": d.lambda_divergence_effective,
+            "gearing_reversal_free": d.gearing_reversal_free, "gearing_rigid": d.gearing_rigid,
+            "lambda_flutter": d.lambda_flutter}
 
 
 def _no_flutter_found(problem: "Problem", source: str) -> str:
@@ -113,83 +274,11 @@ def _flutter_basis_sentence(problem: "Problem", basis: Any) -> str:
                    "damping; conservative: the damping of a rig is rarely known well).")
 
 
-def _derived_section(d: DerivedNumbers, problem: "Problem") -> list[str]:
-    """The closed forms the headline table does not show (lambda_DIV effective, lambda_F and lambda_REV at r = 0
-    are its rows)."""
-    rows: list[tuple[str, Any, str]] = [
-        (f"lambda_DIV (rigid servos, `{problem.derivatives.source}` set)", d.lambda_divergence,
-         "Eq. 9; ∞ = no divergence (e <= 0)"),
-        ("r_REV->inf (reversal-free gearing)", d.gearing_reversal_free, "-C_m_beta / C_m_gamma"),
-        ("r_Leff=1 (rigid gearing)", d.gearing_rigid, "Eq. 21"),
-    ]
-    return ["## Derived numbers", "", _table(["quantity", "value", "source"], rows)]
-
-
-def _gains_section(schedule: pd.DataFrame, gains: Sequence[GainRow]) -> list[str]:
-    sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-    solved = schedule[schedule["status"] == Status.OPTIMAL]["lambda"]
-    lam_max = float(solved.max()) if len(solved) else float(schedule["lambda"].max())
-    rows = [(g.gearing, g.r, _reversal(g.lambda_reversal), _reversal(g.first_reversal, "none on grid"),
-             _reversal(g.stick_reversed_from, "never"), _newton(g.mean_gain_N), _newton(g.min_gain_N), g.points)
-            for g in gains]
-    note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
-            if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
-    ok = schedule[schedule["status"] == Status.OPTIMAL]
-    te_reversed = ok[pd.to_numeric(ok["beta_deg"], errors="coerce") < 0]
-    if not te_reversed.empty:
-        note += (f" From lambda = {fmt(float(te_reversed['lambda'].min()))} the optimum deflects the TE up "
-                 "(beta < 0) so that the wing's twist carries the lift: the paper's L_eff (C_L over the rigid lift at "
-                 "the same deflections) is then negative while the lift stays positive, so the L_eff figure draws "
-                 "the schedule against its stick direction (`L_eff_stick` = C_L / |rigid C_L|), and control power is "
-                 "the lift per degree of full-stick TE travel (`control_power_N_per_deg`), not lift / beta.")
-
-    return [
-        "## Gains over the baselines",
-        "",
-        "Each fixed gearing flies the largest TE deflection the same limits allow and may reverse its stick "
-        "(both deflections change sign) wherever that gives more lift, as the schedule may (`stick` = -1 in "
-        "`baselines.csv`): past its reversal a pilot of a fixed-gearing wing would reverse the stick. "
-        "Lift gain = L(schedule) - L(baseline) [N] at each grid lambda where the schedule is optimal "
-        "(mean and minimum over those points). lambda_REV is the closed form (Eq. 7; 'never' where it is "
-        "infinite or negative, i.e. no reversal at q > 0); 'reverses on grid' is where the baseline's TE-down "
-        "lift (limits applied) first reaches zero; 'stick reversed from' is the first grid lambda where it flies "
-        "with the stick reversed.",
-        "",
-        _table(["baseline", "r", "lambda_REV", "reverses on grid", "stick reversed from", "mean gain [N]",
-                "min gain [N]", "points"], rows),
-        "",
-        note,
-    ]
-
-
-def _newton(x: float) -> str:
-    """A force [N] for text: solver-noise magnitudes (below 1e-9 N) print as 0."""
-    return fmt(0.0 if abs(x) < 1e-9 else x)
-
-
-def _reversal(x: float, none: str = "never") -> str:
-    v = float(x)
-    return none if (math.isnan(v) or math.isinf(v) or v <= 0) else fmt(v)
-
-
-def _status_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    counts = schedule["status"].astype(str).value_counts()
-    parts = ", ".join(f"{k}: {int(counts[k])}" for k in sorted(counts.index))
-    solver = summary.get("solver", "—")
-    status = summary.get("solver_status", "—")
-    if isinstance(solver, Mapping):
-        solver, status = solver.get("name", "—"), solver.get("status", status)
-    out = ["## Status", "",
-           f"- Solver: `{solver}`, status `{status}`.",
-           f"- Grid points by status: {parts}."]
-    return out
-
-
-def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+def _linear_comparison(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
     """Nonlinear lift models: where the linear-lift schedule of the same problem differs, and by how much."""
     lin = summary.get("linear_schedule")
     if not lin:
-        return []
+        return section("Nonlinear against linear lift")
     rows, ratios, moved = [], [], []
     lam_col, r_col = schedule["lambda"].to_numpy(float), schedule["r"].to_numpy(float)
     lift_col, status_col = schedule["lift_N"].to_numpy(float), schedule["status"].tolist()
@@ -204,107 +293,23 @@ def _linear_comparison_section(schedule: pd.DataFrame, summary: Mapping[str, Any
             moved.append(float(lam_col[i]))
         rows.append([lam_col[i], r_lin, r_col[i], lift_lin, lift_col[i], ratio])
     if not rows:
-        return []
-    out = ["## Nonlinear against linear lift", "",
+        return section("Nonlinear against linear lift")
+    return section("Nonlinear against linear lift",
            f"The same problem solved with the linear lift model (convex path) against this schedule "
            f"(lift model `{summary.get('solver_detail', {}).get('lift_model', '?')}`). Lift ratio nonlinear/linear: "
            f"mean {fmt(sum(ratios) / len(ratios))}, min {fmt(min(ratios))}, max {fmt(max(ratios))}. "
            + (f"The gearing moves by more than 5 % at {len(moved)} of {len(rows)} points "
               f"(lambda {fmt(min(moved))} to {fmt(max(moved))})." if moved
-              else "The gearing moves by less than 5 % at every point."), ""]
-    out.append(_table(["lambda", "r linear", "r nonlinear", "lift_N linear", "lift_N nonlinear", "ratio"], rows))
-    return out
+              else "The gearing moves by less than 5 % at every point."),
+           table(["lambda", "r linear", "r nonlinear", "lift_N linear", "lift_N nonlinear", "ratio"], rows))
 
 
-#: above this s* the floors hold points enough for the shadow-price caveat (below it the floors are within
-#: 0.1 % of each point's optimum and the prices are the pointwise ones to that order)
-SHADOW_CAVEAT = 1e-3
-
-
-def _guard_sentence(summary: Mapping[str, Any]) -> str:
-    """The continuity guard's sentence (:func:`~.validity.shortfall_sentence`), "" where not guarded, s* = 0 or
-    nothing couples the points."""
-    s = _f(summary.get("continuity_shortfall"))
-    if not math.isfinite(s) or s <= 1e-9:
-        return ""
-    at = _f(summary.get("continuity_shortfall_lambda"))
-    return shortfall_sentence(summary, f"lambda = {fmt(at)}" if math.isfinite(at) else "its worst point")
-
-
-def _rate_key(problem: Problem) -> str:
-    """The file's rate key(s) as the report names them."""
-    sch = problem.schedule
-    keys = ([f"`deflection_rate_deg` = {fmt(math.degrees(sch.deflection_rate))} deg per unit lambda"]
-            if sch.deflection_rate is not None else [])
-    keys += [f"`rate_limit` = {fmt(sch.rate_limit)} per unit lambda on r"] if sch.rate_limit is not None else []
-    return " and ".join(keys) or "the rate"
-
-
-def _rate_cost_section(problem: Problem, schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
-    """With a rate (``deflection_rate_deg`` or ``rate_limit``): what the rate costs against the schedule without
-    the rate rows (lift; min-effort: LE deflection, its lift being held at the target); with any coupling rows the
-    continuity guard's sentence (:func:`_guard_sentence`)."""
-    cost = summary.get("rate_cost")
-    guard = _guard_sentence(summary)
-    if not isinstance(cost, Mapping):
-        return ["## Cost of continuity", "", guard] if guard else []
-    ok = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy()
-    lam = schedule["lambda"].to_numpy(float)[ok]
-    if "pointwise_lift_N" in schedule.columns:
-        given = (pd.to_numeric(schedule["pointwise_lift_N"], errors="coerce")
-                 - pd.to_numeric(schedule["lift_N"], errors="coerce")).to_numpy(float)[ok]
-    else:
-        given = np.full(lam.shape, np.nan)
-    total, most = _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N"))
-    scale = float(np.nanmax(np.abs(pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)),
-                            initial=0.0))
-    floor = max(1e-5 * scale, 1e-9)  # the two LPs agree to their tolerance only (~1e-6 relative)
-    total = 0.0 if abs(total) <= floor * max(len(lam), 1) else total  # solver noise, either sign
-    where = (f", at most {_newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}"
-             if math.isfinite(most) and most > floor else " (nothing beyond the solver's tolerance)")
-    rate = _rate_key(problem)
-    if "total_effort_added_deg" in cost:
-        e_total, e_most = _f(cost.get("total_effort_added_deg")), _f(cost.get("max_effort_added_deg"))
-        e_tol = 1e-6  # deg: the two LPs' agreement
-        e_total = 0.0 if abs(e_total) <= e_tol * max(len(lam), 1) else e_total
-        effort = (f"needs {fmt(e_total)} deg more |LE deflection| in total, at most {fmt(e_most)} deg at lambda = "
-                  f"{fmt(_f(cost.get('lambda_at_max_effort')))}," if math.isfinite(e_most) and e_most > e_tol
-                  else "needs no more |LE deflection|")
-        lift = (f"gives up {_newton(total)} N of lift{where}" if math.isfinite(most) and most > floor
-                else "gives up no lift")
-        text = (f"With {rate} the min-effort schedule (lift at least the target where reachable) {effort} and "
-                f"{lift} against the same schedule without the rate rows (sums over the grid points; differences "
-                "within the solver's tolerance count as none).")
-    else:
-        text = (f"With {rate} the schedule gives up {_newton(total)} N of lift in total against the same schedule "
-                f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
-                f"{where}.")
-    out = ["## Cost of continuity", "", text + (f" {guard}" if guard else ""), ""]
-    rows = [(lv, g) for lv, g in zip(lam, given) if math.isfinite(g) and g > floor]
-    if rows and len(rows) <= 60:
-        out.append(f"Grid points that give up more than {floor:.2g} N (solver tolerance):")
-        out.append("")
-        out.append(_table(["lambda", "lift given up [N]"], rows))
-    elif rows:
-        out.append(f"{len(rows)} grid points give up lift; per point: `pointwise_lift_N - lift_N` in schedule.csv.")
-    elif np.isfinite(given).any():
-        out.append("No grid point gives up lift.")
-    return out
-
-
-def _f(x: Any) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _shadow_price_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+def _shadow_prices(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
     """The shadow price of each binding limit: objective gained per unit of the limit, over the points where
     it binds (``summary["shadow_prices"]``)."""
     prices = summary.get("shadow_prices")
     if not isinstance(prices, Mapping) or not prices:
-        return []
+        return section("What binds and what it costs")
     lam = schedule["lambda"].to_numpy(float)
     rows = []
     for name in sorted(prices):
@@ -322,99 +327,39 @@ def _shadow_price_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) ->
         rows.append((f"`{name}`", str(entry.get("unit", "")), int(ok.sum()), f"{fmt(at.min())} to {fmt(at.max())}",
                      float(v.mean()), float(v.min()), float(v.max()), float(at[k])))
     if not rows:
-        return []
-    return ["## What binds and what it costs", "",
-            "Shadow price of each binding limit: the objective gained per unit the limit is relaxed (dual of the "
+        return section("What binds and what it costs")
+    return section("What binds and what it costs", "Shadow price of each binding limit: the objective gained per unit the limit is relaxed (dual of the "
             "LP), at the grid points where it binds; for lift objectives in N per deg (angle limits), per N m "
             "(servo torque) or per unit of C_L."
             + (" Continuous schedule: at a point held by the continuity guard's floor the price is the gain with "
                "every point's floor held fixed, and can overstate what relaxing the limit there gains once the "
                "guard is re-run." if _f(summary.get("continuity_shortfall")) > SHADOW_CAVEAT else ""),
-            "",
-            _table(["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"],
-                   rows)]
+            table(["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"],
+                  rows))
 
 
-def _friction_section(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> list[str]:
+def _friction(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
     """With ``[inertia]``: the points whose control power the friction dead band can hide
     (``summary["friction_band"]``, schedule columns ``friction_*``; :mod:`gearing_opt.optimise.friction`)."""
     band = summary.get("friction_band")
     if not isinstance(band, Mapping) or "friction_masked" not in schedule.columns:
-        return []
+        return section("Friction (static measurements)")
     masked = pd.to_numeric(schedule["friction_masked"], errors="coerce").to_numpy(float)
     judged = int(np.isfinite(masked).sum())
     n_masked = int((masked == 1.0).sum())
     hidden = band.get("hidden_lift_N") or [math.nan, math.nan]
-    out = ["## Friction (static measurements)", "",
-           f"Coulomb friction on plunge ({fmt(_f(band.get('plunge_friction_force_N')))} N) and pitch "
+    text = (f"Coulomb friction on plunge ({fmt(_f(band.get('plunge_friction_force_N')))} N) and pitch "
            f"({fmt(_f(band.get('pitch_friction_moment_Nm')))} N m) can hold the measured lift (k_h h) anywhere within "
            f"+/- {fmt(_f(hidden[0]))} to {fmt(_f(hidden[1]))} N of its frictionless value. "
            f"{n_masked} of {judged} scheduled points have a control power (lift per degree of stick, N/deg) below "
            "the lift that band hides per degree of the point's TE travel, so a single static measurement cannot "
            "tell their lift from friction (the paper's low-q measurement problem); the schedule itself is not "
            "changed. The friction normal loads are the default upper bound (mu m g, pitch arm b: docs/dynamics.md, "
-           "\"Friction normal loads\")."]
-    if 0 < n_masked <= 60:
-        rows = [(r["lambda"], r["control_power_N_per_deg"], r["friction_hidden_lift_N_per_deg"])
-                for _, r in schedule.iterrows() if _f(r["friction_masked"]) == 1.0]
-        out += ["", _table(["lambda", "control power [N/deg]", "friction can hide [N/deg]"], rows)]
-    return out
-
-
-def _schedule_table(schedule: pd.DataFrame) -> list[str]:
-    cols = ["lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg", "lift_N",
-            "pointwise_lift_N", "L_eff", "L_eff_stick", "status", "active_constraints"]
-    cols = [c for c in cols if c in schedule.columns]
-    rows = [[row[c] for c in cols] for _, row in schedule.iterrows()]
-    ok = schedule["status"] == "optimal"
-    quiet = int((ok & schedule["r"].isna()).sum()) if "r" in schedule.columns else 0
-    note = ([f"`r`, `L_eff` and `L_eff_stick` are — at {quiet} solved point(s) where the TE deflection |beta| is "
-             f"below {REFERENCE_FRACTION:.0%} of its full-stick travel: a ratio over it would jump where the "
-             "schedule does not; read the schedule there as its commands per unit stick (`beta_cmd_deg`, "
-             "`gamma_cmd_deg`).", ""] if quiet else [])
-    return ["## Schedule", "", *note, _table(cols, rows)]
-
-
-def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
-                    derived: DerivedNumbers, gains: Sequence[GainRow],
-                    figures: Sequence[tuple[str, str]]) -> str:
-    """The text of ``report.md``.
-
-    Parameters
-    ----------
-    figures : sequence of (file name under ``figures/``, caption); empty with ``--no-figures``
-    """
-    marks = landmarks(problem, {**_derived_summary(derived), **summary})
-    head = section_headline(problem, summary, schedule, gains, marks)
-    lines = [f"# {problem.name}", "", *headline_markdown(head), "", _prose(problem, head), ""]
-    lines += _validity_section(problem, summary, marks) + [""]
-    lines += _problem_section(problem) + [""] + _derived_section(derived, problem) + [""]
-    lines += _gains_section(schedule, gains) + [""]
-    if problem.schedule.deflection_rate is not None:
-        lines += [BASELINE_RATE_NOTE, ""]
-    if problem.schedule.objective == "robust-max-lift":
-        lines += [f"Robust schedule: its lift is the worst scenario's, while the baselines are evaluated with one "
-                  f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "
-                  "a negative gain does not mean that a fixed gearing does better in the worst case.", ""]
-    lines += _status_section(schedule, summary) + [""]
-    for extra in (_shadow_price_section(schedule, summary), _rate_cost_section(problem, schedule, summary),
-                  _friction_section(schedule, summary)):
-        if extra:
-            lines += extra + [""]
-    comparison = _linear_comparison_section(schedule, summary)
-    if comparison:
-        lines += comparison + [""]
-    if figures:
-        lines += ["## Figures", ""]
-        for name, caption in figures:
-            lines += [f"![{caption}](figures/{name})", "", f"*{caption}.*", ""]
-    if len(schedule) <= 60:
-        lines += _schedule_table(schedule) + [""]
-    lines += ["## Files", "",
-              "`schedule.csv` (one row per lambda), `baselines.csv` (fixed-gearing baselines, long format), "
-              + ("`scenarios.csv` (each robust scenario), " if problem.schedule.objective == "robust-max-lift" else "")
-              + "`summary.json` (derived numbers, solver status, versions).", ""]
-    return "\n".join(lines)
+           "\"Friction normal loads\").")
+    rows = [(r["lambda"], r["control_power_N_per_deg"], r["friction_hidden_lift_N_per_deg"])
+            for _, r in schedule.iterrows() if _f(r["friction_masked"]) == 1.0] if 0 < n_masked <= 60 else []
+    return section("Friction (static measurements)", text,
+                   table(["lambda", "control power [N/deg]", "friction can hide [N/deg]"], rows) if rows else "")
 
 
 def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
@@ -474,37 +419,10 @@ def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], sche
                                            head.rate_cost, head.shortfall_at)}
 
 
-def _prose(problem: "Problem", head: Headline) -> str:
-    """What the model is and the one caveat that matters (:func:`~.headline.caveat`)."""
-    sch = problem.schedule
-    servos = "rigid servos" if problem.actuators.rigid else "compliant servos"
-    return (f"A typical section with a trailing- and a leading-edge surface ({servos}, `{problem.derivatives.source}` "
-            f"derivatives, `{problem.aero.lift_model}` lift), scheduled over lambda = q S c / k_alpha: objective "
-            f"`{sch.objective}`, solver `{sch.solver}`, {sch.points} points. "
-            + caveat(head, "The model is static and quasi-steady: it holds for slow changes of q, its derivatives only "
-                           "where the flow stays attached (the |alpha| and incidence limits)."))
-
-
-def _validity_section(problem: "Problem", summary: Mapping[str, Any], marks: Landmarks) -> list[str]:
-    """What holds between grid points (:func:`~.validity.continuity_sentence`) and the flutter basis."""
-    rate = problem.schedule.deflection_rate
-    text = continuity_sentence(summary, "lambda", "" if rate is None else
-                               f"{fmt(math.degrees(rate))} deg per unit lambda")
-    if marks.flutter_source:
-        text += _flutter_basis_sentence(problem, summary.get("flutter"))
-    return ["## Validity", "", text.strip()]
-
-
-def _derived_summary(d: DerivedNumbers) -> dict[str, Any]:
-    return {"lambda_divergence": d.lambda_divergence, "lambda_divergence_effective": d.lambda_divergence_effective,
-            "gearing_reversal_free": d.gearing_reversal_free, "gearing_rigid": d.gearing_rigid,
-            "lambda_flutter": d.lambda_flutter}
-
-
 def index_markdown(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
     """The text of a batch's ``index.md``: one row per problem, linking to its report."""
     lines = ["# Batch index", "", f"{len(rows)} problems: "
-             + ", ".join(f"{k} {v}" for k, v in sorted(_count(r['status'] for r in rows).items())) + ".", ""]
+             + ", ".join(f"{k} {v}" for k, v in sorted(count(r['status'] for r in rows).items())) + ".", ""]
     header = list(columns)
     lines.append("| " + " | ".join(header) + " |")
     lines.append("|" + "|".join("---" for _ in header) + "|")
@@ -518,10 +436,3 @@ def index_markdown(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) ->
                 cells.append(fmt(v).replace("|", "\\|"))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
-
-
-def _count(values: Iterable[str]) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for v in values:
-        out[v] = out.get(v, 0) + 1
-    return out

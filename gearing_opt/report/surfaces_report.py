@@ -10,7 +10,7 @@ Degrees appear only here and in columns ending ``_deg``.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -23,10 +23,13 @@ from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
+from .document import Document, SurfaceRow, count, gain_table, render, section
 from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
-                       headline_markdown, headline_summary, normal_rate_cost)
+                       headline_summary, normal_rate_cost, table)
 from .tables import first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
+
+Section = tuple[str, tuple[str, ...]]
 
 __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_summary", "surfaces_report_markdown",
            "continuity_summary", "surfaces_headline", "SurfacesGain", "surfaces_gains", "robust_summary", "shortfall_summary"]
@@ -115,13 +118,6 @@ def surfaces_landmarks(res: SurfacesResult) -> Landmarks:
                      flutter_margin=p.flutter_margin, lambda_reversal_r0=reversal_lambda_reference_only(res))
 
 
-def _count(values: Iterable[str]) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for v in values:
-        out[v] = out.get(v, 0) + 1
-    return out
-
-
 def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
     """The te/le summary keys of continuity and validity (same names, docs/contract.md): ``valid_range``,
     ``between_points``, ``q_margin``, ``deflection_rate_deg`` [deg per unit lambda] or None,
@@ -172,7 +168,7 @@ def surfaces_summary(res: SurfacesResult) -> dict[str, Any]:
             "lambda_reversal_r0": marks.lambda_reversal_r0,  # the same: every other surface at rest (index.csv)
             "divergence_margin": p.divergence_margin, "flutter_margin": p.flutter_margin,
             "limits": {lim.output: lim.bound for lim in p.limits},
-            "status_counts": _count(res.status), "solver_status": lp.solver_status if lp else "",
+            "status_counts": count(res.status), "solver_status": lp.solver_status if lp else "",
             "iterations": lp.iterations if lp else 0, "solve_time_s": lp.solve_time if lp else 0.0,
             "gains": [asdict(g) for g in surfaces_gains(res)],
             **robust_summary(res)}
@@ -188,53 +184,26 @@ def robust_summary(res: SurfacesResult) -> dict[str, Any]:
     changes = {sc.name: list(sc.changes) for sc in res.problem.scenarios}
     return {"scenarios": [sc.name for sc in res.scenarios],
             "lambda_divergence_scenarios": {sc.name: sc.lambda_divergence for sc in res.scenarios},
-            "worst_scenario_counts": _count(w for w in res.worst_scenario if w is not None),
+            "worst_scenario_counts": count(w for w in res.worst_scenario if w is not None),
             "scenario_changes": changes}
 
 
-def _table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return out
-
-
-def _deg(x: float | None) -> str:
-    return "-" if x is None else fmt(math.degrees(x))
-
-
-def _surfaces_section(res: SurfacesResult) -> list[str]:
+def _surface_rows(res: SurfacesResult) -> tuple[SurfaceRow, ...]:
     p = res.problem
     bounds = {lim.output: lim.bound for lim in p.limits}
-    rows = []
-    for s in p.surfaces:
-        rows.append((f"`{s.name}`" + (" (reference)" if s.name == p.reference else ""), s.edge,
-                     fmt(s.chord_fraction), fmt(s.cl), fmt(s.cm), fmt(s.ch_alpha), fmt(s.ch_self),
-                     "rigid" if not s.compliant else fmt(s.stiffness), _deg(bounds.get(s.name)),
-                     _deg(bounds.get(f"{s.name}_cmd")), fmt(bounds.get(f"{s.name}_hinge_moment", math.nan))))
-    header = ("surface", "edge", "c_s/c", "cl [1/rad]", "cm [1/rad]", "ch_alpha", "ch_self", "servo [N m/rad]",
-              "deflection limit [deg]", "command limit [deg]", "torque limit [N m]")
-    return ["## Surfaces", "", *_table(header, rows), ""]
+    return tuple(SurfaceRow(f"`{s.name}`" + (" (reference)" if s.name == p.reference else ""), s.edge,
+                            s.chord_fraction, s.cl, s.cm, "rigid" if not s.compliant else fmt(s.stiffness),
+                            (bounds.get(s.name), bounds.get(f"{s.name}_cmd"), bounds.get(f"{s.name}_hinge_moment")),
+                            (s.ch_alpha, s.ch_self)) for s in p.surfaces)
 
 
-def _landmarks_section(res: SurfacesResult) -> list[str]:
-    sec = res.problem.section
-    lines = ["## Section", "",
-             f"chord {fmt(sec.chord)} m, span {fmt(sec.span)} m, k_alpha {fmt(sec.k_alpha)} N m/rad, "
-             f"e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha {fmt(sec.cm_alpha)} /rad.", "",
-             f"- statuses: {', '.join(f'{k} {v}' for k, v in _count(res.status).items())}", ""]
-    return lines
-
-
-def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> list[str]:
-    names = res.problem.names
-    header = ["lambda", "lift [N]", *(f"{n} [deg]" for n in names),
-              *(f"{n} gearing" for n in names if n != res.problem.reference), "status", "binding"]
-    rows = []
-    for _, r in schedule.iterrows():
-        rows.append([fmt(r["lambda"]), fmt(r["lift_N"]), *(fmt(r[f"{n}_deg"]) for n in names),
-                     *(fmt(r[f"{n}_gearing"]) for n in names if n != res.problem.reference), r["status"],
-                     str(r["active_constraints"]).replace(";", ", ") or "-"])
-    return ["## Schedule", "", *_table(header, rows), ""]
+def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> Section:
+    names, ref = res.problem.names, res.problem.reference
+    header = ["lambda", "lift [N]", *(f"{n} [deg]" for n in names), *(f"{n} gearing" for n in names if n != ref),
+              "status", "binding"]
+    rows = [[r["lambda"], r["lift_N"], *(r[f"{n}_deg"] for n in names), *(r[f"{n}_gearing"] for n in names if n != ref),
+             r["status"], str(r["active_constraints"]).replace(";", ", ") or "-"] for _, r in schedule.iterrows()]
+    return section("Schedule", table(header, rows))
 
 
 def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headline:
@@ -270,13 +239,6 @@ def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headli
                                    1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)))
 
 
-def _validity_section(res: SurfacesResult, summary: Mapping[str, Any]) -> list[str]:
-    """What holds between grid points (:func:`~.validity.continuity_sentence`) and any unlimited surface."""
-    rate = summary["deflection_rate_deg"]
-    cont = continuity_sentence(summary, "lambda", "" if rate is None else f"{fmt(rate)} deg per unit lambda")
-    return ["## Validity", "", cont + _unlimited_sentence(res), ""]
-
-
 def _unlimited_sentence(res: SurfacesResult) -> str:
     """" **Unlimited surface:** ..." for each surface without a deflection or command limit that the schedule
     deflects: how far, where; the linear derivatives are used there ("" when there is none)."""
@@ -292,51 +254,35 @@ def _unlimited_sentence(res: SurfacesResult) -> str:
     return out
 
 
-def _rate_cost_lines(summary: dict[str, Any], lift: np.ndarray) -> list[str]:
+def _rate_cost_section(summary: dict[str, Any], lift: np.ndarray) -> Section:
     """The "Cost of continuity" section; ``lift`` the schedule's lift [N] (its scale sets the solver tolerance)."""
     cost = summary.get("rate_cost")
     coupled = summary.get("between_points") or summary.get("deflection_rate_deg") is not None
     lam = summary.get("continuity_shortfall_lambda")
     guard = shortfall_sentence(summary, "" if lam is None else f"lambda = {fmt(lam)}") if coupled else ""
-    if not cost and not guard:
-        return []
-    out = ["## Cost of continuity", ""]
+    text = ""
     if cost:
         at = cost["lambda_at_max"]
         total, most = float(cost["total_lift_given_up_N"]), float(cost["max_lift_given_up_N"])
         tol = 1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs' agreement
         where = (f", at most {fmt(most)} N" + (f" at lambda = {fmt(at)}" if at is not None else "")
                  if most > tol else " (nothing beyond the solver's tolerance)")
-        out += [f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])} deg "
+        text = (f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])} deg "
                 f"per unit lambda) the schedule gives up {fmt(total if abs(total) > tol * lift.size else 0.0)} N of "
                 f"lift in total against the same schedule without the rate rows (the sum over the grid points)"
-                f"{where}; per point: `pointwise_lift_N - lift_N` in schedule.csv.", ""]
-    if guard:
-        out += [guard, ""]
-    return out
+                f"{where}; per point: `pointwise_lift_N - lift_N` in schedule.csv.")
+    return section("Cost of continuity", text, guard)
 
 
-def _gearing_text(g: dict[str, float]) -> str:
-    return ", ".join(f"{n} {fmt(v)}" for n, v in g.items() if v != 0.0)
-
-
-def _gains_section(res: SurfacesResult) -> list[str]:
+def _gains_section(res: SurfacesResult) -> Section:
     gains = surfaces_gains(res)
-    if not gains:
-        return []
-    held = res.problem.holds_reference
-    rows = [(g.baseline, _gearing_text(g.gearing), fmt(g.lambda_reversal) if math.isfinite(g.lambda_reversal)
-             else "never", fmt(g.first_reversal) if math.isfinite(g.first_reversal) else "none on grid",
-             fmt(g.stick_reversed_from) if math.isfinite(g.stick_reversed_from) else "never",
-             fmt(0.0 if abs(g.mean_gain_N) < 1e-9 else g.mean_gain_N),
-             fmt(0.0 if abs(g.min_gain_N) < 1e-9 else g.min_gain_N), g.points) for g in gains]
     text = ("Each fixed gearing (ratios of actual deflections) flies the largest magnitude the schedule's limits "
             "allow at each lambda and may reverse its stick wherever that gives more lift, as the schedule may "
             "(`stick` = -1 in `baselines.csv`: flown against the gearing's rigid-section sense). Lift gain = "
             "L(schedule) - L(baseline) [N] at the grid points where the schedule is optimal (mean and least). "
             "lambda_REV is the gearing's closed-form reversal ('never': none below divergence); 'reverses on "
             "grid' is where its lift in the rigid sense first reaches zero.")
-    if held:
+    if res.problem.holds_reference:
         text += (f" Held objective: every baseline's reference deflection is also capped at the held "
                  f"{fmt(math.degrees(res.problem.held or 0.0))} deg (`{HELD_CAP_NAME}`), so it flies the reference "
                  "as the schedule does wherever its other limits allow: like with like.")
@@ -346,36 +292,37 @@ def _gains_section(res: SurfacesResult) -> list[str]:
         text += (" Robust schedule: the baselines fly the nominal scenario under the nominal limits only (a "
                  "baseline may break another scenario's limits) and the gains compare nominal lifts, which favours "
                  "the baselines.")
-    return ["## Gains over the baselines", "", text, "",
-            *_table(("baseline", "gearing", "lambda_REV", "reverses on grid", "stick reversed from",
-                     "mean gain [N]", "min gain [N]", "points"), rows), ""]
+    rows = [(g.baseline, ", ".join(f"{n} {fmt(v)}" for n, v in g.gearing.items() if v != 0.0), g.lambda_reversal,
+             g.first_reversal, g.stick_reversed_from, g.mean_gain_N, g.min_gain_N, g.points) for g in gains]
+    return section("Gains over the baselines", text, gain_table(rows)) if gains else section("Gains")
 
 
-def _scenarios_section(res: SurfacesResult) -> list[str]:
+def _scenarios_section(res: SurfacesResult) -> Section:
     """robust-max-lift: the scenarios and, per lambda, each scenario's lift at the robust commands."""
     if not res.scenarios:
-        return []
+        return section("Scenarios")
     changes = {sc.name: sc.changes for sc in res.problem.scenarios}
-    worst = _count(w for w in res.worst_scenario if w is not None)
+    worst = count(w for w in res.worst_scenario if w is not None)
     rows = [(f"`{sc.name}`", "; ".join(changes.get(sc.name, ())) or "the file's section and surfaces",
-             fmt(sc.lambda_divergence), worst.get(sc.name, 0)) for sc in res.scenarios]
-    out = ["## Scenarios", "",
-           f"robust-max-lift: one set of commands per lambda satisfies every limit in all {len(res.scenarios)} "
-           "scenarios and maximises the smallest scenario lift (each scenario's own system re-solved at the "
-           "commands and certified). The schedule's columns are the nominal scenario's; `worst_lift_N` and "
-           "`worst_scenario` in schedule.csv, every scenario's response in scenarios.csv.", "",
-           *_table(("scenario", "changes from the nominal", "lambda_DIV", "points where it is the worst"), rows), ""]
+             sc.lambda_divergence, worst.get(sc.name, 0)) for sc in res.scenarios]
     lam, w, ws = res.problem.lambdas, res.worst_lift, res.worst_scenario
-    body = [[fmt(lam[i]), fmt(w[i]), ws[i] or "-", *(fmt(sc.output("lift")[i]) for sc in res.scenarios),
-             res.status[i]] for i in range(lam.shape[0])]
+    body = [[lam[i], w[i], ws[i] or "-", *(sc.output("lift")[i] for sc in res.scenarios), res.status[i]]
+            for i in range(lam.shape[0])]
     header = ["lambda", "worst lift [N]", "worst scenario", *(f"lift `{sc.name}` [N]" for sc in res.scenarios), "status"]
-    return out + _table(header, body) + [""]
+    return section("Scenarios",
+                   f"robust-max-lift: one set of commands per lambda satisfies every limit in all {len(res.scenarios)} "
+                   "scenarios and maximises the smallest scenario lift (each scenario's own system re-solved at the "
+                   "commands and certified). The schedule's columns are the nominal scenario's; `worst_lift_N` and "
+                   "`worst_scenario` in schedule.csv, every scenario's response in scenarios.csv.",
+                   table(("scenario", "changes from the nominal", "lambda_DIV", "points where it is the worst"), rows),
+                   table(header, body))
 
 
 def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                              captions: Sequence[tuple[str, str]] = ()) -> str:
-    """``report.md`` of an n-surface result; ``captions`` = (file name, caption) of ``figures/*.png``."""
-    p = res.problem
+    """``report.md`` of an n-surface result (:func:`~.document.render`); ``captions`` = (file name, caption) of
+    ``figures/*.png``."""
+    p, sec = res.problem, res.problem.section
     summary = continuity_summary(res)
     head = surfaces_headline(res, summary)
     prose = (f"{len(p.surfaces)} control surfaces ({', '.join(f'`{n}`' for n in p.names)}) on one typical section, "
@@ -383,14 +330,12 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
              f"`{p.objective}`, {len(p.lambdas)} points. "
              + caveat(head, "The derivatives superpose linearly (attached flow): the |alpha|, incidence and deflection "
                             "limits are what keep them valid."))
-    out = [f"# {p.name}", "", *headline_markdown(head), "", prose, "", *_validity_section(res, summary),
-           "## The problem", "", p.description, "", *_surfaces_section(res), *_landmarks_section(res),
-           *_rate_cost_lines(summary, res.output("lift"))]
-    if captions:
-        out += ["## Figures", ""]
-        out += [f"![{c}](figures/{n})\n\n*{c}*\n" for n, c in captions]
-    out += _gains_section(res)
-    out += _scenarios_section(res)
-    out += _schedule_section(res, schedule)
-    return "\n".join(out)
-
+    rate = summary["deflection_rate_deg"]
+    validity = continuity_sentence(summary, "lambda", "" if rate is None else f"{fmt(rate)} deg per unit lambda")
+    problem = (p.description, f"- Section: chord {fmt(sec.chord)} m, span {fmt(sec.span)} m, k_alpha "
+               f"{fmt(sec.k_alpha)} N m/rad, e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha "
+               f"{fmt(sec.cm_alpha)} /rad.\n- Statuses: {', '.join(f'{k} {v}' for k, v in count(res.status).items())}.")
+    return render(Document(p.name, head, prose, validity + _unlimited_sentence(res), problem, _surface_rows(res),
+                           (_rate_cost_section(summary, res.output("lift")), _gains_section(res),
+                            _scenarios_section(res)),
+                           tuple(captions), (_schedule_section(res, schedule),), ("ch_alpha", "ch_self")))

@@ -33,9 +33,12 @@ from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
-from .headline import (PRESSURE, Headline, binding_limits, caveat, continuity_entry, ends_text, gain_of,
-                       headline_markdown, headline_summary, normal_rate_cost)
+from .document import Document, SurfaceRow, render, section
+from .headline import (PRESSURE, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
+                       headline_summary, normal_rate_cost, table)
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
+
+Section = tuple[str, tuple[str, ...]]
 
 __all__ = ["validity_sentence", "flutter_sentence", "continuity_summary", "rate_cost", "schedule_table",
            "baseline_table", "gains_table", "wing_report_markdown", "wing_headline", "render_wing_result", "wing_tables",
@@ -359,10 +362,108 @@ def flutter_sentence(res: WingResult) -> str:
             f"No flutter up to q = {f.lam_range[1]:.5g} Pa (natural modes, Theodorsen strip theory, p-k).")
 
 
-def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
-    """report.md: the wing, its surfaces, divergence and reversal pressures, the schedule and the gains."""
+def _wing_limits(p: Any) -> str:
+    """The wing's own limits (root loads, twist, incidence; the surfaces' are in their table)."""
+    units = {"root_bending": "N m", "root_torsion": "N m", "tip_twist": "deg", "incidence": "deg", "le_incidence": "deg"}
+    seen: dict[str, str] = {}
+    for lim in p.limits:
+        kind = lim.output.rstrip("0123456789").rstrip("_")
+        if kind in units and kind not in seen:
+            v = math.degrees(lim.bound) if units[kind] == "deg" else lim.bound
+            seen[kind] = f"|{kind}| {v:.4g} {units[kind]}"
+    return "- Limits: " + (", ".join(seen.values()) or "none on the wing's loads and angles") + \
+        f"; divergence margin {p.divergence_margin:g}; the surfaces' limits in the table."
+
+
+def _wing_problem(res: WingResult) -> tuple[str, ...]:
     p, m = res.problem, res.problem.model
     g = m.geometry
+    aero = _AERO_SENTENCE[m.aerodynamics if m.lift_slope == "2d" else f"{m.aerodynamics}-{m.lift_slope}"]
+    return (p.description.strip(),
+            f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
+            f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
+            + aero.format(m=m, k=lift_factor(m)) + "\n" + _wing_limits(p))
+
+
+def _wing_surfaces(res: WingResult) -> tuple[SurfaceRow, ...]:
+    bounds = {lim.output: lim.bound for lim in res.problem.limits}
+    return tuple(SurfaceRow(ws.name + (" (reference)" if ws.name == res.problem.reference else ""), ws.surface.edge,
+                            ws.surface.chord_fraction, ws.surface.cl, ws.surface.cm,
+                            "rigid" if not ws.surface.compliant else fmt(ws.surface.stiffness),
+                            (bounds.get(ws.name), bounds.get(f"{ws.name}_cmd"), ws.surface.torque_limit),
+                            (f"{ws.span[0]:g}-{ws.span[1]:g}",)) for ws in res.problem.model.surfaces)
+
+
+def _baselines_section(res: WingResult) -> Section:
+    q = res.problem.q
+    rows = []
+    for b in res.baselines:
+        rev = np.flatnonzero(b.stick < 0)
+        rows.append((b.label, ", ".join(f"{k} {v:.4g}" for k, v in b.gearing.items() if v != 0),
+                     _reversal(b.reversal_pressure), "no" if rev.size == 0 else f"yes, from {q[rev[0]]:.5g} Pa"))
+    return section("Fixed gearings (baselines)",
+                   "Each gearing is scaled at each q to the largest deflection every limit allows. Above its roll "
+                   "reversal a baseline is flown with the stick reversed (commands -t g, `stick` = -1 in baselines.csv), "
+                   "as the section's fair baselines are."
+                   + (f" {BASELINE_RATE_NOTE}" if res.problem.deflection_rate is not None else ""),
+                   table(("baseline", "gearing", "roll reversal [Pa]", "stick reversed"), rows))
+
+
+_EFFORT_NOTE = ("min-effort holds the roll at its target, so the gain is in effort: the sum of |delta| over every "
+                "surface of the best baseline scaled to the same target (where it reaches it within its limits) over "
+                "the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The schedule "
+                "holds the reference at held_deg, a baseline may deflect it further, so a gain below 1 is the "
+                "deflection the held reference costs against the best fixed gearing. \"held\": only baselines that "
+                "deflect the reference no more than held_deg (the schedule holds it at exactly held_deg, a baseline may "
+                "fly it lower), an upper cap on the baselines rather than a like-for-like comparison "
+                "(`gain_reference_held` in gains.csv).")
+
+
+def _schedule_section(res: WingResult, cont: Mapping[str, Any]) -> Section:
+    """Every ~10th point of the schedule with its gain over the best baseline; the cost of continuity."""
+    p, gains, sched = res.problem, gains_table(res), schedule_table(res)
+    effort = "effort_rad" in gains.columns
+
+    def best(col: str, i: int) -> str:
+        return f" ({gains[col][i]})" if gains[col][i] else ""
+
+    n = p.q.shape[0]
+    step = max(1, n // 10)
+    rows = []
+    for i in list(range(0, n, step)) + ([n - 1] if (n - 1) % step else []):
+        cells = ([_fmt(math.degrees(float(gains["effort_rad"][i]))),
+                  _fmt(math.degrees(float(gains["best_baseline_effort_rad"][i]))) + best("best_baseline", i)]
+                 if effort else [_fmt(float(gains["best_baseline_roll_Nm"][i])) + best("best_baseline", i)])
+        cells.append(_fmt(float(gains["gain"][i])))
+        if effort:
+            cells.append(_fmt(float(gains["gain_reference_held"][i])) + best("best_baseline_reference_held", i))
+        rows.append((f"{p.q[i]:.5g}", sched["status"][i], _fmt(float(sched["roll_moment_Nm"][i])), *cells,
+                     sched["active_constraints"][i] or "—"))
+    header = ("q [Pa]", "status", "roll [N m]", *(("effort [deg]", "best baseline effort [deg]") if effort else
+                                                  ("best baseline [N m]",)), "gain",
+              *(("gain (held)",) if effort else ()), "active")
+    cost, rate, text = cont["rate_cost"], cont["deflection_rate_deg_per_kPa"], ""
+    if isinstance(cost, dict):
+        unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),
+                      "lift_N": ("N", "of lift given up"),
+                      "root_bending_Nm": ("N m", "of root bending added")}[str(cost["output"])]
+        at = cost["dynamic_pressure_at_max_Pa"]
+        text = (f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
+                f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
+                f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
+                f"; per point: `pointwise_{cost['output']}` in schedule.csv.")
+    at_q = cont["continuity_shortfall_dynamic_pressure_Pa"]
+    guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")
+    return section("Schedule", _EFFORT_NOTE if effort else "", table(header, rows), text,
+                   guard if p.between_points or rate is not None else "",
+                   "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
+                   "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
+                   "(docs/wing.md).")
+
+
+def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
+    """report.md (:func:`~.document.render`): the wing, its surfaces and limits, the baselines, the schedule."""
+    p, m = res.problem, res.problem.model
     cont = continuity_summary(res)
     rate = cont["deflection_rate_deg_per_kPa"]
     head = wing_headline(res, _summary_core(res))
@@ -371,92 +472,19 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
              f"dynamic pressure q: objective `{p.objective}`, {p.q.shape[0]} points; roll moments of one half-wing. "
              + caveat(head, "Strip theory ignores the spanwise induced downwash (docs/wing.md)." if m.aerodynamics
                       == "strip" else "The aerodynamics are linear (attached flow, small angles)."))
-    lines = [f"# {p.name}", "", *headline_markdown(head), "", prose, "",
-             "## Validity", "",
-             " ".join(t for t in (validity_sentence(res), flutter_sentence(res) if res.flutter else "",
-                                  continuity_sentence(cont, "q", "" if rate is None else
-                                                      f"{rate:.4g} deg per kPa of q"), refined_sentence(res)) if t),
-             "", "## Wing", "", p.description.strip(), "",
-             f"- semi-span {g.semi_span:g} m, chord {g.root_chord:g} (root) to {g.tip_chord:g} m (tip), sweep "
-             f"{math.degrees(g.sweep):g} deg, elastic axis at {g.elastic_axis:g} c, {m.stations} beam elements, "
-             + _AERO_SENTENCE[m.aerodynamics if m.lift_slope == "2d" else f"{m.aerodynamics}-{m.lift_slope}"]
-             .format(m=m, k=lift_factor(m)),
-             "",
-             "| surface | edge | chord fraction | span (eta) | cl [1/rad] | cm [1/rad] | servo | torque limit [N m] |",
-             "|---|---|---|---|---|---|---|---|"]
-    for ws in m.surfaces:
-        sf = ws.surface
-        lines.append(f"| {ws.name} | {sf.edge} | {sf.chord_fraction:g} | {ws.span[0]:g}-{ws.span[1]:g} | "
-                     f"{sf.cl:.4g} | {sf.cm:.4g} | {'rigid' if not sf.compliant else f'{sf.stiffness:g} N m/rad'} | "
-                     f"{'-' if sf.torque_limit is None else f'{sf.torque_limit:g}'} |")
-    lines += ["", "## Fixed gearings (baselines)", "",
-              "Each gearing is scaled at each q to the largest deflection every limit allows.", "",
-              "Above its roll reversal a baseline is flown with the stick reversed (commands -t g, `stick` = -1 "
-              "in baselines.csv), as the section's fair baselines are."
-              + (f" {BASELINE_RATE_NOTE}" if res.problem.deflection_rate is not None else ""), "",
-              "| baseline | gearing | roll reversal [Pa] | stick reversed |", "|---|---|---|---|"]
-    for b in res.baselines:
-        gear = ", ".join(f"{k} {v:.4g}" for k, v in b.gearing.items() if v != 0)
-        rev = np.flatnonzero(b.stick < 0)
-        flown = "no" if rev.size == 0 else f"yes, from {p.q[rev[0]]:.5g} Pa"
-        lines.append(f"| {b.label} | {gear} | {_reversal(b.reversal_pressure)} | {flown} |")
-    gains = gains_table(res)
-    sched = schedule_table(res)
-    effort = "effort_rad" in gains.columns
-    lines += ["", "## Schedule", ""]
-    if effort:
-        lines += ["min-effort holds the roll at its target, so the gain is in effort: the sum of |delta| over every "
-                  "surface of the best baseline scaled to the same target (where it reaches it within its limits) "
-                  "over the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The "
-                  "schedule holds the reference at held_deg, a baseline may deflect it further, so a gain below 1 is "
-                  "the deflection the held reference costs against the best fixed gearing. \"held\": only baselines "
-                  "that deflect the reference no more than held_deg (the schedule holds it at exactly held_deg, a "
-                  "baseline may fly it lower), an upper cap on the baselines rather than a like-for-like comparison "
-                  "(`gain_reference_held` in gains.csv).", "",
-                  "| q [Pa] | status | roll [N m] | effort [deg] | best baseline effort [deg] | gain | gain (held) "
-                  "| active |",
-                  "|---|---|---|---|---|---|---|---|"]
-    else:
-        lines += ["| q [Pa] | status | roll [N m] | best baseline [N m] | gain | active |", "|---|---|---|---|---|---|"]
-    step = max(1, p.q.shape[0] // 10)
-    for i in list(range(0, p.q.shape[0], step)) + ([p.q.shape[0] - 1] if (p.q.shape[0] - 1) % step else []):
-        eff = (f"{_fmt(math.degrees(float(gains['effort_rad'][i])))} | "
-               f"{_fmt(math.degrees(float(gains['best_baseline_effort_rad'][i])))}") if effort else \
-            f"{_fmt(float(gains['best_baseline_roll_Nm'][i]))}"
-        lines.append(f"| {p.q[i]:.5g} | {sched['status'][i]} | {_fmt(float(sched['roll_moment_Nm'][i]))} | "
-                     f"{eff}"
-                     f"{f' ({gains.best_baseline[i]})' if gains.best_baseline[i] else ''} | "
-                     f"{_fmt(float(gains['gain'][i]))} | "
-                     + (f"{_fmt(float(gains['gain_reference_held'][i]))}"
-                        f"{f' ({gains.best_baseline_reference_held[i]})' if gains.best_baseline_reference_held[i] else ''} | "
-                        if effort else "")
-                     + f"{sched['active_constraints'][i] or '—'} |")
-    cost = cont["rate_cost"]
-    if isinstance(cost, dict):
-        unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),
-                      "lift_N": ("N", "of lift given up"),
-                      "root_bending_Nm": ("N m", "of root bending added")}[str(cost["output"])]
-        at = cost["dynamic_pressure_at_max_Pa"]
-        lines += ["", f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
-                  f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
-                  f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
-                  f"; per point: `pointwise_{cost['output']}` in schedule.csv."]
-    at_q = cont["continuity_shortfall_dynamic_pressure_Pa"]
-    guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")  # type: ignore[arg-type]
-    if guard and (p.between_points or rate is not None):
-        lines += ["", guard]
-    lines += ["", "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
-              "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
-              "(docs/wing.md).", ""]
+    validity = " ".join(t for t in (validity_sentence(res), flutter_sentence(res) if res.flutter else "",
+                                    continuity_sentence(cont, "q", "" if rate is None else
+                                                        f"{rate:.4g} deg per kPa of q"), refined_sentence(res)) if t)
+    caps: tuple[tuple[str, str], ...] = ()
     if figures:
         from .wing_figures import WING_FIGURE_CAPTIONS, WING_FIGURES
 
-        lines += ["## Figures", ""]
-        for f in WING_FIGURES:
-            note = "" if f == "spanwise.png" else caption_note(p.continuous)
-            cap = WING_FIGURE_CAPTIONS[f] + (f". {note}" if note else "")
-            lines += [f"![{cap}](figures/{f})", "", f"*{cap}*", ""]
-    return "\n".join(lines)
+        note = caption_note(p.continuous)
+        caps = tuple((f, WING_FIGURE_CAPTIONS[f] + (f". {note}" if note and f != "spanwise.png" else "")) for f in
+                     WING_FIGURES)
+    return render(Document(p.name, head, prose, validity, _wing_problem(res), _wing_surfaces(res),
+                           (_baselines_section(res), _schedule_section(res, cont)), caps,
+                           surface_extra=("span (eta)",)))
 
 
 def _csv(df: pd.DataFrame) -> bytes:
