@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
     from ..surfaces_problem import SurfacesProblem
 
-__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "SURFACES_FIGURES",
+__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "new_figure", "SURFACES_FIGURES",
            "SURFACES_FIGURE_KINDS", "make_surfaces_figure", "render_surfaces_figures"]
 
 _DPI = 90
@@ -108,10 +108,18 @@ class _Ctx:
 
 def _new_figure(ctx: _Ctx, nrows: int = 1, height: float | None = None, left: float = 0.8
                 ) -> tuple["Figure", list["Axes"]]:
-    if ctx.ax is not None:
-        return panels_into(ctx.ax, nrows)
+    return new_figure(nrows, height, left, ctx.ax)
+
+
+def new_figure(nrows: int = 1, height: float | None = None, left: float = 0.8, into: "Axes | None" = None
+               ) -> tuple["Figure", list["Axes"]]:
+    """A report figure of ``nrows`` panels sharing x (Agg canvas, fixed margins, at most 6 tick intervals), or
+    the panels of :func:`~.panels.panels_into` when drawing ``into`` a caller's Axes."""
+    if into is not None:
+        return panels_into(into, nrows)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     h = height or _SIZE[1]
     fig = Figure(figsize=(_SIZE[0], h), dpi=_DPI)
@@ -120,8 +128,6 @@ def _new_figure(ctx: _Ctx, nrows: int = 1, height: float | None = None, left: fl
     fig.subplots_adjust(left=left / _SIZE[0], right=1 - 0.15 / _SIZE[0], top=1 - 0.35 / h, bottom=0.5 / h,
                         hspace=0.12 * nrows)
     axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
-    from matplotlib.ticker import MaxNLocator
-
     for ax in axes:  # at most 6 tick intervals: every tick is a label to lay out and draw
         ax.xaxis.set_major_locator(MaxNLocator(6, steps=[1, 2, 2.5, 5, 10]))
         ax.yaxis.set_major_locator(MaxNLocator(6, steps=[1, 2, 2.5, 5, 10]))
@@ -158,18 +164,19 @@ def _legend_below(ctx: _Ctx, fig: "Figure", ax: "Axes", ncol: int = 3) -> None:
 
 
 def _baseline_groups(baselines: pd.DataFrame | None) -> list[tuple[str, float, pd.DataFrame]]:
+    """(legend name, r, rows sorted by lambda) per baseline: te/le ``baselines.csv`` (``gearing``, ``r``) or
+    n-surface (``baseline``; r nan)."""
     if baselines is None or baselines.empty:
         return []
-    labels = baselines["gearing"].map(gearing_label)
+    te_le = "gearing" in baselines.columns
+    labels = baselines["gearing"].map(gearing_label) if te_le else baselines["baseline"].astype(str)
     out = []
     for label in dict.fromkeys(labels):
         b = baselines[labels == label].sort_values("lambda")
-        out.append((label, float(b["r"].iloc[0]), b))
+        r = float(b["r"].iloc[0]) if te_le else math.nan
+        name = f"baseline: {label}" if not te_le else f"r = {r:.4g}" if label == f"{r:g}" else f"{label} (r = {r:.4g})"
+        out.append((name, r, b))
     return out
-
-
-def _baseline_name(label: str, r: float) -> str:
-    return f"r = {r:.4g}" if label == f"{r:g}" else f"{label} (r = {r:.4g})"
 
 
 def _column(df: pd.DataFrame, col: str) -> np.ndarray:
@@ -259,26 +266,74 @@ def _finish(ctx: _Ctx, fig: "Figure", axes: list["Axes"], title: str, ylabel: st
     axes[0].set_title(f"{ctx.problem.name}: {title}", fontsize=10, y=1.0)
 
 
+@dataclass(frozen=True)
+class _Surface:
+    """A control surface as the figures draw it: legend name, schedule columns, colour, limits [rad, N m]."""
+
+    name: str
+    deg: str
+    cmd: str | None
+    hinge: str
+    color: str
+    deflection: float | None
+    torque: float | None
+
+
+_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def _surfaces(ctx: _Ctx) -> list[_Surface]:
+    """The te/le section's beta and gamma, or every surface of an n-surface problem (commanded: compliant only)."""
+    p = ctx.problem
+    if hasattr(p, "actuators"):
+        lim, act = p.limits, p.actuators
+        return [_Surface("β (TE)", "beta_deg", "beta_cmd_deg", "te_hinge_moment_Nm", "tab:blue", lim.te_deflection,
+                         act.te_torque_limit),
+                _Surface("γ (LE)", "gamma_deg", "gamma_cmd_deg", "le_hinge_moment_Nm", "tab:orange", lim.le_deflection,
+                         act.le_torque_limit)]
+    bounds = {lim.output: lim.bound for lim in p.limits}
+    return [_Surface(sf.name, f"{sf.name}_deg", f"{sf.name}_cmd_deg" if sf.compliant else None,
+                     f"{sf.name}_hinge_moment_Nm", _COLORS[k % len(_COLORS)], bounds.get(sf.name), sf.torque_limit)
+            for k, sf in enumerate(p.surfaces)]
+
+
+def _deflection_panel(ctx: _Ctx, ax: "Axes") -> None:
+    """Each surface's actual (and commanded) deflection [deg] with its limits dotted."""
+    s = ctx.schedule
+    for sf in _surfaces(ctx):
+        _plot(ctx, ax, s, _column(s, sf.deg), color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} actual")
+        if sf.cmd:
+            _plot(ctx, ax, s, _column(s, sf.cmd), color=sf.color, lw=1.2, ls="--", label=f"{sf.name} commanded")
+        for sgn in (1, -1) if sf.deflection is not None else ():
+            ax.axhline(sgn * math.degrees(sf.deflection), color=sf.color, lw=0.8, ls=":")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    _mark(ctx, ax)
+
+
 def _lift(ctx: _Ctx) -> "Figure":
+    """The lift of the schedule and of every baseline; the pointwise optimum (rate rows) and a min-effort target."""
     fig, (ax,) = _new_figure(ctx)
-    for label, r, b in _baseline_groups(ctx.baselines):
-        _plot(ctx, ax, b, _column(b, "lift_N"), lw=1.4, label=_baseline_name(label, r))
-    if "pointwise_lift_N" in ctx.schedule.columns:
-        _plot(ctx, ax, ctx.schedule, _column(ctx.schedule, "pointwise_lift_N"), color="black", lw=1.2, ls="--",
-              label="pointwise optimum (no rate rows)")
-    _plot(ctx, ax, ctx.schedule, _column(ctx.schedule, "lift_N"), **_SCHEDULE_STYLE)
+    groups = _baseline_groups(ctx.baselines)
+    for name, _, b in groups:
+        _plot(ctx, ax, b, _column(b, "lift_N"), lw=1.4, label=name)
+    s = ctx.schedule
+    for col, label in (("pointwise_lift_N", "pointwise optimum (no rate rows)"), ("lift_target_N", "lift target")):
+        if col in s.columns:
+            _plot(ctx, ax, s, _column(s, col), color="black", lw=1.2, ls="--", label=label)
+    _plot(ctx, ax, s, _column(s, "lift_N"), **_SCHEDULE_STYLE)
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
-    _finish(ctx, fig, [ax], "lift at full stick", "lift [N]")
-    _legend_below(ctx, fig, ax)
+    many = "" if "beta_deg" in s.columns else f", {len(ctx.problem.surfaces)} surfaces"
+    _finish(ctx, fig, [ax], f"lift at full stick{many}", "lift [N]")
+    _legend_below(ctx, fig, ax) if groups else _legend(ax)
     return fig
 
 
 def _lift_effectiveness(ctx: _Ctx) -> "Figure":
     fig, (ax,) = _new_figure(ctx)
     vals = []
-    for label, r, b in _baseline_groups(ctx.baselines):
-        vals.append(_plot(ctx, ax, b, _column(b, "L_eff"), lw=1.4, label=_baseline_name(label, r)))
+    for name, r, b in _baseline_groups(ctx.baselines):
+        vals.append(_plot(ctx, ax, b, _column(b, "L_eff"), lw=1.4, label=name))
     s = ctx.schedule
     stick = "L_eff_stick" in s.columns
     y = _column(s, "L_eff_stick" if stick else "L_eff")
@@ -297,8 +352,8 @@ def _lift_effectiveness(ctx: _Ctx) -> "Figure":
 def _control_power_fig(ctx: _Ctx) -> "Figure":
     fig, (ax,) = _new_figure(ctx)
     travel = full_stick_travel(ctx.problem)
-    for label, r, b in _baseline_groups(ctx.baselines):
-        _plot(ctx, ax, b, _control_power(b, travel), lw=1.4, label=_baseline_name(label, r))
+    for name, r, b in _baseline_groups(ctx.baselines):
+        _plot(ctx, ax, b, _control_power(b, travel), lw=1.4, label=name)
     _plot(ctx, ax, ctx.schedule, _control_power(ctx.schedule, travel), **_SCHEDULE_STYLE)
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
@@ -318,13 +373,13 @@ def _control_power_theory(ctx: _Ctx) -> "Figure":
     lam = np.linspace(0.0, lam_max, 241)
     ld = ctx.marks.lambda_divergence
     vals = []
-    for label, r, _ in _baseline_groups(ctx.baselines):
+    for name, r, _ in _baseline_groups(ctx.baselines):
         if not math.isfinite(r):
             continue
         y = np.asarray(control_power(ctx.problem, lam, r), dtype=float) * (math.pi / 180.0)
         if math.isfinite(ld):
             y = np.where(np.abs(lam - ld) < 0.02 * ld, np.nan, y)  # no line across the pole
-        ax.plot(ctx.xs(lam), y, lw=1.4, label=f"{_baseline_name(label, r)}, limit-free theory")
+        ax.plot(ctx.xs(lam), y, lw=1.4, label=f"{name}, limit-free theory")
         vals.append(y)
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
@@ -344,9 +399,9 @@ def _schedule_fig(ctx: _Ctx) -> "Figure":
     fig, (ax, ax2) = _new_figure(ctx, 2, 6.2)
     s = ctx.schedule
     same_r: dict[float, list[str]] = {}  # baselines with one gearing (rigid = reversal-free at e = 0) share a line
-    for label, r, _ in _baseline_groups(ctx.baselines):
+    for name, r, _ in _baseline_groups(ctx.baselines):
         if math.isfinite(r):
-            same_r.setdefault(round(r, 9), []).append(_baseline_name(label, r))
+            same_r.setdefault(round(r, 9), []).append(name)
     for r, names in same_r.items():
         ax.axhline(r, lw=0.9, ls="--", color="0.55")
         ax.annotate(" = ".join(names), (0.01, r), xycoords=("axes fraction", "data"), fontsize=6, color="0.4",
@@ -361,17 +416,7 @@ def _schedule_fig(ctx: _Ctx) -> "Figure":
         _plot_broken_at_pole(ctx, ax, s, np.where(np.isfinite(r_cmd), r_cmd, np.nan), b_cmd,
                              color="black", ls="--", lw=1.4, label="schedule, commanded γ_cmd / β_cmd")
     _mark(ctx, ax)
-    for col, cmd_col, color, name in (("beta_deg", "beta_cmd_deg", "tab:blue", "β (TE)"),
-                                      ("gamma_deg", "gamma_cmd_deg", "tab:orange", "γ (LE)")):
-        _plot(ctx, ax2, s, _column(s, col), color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} actual")
-        _plot(ctx, ax2, s, _column(s, cmd_col), color=color, lw=1.2, ls="--", label=f"{name} commanded")
-    lim = ctx.problem.limits
-    for value, color in ((lim.te_deflection, "tab:blue"), (lim.le_deflection, "tab:orange")):
-        if value is not None:
-            for sgn in (1, -1):
-                ax2.axhline(sgn * math.degrees(value), color=color, lw=0.8, ls=":")
-    ax2.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax2)
+    _deflection_panel(ctx, ax2)
     _finish(ctx, fig, [ax, ax2], "schedule", ["gearing r = γ / β", "deflection [deg]"])
     _legend(ax)
     _legend(ax2, ncol=2)
@@ -402,19 +447,20 @@ def _binding_panel(ctx: _Ctx, ax2: "Axes") -> None:
 
 def _limits_fig(ctx: _Ctx) -> "Figure":
     fig, (ax, ax2) = _new_figure(ctx, 2, 6.2, left=1.45)
-    s = ctx.schedule
-    act = ctx.problem.actuators
-    for col, limit, color, name in (("te_hinge_moment_Nm", act.te_torque_limit, "tab:blue", "TE"),
-                                    ("le_hinge_moment_Nm", act.le_torque_limit, "tab:orange", "LE")):
-        _plot(ctx, ax, s, _column(s, col), color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} hinge moment")
-        for sgn in (1, -1) if limit is not None else ():
-            ax.axhline(sgn * limit, color=color, lw=0.9, ls=":",
-                       label=f"{name} torque limit {limit:g} N m" if sgn > 0 else "_nolegend_")
+    for sf in _surfaces(ctx):
+        y = _column(ctx.schedule, sf.hinge)
+        if not np.any(np.isfinite(y)):
+            continue
+        _plot(ctx, ax, ctx.schedule, y, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} hinge moment")
+        for sgn in (1, -1) if sf.torque is not None else ():
+            ax.axhline(sgn * sf.torque, color=sf.color, lw=0.9, ls=":",
+                       label=f"{sf.name} torque limit {sf.torque:g} N m" if sgn > 0 else "_nolegend_")
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax)
-    title = "loads and binding limits" + ("" if ctx.problem.limits.torque else " (torque limit not enforced)")
+    enforced = getattr(ctx.problem.limits, "torque", True)
     _binding_panel(ctx, ax2)
-    _finish(ctx, fig, [ax, ax2], title, ["hinge moment [N m]", "binding limit / status"])
+    _finish(ctx, fig, [ax, ax2], "loads and binding limits" + ("" if enforced else " (torque limit not enforced)"),
+            ["hinge moment [N m]", "binding limit / status"])
     ax2.yaxis.label.set_fontsize(8)
     ax2.grid(False, axis="y")
     _legend(ax)
@@ -542,44 +588,11 @@ SURFACES_FIGURES: dict[str, tuple[str, str]] = {
 }
 #: every kind :func:`make_surfaces_figure` draws
 SURFACES_FIGURE_KINDS: tuple[str, ...] = tuple(kind for kind, _ in SURFACES_FIGURES.values())
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
-
-
-def _surfaces_lift(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure(ctx)
-    s = ctx.schedule
-    b = ctx.baselines
-    if b is not None and not b.empty:  # baselines.csv of the n-surface result: one curve per baseline label
-        for label in dict.fromkeys(b["baseline"].tolist()):
-            rows = b[b["baseline"] == label].sort_values("lambda")
-            _plot(ctx, ax, rows, _column(rows, "lift_N"), lw=1.2, label=f"baseline: {label}")
-    if "lift_target_N" in s.columns:
-        _plot(ctx, ax, s, _column(s, "lift_target_N"), color="black", lw=1.2, ls="--", label="lift target")
-    _plot(ctx, ax, s, _column(s, "lift_N"), **_SCHEDULE_STYLE)
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax, reversal=True)
-    _finish(ctx, fig, [ax], f"lift, {len(ctx.problem.surfaces)} surfaces", "lift [N]")
-    if b is not None and not b.empty:
-        _legend_below(ctx, fig, ax)
-    else:
-        _legend(ax)
-    return fig
 
 
 def _surfaces_deflections(ctx: _Ctx) -> "Figure":
     fig, (ax,) = _new_figure(ctx)
-    s = ctx.schedule
-    bounds = {lim.output: lim.bound for lim in ctx.problem.limits}
-    for k, surf in enumerate(ctx.problem.surfaces):
-        color, name = _COLORS[k % len(_COLORS)], surf.name
-        _plot(ctx, ax, s, _column(s, f"{name}_deg"), color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} actual")
-        if surf.compliant:
-            _plot(ctx, ax, s, _column(s, f"{name}_cmd_deg"), color=color, lw=1.2, ls="--", label=f"{name} commanded")
-        if name in bounds:
-            for sgn in (1, -1):
-                ax.axhline(sgn * math.degrees(bounds[name]), color=color, lw=0.8, ls=":")
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax)
+    _deflection_panel(ctx, ax)
     _finish(ctx, fig, [ax], "deflections (dotted: limits)", "deflection [deg]")
     _legend(ax, ncol=2)
     return fig
@@ -602,33 +615,9 @@ def _surfaces_gearings(ctx: _Ctx) -> "Figure":
     return fig
 
 
-def _surfaces_limits(ctx: _Ctx) -> "Figure":
-    fig, (ax, ax2) = _new_figure(ctx, 2, 6.2, left=1.45)
-    s = ctx.schedule
-    for k, surf in enumerate(ctx.problem.surfaces):
-        color, name = _COLORS[k % len(_COLORS)], surf.name
-        y = _column(s, f"{name}_hinge_moment_Nm")
-        if not np.any(np.isfinite(y)):
-            continue
-        _plot(ctx, ax, s, y, color=color, lw=1.6, marker="o", ms=2.5, label=f"{name} hinge moment")
-        if surf.torque_limit is not None:
-            for sgn in (1, -1):
-                ax.axhline(sgn * surf.torque_limit, color=color, lw=0.9, ls=":",
-                           label=f"{name} torque limit {surf.torque_limit:g} N m" if sgn > 0 else "_nolegend_")
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax)
-    _binding_panel(ctx, ax2)
-    _finish(ctx, fig, [ax, ax2], "loads and binding limits", ["hinge moment [N m]", "binding limit / status"])
-    ax2.yaxis.label.set_fontsize(8)
-    ax2.grid(False, axis="y")
-    _legend(ax)
-    return fig
-
-
 _SURFACES_DRAW: dict[str, Callable[[_Ctx], "Figure"]] = {
-    "surfaces_lift": _surfaces_lift, "surfaces_deflections": _surfaces_deflections,
-    "surfaces_gearings": _surfaces_gearings,
-    "surfaces_limits": _surfaces_limits,
+    "surfaces_lift": _lift, "surfaces_deflections": _surfaces_deflections, "surfaces_gearings": _surfaces_gearings,
+    "surfaces_limits": _limits_fig,
 }
 
 

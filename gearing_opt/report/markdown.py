@@ -104,7 +104,7 @@ def _gains(problem: "Problem", schedule: pd.DataFrame, gains: Sequence[GainRow],
         text += (f" Robust schedule: its lift is the worst scenario's, while the baselines are evaluated with one "
                  f"derivative set (`{summary.get('baseline_derivatives_source', '?')}`) only and are not robust, so "
                  "a negative gain does not mean that a fixed gearing does better in the worst case.")
-    rows = [(g.gearing, f"r = {fmt(g.r)}", g.lambda_reversal, g.first_reversal, g.stick_reversed_from, g.mean_gain_N,
+    rows = [(g.gearing, g.r, g.lambda_reversal, g.first_reversal, g.stick_reversed_from, g.mean_gain_N,
              g.min_gain_N, g.points) for g in gains]
     return section("Gains over the baselines", text, gain_table(rows), note)
 

@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -20,7 +19,8 @@ import numpy as np
 
 from ..optimise.wing_schedule import WingResult
 from ..wing.analysis import control_effectiveness, spanwise_distribution
-from .panels import panels_into, set_xlabel
+from .figures import figure_png, new_figure
+from .panels import set_xlabel
 from .pole import broken_at_pole
 
 if TYPE_CHECKING:
@@ -45,20 +45,17 @@ WING_FIGURE_CAPTIONS: dict[str, str] = {
 }
 
 
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
-    return buf.getvalue()
+_Q = "dynamic pressure q [Pa]"
 
 
-def _new(rows: int = 1, into: Axes | None = None) -> tuple[Figure, list[Axes]]:
-    if into is not None:
-        return panels_into(into, rows)
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.4, 4.2 * rows))
-    axes = [fig.add_subplot(rows, 1, k + 1) for k in range(rows)]
-    return fig, axes
+def _finish(axes: list[Axes], ylabels: tuple[str, ...], xlabel: str = _Q, res: WingResult | None = None) -> None:
+    """Labels and legends; with ``res`` the validity marks on every panel (:func:`_marks`)."""
+    set_xlabel(axes, xlabel)
+    for ax, label in zip(axes, ylabels):
+        ax.set_ylabel(label)
+        if res is not None:
+            _marks(ax, res)
+        ax.legend(fontsize=7)
 
 
 def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
@@ -67,10 +64,13 @@ def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
     p = res.problem
     hi = float(p.q[-1]) if q_hi is None else q_hi
     qd = res.divergence_pressure
-    if math.isfinite(qd) and qd <= 1.05 * hi:
-        ax.axvline(qd, color="red", ls="--", lw=1, label=f"divergence q_D {qd:.4g} Pa")
-    elif math.isfinite(qd):
-        ax.plot([], [], color="red", ls="--", lw=1, label=f"divergence q_D {qd:.4g} Pa (off scale)")
+    if math.isfinite(qd):
+        on = qd <= 1.05 * hi
+        kw = dict(color="red", ls="--", lw=1, label=f"divergence q_D {qd:.4g} Pa" + ("" if on else " (off scale)"))
+        if on:
+            ax.axvline(qd, **kw)
+        else:
+            ax.plot([], [], **kw)
     edge = (1.0 - p.divergence_margin) * qd
     if math.isfinite(edge) and edge <= 1.05 * hi:
         ax.axvline(edge, color="grey", ls="-.", lw=1, label=f"valid up to {edge:.4g} Pa")
@@ -81,90 +81,65 @@ def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
 
 
 def _roll(res: WingResult, into: Axes | None) -> Figure:
-    fig, (ax,) = _new(1, into)
+    fig, (ax,) = new_figure(1, None, 0.8, into)
     q = res.problem.q
     ax.plot(q, res.schedule.output("roll_moment"), "k-o", ms=3, lw=2, label="optimised schedule")
     for k, b in enumerate(res.baselines):
         ax.plot(q, b.roll, lw=1, color=f"C{k}", label=b.label)
-    _marks(ax, res)
-    ax.set_xlabel("dynamic pressure q [Pa]")
-    ax.set_ylabel("roll moment, one half-wing [N m]")
-    ax.legend(fontsize=7)
+    _finish([ax], ("roll moment, one half-wing [N m]",), res=res)
     return fig
 
 
 def _effectiveness(res: WingResult, into: Axes | None) -> Figure:
-    fig, (ax,) = _new(1, into)
+    fig, (ax,) = new_figure(1, None, 0.8, into)
     qd = res.divergence_pressure
     q_hi = float(res.problem.q[-1]) if not math.isfinite(qd) else min(float(res.problem.q[-1]), 0.98 * qd)
     q = np.linspace(0.0, q_hi, 120)
     for k, b in enumerate(res.baselines):
-        eff = np.asarray(control_effectiveness(res.problem, q, b.gearing, "roll"))
-        ax.plot(q, eff, lw=1.2, color=f"C{k}", label=b.label)
-        if (not b.label.endswith(" alone") and math.isfinite(b.reversal_pressure)
-                and b.reversal_pressure <= q_hi):
+        ax.plot(q, np.asarray(control_effectiveness(res.problem, q, b.gearing, "roll")), lw=1.2, color=f"C{k}",
+                label=b.label)
+        if not b.label.endswith(" alone") and math.isfinite(b.reversal_pressure) and b.reversal_pressure <= q_hi:
             ax.axvline(b.reversal_pressure, color=f"C{k}", ls=":", lw=1,
                        label=f"{b.label} reversal {b.reversal_pressure:.4g} Pa")
     _marks(ax, res, q_hi)
     ax.axhline(0.0, color="grey", lw=0.6)
     ax.set_ylim(-2.0, 3.0)
-    ax.set_xlabel("dynamic pressure q [Pa]")
-    ax.set_ylabel("roll effectiveness (flexible / rigid) [-]")
-    ax.legend(fontsize=7)
+    _finish([ax], ("roll effectiveness (flexible / rigid) [-]",))
     return fig
 
 
 def _gearing(res: WingResult, into: Axes | None) -> Figure:
-    fig, (ax1, ax2) = _new(2, into)
-    q = res.problem.q
+    fig, (ax1, ax2) = new_figure(2, 2 * 4.2, 0.8, into)
+    q, ref = res.problem.q, res.problem.reference
     for k, n in enumerate(res.problem.model.names):  # one colour per surface in both panels
-        if n != res.problem.reference:
-            ax1.plot(*broken_at_pole(q, res.gearing(n), res.schedule.output(res.problem.reference)), "-o", ms=3,
-                     color=f"C{k}", label=n)
+        if n != ref:
+            ax1.plot(*broken_at_pole(q, res.gearing(n), res.schedule.output(ref)), "-o", ms=3, color=f"C{k}", label=n)
         ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, color=f"C{k}", label=n)
-    ax1.set_ylabel(f"gearing, delta / delta_{res.problem.reference} [-]")
-    ax2.set_ylabel("actual deflection [deg]")
-    set_xlabel([ax1, ax2], "dynamic pressure q [Pa]")
-    for ax in (ax1, ax2):
-        _marks(ax, res)
-        ax.legend(fontsize=7)
+    _finish([ax1, ax2], (f"gearing, delta / delta_{ref} [-]", "actual deflection [deg]"), res=res)
     return fig
 
 
 def _spanwise(res: WingResult, into: Axes | None) -> Figure:
-    fig, (ax1, ax2) = _new(2, into)
+    fig, (ax1, ax2) = new_figure(2, 2 * 4.2, 0.8, into)
     q = res.problem.q
     ok = np.isfinite(res.schedule.commands).all(axis=1)
-    for qs in res.problem.spanwise_q:
-        if not ok.any():
-            break
+    for qs in res.problem.spanwise_q if ok.any() else ():
         i = int(np.flatnonzero(ok)[np.argmin(np.abs(q[ok] - qs))])
         eta_n, twist, eta_m, lift = spanwise_distribution(res.problem.model, float(q[i]), res.schedule.commands[i])
         ax1.plot(eta_n, np.degrees(twist), label=f"q = {q[i]:.4g} Pa")
         ax2.plot(eta_m, lift, label=f"q = {q[i]:.4g} Pa")
-    ax1.set_ylabel("twist (nose up) [deg]")
-    ax2.set_ylabel("lift per unit length [N/m]")
-    set_xlabel([ax1, ax2], "y / semi-span [-]")
-    for ax in (ax1, ax2):
-        ax.legend(fontsize=7)
+    _finish([ax1, ax2], ("twist (nose up) [deg]", "lift per unit length [N/m]"), "y / semi-span [-]")
     return fig
 
 
 def _hinge(res: WingResult, into: Axes | None) -> Figure:
-    fig, (ax,) = _new(1, into)
-    q = res.problem.q
+    fig, (ax,) = new_figure(1, None, 0.8, into)
     for ws in res.problem.model.surfaces:
-        name = f"{ws.name}_hinge_moment"
-        if name not in res.system.outputs:
-            continue
-        line = ax.plot(q, res.schedule.output(name), "-o", ms=3, label=ws.name)
-        if ws.surface.torque_limit is not None:
-            for sgn in (1, -1):
+        if f"{ws.name}_hinge_moment" in res.system.outputs:
+            line = ax.plot(res.problem.q, res.schedule.output(f"{ws.name}_hinge_moment"), "-o", ms=3, label=ws.name)
+            for sgn in (1, -1) if ws.surface.torque_limit is not None else ():
                 ax.axhline(sgn * ws.surface.torque_limit, color=line[0].get_color(), ls="--", lw=0.8)
-    ax.set_xlabel("dynamic pressure q [Pa]")
-    _marks(ax, res)
-    ax.set_ylabel("hinge moment [N m] (dashed: torque limits)")
-    ax.legend(fontsize=7)
+    _finish([ax], ("hinge moment [N m] (dashed: torque limits)",), res=res)
     return fig
 
 
@@ -193,4 +168,4 @@ def make_wing_figure(kind: str, res: WingResult, ax: Axes | None = None) -> Figu
 
 def render_wing_figures(res: WingResult) -> dict[str, bytes]:
     """Every figure of :data:`WING_FIGURES` as PNG bytes, keyed ``figures/<file>``."""
-    return {f"figures/{name}": _png(make_wing_figure(name[:-len(".png")], res)) for name in WING_FIGURES}
+    return {f"figures/{name}": figure_png(make_wing_figure(name[:-len(".png")], res)) for name in WING_FIGURES}
