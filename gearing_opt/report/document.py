@@ -14,10 +14,10 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
-from .headline import Headline, fmt, headline_markdown, table
+from .headline import Axis, Headline, RateCost, fmt, headline_markdown, table
 
 __all__ = ["SurfaceRow", "Document", "render", "section", "count", "number", "deg", "newton", "point",
-           "surface_table", "gain_table", "GAIN_HEADER"]
+           "surface_table", "gain_table", "GAIN_HEADER", "rate_cost_text", "GAINS_TEXT"]
 
 
 def count(values: Iterable[str]) -> dict[str, int]:
@@ -85,6 +85,33 @@ def gain_table(rows: Iterable[tuple[str, Any, float, float, float, float, float,
     gain, least gain, points) per baseline."""
     return table(GAIN_HEADER, [(b, g, point(rev), point(grid, "none on grid"), point(stick), newton(mean),
                                 newton(least), n) for b, g, rev, grid, stick, mean, least, n in rows])
+
+
+#: what the gains over the baselines are (te/le and ``[[surface]]``); ``{what}``: what a fixed gearing is
+GAINS_TEXT = ("Each fixed gearing ({what}) flies the largest magnitude the schedule's limits allow at each lambda and "
+              "may reverse its stick wherever that gives more lift, as the schedule may (`stick` = -1 in "
+              "`baselines.csv`: past its reversal a pilot of a fixed-gearing wing would reverse the stick). Lift gain "
+              "= L(schedule) - L(baseline) [N] at the grid points where the schedule is optimal (mean and least). "
+              "lambda_REV is the gearing's closed-form reversal ('never': infinite, negative or beyond divergence, "
+              "i.e. no reversal at q > 0); 'reverses on grid' is where its lift in the rigid sense (limits applied) "
+              "first reaches zero; 'stick reversed from' is the first grid lambda flown with the stick reversed.")
+
+
+def rate_cost_text(rc: RateCost | None, axis: Axis, rate: str) -> str:
+    """What the deflection rate (``rate``: the file's key and value) costs against the same schedule without the
+    rate rows ("" without a rate); totals and maxima within the solvers' tolerance print as 0."""
+    if rc is None:
+        return ""
+    added = rc.quantity in ("effort_deg", "root_bending_Nm")
+
+    def small(x: float) -> str:
+        return "0" if abs(x) <= rc.tolerance else fmt(x)
+
+    at = "" if rc.at is None or abs(rc.maximum) <= rc.tolerance else f" at {axis.at(number(rc.at))}"
+    return (f"With the deflection rate limited ({rate}) the schedule {'adds' if added else 'gives up'} "
+            f"{small(rc.total)} {rc.unit} of {rc.quantity.rsplit('_', 1)[0].replace('_', ' ')} in total against the "
+            f"same schedule without the rate rows (the sum over the grid points), at most {small(rc.maximum)} "
+            f"{rc.unit}{at}; per point: `pointwise_{rc.quantity}` in schedule.csv.")
 
 
 def section(heading: str, *blocks: str) -> tuple[str, tuple[str, ...]]:

@@ -544,15 +544,6 @@ def figure_png(fig: "Figure") -> bytes:
     return buf.getvalue()
 
 
-def _summary_from_derived(derived: DerivedNumbers | None) -> dict[str, Any]:
-    if derived is None:
-        return {}
-    return {"lambda_divergence": derived.lambda_divergence,
-            "lambda_divergence_effective": derived.lambda_divergence_effective,
-            "gearing_reversal_free": derived.gearing_reversal_free, "gearing_rigid": derived.gearing_rigid,
-            "lambda_flutter": derived.lambda_flutter}
-
-
 def render_figures(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame | None,
                    scenarios: pd.DataFrame | None, derived: DerivedNumbers | None = None, *,
                    summary: Mapping[str, Any] | None = None, x: str | None = None
@@ -562,7 +553,7 @@ def render_figures(problem: "Problem", schedule: pd.DataFrame, baselines: pd.Dat
     ``summary`` (the result's) gives the landmarks and the valid range; without it they come from
     ``derived`` and the points' statuses. ``x`` defaults to the schedule's own variable.
     """
-    s = dict(summary) if summary is not None else _summary_from_derived(derived)
+    s = dict(summary) if summary is not None else derived.summary() if derived is not None else {}
     xv = x or ("velocity_m_s" if problem.schedule.variable == "velocity_m_s" else "lambda")
     ctx = _context(problem, schedule, baselines, s, scenarios, xv)
     out: dict[str, tuple[str, bytes]] = {}

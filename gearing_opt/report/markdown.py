@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
-from .document import Document, SurfaceRow, count, gain_table, newton, number, render, section
+from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, newton, number, render, section
 from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt,
                        headline_summary, normal_rate_cost, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
@@ -90,14 +90,7 @@ def _gains(problem: "Problem", schedule: pd.DataFrame, gains: Sequence[GainRow],
                  "the same deflections) is then negative while the lift stays positive, so the L_eff figure draws "
                  "the schedule against its stick direction (`L_eff_stick` = C_L / |rigid C_L|), and control power is "
                  "the lift per degree of full-stick TE travel (`control_power_N_per_deg`), not lift / beta.")
-    text = ("Each fixed gearing flies the largest TE deflection the same limits allow and may reverse its stick "
-            "(both deflections change sign) wherever that gives more lift, as the schedule may (`stick` = -1 in "
-            "`baselines.csv`): past its reversal a pilot of a fixed-gearing wing would reverse the stick. "
-            "Lift gain = L(schedule) - L(baseline) [N] at each grid lambda where the schedule is optimal "
-            "(mean and minimum over those points). lambda_REV is the closed form (Eq. 7; 'never' where it is "
-            "infinite or negative, i.e. no reversal at q > 0); 'reverses on grid' is where the baseline's TE-down "
-            "lift (limits applied) first reaches zero; 'stick reversed from' is the first grid lambda where it flies "
-            "with the stick reversed.")
+    text = GAINS_TEXT.format(what="r = gamma / beta")
     if problem.schedule.deflection_rate is not None:
         text += f" {BASELINE_RATE_NOTE}"
     if problem.schedule.objective == "robust-max-lift":
@@ -200,7 +193,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     ----------
     figures : sequence of (file name under ``figures/``, caption); empty with ``--no-figures``
     """
-    marks = landmarks(problem, {**_derived_summary(derived), **summary})
+    marks = landmarks(problem, {**derived.summary(), **summary})
     head = section_headline(problem, summary, schedule, gains, marks)
     sch = problem.schedule
     prose = (f"A typical section with a trailing- and a leading-edge surface "
@@ -224,12 +217,6 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
          _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary), _friction(schedule, summary),
          _linear_comparison(schedule, summary)),
         tuple((n, f"{c}.") for n, c in figures), (_schedule(schedule), section("Files", files))))
-
-
-def _derived_summary(d: DerivedNumbers) -> dict[str, Any]:
-    return {"lambda_divergence": d.lambda_divergence, "lambda_divergence_effective": d.lambda_divergence_effective,
-            "gearing_reversal_free": d.gearing_reversal_free, "gearing_rigid": d.gearing_rigid,
-            "lambda_flutter": d.lambda_flutter}
 
 
 def _no_flutter_found(problem: "Problem", source: str) -> str:

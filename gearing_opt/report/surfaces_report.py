@@ -23,7 +23,7 @@ from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
-from .document import Document, SurfaceRow, count, gain_table, render, section
+from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, rate_cost_text, render, section
 from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
                        headline_summary, normal_rate_cost, table)
 from .tables import first_reversal
@@ -254,34 +254,18 @@ def _unlimited_sentence(res: SurfacesResult) -> str:
     return out
 
 
-def _rate_cost_section(summary: dict[str, Any], lift: np.ndarray) -> Section:
-    """The "Cost of continuity" section; ``lift`` the schedule's lift [N] (its scale sets the solver tolerance)."""
-    cost = summary.get("rate_cost")
+def _rate_cost_section(summary: dict[str, Any], head: Headline) -> Section:
+    """The "Cost of continuity" section: the rate's cost and, with coupling rows, the continuity guard."""
     coupled = summary.get("between_points") or summary.get("deflection_rate_deg") is not None
     lam = summary.get("continuity_shortfall_lambda")
-    guard = shortfall_sentence(summary, "" if lam is None else f"lambda = {fmt(lam)}") if coupled else ""
-    text = ""
-    if cost:
-        at = cost["lambda_at_max"]
-        total, most = float(cost["total_lift_given_up_N"]), float(cost["max_lift_given_up_N"])
-        tol = 1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs' agreement
-        where = (f", at most {fmt(most)} N" + (f" at lambda = {fmt(at)}" if at is not None else "")
-                 if most > tol else " (nothing beyond the solver's tolerance)")
-        text = (f"With the deflection rate limited (`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])} deg "
-                f"per unit lambda) the schedule gives up {fmt(total if abs(total) > tol * lift.size else 0.0)} N of "
-                f"lift in total against the same schedule without the rate rows (the sum over the grid points)"
-                f"{where}; per point: `pointwise_lift_N - lift_N` in schedule.csv.")
-    return section("Cost of continuity", text, guard)
+    rate = f"`deflection_rate_deg` = {fmt(summary['deflection_rate_deg'])} deg per unit lambda"
+    return section("Cost of continuity", rate_cost_text(head.rate_cost, LAMBDA, rate),
+                   shortfall_sentence(summary, "" if lam is None else f"lambda = {fmt(lam)}") if coupled else "")
 
 
 def _gains_section(res: SurfacesResult) -> Section:
     gains = surfaces_gains(res)
-    text = ("Each fixed gearing (ratios of actual deflections) flies the largest magnitude the schedule's limits "
-            "allow at each lambda and may reverse its stick wherever that gives more lift, as the schedule may "
-            "(`stick` = -1 in `baselines.csv`: flown against the gearing's rigid-section sense). Lift gain = "
-            "L(schedule) - L(baseline) [N] at the grid points where the schedule is optimal (mean and least). "
-            "lambda_REV is the gearing's closed-form reversal ('never': none below divergence); 'reverses on "
-            "grid' is where its lift in the rigid sense first reaches zero.")
+    text = GAINS_TEXT.format(what="ratios of actual deflections")
     if res.problem.holds_reference:
         text += (f" Held objective: every baseline's reference deflection is also capped at the held "
                  f"{fmt(math.degrees(res.problem.held or 0.0))} deg (`{HELD_CAP_NAME}`), so it flies the reference "
@@ -336,6 +320,6 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                f"{fmt(sec.k_alpha)} N m/rad, e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha "
                f"{fmt(sec.cm_alpha)} /rad.\n- Statuses: {', '.join(f'{k} {v}' for k, v in count(res.status).items())}.")
     return render(Document(p.name, head, prose, validity + _unlimited_sentence(res), problem, _surface_rows(res),
-                           (_rate_cost_section(summary, res.output("lift")), _gains_section(res),
+                           (_rate_cost_section(summary, head), _gains_section(res),
                             _scenarios_section(res)),
                            tuple(captions), (_schedule_section(res, schedule),), ("ch_alpha", "ch_self")))

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from ..options import Status
+from .headline import gain_of
 if TYPE_CHECKING:
     from ..spec import Problem
 
@@ -42,6 +43,11 @@ class DerivedNumbers:
     gearing_rigid: float
     lambda_reversal_r0: float
     lambda_flutter: float = math.inf
+
+    def summary(self) -> dict[str, float]:
+        """The summary keys these numbers are read back from (:func:`derived_numbers`)."""
+        return {k: getattr(self, k) for k in ("lambda_divergence", "lambda_divergence_effective",
+                                              "gearing_reversal_free", "gearing_rigid", "lambda_flutter")}
 
 
 @dataclass(frozen=True)
@@ -189,16 +195,11 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         j = order[pos] if s_sorted.size else np.zeros(0, dtype=int)
         hit = (s_lam[j] == b_lam) & s_ok[j] & np.isfinite(b_lift) if s_sorted.size else np.zeros(0, bool)
         diff = s_lift[j[hit]] - b_lift[hit]
-        at = b_lam[hit]
+        ext = gain_of(str(label), b_lam[hit], diff)
         rows.append(GainRow(
             gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
             first_reversal=first_reversal(b_lam, np.where(np.isfinite(b_stick), b_stick, 1.0) * b_lift),
-            mean_gain_N=float(diff.mean()) if diff.size else math.nan,
-            min_gain_N=float(diff.min()) if diff.size else math.nan,
-            points=int(diff.size),
+            mean_gain_N=float(diff.mean()) if diff.size else math.nan, min_gain_N=ext.minimum, points=int(diff.size),
             stick_reversed_from=float(reversed_at.min()) if reversed_at.size else math.nan,
-            max_gain_N=float(diff.max()) if diff.size else math.nan,
-            lambda_min_gain=float(at[np.argmin(diff)]) if diff.size else math.nan,
-            lambda_max_gain=float(at[np.argmax(diff)]) if diff.size else math.nan,
-        ))
+            max_gain_N=ext.maximum, lambda_min_gain=ext.min_at, lambda_max_gain=ext.max_at))
     return rows

@@ -33,7 +33,7 @@ from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
-from .document import Document, SurfaceRow, render, section
+from .document import Document, SurfaceRow, rate_cost_text, render, section
 from .headline import (PRESSURE, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
                        headline_summary, normal_rate_cost, table)
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
@@ -419,7 +419,7 @@ _EFFORT_NOTE = ("min-effort holds the roll at its target, so the gain is in effo
                 "(`gain_reference_held` in gains.csv).")
 
 
-def _schedule_section(res: WingResult, cont: Mapping[str, Any]) -> Section:
+def _schedule_section(res: WingResult, cont: Mapping[str, Any], head: Headline) -> Section:
     """Every ~10th point of the schedule with its gain over the best baseline; the cost of continuity."""
     p, gains, sched = res.problem, gains_table(res), schedule_table(res)
     effort = "effort_rad" in gains.columns
@@ -442,16 +442,8 @@ def _schedule_section(res: WingResult, cont: Mapping[str, Any]) -> Section:
     header = ("q [Pa]", "status", "roll [N m]", *(("effort [deg]", "best baseline effort [deg]") if effort else
                                                   ("best baseline [N m]",)), "gain",
               *(("gain (held)",) if effort else ()), "active")
-    cost, rate, text = cont["rate_cost"], cont["deflection_rate_deg_per_kPa"], ""
-    if isinstance(cost, dict):
-        unit, what = {"effort_deg": ("deg", "of effort added"), "roll_moment_Nm": ("N m", "of roll given up"),
-                      "lift_N": ("N", "of lift given up"),
-                      "root_bending_Nm": ("N m", "of root bending added")}[str(cost["output"])]
-        at = cost["dynamic_pressure_at_max_Pa"]
-        text = (f"Cost of continuity (`deflection_rate_deg_per_kPa` = {rate:.4g}): {_fmt(cost['total_given_up'])} "
-                f"{unit} {what} in total against the same schedule without the rate rows (the sum over the points), "
-                f"at most {_fmt(cost['max_given_up'])} {unit}" + (f" at q = {at:.5g} Pa" if at is not None else "") +
-                f"; per point: `pointwise_{cost['output']}` in schedule.csv.")
+    rate = cont["deflection_rate_deg_per_kPa"]
+    text = rate_cost_text(head.rate_cost, PRESSURE, f"`deflection_rate_deg_per_kPa` = {fmt(rate)}")
     at_q = cont["continuity_shortfall_dynamic_pressure_Pa"]
     guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")
     return section("Schedule", _EFFORT_NOTE if effort else "", table(header, rows), text,
@@ -483,7 +475,7 @@ def wing_report_markdown(res: WingResult, figures: bool = True) -> str:
         caps = tuple((f, WING_FIGURE_CAPTIONS[f] + (f". {note}" if note and f != "spanwise.png" else "")) for f in
                      WING_FIGURES)
     return render(Document(p.name, head, prose, validity, _wing_problem(res), _wing_surfaces(res),
-                           (_baselines_section(res), _schedule_section(res, cont)), caps,
+                           (_baselines_section(res), _schedule_section(res, cont, head)), caps,
                            surface_extra=("span (eta)",)))
 
 
