@@ -310,58 +310,52 @@ def _deflection_panel(ctx: _Ctx, ax: "Axes") -> None:
     _mark(ctx, ax)
 
 
-def _lift(ctx: _Ctx) -> "Figure":
-    """The lift of the schedule and of every baseline; the pointwise optimum (rate rows) and a min-effort target."""
+def _curves(ctx: _Ctx, y_of: Callable[[pd.DataFrame], np.ndarray], title: str, ylabel: str,
+            extra: tuple[tuple[str, str], ...] = (), label: str = "optimised schedule",
+            ylim: tuple[float, float] | None = None) -> "Figure":
+    """``y_of`` of every baseline and of the schedule (with the schedule's ``extra`` columns dashed) against x,
+    with the landmarks; the legend below the axes, or inside with a clipped ``ylim`` (then a line at 1)."""
     fig, (ax,) = _new_figure(ctx)
     groups = _baseline_groups(ctx.baselines)
-    for name, _, b in groups:
-        _plot(ctx, ax, b, _column(b, "lift_N"), lw=1.4, label=name)
+    vals = [_plot(ctx, ax, b, y_of(b), lw=1.4, label=name) for name, _, b in groups]
     s = ctx.schedule
-    for col, label in (("pointwise_lift_N", "pointwise optimum (no rate rows)"), ("lift_target_N", "lift target")):
+    for col, text in extra:
         if col in s.columns:
-            _plot(ctx, ax, s, _column(s, col), color="black", lw=1.2, ls="--", label=label)
-    _plot(ctx, ax, s, _column(s, "lift_N"), **_SCHEDULE_STYLE)
+            _plot(ctx, ax, s, _column(s, col), color="black", lw=1.2, ls="--", label=text)
+    vals.append(_plot(ctx, ax, s, y_of(s), **{**_SCHEDULE_STYLE, "label": label}))
+    if ylim is not None:
+        ax.axhline(1.0, color="0.6", lw=0.8)
     ax.axhline(0.0, color="0.3", lw=0.8)
     _mark(ctx, ax, reversal=True)
-    many = "" if "beta_deg" in s.columns else f", {len(ctx.problem.surfaces)} surfaces"
-    _finish(ctx, fig, [ax], f"lift at full stick{many}", "lift [N]")
-    _legend_below(ctx, fig, ax) if groups else _legend(ax)
+    if ylim is not None:
+        _ylim(ax, vals, *ylim)
+    _finish(ctx, fig, [ax], title, ylabel)
+    if groups and ylim is None:
+        _legend_below(ctx, fig, ax)
+    else:
+        _legend(ax)
     return fig
+
+
+def _lift(ctx: _Ctx) -> "Figure":
+    """The lift of the schedule and of every baseline; the pointwise optimum (rate rows) and a min-effort target."""
+    many = "" if "beta_deg" in ctx.schedule.columns else f", {len(ctx.problem.surfaces)} surfaces"
+    return _curves(ctx, lambda df: _column(df, "lift_N"), f"lift at full stick{many}", "lift [N]",
+                   (("pointwise_lift_N", "pointwise optimum (no rate rows)"), ("lift_target_N", "lift target")))
 
 
 def _lift_effectiveness(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure(ctx)
-    vals = []
-    for name, r, b in _baseline_groups(ctx.baselines):
-        vals.append(_plot(ctx, ax, b, _column(b, "L_eff"), lw=1.4, label=name))
-    s = ctx.schedule
-    stick = "L_eff_stick" in s.columns
-    y = _column(s, "L_eff_stick" if stick else "L_eff")
-    vals.append(_plot(ctx, ax, s, y, **{**_SCHEDULE_STYLE,
-                                        "label": "schedule, against its stick" if stick else "schedule"}))
-    ax.axhline(1.0, color="0.6", lw=0.8)
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax, reversal=True)
-    _ylim(ax, vals, -1.5, 3.0)
-    _finish(ctx, fig, [ax], f"lift effectiveness (e/c = {ctx.problem.section.e_over_c:g})",
-            "lift effectiveness L_eff")
-    _legend(ax)
-    return fig
+    stick = "L_eff_stick" in ctx.schedule.columns
+    return _curves(ctx, lambda df: _column(df, "L_eff_stick" if "L_eff_stick" in df.columns else "L_eff"),
+                   f"lift effectiveness (e/c = {ctx.problem.section.e_over_c:g})", "lift effectiveness L_eff",
+                   label="schedule, against its stick" if stick else "schedule", ylim=(-1.5, 3.0))
 
 
 def _control_power_fig(ctx: _Ctx) -> "Figure":
-    fig, (ax,) = _new_figure(ctx)
     travel = full_stick_travel(ctx.problem)
-    for name, r, b in _baseline_groups(ctx.baselines):
-        _plot(ctx, ax, b, _control_power(b, travel), lw=1.4, label=name)
-    _plot(ctx, ax, ctx.schedule, _control_power(ctx.schedule, travel), **_SCHEDULE_STYLE)
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    _mark(ctx, ax, reversal=True)
     t = f"{math.degrees(travel):.4g} deg" if math.isfinite(travel) else "not given"
-    _finish(ctx, fig, [ax], f"control power within the limits (full-stick TE travel {t})",
-            "lift / full-stick TE travel [N/deg]")
-    _legend_below(ctx, fig, ax)
-    return fig
+    return _curves(ctx, lambda df: _control_power(df, travel),
+                   f"control power within the limits (full-stick TE travel {t})", "lift / full-stick TE travel [N/deg]")
 
 
 def _control_power_theory(ctx: _Ctx) -> "Figure":

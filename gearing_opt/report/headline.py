@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 __all__ = ["fmt", "table", "Axis", "LAMBDA", "PRESSURE", "Gain", "Binding", "RateCost", "Headline", "gain_of", "binding_limits",
-           "ends_text", "headline_markdown", "headline_summary", "continuity_entry", "normal_rate_cost", "caveat"]
+           "ends_text", "grid_figures", "headline_markdown", "headline_summary", "continuity_entry", "normal_rate_cost", "caveat"]
 
 
 def fmt(x: Any, digits: int = 4) -> str:
@@ -280,6 +280,21 @@ def _rows(h: Headline) -> list[tuple[str, str, str]]:
                      f"{_small(rc.total, rc.tolerance)} in total",
                      f"at most {_small(rc.maximum, rc.tolerance)}{at} (against the schedule without the rate)"))
     return rows
+
+
+def grid_figures(axis: Axis, x: Any, status: Sequence[Any], value: Any, active: Sequence[Any],
+                 summary: Mapping[str, Any], at_key: str, tolerance: float) -> dict[str, Any]:
+    """The :class:`Headline` fields every kind computes alike from its grid ``x``: ``schedule_range`` and
+    ``points`` (of the optimal points with a finite ``value``), ``binding`` (``active``: names joined by ";"),
+    ``shortfall`` and ``shortfall_at`` (``summary[at_key]``), ``rate_cost`` (solver ``tolerance``)."""
+    value = np.asarray(value, float)
+    good = (np.asarray([str(v) for v in status]) == "optimal") & np.isfinite(value)
+    s, at = summary.get("continuity_shortfall"), summary.get(at_key)
+    return {"schedule_range": (float(value[good].min()), float(value[good].max())) if good.any() else (math.nan,
+                                                                                                     math.nan),
+            "points": (int(good.sum()), len(good)), "binding": binding_limits(x, active),
+            "shortfall": None if s is None else _f(s), "shortfall_at": None if at is None else _f(at),
+            "rate_cost": normal_rate_cost(summary.get("rate_cost"), axis, tolerance)}
 
 
 def headline_markdown(h: Headline) -> list[str]:

@@ -12,8 +12,8 @@ import pandas as pd
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
 from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, newton, number, render, section
-from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt,
-                       headline_summary, normal_rate_cost, table)
+from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt,
+                       grid_figures, headline_summary, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
 
@@ -374,9 +374,7 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
     elif basis.get("basis"):
         source += "; no viscous damping stated"
     lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    scale = float(np.nanmax(np.abs(lift), initial=0.0))
-    at = summary.get("continuity_shortfall_lambda")
-    good = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy() & np.isfinite(lift)
+    tol = max(1e-5 * float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)
     return Headline(
         axis=LAMBDA, low=vr.lambda_low if ok else math.nan, high=vr.lambda_high if ok else math.nan,
         ends_by=vr.ends_by, ends=ends, velocity=speed,  # type: ignore[arg-type]
@@ -386,14 +384,10 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
                                             "(`[limits] flutter_lambda`, `[inertia]`)",
         flutter_limit=marks.flutter_limit, reference="te", reversal_reference=marks.lambda_reversal_r0,
         reversal_basis="Eq. 7, the TE-only wing (r = 0), rigid servos", gain_quantity="lift", gain_unit="N",
-        schedule_range=(float(lift[good].min()), float(lift[good].max())) if good.any() else (math.nan, math.nan),
-        points=(int(good.sum()), len(schedule)),
         gains=tuple(Gain(g.gearing, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
                     for g in gains),
-        binding=binding_limits(schedule["lambda"].to_numpy(float), schedule["active_constraints"].tolist()),
-        shortfall=None if summary.get("continuity_shortfall") is None else _f(summary["continuity_shortfall"]),
-        shortfall_at=None if at is None else _f(at),
-        rate_cost=normal_rate_cost(summary.get("rate_cost"), LAMBDA, max(1e-5 * scale, 1e-9)))
+        **grid_figures(LAMBDA, schedule["lambda"].to_numpy(float), schedule["status"].tolist(), lift,
+                       schedule["active_constraints"].tolist(), summary, "continuity_shortfall_lambda", tol))
 
 
 def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,

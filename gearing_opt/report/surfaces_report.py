@@ -24,8 +24,8 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
 from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, rate_cost_text, render, section
-from .headline import (LAMBDA, Gain, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
-                       headline_summary, normal_rate_cost, table)
+from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt, gain_of,
+                       grid_figures, headline_summary, table)
 from .tables import first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
 
@@ -213,9 +213,7 @@ def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headli
     ok = vr["lambda_high"] is not None
     u = {float(lv): float(v) for lv, v in zip(p.lambdas, p.velocity)}
     lift = res.output("lift")
-    good = np.array([st == Status.OPTIMAL for st in res.status]) & np.isfinite(lift)
     lf = m.lambda_flutter
-    at = summary.get("continuity_shortfall_lambda")
     return Headline(
         axis=LAMBDA, low=float(vr["lambda_low"]) if ok else math.nan, high=float(vr["lambda_high"]) if ok else math.nan,
         ends_by=vr["ends_by"], velocity=(u[vr["lambda_low"]], u[vr["lambda_high"]]) if ok else None,
@@ -229,14 +227,10 @@ def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headli
         flutter_limit=m.flutter_limit, reference=p.reference, reversal_reference=m.lambda_reversal_r0,
         reversal_basis="every other surface at rest, rigid servo (Eq. 7 for a TE reference)",
         gain_quantity="lift", gain_unit="N",
-        schedule_range=(float(lift[good].min()), float(lift[good].max())) if good.any() else (math.nan, math.nan),
-        points=(int(good.sum()), len(res.status)),
         gains=tuple(Gain(g.baseline, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
                     for g in surfaces_gains(res)),
-        binding=binding_limits(p.lambdas, [";".join(a) for a in res.active]),
-        shortfall=summary.get("continuity_shortfall"), shortfall_at=None if at is None else float(at),
-        rate_cost=normal_rate_cost(summary.get("rate_cost"), LAMBDA,
-                                   1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)))
+        **grid_figures(LAMBDA, p.lambdas, res.status, lift, [";".join(a) for a in res.active], summary,
+                       "continuity_shortfall_lambda", 1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)))
 
 
 def _unlimited_sentence(res: SurfacesResult) -> str:

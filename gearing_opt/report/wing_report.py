@@ -34,8 +34,8 @@ from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
 from .document import Document, SurfaceRow, rate_cost_text, render, section
-from .headline import (PRESSURE, Headline, binding_limits, caveat, continuity_entry, ends_text, fmt, gain_of,
-                       headline_summary, normal_rate_cost, table)
+from .headline import (PRESSURE, Headline, caveat, continuity_entry, ends_text, fmt, gain_of,
+                       grid_figures, headline_summary, table)
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
 
 Section = tuple[str, tuple[str, ...]]
@@ -321,9 +321,7 @@ def wing_headline(res: WingResult, summary: Mapping[str, Any]) -> Headline:
     quantity, unit, gains = _baseline_gains(res)
     value = (np.sum(np.abs(np.degrees(np.stack([res.schedule.output(n) for n in p.model.names], axis=1))), axis=1)
              if quantity == "effort" else res.schedule.output("roll_moment"))
-    good = np.array([st == "optimal" for st in res.schedule.status_values()]) & np.isfinite(value)
     ref = next((b for b in res.baselines if b.label == f"{p.reference} alone"), None)
-    at = summary.get("continuity_shortfall_dynamic_pressure_Pa")
     roll = res.schedule.output("roll_moment")
     return Headline(
         axis=PRESSURE, low=float(lo) if ok else math.nan, high=float(hi) if ok else math.nan, ends_by=vr["ends_by"],
@@ -340,13 +338,10 @@ def wing_headline(res: WingResult, summary: Mapping[str, Any]) -> Headline:
         flutter_limit=flim, reference=p.reference,
         reversal_reference=math.inf if ref is None else float(ref.reversal_pressure),
         reversal_basis="roll reversal, every other surface at rest", gain_quantity=quantity, gain_unit=unit,
-        schedule_range=(float(value[good].min()), float(value[good].max())) if good.any() else (math.nan, math.nan),
-        points=(int(good.sum()), len(p.q)),
         gains=tuple(gain_of(b.label, p.q, g) for b, g in zip(res.baselines, gains)),
-        binding=binding_limits(p.q, [";".join(a) for a in res.schedule.active]),
-        shortfall=summary.get("continuity_shortfall"), shortfall_at=None if at is None else float(at),
-        rate_cost=normal_rate_cost(summary.get("rate_cost"), PRESSURE,
-                                   1e-6 * max(float(np.nanmax(np.abs(roll), initial=0.0)), 1e-9)))
+        **grid_figures(PRESSURE, p.q, list(res.schedule.status_values()), value,
+                       [";".join(a) for a in res.schedule.active], summary, "continuity_shortfall_dynamic_pressure_Pa",
+                       1e-6 * max(float(np.nanmax(np.abs(roll), initial=0.0)), 1e-9)))
 
 
 def flutter_sentence(res: WingResult) -> str:
