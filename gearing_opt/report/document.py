@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from .headline import Axis, Headline, RateCost, fmt, headline_markdown, table
 
 __all__ = ["SurfaceRow", "Document", "render", "section", "count", "number", "deg", "newton", "point",
-           "surface_table", "gain_table", "GAIN_HEADER", "rate_cost_text", "GAINS_TEXT"]
+           "surface_table", "gain_table", "GAIN_HEADER", "rate_cost_text", "GAINS_TEXT", "frame_table"]
 
 
 def count(values: Iterable[str]) -> dict[str, int]:
@@ -112,6 +112,14 @@ def rate_cost_text(rc: RateCost | None, axis: Axis, rate: str) -> str:
             f"{small(rc.total)} {rc.unit} of {rc.quantity.rsplit('_', 1)[0].replace('_', ' ')} in total against the "
             f"same schedule without the rate rows (the sum over the grid points), at most {small(rc.maximum)} "
             f"{rc.unit}{at}; per point: `pointwise_{rc.quantity}` in schedule.csv.")
+
+
+def frame_table(frame: Any, columns: Mapping[str, str], rows: Sequence[int] | None = None, digits: int = 4) -> str:
+    """The ``columns`` of a table (``pandas.DataFrame``) under their headers (column -> header; absent columns left
+    out), at the row positions ``rows`` (every row by default)."""
+    cols = {c: h for c, h in columns.items() if c in frame.columns}
+    sub = frame[list(cols)] if rows is None else frame[list(cols)].iloc[list(rows)]
+    return table(list(cols.values()), sub.itertuples(index=False), digits)
 
 
 def section(heading: str, *blocks: str) -> tuple[str, tuple[str, ...]]:

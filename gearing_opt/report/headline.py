@@ -38,10 +38,10 @@ def fmt(x: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def table(header: Sequence[str], rows: Any) -> str:
+def table(header: Sequence[str], rows: Any, digits: int = 4) -> str:
     """A Markdown table; each cell through :func:`fmt`."""
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
+    lines += ["| " + " | ".join(fmt(v, digits) for v in row) + " |" for row in rows]
     return "\n".join(lines)
 
 

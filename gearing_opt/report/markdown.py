@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
-from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, newton, number, render, section
+from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, newton, number, render, section
 from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt,
                        grid_figures, headline_summary, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
@@ -173,15 +173,14 @@ def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str,
 def _schedule(schedule: pd.DataFrame) -> Section:
     if len(schedule) > 60:
         return section("Schedule")
-    cols = [c for c in ("lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg",
-                        "lift_N", "pointwise_lift_N", "L_eff", "L_eff_stick", "status", "active_constraints")
-            if c in schedule.columns]
     quiet = int(((schedule["status"] == "optimal") & schedule["r"].isna()).sum()) if "r" in schedule.columns else 0
     note = (f"`r`, `L_eff` and `L_eff_stick` are — at {quiet} solved point(s) where the TE deflection |beta| is "
             f"below {REFERENCE_FRACTION:.0%} of its full-stick travel: a ratio over it would jump where the "
             "schedule does not; read the schedule there as its commands per unit stick (`beta_cmd_deg`, "
             "`gamma_cmd_deg`)." if quiet else "")
-    return section("Schedule", note, table(cols, [[row[c] for c in cols] for _, row in schedule.iterrows()]))
+    cols = ("lambda", "velocity_m_s", "r", "beta_deg", "gamma_deg", "beta_cmd_deg", "gamma_cmd_deg", "lift_N",
+            "pointwise_lift_N", "L_eff", "L_eff_stick", "status", "active_constraints")
+    return section("Schedule", note, frame_table(schedule, {c: c for c in cols}))
 
 
 def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,

@@ -23,7 +23,7 @@ from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
-from .document import GAINS_TEXT, Document, SurfaceRow, count, gain_table, rate_cost_text, render, section
+from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, rate_cost_text, render, section
 from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt, gain_of,
                        grid_figures, headline_summary, table)
 from .tables import first_reversal
@@ -199,11 +199,10 @@ def _surface_rows(res: SurfacesResult) -> tuple[SurfaceRow, ...]:
 
 def _schedule_section(res: SurfacesResult, schedule: pd.DataFrame) -> Section:
     names, ref = res.problem.names, res.problem.reference
-    header = ["lambda", "lift [N]", *(f"{n} [deg]" for n in names), *(f"{n} gearing" for n in names if n != ref),
-              "status", "binding"]
-    rows = [[r["lambda"], r["lift_N"], *(r[f"{n}_deg"] for n in names), *(r[f"{n}_gearing"] for n in names if n != ref),
-             r["status"], str(r["active_constraints"]).replace(";", ", ") or "-"] for _, r in schedule.iterrows()]
-    return section("Schedule", table(header, rows))
+    binding = [str(a).replace(";", ", ") or "-" for a in schedule["active_constraints"]]
+    return section("Schedule", frame_table(schedule.assign(binding=binding), {
+        "lambda": "lambda", "lift_N": "lift [N]", **{f"{n}_deg": f"{n} [deg]" for n in names},
+        **{f"{n}_gearing": f"{n} gearing" for n in names if n != ref}, "status": "status", "binding": "binding"}))
 
 
 def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headline:

@@ -33,7 +33,7 @@ from ..optimise.margin import valid_range
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
-from .document import Document, SurfaceRow, rate_cost_text, render, section
+from .document import Document, SurfaceRow, frame_table, rate_cost_text, render, section
 from .headline import (PRESSURE, Headline, caveat, continuity_entry, ends_text, fmt, gain_of,
                        grid_figures, headline_summary, table)
 from .validity import BASELINE_RATE_NOTE, caption_note, continuity_sentence, shortfall_sentence
@@ -416,32 +416,25 @@ _EFFORT_NOTE = ("min-effort holds the roll at its target, so the gain is in effo
 
 def _schedule_section(res: WingResult, cont: Mapping[str, Any], head: Headline) -> Section:
     """Every ~10th point of the schedule with its gain over the best baseline; the cost of continuity."""
-    p, gains, sched = res.problem, gains_table(res), schedule_table(res)
+    p, gains = res.problem, gains_table(res)
     effort = "effort_rad" in gains.columns
-
-    def best(col: str, i: int) -> str:
-        return f" ({gains[col][i]})" if gains[col][i] else ""
-
+    extra = ({"effort_deg": np.degrees(gains["effort_rad"]), "best_effort_deg": np.degrees(gains["best_baseline_effort_rad"]),
+              "gain_reference_held": gains["gain_reference_held"], "held_baseline": gains["best_baseline_reference_held"]}
+             if effort else {"best_baseline_roll_Nm": gains["best_baseline_roll_Nm"]})
+    frame = schedule_table(res).assign(best_baseline=gains["best_baseline"], gain=gains["gain"], **extra)
     n = p.q.shape[0]
     step = max(1, n // 10)
-    rows = []
-    for i in list(range(0, n, step)) + ([n - 1] if (n - 1) % step else []):
-        cells = ([_fmt(math.degrees(float(gains["effort_rad"][i]))),
-                  _fmt(math.degrees(float(gains["best_baseline_effort_rad"][i]))) + best("best_baseline", i)]
-                 if effort else [_fmt(float(gains["best_baseline_roll_Nm"][i])) + best("best_baseline", i)])
-        cells.append(_fmt(float(gains["gain"][i])))
-        if effort:
-            cells.append(_fmt(float(gains["gain_reference_held"][i])) + best("best_baseline_reference_held", i))
-        rows.append((f"{p.q[i]:.5g}", sched["status"][i], _fmt(float(sched["roll_moment_Nm"][i])), *cells,
-                     sched["active_constraints"][i] or "—"))
-    header = ("q [Pa]", "status", "roll [N m]", *(("effort [deg]", "best baseline effort [deg]") if effort else
-                                                  ("best baseline [N m]",)), "gain",
-              *(("gain (held)",) if effort else ()), "active")
+    rows = list(range(0, n, step)) + ([n - 1] if (n - 1) % step else [])
+    columns = {"dynamic_pressure_Pa": "q [Pa]", "status": "status", "roll_moment_Nm": "roll [N m]",
+               "effort_deg": "effort [deg]", "best_effort_deg": "best baseline effort [deg]",
+               "best_baseline_roll_Nm": "best baseline [N m]", "best_baseline": "best baseline", "gain": "gain",
+               "gain_reference_held": "gain (held)", "held_baseline": "best baseline (held)",
+               "active_constraints": "active"}
     rate = cont["deflection_rate_deg_per_kPa"]
     text = rate_cost_text(head.rate_cost, PRESSURE, f"`deflection_rate_deg_per_kPa` = {fmt(rate)}")
     at_q = cont["continuity_shortfall_dynamic_pressure_Pa"]
     guard = shortfall_sentence(cont, "" if at_q is None else f"q = {float(at_q):.5g} Pa")
-    return section("Schedule", _EFFORT_NOTE if effort else "", table(header, rows), text,
+    return section("Schedule", _EFFORT_NOTE if effort else "", frame_table(frame, columns, rows, 5), text,
                    guard if p.between_points or rate is not None else "",
                    "Roll moments are for one half-wing, about the root chord line, for an antisymmetric deflection "
                    "(the aircraft's rolling moment is twice this). Strip theory ignores the spanwise induced downwash "
