@@ -24,9 +24,8 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
 from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, rate_cost_text, render, section
-from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt, gain_of,
-                       grid_figures, headline_summary, table)
-from .tables import first_reversal
+from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures, headline_summary, table)
+from .tables import gain_stats
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
 
 Section = tuple[str, tuple[str, ...]]
@@ -71,23 +70,13 @@ def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
     """The schedule's lift against every baseline of ``res``, in the baselines' order."""
     p = res.problem
     lam = p.lambdas
-    lift = res.output("lift")
-    ok = np.array([st == Status.OPTIMAL for st in res.status]) & np.isfinite(lift)
+    lift = np.where([st == Status.OPTIMAL for st in res.status], res.output("lift"), np.nan)
     out = []
-    for k, b in enumerate(res.baselines):
+    for b in res.baselines:
         g = dict(zip(b.inputs, (float(v) for v in b.direction)))
-        bl = b.output("lift")
-        both = ok & np.isfinite(bl)
-        diff = lift[both] - bl[both]
-        rev = lam[b.stick < 0]
-        ext = gain_of(b.label, lam, np.where(both, lift - bl, np.nan))
         out.append(SurfacesGain(baseline=b.label, gearing=g, r=0.0 if b.label == f"{p.reference} alone" else None,
                                 lambda_reversal=gearing_reversal_lambda(p, g, res.lambda_divergence),
-                                first_reversal=first_reversal(lam, np.where(np.isfinite(b.stick), b.stick, 1.0) * bl),
-                                stick_reversed_from=float(rev.min()) if rev.size else math.nan,
-                                mean_gain_N=float(diff.mean()) if diff.size else math.nan,
-                                min_gain_N=float(diff.min()) if diff.size else math.nan, points=int(diff.size),
-                                max_gain_N=ext.maximum, lambda_min_gain=ext.min_at, lambda_max_gain=ext.max_at))
+                                **gain_stats(lam, lift, b.output("lift"), b.stick)))
     return out
 
 

@@ -19,7 +19,7 @@ from .headline import gain_of
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["DerivedNumbers", "GainRow", "derived_numbers", "gain_rows", "first_reversal", "gearing_label"]
+__all__ = ["DerivedNumbers", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
 
 
 @dataclass(frozen=True)
@@ -160,6 +160,19 @@ def first_reversal(lam: np.ndarray, lift: np.ndarray) -> float:
     return math.nan
 
 
+def gain_stats(lam: np.ndarray, lift: np.ndarray, base_lift: np.ndarray, stick: np.ndarray) -> dict[str, Any]:
+    """The :class:`GainRow` fields of one baseline on the grid ``lam`` (sorted): ``lift`` the schedule's (nan where
+    it does not count), ``base_lift`` and ``stick`` the baseline's; gains where both lifts are finite."""
+    both = np.isfinite(lift) & np.isfinite(base_lift)
+    diff, rev = lift[both] - base_lift[both], lam[stick < 0]
+    ext = gain_of("", lam[both], diff)
+    return {"first_reversal": first_reversal(lam, np.where(np.isfinite(stick), stick, 1.0) * base_lift),
+            "stick_reversed_from": float(rev.min()) if rev.size else math.nan,
+            "mean_gain_N": float(diff.mean()) if diff.size else math.nan, "min_gain_N": ext.minimum,
+            "points": int(diff.size), "max_gain_N": ext.maximum, "lambda_min_gain": ext.min_at,
+            "lambda_max_gain": ext.max_at}
+
+
 def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame) -> list[GainRow]:
     """The schedule's lift against every baseline in ``baselines`` (order of first appearance).
 
@@ -174,7 +187,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         return rows
     s_lam = schedule["lambda"].to_numpy(float)
     s_lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    s_ok = (schedule["status"].astype(str).to_numpy() == Status.OPTIMAL) & np.isfinite(s_lift)
+    s_lift = np.where(schedule["status"].astype(str).to_numpy() == Status.OPTIMAL, s_lift, np.nan)
     order = np.argsort(s_lam, kind="stable")
     s_sorted = s_lam[order]
     labels = np.array([gearing_label(g) for g in baselines["gearing"].tolist()], dtype=object)
@@ -189,17 +202,9 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         sel = sel[np.argsort(b_lam_all[sel], kind="stable")]
         b_lam, b_lift = b_lam_all[sel], b_lift_all[sel]
         r = float(b_r_all[sel[0]])
-        b_stick = b_stick_all[sel]
-        reversed_at = b_lam[b_stick < 0]
         pos = np.clip(np.searchsorted(s_sorted, b_lam), 0, max(s_sorted.size - 1, 0))
         j = order[pos] if s_sorted.size else np.zeros(0, dtype=int)
-        hit = (s_lam[j] == b_lam) & s_ok[j] & np.isfinite(b_lift) if s_sorted.size else np.zeros(0, bool)
-        diff = s_lift[j[hit]] - b_lift[hit]
-        ext = gain_of(str(label), b_lam[hit], diff)
-        rows.append(GainRow(
-            gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
-            first_reversal=first_reversal(b_lam, np.where(np.isfinite(b_stick), b_stick, 1.0) * b_lift),
-            mean_gain_N=float(diff.mean()) if diff.size else math.nan, min_gain_N=ext.minimum, points=int(diff.size),
-            stick_reversed_from=float(reversed_at.min()) if reversed_at.size else math.nan,
-            max_gain_N=ext.maximum, lambda_min_gain=ext.min_at, lambda_max_gain=ext.max_at))
+        at = np.where(s_lam[j] == b_lam, s_lift[j], np.nan) if s_sorted.size else np.full(b_lam.shape, np.nan)
+        rows.append(GainRow(gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
+                            **gain_stats(b_lam, at, b_lift, b_stick_all[sel])))
     return rows
