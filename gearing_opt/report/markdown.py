@@ -12,7 +12,7 @@ import pandas as pd
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
 from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, newton, number, render, section
-from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt,
+from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt,
                        grid_figures, headline_summary, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
@@ -383,8 +383,7 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
                                             "(`[limits] flutter_lambda`, `[inertia]`)",
         flutter_limit=marks.flutter_limit, reference="te", reversal_reference=marks.lambda_reversal_r0,
         reversal_basis="Eq. 7, the TE-only wing (r = 0), rigid servos", gain_quantity="lift", gain_unit="N",
-        gains=tuple(Gain(g.gearing, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
-                    for g in gains),
+        gains=tuple(g.gain(g.gearing) for g in gains),
         **grid_figures(LAMBDA, schedule["lambda"].to_numpy(float), schedule["status"].tolist(), lift,
                        schedule["active_constraints"].tolist(), summary, "continuity_shortfall_lambda", tol))
 

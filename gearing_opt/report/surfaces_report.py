@@ -24,8 +24,8 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
 from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, rate_cost_text, render, section
-from .headline import (LAMBDA, Gain, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures, headline_summary, table)
-from .tables import gain_stats
+from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures, headline_summary, table)
+from .tables import GainFigures, gain_stats
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
 
 Section = tuple[str, tuple[str, ...]]
@@ -34,36 +34,14 @@ __all__ = ["surfaces_landmarks", "reversal_lambda_reference_only", "surfaces_sum
            "continuity_summary", "surfaces_headline", "SurfacesGain", "surfaces_gains", "robust_summary", "shortfall_summary"]
 
 
-@dataclass(frozen=True)
-class SurfacesGain:
-    """The schedule against one fixed-gearing baseline of an n-surface result.
-
-    Attributes
-    ----------
-    baseline : str                 its label (``baselines.csv``)
-    gearing : dict[str, float]     actual-deflection ratios by surface [-]
-    r : float or None              0.0 for the reference alone (index.csv's r = 0 gains), else None
-    lambda_reversal : float        closed-form lambda_REV of the gearing, inf if none below divergence [-]
-    first_reversal : float         first grid lambda where ``stick * lift_N`` <= 0 after positive, nan if none [-]
-    stick_reversed_from : float    first grid lambda flown with ``stick = -1``, nan if never [-]
-    mean_gain_N, min_gain_N : float   mean and least L_schedule - L_baseline [N] over the points compared
-    points : int                   grid points where the schedule is optimal and both lifts are finite
-    max_gain_N : float             largest L_schedule - L_baseline [N]
-    lambda_min_gain, lambda_max_gain : float   where the least and largest gain are [-]
-    """
+@dataclass(frozen=True, kw_only=True)
+class SurfacesGain(GainFigures):
+    """An n-surface baseline's gains: ``baseline`` its label (``baselines.csv``), ``gearing`` its actual-deflection
+    ratios by surface [-], ``r`` 0.0 for the reference alone (index.csv's r = 0 gains), else None."""
 
     baseline: str
     gearing: dict[str, float]
     r: float | None
-    lambda_reversal: float
-    first_reversal: float
-    stick_reversed_from: float
-    mean_gain_N: float
-    min_gain_N: float
-    points: int
-    max_gain_N: float = math.nan
-    lambda_min_gain: float = math.nan
-    lambda_max_gain: float = math.nan
 
 
 def surfaces_gains(res: SurfacesResult) -> list[SurfacesGain]:
@@ -215,8 +193,7 @@ def surfaces_headline(res: SurfacesResult, summary: Mapping[str, Any]) -> Headli
         flutter_limit=m.flutter_limit, reference=p.reference, reversal_reference=m.lambda_reversal_r0,
         reversal_basis="every other surface at rest, rigid servo (Eq. 7 for a TE reference)",
         gain_quantity="lift", gain_unit="N",
-        gains=tuple(Gain(g.baseline, g.min_gain_N, g.lambda_min_gain, g.max_gain_N, g.lambda_max_gain)
-                    for g in surfaces_gains(res)),
+        gains=tuple(g.gain(g.baseline) for g in surfaces_gains(res)),
         **grid_figures(LAMBDA, p.lambdas, res.status, lift, [";".join(a) for a in res.active], summary,
                        "continuity_shortfall_lambda", 1e-6 * max(float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)))
 

@@ -15,11 +15,11 @@ import numpy as np
 import pandas as pd
 
 from ..options import Status
-from .headline import gain_of
+from .headline import Gain, gain_of
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["DerivedNumbers", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
+__all__ = ["DerivedNumbers", "GainFigures", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
 
 
 @dataclass(frozen=True)
@@ -50,28 +50,23 @@ class DerivedNumbers:
                                               "gearing_reversal_free", "gearing_rigid", "lambda_flutter")}
 
 
-@dataclass(frozen=True)
-class GainRow:
-    """The schedule against one fixed-gearing baseline.
+@dataclass(frozen=True, kw_only=True)
+class GainFigures:
+    """The schedule against one fixed-gearing baseline (:func:`gain_stats`), every kind's fields.
 
     Attributes
     ----------
-    gearing : str            the baseline's label as in ``baselines.csv`` (``0``, ``reversal-free``, ...)
-    r : float                its actual gearing [-]
-    lambda_reversal : float  lambda_REV(r) (Eq. 7, rigid servos); inf where it never reverses at q > 0 [-]
-    first_reversal : float   first grid lambda where the baseline's TE-down lift (``stick * lift_N``) <= 0,
-                             interpolated, nan if none [-]
-    stick_reversed_from : float  first grid lambda where the baseline reverses its stick (``stick = -1``),
-                                 nan if it never does [-]
-    mean_gain_N, min_gain_N : float  mean and minimum of L_schedule - L_baseline over the grid
-                                     points where both are defined [N]
+    lambda_reversal : float  the gearing's closed-form lambda_REV (Eq. 7 on a te/le section, rigid servos); inf
+                             where it never reverses at q > 0 (below divergence) [-]
+    first_reversal : float   first grid lambda where the baseline's lift in its rigid sense (``stick * lift_N``)
+                             is <= 0 after positive, interpolated, nan if none [-]
+    stick_reversed_from : float  first grid lambda flown with the stick reversed (``stick = -1``), nan if never [-]
+    mean_gain_N, min_gain_N, max_gain_N : float   mean, least and largest L_schedule - L_baseline over the grid
+                                                  points where the schedule is optimal and both lifts finite [N]
     points : int             number of grid points compared
-    max_gain_N : float       largest L_schedule - L_baseline there [N]
     lambda_min_gain, lambda_max_gain : float   the grid lambdas of the least and largest gain [-]
     """
 
-    gearing: str
-    r: float
     lambda_reversal: float
     first_reversal: float
     mean_gain_N: float
@@ -81,6 +76,19 @@ class GainRow:
     max_gain_N: float = math.nan
     lambda_min_gain: float = math.nan
     lambda_max_gain: float = math.nan
+
+    def gain(self, baseline: str) -> Gain:
+        """The headline's :class:`~.headline.Gain` of these figures."""
+        return Gain(baseline, self.min_gain_N, self.lambda_min_gain, self.max_gain_N, self.lambda_max_gain)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GainRow(GainFigures):
+    """A te/le baseline's gains: ``gearing`` its label as in ``baselines.csv`` (``0``, ``reversal-free``, ...),
+    ``r`` its actual gearing [-]."""
+
+    gearing: str
+    r: float
 
 
 def gearing_label(value: Any) -> str:
