@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
-from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, newton, number, render, section
+from .document import GAINS_TEXT, Document, frame_table, rate_cost_text, SurfaceRow, count, gain_table, newton, number, render, section
 from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt,
                        grid_figures, headline_summary, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
@@ -125,7 +125,7 @@ def _rate_key(problem: "Problem") -> str:
     return " and ".join(keys) or "the rate"
 
 
-def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any], head: Headline) -> Section:
     """With a rate (``deflection_rate_deg`` or ``rate_limit``): what the rate costs against the schedule without
     the rate rows (lift; min-effort: LE deflection, its lift being held at the target); with any coupling rows the
     continuity guard's sentence (:func:`~.validity.shortfall_sentence`, where s* > 0)."""
@@ -140,28 +140,24 @@ def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str,
     lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
     given = ((pd.to_numeric(schedule["pointwise_lift_N"], errors="coerce").to_numpy(float) - lift)[ok]
              if "pointwise_lift_N" in schedule.columns else np.full(lam.shape, np.nan))
-    total, most = _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N"))
     floor = max(1e-5 * float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs agree to ~1e-6 relative
-    total = 0.0 if abs(total) <= floor * max(len(lam), 1) else total  # solver noise, either sign
-    gives = math.isfinite(most) and most > floor
-    where = (f", at most {newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}" if gives
-             else " (nothing beyond the solver's tolerance)")
     rate = _rate_key(problem)
+    text = rate_cost_text(head.rate_cost, LAMBDA, rate)
     if "total_effort_added_deg" in cost:
+        total, most = _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N"))
+        total = 0.0 if abs(total) <= floor * max(len(lam), 1) else total  # solver noise, either sign
+        where = f", at most {newton(most)} N at lambda = {fmt(_f(cost.get('lambda_at_max')))}"
         e_total, e_most = _f(cost.get("total_effort_added_deg")), _f(cost.get("max_effort_added_deg"))
         e_tol = 1e-6  # deg: the two LPs' agreement
         e_total = 0.0 if abs(e_total) <= e_tol * max(len(lam), 1) else e_total
         effort = (f"needs {fmt(e_total)} deg more |LE deflection| in total, at most {fmt(e_most)} deg at lambda = "
                   f"{fmt(_f(cost.get('lambda_at_max_effort')))}," if math.isfinite(e_most) and e_most > e_tol
                   else "needs no more |LE deflection|")
-        lifted = f"gives up {newton(total)} N of lift{where}" if gives else "gives up no lift"
+        lifted = f"gives up {newton(total)} N of lift{where}" if math.isfinite(most) and most > floor else \
+            "gives up no lift"
         text = (f"With {rate} the min-effort schedule (lift at least the target where reachable) {effort} and "
                 f"{lifted} against the same schedule without the rate rows (sums over the grid points; differences "
                 "within the solver's tolerance count as none).")
-    else:
-        text = (f"With {rate} the schedule gives up {newton(total)} N of lift in total against the same schedule "
-                f"without the rate rows (`pointwise_lift_N`: between-point rows kept; the sum over the grid points)"
-                f"{where}.")
     rows = [(lv, g) for lv, g in zip(lam, given) if math.isfinite(g) and g > floor]
     per = (f"Grid points that give up more than {floor:.2g} N (solver tolerance):\n\n"
            + table(["lambda", "lift given up [N]"], rows) if 0 < len(rows) <= 60 else
@@ -213,7 +209,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
     return render(Document(
         problem.name, head, prose, validity.strip(), tuple(lines), rows,
         (_derived(derived, problem), _gains(problem, schedule, gains, summary), _status(schedule, summary),
-         _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary), _friction(schedule, summary),
+         _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary, head), _friction(schedule, summary),
          _linear_comparison(schedule, summary)),
         tuple((n, f"{c}.") for n, c in figures), (_schedule(schedule), section("Files", files))))
 

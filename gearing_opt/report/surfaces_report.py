@@ -279,6 +279,6 @@ def surfaces_report_markdown(res: SurfacesResult, schedule: pd.DataFrame,
                f"{fmt(sec.k_alpha)} N m/rad, e/c {fmt(sec.e_over_c)}, C_l_alpha {fmt(sec.cl_alpha)} /rad, C_m_alpha "
                f"{fmt(sec.cm_alpha)} /rad.\n- Statuses: {', '.join(f'{k} {v}' for k, v in count(res.status).items())}.")
     return render(Document(p.name, head, prose, validity + _unlimited_sentence(res), problem, _surface_rows(res),
-                           (_rate_cost_section(summary, head), _gains_section(res),
-                            _scenarios_section(res)),
-                           tuple(captions), (_schedule_section(res, schedule),), ("ch_alpha", "ch_self")))
+                           (_rate_cost_section(summary, head),), tuple(captions),
+                           (_gains_section(res), _scenarios_section(res), _schedule_section(res, schedule)),
+                           ("ch_alpha", "ch_self")))
