@@ -419,9 +419,9 @@ def _schedule_section(res: WingResult, cont: Mapping[str, Any], head: Headline) 
     p, gains = res.problem, gains_table(res)
     effort = "effort_rad" in gains.columns
     extra = ({"effort_deg": np.degrees(gains["effort_rad"]), "best_effort_deg": np.degrees(gains["best_baseline_effort_rad"]),
-              "gain_reference_held": gains["gain_reference_held"], "held_baseline": gains["best_baseline_reference_held"]}
+              "gain_reference_held": gains["gain_reference_held"], "held_baseline": gains["best_baseline_reference_held"].replace("", "—")}
              if effort else {"best_baseline_roll_Nm": gains["best_baseline_roll_Nm"]})
-    frame = schedule_table(res).assign(best_baseline=gains["best_baseline"], gain=gains["gain"], **extra)
+    frame = schedule_table(res).assign(best_baseline=gains["best_baseline"].replace("", "—"), gain=gains["gain"], **extra)
     n = p.q.shape[0]
     step = max(1, n // 10)
     rows = list(range(0, n, step)) + ([n - 1] if (n - 1) % step else [])
