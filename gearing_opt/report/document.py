@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
-from .headline import Axis, Headline, RateCost, fmt, headline_markdown, table
+from .headline import Axis, Headline, RateCost, fmt, headline_markdown, number, table
 
 __all__ = ["SurfaceRow", "Document", "render", "section", "count", "number", "deg", "newton", "point",
            "surface_table", "gain_table", "GAIN_HEADER", "rate_cost_text", "GAINS_TEXT", "frame_table"]
@@ -26,14 +26,6 @@ def count(values: Iterable[str]) -> dict[str, int]:
     for v in values:
         out[v] = out.get(v, 0) + 1
     return out
-
-
-def number(x: Any) -> float:
-    """``x`` as a float, nan where it is None or not a number."""
-    try:
-        return math.nan if x is None else float(x)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def deg(x: float | None, none: str = "—") -> str:

@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["fmt", "table", "Axis", "LAMBDA", "PRESSURE", "Gain", "Binding", "RateCost", "Headline", "gain_of", "binding_limits",
+__all__ = ["fmt", "number", "table", "Axis", "LAMBDA", "PRESSURE", "Gain", "Binding", "RateCost", "Headline", "gain_of", "binding_limits",
            "ends_text", "grid_figures", "headline_markdown", "headline_summary", "continuity_entry", "normal_rate_cost", "caveat"]
 
 
@@ -155,12 +155,12 @@ def normal_rate_cost(cost: Any, axis: Axis, tolerance: float = 0.0) -> RateCost 
         return None
     if "output" in cost:
         unit = {"effort_deg": "deg", "lift_N": "N"}.get(str(cost["output"]), "N m")
-        return RateCost(str(cost["output"]), unit, _f(cost.get("total_given_up")), _f(cost.get("max_given_up")),
+        return RateCost(str(cost["output"]), unit, number(cost.get("total_given_up")), number(cost.get("max_given_up")),
                         cost.get("dynamic_pressure_at_max_Pa"), tolerance)
     if "total_effort_added_deg" in cost:
-        return RateCost("effort_deg", "deg", _f(cost.get("total_effort_added_deg")),
-                        _f(cost.get("max_effort_added_deg")), cost.get("lambda_at_max_effort"), 1e-6)
-    return RateCost("lift_N", "N", _f(cost.get("total_lift_given_up_N")), _f(cost.get("max_lift_given_up_N")),
+        return RateCost("effort_deg", "deg", number(cost.get("total_effort_added_deg")),
+                        number(cost.get("max_effort_added_deg")), cost.get("lambda_at_max_effort"), 1e-6)
+    return RateCost("lift_N", "N", number(cost.get("total_lift_given_up_N")), number(cost.get("max_lift_given_up_N")),
                     cost.get("lambda_at_max"), tolerance)
 
 
@@ -216,11 +216,12 @@ class Headline:
         return ("lambda_DIV", "lambda_F") if self.axis.symbol == "lambda" else ("q_D", "q_F")
 
 
-def _f(x: Any) -> float:
+def number(x: Any, default: float = math.nan) -> float:
+    """``x`` as a float (``"inf"`` strings too), ``default`` where it is None or not a number."""
     try:
-        return math.nan if x is None else float(x)
+        return default if x is None else float(x)
     except (TypeError, ValueError):
-        return math.nan
+        return default
 
 
 def _point(x: float | None, none: str, digits: int) -> str:
@@ -275,7 +276,7 @@ def _rows(h: Headline) -> list[tuple[str, str, str]]:
         rows.append(("rate cost", "—", "no deflection rate"))
     else:
         word = "added" if rc.quantity in ("effort_deg", "root_bending_Nm") else "given up"
-        at = "" if rc.at is None or abs(rc.maximum) <= rc.tolerance else f" at {ax.at(_f(rc.at))}"
+        at = "" if rc.at is None or abs(rc.maximum) <= rc.tolerance else f" at {ax.at(number(rc.at))}"
         rows.append((f"rate cost, {rc.quantity.rsplit('_', 1)[0]} {word} [{rc.unit}]",
                      f"{_small(rc.total, rc.tolerance)} in total",
                      f"at most {_small(rc.maximum, rc.tolerance)}{at} (against the schedule without the rate)"))
@@ -293,7 +294,7 @@ def grid_figures(axis: Axis, x: Any, status: Sequence[Any], value: Any, active: 
     return {"schedule_range": (float(value[good].min()), float(value[good].max())) if good.any() else (math.nan,
                                                                                                      math.nan),
             "points": (int(good.sum()), len(good)), "binding": binding_limits(x, active),
-            "shortfall": None if s is None else _f(s), "shortfall_at": None if at is None else _f(at),
+            "shortfall": None if s is None else number(s), "shortfall_at": None if at is None else number(at),
             "rate_cost": normal_rate_cost(summary.get("rate_cost"), axis, tolerance)}
 
 
@@ -360,7 +361,7 @@ def continuity_entry(axis: Axis, summary: Mapping[str, Any], rate_deg_per_unit: 
     where the path does not scale its commands),
     ``rate_cost`` ({"quantity", "unit", "total", "max", "at"}), ``shortfall`` (s*) and ``shortfall_at``."""
     return {"variable": axis.variable, "unit": axis.unit, "between_points": bool(summary.get("between_points")),
-            "q_margin": _f(summary.get("q_margin")), "deflection_rate_deg_per_unit": rate_deg_per_unit,
+            "q_margin": number(summary.get("q_margin")), "deflection_rate_deg_per_unit": rate_deg_per_unit,
             "max_violation": summary.get("between_points_max_violation"),
             "contracted_by": summary.get("contracted_by"),
             "rate_cost": None if rate_cost is None else {"quantity": rate_cost.quantity, "unit": rate_cost.unit,

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..options import Status
+from .headline import number
 from .tables import derived_numbers
 
 if TYPE_CHECKING:
@@ -55,15 +56,15 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
             what.append(f"every surface's actual deflection moves at most {rate_text}")
         parts.append(f"Continuous schedule: the commands are interpolated linearly in {variable} between grid "
                      f"points; {' and '.join(what)}.")
-    qm = _float(summary.get("q_margin"), 0.0)
+    qm = number(summary.get("q_margin"), 0.0)
     if qm > 0:
         parts.append(f"Each point's commands also meet every limit at {variable} (1 +/- {qm:g}) (q_margin).")
     viol = summary.get("between_points_max_violation")
-    if viol is not None and math.isfinite(_float(viol, math.nan)):
+    if viol is not None and math.isfinite(number(viol, math.nan)):
         where = "Between grid points and across each point's q-margin range" if qm > 0 else "Between grid points"
         parts.append(f"{where} (commands interpolated linearly, dense check) the largest limit "
-                     f"violation is {_float(viol, math.nan):.3g} (relative to the limit).")
-    factor = _float(summary.get("contracted_by"), 1.0)
+                     f"violation is {number(viol, math.nan):.3g} (relative to the limit).")
+    factor = number(summary.get("contracted_by"), 1.0)
     if factor < 1.0:
         parts.append(f"The solver's commands left a limit by {1.0 / factor - 1.0:.2g} (relative, its tolerance) and "
                      f"were scaled by {factor:.9g} into the limits before certification (`contracted_by`).")
@@ -125,15 +126,6 @@ _X_LABELS = {"lambda": "λ = q S c / k_α", "velocity_m_s": "airspeed U [m/s]",
              "dynamic_pressure_Pa": "dynamic pressure q [Pa]"}
 
 
-def _float(v: Any, default: float) -> float:
-    if v is None:
-        return default
-    try:
-        return float(v)
-    except (TypeError, ValueError):  # "inf" strings are floats; anything else is unknown
-        return default
-
-
 @dataclass(frozen=True)
 class Landmarks:
     """The lambdas [-] a figure marks and a report states (inf where none).
@@ -193,7 +185,7 @@ def landmarks(problem: "Problem", summary: Mapping[str, Any] | None = None) -> L
     return Landmarks(
         lambda_divergence=d.lambda_divergence, lambda_divergence_effective=d.lambda_divergence_effective,
         effective_label=effective_divergence_label(problem),
-        divergence_margin=_float(s.get("divergence_margin"), lim.divergence_margin),
+        divergence_margin=number(s.get("divergence_margin"), lim.divergence_margin),
         lambda_flutter=lf, flutter_source=source, flutter_margin=float(lim.flutter_margin),
         lambda_reversal_r0=d.lambda_reversal_r0)
 
@@ -218,7 +210,7 @@ def valid_range(schedule: pd.DataFrame, summary: Mapping[str, Any] | None = None
     margin, ``excluded-flutter`` -> flutter margin, none -> last grid point)."""
     vr = (summary or {}).get("valid_range")
     if isinstance(vr, Mapping) and "lambda_high" in vr:
-        return ValidRange(_float(vr.get("lambda_low"), math.nan), _float(vr.get("lambda_high"), math.nan),
+        return ValidRange(number(vr.get("lambda_low"), math.nan), number(vr.get("lambda_high"), math.nan),
                           str(vr.get("ends_by", "last-grid-point")))
     lam = schedule["lambda"].to_numpy(float)
     status = schedule["status"].astype(str).to_numpy()

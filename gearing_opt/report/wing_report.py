@@ -273,14 +273,9 @@ def _effort_table(res: WingResult) -> pd.DataFrame:
                          "gain_reference_held": gain_h})
 
 
-def _fmt(x: float) -> str:
-    """A number of report.md: "—" for NaN (an excluded or unsolved point), "inf" for infinity."""
-    return "—" if math.isnan(x) else "inf" if math.isinf(x) else f"{x:.5g}"
-
-
 def _reversal(x: float) -> str:
     """A reversal pressure: "none below q_D" where it lies beyond divergence (or nowhere)."""
-    return "none below q_D" if math.isinf(x) else _fmt(x)
+    return "none below q_D" if math.isinf(x) else fmt(x, 5)
 
 
 def validity_sentence(res: WingResult) -> str:
@@ -350,7 +345,7 @@ def flutter_sentence(res: WingResult) -> str:
     if f is None:
         return ""
     qm = f" (1 + q_margin {p.q_margin:g})" if p.q_margin > 0 else ""
-    return (f"Flutter at q_F = {_fmt(f.dynamic_pressure_Pa)} Pa (U = {f.velocity_m_s:.4g} m/s, omega = "
+    return (f"Flutter at q_F = {fmt(f.dynamic_pressure_Pa, 5)} Pa (U = {f.velocity_m_s:.4g} m/s, omega = "
             f"{f.frequency_rad_s:.4g} rad/s; {len(f.natural_frequencies_rad_s)} natural modes, Theodorsen strip theory, "
             f"p-k, control surfaces held): points with q{qm} above (1 - {p.flutter_margin:g}) q_F = "
             f"{(1 - p.flutter_margin) * f.dynamic_pressure_Pa:.5g} Pa are excluded-flutter." if f.found else
