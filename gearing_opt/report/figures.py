@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
     from ..surfaces_problem import SurfacesProblem
 
-__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "new_figure", "SURFACES_FIGURES",
+__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "new_figure", "SurfaceCurves", "deflection_panel", "hinge_panel", "SURFACES_FIGURES",
            "SURFACES_FIGURE_KINDS", "make_surfaces_figure", "render_surfaces_figures"]
 
 _DPI = 90
@@ -267,46 +267,70 @@ def _finish(ctx: _Ctx, fig: "Figure", axes: list["Axes"], title: str, ylabel: st
 
 
 @dataclass(frozen=True)
-class _Surface:
-    """A control surface as the figures draw it: legend name, schedule columns, colour, limits [rad, N m]."""
+class SurfaceCurves:
+    """A control surface as every kind's figures draw it: legend name, colour, limits (deflection [rad], torque
+    [N m]; None: none) and its schedule: actual and commanded deflection [deg], hinge moment [N m] (None: not
+    drawn)."""
 
     name: str
-    deg: str
-    cmd: str | None
-    hinge: str
     color: str
-    deflection: float | None
-    torque: float | None
+    deflection_limit: float | None
+    torque_limit: float | None
+    actual: np.ndarray
+    commanded: np.ndarray | None = None
+    hinge: np.ndarray | None = None
 
 
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 
 
-def _surfaces(ctx: _Ctx) -> list[_Surface]:
+def _line(ax: "Axes", x: np.ndarray, y: np.ndarray, **kw: Any) -> np.ndarray:
+    ok = np.isfinite(x) & np.isfinite(y)
+    ax.plot(x[ok], y[ok], **kw)
+    return np.asarray(y[ok])
+
+
+def deflection_panel(ax: "Axes", x: np.ndarray, surfaces: list[SurfaceCurves]) -> None:
+    """Each surface's actual (and commanded, dashed) deflection [deg] against ``x`` with its limits dotted."""
+    for sf in surfaces:
+        _line(ax, x, sf.actual, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} actual")
+        if sf.commanded is not None:
+            _line(ax, x, sf.commanded, color=sf.color, lw=1.2, ls="--", label=f"{sf.name} commanded")
+        for sgn in (1, -1) if sf.deflection_limit is not None else ():
+            ax.axhline(sgn * math.degrees(sf.deflection_limit), color=sf.color, lw=0.8, ls=":")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+
+
+def hinge_panel(ax: "Axes", x: np.ndarray, surfaces: list[SurfaceCurves]) -> None:
+    """Each surface's hinge moment [N m] against ``x`` with its torque limit dotted (and in the legend)."""
+    for sf in surfaces:
+        if sf.hinge is None or not np.any(np.isfinite(sf.hinge)):
+            continue
+        _line(ax, x, sf.hinge, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} hinge moment")
+        for sgn in (1, -1) if sf.torque_limit is not None else ():
+            ax.axhline(sgn * sf.torque_limit, color=sf.color, lw=0.9, ls=":",
+                       label=f"{sf.name} torque limit {sf.torque_limit:g} N m" if sgn > 0 else "_nolegend_")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+
+
+def _surfaces(ctx: _Ctx) -> list[SurfaceCurves]:
     """The te/le section's beta and gamma, or every surface of an n-surface problem (commanded: compliant only)."""
-    p = ctx.problem
+    p, s = ctx.problem, ctx.schedule
     if hasattr(p, "actuators"):
         lim, act = p.limits, p.actuators
-        return [_Surface("β (TE)", "beta_deg", "beta_cmd_deg", "te_hinge_moment_Nm", "tab:blue", lim.te_deflection,
-                         act.te_torque_limit),
-                _Surface("γ (LE)", "gamma_deg", "gamma_cmd_deg", "le_hinge_moment_Nm", "tab:orange", lim.le_deflection,
-                         act.le_torque_limit)]
+        return [SurfaceCurves(name, color, limit, torque, _column(s, f"{sym}_deg"), _column(s, f"{sym}_cmd_deg"),
+                              _column(s, f"{edge}_hinge_moment_Nm"))
+                for name, sym, edge, color, limit, torque in (
+                    ("β (TE)", "beta", "te", "tab:blue", lim.te_deflection, act.te_torque_limit),
+                    ("γ (LE)", "gamma", "le", "tab:orange", lim.le_deflection, act.le_torque_limit))]
     bounds = {lim.output: lim.bound for lim in p.limits}
-    return [_Surface(sf.name, f"{sf.name}_deg", f"{sf.name}_cmd_deg" if sf.compliant else None,
-                     f"{sf.name}_hinge_moment_Nm", _COLORS[k % len(_COLORS)], bounds.get(sf.name), sf.torque_limit)
-            for k, sf in enumerate(p.surfaces)]
+    return [SurfaceCurves(sf.name, _COLORS[k % len(_COLORS)], bounds.get(sf.name), sf.torque_limit,
+                          _column(s, f"{sf.name}_deg"), _column(s, f"{sf.name}_cmd_deg") if sf.compliant else None,
+                          _column(s, f"{sf.name}_hinge_moment_Nm")) for k, sf in enumerate(p.surfaces)]
 
 
 def _deflection_panel(ctx: _Ctx, ax: "Axes") -> None:
-    """Each surface's actual (and commanded) deflection [deg] with its limits dotted."""
-    s = ctx.schedule
-    for sf in _surfaces(ctx):
-        _plot(ctx, ax, s, _column(s, sf.deg), color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} actual")
-        if sf.cmd:
-            _plot(ctx, ax, s, _column(s, sf.cmd), color=sf.color, lw=1.2, ls="--", label=f"{sf.name} commanded")
-        for sgn in (1, -1) if sf.deflection is not None else ():
-            ax.axhline(sgn * math.degrees(sf.deflection), color=sf.color, lw=0.8, ls=":")
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    deflection_panel(ax, ctx.xs(ctx.schedule["lambda"].to_numpy(float)), _surfaces(ctx))
     _mark(ctx, ax)
 
 
@@ -441,15 +465,7 @@ def _binding_panel(ctx: _Ctx, ax2: "Axes") -> None:
 
 def _limits_fig(ctx: _Ctx) -> "Figure":
     fig, (ax, ax2) = _new_figure(ctx, 2, 6.2, left=1.45)
-    for sf in _surfaces(ctx):
-        y = _column(ctx.schedule, sf.hinge)
-        if not np.any(np.isfinite(y)):
-            continue
-        _plot(ctx, ax, ctx.schedule, y, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} hinge moment")
-        for sgn in (1, -1) if sf.torque is not None else ():
-            ax.axhline(sgn * sf.torque, color=sf.color, lw=0.9, ls=":",
-                       label=f"{sf.name} torque limit {sf.torque:g} N m" if sgn > 0 else "_nolegend_")
-    ax.axhline(0.0, color="0.3", lw=0.8)
+    hinge_panel(ax, ctx.xs(ctx.schedule["lambda"].to_numpy(float)), _surfaces(ctx))
     _mark(ctx, ax)
     enforced = getattr(ctx.problem.limits, "torque", True)
     _binding_panel(ctx, ax2)

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..optimise.wing_schedule import WingResult
 from ..wing.analysis import control_effectiveness, spanwise_distribution
-from .figures import figure_png, new_figure
+from .figures import SurfaceCurves, deflection_panel, figure_png, hinge_panel, new_figure
 from .panels import set_xlabel
 from .pole import broken_at_pole
 
@@ -114,8 +114,8 @@ def _gearing(res: WingResult, into: Axes | None) -> Figure:
     for k, n in enumerate(res.problem.model.names):  # one colour per surface in both panels
         if n != ref:
             ax1.plot(*broken_at_pole(q, res.gearing(n), res.schedule.output(ref)), "-o", ms=3, color=f"C{k}", label=n)
-        ax2.plot(q, np.degrees(res.schedule.output(n)), "-o", ms=3, color=f"C{k}", label=n)
-    _finish([ax1, ax2], (f"gearing, delta / delta_{ref} [-]", "actual deflection [deg]"), res=res)
+    deflection_panel(ax2, q, _surfaces(res))
+    _finish([ax1, ax2], (f"gearing, delta / delta_{ref} [-]", "deflection [deg] (dotted: limits)"), res=res)
     return fig
 
 
@@ -132,14 +132,19 @@ def _spanwise(res: WingResult, into: Axes | None) -> Figure:
     return fig
 
 
+def _surfaces(res: WingResult) -> list[SurfaceCurves]:
+    """Every surface's actual deflection and hinge moment (where its slopes are known) with its limits."""
+    bounds = {lim.output: lim.bound for lim in res.problem.limits}
+    out = res.schedule.output
+    return [SurfaceCurves(ws.name, f"C{k}", bounds.get(ws.name), ws.surface.torque_limit, np.degrees(out(ws.name)),
+                          hinge=out(f"{ws.name}_hinge_moment") if f"{ws.name}_hinge_moment" in res.system.outputs
+                          else None) for k, ws in enumerate(res.problem.model.surfaces)]
+
+
 def _hinge(res: WingResult, into: Axes | None) -> Figure:
     fig, (ax,) = new_figure(1, None, 0.8, into)
-    for ws in res.problem.model.surfaces:
-        if f"{ws.name}_hinge_moment" in res.system.outputs:
-            line = ax.plot(res.problem.q, res.schedule.output(f"{ws.name}_hinge_moment"), "-o", ms=3, label=ws.name)
-            for sgn in (1, -1) if ws.surface.torque_limit is not None else ():
-                ax.axhline(sgn * ws.surface.torque_limit, color=line[0].get_color(), ls="--", lw=0.8)
-    _finish([ax], ("hinge moment [N m] (dashed: torque limits)",), res=res)
+    hinge_panel(ax, res.problem.q, _surfaces(res))
+    _finish([ax], ("hinge moment [N m]",), res=res)
     return fig
 
 
