@@ -58,8 +58,9 @@ if TYPE_CHECKING:
     from ..spec import Problem
     from ..surfaces_problem import SurfacesProblem
 
-__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "new_figure", "SurfaceCurves", "deflection_panel", "hinge_panel", "SURFACES_FIGURES",
-           "SURFACES_FIGURE_KINDS", "make_surfaces_figure", "render_surfaces_figures"]
+__all__ = ["FIGURE_KINDS", "FIGURES", "make_figure", "render_figures", "figure_png", "new_figure", "SurfaceCurves",
+           "deflection_panel", "hinge_panel", "SURFACES_FIGURES", "SURFACES_FIGURE_KINDS", "make_surfaces_figure",
+           "render_surfaces_figures"]
 
 _DPI = 90
 _SIZE = (6.4, 4.2)
@@ -296,8 +297,9 @@ def deflection_panel(ax: "Axes", x: np.ndarray, surfaces: list[SurfaceCurves]) -
         _line(ax, x, sf.actual, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} actual")
         if sf.commanded is not None:
             _line(ax, x, sf.commanded, color=sf.color, lw=1.2, ls="--", label=f"{sf.name} commanded")
-        for sgn in (1, -1) if sf.deflection_limit is not None else ():
-            ax.axhline(sgn * math.degrees(sf.deflection_limit), color=sf.color, lw=0.8, ls=":")
+        if sf.deflection_limit is not None:
+            for sgn in (1, -1):
+                ax.axhline(sgn * math.degrees(sf.deflection_limit), color=sf.color, lw=0.8, ls=":")
     ax.axhline(0.0, color="0.3", lw=0.8)
 
 
@@ -307,9 +309,10 @@ def hinge_panel(ax: "Axes", x: np.ndarray, surfaces: list[SurfaceCurves]) -> Non
         if sf.hinge is None or not np.any(np.isfinite(sf.hinge)):
             continue
         _line(ax, x, sf.hinge, color=sf.color, lw=1.6, marker="o", ms=2.5, label=f"{sf.name} hinge moment")
-        for sgn in (1, -1) if sf.torque_limit is not None else ():
-            ax.axhline(sgn * sf.torque_limit, color=sf.color, lw=0.9, ls=":",
-                       label=f"{sf.name} torque limit {sf.torque_limit:g} N m" if sgn > 0 else "_nolegend_")
+        if sf.torque_limit is not None:
+            for sgn in (1, -1):
+                ax.axhline(sgn * sf.torque_limit, color=sf.color, lw=0.9, ls=":",
+                           label=f"{sf.name} torque limit {sf.torque_limit:g} N m" if sgn > 0 else "_nolegend_")
     ax.axhline(0.0, color="0.3", lw=0.8)
 
 

@@ -17,8 +17,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["fmt", "number", "table", "Axis", "LAMBDA", "PRESSURE", "Gain", "Binding", "RateCost", "Headline", "gain_of", "binding_limits",
-           "ends_text", "grid_figures", "headline_markdown", "headline_summary", "continuity_entry", "normal_rate_cost", "caveat"]
+__all__ = ["fmt", "number", "table", "Axis", "LAMBDA", "PRESSURE", "Gain", "Binding", "RateCost", "Headline",
+           "gain_of", "binding_limits", "ends_text", "grid_figures", "headline_markdown", "headline_summary",
+           "continuity_entry", "normal_rate_cost", "caveat"]
 
 
 def fmt(x: Any, digits: int = 4) -> str:

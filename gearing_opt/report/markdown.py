@@ -11,7 +11,8 @@ import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
-from .document import GAINS_TEXT, Document, frame_table, rate_cost_text, SurfaceRow, count, gain_table, newton, number, render, section
+from .document import (GAINS_TEXT, Document, frame_table, rate_cost_text, SurfaceRow, count,
+                       gain_table, newton, number, render, section)
 from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt,
                        grid_figures, headline_summary, table)
 from .tables import DerivedNumbers, GainRow, first_reversal
@@ -310,14 +311,14 @@ def _shadow_prices(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Sectio
                      float(v.mean()), float(v.min()), float(v.max()), float(at[k])))
     if not rows:
         return section("What binds and what it costs")
-    return section("What binds and what it costs", "Shadow price of each binding limit: the objective gained per unit the limit is relaxed (dual of the "
+    text = ("Shadow price of each binding limit: the objective gained per unit the limit is relaxed (dual of the "
             "LP), at the grid points where it binds; for lift objectives in N per deg (angle limits), per N m "
             "(servo torque) or per unit of C_L."
             + (" Continuous schedule: at a point held by the continuity guard's floor the price is the gain with "
                "every point's floor held fixed, and can overstate what relaxing the limit there gains once the "
-               "guard is re-run." if _f(summary.get("continuity_shortfall")) > SHADOW_CAVEAT else ""),
-            table(["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"],
-                  rows))
+               "guard is re-run." if _f(summary.get("continuity_shortfall")) > SHADOW_CAVEAT else ""))
+    return section("What binds and what it costs", text, table(
+        ["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"], rows))
 
 
 def _friction(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:

@@ -24,7 +24,8 @@ from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
 from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, rate_cost_text, render, section
-from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures, headline_summary, table)
+from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures,
+                       headline_summary, table)
 from .tables import GainFigures, gain_stats
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, shortfall_sentence
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -101,16 +101,6 @@ def gearing_label(value: Any) -> str:
     return f"{float(value):g}"
 
 
-def _num(summary: Mapping[str, Any], key: str) -> float | None:
-    v = summary.get(key)
-    if v is None:
-        return None
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return None
-
-
 def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None) -> DerivedNumbers:
     """The closed-form landmarks of a problem, preferring the values in ``summary``.
 
@@ -122,31 +112,28 @@ def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None
     from ..model import closed_forms as cf
     from ..model.response import lambda_divergence_effective
 
-    s = summary or {}
-    d = problem.derivatives
-    lam_div = _num(s, "lambda_divergence")
-    if lam_div is None:
-        lam_div = cf.lambda_divergence(d, problem.section.e_over_c)
-    lam_eff = _num(s, "lambda_divergence_effective")
-    if lam_eff is None:
-        lam_eff = lambda_divergence_effective(problem)
-    r_free = _num(s, "gearing_reversal_free")
-    if r_free is None:
+    s, d, e_over_c = summary or {}, problem.derivatives, problem.section.e_over_c
+
+    def given(key: str, compute: Callable[[], float], undefined: bool = False) -> float:
+        """``summary[key]`` where it is a number, else ``compute()`` (nan where ``undefined`` and it raises)."""
         try:
-            r_free = cf.gearing_reversal_free(d)
-        except ValueError:
-            r_free = math.nan
-    r_rigid = _num(s, "gearing_rigid")
-    if r_rigid is None:
+            return float(s.get(key))
+        except (TypeError, ValueError):  # absent (None) or unreadable: computed
+            pass
         try:
-            r_rigid = cf.gearing_rigid(d, problem.section.e_over_c)
+            return compute()
         except ValueError:
-            r_rigid = math.nan
-    lam_rev0 = cf.reversal_pressure(d, 0.0)
-    lam_f = _num(s, "lambda_flutter")  # the solver's (optimise/margin.py reads [limits] flutter_lambda)
-    if lam_f is None:
-        lam_f = math.inf
-    return DerivedNumbers(lam_div, lam_eff, r_free, r_rigid, lam_rev0, lam_f)
+            if undefined:
+                return math.nan
+            raise
+
+    return DerivedNumbers(
+        given("lambda_divergence", lambda: cf.lambda_divergence(d, e_over_c)),
+        given("lambda_divergence_effective", lambda: lambda_divergence_effective(problem)),
+        given("gearing_reversal_free", lambda: cf.gearing_reversal_free(d), True),
+        given("gearing_rigid", lambda: cf.gearing_rigid(d, e_over_c), True),
+        cf.reversal_pressure(d, 0.0),
+        given("lambda_flutter", lambda: math.inf))  # the solver's (optimise/margin.py reads [limits] flutter_lambda)
 
 
 def first_reversal(lam: np.ndarray, lift: np.ndarray) -> float:

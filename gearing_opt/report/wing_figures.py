@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -66,7 +66,7 @@ def _marks(ax: Axes, res: WingResult, q_hi: float | None = None) -> None:
     qd = res.divergence_pressure
     if math.isfinite(qd):
         on = qd <= 1.05 * hi
-        kw = dict(color="red", ls="--", lw=1, label=f"divergence q_D {qd:.4g} Pa" + ("" if on else " (off scale)"))
+        kw: dict[str, Any] = dict(color="red", ls="--", lw=1, label=f"divergence q_D {qd:.4g} Pa" + ("" if on else " (off scale)"))
         if on:
             ax.axvline(qd, **kw)
         else:

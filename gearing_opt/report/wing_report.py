@@ -393,8 +393,8 @@ def _baselines_section(res: WingResult) -> Section:
                      _reversal(b.reversal_pressure), "no" if rev.size == 0 else f"yes, from {q[rev[0]]:.5g} Pa"))
     return section("Fixed gearings (baselines)",
                    "Each gearing is scaled at each q to the largest deflection every limit allows. Above its roll "
-                   "reversal a baseline is flown with the stick reversed (commands -t g, `stick` = -1 in baselines.csv), "
-                   "as the section's fair baselines are."
+                   "reversal a baseline is flown with the stick reversed (commands -t g, `stick` = -1 in "
+                   "baselines.csv), as the section's fair baselines are."
                    + (f" {BASELINE_RATE_NOTE}" if res.problem.deflection_rate is not None else ""),
                    table(("baseline", "gearing", "roll reversal [Pa]", "stick reversed"), rows))
 
@@ -404,8 +404,8 @@ _EFFORT_NOTE = ("min-effort holds the roll at its target, so the gain is in effo
                 "the schedule's; > 1: the schedule deflects less. Blank where no baseline reaches it. The schedule "
                 "holds the reference at held_deg, a baseline may deflect it further, so a gain below 1 is the "
                 "deflection the held reference costs against the best fixed gearing. \"held\": only baselines that "
-                "deflect the reference no more than held_deg (the schedule holds it at exactly held_deg, a baseline may "
-                "fly it lower), an upper cap on the baselines rather than a like-for-like comparison "
+                "deflect the reference no more than held_deg (the schedule holds it at exactly held_deg, a baseline "
+                "may fly it lower), an upper cap on the baselines rather than a like-for-like comparison "
                 "(`gain_reference_held` in gains.csv).")
 
 
@@ -413,10 +413,13 @@ def _schedule_section(res: WingResult, cont: Mapping[str, Any], head: Headline) 
     """Every ~10th point of the schedule with its gain over the best baseline; the cost of continuity."""
     p, gains = res.problem, gains_table(res)
     effort = "effort_rad" in gains.columns
-    extra = ({"effort_deg": np.degrees(gains["effort_rad"]), "best_effort_deg": np.degrees(gains["best_baseline_effort_rad"]),
-              "gain_reference_held": gains["gain_reference_held"], "held_baseline": gains["best_baseline_reference_held"].replace("", "—")}
+    extra = ({"effort_deg": np.degrees(gains["effort_rad"]),
+              "best_effort_deg": np.degrees(gains["best_baseline_effort_rad"]),
+              "gain_reference_held": gains["gain_reference_held"],
+              "held_baseline": gains["best_baseline_reference_held"].replace("", "—")}
              if effort else {"best_baseline_roll_Nm": gains["best_baseline_roll_Nm"]})
-    frame = schedule_table(res).assign(best_baseline=gains["best_baseline"].replace("", "—"), gain=gains["gain"], **extra)
+    frame = schedule_table(res).assign(best_baseline=gains["best_baseline"].replace("", "—"), gain=gains["gain"],
+                                       **extra)
     n = p.q.shape[0]
     step = max(1, n // 10)
     rows = list(range(0, n, step)) + ([n - 1] if (n - 1) % step else [])
