@@ -256,9 +256,13 @@ def _best(base: np.ndarray, labels: list[str], effort: np.ndarray) -> tuple[np.n
     return best, [labels[k] if ok[i] else "" for i, k in enumerate(arg)], gain
 
 
+def _effort(res: WingResult) -> np.ndarray:
+    """The schedule's effort at each point: the sum of |actual deflection| over every surface [rad]."""
+    return np.sum(np.abs(np.stack([res.schedule.output(n) for n in res.problem.model.names], axis=1)), axis=1)
+
+
 def _effort_table(res: WingResult) -> pd.DataFrame:
-    p, names = res.problem, res.problem.model.names
-    effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
+    p, effort = res.problem, _effort(res)
     base, ref = _baseline_efforts(res)
     held = math.inf if p.held is None else abs(float(p.held))
     labels = [b.label for b in res.baselines]
@@ -292,10 +296,8 @@ def _baseline_gains(res: WingResult) -> tuple[str, str, list[np.ndarray]]:
     target minus the schedule's [deg] (NaN where it does not reach it)."""
     ok = np.array([st == "optimal" for st in res.schedule.status_values()])
     if res.problem.objective == "min-effort" and res.target is not None:
-        names = res.problem.model.names
-        effort = np.sum(np.abs(np.stack([res.schedule.output(n) for n in names], axis=1)), axis=1)
         base, _ = _baseline_efforts(res)
-        return "effort", "deg", [np.where(ok, np.degrees(base[:, k] - effort), np.nan)
+        return "effort", "deg", [np.where(ok, np.degrees(base[:, k] - _effort(res)), np.nan)
                                  for k in range(len(res.baselines))]
     roll = res.schedule.output("roll_moment")
     return "roll", "N m", [np.where(ok & np.isfinite(b.roll), roll - b.roll, np.nan) for b in res.baselines]
@@ -314,8 +316,7 @@ def wing_headline(res: WingResult, summary: Mapping[str, Any]) -> Headline:
     mf = float(summary.get("flutter_margin", 0.0) or 0.0)
     flim = math.inf if qf is None else (1.0 - mf) * qf
     quantity, unit, gains = _baseline_gains(res)
-    value = (np.sum(np.abs(np.degrees(np.stack([res.schedule.output(n) for n in p.model.names], axis=1))), axis=1)
-             if quantity == "effort" else res.schedule.output("roll_moment"))
+    value = np.degrees(_effort(res)) if quantity == "effort" else res.schedule.output("roll_moment")
     ref = next((b for b in res.baselines if b.label == f"{p.reference} alone"), None)
     roll = res.schedule.output("roll_moment")
     return Headline(
