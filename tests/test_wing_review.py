@@ -323,8 +323,8 @@ def test_each_surface_keeps_its_colour_in_both_panels_of_the_gearing_figure() ->
     fig = make_wing_figure("gearing", res)
     try:
         top, bottom = fig.axes[:2]
-        colour = {ln.get_label(): mcolors.to_hex(ln.get_color()) for ln in bottom.get_lines()
-                  if not ln.get_label().startswith("_") and ln.get_label() in res.problem.model.names}
+        colour = {str(ln.get_label()).removesuffix(" actual"): mcolors.to_hex(ln.get_color())
+                  for ln in bottom.get_lines() if str(ln.get_label()).removesuffix(" actual") in res.problem.model.names}
         shown = [ln for ln in top.get_lines() if ln.get_label() in res.problem.model.names]
         assert len(shown) == len(res.problem.model.names) - 1
         for ln in shown:

@@ -117,7 +117,7 @@ def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None
     def given(key: str, compute: Callable[[], float], undefined: bool = False) -> float:
         """``summary[key]`` where it is a number, else ``compute()`` (nan where ``undefined`` and it raises)."""
         try:
-            return float(s.get(key))
+            return float(s.get(key))  # type: ignore[arg-type]
         except (TypeError, ValueError):  # absent (None) or unreadable: computed
             pass
         try:
