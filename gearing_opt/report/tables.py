@@ -9,16 +9,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 import pandas as pd
 
 from ..options import Status
+from .headline import Gain, gain_of
 if TYPE_CHECKING:
     from ..spec import Problem
 
-__all__ = ["DerivedNumbers", "GainRow", "derived_numbers", "gain_rows", "first_reversal", "gearing_label"]
+__all__ = ["DerivedNumbers", "GainFigures", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
 
 
 @dataclass(frozen=True)
@@ -43,29 +44,29 @@ class DerivedNumbers:
     lambda_reversal_r0: float
     lambda_flutter: float = math.inf
 
+    def summary(self) -> dict[str, float]:
+        """The summary keys these numbers are read back from (:func:`derived_numbers`)."""
+        return {k: getattr(self, k) for k in ("lambda_divergence", "lambda_divergence_effective",
+                                              "gearing_reversal_free", "gearing_rigid", "lambda_flutter")}
 
-@dataclass(frozen=True)
-class GainRow:
-    """The schedule against one fixed-gearing baseline.
+
+@dataclass(frozen=True, kw_only=True)
+class GainFigures:
+    """The schedule against one fixed-gearing baseline (:func:`gain_stats`), every kind's fields.
 
     Attributes
     ----------
-    gearing : str            the baseline's label as in ``baselines.csv`` (``0``, ``reversal-free``, ...)
-    r : float                its actual gearing [-]
-    lambda_reversal : float  lambda_REV(r) (Eq. 7, rigid servos); inf where it never reverses at q > 0 [-]
-    first_reversal : float   first grid lambda where the baseline's TE-down lift (``stick * lift_N``) <= 0,
-                             interpolated, nan if none [-]
-    stick_reversed_from : float  first grid lambda where the baseline reverses its stick (``stick = -1``),
-                                 nan if it never does [-]
-    mean_gain_N, min_gain_N : float  mean and minimum of L_schedule - L_baseline over the grid
-                                     points where both are defined [N]
+    lambda_reversal : float  the gearing's closed-form lambda_REV (Eq. 7 on a te/le section, rigid servos); inf
+                             where it never reverses at q > 0 (below divergence) [-]
+    first_reversal : float   first grid lambda where the baseline's lift in its rigid sense (``stick * lift_N``)
+                             is <= 0 after positive, interpolated, nan if none [-]
+    stick_reversed_from : float  first grid lambda flown with the stick reversed (``stick = -1``), nan if never [-]
+    mean_gain_N, min_gain_N, max_gain_N : float   mean, least and largest L_schedule - L_baseline over the grid
+                                                  points where the schedule is optimal and both lifts finite [N]
     points : int             number of grid points compared
-    max_gain_N : float       largest L_schedule - L_baseline there [N]
     lambda_min_gain, lambda_max_gain : float   the grid lambdas of the least and largest gain [-]
     """
 
-    gearing: str
-    r: float
     lambda_reversal: float
     first_reversal: float
     mean_gain_N: float
@@ -76,6 +77,19 @@ class GainRow:
     lambda_min_gain: float = math.nan
     lambda_max_gain: float = math.nan
 
+    def gain(self, baseline: str) -> Gain:
+        """The headline's :class:`~.headline.Gain` of these figures."""
+        return Gain(baseline, self.min_gain_N, self.lambda_min_gain, self.max_gain_N, self.lambda_max_gain)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GainRow(GainFigures):
+    """A te/le baseline's gains: ``gearing`` its label as in ``baselines.csv`` (``0``, ``reversal-free``, ...),
+    ``r`` its actual gearing [-]."""
+
+    gearing: str
+    r: float
+
 
 def gearing_label(value: Any) -> str:
     """The label of a baseline gearing as written in ``baselines.csv`` (numbers as ``%g``)."""
@@ -85,16 +99,6 @@ def gearing_label(value: Any) -> str:
         except ValueError:
             return value
     return f"{float(value):g}"
-
-
-def _num(summary: Mapping[str, Any], key: str) -> float | None:
-    v = summary.get(key)
-    if v is None:
-        return None
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return None
 
 
 def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None) -> DerivedNumbers:
@@ -108,31 +112,28 @@ def derived_numbers(problem: "Problem", summary: Mapping[str, Any] | None = None
     from ..model import closed_forms as cf
     from ..model.response import lambda_divergence_effective
 
-    s = summary or {}
-    d = problem.derivatives
-    lam_div = _num(s, "lambda_divergence")
-    if lam_div is None:
-        lam_div = cf.lambda_divergence(d, problem.section.e_over_c)
-    lam_eff = _num(s, "lambda_divergence_effective")
-    if lam_eff is None:
-        lam_eff = lambda_divergence_effective(problem)
-    r_free = _num(s, "gearing_reversal_free")
-    if r_free is None:
+    s, d, e_over_c = summary or {}, problem.derivatives, problem.section.e_over_c
+
+    def given(key: str, compute: Callable[[], float], undefined: bool = False) -> float:
+        """``summary[key]`` where it is a number, else ``compute()`` (nan where ``undefined`` and it raises)."""
         try:
-            r_free = cf.gearing_reversal_free(d)
-        except ValueError:
-            r_free = math.nan
-    r_rigid = _num(s, "gearing_rigid")
-    if r_rigid is None:
+            return float(s.get(key))  # type: ignore[arg-type]
+        except (TypeError, ValueError):  # absent (None) or unreadable: computed
+            pass
         try:
-            r_rigid = cf.gearing_rigid(d, problem.section.e_over_c)
+            return compute()
         except ValueError:
-            r_rigid = math.nan
-    lam_rev0 = cf.reversal_pressure(d, 0.0)
-    lam_f = _num(s, "lambda_flutter")  # the solver's (optimise/margin.py reads [limits] flutter_lambda)
-    if lam_f is None:
-        lam_f = math.inf
-    return DerivedNumbers(lam_div, lam_eff, r_free, r_rigid, lam_rev0, lam_f)
+            if undefined:
+                return math.nan
+            raise
+
+    return DerivedNumbers(
+        given("lambda_divergence", lambda: cf.lambda_divergence(d, e_over_c)),
+        given("lambda_divergence_effective", lambda: lambda_divergence_effective(problem)),
+        given("gearing_reversal_free", lambda: cf.gearing_reversal_free(d), True),
+        given("gearing_rigid", lambda: cf.gearing_rigid(d, e_over_c), True),
+        cf.reversal_pressure(d, 0.0),
+        given("lambda_flutter", lambda: math.inf))  # the solver's (optimise/margin.py reads [limits] flutter_lambda)
 
 
 def first_reversal(lam: np.ndarray, lift: np.ndarray) -> float:
@@ -154,6 +155,19 @@ def first_reversal(lam: np.ndarray, lift: np.ndarray) -> float:
     return math.nan
 
 
+def gain_stats(lam: np.ndarray, lift: np.ndarray, base_lift: np.ndarray, stick: np.ndarray) -> dict[str, Any]:
+    """The :class:`GainRow` fields of one baseline on the grid ``lam`` (sorted): ``lift`` the schedule's (nan where
+    it does not count), ``base_lift`` and ``stick`` the baseline's; gains where both lifts are finite."""
+    both = np.isfinite(lift) & np.isfinite(base_lift)
+    diff, rev = lift[both] - base_lift[both], lam[stick < 0]
+    ext = gain_of("", lam[both], diff)
+    return {"first_reversal": first_reversal(lam, np.where(np.isfinite(stick), stick, 1.0) * base_lift),
+            "stick_reversed_from": float(rev.min()) if rev.size else math.nan,
+            "mean_gain_N": float(diff.mean()) if diff.size else math.nan, "min_gain_N": ext.minimum,
+            "points": int(diff.size), "max_gain_N": ext.maximum, "lambda_min_gain": ext.min_at,
+            "lambda_max_gain": ext.max_at}
+
+
 def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame) -> list[GainRow]:
     """The schedule's lift against every baseline in ``baselines`` (order of first appearance).
 
@@ -168,7 +182,7 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         return rows
     s_lam = schedule["lambda"].to_numpy(float)
     s_lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    s_ok = (schedule["status"].astype(str).to_numpy() == Status.OPTIMAL) & np.isfinite(s_lift)
+    s_lift = np.where(schedule["status"].astype(str).to_numpy() == Status.OPTIMAL, s_lift, np.nan)
     order = np.argsort(s_lam, kind="stable")
     s_sorted = s_lam[order]
     labels = np.array([gearing_label(g) for g in baselines["gearing"].tolist()], dtype=object)
@@ -183,22 +197,9 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
         sel = sel[np.argsort(b_lam_all[sel], kind="stable")]
         b_lam, b_lift = b_lam_all[sel], b_lift_all[sel]
         r = float(b_r_all[sel[0]])
-        b_stick = b_stick_all[sel]
-        reversed_at = b_lam[b_stick < 0]
         pos = np.clip(np.searchsorted(s_sorted, b_lam), 0, max(s_sorted.size - 1, 0))
         j = order[pos] if s_sorted.size else np.zeros(0, dtype=int)
-        hit = (s_lam[j] == b_lam) & s_ok[j] & np.isfinite(b_lift) if s_sorted.size else np.zeros(0, bool)
-        diff = s_lift[j[hit]] - b_lift[hit]
-        at = b_lam[hit]
-        rows.append(GainRow(
-            gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
-            first_reversal=first_reversal(b_lam, np.where(np.isfinite(b_stick), b_stick, 1.0) * b_lift),
-            mean_gain_N=float(diff.mean()) if diff.size else math.nan,
-            min_gain_N=float(diff.min()) if diff.size else math.nan,
-            points=int(diff.size),
-            stick_reversed_from=float(reversed_at.min()) if reversed_at.size else math.nan,
-            max_gain_N=float(diff.max()) if diff.size else math.nan,
-            lambda_min_gain=float(at[np.argmin(diff)]) if diff.size else math.nan,
-            lambda_max_gain=float(at[np.argmax(diff)]) if diff.size else math.nan,
-        ))
+        at = np.where(s_lam[j] == b_lam, s_lift[j], np.nan) if s_sorted.size else np.full(b_lam.shape, np.nan)
+        rows.append(GainRow(gearing=str(label), r=r, lambda_reversal=reversal_pressure(d, r, e_over_c),
+                            **gain_stats(b_lam, at, b_lift, b_stick_all[sel])))
     return rows
