@@ -10,7 +10,6 @@ changes a problem in code and re-validates it as a file, re-deriving its derivat
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from pathlib import Path
@@ -24,41 +23,16 @@ from .aero.resolve import resolve_derivatives, resolve_scenarios
 from .model.equilibrium import SectionModel, divergence_eigen_lambda
 from .model.margin import exclusion_warnings, flutter_limit, included_points
 from .scenario_spec import parse_scenario_table
-from .problem_file import changed_tables, path_problem, read_problem_file
+from .problem_file import TableReader, changed_tables, path_problem, read_problem_file
 from .options import DEFLECTION_MODELS, TRAILING_EDGES
-from .schema import Field, ProblemError
+from .schema import Field, ProblemError, table_error
+from .shared_keys import LIMITS, SCHEDULE, SECTION, TOP, field_default, objective, pick
 from .unstated import NO_FLUTTER, NOT_LIMITED, RIGID, unstated_warnings
-from .work import MAX_GEARINGS, MAX_POINTS, MAX_SCENARIOS, check_work, estimate
-from .spec import (
-    ACTUATOR_RANGES,
-    AERO_RANGES,
-    AERO_SOURCES,
-    HINGE_SOURCES,
-    INERTIA_RANGES,
-    LAMBDA_MAX,
-    LIFT_MODELS,
-    LIMIT_RANGES,
-    NAME_RE,
-    NAME_TEXT,
-    NAMED_GEARINGS,
-    OBJECTIVES,
-    PAPER_CHORD_FRACTIONS,
-    PAPER_GEOMETRY_SOURCES,
-    SCENARIO_NAMES,
-    SCHEDULE_RANGES,
-    SECTION_RANGES,
-    SOLVERS,
-    Actuators,
-    AeroSpec,
-    Compare,
-    Inertia,
-    Limits,
-    Problem,
-    Schedule,
-    ScheduleVariable,
-    Section,
-    default_multistart,
-)
+from .work import MAX_GEARINGS, MAX_SCENARIOS, check_work, estimate
+from .spec import (ACTUATOR_RANGES, AERO_RANGES, AERO_SOURCES, HINGE_SOURCES, INERTIA_RANGES, LAMBDA_MAX,
+                   LIFT_MODELS, NAME_RE, NAME_TEXT, NAMED_GEARINGS, OBJECTIVES, PAPER_CHORD_FRACTIONS,
+                   PAPER_GEOMETRY_SOURCES, SCENARIO_NAMES, SCHEDULE_RANGES, SOLVERS, Actuators,
+                   AeroSpec, Compare, Inertia, Limits, Problem, Schedule, ScheduleVariable, Section, default_multistart)
 
 if TYPE_CHECKING:
     from .surfaces_problem import SurfacesProblem
@@ -66,48 +40,24 @@ if TYPE_CHECKING:
 
 #: a problem of any kind (``replace_problem`` returns the kind it is given)
 AnyProblemT = TypeVar("AnyProblemT", "Problem", "SurfacesProblem", "WingProblem")
+_T = TypeVar("_T")
 
-__all__ = [
-    "Section",
-    "AeroSpec",
-    "Actuators",
-    "Limits",
-    "Schedule",
-    "Compare",
-    "Inertia",
-    "Problem",
-    "ProblemError",
-    "load_problem",
-    "problem_from_dict",
-    "problem_to_dict",
-    "replace_problem",
-    "problem_warnings",
-    "work_size",
-    "SCHEMA",
-    "path_problem",
-    "AERO_SOURCES",
-    "OBJECTIVES",
-]
+__all__ = ["Section", "AeroSpec", "Actuators", "Limits", "Schedule", "Compare", "Inertia", "Problem", "ProblemError",
+           "load_problem", "problem_from_dict", "problem_to_dict", "replace_problem", "problem_warnings", "work_size",
+           "SCHEMA", "path_problem", "AERO_SOURCES", "OBJECTIVES"]
 
 #: names a batch uses for its own files in the results folder
 RESERVED_NAMES = ("index.md", "index.csv")
-_NAME_RE = NAME_RE
-_NAME_TEXT = NAME_TEXT
 
 
 # ---- tables -----------------------------------------------------------------------------------
 
-_SECTION = {
-    "chord": Field(SECTION_RANGES["chord"]),
-    "span": Field(SECTION_RANGES["span"]),
-    "k_alpha": Field(SECTION_RANGES["k_alpha"]),
-    "k_h": Field(SECTION_RANGES["k_h"]),
-    "e_over_c": Field(SECTION_RANGES["e_over_c"]),
-    "air_density": Field(SECTION_RANGES["air_density"], 1.225),
-    "le_chord_fraction": Field(SECTION_RANGES["le_chord_fraction"], 0.15),
-    "te_chord_fraction": Field(SECTION_RANGES["te_chord_fraction"], 0.20),
-}
+def _attr(key: str) -> str:
+    """The dataclass field a key of ``[limits]`` or ``[inertia]`` is read into: the key without its unit."""
+    return re.sub(r"_(deg|kg(_m2?|_s)?|N_m_s)$", "", key)
 
+
+_SECTION = dict(SECTION)
 _AERO = {
     "source": Field(S.choice(*AERO_SOURCES), "paper-numerical"),
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
@@ -122,67 +72,22 @@ _AERO = {
     "allow_geometry_mismatch": Field(S.boolean(), False),
     **{name: Field(AERO_RANGES[name], None) for name in DERIVATIVE_FIELDS},
 }
-
-_ACTUATORS = {
-    "te_stiffness": Field(ACTUATOR_RANGES["te_stiffness"], math.inf),
-    "le_stiffness": Field(ACTUATOR_RANGES["le_stiffness"], math.inf),
-    "te_torque_limit": Field(ACTUATOR_RANGES["te_torque_limit"], None),  # None: hinge moments not limited
-    "le_torque_limit": Field(ACTUATOR_RANGES["le_torque_limit"], None),
-}
-
-_LIMITS = {
-    "te_deflection_deg": Field(LIMIT_RANGES["te_deflection"], None),
-    "le_deflection_deg": Field(LIMIT_RANGES["le_deflection"], None),
-    "te_command_deg": Field(LIMIT_RANGES["te_command"], None),
-    "le_command_deg": Field(LIMIT_RANGES["le_command"], None),
-    "alpha_deg": Field(LIMIT_RANGES["alpha"], None),
-    "le_incidence_deg": Field(LIMIT_RANGES["le_incidence"], None),
-    "cl_max": Field(LIMIT_RANGES["cl_max"], None),
-    "divergence_margin": Field(LIMIT_RANGES["divergence_margin"], 0.2),
-    "torque": Field(S.boolean(), True),
-    "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
-    "flutter_lambda": Field(LIMIT_RANGES["flutter_lambda"], None),
-    "flutter_margin": Field(LIMIT_RANGES["flutter_margin"], 0.15),
-}
-
-_SCHEDULE = {
-    "points": Field(S.integer(2, MAX_POINTS)),
-    "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
-    "te_deflection_deg": Field(SCHEDULE_RANGES["te_deflection"], None),
-    "target": Field(SCHEDULE_RANGES["target"], 1.0),
-    "rate_limit": Field(SCHEDULE_RANGES["rate_limit"], None),
-    "box_sigma": Field(SCHEDULE_RANGES["box_sigma"], None),
-    "solver": Field(S.choice(*SOLVERS), "convex"),
-    "multistart": Field(S.integer(0, 64), None),
-    "lambda": Field(S.pair(0.0, LAMBDA_MAX), None),
-    "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
-    "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # read in rad per unit lambda
-    "between_points": Field(S.boolean(), True),
-}
-
-_INERTIA = {
-    "plunge_mass_kg": Field(INERTIA_RANGES["plunge_mass"]),
-    "static_moment_kg_m": Field(INERTIA_RANGES["static_moment"]),
-    "pitch_inertia_kg_m2": Field(INERTIA_RANGES["pitch_inertia"]),
-    "te_inertia_kg_m2": Field(INERTIA_RANGES["te_inertia"], None),
-    "le_inertia_kg_m2": Field(INERTIA_RANGES["le_inertia"], None),
-    "te_static_moment_kg_m": Field(INERTIA_RANGES["te_static_moment"], None),
-    "le_static_moment_kg_m": Field(INERTIA_RANGES["le_static_moment"], None),
-    "plunge_damping_kg_s": Field(INERTIA_RANGES["plunge_damping"], 0.0),
-    "pitch_damping_N_m_s": Field(INERTIA_RANGES["pitch_damping"], 0.0),
-    "plunge_friction": Field(INERTIA_RANGES["plunge_friction"], 0.0),
-    "pitch_friction": Field(INERTIA_RANGES["pitch_friction"], 0.0),
-    "te_damping_N_m_s": Field(INERTIA_RANGES["te_damping"], 0.0),
-    "le_damping_N_m_s": Field(INERTIA_RANGES["le_damping"], 0.0),
-    "flutter_with_damping": Field(S.boolean(), False),
-}
-
-_TOP = {
-    "name": Field(S.text(_NAME_RE, _NAME_TEXT), None),
-    "description": Field(S.text(None, "a string"), ""),
-}
+# stiffness inf (rigid) and torque limits None (hinge moments not limited) when not given
+_ACTUATORS = {k: Field(rng, field_default(Actuators, k)) for k, rng in ACTUATOR_RANGES.items()}
+_LIMITS = dict(LIMITS)
+_SCHEDULE = pick(SCHEDULE, "points", objective=objective(OBJECTIVES, "max-lift"),
+                 te_deflection_deg=SCHEDULE["held_deg"], target=SCHEDULE["target"], rate_limit=Field(SCHEDULE_RANGES["rate_limit"], None),
+                 box_sigma=Field(SCHEDULE_RANGES["box_sigma"], None), solver=Field(S.choice(*SOLVERS), "convex"),
+                 multistart=Field(S.integer(0, 64), None)) | pick(SCHEDULE, "lambda", "velocity_m_s",
+                                                                  "deflection_rate_deg", "between_points")
+#: the key of each Inertia field: its name with its unit
+_INERTIA_KEYS = ("plunge_mass_kg", "static_moment_kg_m", "pitch_inertia_kg_m2", "te_inertia_kg_m2", "le_inertia_kg_m2",
+                 "te_static_moment_kg_m", "le_static_moment_kg_m", "plunge_damping_kg_s", "pitch_damping_N_m_s",
+                 "plunge_friction", "pitch_friction", "te_damping_N_m_s", "le_damping_N_m_s")
+_INERTIA = {k: Field(INERTIA_RANGES[_attr(k)], field_default(Inertia, _attr(k))) for k in _INERTIA_KEYS} | {
+    "flutter_with_damping": Field(S.boolean(), False)}
+_TOP = TOP
 _TABLES = ("section", "aero", "actuators", "limits", "schedule", "compare", "inertia")
-#: the schema of each table: key -> Field (the checks are the Range objects of gearing_opt.spec)
 #: the same keys under the names every kind of file uses (unit in the name, as ``[[surface]]`` and wing files):
 #: table -> {that name: the te/le shorthand's key}; a file gives either name of a key, not both (docs/contract.md,
 #: "Keys")
@@ -191,13 +96,11 @@ ALIASES: dict[str, Mapping[str, str]] = {
                   "te_torque_limit_Nm": "te_torque_limit", "le_torque_limit_Nm": "le_torque_limit"},
     "schedule": {"held_deg": "te_deflection_deg"},
 }
-
+#: the schema of each table: key -> Field (the checks are the Range objects of gearing_opt.spec)
 SCHEMA: dict[str, Mapping[str, Field]] = {"": _TOP, "section": _SECTION, "aero": _AERO, "actuators": _ACTUATORS,
                                           "limits": _LIMITS, "schedule": _SCHEDULE, "inertia": _INERTIA}
-_REQUIRED_TABLES = ("section", "schedule")
 
 
-#: what to do about an operating-system error on a path, by errno name
 def load_problem(path: str | Path) -> Problem:
     """Read and validate one problem file.
 
@@ -229,68 +132,32 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
                            file=file) from None
 
 
-def _usable_tables(data: Mapping[str, Any], file: str, found: list[ProblemError]) -> set[str]:
-    """The tables that can be read; unknown top-level keys, non-tables and missing tables go to ``found``."""
-    for key, value in data.items():
-        if key not in _TOP and key not in _TABLES:
-            near = difflib.get_close_matches(str(key), list(_TABLES) + list(_TOP), n=1, cutoff=0.5)
-            what = f"unknown table [{S.fmt_key(key)}]" if isinstance(value, dict) else f"unknown key '{S.fmt_key(key)}'"
-            hint = f" (did you mean '{near[0]}'?)" if near else f" (valid tables: {', '.join(_TABLES)})"
-            found.append(ProblemError(f"{file}: {what}{hint}", file=file, table="", key=str(key)))
-    usable = {t for t in _TABLES if isinstance(data.get(t, {}), dict)}
-    for t in _TABLES:
-        if t in data and t not in usable:
-            found.append(ProblemError(f"{file}: '{t}' must be a table ([{t}])", file=file, table=t))
-    for t in _REQUIRED_TABLES:
-        if t not in data:
-            found.append(ProblemError(f"{file}: missing table [{t}]", file=file, table=t))
-            usable.discard(t)
-    return usable
-
-
-def _limits(lim_raw: dict[str, Any]) -> Limits:
-    return Limits(
-        te_deflection=lim_raw["te_deflection_deg"], le_deflection=lim_raw["le_deflection_deg"],
-        te_command=lim_raw["te_command_deg"], le_command=lim_raw["le_command_deg"],
-        alpha=lim_raw["alpha_deg"], le_incidence=lim_raw["le_incidence_deg"], cl_max=lim_raw["cl_max"],
-        divergence_margin=lim_raw["divergence_margin"], torque=lim_raw["torque"],
-        q_margin=lim_raw["q_margin"], flutter_lambda=lim_raw["flutter_lambda"],
-        flutter_margin=lim_raw["flutter_margin"],
-    )
-
-
-def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, usable: set[str], col: S.Collector
+def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, col: S.Collector
                 ) -> tuple[Any, Section | None, AeroSpec | None, Actuators | None, Limits | None, Schedule | None,
                            Compare | None, Inertia | None]:
     """(top-level keys, section, aero, actuators, limits, schedule, compare, inertia), each None where it fails
     (its faults kept in ``col``) or its table is not usable."""
-
-    def table(name: str, fields: Mapping[str, Field], **kw: Any) -> dict[str, Any] | None:
-        if name not in usable:
-            return None
-        result: dict[str, Any] | None = col.stage(S.read_table, data.get(name, {}), fields, file=file, table=name,
-                                                  aliases=ALIASES.get(name), **kw)
-        return result
-
-    top = col.stage(S.read_table, {k: v for k, v in data.items() if k in _TOP}, _TOP, file=file, table="")
-    sec_raw = table("section", _SECTION)
-    aero_raw = table("aero", _AERO)
-    act_raw = table("actuators", _ACTUATORS)
-    lim_raw = table("limits", _LIMITS)
+    table = TableReader(col, data, file, top=_TOP, tables=_TABLES, required=("section", "schedule"),
+                        aliases=ALIASES)
+    top, sec_raw, aero_raw = table.top(), table("section", _SECTION), table("aero", _AERO)
+    act_raw, lim_raw = table("actuators", _ACTUATORS), table("limits", _LIMITS)
     sch_raw = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     cmp_raw = table("compare", {"gearing": Field(_check_gearings, None)})
-    inertia = col.stage(_inertia, data["inertia"], file) if "inertia" in data and "inertia" in usable else None
-
+    inertia_raw = table("inertia", _INERTIA) if "inertia" in data else None
     if sch_raw is not None and aero_raw is not None:
         col.stage(_unused_keys, file, data, sch_raw["objective"], aero_raw["lift_model"])
-    section = Section(**sec_raw) if sec_raw is not None else None
     aero = col.stage(_aero_spec, aero_raw, file, path) if aero_raw is not None else None
-    actuators = Actuators(**act_raw) if act_raw is not None else None
-    limits = _limits(lim_raw) if lim_raw is not None else None
     schedule = col.stage(_schedule, sch_raw, file) if sch_raw is not None else None
     compare = (Compare(tuple(cmp_raw["gearing"])) if cmp_raw["gearing"] is not None else Compare()) \
         if cmp_raw is not None else None
-    return top, section, aero, actuators, limits, schedule, compare, inertia
+    section, actuators = _built(Section, sec_raw), _built(Actuators, act_raw)
+    return top, section, aero, actuators, _built(Limits, lim_raw), schedule, compare, _built(Inertia, inertia_raw)
+
+
+def _built(cls: type[_T], raw: dict[str, Any] | None) -> _T | None:
+    """The dataclass of a table's values (None when the table failed); each key is the field of its name without
+    the unit (:func:`_attr`)."""
+    return cls(**{_attr(k): v for k, v in raw.items()}) if raw is not None else None
 
 
 def _derivatives(file: str, aero: AeroSpec, section: Section, schedule: Schedule, actuators: Actuators,
@@ -300,12 +167,11 @@ def _derivatives(file: str, aero: AeroSpec, section: Section, schedule: Schedule
         derivs = resolve_derivatives(aero, section)
         scen = resolve_scenarios(schedule, aero, section, derivs) if schedule.objective == "robust-max-lift" else ()
     except (ValueError, ImportError) as exc:
-        raise ProblemError(f"{file}: [aero] {exc}", file=file, table="aero") from None
+        raise table_error(file, "aero", None, str(exc)) from None
     limited = actuators.te_torque_limit is not None or actuators.le_torque_limit is not None
     needs_hinge = (not actuators.rigid) or (limits.torque and limited)
     if needs_hinge and not derivs.has_hinge:
-        raise ProblemError(f"{file}: [aero] hinge-moment coefficients are unknown; give ch_* keys or a "
-                           "hinge_source", file=file, table="aero")
+        raise table_error(file, "aero", None, "hinge-moment coefficients are unknown; give ch_* keys or a hinge_source")
     return derivs, scen
 
 
@@ -326,8 +192,7 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
                            "the two-surface shorthand and cannot be mixed with [[surface]]", file=file,
                            table="surface")
     col = S.Collector()
-    usable = _usable_tables(data, file, col.found)
-    top, section, aero, actuators, limits, schedule, compare, inertia = _read_parts(data, file, path, usable, col)
+    top, section, aero, actuators, limits, schedule, compare, inertia = _read_parts(data, file, path, col)
     if aero is not None and limits is not None and schedule is not None:
         col.stage(_cross_checks, file, aero, limits, schedule)
     if aero is not None and section is not None and schedule is not None:
@@ -361,8 +226,8 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
 
 def _problem_name(given: str | None, file: str, path: Path | None) -> str:
     name = given if given is not None else (path.stem if path is not None else "problem")
-    if not re.fullmatch(_NAME_RE, name):
-        raise ProblemError(f"{file}: name = {S.fmt_value(name)} (the file's stem): must be {_NAME_TEXT}; set "
+    if not re.fullmatch(NAME_RE, name):
+        raise ProblemError(f"{file}: name = {S.fmt_value(name)} (the file's stem): must be {NAME_TEXT}; set "
                            "name = \"...\"", file=file, table="", key="name")
     if name in RESERVED_NAMES:
         raise ProblemError(f"{file}: name = \"{name}\": reserved for the batch index; choose another name",
@@ -376,9 +241,9 @@ def _geometry_check(file: str, aero: AeroSpec, section: Section, schedule: Sched
     paper += [s for s in schedule.scenarios if s in PAPER_GEOMETRY_SOURCES and s not in paper]
     if not paper:
         if aero.allow_geometry_mismatch:
-            raise ProblemError(f"{file}: [aero] allow_geometry_mismatch = true: only used when a paper derivative "
-                               "set (source or scenarios paper-numerical, paper-experimental, box) is used; remove "
-                               "it", file=file, table="aero", key="allow_geometry_mismatch")
+            raise table_error(file, "aero", "allow_geometry_mismatch", "allow_geometry_mismatch = true: only used when "
+                              "a paper derivative set (source or scenarios paper-numerical, paper-experimental, box) "
+                              "is used; remove it")
         return
     le, te = section.geometry
     le0, te0 = PAPER_CHORD_FRACTIONS
@@ -424,10 +289,9 @@ def _work_budget(file: str, aero: AeroSpec, schedule: Schedule, compare: Compare
         return
     per_point = size // schedule.points
     largest = max(budget // per_point, 0)
-    raise ProblemError(
-        f"{file}: [schedule] points = {schedule.points}: {size} {what} exceeds the budget of {budget} one "
-        f"problem may use; the largest points that fits is {largest} (or split the lambda range over several "
-        "files)", file=file, table="schedule", key="points")
+    raise table_error(file, "schedule", "points", f"points = {schedule.points}: {size} {what} exceeds the budget of "
+                      f"{budget} one problem may use; the largest points that fits is {largest} (or split the lambda "
+                      "range over several files)")
 
 
 #: the [limits] keys that bound the servo commands, in the order the unbounded-lift error names them
@@ -449,11 +313,9 @@ def _check_bounded(problem: Problem, file: str) -> None:
     given = {"te_deflection_deg": lim.te_deflection, "le_deflection_deg": lim.le_deflection,
              "te_command_deg": lim.te_command, "le_command_deg": lim.le_command, "cl_max": lim.cl_max}
     unset = [k for k in _BOUNDING_KEYS if given[k] is None]
-    raise ProblemError(
-        f"{file}: [limits] the lift is unbounded at lambda = {bad[0]:.4g} (objective = "
-        f"\"{problem.schedule.objective}\"): the limits given leave the servo commands free in one direction; "
-        f"set one of {', '.join(unset)}",
-        file=file, table="limits", key=unset[0] if unset else None)
+    raise table_error(file, "limits", unset[0] if unset else None, f"the lift is unbounded at lambda = {bad[0]:.4g} "
+                      f"(objective = \"{problem.schedule.objective}\"): the limits given leave the servo commands free "
+                      f"in one direction; set one of {', '.join(unset)}")
 
 
 def _check_gearings(value: Any) -> list[float | str]:
@@ -492,16 +354,15 @@ def _unused_keys(file: str, data: Mapping[str, Any], objective: str, lift_model:
 def _physical_checks(file: str, d: Derivatives, section: Section, schedule: Schedule) -> None:
     """Values each valid alone that make no physical sense together."""
     if d.cl_alpha <= 0:
-        raise ProblemError(f"{file}: [aero] cl_alpha = {d.cl_alpha:g} ({d.source}): must be > 0 (a lifting section)",
-                           file=file, table="aero", key="cl_alpha")
+        raise table_error(file, "aero", "cl_alpha", f"cl_alpha = {d.cl_alpha:g} ({d.source}): must be > 0 (a lifting "
+                          "section)")
     if schedule.variable == "velocity_m_s":
         from .model.conversions import lambda_from_velocity
 
         lam_hi = float(lambda_from_velocity(section, schedule.high))
         if lam_hi > LAMBDA_MAX:
-            raise ProblemError(f"{file}: [schedule] velocity_m_s = [{schedule.low:g}, {schedule.high:g}]: reaches "
-                               f"lambda = {lam_hi:.4g}; must stay <= {LAMBDA_MAX:g}", file=file, table="schedule",
-                               key="velocity_m_s")
+            raise table_error(file, "schedule", "velocity_m_s", f"velocity_m_s = [{schedule.low:g}, "
+                              f"{schedule.high:g}]: reaches lambda = {lam_hi:.4g}; must stay <= {LAMBDA_MAX:g}")
 
 
 #: |C_L| a lift table may have at alpha = beta = gamma = 0 (alpha is measured from the zero-lift line)
@@ -527,34 +388,30 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
         try:
             table = (base / raw["table"]).resolve()
         except (OSError, ValueError, RuntimeError) as exc:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: cannot use the path "
-                               f"({path_problem(exc)})", file=file, table="aero", key="table") from None
+            raise table_error(file, "aero", "table", f"table = {S.fmt_value(raw['table'])}: cannot use the path "
+                               f"({path_problem(exc)})") from None
     if raw["source"] == "table":
         for n in ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma"):
             if n not in overrides:
-                raise ProblemError(f"{file}: [aero] missing required key '{n}' (source = \"table\")",
-                                   file=file, table="aero", key=n)
+                raise table_error(file, "aero", n, f"missing required key '{n}' (source = \"table\")")
     if raw["lift_model"] == "saturating" and raw["cl_saturation"] is None:
-        raise ProblemError(f"{file}: [aero] missing required key 'cl_saturation' (lift_model = \"saturating\")",
-                           file=file, table="aero", key="cl_saturation")
+        raise table_error(file, "aero", "cl_saturation", "missing required key 'cl_saturation' (lift_model = "
+                          "\"saturating\")")
     if raw["lift_model"] == "table":
         if table is None:
-            raise ProblemError(f"{file}: [aero] missing required key 'table' (lift_model = \"table\")",
-                               file=file, table="aero", key="table")
+            raise table_error(file, "aero", "table", "missing required key 'table' (lift_model = \"table\")")
         from .model.table_lift import TableError, read_table
 
         try:
             grid = read_table(table)  # the whole grid is checked now (fast), the interpolant is built when solving
         except TableError as exc:  # its message starts with the table's path: the key's value names it already
             why = str(exc).removeprefix(f"{table}: ")
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: {why}", file=file, table="aero",
-                               key="table") from None
+            raise table_error(file, "aero", "table", f"table = {S.fmt_value(raw['table'])}: {why}") from None
         cl0 = _value_at_origin(grid.axes_rad, grid.cl)
         if cl0 is not None and abs(cl0) > ZERO_LIFT_TOL:
-            raise ProblemError(f"{file}: [aero] table = {S.fmt_value(raw['table'])}: cl = {cl0:.4g} at alpha = beta = gamma = 0; "
-                               f"alpha_deg must be measured from the zero-lift line (|cl| <= {ZERO_LIFT_TOL:g} there), "
-                               "as the model's alpha is (shift the table's alpha axis)", file=file, table="aero",
-                               key="table")
+            raise table_error(file, "aero", "table", f"table = {S.fmt_value(raw['table'])}: cl = {cl0:.4g} at alpha = "
+                              "beta = gamma = 0; alpha_deg must be measured from the zero-lift line (|cl| <= "
+                              f"{ZERO_LIFT_TOL:g} there), as the model's alpha is (shift the table's alpha axis)")
     return AeroSpec(source=raw["source"], airfoil=raw["airfoil"].lower(), panels=raw["panels"],
                     deflection_model=raw["deflection_model"], trailing_edge=raw["trailing_edge"],
                     reynolds=raw["reynolds"],
@@ -566,17 +423,14 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
 def _scenario_tables(value: list[dict[str, Any]], file: str) -> tuple[Any, ...]:
     """The ``[[schedule.scenario]]``-style tables of ``scenarios``, with distinct names."""
     if len(value) + 1 > MAX_SCENARIOS:
-        raise ProblemError(f"{file}: [schedule] scenarios: {len(value)} tables, at most {MAX_SCENARIOS - 1} (with the "
-                           f"nominal {MAX_SCENARIOS} scenarios; docs/contract.md, Limits)", file=file,
-                           table="schedule", key="scenarios")
+        raise table_error(file, "schedule", "scenarios", f"scenarios: {len(value)} tables, at most {MAX_SCENARIOS - 1} "
+                          f"(with the nominal {MAX_SCENARIOS} scenarios; docs/contract.md, Limits)")
     try:
         specs = tuple(parse_scenario_table(k + 1, v) for k, v in enumerate(value))
     except ValueError as exc:
-        raise ProblemError(f"{file}: [schedule] scenarios {exc}", file=file, table="schedule",
-                           key="scenarios") from None
+        raise table_error(file, "schedule", "scenarios", f"scenarios {exc}") from None
     if len({sp.name for sp in specs}) != len(specs):
-        raise ProblemError(f"{file}: [schedule] scenarios: names must be distinct", file=file,
-                           table="schedule", key="scenarios")
+        raise table_error(file, "schedule", "scenarios", "scenarios: names must be distinct")
     return specs
 
 
@@ -584,12 +438,10 @@ def _scenario_names(value: list[str], file: str) -> tuple[str, ...]:
     """A ``scenarios`` list of distinct derivative-set names."""
     for v in value:
         if v not in SCENARIO_NAMES:
-            raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: entry {S.fmt_value(v)} "
-                               f"must be one of {', '.join(SCENARIO_NAMES)}", file=file, table="schedule",
-                               key="scenarios")
+            raise table_error(file, "schedule", "scenarios", f"scenarios = {S.fmt_value(value)}: entry "
+                              f"{S.fmt_value(v)} must be one of {', '.join(SCENARIO_NAMES)}")
     if len(set(value)) != len(value):
-        raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: names must be distinct",
-                           file=file, table="schedule", key="scenarios")
+        raise table_error(file, "schedule", "scenarios", f"scenarios = {S.fmt_value(value)}: names must be distinct")
     return tuple(value)
 
 
@@ -598,28 +450,25 @@ def _scenarios(raw: dict[str, Any], file: str, objective: str, box_sigma: Any
     """(scenario names, scenario tables) of ``[schedule] scenarios`` (required by robust-max-lift only)."""
     if "scenarios" not in raw:
         if objective == "robust-max-lift":
-            raise ProblemError(f"{file}: [schedule] missing required key 'scenarios' (objective = "
-                               "\"robust-max-lift\")", file=file, table="schedule", key="scenarios")
+            raise table_error(file, "schedule", "scenarios", "missing required key 'scenarios' (objective = "
+                               "\"robust-max-lift\")")
         return (), ()
     value = raw["scenarios"]
     specs: tuple[Any, ...] = ()
     if value == "box":
         scenarios: tuple[str, ...] = ("box",)
         if box_sigma is None:
-            raise ProblemError(f"{file}: [schedule] missing required key 'box_sigma' (scenarios = \"box\")",
-                               file=file, table="schedule", key="box_sigma")
+            raise table_error(file, "schedule", "box_sigma", "missing required key 'box_sigma' (scenarios = \"box\")")
     elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
         specs = _scenario_tables(value, file)
         scenarios = tuple(sp.name for sp in specs)
     elif isinstance(value, list) and value and all(isinstance(v, str) for v in value):
         scenarios = _scenario_names(value, file)
     else:
-        raise ProblemError(f"{file}: [schedule] scenarios = {S.fmt_value(value)}: must be \"box\", a "
-                           "non-empty list of derivative-set names or of scenario tables", file=file,
-                           table="schedule", key="scenarios")
+        raise table_error(file, "schedule", "scenarios", f"scenarios = {S.fmt_value(value)}: must be \"box\", a "
+                           "non-empty list of derivative-set names or of scenario tables")
     if objective != "robust-max-lift":
-        raise ProblemError(f"{file}: [schedule] scenarios is only used with objective = \"robust-max-lift\"",
-                           file=file, table="schedule", key="scenarios")
+        raise table_error(file, "schedule", "scenarios", "scenarios is only used with objective = \"robust-max-lift\"")
     return scenarios, specs
 
 
@@ -635,12 +484,10 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
     box_sigma = raw["box_sigma"]
     scenarios, specs = _scenarios(raw, file, objective, box_sigma)
     if box_sigma is not None and scenarios != ("box",):
-        raise ProblemError(f"{file}: [schedule] box_sigma is only used with scenarios = \"box\"",
-                           file=file, table="schedule", key="box_sigma")
+        raise table_error(file, "schedule", "box_sigma", "box_sigma is only used with scenarios = \"box\"")
     if objective in ("max-control-power", "min-effort") and raw["te_deflection_deg"] is None:
-        raise ProblemError(f"{file}: [schedule] missing required key 'te_deflection_deg' (objective = "
-                           f"\"{objective}\" holds the TE at it)", file=file, table="schedule",
-                           key="te_deflection_deg")
+        raise table_error(file, "schedule", "te_deflection_deg", "missing required key 'te_deflection_deg' (objective "
+                          f"= \"{objective}\" holds the TE at it)")
     return Schedule(variable=variable, low=low, high=high, points=raw["points"], objective=objective,
                     te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
                     scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"], multistart=raw["multistart"],
@@ -648,41 +495,26 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
                     between_points=raw["between_points"], scenario_specs=specs)
 
 
-def _inertia(raw_table: Any, file: str) -> Inertia:
-    raw = S.read_table(raw_table, _INERTIA, file=file, table="inertia")
-    return Inertia(
-        plunge_mass=raw["plunge_mass_kg"], static_moment=raw["static_moment_kg_m"],
-        pitch_inertia=raw["pitch_inertia_kg_m2"], te_inertia=raw["te_inertia_kg_m2"],
-        le_inertia=raw["le_inertia_kg_m2"], te_static_moment=raw["te_static_moment_kg_m"],
-        le_static_moment=raw["le_static_moment_kg_m"], plunge_damping=raw["plunge_damping_kg_s"],
-        pitch_damping=raw["pitch_damping_N_m_s"], plunge_friction=raw["plunge_friction"],
-        pitch_friction=raw["pitch_friction"], te_damping=raw["te_damping_N_m_s"],
-        le_damping=raw["le_damping_N_m_s"], flutter_with_damping=raw["flutter_with_damping"])
-
-
 def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None:
     """Combinations that no single key can reject."""
     if aero.lift_model != "linear" and sch.solver != "nonlinear":
-        raise ProblemError(f"{file}: [aero] lift_model = \"{aero.lift_model}\" needs [schedule] solver = "
-                           "\"nonlinear\"", file=file, table="aero", key="lift_model")
+        raise table_error(file, "aero", "lift_model", f"lift_model = \"{aero.lift_model}\" needs [schedule] solver = "
+                           "\"nonlinear\"")
     if sch.rate_limit is not None and sch.solver == "convex" and sch.objective in ("max-lift", "robust-max-lift"):
-        raise ProblemError(f"{file}: [schedule] rate_limit with objective = \"{sch.objective}\" constrains "
+        raise table_error(file, "schedule", "rate_limit", f"rate_limit with objective = \"{sch.objective}\" constrains "
                            "r = gamma/beta with both deflections free, which is not convex; use "
-                           "deflection_rate_deg (a rate on each surface's deflection) or solver = \"nonlinear\"",
-                           file=file, table="schedule", key="rate_limit")
+                           "deflection_rate_deg (a rate on each surface's deflection) or solver = \"nonlinear\"")
     if sch.solver == "nonlinear" and sch.deflection_rate is not None:
-        raise ProblemError(f"{file}: [schedule] deflection_rate_deg needs solver = \"convex\" (the nonlinear "
-                           "solver has rate_limit on r)", file=file, table="schedule", key="deflection_rate_deg")
+        raise table_error(file, "schedule", "deflection_rate_deg", "deflection_rate_deg needs solver = \"convex\" (the "
+                          "nonlinear solver has rate_limit on r)")
     if sch.solver == "nonlinear" and lim.q_margin > 0:
-        raise ProblemError(f"{file}: [limits] q_margin = {lim.q_margin:g} needs [schedule] solver = \"convex\" "
-                           "(the nonlinear solver enforces the limits at the grid points only)", file=file,
-                           table="limits", key="q_margin")
+        raise table_error(file, "limits", "q_margin", f"q_margin = {lim.q_margin:g} needs [schedule] solver = "
+                          "\"convex\" (the nonlinear solver enforces the limits at the grid points only)")
     if sch.te_deflection is not None and lim.te_deflection is not None and sch.te_deflection > lim.te_deflection \
             and sch.objective in ("max-control-power", "min-effort"):
-        raise ProblemError(
-            f"{file}: [schedule] te_deflection_deg = {math.degrees(sch.te_deflection):g}: must not exceed [limits] "
-            f"te_deflection_deg = {math.degrees(lim.te_deflection):g}", file=file, table="schedule",
-            key="te_deflection_deg")
+        raise table_error(file, "schedule", "te_deflection_deg", "te_deflection_deg = "
+                          f"{math.degrees(sch.te_deflection):g}: must not exceed [limits] te_deflection_deg = "
+                          f"{math.degrees(lim.te_deflection):g}")
 
 
 # ---- problems in code: back to a dictionary, changed and re-validated; warnings --------------------
@@ -693,28 +525,10 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     may differ by one rounding of the radians -> degrees -> radians conversion)."""
     s, a, act, lim, sch = problem.section, problem.aero, problem.actuators, problem.limits, problem.schedule
     deg = math.degrees
-    aero: dict[str, Any] = {"source": a.source, "airfoil": a.airfoil, "panels": a.panels,
-                            "deflection_model": a.deflection_model, "reynolds": a.reynolds,
-                            "lift_model": a.lift_model}
-    if "[aero] source" in problem.unstated_paper:
-        del aero["source"]  # the default again (replace_problem keeps check's warning)
-    optional_aero = {"hinge_source": a.hinge_source, "trailing_edge": a.trailing_edge,
-                     "cl_saturation": a.cl_saturation,
-                     "table": None if a.table is None else str(a.table),
-                     "allow_geometry_mismatch": True if a.allow_geometry_mismatch else None}
-    aero.update({k: v for k, v in optional_aero.items() if v is not None})
-    aero.update(dict(a.overrides))
-    limits: dict[str, Any] = {"divergence_margin": lim.divergence_margin, "torque": lim.torque,
-                              "q_margin": lim.q_margin, "flutter_margin": lim.flutter_margin}
-    for key, value in (("te_deflection_deg", lim.te_deflection), ("le_deflection_deg", lim.le_deflection),
-                       ("te_command_deg", lim.te_command), ("le_command_deg", lim.le_command),
-                       ("alpha_deg", lim.alpha), ("le_incidence_deg", lim.le_incidence)):
-        if value is not None:
-            limits[key] = deg(value)
-    if lim.cl_max is not None:
-        limits["cl_max"] = lim.cl_max
-    if lim.flutter_lambda is not None:
-        limits["flutter_lambda"] = lim.flutter_lambda
+    aero = {k: str(v) if k == "table" else v for k in _AERO if k not in DERIVATIVE_FIELDS
+            and (v := getattr(a, k)) is not None and v is not False  # the default again where the file left it out
+            and f"[aero] {k}" not in problem.unstated_paper} | dict(a.overrides)  # (replace_problem keeps the warning)
+    limits = {k: deg(v) if k.endswith("_deg") else v for k in _LIMITS if (v := getattr(lim, _attr(k))) is not None}
     schedule: dict[str, Any] = {sch.variable: [sch.low, sch.high], "points": sch.points, "objective": sch.objective,
                                 "solver": sch.solver, "between_points": sch.between_points}
     optional_sch = {"te_deflection_deg": None if sch.te_deflection is None else deg(sch.te_deflection),
@@ -735,15 +549,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
         "compare": {"gearing": list(problem.compare.gearing)},
     }
     if problem.inertia is not None:
-        i = problem.inertia
-        values = {"plunge_mass_kg": i.plunge_mass, "static_moment_kg_m": i.static_moment,
-                  "pitch_inertia_kg_m2": i.pitch_inertia, "te_inertia_kg_m2": i.te_inertia,
-                  "le_inertia_kg_m2": i.le_inertia, "te_static_moment_kg_m": i.te_static_moment,
-                  "le_static_moment_kg_m": i.le_static_moment, "plunge_damping_kg_s": i.plunge_damping,
-                  "pitch_damping_N_m_s": i.pitch_damping, "plunge_friction": i.plunge_friction,
-                  "pitch_friction": i.pitch_friction, "te_damping_N_m_s": i.te_damping,
-                  "le_damping_N_m_s": i.le_damping, "flutter_with_damping": i.flutter_with_damping}
-        out["inertia"] = {k: v for k, v in values.items() if v is not None}
+        out["inertia"] = {k: v for k in _INERTIA if (v := getattr(problem.inertia, _attr(k))) is not None}
     return out
 
 

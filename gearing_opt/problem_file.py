@@ -53,20 +53,25 @@ def read_problem_file(path: str | Path) -> tuple[dict[str, Any], str, Path]:
 
 
 def check_tables(data: Mapping[str, Any], file: str, top: Collection[str], tables: Collection[str],
-                 arrays: Collection[str] = ("surface",)) -> None:
+                 required: Collection[str] = (), arrays: Collection[str] = ("surface",),
+                 missing: Mapping[str, str] | None = None) -> None:
     """Every top-level name of a parsed file is a known key (``top``) or a known table (``tables``, the nearest
-    one suggested), and every table is a table (``arrays``: arrays of tables such as ``[[surface]]``);
+    name suggested), every table is a table (``arrays``: arrays of tables such as ``[[surface]]``) and every
+    ``required`` table is there (``missing``: table -> what its absence says instead of "missing table [t]");
     one :class:`ProblemError` with a line for each that is not (unknown names first)."""
     found: list[ProblemError] = []
     for key, value in data.items():
         if key in top:
             continue
         if key not in tables:
-            near = difflib.get_close_matches(key, list(tables), n=1, cutoff=0.5)
+            near = difflib.get_close_matches(str(key), list(tables) + list(top), n=1, cutoff=0.5)
+            what = f"unknown table [{S.fmt_key(key)}]" if isinstance(value, dict) else f"unknown key '{S.fmt_key(key)}'"
             hint = f" (did you mean '{near[0]}'?)" if near else f" (valid tables: {', '.join(tables)})"
-            found.append(ProblemError(f"{file}: unknown table [{key}]{hint}", file=file, table="", key=key))
+            found.append(ProblemError(f"{file}: {what}{hint}", file=file, table="", key=str(key)))
         elif key not in arrays and not isinstance(value, dict):
             found.append(ProblemError(f"{file}: '{key}' must be a table ([{key}])", file=file, table=key))
+    found += [ProblemError(f"{file}: " + (missing or {}).get(t, f"missing table [{t}]"), file=file, table=t)
+              for t in required if t not in data]
     if found:
         raise S.ordered_error(found)
 
@@ -87,26 +92,30 @@ def usable_tables(data: Mapping[str, Any], tables: Collection[str], arrays: Coll
 
 
 class TableReader:
-    """Reads the tables of one file into a :class:`~gearing_opt.schema.Collector` (the ``[[surface]]`` and wing
-    loaders): ``reader(name, fields)`` is the table's values, or None where it failed, is unusable or is a
-    required table (``required``) the file lacks (``check_tables`` reports that); ``reader.top(fields)`` the
-    top-level keys."""
+    """Reads the tables of one file of any kind into a :class:`~gearing_opt.schema.Collector`: made, it checks
+    the file's top level (:func:`check_tables`); ``reader(name, fields)`` is a table's values (``aliases``: table ->
+    its other key names, :func:`~gearing_opt.schema.read_table`), or None where it failed, is unusable or is a
+    required table the file lacks; ``reader.top()`` the top-level keys (``top``: their fields)."""
 
-    def __init__(self, col: S.Collector, data: Mapping[str, Any], tables: Collection[str], required: Collection[str],
-                 file: str) -> None:
+    def __init__(self, col: S.Collector, data: Mapping[str, Any], file: str, *, top: Mapping[str, S.Field],
+                 tables: Collection[str], required: Collection[str], aliases: Mapping[str, Mapping[str, str]] | None = None,
+                 missing: Mapping[str, str] | None = None) -> None:
         self.col, self.data, self.file, self.required = col, data, file, tuple(required)
+        self.fields, self.aliases = top, aliases or {}
+        col.stage(check_tables, data, file, top, tables, required, missing=missing)
         self.raw = usable_tables(data, tables)
 
     def __call__(self, name: str, fields: Mapping[str, S.Field], **kw: Any) -> dict[str, Any] | None:
         if name not in self.raw or (name in self.required and name not in self.data):
             return None
         result: dict[str, Any] | None = self.col.stage(S.read_table, self.raw[name], fields, file=self.file,
-                                                       table=name, **kw)
+                                                       table=name, aliases=self.aliases.get(name), **kw)
         return result
 
-    def top(self, fields: Mapping[str, S.Field]) -> dict[str, Any] | None:
+    def top(self) -> dict[str, Any] | None:
         result: dict[str, Any] | None = self.col.stage(
-            S.read_table, {k: v for k, v in self.data.items() if k in fields}, fields, file=self.file, table="")
+            S.read_table, {k: v for k, v in self.data.items() if k in self.fields}, self.fields, file=self.file,
+            table="")
         return result
 
 

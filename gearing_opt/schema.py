@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 __all__ = ["ProblemError", "Field", "read_table", "fmt_value", "fmt_key", "MISSING", "Range", "DegRange",
-           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error", "allowed"]
+           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error", "allowed", "table_error"]
 
 #: the longest rendering of an input value an error message echoes (longer ones end in an ellipsis)
 MAX_ECHO = 80
@@ -82,6 +82,12 @@ def ordered_error(found: Sequence[ProblemError]) -> ProblemError:
     first = lines[0][0]
     unique = list(dict.fromkeys(line for _, line in lines))
     return ProblemError(unique[0], file=first.file, table=first.table, key=first.key, errors=unique)
+
+
+def table_error(file: str, table: str, key: str | None, message: str) -> ProblemError:
+    """The one-line error ``"<file>: [<table>] <message>"`` (no label for the top level, ``table=""``)."""
+    where = f"[{table}] " if table else ""
+    return ProblemError(f"{file}: {where}{message}", file=file, table=table, key=key)
 
 
 class Collector:
@@ -357,16 +363,6 @@ def text(pattern: str | None = None, what: str = "a string") -> Check:
         if pattern is not None and not re.fullmatch(pattern, value):
             raise ValueError(f"must be {what}")
         return value
-
-    return check
-
-
-def degrees(lo_open: float = 0.0, hi: float = 90.0) -> Check:
-    """An angle in degrees in (lo_open, hi], returned in RADIANS."""
-    inner = real(lo_open, hi, lo_open=True)
-
-    def check(value: Any) -> float:
-        return math.radians(inner(value))
 
     return check
 

@@ -30,16 +30,15 @@ from types import MappingProxyType
 from typing import Any
 
 from . import schema as S
-from .schema import Field, ProblemError
-from .aero.thin_airfoil import MIN_CHORD_FRACTION
-from .schema import Range
+from .schema import Field, ProblemError, Range, table_error
+from .aero.thin_airfoil import MIN_CHORD_FRACTION, hinge_slope, thin_airfoil_derivatives
 from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
 from .system.section import EDGES
 from .work import MAX_SURFACES
 
-__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names",
-           "held_within_limit"]
+__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "given_names", "held_deflection",
+           "thin_airfoil_slopes", "cross_slope"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -155,20 +154,39 @@ def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Fiel
                        ch_cross=MappingProxyType(cross), span=v.get("span"))
 
 
-def held_within_limit(held: float, specs: Sequence[SurfaceSpec], reference: str, file: str) -> None:
-    """Raise where ``[schedule] held_deg`` [rad] exceeds the reference surface's own ``deflection_deg``: the
-    schedule could hold it nowhere (every point infeasible), as te/le's ``te_deflection_deg`` check."""
+def held_deflection(sch: Mapping[str, Any], specs: Sequence[SurfaceSpec], reference: str, file: str, *, holds: bool
+                    ) -> float | None:
+    """The reference's held deflection [rad]: ``[schedule] held_deg``, which must not exceed the reference surface's
+    own ``deflection_deg`` (the schedule could hold it nowhere, every point infeasible, as te/le's
+    ``te_deflection_deg`` check), else for an objective that ``holds`` it that ``deflection_deg``, else None."""
     ref = next((sp for sp in specs if sp.name == reference), None)
-    if ref is not None and ref.deflection is not None and held > ref.deflection * (1.0 + 1e-12):
-        raise ProblemError(f"{file}: [schedule] held_deg = {math.degrees(held):g}: must not exceed the reference "
-                           f"surface \"{reference}\"'s deflection_deg = {math.degrees(ref.deflection):g}",
-                           file=file, table="schedule", key="held_deg")
+    held = sch["held_deg"]
+    if held is not None:
+        if ref is not None and ref.deflection is not None and held > ref.deflection * (1.0 + 1e-12):
+            raise table_error(file, "schedule", "held_deg", f"held_deg = {math.degrees(held):g}: must not exceed the "
+                              f"reference surface \"{reference}\"'s deflection_deg = {math.degrees(ref.deflection):g}")
+        return float(held)
+    if holds and (ref is None or ref.deflection is None):
+        raise table_error(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
+                          f"deflection_deg on the reference surface \"{reference}\"")
+    return ref.deflection if holds and ref is not None else None
 
 
-def surface_names(specs: Sequence[SurfaceSpec]) -> tuple[str, ...]:
-    """The names, in order."""
-    return tuple(s.name for s in specs)
+def thin_airfoil_slopes(sp: SurfaceSpec) -> tuple[float, float, float, float]:
+    """cl, cm, ch_alpha, ch_self of a flap of the surface's chord fraction (< 0.5) at its edge (Glauert)."""
+    if sp.edge == "trailing":
+        d = thin_airfoil_derivatives(0.15, sp.chord_fraction)
+        return d.cl_beta, d.cm_beta, d.ch_te_alpha, d.ch_te_beta
+    d = thin_airfoil_derivatives(sp.chord_fraction, 0.2)
+    return d.cl_gamma, d.cm_gamma, d.ch_le_alpha, d.ch_le_gamma
 
+
+def cross_slope(a: SurfaceSpec, b: SurfaceSpec) -> float:
+    """Thin-airfoil slope of a's hinge moment with b's deflection (:func:`hinge_slope`: either edge, a tab inside
+    a flap's chord included); NaN for surfaces on opposite edges that overlap (chord fractions adding to >= 1)."""
+    if a.edge != b.edge and a.chord_fraction + b.chord_fraction >= 1.0:
+        return math.nan
+    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
 
 
 def given_names(raw: Any) -> tuple[str, ...] | None:

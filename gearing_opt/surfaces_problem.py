@@ -49,63 +49,38 @@ from typing import Any
 import numpy as np
 
 from . import schema as S
-from .aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from .file_kind import is_surfaces_file, problem_kind
-from .problem_file import TableReader, check_tables, read_problem_file
+from .problem_file import TableReader, read_problem_file
 from .options import SURFACES_AERO_SOURCES as AERO_SOURCES
 from .options import SURFACES_FREE_OBJECTIVES as FREE_OBJECTIVES
-from .options import SURFACES_HINGE_SOURCES
 from .options import SURFACES_OBJECTIVES as OBJECTIVES
-from .schema import Field, ProblemError
-from .spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
+from .schema import Field, ProblemError, table_error
+from .shared_keys import LIMITS, SCHEDULE, SECTION, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from .surface_scenarios import SurfaceScenario, read_scenarios
-from .surface_table import SURFACE_FIELDS, SurfaceSpec, given_names, held_within_limit, read_surfaces
+from .surface_table import (SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection, read_surfaces,
+                            thin_airfoil_slopes)
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 from .unstated import absent_stiffness
-from .work import MAX_GEARINGS, MAX_POINTS, check_work, estimate
+from .work import MAX_GEARINGS, check_work, estimate
 
 __all__ = ["SurfacesProblem", "load_surfaces_problem", "surfaces_problem_from_dict", "is_surfaces_file",
            "is_surfaces_path", "problem_kind",
            "OBJECTIVES", "FREE_OBJECTIVES", "AERO_SOURCES", "NOT_YET", "TABLES", "SCHEMA"]
 
 
-_TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None), "description": Field(S.text(None, "a string"), "")}
 #: the tables of a file of this kind
 TABLES: tuple[str, ...] = ("section", "aero", "surface", "limits", "schedule", "compare")
-_SECTION = {k: Field(SECTION_RANGES[k]) for k in ("chord", "span", "k_alpha", "k_h", "e_over_c")} | {
-    "air_density": Field(SECTION_RANGES["air_density"], 1.225)}
-_AERO = {
-    "source": Field(S.choice(*AERO_SOURCES), "thin-airfoil"),
-    "cl_alpha": Field(S.real(0.0, 100.0, lo_open=True), None),
-    "cm_alpha": Field(S.real(-100.0, 100.0), None),
-    "hinge_source": Field(S.choice(*SURFACES_HINGE_SOURCES), "thin-airfoil"),
-}
-_LIMITS = {
-    "alpha_deg": Field(LIMIT_RANGES["alpha"], None),
-    "le_incidence_deg": Field(LIMIT_RANGES["le_incidence"], None),
-    "cl_max": Field(LIMIT_RANGES["cl_max"], None),
-    "torque": Field(S.boolean(), True),
-    "divergence_margin": Field(LIMIT_RANGES["divergence_margin"], 0.2),
-    "flutter_lambda": Field(LIMIT_RANGES["flutter_lambda"], None),
-    "flutter_margin": Field(LIMIT_RANGES["flutter_margin"], 0.15),
-    "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
-}
-_SCHEDULE = {
-    "points": Field(S.integer(2, MAX_POINTS)),
-    "objective": Field(S.choice(*OBJECTIVES), "max-lift"),
-    "lambda": Field(S.pair(0.0, SCHEDULE_RANGES["lambda"].hi), None),
-    "velocity_m_s": Field(S.pair(0.0, 1000.0), None),
-    "reference": Field(S.text(None, "a surface name")),
-    "held_deg": Field(SCHEDULE_RANGES["te_deflection"], None),
-    "target": Field(SCHEDULE_RANGES["target"], 1.0),
-    "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # -> rad per unit lambda
-    "between_points": Field(S.boolean(), True),
-}
+_SECTION = pick(SECTION, "chord", "span", "k_alpha", "k_h", "e_over_c", "air_density")
+_LIMITS = pick(LIMITS, "alpha_deg", "le_incidence_deg", "cl_max", "torque", "divergence_margin", "flutter_lambda",
+               "flutter_margin", "q_margin")
+_SCHEDULE = {**pick(SCHEDULE, "points"), "objective": objective(OBJECTIVES, "max-lift"),
+             **pick(SCHEDULE, "lambda", "velocity_m_s"), "reference": Field(S.text(None, "a surface name")),
+             **pick(SCHEDULE, "held_deg", "target", "deflection_rate_deg", "between_points")}
 #: keys of the te/le shorthand, per table: never in a ``[[surface]]`` file
 #: the schema of each table: key -> Field ("surface": one [[surface]] entry)
-SCHEMA: Mapping[str, Mapping[str, Field]] = {"": _TOP, "section": _SECTION, "aero": _AERO, "surface": SURFACE_FIELDS,
-                                             "limits": _LIMITS, "schedule": _SCHEDULE}
+SCHEMA: Mapping[str, Mapping[str, Field]] = {"": TOP, "section": _SECTION, "aero": SURFACE_AERO,
+                                             "surface": SURFACE_FIELDS, "limits": _LIMITS, "schedule": _SCHEDULE}
 _SHORTHAND = {
     "section": ("te_chord_fraction", "le_chord_fraction"),
     "limits": ("te_deflection_deg", "le_deflection_deg", "te_command_deg", "le_command_deg"),
@@ -216,102 +191,56 @@ def load_surfaces_problem(path: str | Path) -> SurfacesProblem:
     return surfaces_problem_from_dict(data, file=file, path=path)
 
 
-def _err(file: str, table: str, key: str, message: str) -> ProblemError:
-    where = f"[{table}] " if table else ""
-    return ProblemError(f"{file}: {where}{message}", file=file, table=table, key=key)
-
-
-def _refuse(data: Mapping[str, Any], file: str) -> None:
-    """The shorthand's keys (never mixed with ``[[surface]]``) and the keys not available yet: one
-    :class:`ProblemError` with a line for each."""
+def _refuse(data: Mapping[str, Any], file: str, col: S.Collector) -> dict[str, Any]:
+    """``data`` without the shorthand's keys (never mixed with ``[[surface]]``) and the keys not available yet,
+    each of which is one line of a :class:`ProblemError` kept in ``col`` (not reported again as unknown)."""
     found: list[ProblemError] = []
-    for table, keys in _SHORTHAND.items():
-        raw = data.get(table)
-        for key in keys:
-            if isinstance(raw, dict) and key in raw:
-                found.append(_err(file, table, key, f"'{key}' belongs to the te/le shorthand and cannot be mixed "
-                                  "with [[surface]] tables: give it in the surface's own [[surface]] table"))
-    for table, keys in NOT_YET.items():
-        raw = data if table == "" else data.get(table)
-        for key in keys:
-            if isinstance(raw, dict) and key in raw:
-                what = f"[{key}]" if table == "" else f"'{key}'"
-                found.append(_err(file, table, key, f"{what} is not available for [[surface]] problems yet "
-                                  "(issue 10); the te/le shorthand has it"))
-    if found:
-        raise ProblemError.combine(found)
-
-
-def _without_refused(data: Mapping[str, Any]) -> dict[str, Any]:
-    """``data`` without the keys :func:`_refuse` reports (so they are not reported again as unknown)."""
     out = {k: v for k, v in data.items() if k not in NOT_YET[""]}
-    for table in set(_SHORTHAND) | set(NOT_YET):
-        raw = out.get(table)
-        if table and isinstance(raw, dict):
-            drop = set(_SHORTHAND.get(table, ())) | set(NOT_YET.get(table, ()))
-            out[table] = {k: v for k, v in raw.items() if k not in drop}
-    return out
-
-
-def _tables(data: Mapping[str, Any], file: str) -> None:
-    found: list[ProblemError] = []
-    try:
-        check_tables(data, file, _TOP, TABLES)
-    except ProblemError as exc:
-        found.append(exc)
-    for t in ("section", "schedule"):
-        if t not in data:
-            found.append(ProblemError(f"{file}: missing table [{t}]", file=file, table=t))
+    for refused, shorthand in ((_SHORTHAND, True), (NOT_YET, False)):
+        for table, keys in refused.items():
+            raw = data if table == "" else data.get(table)
+            for key in (k for k in keys if isinstance(raw, dict) and k in raw):
+                what = f"[{key}]" if table == "" else f"'{key}'"
+                found.append(table_error(file, table, key, f"'{key}' belongs to the te/le shorthand and cannot be "
+                                         "mixed with [[surface]] tables: give it in the surface's own [[surface]] "
+                                         "table" if shorthand else f"{what} is not available for [[surface]] "
+                                         "problems yet (issue 10); the te/le shorthand has it"))
+                if table:
+                    out[table] = {k: v for k, v in out[table].items() if k != key}
     if found:
-        raise S.ordered_error(found)
-
-
-def _thin_airfoil(sp: SurfaceSpec) -> tuple[float, float, float, float]:
-    """cl, cm, ch_alpha, ch_self of a flap of the surface's chord fraction at its edge (Glauert)."""
-    if sp.edge == "trailing":
-        d = thin_airfoil_derivatives(0.15, sp.chord_fraction)
-        return d.cl_beta, d.cm_beta, d.ch_te_alpha, d.ch_te_beta
-    d = thin_airfoil_derivatives(sp.chord_fraction, 0.2)
-    return d.cl_gamma, d.cm_gamma, d.ch_le_alpha, d.ch_le_gamma
-
-
-def _cross(a: SurfaceSpec, b: SurfaceSpec) -> float:
-    """Thin-airfoil slope of a's hinge moment with b's deflection (:func:`hinge_slope`: either edge, a tab inside
-    a flap's chord included); NaN for surfaces on opposite edges that overlap (chord fractions adding to >= 1)."""
-    if a.edge != b.edge and a.chord_fraction + b.chord_fraction >= 1.0:
-        return math.nan
-    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
+        col.found.append(ProblemError.combine(found))
+    return out
 
 
 def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str, k: int) -> Surface:
     label = f"surface[{k + 1}]"
     thin = aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil"
     if thin and sp.chord_fraction >= 0.5:
-        raise _err(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
+        raise table_error(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
                    "derivatives need a chord fraction < 0.5 (give cl, cm, ch_* with [aero] source = \"table\" "
                    "and hinge_source = \"none\")")
-    cl, cm, ch_a, ch_s = _thin_airfoil(sp) if thin else (math.nan,) * 4
+    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
     if aero["source"] == "table":
         for key in ("cl", "cm"):
             if getattr(sp, key) is None:
-                raise _err(file, label, key, f"surface \"{sp.name}\": missing '{key}' (required with [aero] "
+                raise table_error(file, label, key, f"surface \"{sp.name}\": missing '{key}' (required with [aero] "
                            "source = \"table\": the table source gives no surface derivatives)")
     hinge = aero["hinge_source"] == "thin-airfoil"
-    cross = {o.name: (_cross(sp, o) if hinge else math.nan) for o in specs if o is not sp}
+    cross = {o.name: (cross_slope(sp, o) if hinge else math.nan) for o in specs if o is not sp}
     cross.update(sp.ch_cross)
-    def pick(given: float | None, default: float) -> float:
+    def given_or(given: float | None, default: float) -> float:
         return given if given is not None else default
 
     try:
         return Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
-                       chord_fraction=sp.chord_fraction, cl=pick(sp.cl, cl), cm=pick(sp.cm, cm),
-                       ch_alpha=pick(sp.ch_alpha, ch_a if hinge else math.nan),
-                       ch_self=pick(sp.ch_self, ch_s if hinge else math.nan), ch_cross=cross,
+                       chord_fraction=sp.chord_fraction, cl=given_or(sp.cl, cl), cm=given_or(sp.cm, cm),
+                       ch_alpha=given_or(sp.ch_alpha, ch_a if hinge else math.nan),
+                       ch_self=given_or(sp.ch_self, ch_s if hinge else math.nan), ch_cross=cross,
                        stiffness=sp.stiffness, torque_limit=sp.torque_limit)
     except ValueError as exc:
         missing = sorted(f"ch_{n}" for n, v in cross.items() if not math.isfinite(v))
         hint = f" (not known: {', '.join(missing)}; give them in [{label}])" if missing else ""
-        raise _err(file, label, "name", f"name = \"{sp.name}\": {exc}{hint}") from None
+        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}{hint}") from None
 
 
 def _limits(specs: tuple[SurfaceSpec, ...], surfaces: tuple[Surface, ...], lim: dict[str, Any],
@@ -329,34 +258,24 @@ def _limits(specs: tuple[SurfaceSpec, ...], surfaces: tuple[Surface, ...], lim: 
             if not s.has_hinge:
                 missing = sorted(f"ch_{n}" for n, v in s.ch_cross.items() if not math.isfinite(v))
                 what = ", ".join(missing) if missing else "ch_alpha, ch_self"
-                raise _err(file, f"surface[{k + 1}]", "torque_limit_Nm", f"surface \"{s.name}\": torque_limit_Nm "
-                           f"needs its hinge-moment slopes, not known: {what}")
+                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm", f"surface \"{s.name}\": "
+                                  f"torque_limit_Nm needs its hinge-moment slopes, not known: {what}")
             out.append(OutputLimit(f"{s.name}_hinge_moment", sp.torque_limit))
     return tuple(out)
 
 
 def _lambdas(sch: dict[str, Any], sec: dict[str, Any], file: str) -> np.ndarray:
-    given = [k for k in ("lambda", "velocity_m_s") if sch[k] is not None]
-    if len(given) != 1:
-        raise _err(file, "schedule", "lambda", "give exactly one of lambda = [lo, hi] or velocity_m_s = [lo, hi]")
-    lo, hi = sch[given[0]]
+    key = grid_key(sch, ("lambda", "velocity_m_s"), file)
+    lo, hi = sch[key]
     grid = np.linspace(lo, hi, sch["points"])
-    if given[0] == "lambda":
+    if key == "lambda":
         return grid
     return 0.5 * sec["air_density"] * grid**2 * sec["chord"] ** 2 * sec["span"] / sec["k_alpha"]
 
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
-    if sch["objective"] in FREE_OBJECTIVES:
-        return None
-    if sch["held_deg"] is not None:
-        held_within_limit(float(sch["held_deg"]), specs, reference, file)
-        return float(sch["held_deg"])
-    ref = specs[[s.name for s in specs].index(reference)]
-    if ref.deflection is None:
-        raise _err(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
-                   f"deflection_deg on the reference surface \"{reference}\"")
-    return ref.deflection
+    free = sch["objective"] in FREE_OBJECTIVES
+    return None if free else held_deflection(sch, specs, reference, file, holds=True)
 
 
 #: the largest |ratio| of a [compare] gearing
@@ -368,26 +287,26 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str | None, file: str)
     S.read_table(raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
     entries = raw.get("gearing", [])
     if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
-        raise _err(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
+        raise table_error(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
                    "{surface = ratio, ...}")
     if len(entries) > MAX_GEARINGS:
-        raise _err(file, "compare", "gearing", f"{len(entries)} gearings, at most {MAX_GEARINGS} (docs/contract.md, "
-                   "Limits)")
+        raise table_error(file, "compare", "gearing", f"{len(entries)} gearings, at most {MAX_GEARINGS} "
+                          "(docs/contract.md, Limits)")
     out = []
     for k, entry in enumerate(entries):
         for key, v in entry.items():
             what = f"gearing entry {k + 1}: {key} = {v!r}"
             if key not in names:
-                raise _err(file, "compare", "gearing", f"{what}: not a surface (surfaces: {', '.join(names)})")
+                raise table_error(file, "compare", "gearing", f"{what}: not a surface (surfaces: {', '.join(names)})")
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             if not ok or abs(v) > COMPARE_RATIO_MAX:
-                raise _err(file, "compare", "gearing", f"{what}: must be a finite number with |ratio| <= "
+                raise table_error(file, "compare", "gearing", f"{what}: must be a finite number with |ratio| <= "
                            f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
             if key == reference and v != 1:
-                raise _err(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
+                raise table_error(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
         if reference is not None and not any(key != reference for key in entry):
-            raise _err(file, "compare", "gearing", f"gearing entry {k + 1} = {entry!r}: names no surface other than "
-                       f"the reference \"{reference}\" (the reference alone is a default baseline already)")
+            raise table_error(file, "compare", "gearing", f"gearing entry {k + 1} = {entry!r}: names no surface other "
+                              f"than the reference \"{reference}\" (the reference alone is a default baseline already)")
         out.append({n: float(entry.get(n, 1.0 if n == reference else 0.0)) for n in names})
     return tuple(out)
 
@@ -399,16 +318,14 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     Every fault is collected: each table (and each ``[[surface]]``) is checked on its own, a stage that
     needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
     col = S.Collector()
-    col.stage(_refuse, data, file)
-    data = _without_refused(data)
-    col.stage(_tables, data, file)
-    table = TableReader(col, data, TABLES, ("section", "schedule"), file)
+    data = _refuse(data, file, col)
+    table = TableReader(col, data, file, top=TOP, tables=TABLES, required=("section", "schedule"))
     raw = table.raw
-    top = table.top(_TOP)
+    top = table.top()
     sec = table("section", _SECTION)
-    aero = table("aero", _AERO)
+    aero = table("aero", SURFACE_AERO)
     if aero is not None:
-        aero = col.stage(_aero_table, aero, file)
+        aero = col.stage(surface_aero, aero, file)
     lim = table("limits", _LIMITS)
     sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     specs = col.stage(read_surfaces, raw.get("surface"), file=file)
@@ -442,12 +359,6 @@ def _work(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], raw: Mapping[str,
     work = estimate(sch["points"], scenarios=n_scen, surfaces=len(specs), gearings=gearings,
                     continuous=sch["deflection_rate_deg"] is not None or sch["between_points"])
     check_work(work, file=file, values=values, tables={})
-
-
-def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
-    if aero["source"] == "table" and aero["cl_alpha"] is None:
-        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
-    return aero
 
 
 def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any] | None, lim: dict[str, Any] | None,
@@ -498,7 +409,7 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
 
 def _reference(reference: str, names: tuple[str, ...], file: str) -> bool:
     if reference not in names:
-        raise _err(file, "schedule", "reference", f"reference = \"{reference}\": must be one of the "
+        raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of the "
                    f"surfaces ({', '.join(names)})")
     return True
 
@@ -509,10 +420,10 @@ def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[
     robust = sch["objective"] == "robust-max-lift"
     if "scenarios" not in sch:
         if robust:
-            raise _err(file, "schedule", "scenarios", "objective = \"robust-max-lift\" needs scenarios: add "
+            raise table_error(file, "schedule", "scenarios", "objective = \"robust-max-lift\" needs scenarios: add "
                        "[[schedule.scenarios]] tables (name = ..., and the overrides of that scenario)")
         return ()
     if not robust:
-        raise _err(file, "schedule", "scenarios", f"scenarios are for objective = \"robust-max-lift\", "
+        raise table_error(file, "schedule", "scenarios", f"scenarios are for objective = \"robust-max-lift\", "
                    f"not \"{sch['objective']}\": remove them or change the objective")
     return read_scenarios(sch["scenarios"], file=file, section=section, surfaces=surfaces, points=sch["points"])

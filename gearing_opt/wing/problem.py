@@ -46,19 +46,19 @@ from typing import Any
 import numpy as np
 
 from .. import schema as S
-from ..aero.thin_airfoil import hinge_slope, thin_airfoil_derivatives
 from ..file_kind import is_wing_file
 from ..input_file import InputFileError, header_words, os_reason, read_text
-from ..problem_file import TableReader, check_tables, read_problem_file
-from ..options import WING_AERO_SOURCES, WING_HINGE_SOURCES
+from ..problem_file import TableReader, read_problem_file
 from ..options import WING_OBJECTIVES as OBJECTIVES
-from ..schema import Field, ProblemError
-from ..spec import LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES
-from ..surface_table import SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, given_names, held_within_limit, read_surfaces
+from ..schema import Field, ProblemError, table_error
+from ..shared_keys import LIMITS, SCHEDULE, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
+from ..spec import SCHEDULE_RANGES, SECTION_RANGES
+from ..surface_table import (SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection,
+                             read_surfaces, thin_airfoil_slopes)
 from ..system.limits import OutputLimit
 from ..system.section import Surface
 from ..unstated import absent_stiffness
-from ..work import MAX_POINTS, MAX_STATIONS, MAXIMA, check_work, estimate
+from ..work import MAX_STATIONS, MAXIMA, check_work, estimate
 from .geometry import (AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingInertia, WingModel, WingSurface,
                        le_incidence_strips)
 
@@ -66,8 +66,6 @@ __all__ = ["WingProblem", "load_wing_problem", "wing_problem_from_dict", "is_win
            "AERODYNAMICS", "TABLES", "SCHEMA"]
 
 
-_TOP = {"name": Field(S.text(NAME_RE, NAME_TEXT), None),
-        "description": Field(S.text(None, "a string"), "")}
 #: the tables of a file of this kind
 TABLES: tuple[str, ...] = ("wing", "aero", "surface", "limits", "schedule", "compare")
 _WING = {
@@ -93,21 +91,11 @@ _WING = {
 }
 #: the inertia keys of [wing] (and optional stiffness_csv columns), WingInertia's fields in order
 INERTIA_KEYS: tuple[str, ...] = ("mass_kg_per_m", "cg_axis", "pitch_inertia_kg_m")
-_AERO = {
-    "source": Field(S.choice(*WING_AERO_SOURCES), "thin-airfoil"),
-    "cl_alpha": Field(S.real(0.0, 100.0, lo_open=True), None),
-    "hinge_source": Field(S.choice(*WING_HINGE_SOURCES), "thin-airfoil"),
-}
-_LIMITS = {
-    "root_bending_Nm": Field(S.positive(), None),
-    "root_torsion_Nm": Field(S.positive(), None),
-    "tip_twist_deg": Field(LIMIT_RANGES["alpha"], None),  # [0.01, 90] deg, the te/le angle limits
-    "incidence_deg": Field(LIMIT_RANGES["alpha"], None),
-    "le_incidence_deg": Field(LIMIT_RANGES["le_incidence"], None),
-    "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
-    "flutter_margin": Field(LIMIT_RANGES["flutter_margin"], 0.15),
-    "q_margin": Field(LIMIT_RANGES["q_margin"], 0.0),
-}
+_AERO = pick(SURFACE_AERO, "source", "cl_alpha", "hinge_source")  # as [[surface]] section files, without cm_alpha
+_LIMITS = {"root_bending_Nm": Field(S.positive(), None), "root_torsion_Nm": Field(S.positive(), None),
+           "tip_twist_deg": LIMITS["alpha_deg"], "incidence_deg": LIMITS["alpha_deg"],  # [0.01, 90] deg, as alpha_deg
+           "le_incidence_deg": LIMITS["le_incidence_deg"], "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
+           **pick(LIMITS, "flutter_margin", "q_margin")}
 #: the same keys under the names the section files use: table -> {that name: the wing's key} (the section's
 #: ``alpha_deg`` is the wing's strip incidence alpha_n; docs/contract.md, "Keys")
 ALIASES: dict[str, Mapping[str, str]] = {"limits": {"alpha_deg": "incidence_deg"}}
@@ -115,20 +103,18 @@ ALIASES: dict[str, Mapping[str, str]] = {"limits": {"alpha_deg": "incidence_deg"
 _SCHEDULE = {
     "dynamic_pressure_Pa": Field(S.pair(0.0, 1e9, lo_open=False), None),
     "velocity_m_s": Field(S.pair(0.0, 1000.0, lo_open=False), None),
-    "points": Field(S.integer(2, MAX_POINTS)),
-    "objective": Field(S.choice(*OBJECTIVES), "max-roll"),
-    "reference": Field(S.text(None, "a surface name"), None),
-    "held_deg": Field(SCHEDULE_RANGES["te_deflection"], None),  # [0.01, 90] deg, as the other two kinds of file
+    **pick(SCHEDULE, "points"), "objective": objective(OBJECTIVES, "max-roll"),
+    "reference": Field(S.text(None, "a surface name"), None), **pick(SCHEDULE, "held_deg"),
     "roll_target_Nm": Field(S.positive(), None),
     "spanwise_q_Pa": Field(lambda v: _reals(v, 0.0, 1e9), None),
     # the te/le range (deg per unit of the schedule variable), here per kPa; read in rad per kPa
     "deflection_rate_deg_per_kPa": Field(dataclasses.replace(SCHEDULE_RANGES["deflection_rate"], unit="deg per kPa"),
                                          None),
-    "between_points": Field(S.boolean(), True),
+    **pick(SCHEDULE, "between_points"),
 }
 
 #: the schema of each table: key -> Field ("surface": one [[surface]] entry)
-SCHEMA: Mapping[str, Mapping[str, Field]] = {"": _TOP, "wing": _WING, "aero": _AERO,
+SCHEMA: Mapping[str, Mapping[str, Field]] = {"": TOP, "wing": _WING, "aero": _AERO,
                                              "surface": dict(SURFACE_FIELDS) | dict(SPAN_FIELD), "limits": _LIMITS,
                                              "schedule": _SCHEDULE}
 
@@ -227,39 +213,21 @@ def load_wing_problem(path: str | Path) -> WingProblem:
     return wing_problem_from_dict(data, file=file, path=path)
 
 
-def _err(file: str, table: str, key: str, message: str) -> ProblemError:
-    return ProblemError(f"{file}: [{table}] {message}", file=file, table=table, key=key)
-
-
-def _tables(data: Mapping[str, Any], file: str) -> None:
-    found: list[ProblemError] = []
-    try:
-        check_tables(data, file, _TOP, TABLES)
-    except ProblemError as exc:
-        found.append(exc)
-    for t in ("wing", "surface", "schedule"):
-        if t not in data:
-            found.append(ProblemError(f"{file}: missing table [{t}]" if t != "surface" else
-                                      f"{file}: missing [[surface]] (a wing needs at least one surface)", file=file,
-                                      table=t))
-    if found:
-        raise S.ordered_error(found)
-
-
 def _stiffness(w: dict[str, Any], stations: int, file: str, base: Path | None) -> tuple[Any, Any, dict[str, Any]]:
     """(gj, ei, the inertia columns given by stiffness_csv or the [wing] inertia keys (key -> per-element values))."""
     given = [k for k in ("gj", "ei") if w[k] is not None]
     if w["stiffness_csv"] is not None:
         if given:
-            raise _err(file, "wing", given[0], f"{given[0]} and stiffness_csv: give one or the other")
+            raise table_error(file, "wing", given[0], f"{given[0]} and stiffness_csv: give one or the other")
         gj, ei, cols = _read_stiffness_csv(w["stiffness_csv"], stations, file, base)
         both = [k for k in INERTIA_KEYS if k in cols and w[k] is not None]
         if both:
-            raise _err(file, "wing", both[0], f"{both[0]} is also a column of stiffness_csv: give one or the other")
+            raise table_error(file, "wing", both[0], f"{both[0]} is also a column of stiffness_csv: give one or the "
+                              "other")
         return gj, ei, cols | {k: (w[k],) * stations for k in INERTIA_KEYS if w[k] is not None}
     for k in ("gj", "ei"):
         if w[k] is None:
-            raise _err(file, "wing", k, f"missing required key '{k}' (or give stiffness_csv)")
+            raise table_error(file, "wing", k, f"missing required key '{k}' (or give stiffness_csv)")
     return w["gj"], w["ei"], {k: (w[k],) * stations for k in INERTIA_KEYS if w[k] is not None}
 
 
@@ -269,14 +237,15 @@ def _inertia(w: dict[str, Any], cols: dict[str, Any], geometry: WingGeometry, fi
         return None
     missing = [k for k in INERTIA_KEYS if k not in cols]
     if missing:
-        raise _err(file, "wing", missing[0], f"missing '{missing[0]}': wing flutter needs {', '.join(INERTIA_KEYS)} "
-                   "(all three, as keys or stiffness_csv columns), or none of them (no flutter)")
+        raise table_error(file, "wing", missing[0], f"missing '{missing[0]}': wing flutter needs "
+                          f"{', '.join(INERTIA_KEYS)} (all three, as keys or stiffness_csv columns), or none of them "
+                          "(no flutter)")
     key = next(k for k in INERTIA_KEYS if w[k] is not None) if any(w[k] is not None for k in INERTIA_KEYS) \
         else "stiffness_csv"
     if geometry.sweep != 0.0 or w["aerodynamics"] != "strip":
-        raise _err(file, "wing", key, f"{key}: wing flutter is built for unswept wings with aerodynamics = \"strip\" "
-                   f"(got sweep_deg = {w['sweep_deg']:g}, aerodynamics = \"{w['aerodynamics']}\"); remove the inertia "
-                   "keys for a schedule bounded by divergence only")
+        raise table_error(file, "wing", key, f"{key}: wing flutter is built for unswept wings with aerodynamics = "
+                          f"\"strip\" (got sweep_deg = {w['sweep_deg']:g}, aerodynamics = \"{w['aerodynamics']}\"); "
+                          "remove the inertia keys for a schedule bounded by divergence only")
     m, cg, i_a = (np.asarray(cols[k], dtype=float) for k in INERTIA_KEYS)
     stations = m.shape[0]
     mid = geometry.length * (np.arange(stations) + 0.5) / stations
@@ -284,9 +253,9 @@ def _inertia(w: dict[str, Any], cols: dict[str, Any], geometry: WingGeometry, fi
     bad = np.flatnonzero(i_a <= m * x_theta**2)
     if bad.size:
         k = int(bad[0])
-        raise _err(file, "wing", key, f"pitch_inertia_kg_m = {i_a[k]:.6g} must exceed mass_kg_per_m x (cg_axis - "
-                   f"elastic_axis)^2 chord^2 = {m[k] * x_theta[k] ** 2:.6g} kg m on element {k + 1} (the mass matrix "
-                   "is not positive definite: no real wing has these values)")
+        raise table_error(file, "wing", key, f"pitch_inertia_kg_m = {i_a[k]:.6g} must exceed mass_kg_per_m x (cg_axis "
+                          f"- elastic_axis)^2 chord^2 = {m[k] * x_theta[k] ** 2:.6g} kg m on element {k + 1} (the mass "
+                          "matrix is not positive definite: no real wing has these values)")
     return WingInertia(mass=tuple(m.tolist()), cg_axis=tuple(cg.tolist()), pitch_inertia=tuple(i_a.tolist()),
                        modes=w["flutter_modes"])
 
@@ -301,30 +270,32 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
     except (InputFileError, csv.Error, ValueError) as exc:  # ValueError: a NUL byte in the name
         why = exc if isinstance(exc, InputFileError) else ("not a CSV file" if isinstance(exc, csv.Error)
                                                            else os_reason(exc))
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: {why}") from None
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: {why}") from None
     header = [h.strip() for h in rows[0]] if rows else []
     need = ["y_over_semi_span", "gj", "ei"]
     if any(h not in header for h in need):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: needs columns {', '.join(need)}; the file "
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: needs columns {', '.join(need)}; the file "
                    f"{header_words(header) if header else 'is empty'}")
     try:
         table = np.array([[float(r[header.index(h)]) for h in need] for r in rows[1:]])
     except (ValueError, IndexError):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: every row needs three numbers") from None
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: every row needs three numbers") from None
     eta, gj, ei = table.T if table.size else (np.zeros(0),) * 3
     if eta.size < 2 or eta[0] != 0.0 or eta[-1] != 1.0 or np.any(np.diff(eta) <= 0):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: y_over_semi_span must rise from 0 to 1 (at least 2 rows)")
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: y_over_semi_span must rise from 0 to 1 (at least 2 "
+                          "rows)")
     if not (np.all(np.isfinite(table)) and np.all(gj > 0) and np.all(ei > 0)):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: gj and ei must be finite and > 0 N m^2")
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: gj and ei must be finite and > 0 N m^2")
     mid = (np.arange(stations) + 0.5) / stations
     extra = [h for h in INERTIA_KEYS if h in header]
     try:
         more = {h: np.array([float(r[header.index(h)]) for r in rows[1:]]) for h in extra}
     except (ValueError, IndexError):
-        raise _err(file, "wing", "stiffness_csv", f"{bad}: every row needs a number in {', '.join(extra)}") from None
+        raise table_error(file, "wing", "stiffness_csv", f"{bad}: every row needs a number in "
+                          f"{', '.join(extra)}") from None
     for h, v in more.items():
         if not (np.all(np.isfinite(v)) and np.all(v > 0.0) and (h != "cg_axis" or np.all(v < 1.0))):
-            raise _err(file, "wing", "stiffness_csv", f"{bad}: {h} must be finite and " +
+            raise table_error(file, "wing", "stiffness_csv", f"{bad}: {h} must be finite and " +
                        ("in (0, 1) (fraction of the chord)" if h == "cg_axis" else "> 0"))
     return (tuple(np.interp(mid, eta, gj)), tuple(np.interp(mid, eta, ei)),
             {h: tuple(np.interp(mid, eta, v)) for h, v in more.items()})
@@ -332,38 +303,19 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
 
 def _geometry(w: dict[str, Any], file: str) -> WingGeometry:
     if w["lift_slope"] != "2d" and w["aerodynamics"] != "strip":
-        raise _err(file, "wing", "lift_slope", f"lift_slope = \"{w['lift_slope']}\" corrects strip theory; with "
+        raise table_error(file, "wing", "lift_slope", f"lift_slope = \"{w['lift_slope']}\" corrects strip theory; with "
                    f"aerodynamics = \"{w['aerodynamics']}\" use \"2d\" (the lattice computes its own 3-D lift)")
     if w["chord"] is not None:
         for k in ("root_chord", "tip_chord"):
             if w[k] is not None:
-                raise _err(file, "wing", k, f"chord and {k}: give chord, or root_chord and tip_chord")
+                raise table_error(file, "wing", k, f"chord and {k}: give chord, or root_chord and tip_chord")
         root = tip = w["chord"]
     else:
         if w["root_chord"] is None or w["tip_chord"] is None:
-            raise _err(file, "wing", "chord", "missing required key 'chord' (or root_chord and tip_chord)")
+            raise table_error(file, "wing", "chord", "missing required key 'chord' (or root_chord and tip_chord)")
         root, tip = w["root_chord"], w["tip_chord"]
     return WingGeometry(semi_span=w["semi_span"], root_chord=root, tip_chord=tip, elastic_axis=w["elastic_axis"],
                         sweep=math.radians(w["sweep_deg"]))
-
-
-def _derivatives(spec: SurfaceSpec, source: str, file: str, k: int) -> tuple[float, float, float, float]:
-    """cl, cm, ch_alpha, ch_self of a surface from its source, before overrides (NaN = unknown)."""
-    f = spec.chord_fraction
-    label = f"surface[{k + 1}]"
-    if source == "thin-airfoil" and f >= 0.5:
-        raise _err(file, label, "chord_fraction", f"chord_fraction = {f!r}: thin-airfoil derivatives need < 0.5")
-    if spec.edge == "trailing":
-        d = thin_airfoil_derivatives(0.15, f) if f < 0.5 else None
-        return ((d.cl_beta, d.cm_beta, d.ch_te_alpha, d.ch_te_beta) if d else (math.nan,) * 4)
-    d = thin_airfoil_derivatives(f, 0.2) if f < 0.5 else None
-    return ((d.cl_gamma, d.cm_gamma, d.ch_le_alpha, d.ch_le_gamma) if d else (math.nan,) * 4)
-
-
-def _cross(a: SurfaceSpec, b: SurfaceSpec) -> float:
-    """Thin-airfoil ch of surface a with b's deflection on one strip (:func:`hinge_slope`: either edge, a tab
-    inside a flap's chord included)."""
-    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
 
 
 def _surfaces(specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str) -> tuple[WingSurface, ...]:
@@ -377,12 +329,15 @@ def _surfaces(specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str) -
 def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, Any], file: str, k: int
              ) -> WingSurface:
     label = f"surface[{k + 1}]"
-    cl, cm, ch_a, ch_s = _derivatives(sp, aero["source"], file, k) if (
-        aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil") else (math.nan,) * 4
+    if aero["source"] == "thin-airfoil" and sp.chord_fraction >= 0.5:
+        raise table_error(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
+                          "derivatives need < 0.5")
+    thin = (aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil") and sp.chord_fraction < 0.5
+    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
     if aero["source"] == "table":
         for key in ("cl", "cm"):
             if getattr(sp, key) is None:
-                raise _err(file, label, key, f"missing '{key}' (required with [aero] source = \"table\")")
+                raise table_error(file, label, key, f"missing '{key}' (required with [aero] source = \"table\")")
     use_hinge = aero["hinge_source"] == "thin-airfoil"
     cross: dict[str, float] = {}
     assert sp.span is not None
@@ -390,7 +345,7 @@ def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, An
         if other is sp or other.edge == sp.edge or other.span is None:
             continue
         if min(sp.span[1], other.span[1]) > max(sp.span[0], other.span[0]):
-            cross[other.name] = _cross(sp, other) if use_hinge and max(sp.chord_fraction,
+            cross[other.name] = cross_slope(sp, other) if use_hinge and max(sp.chord_fraction,
                                                                        other.chord_fraction) < 0.5 else math.nan
     cross.update(sp.ch_cross)
     surf_args = dict(cl=sp.cl if sp.cl is not None else cl, cm=sp.cm if sp.cm is not None else cm,
@@ -402,7 +357,7 @@ def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, An
                        torque_limit=sp.torque_limit, **surf_args)
         return WingSurface(surface=surf, span=sp.span)
     except ValueError as exc:
-        raise _err(file, label, "name", f"name = \"{sp.name}\": {exc}") from None
+        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}") from None
 
 
 def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any], file: str) -> tuple[OutputLimit, ...]:
@@ -420,20 +375,17 @@ def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any
             out.append(OutputLimit(f"{sp.name}_cmd", sp.command))
         if sp.torque_limit is not None:
             if not ws.surface.has_hinge:
-                raise _err(file, f"surface[{k + 1}]", "torque_limit_Nm",
+                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm",
                            "torque_limit_Nm needs hinge-moment slopes ([aero] hinge_source or ch_* overrides)")
             out.append(OutputLimit(f"{sp.name}_hinge_moment", sp.torque_limit))
     return tuple(out)
 
 
 def _pressures(sch: dict[str, Any], rho: float, file: str) -> np.ndarray:
-    given = [k for k in ("dynamic_pressure_Pa", "velocity_m_s") if sch[k] is not None]
-    if len(given) != 1:
-        raise _err(file, "schedule", "dynamic_pressure_Pa",
-                   "give exactly one of dynamic_pressure_Pa = [lo, hi] or velocity_m_s = [lo, hi]")
-    lo, hi = sch[given[0]]
+    key = grid_key(sch, ("dynamic_pressure_Pa", "velocity_m_s"), file)
+    lo, hi = sch[key]
     grid = np.linspace(lo, hi, sch["points"])
-    return grid if given[0] == "dynamic_pressure_Pa" else 0.5 * rho * grid**2
+    return grid if key == "dynamic_pressure_Pa" else 0.5 * rho * grid**2
 
 
 def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Path | None = None) -> WingProblem:
@@ -442,15 +394,15 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     Every fault is collected: each table (and each ``[[surface]]``) is checked on its own, a stage that
     needs values of a table that failed is skipped, and one :class:`ProblemError` holds them all."""
     col = S.Collector()
-    col.stage(_tables, data, file)
-    table = TableReader(col, data, TABLES, ("wing", "schedule"), file)
+    table = TableReader(col, data, file, top=TOP, tables=TABLES, required=("wing", "surface", "schedule"),
+                        aliases=ALIASES, missing={"surface": "missing [[surface]] (a wing needs at least one surface)"})
     raw = table.raw
-    top = table.top(_TOP)
+    top = table.top()
     w = table("wing", _WING)
     aero = table("aero", _AERO)
     if aero is not None:
-        aero = col.stage(_aero_table, aero, file)
-    lim = table("limits", _LIMITS, aliases=ALIASES["limits"])
+        aero = col.stage(surface_aero, aero, file)
+    lim = table("limits", _LIMITS)
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
@@ -501,12 +453,6 @@ def _work(w: dict[str, Any], sch: dict[str, Any], specs: tuple[SurfaceSpec, ...]
     return True
 
 
-def _aero_table(aero: dict[str, Any], file: str) -> dict[str, Any]:
-    if aero["source"] == "table" and aero["cl_alpha"] is None:
-        raise _err(file, "aero", "cl_alpha", "missing 'cl_alpha' (required with source = \"table\")")
-    return aero
-
-
 def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | None, sch: dict[str, Any] | None,
            specs: tuple[SurfaceSpec, ...] | None, file: str, path: Path | None
            ) -> tuple[WingModel, WingInertia | None] | None:
@@ -537,7 +483,8 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
 def _reference(sch: dict[str, Any], names: tuple[str, ...], file: str) -> str:
     reference: str = sch["reference"] if sch["reference"] is not None else names[0]
     if reference not in names:
-        raise _err(file, "schedule", "reference", f"reference = \"{reference}\": must be one of {', '.join(names)}")
+        raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of "
+                          f"{', '.join(names)}")
     return reference
 
 
@@ -545,18 +492,9 @@ def _compare_names(gearings: tuple[dict[str, float], ...], names: tuple[str, ...
     for k, g in enumerate(gearings):
         unknown = sorted(set(g) - set(names))
         if unknown:
-            raise _err(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
+            raise table_error(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
                        f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
 
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
-    held: float | None = sch["held_deg"]
-    if held is not None:
-        held_within_limit(float(held), specs, reference, file)
-    if sch["objective"] in ("min-effort", "min-load") and held is None:
-        ref_spec = specs[[s.name for s in specs].index(reference)]
-        if ref_spec.deflection is None:
-            raise _err(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
-                       f"deflection_deg on the reference surface \"{reference}\"")
-        held = ref_spec.deflection
-    return held
+    return held_deflection(sch, specs, reference, file, holds=sch["objective"] in ("min-effort", "min-load"))
