@@ -123,8 +123,8 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
     """
     if isinstance(data, Mapping) and isinstance(data.get("wing"), dict):
         raise ProblemError(f"{file}: a flexible-wing problem ([wing]): `gearing-opt check | solve | batch` take it, "
-                           "and go.load_wing_problem in Python; this loader (and `gearing-opt flutter`) is for "
-                           "section problems", file=file, table="wing")
+                           "and go.load_wing_problem in Python; this loader (and `gearing-opt flutter`) is for section "
+                           "problems", file=file, table="wing")
     try:
         return _from_dict(data, file, path)
     except RecursionError:
@@ -146,8 +146,7 @@ def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, col: S.Co
     inertia_raw = table("inertia", _INERTIA) if "inertia" in data else None
     if sch_raw is not None and aero_raw is not None:
         col.stage(_unused_keys, file, data, sch_raw["objective"], aero_raw["lift_model"])
-    aero = col.stage(_aero_spec, aero_raw, file, path) if aero_raw is not None else None
-    schedule = col.stage(_schedule, sch_raw, file) if sch_raw is not None else None
+    aero, schedule = col.when(_aero_spec, aero_raw, file, path=path), col.when(_schedule, sch_raw, file)
     compare = (Compare(tuple(cmp_raw["gearing"])) if cmp_raw["gearing"] is not None else Compare()) \
         if cmp_raw is not None else None
     section, actuators = _built(Section, sec_raw), _built(Actuators, act_raw)
@@ -188,20 +187,15 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
         raise ProblemError(f"{file}: a problem must be a table of tables, got {type(data).__name__}", file=file)
     if "surface" in data and "wing" not in data:
         raise ProblemError(f"{file}: [[surface]] tables make an n-surface problem: load it with "
-                           "gearing_opt.surfaces_problem.load_surfaces_problem (the CLI does); the te/le keys are "
-                           "the two-surface shorthand and cannot be mixed with [[surface]]", file=file,
+                           "gearing_opt.surfaces_problem.load_surfaces_problem (the CLI does); the te/le keys are the "
+                           "two-surface shorthand and cannot be mixed with [[surface]]", file=file,
                            table="surface")
     col = S.Collector()
     top, section, aero, actuators, limits, schedule, compare, inertia = _read_parts(data, file, path, col)
-    if aero is not None and limits is not None and schedule is not None:
-        col.stage(_cross_checks, file, aero, limits, schedule)
-    if aero is not None and section is not None and schedule is not None:
-        col.stage(_geometry_check, file, aero, section, schedule)
-    if aero is not None and schedule is not None:
-        col.stage(_work_budget, file, aero, schedule, compare)
-    name = None
-    if top is not None:
-        name = col.stage(_problem_name, top["name"], file, path)
+    col.when(_cross_checks, file, aero, limits, schedule)
+    col.when(_geometry_check, file, aero, section, schedule)
+    col.when(_work_budget, file, aero, schedule, compare=compare)
+    name = col.stage(_problem_name, top["name"], file, path) if top is not None else None
     if col.found or None in (top, section, aero, actuators, limits, schedule, compare, name):
         raise S.ordered_error(col.found)
     assert section is not None and aero is not None and actuators is not None and limits is not None
@@ -227,8 +221,8 @@ def _from_dict(data: Mapping[str, Any], file: str, path: Path | None) -> Problem
 def _problem_name(given: str | None, file: str, path: Path | None) -> str:
     name = given if given is not None else (path.stem if path is not None else "problem")
     if not re.fullmatch(NAME_RE, name):
-        raise ProblemError(f"{file}: name = {S.fmt_value(name)} (the file's stem): must be {NAME_TEXT}; set "
-                           "name = \"...\"", file=file, table="", key="name")
+        raise ProblemError(f"{file}: name = {S.fmt_value(name)} (the file's stem): must be {NAME_TEXT}; set name = "
+                           "\"...\"", file=file, table="", key="name")
     if name in RESERVED_NAMES:
         raise ProblemError(f"{file}: name = \"{name}\": reserved for the batch index; choose another name",
                            file=file, table="", key="name")
@@ -253,8 +247,8 @@ def _geometry_check(file: str, aero: AeroSpec, section: Section, schedule: Sched
     raise ProblemError(
         f"{file}: {which}: the paper's derivatives belong to LE/TE chord fractions {le0:g}/{te0:g}, but [section] "
         f"le_chord_fraction = {le:g}, te_chord_fraction = {te:g}; use a source computed for this geometry "
-        "(thin-airfoil, panel, neuralfoil, table) or set [aero] allow_geometry_mismatch = true if the derivatives "
-        "are meant for these surfaces", file=file, table="aero" if aero.source in paper else "schedule",
+        "(thin-airfoil, panel, neuralfoil, table) or set [aero] allow_geometry_mismatch = true if the derivatives are "
+        "meant for these surfaces", file=file, table="aero" if aero.source in paper else "schedule",
         key="source" if aero.source in paper else "scenarios")
 
 
@@ -344,8 +338,8 @@ def _unused_keys(file: str, data: Mapping[str, Any], objective: str, lift_model:
                  ("schedule", "multistart", solver == "nonlinear", 'solver = "nonlinear"'),
                  ("aero", "cl_saturation", lift_model == "saturating", 'lift_model = "saturating"'),
                  ("aero", "table", lift_model == "table", 'lift_model = "table"'))
-    found = [ProblemError(f"{file}: [{table}] {key} = {S.fmt_value(data[table][key])}: only used with {needs}; "
-                          "remove it", file=file, table=table, key=key)
+    found = [ProblemError(f"{file}: [{table}] {key} = {S.fmt_value(data[table][key])}: only used with {needs}; remove "
+                          "it", file=file, table=table, key=key)
              for table, key, used, needs in used_with if key in data.get(table, {}) and not used]
     if found:
         raise ProblemError.combine(found)
@@ -389,7 +383,7 @@ def _aero_spec(raw: dict[str, Any], file: str, path: Path | None) -> AeroSpec:
             table = (base / raw["table"]).resolve()
         except (OSError, ValueError, RuntimeError) as exc:
             raise table_error(file, "aero", "table", f"table = {S.fmt_value(raw['table'])}: cannot use the path "
-                               f"({path_problem(exc)})") from None
+                              f"({path_problem(exc)})") from None
     if raw["source"] == "table":
         for n in ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma"):
             if n not in overrides:
@@ -451,7 +445,7 @@ def _scenarios(raw: dict[str, Any], file: str, objective: str, box_sigma: Any
     if "scenarios" not in raw:
         if objective == "robust-max-lift":
             raise table_error(file, "schedule", "scenarios", "missing required key 'scenarios' (objective = "
-                               "\"robust-max-lift\")")
+                              "\"robust-max-lift\")")
         return (), ()
     value = raw["scenarios"]
     specs: tuple[Any, ...] = ()
@@ -466,7 +460,7 @@ def _scenarios(raw: dict[str, Any], file: str, objective: str, box_sigma: Any
         scenarios = _scenario_names(value, file)
     else:
         raise table_error(file, "schedule", "scenarios", f"scenarios = {S.fmt_value(value)}: must be \"box\", a "
-                           "non-empty list of derivative-set names or of scenario tables")
+                          "non-empty list of derivative-set names or of scenario tables")
     if objective != "robust-max-lift":
         raise table_error(file, "schedule", "scenarios", "scenarios is only used with objective = \"robust-max-lift\"")
     return scenarios, specs
@@ -499,11 +493,11 @@ def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None
     """Combinations that no single key can reject."""
     if aero.lift_model != "linear" and sch.solver != "nonlinear":
         raise table_error(file, "aero", "lift_model", f"lift_model = \"{aero.lift_model}\" needs [schedule] solver = "
-                           "\"nonlinear\"")
+                          "\"nonlinear\"")
     if sch.rate_limit is not None and sch.solver == "convex" and sch.objective in ("max-lift", "robust-max-lift"):
         raise table_error(file, "schedule", "rate_limit", f"rate_limit with objective = \"{sch.objective}\" constrains "
-                           "r = gamma/beta with both deflections free, which is not convex; use "
-                           "deflection_rate_deg (a rate on each surface's deflection) or solver = \"nonlinear\"")
+                          "r = gamma/beta with both deflections free, which is not convex; use deflection_rate_deg (a "
+                          "rate on each surface's deflection) or solver = \"nonlinear\"")
     if sch.solver == "nonlinear" and sch.deflection_rate is not None:
         raise table_error(file, "schedule", "deflection_rate_deg", "deflection_rate_deg needs solver = \"convex\" (the "
                           "nonlinear solver has rate_limit on r)")

@@ -105,6 +105,10 @@ class Collector:
             self.found.append(exc)
             return None
 
+    def when(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        """:meth:`stage` when no positional argument is None (every table the stage needs was read), else None."""
+        return None if any(a is None for a in args) else self.stage(fn, *args, **kwargs)
+
     def raise_found(self) -> None:
         """Raise every fault found so far as one :class:`ProblemError` (nothing when there is none)."""
         if self.found:

@@ -20,7 +20,7 @@ import numbers
 import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Literal, Mapping
+from typing import Any, Callable, Literal, Mapping
 
 import numpy as np
 
@@ -143,9 +143,26 @@ def _check_choice(owner: str, name: str, value: Any, options: tuple[Any, ...]) -
         raise ValueError(f"{owner}.{name} = {value!r}: must be one of {shown}")
 
 
+def _check_choices(obj: Any, **options: tuple[Any, ...]) -> None:
+    """Each field ``name`` of ``obj`` is one of ``options[name]``."""
+    for name, allowed in options.items():
+        _check_choice(type(obj).__name__, name, getattr(obj, name), allowed)
+
+
 def _check_bool(owner: str, name: str, value: Any) -> None:
     if not isinstance(value, bool):
         raise ValueError(f"{owner}.{name} = {value!r}: must be True or False")
+
+
+def _check_int(obj: Any, name: str, ok: Callable[[int], bool], allowed: str) -> None:
+    """Check (and store as int) a whole-number field of ``obj`` that ``ok`` accepts; None passes where ``allowed``
+    says so."""
+    value = getattr(obj, name)
+    if value is None and allowed.endswith("or None"):
+        return
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not ok(int(value)):
+        raise ValueError(f"{type(obj).__name__}.{name} = {value!r}: must be {allowed}")
+    object.__setattr__(obj, name, int(value))
 
 
 @dataclass(frozen=True)
@@ -219,17 +236,10 @@ class AeroSpec:
     allow_geometry_mismatch: bool = False
 
     def __post_init__(self) -> None:
-        owner = "AeroSpec"
-        _check_choice(owner, "source", self.source, AERO_SOURCES)
-        _check_choice(owner, "hinge_source", self.hinge_source, HINGE_SOURCES + (None,))
-        _check_choice(owner, "lift_model", self.lift_model, LIFT_MODELS)
-        _check_choice(owner, "deflection_model", self.deflection_model, DEFLECTION_MODELS)
-        _check_choice(owner, "trailing_edge", self.trailing_edge, TRAILING_EDGES + (None,))
-        if isinstance(self.panels, bool) or not isinstance(self.panels, numbers.Integral) \
-                or not 20 <= self.panels <= 2000:
-            raise ValueError(f"AeroSpec.panels = {self.panels!r}: must be a whole number >= 20 and <= 2000")
-        object.__setattr__(self, "panels", int(self.panels))
-        _check_bool(owner, "allow_geometry_mismatch", self.allow_geometry_mismatch)
+        _check_choices(self, source=AERO_SOURCES, hinge_source=HINGE_SOURCES + (None,), lift_model=LIFT_MODELS,
+                       deflection_model=DEFLECTION_MODELS, trailing_edge=TRAILING_EDGES + (None,))
+        _check_int(self, "panels", lambda n: 20 <= n <= 2000, "a whole number >= 20 and <= 2000")
+        _check_bool("AeroSpec", "allow_geometry_mismatch", self.allow_geometry_mismatch)
         _check_ranges(self, {k: AERO_RANGES[k] for k in ("reynolds", "cl_saturation")})
         for name, value in self.overrides.items():
             if name not in DERIVATIVE_FIELDS:
@@ -302,9 +312,7 @@ class Schedule:
 
     def __post_init__(self) -> None:
         owner = "Schedule"
-        _check_choice(owner, "variable", self.variable, ("lambda", "velocity_m_s"))
-        _check_choice(owner, "objective", self.objective, OBJECTIVES)
-        _check_choice(owner, "solver", self.solver, SOLVERS)
+        _check_choices(self, variable=("lambda", "velocity_m_s"), objective=OBJECTIVES, solver=SOLVERS)
         rng = SCHEDULE_RANGES[self.variable]
         low = rng.check_field(owner, "low", self.low)
         high = rng.check_field(owner, "high", self.high)
@@ -312,15 +320,8 @@ class Schedule:
             raise ValueError(f"Schedule.low = {low:g}, high = {high:g}: must have low < high")
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
-        if isinstance(self.points, bool) or not isinstance(self.points, numbers.Integral) or self.points < POINTS_MIN:
-            raise ValueError(f"Schedule.points = {self.points!r}: must be a whole number >= {POINTS_MIN}")
-        if self.multistart is not None and (isinstance(self.multistart, bool)
-                                            or not isinstance(self.multistart, numbers.Integral)
-                                            or not 0 <= self.multistart <= 64):
-            raise ValueError(f"Schedule.multistart = {self.multistart!r}: must be a whole number in 0..64 or None")
-        object.__setattr__(self, "points", int(self.points))
-        if self.multistart is not None:
-            object.__setattr__(self, "multistart", int(self.multistart))
+        _check_int(self, "points", lambda n: n >= POINTS_MIN, f"a whole number >= {POINTS_MIN}")
+        _check_int(self, "multistart", lambda n: 0 <= n <= 64, "a whole number in 0..64 or None")
         _check_bool(owner, "between_points", self.between_points)
         _check_ranges(self, {k: SCHEDULE_RANGES[k] for k in ("te_deflection", "target", "rate_limit", "box_sigma",
                                                              "deflection_rate")})

@@ -108,21 +108,17 @@ def _stiffness(s: Surface, v: dict[str, Any], raw: Mapping[str, Any], file: str,
 
 def _surface(s: Surface, raw: Any, names: tuple[str, ...], file: str, label: str) -> tuple[Surface, list[str]]:
     """Surface ``s`` with the overrides of its ``[schedule.scenarios[k].surface.<name>]`` table."""
-    others = tuple(f"ch_{n}" for n in names if n != s.name)
-    v = S.read_table(raw, _SURFACE, file=file, table=label, extra_ok=others)
+    others = {f"ch_{n}": Field(_SLOPE, None) for n in names if n != s.name}
+    v = S.read_table(raw, _SURFACE | others, file=file, table=label)
     changes, values = [], {}
     for key in ("cl", "cm", "ch_alpha", "ch_self"):
         if v[key] is not None:
             values[key] = v[key]
             changes.append(_change(f"{s.name}.{key}", v[key], getattr(s, key)))
     cross = dict(s.ch_cross)
-    for key in others:
-        if key in v:
-            try:
-                cross[key[3:]] = _SLOPE(v[key])
-            except ValueError as exc:
-                raise _err(file, label, key, v[key], str(exc)) from None
-            changes.append(_change(f"{s.name}.{key}", cross[key[3:]], s.ch_cross.get(key[3:], math.nan)))
+    for key in (k for k in others if v[k] is not None):
+        cross[key[3:]] = v[key]
+        changes.append(_change(f"{s.name}.{key}", cross[key[3:]], s.ch_cross.get(key[3:], math.nan)))
     stiffness = _stiffness(s, v, raw, file, label)
     if stiffness != s.stiffness:
         changes.append(_change(f"{s.name}.stiffness_Nm_per_rad", stiffness, s.stiffness))

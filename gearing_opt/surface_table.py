@@ -131,22 +131,11 @@ def read_surfaces(raw: Any, *, file: str, with_span: bool = False) -> tuple[Surf
 def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Field], seen: list[str], file: str,
               label: str) -> SurfaceSpec:
     """One ``[[surface]]`` table (``seen``: the names of the valid tables before it)."""
-    others = tuple(f"ch_{n}" for n in names if isinstance(n, str) and n != table.get("name"))
-    v = S.read_table(table, fields, file=file, table=label, extra_ok=others)
+    others = {f"ch_{n}": SURFACE_FIELDS["cl"] for n in names if isinstance(n, str) and n != table.get("name")}
+    v = S.read_table(table, dict(fields) | others, file=file, table=label)  # ch_<other>: the slopes' range
     if v["name"] in seen:
-        raise ProblemError(f"{file}: [{label}] name = \"{v['name']}\": surface names must be unique",
-                           file=file, table=label, key="name")
-    cross: dict[str, float] = {}
-    found: list[ProblemError] = []
-    for key in others:
-        if key in v:
-            try:
-                cross[key[3:]] = S.real(-100.0, 100.0)(v[key])
-            except ValueError as exc:
-                found.append(ProblemError(f"{file}: [{label}] {key} = {S.fmt_value(v[key])}: {exc}", file=file,
-                                          table=label, key=key))
-    if found:
-        raise ProblemError.combine(found)
+        raise table_error(file, label, "name", f"name = \"{v['name']}\": surface names must be unique")
+    cross = {key[3:]: v[key] for key in others if v[key] is not None}
     return SurfaceSpec(name=v["name"], edge=v["edge"], chord_fraction=v["chord_fraction"],
                        deflection=v["deflection_deg"], command=v["command_deg"],
                        stiffness=v["stiffness_Nm_per_rad"], torque_limit=v["torque_limit_Nm"], cl=v["cl"],
@@ -170,6 +159,28 @@ def held_deflection(sch: Mapping[str, Any], specs: Sequence[SurfaceSpec], refere
         raise table_error(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
                           f"deflection_deg on the reference surface \"{reference}\"")
     return ref.deflection if holds and ref is not None else None
+
+
+def staged_reference(col: S.Collector, sch: Mapping[str, Any] | None, raw: Mapping[str, Any], file: str, *,
+                     listed: str = "{}") -> str | None:
+    """``[schedule] reference`` (default: the first surface) checked against the surface names, when every
+    ``[[surface]]`` has a valid and unique name; with another ``[schedule]`` key bad (``sch`` None) it is still
+    checked when it is a name (None). A fault is kept in ``col``; ``listed`` shows the names in its message."""
+    names = given_names(raw.get("surface"))
+    given = sch["reference"] if sch is not None else (
+        raw["schedule"].get("reference") if isinstance(raw.get("schedule"), dict) else None)
+    if names is None or (sch is None and not isinstance(given, str)):
+        return None
+    known: tuple[str, ...] = names
+
+    def check(reference: str) -> str:
+        if reference not in known:
+            raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of "
+                              + listed.format(", ".join(known)))
+        return reference
+
+    reference = col.stage(check, given if given is not None else names[0])
+    return reference if sch is not None else None
 
 
 def thin_airfoil_slopes(sp: SurfaceSpec) -> tuple[float, float, float, float]:

@@ -58,7 +58,7 @@ from .schema import Field, ProblemError, table_error
 from .shared_keys import LIMITS, SCHEDULE, SECTION, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from .surface_scenarios import SurfaceScenario, read_scenarios
 from .surface_table import (SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection, read_surfaces,
-                            thin_airfoil_slopes)
+                            staged_reference, thin_airfoil_slopes)
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 from .unstated import absent_stiffness
@@ -217,14 +217,14 @@ def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, An
     thin = aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil"
     if thin and sp.chord_fraction >= 0.5:
         raise table_error(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
-                   "derivatives need a chord fraction < 0.5 (give cl, cm, ch_* with [aero] source = \"table\" "
-                   "and hinge_source = \"none\")")
+                          "derivatives need a chord fraction < 0.5 (give cl, cm, ch_* with [aero] source = \"table\" "
+                          "and hinge_source = \"none\")")
     cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
     if aero["source"] == "table":
         for key in ("cl", "cm"):
             if getattr(sp, key) is None:
                 raise table_error(file, label, key, f"surface \"{sp.name}\": missing '{key}' (required with [aero] "
-                           "source = \"table\": the table source gives no surface derivatives)")
+                                  "source = \"table\": the table source gives no surface derivatives)")
     hinge = aero["hinge_source"] == "thin-airfoil"
     cross = {o.name: (cross_slope(sp, o) if hinge else math.nan) for o in specs if o is not sp}
     cross.update(sp.ch_cross)
@@ -288,7 +288,7 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str | None, file: str)
     entries = raw.get("gearing", [])
     if not isinstance(entries, list) or not all(isinstance(v, dict) for v in entries):
         raise table_error(file, "compare", "gearing", f"gearing = {entries!r}: must be a list of inline tables "
-                   "{surface = ratio, ...}")
+                          "{surface = ratio, ...}")
     if len(entries) > MAX_GEARINGS:
         raise table_error(file, "compare", "gearing", f"{len(entries)} gearings, at most {MAX_GEARINGS} "
                           "(docs/contract.md, Limits)")
@@ -301,7 +301,7 @@ def _compare(raw: Any, names: tuple[str, ...], reference: str | None, file: str)
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             if not ok or abs(v) > COMPARE_RATIO_MAX:
                 raise table_error(file, "compare", "gearing", f"{what}: must be a finite number with |ratio| <= "
-                           f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
+                                  f"{COMPARE_RATIO_MAX:g} (actual deflection over the reference's)")
             if key == reference and v != 1:
                 raise table_error(file, "compare", "gearing", f"{what}: the reference's own ratio can only be 1")
         if reference is not None and not any(key != reference for key in entry):
@@ -329,8 +329,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     lim = table("limits", _LIMITS)
     sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     specs = col.stage(read_surfaces, raw.get("surface"), file=file)
-    if sch is not None and specs is not None:
-        col.stage(_work, sch, specs, raw, file)
+    col.when(_work, sch, specs, raw, file)
     parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw, file)
     col.raise_found()
     assert top is not None and parts is not None and sec is not None and lim is not None and sch is not None
@@ -369,13 +368,7 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
     None when any failed or was skipped."""
     names = given_names(raw.get("surface"))
     compare_raw = raw.get("compare")
-    ref_ok = None
-    if sch is not None and names is not None:
-        ref_ok = col.stage(_reference, sch["reference"], names, file)
-    elif names is not None:  # another [schedule] key is bad: the reference is still checked when it is a name
-        given = raw.get("schedule", {}).get("reference") if isinstance(raw.get("schedule"), dict) else None
-        if isinstance(given, str):
-            col.stage(_reference, given, names, file)
+    ref_ok = staged_reference(col, sch, raw, file, listed="the surfaces ({})")
     surfaces = None
     if specs is not None and aero is not None:
         made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]
@@ -386,32 +379,20 @@ def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any]
                                     e_over_c=sec["e_over_c"], k_h=sec["k_h"],
                                     cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
                                     cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
-    limits = (col.stage(_limits, specs, surfaces, lim, file) if all(x is not None for x in (specs, surfaces, lim))
-              else None)
-    if sch is not None and sec is not None:
-        col.stage(_lambdas, sch, sec, file)
-    if sch is not None and specs is not None and ref_ok:
-        col.stage(_held, sch, specs, sch["reference"], file)
+    limits = col.when(_limits, specs, surfaces, lim, file)
+    col.when(_lambdas, sch, sec, file)
+    col.when(_held, sch, specs, ref_ok, file)
     compare = None
     if compare_raw is not None and names is not None:  # without a valid [schedule], no reference to check
         compare = col.stage(_compare, compare_raw, names, sch["reference"] if sch is not None else None, file)
     elif compare_raw is not None:  # the table's own keys, without the surfaces to check the entries against
         col.stage(S.read_table, compare_raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
-    scenarios = None
-    if sch is not None and section is not None and surfaces is not None:
-        scenarios = col.stage(_scenarios, sch, section, surfaces, file)
+    scenarios = col.when(_scenarios, sch, section, surfaces, file)
     if any(x is None for x in (section, surfaces, limits, compare, scenarios, ref_ok)):
         return None
     assert section is not None and surfaces is not None and limits is not None
     assert compare is not None and scenarios is not None
     return section, surfaces, limits, compare, scenarios
-
-
-def _reference(reference: str, names: tuple[str, ...], file: str) -> bool:
-    if reference not in names:
-        raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of the "
-                   f"surfaces ({', '.join(names)})")
-    return True
 
 
 def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[Surface, ...],
@@ -421,9 +402,9 @@ def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[
     if "scenarios" not in sch:
         if robust:
             raise table_error(file, "schedule", "scenarios", "objective = \"robust-max-lift\" needs scenarios: add "
-                       "[[schedule.scenarios]] tables (name = ..., and the overrides of that scenario)")
+                              "[[schedule.scenarios]] tables (name = ..., and the overrides of that scenario)")
         return ()
     if not robust:
-        raise table_error(file, "schedule", "scenarios", f"scenarios are for objective = \"robust-max-lift\", "
-                   f"not \"{sch['objective']}\": remove them or change the objective")
+        raise table_error(file, "schedule", "scenarios", "scenarios are for objective = \"robust-max-lift\", not "
+                          f"\"{sch['objective']}\": remove them or change the objective")
     return read_scenarios(sch["scenarios"], file=file, section=section, surfaces=surfaces, points=sch["points"])

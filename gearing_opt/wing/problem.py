@@ -54,7 +54,7 @@ from ..schema import Field, ProblemError, table_error
 from ..shared_keys import LIMITS, SCHEDULE, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from ..spec import SCHEDULE_RANGES, SECTION_RANGES
 from ..surface_table import (SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection,
-                             read_surfaces, thin_airfoil_slopes)
+                             read_surfaces, staged_reference, thin_airfoil_slopes)
 from ..system.limits import OutputLimit
 from ..system.section import Surface
 from ..unstated import absent_stiffness
@@ -121,8 +121,7 @@ SCHEMA: Mapping[str, Mapping[str, Field]] = {"": TOP, "wing": _WING, "aero": _AE
 
 def _reals(value: Any, lo: float, hi: float) -> tuple[float, ...]:
     if not isinstance(value, list) or not value or len(value) > MAXIMA["spanwise_q_Pa"]:
-        raise ValueError(f"must be a non-empty list of at most {MAXIMA['spanwise_q_Pa']} numbers in "
-                         f"[{lo:g}, {hi:g}]")
+        raise ValueError(f"must be a non-empty list of at most {MAXIMA['spanwise_q_Pa']} numbers in [{lo:g}, {hi:g}]")
     return tuple(S.real(lo, hi)(v) for v in value)
 
 
@@ -275,7 +274,7 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
     need = ["y_over_semi_span", "gj", "ei"]
     if any(h not in header for h in need):
         raise table_error(file, "wing", "stiffness_csv", f"{bad}: needs columns {', '.join(need)}; the file "
-                   f"{header_words(header) if header else 'is empty'}")
+                          f"{header_words(header) if header else 'is empty'}")
     try:
         table = np.array([[float(r[header.index(h)]) for h in need] for r in rows[1:]])
     except (ValueError, IndexError):
@@ -304,7 +303,7 @@ def _read_stiffness_csv(name: str, stations: int, file: str, base: Path | None) 
 def _geometry(w: dict[str, Any], file: str) -> WingGeometry:
     if w["lift_slope"] != "2d" and w["aerodynamics"] != "strip":
         raise table_error(file, "wing", "lift_slope", f"lift_slope = \"{w['lift_slope']}\" corrects strip theory; with "
-                   f"aerodynamics = \"{w['aerodynamics']}\" use \"2d\" (the lattice computes its own 3-D lift)")
+                          f"aerodynamics = \"{w['aerodynamics']}\" use \"2d\" (the lattice computes its own 3-D lift)")
     if w["chord"] is not None:
         for k in ("root_chord", "tip_chord"):
             if w[k] is not None:
@@ -381,11 +380,11 @@ def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any
     return tuple(out)
 
 
-def _pressures(sch: dict[str, Any], rho: float, file: str) -> np.ndarray:
+def _pressures(sch: dict[str, Any], w: dict[str, Any], file: str) -> np.ndarray:
     key = grid_key(sch, ("dynamic_pressure_Pa", "velocity_m_s"), file)
     lo, hi = sch[key]
     grid = np.linspace(lo, hi, sch["points"])
-    return grid if key == "dynamic_pressure_Pa" else 0.5 * rho * grid**2
+    return grid if key == "dynamic_pressure_Pa" else 0.5 * w["air_density"] * grid**2
 
 
 def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Path | None = None) -> WingProblem:
@@ -406,23 +405,16 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     sch = table("schedule", _SCHEDULE)
     cmp_ = table("compare", {"gearing": Field(_gearings, ())})
     specs = col.stage(read_surfaces, raw["surface"], file=file, with_span=True) if "surface" in raw else None
-    fits = col.stage(_work, w, sch, specs, cmp_, file) if all(x is not None for x in (w, sch, specs)) else True
+    fits = col.stage(_work, w, sch, specs, cmp_, file) if None not in (w, sch, specs) else True
     made = col.stage(_model, col, w, aero, sch, specs, file, path) if fits else None  # nothing built past the bound
     model, inertia = made if made is not None else (None, None)
     names = given_names(raw.get("surface"))
-    reference = None
-    if sch is not None and names is not None:
-        reference = col.stage(_reference, sch, names, file)
-    elif names is not None and isinstance(raw.get("schedule"), dict) \
-            and isinstance(raw["schedule"].get("reference"), str):  # another [schedule] key is bad
-        col.stage(_reference, {"reference": raw["schedule"]["reference"]}, names, file)
+    reference = staged_reference(col, sch, raw, file)
     if cmp_ is not None and names is not None:
         col.stage(_compare_names, cmp_["gearing"], names, file)
-    limits = (col.stage(_limits, specs, model, lim, file) if all(x is not None for x in (specs, model, lim))
-              else None)
-    held = (col.stage(_held, sch, specs, reference, file) if all(x is not None for x in (sch, specs, reference))
-            else None)
-    q = col.stage(_pressures, sch, w["air_density"], file) if sch is not None and w is not None else None
+    limits = col.when(_limits, specs, model, lim, file)
+    held = col.when(_held, sch, specs, reference, file)
+    q = col.when(_pressures, sch, w, file)
     col.raise_found()
     assert top is not None and w is not None and lim is not None and sch is not None and cmp_ is not None
     assert model is not None and reference is not None and limits is not None and q is not None
@@ -459,8 +451,7 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
     """The wing model and its inertia, each part when its tables are valid (faults kept in ``col``); None when any
     failed."""
     stiffness = col.stage(_stiffness, w, w["stations"], file, path) if w is not None else None
-    geometry = col.stage(_geometry, w, file) if w is not None else None
-    surfaces = col.stage(_surfaces, specs, aero, file) if specs is not None and aero is not None else None
+    geometry, surfaces = col.when(_geometry, w, file), col.when(_surfaces, specs, aero, file)
     if any(x is None for x in (w, aero, sch, stiffness, geometry, surfaces)):
         return None
     assert w is not None and aero is not None and sch is not None and stiffness is not None
@@ -480,20 +471,12 @@ def _model(col: S.Collector, w: dict[str, Any] | None, aero: dict[str, Any] | No
         raise ProblemError(f"{file}: [[surface]] {exc}", file=file, table="surface") from None
 
 
-def _reference(sch: dict[str, Any], names: tuple[str, ...], file: str) -> str:
-    reference: str = sch["reference"] if sch["reference"] is not None else names[0]
-    if reference not in names:
-        raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of "
-                          f"{', '.join(names)}")
-    return reference
-
-
 def _compare_names(gearings: tuple[dict[str, float], ...], names: tuple[str, ...], file: str) -> None:
     for k, g in enumerate(gearings):
         unknown = sorted(set(g) - set(names))
         if unknown:
             raise table_error(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
-                       f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
+                              f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
 
 
 def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
