@@ -3,12 +3,12 @@ costs nothing): a te/le section, a section with ``[[surface]]`` tables, or a fle
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
 from .input_file import MAX_PROBLEM_BYTES, read_bytes
+from .inputs import read_toml
 
 __all__ = ["ProblemKind", "is_surfaces_file", "is_wing_file", "problem_kind"]
 
@@ -29,8 +29,8 @@ def problem_kind(path: str | Path) -> ProblemKind:
     """``"surfaces"`` (``[[surface]]`` tables), ``"wing"`` (a ``[wing]`` table) or ``"section"`` (the te/le
     file, also for a file that cannot be read or parsed: the te/le loader then reports why)."""
     try:
-        data = tomllib.loads(read_bytes(path, MAX_PROBLEM_BYTES).decode("utf-8"))  # the bounded reader
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError, MemoryError):
+        data = read_toml(read_bytes(path, MAX_PROBLEM_BYTES)) or {}  # the bounded reader; {}: not TOML
+    except (OSError, ValueError, MemoryError):
         return "section"
     if is_wing_file(data):
         return "wing"

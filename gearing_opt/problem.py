@@ -57,7 +57,7 @@ def _attr(key: str) -> str:
     return re.sub(r"_(deg|kg(_m2?|_s)?|N_m_s)$", "", key)
 
 
-_SECTION = dict(SECTION)
+_SECTION = SECTION
 _AERO = {
     "source": Field(S.choice(*AERO_SOURCES), "paper-numerical"),
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
@@ -76,7 +76,8 @@ _AERO = {
 _ACTUATORS = {k: Field(rng, field_default(Actuators, k)) for k, rng in ACTUATOR_RANGES.items()}
 _LIMITS = dict(LIMITS)
 _SCHEDULE = pick(SCHEDULE, "points", objective=objective(OBJECTIVES, "max-lift"),
-                 te_deflection_deg=SCHEDULE["held_deg"], target=SCHEDULE["target"], rate_limit=Field(SCHEDULE_RANGES["rate_limit"], None),
+                 te_deflection_deg=SCHEDULE["held_deg"], target=SCHEDULE["target"],
+                 rate_limit=Field(SCHEDULE_RANGES["rate_limit"], None),
                  box_sigma=Field(SCHEDULE_RANGES["box_sigma"], None), solver=Field(S.choice(*SOLVERS), "convex"),
                  multistart=Field(S.integer(0, 64), None)) | pick(SCHEDULE, "lambda", "velocity_m_s",
                                                                   "deflection_rate_deg", "between_points")
@@ -570,23 +571,21 @@ def replace_problem(problem: AnyProblemT, *, name: str | None = None, descriptio
     TypeError
         ``problem`` is none of the three kinds.
     """
-    if isinstance(problem, Problem):
-        data = changed_tables(problem_to_dict(problem), tables, tables=_TABLES, grid=("lambda", "velocity_m_s"),
-                              name=name, description=description, arrays=())
-        file = str(problem.path) if problem.path is not None else f"<{problem.name}>"
-        return problem_from_dict(data, file=file, path=problem.path)
     from .surfaces_problem import TABLES as SURFACES_TABLES, SurfacesProblem, surfaces_problem_from_dict
     from .wing.problem import TABLES as WING_TABLES, WingProblem, wing_problem_from_dict
 
-    loader: Any
-    if isinstance(problem, SurfacesProblem):
-        loader, kind_tables, grid = surfaces_problem_from_dict, SURFACES_TABLES, ("lambda", "velocity_m_s")
-    elif isinstance(problem, WingProblem):
-        loader, kind_tables, grid = wing_problem_from_dict, WING_TABLES, ("dynamic_pressure_Pa", "velocity_m_s")
-    else:
+    kinds: dict[type, tuple[Any, tuple[str, ...], tuple[str, str]]] = {  # loader, tables, the grid's keys
+        Problem: (problem_from_dict, _TABLES, ("lambda", "velocity_m_s")),
+        SurfacesProblem: (surfaces_problem_from_dict, SURFACES_TABLES, ("lambda", "velocity_m_s")),
+        WingProblem: (wing_problem_from_dict, WING_TABLES, ("dynamic_pressure_Pa", "velocity_m_s"))}
+    kind = next((k for k in kinds if isinstance(problem, k)), None)
+    if kind is None:
         raise TypeError(f"replace_problem takes a Problem, SurfacesProblem or WingProblem (go.load), got "
                         f"{type(problem).__name__}")
-    data = changed_tables(problem.source, tables, tables=kind_tables, grid=grid, name=name, description=description)
+    loader, kind_tables, grid = kinds[kind]
+    source = problem_to_dict(problem) if isinstance(problem, Problem) else problem.source
+    data = changed_tables(source, tables, tables=kind_tables, grid=grid, name=name, description=description,
+                          arrays=() if isinstance(problem, Problem) else ("surface",))
     file = str(problem.path) if problem.path is not None else f"<{problem.name}>"
     out: AnyProblemT = loader(data, file=file, path=problem.path)
     return out

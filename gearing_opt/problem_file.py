@@ -18,7 +18,7 @@ from . import schema as S
 from .input_file import MAX_PROBLEM_BYTES, InputFileError, os_reason, read_bytes
 from .schema import ProblemError
 
-__all__ = ["read_problem_file", "path_problem", "check_tables", "usable_tables", "TableReader", "changed_tables"]
+__all__ = ["read_problem_file", "path_problem", "check_tables", "TableReader", "changed_tables"]
 
 #: one phrase for an operating-system error on a path and what to do (the input reader's, one definition)
 path_problem = os_reason
@@ -76,21 +76,6 @@ def check_tables(data: Mapping[str, Any], file: str, top: Collection[str], table
         raise S.ordered_error(found)
 
 
-def usable_tables(data: Mapping[str, Any], tables: Collection[str], arrays: Collection[str] = ("surface",)
-                  ) -> dict[str, Any]:
-    """The tables of ``data`` that can be read: a table that is absent reads as ``{}``, one that is not a
-    table is left out (:func:`check_tables` reports it); an array (``arrays``) is passed on as given when
-    present (its reader checks it)."""
-    out: dict[str, Any] = {}
-    for t in tables:
-        if t in arrays:
-            if t in data:
-                out[t] = data[t]
-        elif isinstance(data.get(t, {}), dict):
-            out[t] = data.get(t, {})
-    return out
-
-
 class TableReader:
     """Reads the tables of one file of any kind into a :class:`~gearing_opt.schema.Collector`: made, it checks
     the file's top level (:func:`check_tables`); ``reader(name, fields)`` is a table's values (``aliases``: table ->
@@ -98,12 +83,16 @@ class TableReader:
     required table the file lacks; ``reader.top()`` the top-level keys (``top``: their fields)."""
 
     def __init__(self, col: S.Collector, data: Mapping[str, Any], file: str, *, top: Mapping[str, S.Field],
-                 tables: Collection[str], required: Collection[str], aliases: Mapping[str, Mapping[str, str]] | None = None,
-                 missing: Mapping[str, str] | None = None) -> None:
+                 tables: Collection[str], required: Collection[str],
+                 aliases: Mapping[str, Mapping[str, str]] | None = None, missing: Mapping[str, str] | None = None
+                 ) -> None:
         self.col, self.data, self.file, self.required = col, data, file, tuple(required)
         self.fields, self.aliases = top, aliases or {}
         col.stage(check_tables, data, file, top, tables, required, missing=missing)
-        self.raw = usable_tables(data, tables)
+        # the tables that can be read: one absent reads as {}, one that is not a table is left out (reported above);
+        # the [[surface]] array is passed on as given when present (its reader checks it)
+        self.raw = {t: data.get(t, {}) for t in tables if t != "surface" and isinstance(data.get(t, {}), dict)}
+        self.raw |= {"surface": data["surface"]} if "surface" in tables and "surface" in data else {}
 
     def __call__(self, name: str, fields: Mapping[str, S.Field], **kw: Any) -> dict[str, Any] | None:
         if name not in self.raw or (name in self.required and name not in self.data):

@@ -222,7 +222,6 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
     missing key that an unknown one is a misspelling of is not reported again), then missing keys,
     then bad values, all in one :class:`ProblemError` (``errors``: one line each).
     """
-    where = f"[{table}] " if table else ""
     found: list[ProblemError] = []
     written: dict[str, str] = {}  # key of ``fields`` -> the name the file gave it by
     if aliases:
@@ -231,8 +230,7 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             if alias not in data:
                 continue
             if key in data:
-                found.append(ProblemError(f"{file}: {where}{alias} and {key} are one key (give one of them)",
-                                          file=file, table=table, key=alias))
+                found.append(table_error(file, table, alias, f"{alias} and {key} are one key (give one of them)"))
                 del data[alias]
                 continue
             data[key] = data.pop(alias)
@@ -245,12 +243,10 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             near = same_case[:1] or difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
             hint = f" (did you mean '{near[0]}'?)" if near else f" (valid keys: {', '.join(valid)})"
             hinted.update(near)
-            found.append(ProblemError(f"{file}: {where}unknown key '{fmt_key(key)}'{hint}", file=file,
-                                      table=table, key=str(key)))
+            found.append(table_error(file, table, str(key), f"unknown key '{fmt_key(key)}'{hint}"))
     for key, field in fields.items():
         if field.default is MISSING and key not in data and key not in hinted:
-            found.append(ProblemError(f"{file}: {where}missing required key '{key}'", file=file, table=table,
-                                      key=key))
+            found.append(table_error(file, table, key, f"missing required key '{key}'"))
     out: dict[str, Any] = {}
     for key, field in fields.items():
         if key not in data:
@@ -261,8 +257,7 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             out[key] = field.check(value)
         except ValueError as exc:
             name = written.get(key, key)
-            found.append(ProblemError(f"{file}: {where}{name} = {fmt_value(value)}: {exc}", file=file, table=table,
-                                      key=name))
+            found.append(table_error(file, table, name, f"{name} = {fmt_value(value)}: {exc}"))
     if found:
         raise ProblemError.combine(found)
     for key in extra_ok:

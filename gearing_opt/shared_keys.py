@@ -4,9 +4,9 @@ A te/le section file, a ``[[surface]]`` section file and a wing file give one co
 default and message: the top-level ``name`` and ``description``; the ``[limits]`` angle limits, ``cl_max``,
 ``torque``, ``divergence_margin``, ``q_margin`` and the flutter keys; the ``[schedule]`` keys ``points``, the grid
 (``lambda``, ``velocity_m_s``), ``held_deg``, ``target``, ``deflection_rate_deg`` and ``between_points``; the
-``[section]`` keys of the section kinds and the ``[aero]`` table of the kinds with ``[[surface]]`` tables. Each loader's schema takes the ones it has
-(:func:`pick`, in its own order) and adds what only it has; :func:`grid_key` and :func:`surface_aero` are the checks
-the kinds with ``[[surface]]`` tables share.
+``[section]`` keys of the section kinds and the ``[aero]`` table of the kinds with ``[[surface]]`` tables. Each
+loader's schema takes the ones it has (:func:`pick`, in its own order) and adds what only it has; :func:`grid_key`
+and :func:`surface_aero` are the checks the kinds with ``[[surface]]`` tables share.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from .schema import Field
 from .spec import LAMBDA_MAX, LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES, Limits, Section
 from .work import MAX_POINTS
 
-__all__ = ["TOP", "SECTION", "LIMITS", "SCHEDULE", "SURFACE_AERO", "field_default", "pick", "objective", "grid_key", "surface_aero"]
+__all__ = ["TOP", "SECTION", "LIMITS", "SCHEDULE", "SURFACE_AERO", "field_default", "pick", "objective", "grid_key",
+           "surface_aero"]
 
 def field_default(cls: type, name: str) -> Any:
     """The default of field ``name`` of dataclass ``cls`` as a table's :class:`~gearing_opt.schema.Field` takes it
@@ -38,7 +39,8 @@ SECTION: Mapping[str, Field] = {k: Field(rng, field_default(Section, k)) for k, 
 #: ``[limits]``: a key per :class:`~gearing_opt.spec.Limits` field (angles in degrees, ``_deg``), its default
 LIMITS: Mapping[str, Field] = {
     f.name + ("_deg" if isinstance(LIMIT_RANGES.get(f.name), S.DegRange) else ""):
-        Field(LIMIT_RANGES[f.name] if f.name in LIMIT_RANGES else S.boolean(), f.default) for f in dataclasses.fields(Limits)}
+        Field(LIMIT_RANGES[f.name] if f.name in LIMIT_RANGES else S.boolean(), f.default)  # torque: a boolean
+    for f in dataclasses.fields(Limits)}
 #: ``[schedule]``
 SCHEDULE: Mapping[str, Field] = {
     "points": Field(S.integer(2, MAX_POINTS)),

@@ -24,7 +24,7 @@ them from its aerodynamic source.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -34,11 +34,11 @@ from .schema import Field, ProblemError, Range, table_error
 from .aero.thin_airfoil import MIN_CHORD_FRACTION, hinge_slope, thin_airfoil_derivatives
 from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
-from .system.section import EDGES
+from .system.section import EDGES, Surface
 from .work import MAX_SURFACES
 
 __all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "given_names", "held_deflection",
-           "thin_airfoil_slopes", "cross_slope"]
+           "thin_airfoil_slopes", "cross_slope", "build_surface", "staged_reference"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -181,6 +181,37 @@ def staged_reference(col: S.Collector, sch: Mapping[str, Any] | None, raw: Mappi
 
     reference = col.stage(check, given if given is not None else names[0])
     return reference if sch is not None else None
+
+
+def build_surface(sp: SurfaceSpec, cross: Mapping[str, float], aero: Mapping[str, Any], file: str, k: int, *,
+                  thin: bool, missing: str, hint: bool = True, make: Callable[[Surface], Any] = lambda s: s) -> Any:
+    """``make`` of the :class:`~gearing_opt.system.section.Surface` of ``[[surface]]`` entry ``k`` (from 0): its
+    overrides, else its thin-airfoil slopes (``thin``; hinge slopes with ``[aero] hinge_source = "thin-airfoil"``),
+    else NaN (unknown). ``cross``: its ``ch_<other>`` slopes before the overrides; ``missing``: the message of a
+    ``cl`` or ``cm`` that ``[aero] source = "table"`` needs (``{name}``, ``{key}``); ``hint``: a fault names the
+    ``ch_*`` not known."""
+    label = f"surface[{k + 1}]"
+    if aero["source"] == "table":
+        for key in ("cl", "cm"):
+            if getattr(sp, key) is None:
+                raise table_error(file, label, key, missing.format(name=sp.name, key=key))
+    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
+    if aero["hinge_source"] != "thin-airfoil":
+        ch_a = ch_s = math.nan
+    cross = dict(cross) | dict(sp.ch_cross)
+
+    def given(value: float | None, default: float) -> float:
+        return value if value is not None else default
+
+    try:
+        return make(Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
+                            chord_fraction=sp.chord_fraction, cl=given(sp.cl, cl), cm=given(sp.cm, cm),
+                            ch_alpha=given(sp.ch_alpha, ch_a), ch_self=given(sp.ch_self, ch_s), ch_cross=cross,
+                            stiffness=sp.stiffness, torque_limit=sp.torque_limit))
+    except ValueError as exc:
+        unknown = sorted(f"ch_{n}" for n, v in cross.items() if not math.isfinite(v)) if hint else []
+        more = f" (not known: {', '.join(unknown)}; give them in [{label}])" if unknown else ""
+        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}{more}") from None
 
 
 def thin_airfoil_slopes(sp: SurfaceSpec) -> tuple[float, float, float, float]:

@@ -57,8 +57,8 @@ from .options import SURFACES_OBJECTIVES as OBJECTIVES
 from .schema import Field, ProblemError, table_error
 from .shared_keys import LIMITS, SCHEDULE, SECTION, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from .surface_scenarios import SurfaceScenario, read_scenarios
-from .surface_table import (SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection, read_surfaces,
-                            staged_reference, thin_airfoil_slopes)
+from .surface_table import (SURFACE_FIELDS, SurfaceSpec, build_surface, cross_slope, given_names, held_deflection,
+                            read_surfaces, staged_reference)
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 from .unstated import absent_stiffness
@@ -219,28 +219,10 @@ def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, An
         raise table_error(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
                           "derivatives need a chord fraction < 0.5 (give cl, cm, ch_* with [aero] source = \"table\" "
                           "and hinge_source = \"none\")")
-    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
-    if aero["source"] == "table":
-        for key in ("cl", "cm"):
-            if getattr(sp, key) is None:
-                raise table_error(file, label, key, f"surface \"{sp.name}\": missing '{key}' (required with [aero] "
-                                  "source = \"table\": the table source gives no surface derivatives)")
     hinge = aero["hinge_source"] == "thin-airfoil"
     cross = {o.name: (cross_slope(sp, o) if hinge else math.nan) for o in specs if o is not sp}
-    cross.update(sp.ch_cross)
-    def given_or(given: float | None, default: float) -> float:
-        return given if given is not None else default
-
-    try:
-        return Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
-                       chord_fraction=sp.chord_fraction, cl=given_or(sp.cl, cl), cm=given_or(sp.cm, cm),
-                       ch_alpha=given_or(sp.ch_alpha, ch_a if hinge else math.nan),
-                       ch_self=given_or(sp.ch_self, ch_s if hinge else math.nan), ch_cross=cross,
-                       stiffness=sp.stiffness, torque_limit=sp.torque_limit)
-    except ValueError as exc:
-        missing = sorted(f"ch_{n}" for n, v in cross.items() if not math.isfinite(v))
-        hint = f" (not known: {', '.join(missing)}; give them in [{label}])" if missing else ""
-        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}{hint}") from None
+    return build_surface(sp, cross, aero, file, k, thin=thin, missing="surface \"{name}\": missing '{key}' (required "
+                         "with [aero] source = \"table\": the table source gives no surface derivatives)")
 
 
 def _limits(specs: tuple[SurfaceSpec, ...], surfaces: tuple[Surface, ...], lim: dict[str, Any],

@@ -53,10 +53,9 @@ from ..options import WING_OBJECTIVES as OBJECTIVES
 from ..schema import Field, ProblemError, table_error
 from ..shared_keys import LIMITS, SCHEDULE, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from ..spec import SCHEDULE_RANGES, SECTION_RANGES
-from ..surface_table import (SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, cross_slope, given_names, held_deflection,
-                             read_surfaces, staged_reference, thin_airfoil_slopes)
+from ..surface_table import (SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, build_surface, cross_slope, given_names,
+                             held_deflection, read_surfaces, staged_reference)
 from ..system.limits import OutputLimit
-from ..system.section import Surface
 from ..unstated import absent_stiffness
 from ..work import MAX_STATIONS, MAXIMA, check_work, estimate
 from .geometry import (AERODYNAMICS, LIFT_SLOPES, WingGeometry, WingInertia, WingModel, WingSurface,
@@ -94,7 +93,8 @@ INERTIA_KEYS: tuple[str, ...] = ("mass_kg_per_m", "cg_axis", "pitch_inertia_kg_m
 _AERO = pick(SURFACE_AERO, "source", "cl_alpha", "hinge_source")  # as [[surface]] section files, without cm_alpha
 _LIMITS = {"root_bending_Nm": Field(S.positive(), None), "root_torsion_Nm": Field(S.positive(), None),
            "tip_twist_deg": LIMITS["alpha_deg"], "incidence_deg": LIMITS["alpha_deg"],  # [0.01, 90] deg, as alpha_deg
-           "le_incidence_deg": LIMITS["le_incidence_deg"], "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
+           "le_incidence_deg": LIMITS["le_incidence_deg"],
+           "divergence_margin": Field(S.real(0.0, 1.0, hi_open=True), 0.2),
            **pick(LIMITS, "flutter_margin", "q_margin")}
 #: the same keys under the names the section files use: table -> {that name: the wing's key} (the section's
 #: ``alpha_deg`` is the wing's strip incidence alpha_n; docs/contract.md, "Keys")
@@ -332,34 +332,17 @@ def _surface(sp: SurfaceSpec, specs: tuple[SurfaceSpec, ...], aero: dict[str, An
         raise table_error(file, label, "chord_fraction", f"chord_fraction = {sp.chord_fraction!r}: thin-airfoil "
                           "derivatives need < 0.5")
     thin = (aero["source"] == "thin-airfoil" or aero["hinge_source"] == "thin-airfoil") and sp.chord_fraction < 0.5
-    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
-    if aero["source"] == "table":
-        for key in ("cl", "cm"):
-            if getattr(sp, key) is None:
-                raise table_error(file, label, key, f"missing '{key}' (required with [aero] source = \"table\")")
-    use_hinge = aero["hinge_source"] == "thin-airfoil"
-    cross: dict[str, float] = {}
-    assert sp.span is not None
-    for other in specs:
-        if other is sp or other.edge == sp.edge or other.span is None:
-            continue
-        if min(sp.span[1], other.span[1]) > max(sp.span[0], other.span[0]):
-            cross[other.name] = cross_slope(sp, other) if use_hinge and max(sp.chord_fraction,
-                                                                       other.chord_fraction) < 0.5 else math.nan
-    cross.update(sp.ch_cross)
-    surf_args = dict(cl=sp.cl if sp.cl is not None else cl, cm=sp.cm if sp.cm is not None else cm,
-                     ch_alpha=sp.ch_alpha if sp.ch_alpha is not None else (ch_a if use_hinge else math.nan),
-                     ch_self=sp.ch_self if sp.ch_self is not None else (ch_s if use_hinge else math.nan))
-    try:
-        surf = Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
-                       chord_fraction=sp.chord_fraction, ch_cross=cross, stiffness=sp.stiffness,
-                       torque_limit=sp.torque_limit, **surf_args)
-        return WingSurface(surface=surf, span=sp.span)
-    except ValueError as exc:
-        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}") from None
+    use_hinge, span = aero["hinge_source"] == "thin-airfoil", sp.span
+    assert span is not None
+    cross = {o.name: cross_slope(sp, o) if use_hinge and max(sp.chord_fraction, o.chord_fraction) < 0.5 else math.nan
+             for o in specs if o is not sp and o.edge != sp.edge and o.span is not None  # overlapping in span
+             and min(span[1], o.span[1]) > max(span[0], o.span[0])}
+    return build_surface(sp, cross, aero, file, k, thin=thin, hint=False, missing="missing '{key}' (required with "
+                         "[aero] source = \"table\")", make=lambda s: WingSurface(surface=s, span=span))
 
 
-def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any], file: str) -> tuple[OutputLimit, ...]:
+def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any], file: str
+            ) -> tuple[OutputLimit, ...]:
     out = [OutputLimit(name, lim[key]) for key, name in (("root_bending_Nm", "root_bending"),
                                                           ("root_torsion_Nm", "root_torsion"),
                                                           ("tip_twist_deg", "tip_twist")) if lim[key] is not None]
