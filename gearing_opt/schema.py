@@ -280,34 +280,33 @@ def _real(value: Any) -> float:
     return value
 
 
+def _accept(ok: Callable[[Any], Any], text: str, convert: Callable[[Any], Any] = lambda v: v) -> Check:
+    """A check: ``convert(value)`` where ``ok`` of it is true, else ``ValueError(text)``."""
+
+    def check(value: Any) -> Any:
+        value = convert(value)
+        if not ok(value):
+            raise ValueError(text)
+        return value
+
+    return check
+
+
 def real(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
          hi_open: bool = False) -> Check:
     """A finite number in a range; the message states the range."""
-    lb = "(" if lo_open else "["
-    ub = ")" if hi_open else "]"
-    text = f"must be a number in {lb}{lo:g}, {hi:g}{ub}"
-
-    def check(value: Any) -> float:
-        x = _real(value)
-        if x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
-            raise ValueError(text)
-        return x
-
-    return check
+    lb, ub = "(" if lo_open else "[", ")" if hi_open else "]"
+    return _accept(lambda x: not (x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi)),
+                   f"must be a number in {lb}{lo:g}, {hi:g}{ub}", _real)
 
 
 def positive() -> Check:
-    def check(value: Any) -> float:
-        x = _real(value)
-        if x <= 0:
-            raise ValueError("must be a number > 0")
-        return x
-
-    return check
+    return _accept(lambda x: x > 0, "must be a number > 0", _real)
 
 
 def positive_or_inf() -> Check:
     """A number > 0, or the string "inf" (rigid)."""
+    finite = _accept(lambda x: x > 0, 'must be a number > 0 or "inf"', _real)
 
     def check(value: Any) -> float:
         if isinstance(value, str):
@@ -316,54 +315,28 @@ def positive_or_inf() -> Check:
             raise ValueError('must be a number > 0 or "inf"')
         if isinstance(value, float) and math.isinf(value) and value > 0:
             return math.inf
-        x = _real(value)
-        if x <= 0:
-            raise ValueError('must be a number > 0 or "inf"')
+        x: float = finite(value)
         return x
 
     return check
 
 
 def integer(lo: int, hi: int | None = None) -> Check:
-    def check(value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
-        if value < lo or (hi is not None and value > hi):
-            raise ValueError(f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
-        return value
-
-    return check
+    return _accept(lambda v: not isinstance(v, bool) and isinstance(v, int) and v >= lo and (hi is None or v <= hi),
+                   f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
 
 
 def choice(*options: str) -> Check:
-    def check(value: Any) -> str:
-        if not isinstance(value, str) or value not in options:
-            raise ValueError(f"must be one of {', '.join(options)}")
-        return value
-
-    return check
+    return _accept(lambda v: isinstance(v, str) and v in options, f"must be one of {', '.join(options)}")
 
 
 def boolean() -> Check:
-    def check(value: Any) -> bool:
-        if not isinstance(value, bool):
-            raise ValueError("must be true or false")
-        return value
-
-    return check
+    return _accept(lambda v: isinstance(v, bool), "must be true or false")
 
 
 def text(pattern: str | None = None, what: str = "a string") -> Check:
-    import re
-
-    def check(value: Any) -> str:
-        if not isinstance(value, str):
-            raise ValueError(f"must be {what}")
-        if pattern is not None and not re.fullmatch(pattern, value):
-            raise ValueError(f"must be {what}")
-        return value
-
-    return check
+    return _accept(lambda v: isinstance(v, str) and (pattern is None or re.fullmatch(pattern, v) is not None),
+                   f"must be {what}")
 
 
 def pair(lo: float, hi: float = math.inf, lo_open: bool = True) -> Check:

@@ -312,21 +312,40 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
     sch = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     specs = col.stage(read_surfaces, raw.get("surface"), file=file)
     col.when(_work, sch, specs, raw, file)
-    parts = col.stage(_assemble, col, sec, aero, lim, sch, specs, raw, file)
+    # the stages that combine tables, each run when the tables it needs are valid
+    names, compare_raw = given_names(raw.get("surface")), raw.get("compare")
+    reference = staged_reference(col, sch, raw, file, listed="the surfaces ({})")
+    surfaces = None
+    if specs is not None and aero is not None:
+        made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]
+        surfaces = tuple(made) if None not in made else None
+    section = col.when(_section, sec, aero)
+    limits = col.when(_limits, specs, surfaces, lim, file)
+    lambdas, held = col.when(_lambdas, sch, sec, file), col.when(_held, sch, specs, reference, file)
+    compare = None
+    if compare_raw is not None and names is not None:  # without a valid [schedule], no reference to check
+        compare = col.stage(_compare, compare_raw, names, sch["reference"] if sch is not None else None, file)
+    elif compare_raw is not None:  # the table's own keys, without the surfaces to check the entries against
+        col.stage(S.read_table, compare_raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
+    scenarios = col.when(_scenarios, sch, section, surfaces, file)
     col.raise_found()
-    assert top is not None and parts is not None and sec is not None and lim is not None and sch is not None
-    section, surfaces, limits, compare, scenarios = parts
+    assert top is not None and sec is not None and lim is not None and sch is not None and section is not None
+    assert surfaces is not None and limits is not None and compare is not None and scenarios is not None
     return SurfacesProblem(file=file, name=top["name"] or (path.stem if path else "surfaces"),
                            description=top["description"], section=section, surfaces=surfaces,
-                           reference=sch["reference"], limits=limits,
-                           lambdas=_lambdas(sch, sec, file), air_density=sec["air_density"],
-                           objective=sch["objective"], held=_held(sch, specs, sch["reference"], file),
-                           target=sch["target"], divergence_margin=lim["divergence_margin"],
-                           flutter_margin=lim["flutter_margin"], flutter_lambda=lim["flutter_lambda"],
-                           deflection_rate=sch["deflection_rate_deg"],
+                           reference=sch["reference"], limits=limits, lambdas=lambdas, air_density=sec["air_density"],
+                           objective=sch["objective"], held=held, target=sch["target"],
+                           divergence_margin=lim["divergence_margin"], flutter_margin=lim["flutter_margin"],
+                           flutter_lambda=lim["flutter_lambda"], deflection_rate=sch["deflection_rate_deg"],
                            between_points=sch["between_points"], q_margin=lim["q_margin"],
                            compare=compare, scenarios=scenarios, path=path, source=copy.deepcopy(dict(data)),
                            unstated_stiffness=absent_stiffness(raw["surface"]))
+
+
+def _section(sec: dict[str, Any], aero: dict[str, Any]) -> SectionParameters:
+    return SectionParameters(chord=sec["chord"], span=sec["span"], k_alpha=sec["k_alpha"], e_over_c=sec["e_over_c"],
+                             k_h=sec["k_h"], cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0,
+                             cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi)
 
 
 def _work(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], raw: Mapping[str, Any], file: str) -> None:
@@ -340,41 +359,6 @@ def _work(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], raw: Mapping[str,
     work = estimate(sch["points"], scenarios=n_scen, surfaces=len(specs), gearings=gearings,
                     continuous=sch["deflection_rate_deg"] is not None or sch["between_points"])
     check_work(work, file=file, values=values, tables={})
-
-
-def _assemble(col: S.Collector, sec: dict[str, Any] | None, aero: dict[str, Any] | None, lim: dict[str, Any] | None,
-              sch: dict[str, Any] | None, specs: tuple[SurfaceSpec, ...] | None, raw: Mapping[str, Any], file: str
-              ) -> tuple[SectionParameters, tuple[Surface, ...], tuple[OutputLimit, ...],
-                         tuple[Mapping[str, float], ...], tuple[SurfaceScenario, ...]] | None:
-    """The stages that combine tables, each run when its inputs are valid (faults kept in ``col``);
-    None when any failed or was skipped."""
-    names = given_names(raw.get("surface"))
-    compare_raw = raw.get("compare")
-    ref_ok = staged_reference(col, sch, raw, file, listed="the surfaces ({})")
-    surfaces = None
-    if specs is not None and aero is not None:
-        made = [col.stage(_surface, sp, specs, aero, file, k) for k, sp in enumerate(specs)]
-        surfaces = tuple(made) if None not in made else None
-    section = None
-    if sec is not None and aero is not None:
-        section = SectionParameters(chord=sec["chord"], span=sec["span"], k_alpha=sec["k_alpha"],
-                                    e_over_c=sec["e_over_c"], k_h=sec["k_h"],
-                                    cl_alpha=aero["cl_alpha"] if aero["cl_alpha"] is not None else 2.0 * math.pi,
-                                    cm_alpha=aero["cm_alpha"] if aero["cm_alpha"] is not None else 0.0)
-    limits = col.when(_limits, specs, surfaces, lim, file)
-    col.when(_lambdas, sch, sec, file)
-    col.when(_held, sch, specs, ref_ok, file)
-    compare = None
-    if compare_raw is not None and names is not None:  # without a valid [schedule], no reference to check
-        compare = col.stage(_compare, compare_raw, names, sch["reference"] if sch is not None else None, file)
-    elif compare_raw is not None:  # the table's own keys, without the surfaces to check the entries against
-        col.stage(S.read_table, compare_raw, {"gearing": Field(lambda v: v, ())}, file=file, table="compare")
-    scenarios = col.when(_scenarios, sch, section, surfaces, file)
-    if any(x is None for x in (section, surfaces, limits, compare, scenarios, ref_ok)):
-        return None
-    assert section is not None and surfaces is not None and limits is not None
-    assert compare is not None and scenarios is not None
-    return section, surfaces, limits, compare, scenarios
 
 
 def _scenarios(sch: dict[str, Any], section: SectionParameters, surfaces: tuple[Surface, ...],
