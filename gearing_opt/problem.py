@@ -304,10 +304,7 @@ def _check_bounded(problem: Problem, file: str) -> None:
     bad = unbounded_lambdas(problem, lam[included_points(lam, lam_eff, problem.limits.divergence_margin)])
     if not bad:
         return
-    lim = problem.limits
-    given = {"te_deflection_deg": lim.te_deflection, "le_deflection_deg": lim.le_deflection,
-             "te_command_deg": lim.te_command, "le_command_deg": lim.le_command, "cl_max": lim.cl_max}
-    unset = [k for k in _BOUNDING_KEYS if given[k] is None]
+    unset = [k for k in _BOUNDING_KEYS if getattr(problem.limits, _attr(k)) is None]
     raise table_error(file, "limits", unset[0] if unset else None, f"the lift is unbounded at lambda = {bad[0]:.4g} "
                       f"(objective = \"{problem.schedule.objective}\"): the limits given leave the servo commands free "
                       f"in one direction; set one of {', '.join(unset)}")

@@ -139,3 +139,21 @@ def test_the_paper_defaults_are_named_by_check(tmp_path: Path) -> None:
     lines = [w for w in problem_warnings(load_any(_write(tmp_path, bare))) if "the paper's" in w]  # type: ignore[arg-type]
     assert [w.split("warning: no ")[1].split(":")[0] for w in lines] == [
         "[aero] source", "[section] le_chord_fraction", "[section] te_chord_fraction"]
+
+
+def test_a_key_every_kind_shares_has_one_definition() -> None:
+    """A key that two or three kinds share is one Field (one check, range, default and message), not a copy per
+    loader (issue 18: one vocabulary); the te/le te_deflection_deg is the held_deg of the others."""
+    shared = [("", "name"), ("", "description"), ("limits", "le_incidence_deg"), ("limits", "q_margin"),
+              ("limits", "flutter_margin"), ("schedule", "points"), ("schedule", "between_points")]
+    for table, key in shared:
+        assert SECTION[table][key] is SURFACES[table][key] is WING[table][key], (table, key)
+    for table, key in [("section", "chord"), ("section", "air_density"), ("limits", "alpha_deg"),
+                       ("limits", "cl_max"), ("limits", "torque"), ("limits", "divergence_margin"),
+                       ("limits", "flutter_lambda"), ("schedule", "lambda"), ("schedule", "velocity_m_s"),
+                       ("schedule", "target"), ("schedule", "deflection_rate_deg")]:
+        assert SECTION[table][key] is SURFACES[table][key], (table, key)
+    assert SECTION["schedule"]["te_deflection_deg"] is SURFACES["schedule"]["held_deg"] is WING["schedule"]["held_deg"]
+    assert WING["limits"]["incidence_deg"] is WING["limits"]["tip_twist_deg"] is SECTION["limits"]["alpha_deg"]
+    for key in ("source", "cl_alpha", "hinge_source"):
+        assert SURFACES["aero"][key] is WING["aero"][key], key
