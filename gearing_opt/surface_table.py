@@ -34,11 +34,12 @@ from .schema import Field, ProblemError, Range, table_error
 from .aero.thin_airfoil import MIN_CHORD_FRACTION, hinge_slope, thin_airfoil_derivatives
 from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
+from .system.limits import OutputLimit
 from .system.section import EDGES, Surface
 from .work import MAX_SURFACES
 
 __all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "given_names", "held_deflection",
-           "thin_airfoil_slopes", "cross_slope", "build_surface", "staged_reference"]
+           "thin_airfoil_slopes", "cross_slope", "build_surface", "staged_reference", "surface_limits"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -212,6 +213,25 @@ def build_surface(sp: SurfaceSpec, cross: Mapping[str, float], aero: Mapping[str
         unknown = sorted(f"ch_{n}" for n, v in cross.items() if not math.isfinite(v)) if hint else []
         more = f" (not known: {', '.join(unknown)}; give them in [{label}])" if unknown else ""
         raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}{more}") from None
+
+
+def surface_limits(specs: Sequence[SurfaceSpec], surfaces: Sequence[Surface], file: str, *,
+                   no_hinge: Callable[[Surface], str], torque: bool = True, le_incidence: float | None = None
+                   ) -> list[OutputLimit]:
+    """Each surface's limits, in order: its actual deflection, its command, with ``le_incidence`` a leading-edge
+    surface's local incidence, with ``torque`` its hinge moment (``no_hinge``: the fault of a torque limit on a
+    surface whose hinge-moment slopes are not known)."""
+    out = []
+    for k, (sp, s) in enumerate(zip(specs, surfaces)):
+        out += [OutputLimit(name, v) for name, v in ((s.name, sp.deflection), (f"{s.name}_cmd", sp.command))
+                if v is not None]
+        if s.edge == "leading" and le_incidence is not None:
+            out.append(OutputLimit(f"{s.name}_incidence", le_incidence))
+        if sp.torque_limit is not None and torque:
+            if not s.has_hinge:
+                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm", no_hinge(s))
+            out.append(OutputLimit(f"{s.name}_hinge_moment", sp.torque_limit))
+    return out
 
 
 def thin_airfoil_slopes(sp: SurfaceSpec) -> tuple[float, float, float, float]:

@@ -58,7 +58,7 @@ from .schema import Field, ProblemError, table_error
 from .shared_keys import LIMITS, SCHEDULE, SECTION, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from .surface_scenarios import SurfaceScenario, read_scenarios
 from .surface_table import (SURFACE_FIELDS, SurfaceSpec, build_surface, cross_slope, given_names, held_deflection,
-                            read_surfaces, staged_reference)
+                            read_surfaces, staged_reference, surface_limits)
 from .system.limits import OutputLimit
 from .system.section import SectionParameters, Surface
 from .unstated import absent_stiffness
@@ -229,21 +229,13 @@ def _limits(specs: tuple[SurfaceSpec, ...], surfaces: tuple[Surface, ...], lim: 
             file: str) -> tuple[OutputLimit, ...]:
     out = [OutputLimit(name, lim[key]) for key, name in (("alpha_deg", "alpha"), ("cl_max", "cl"))
            if lim[key] is not None]
-    for k, (sp, s) in enumerate(zip(specs, surfaces)):
-        if sp.deflection is not None:
-            out.append(OutputLimit(s.name, sp.deflection))
-        if sp.command is not None:
-            out.append(OutputLimit(f"{s.name}_cmd", sp.command))
-        if s.edge == "leading" and lim["le_incidence_deg"] is not None:
-            out.append(OutputLimit(f"{s.name}_incidence", lim["le_incidence_deg"]))
-        if sp.torque_limit is not None and lim["torque"]:
-            if not s.has_hinge:
-                missing = sorted(f"ch_{n}" for n, v in s.ch_cross.items() if not math.isfinite(v))
-                what = ", ".join(missing) if missing else "ch_alpha, ch_self"
-                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm", f"surface \"{s.name}\": "
-                                  f"torque_limit_Nm needs its hinge-moment slopes, not known: {what}")
-            out.append(OutputLimit(f"{s.name}_hinge_moment", sp.torque_limit))
-    return tuple(out)
+    def no_hinge(s: Surface) -> str:
+        missing = sorted(f"ch_{n}" for n, v in s.ch_cross.items() if not math.isfinite(v))
+        return (f"surface \"{s.name}\": torque_limit_Nm needs its hinge-moment slopes, not known: "
+                + (", ".join(missing) if missing else "ch_alpha, ch_self"))
+
+    return tuple(out + surface_limits(specs, surfaces, file, no_hinge=no_hinge, torque=lim["torque"],
+                                      le_incidence=lim["le_incidence_deg"]))
 
 
 def _lambdas(sch: dict[str, Any], sec: dict[str, Any], file: str) -> np.ndarray:

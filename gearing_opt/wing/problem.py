@@ -54,7 +54,7 @@ from ..schema import Field, ProblemError, table_error
 from ..shared_keys import LIMITS, SCHEDULE, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from ..spec import SCHEDULE_RANGES, SECTION_RANGES
 from ..surface_table import (SPAN_FIELD, SURFACE_FIELDS, SurfaceSpec, build_surface, cross_slope, given_names,
-                             held_deflection, read_surfaces, staged_reference)
+                             held_deflection, read_surfaces, staged_reference, surface_limits)
 from ..system.limits import OutputLimit
 from ..unstated import absent_stiffness
 from ..work import MAX_STATIONS, MAXIMA, check_work, estimate
@@ -350,17 +350,8 @@ def _limits(specs: tuple[SurfaceSpec, ...], model: WingModel, lim: dict[str, Any
         out += [OutputLimit(f"incidence_{k + 1}", lim["incidence_deg"]) for k in range(model.stations)]
     if lim["le_incidence_deg"] is not None:
         out += [OutputLimit(name, lim["le_incidence_deg"]) for _, _, name in le_incidence_strips(model)]
-    for k, (sp, ws) in enumerate(zip(specs, model.surfaces)):
-        if sp.deflection is not None:
-            out.append(OutputLimit(sp.name, sp.deflection))
-        if sp.command is not None:
-            out.append(OutputLimit(f"{sp.name}_cmd", sp.command))
-        if sp.torque_limit is not None:
-            if not ws.surface.has_hinge:
-                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm",
-                           "torque_limit_Nm needs hinge-moment slopes ([aero] hinge_source or ch_* overrides)")
-            out.append(OutputLimit(f"{sp.name}_hinge_moment", sp.torque_limit))
-    return tuple(out)
+    return tuple(out + surface_limits(specs, [ws.surface for ws in model.surfaces], file, no_hinge=lambda s: (
+        "torque_limit_Nm needs hinge-moment slopes ([aero] hinge_source or ch_* overrides)")))
 
 
 def _pressures(sch: dict[str, Any], w: dict[str, Any], file: str) -> np.ndarray:
