@@ -57,7 +57,6 @@ def _attr(key: str) -> str:
     return re.sub(r"_(deg|kg(_m2?|_s)?|N_m_s)$", "", key)
 
 
-_SECTION = SECTION
 _AERO = {
     "source": Field(S.choice(*AERO_SOURCES), "paper-numerical"),
     "airfoil": Field(S.text(r"(?i)naca\d{4}", "a NACA 4-digit code such as \"naca0012\""), "naca0012"),
@@ -74,7 +73,6 @@ _AERO = {
 }
 # stiffness inf (rigid) and torque limits None (hinge moments not limited) when not given
 _ACTUATORS = {k: Field(rng, field_default(Actuators, k)) for k, rng in ACTUATOR_RANGES.items()}
-_LIMITS = dict(LIMITS)
 _SCHEDULE = pick(SCHEDULE, "points", objective=objective(OBJECTIVES, "max-lift"),
                  te_deflection_deg=SCHEDULE["held_deg"], target=SCHEDULE["target"],
                  rate_limit=Field(SCHEDULE_RANGES["rate_limit"], None),
@@ -87,7 +85,6 @@ _INERTIA_KEYS = ("plunge_mass_kg", "static_moment_kg_m", "pitch_inertia_kg_m2", 
                  "plunge_friction", "pitch_friction", "te_damping_N_m_s", "le_damping_N_m_s")
 _INERTIA = {k: Field(INERTIA_RANGES[_attr(k)], field_default(Inertia, _attr(k))) for k in _INERTIA_KEYS} | {
     "flutter_with_damping": Field(S.boolean(), False)}
-_TOP = TOP
 _TABLES = ("section", "aero", "actuators", "limits", "schedule", "compare", "inertia")
 #: the same keys under the names every kind of file uses (unit in the name, as ``[[surface]]`` and wing files):
 #: table -> {that name: the te/le shorthand's key}; a file gives either name of a key, not both (docs/contract.md,
@@ -98,8 +95,8 @@ ALIASES: dict[str, Mapping[str, str]] = {
     "schedule": {"held_deg": "te_deflection_deg"},
 }
 #: the schema of each table: key -> Field (the checks are the Range objects of gearing_opt.spec)
-SCHEMA: dict[str, Mapping[str, Field]] = {"": _TOP, "section": _SECTION, "aero": _AERO, "actuators": _ACTUATORS,
-                                          "limits": _LIMITS, "schedule": _SCHEDULE, "inertia": _INERTIA}
+SCHEMA: dict[str, Mapping[str, Field]] = {"": TOP, "section": SECTION, "aero": _AERO, "actuators": _ACTUATORS,
+                                          "limits": LIMITS, "schedule": _SCHEDULE, "inertia": _INERTIA}
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -138,10 +135,10 @@ def _read_parts(data: Mapping[str, Any], file: str, path: Path | None, col: S.Co
                            Compare | None, Inertia | None]:
     """(top-level keys, section, aero, actuators, limits, schedule, compare, inertia), each None where it fails
     (its faults kept in ``col``) or its table is not usable."""
-    table = TableReader(col, data, file, top=_TOP, tables=_TABLES, required=("section", "schedule"),
+    table = TableReader(col, data, file, top=TOP, tables=_TABLES, required=("section", "schedule"),
                         aliases=ALIASES)
-    top, sec_raw, aero_raw = table.top(), table("section", _SECTION), table("aero", _AERO)
-    act_raw, lim_raw = table("actuators", _ACTUATORS), table("limits", _LIMITS)
+    top, sec_raw, aero_raw = table.top(), table("section", SECTION), table("aero", _AERO)
+    act_raw, lim_raw = table("actuators", _ACTUATORS), table("limits", LIMITS)
     sch_raw = table("schedule", _SCHEDULE, extra_ok=("scenarios",))
     cmp_raw = table("compare", {"gearing": Field(_check_gearings, None)})
     inertia_raw = table("inertia", _INERTIA) if "inertia" in data else None
@@ -520,7 +517,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     aero = {k: str(v) if k == "table" else v for k in _AERO if k not in DERIVATIVE_FIELDS
             and (v := getattr(a, k)) is not None and v is not False  # the default again where the file left it out
             and f"[aero] {k}" not in problem.unstated_paper} | dict(a.overrides)  # (replace_problem keeps the warning)
-    limits = {k: deg(v) if k.endswith("_deg") else v for k in _LIMITS if (v := getattr(lim, _attr(k))) is not None}
+    limits = {k: deg(v) if k.endswith("_deg") else v for k in LIMITS if (v := getattr(lim, _attr(k))) is not None}
     schedule: dict[str, Any] = {sch.variable: [sch.low, sch.high], "points": sch.points, "objective": sch.objective,
                                 "solver": sch.solver, "between_points": sch.between_points}
     optional_sch = {"te_deflection_deg": None if sch.te_deflection is None else deg(sch.te_deflection),
@@ -533,7 +530,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     schedule.update({k: v for k, v in optional_sch.items() if v is not None})
     out: dict[str, Any] = {
         "name": problem.name, "description": problem.description,
-        "section": {k: getattr(s, k) for k in _SECTION if f"[section] {k}" not in problem.unstated_paper},
+        "section": {k: getattr(s, k) for k in SECTION if f"[section] {k}" not in problem.unstated_paper},
         "aero": aero,
         "actuators": {k: getattr(act, k) for k in _ACTUATORS if getattr(act, k) is not None
                       and k not in {f"{s}_stiffness" for s in problem.unstated_stiffness}},

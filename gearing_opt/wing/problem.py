@@ -387,7 +387,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
     if cmp_ is not None and names is not None:
         col.stage(_compare_names, cmp_["gearing"], names, file)
     limits = col.when(_limits, specs, model, lim, file)
-    held = col.when(_held, sch, specs, reference, file)
+    holds = sch is not None and sch["objective"] in ("min-effort", "min-load")
+    held = col.when(held_deflection, sch, specs, reference, file, holds=holds)
     q = col.when(_pressures, sch, w, file)
     col.raise_found()
     assert top is not None and w is not None and lim is not None and sch is not None and cmp_ is not None
@@ -451,7 +452,3 @@ def _compare_names(gearings: tuple[dict[str, float], ...], names: tuple[str, ...
         if unknown:
             raise table_error(file, "compare", "gearing", f"gearing entry {k + 1} names unknown surfaces "
                               f"{', '.join(unknown)} (surfaces: {', '.join(names)})")
-
-
-def _held(sch: dict[str, Any], specs: tuple[SurfaceSpec, ...], reference: str, file: str) -> float | None:
-    return held_deflection(sch, specs, reference, file, holds=sch["objective"] in ("min-effort", "min-load"))
