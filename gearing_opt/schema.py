@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 __all__ = ["ProblemError", "Field", "read_table", "fmt_value", "fmt_key", "MISSING", "Range", "DegRange",
-           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error", "allowed"]
+           "MAX_ECHO", "MAX_PATH_ECHO", "Collector", "ordered_error", "allowed", "table_error"]
 
 #: the longest rendering of an input value an error message echoes (longer ones end in an ellipsis)
 MAX_ECHO = 80
@@ -84,6 +84,12 @@ def ordered_error(found: Sequence[ProblemError]) -> ProblemError:
     return ProblemError(unique[0], file=first.file, table=first.table, key=first.key, errors=unique)
 
 
+def table_error(file: str, table: str, key: str | None, message: str) -> ProblemError:
+    """The one-line error ``"<file>: [<table>] <message>"`` (no label for the top level, ``table=""``)."""
+    where = f"[{table}] " if table else ""
+    return ProblemError(f"{file}: {where}{message}", file=file, table=table, key=key)
+
+
 class Collector:
     """The faults found so far in one problem file (every loader's one collector): :meth:`stage` runs one
     check and keeps its error; :meth:`raise_found` raises them all as one :func:`ordered_error`."""
@@ -98,6 +104,10 @@ class Collector:
         except ProblemError as exc:
             self.found.append(exc)
             return None
+
+    def when(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        """:meth:`stage` when no positional argument is None (every table the stage needs was read), else None."""
+        return None if any(a is None for a in args) else self.stage(fn, *args, **kwargs)
 
     def raise_found(self) -> None:
         """Raise every fault found so far as one :class:`ProblemError` (nothing when there is none)."""
@@ -212,7 +222,6 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
     missing key that an unknown one is a misspelling of is not reported again), then missing keys,
     then bad values, all in one :class:`ProblemError` (``errors``: one line each).
     """
-    where = f"[{table}] " if table else ""
     found: list[ProblemError] = []
     written: dict[str, str] = {}  # key of ``fields`` -> the name the file gave it by
     if aliases:
@@ -221,8 +230,7 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             if alias not in data:
                 continue
             if key in data:
-                found.append(ProblemError(f"{file}: {where}{alias} and {key} are one key (give one of them)",
-                                          file=file, table=table, key=alias))
+                found.append(table_error(file, table, alias, f"{alias} and {key} are one key (give one of them)"))
                 del data[alias]
                 continue
             data[key] = data.pop(alias)
@@ -235,12 +243,10 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             near = same_case[:1] or difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
             hint = f" (did you mean '{near[0]}'?)" if near else f" (valid keys: {', '.join(valid)})"
             hinted.update(near)
-            found.append(ProblemError(f"{file}: {where}unknown key '{fmt_key(key)}'{hint}", file=file,
-                                      table=table, key=str(key)))
+            found.append(table_error(file, table, str(key), f"unknown key '{fmt_key(key)}'{hint}"))
     for key, field in fields.items():
         if field.default is MISSING and key not in data and key not in hinted:
-            found.append(ProblemError(f"{file}: {where}missing required key '{key}'", file=file, table=table,
-                                      key=key))
+            found.append(table_error(file, table, key, f"missing required key '{key}'"))
     out: dict[str, Any] = {}
     for key, field in fields.items():
         if key not in data:
@@ -251,8 +257,7 @@ def read_table(data: Mapping[str, Any], fields: Mapping[str, Field], *, file: st
             out[key] = field.check(value)
         except ValueError as exc:
             name = written.get(key, key)
-            found.append(ProblemError(f"{file}: {where}{name} = {fmt_value(value)}: {exc}", file=file, table=table,
-                                      key=name))
+            found.append(table_error(file, table, name, f"{name} = {fmt_value(value)}: {exc}"))
     if found:
         raise ProblemError.combine(found)
     for key in extra_ok:
@@ -275,34 +280,33 @@ def _real(value: Any) -> float:
     return value
 
 
+def _accept(ok: Callable[[Any], Any], text: str, convert: Callable[[Any], Any] = lambda v: v) -> Check:
+    """A check: ``convert(value)`` where ``ok`` of it is true, else ``ValueError(text)``."""
+
+    def check(value: Any) -> Any:
+        value = convert(value)
+        if not ok(value):
+            raise ValueError(text)
+        return value
+
+    return check
+
+
 def real(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,
          hi_open: bool = False) -> Check:
     """A finite number in a range; the message states the range."""
-    lb = "(" if lo_open else "["
-    ub = ")" if hi_open else "]"
-    text = f"must be a number in {lb}{lo:g}, {hi:g}{ub}"
-
-    def check(value: Any) -> float:
-        x = _real(value)
-        if x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi):
-            raise ValueError(text)
-        return x
-
-    return check
+    lb, ub = "(" if lo_open else "[", ")" if hi_open else "]"
+    return _accept(lambda x: not (x < lo or x > hi or (lo_open and x == lo) or (hi_open and x == hi)),
+                   f"must be a number in {lb}{lo:g}, {hi:g}{ub}", _real)
 
 
 def positive() -> Check:
-    def check(value: Any) -> float:
-        x = _real(value)
-        if x <= 0:
-            raise ValueError("must be a number > 0")
-        return x
-
-    return check
+    return _accept(lambda x: x > 0, "must be a number > 0", _real)
 
 
 def positive_or_inf() -> Check:
     """A number > 0, or the string "inf" (rigid)."""
+    finite = _accept(lambda x: x > 0, 'must be a number > 0 or "inf"', _real)
 
     def check(value: Any) -> float:
         if isinstance(value, str):
@@ -311,64 +315,28 @@ def positive_or_inf() -> Check:
             raise ValueError('must be a number > 0 or "inf"')
         if isinstance(value, float) and math.isinf(value) and value > 0:
             return math.inf
-        x = _real(value)
-        if x <= 0:
-            raise ValueError('must be a number > 0 or "inf"')
+        x: float = finite(value)
         return x
 
     return check
 
 
 def integer(lo: int, hi: int | None = None) -> Check:
-    def check(value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
-        if value < lo or (hi is not None and value > hi):
-            raise ValueError(f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
-        return value
-
-    return check
+    return _accept(lambda v: not isinstance(v, bool) and isinstance(v, int) and v >= lo and (hi is None or v <= hi),
+                   f"must be a whole number >= {lo}" + (f" and <= {hi}" if hi else ""))
 
 
 def choice(*options: str) -> Check:
-    def check(value: Any) -> str:
-        if not isinstance(value, str) or value not in options:
-            raise ValueError(f"must be one of {', '.join(options)}")
-        return value
-
-    return check
+    return _accept(lambda v: isinstance(v, str) and v in options, f"must be one of {', '.join(options)}")
 
 
 def boolean() -> Check:
-    def check(value: Any) -> bool:
-        if not isinstance(value, bool):
-            raise ValueError("must be true or false")
-        return value
-
-    return check
+    return _accept(lambda v: isinstance(v, bool), "must be true or false")
 
 
 def text(pattern: str | None = None, what: str = "a string") -> Check:
-    import re
-
-    def check(value: Any) -> str:
-        if not isinstance(value, str):
-            raise ValueError(f"must be {what}")
-        if pattern is not None and not re.fullmatch(pattern, value):
-            raise ValueError(f"must be {what}")
-        return value
-
-    return check
-
-
-def degrees(lo_open: float = 0.0, hi: float = 90.0) -> Check:
-    """An angle in degrees in (lo_open, hi], returned in RADIANS."""
-    inner = real(lo_open, hi, lo_open=True)
-
-    def check(value: Any) -> float:
-        return math.radians(inner(value))
-
-    return check
+    return _accept(lambda v: isinstance(v, str) and (pattern is None or re.fullmatch(pattern, v) is not None),
+                   f"must be {what}")
 
 
 def pair(lo: float, hi: float = math.inf, lo_open: bool = True) -> Check:

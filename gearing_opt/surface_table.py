@@ -24,22 +24,22 @@ them from its aerodynamic source.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from . import schema as S
-from .schema import Field, ProblemError
-from .aero.thin_airfoil import MIN_CHORD_FRACTION
-from .schema import Range
+from .schema import Field, ProblemError, Range, table_error
+from .aero.thin_airfoil import MIN_CHORD_FRACTION, hinge_slope, thin_airfoil_derivatives
 from .spec import ANGLE_LIMIT, SERVO_STIFFNESS, TORQUE_LIMIT
 from .system.linear import NAME_PATTERN
-from .system.section import EDGES
+from .system.limits import OutputLimit
+from .system.section import EDGES, Surface
 from .work import MAX_SURFACES
 
-__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "surface_names", "given_names",
-           "held_within_limit"]
+__all__ = ["SurfaceSpec", "SURFACE_FIELDS", "SPAN_FIELD", "read_surfaces", "given_names", "held_deflection",
+           "thin_airfoil_slopes", "cross_slope", "build_surface", "staged_reference", "surface_limits"]
 
 
 def _span(value: Any) -> tuple[float, float]:
@@ -132,22 +132,11 @@ def read_surfaces(raw: Any, *, file: str, with_span: bool = False) -> tuple[Surf
 def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Field], seen: list[str], file: str,
               label: str) -> SurfaceSpec:
     """One ``[[surface]]`` table (``seen``: the names of the valid tables before it)."""
-    others = tuple(f"ch_{n}" for n in names if isinstance(n, str) and n != table.get("name"))
-    v = S.read_table(table, fields, file=file, table=label, extra_ok=others)
+    others = {f"ch_{n}": SURFACE_FIELDS["cl"] for n in names if isinstance(n, str) and n != table.get("name")}
+    v = S.read_table(table, dict(fields) | others, file=file, table=label)  # ch_<other>: the slopes' range
     if v["name"] in seen:
-        raise ProblemError(f"{file}: [{label}] name = \"{v['name']}\": surface names must be unique",
-                           file=file, table=label, key="name")
-    cross: dict[str, float] = {}
-    found: list[ProblemError] = []
-    for key in others:
-        if key in v:
-            try:
-                cross[key[3:]] = S.real(-100.0, 100.0)(v[key])
-            except ValueError as exc:
-                found.append(ProblemError(f"{file}: [{label}] {key} = {S.fmt_value(v[key])}: {exc}", file=file,
-                                          table=label, key=key))
-    if found:
-        raise ProblemError.combine(found)
+        raise table_error(file, label, "name", f"name = \"{v['name']}\": surface names must be unique")
+    cross = {key[3:]: v[key] for key in others if v[key] is not None}
     return SurfaceSpec(name=v["name"], edge=v["edge"], chord_fraction=v["chord_fraction"],
                        deflection=v["deflection_deg"], command=v["command_deg"],
                        stiffness=v["stiffness_Nm_per_rad"], torque_limit=v["torque_limit_Nm"], cl=v["cl"],
@@ -155,20 +144,111 @@ def _read_one(table: dict[str, Any], names: list[Any], fields: Mapping[str, Fiel
                        ch_cross=MappingProxyType(cross), span=v.get("span"))
 
 
-def held_within_limit(held: float, specs: Sequence[SurfaceSpec], reference: str, file: str) -> None:
-    """Raise where ``[schedule] held_deg`` [rad] exceeds the reference surface's own ``deflection_deg``: the
-    schedule could hold it nowhere (every point infeasible), as te/le's ``te_deflection_deg`` check."""
+def held_deflection(sch: Mapping[str, Any], specs: Sequence[SurfaceSpec], reference: str, file: str, *, holds: bool
+                    ) -> float | None:
+    """The reference's held deflection [rad]: ``[schedule] held_deg``, which must not exceed the reference surface's
+    own ``deflection_deg`` (the schedule could hold it nowhere, every point infeasible, as te/le's
+    ``te_deflection_deg`` check), else for an objective that ``holds`` it that ``deflection_deg``, else None."""
     ref = next((sp for sp in specs if sp.name == reference), None)
-    if ref is not None and ref.deflection is not None and held > ref.deflection * (1.0 + 1e-12):
-        raise ProblemError(f"{file}: [schedule] held_deg = {math.degrees(held):g}: must not exceed the reference "
-                           f"surface \"{reference}\"'s deflection_deg = {math.degrees(ref.deflection):g}",
-                           file=file, table="schedule", key="held_deg")
+    held = sch["held_deg"]
+    if held is not None:
+        if ref is not None and ref.deflection is not None and held > ref.deflection * (1.0 + 1e-12):
+            raise table_error(file, "schedule", "held_deg", f"held_deg = {math.degrees(held):g}: must not exceed the "
+                              f"reference surface \"{reference}\"'s deflection_deg = {math.degrees(ref.deflection):g}")
+        return float(held)
+    if holds and (ref is None or ref.deflection is None):
+        raise table_error(file, "schedule", "held_deg", f"objective = \"{sch['objective']}\" needs held_deg or a "
+                          f"deflection_deg on the reference surface \"{reference}\"")
+    return ref.deflection if holds and ref is not None else None
 
 
-def surface_names(specs: Sequence[SurfaceSpec]) -> tuple[str, ...]:
-    """The names, in order."""
-    return tuple(s.name for s in specs)
+def staged_reference(col: S.Collector, sch: Mapping[str, Any] | None, raw: Mapping[str, Any], file: str, *,
+                     listed: str = "{}") -> str | None:
+    """``[schedule] reference`` (default: the first surface) checked against the surface names, when every
+    ``[[surface]]`` has a valid and unique name; with another ``[schedule]`` key bad (``sch`` None) it is still
+    checked when it is a name (None). A fault is kept in ``col``; ``listed`` shows the names in its message."""
+    names = given_names(raw.get("surface"))
+    given = sch["reference"] if sch is not None else (
+        raw["schedule"].get("reference") if isinstance(raw.get("schedule"), dict) else None)
+    if names is None or (sch is None and not isinstance(given, str)):
+        return None
+    known: tuple[str, ...] = names
 
+    def check(reference: str) -> str:
+        if reference not in known:
+            raise table_error(file, "schedule", "reference", f"reference = \"{reference}\": must be one of "
+                              + listed.format(", ".join(known)))
+        return reference
+
+    reference = col.stage(check, given if given is not None else names[0])
+    return reference if sch is not None else None
+
+
+def build_surface(sp: SurfaceSpec, cross: Mapping[str, float], aero: Mapping[str, Any], file: str, k: int, *,
+                  thin: bool, missing: str, hint: bool = True, make: Callable[[Surface], Any] = lambda s: s) -> Any:
+    """``make`` of the :class:`~gearing_opt.system.section.Surface` of ``[[surface]]`` entry ``k`` (from 0): its
+    overrides, else its thin-airfoil slopes (``thin``; hinge slopes with ``[aero] hinge_source = "thin-airfoil"``),
+    else NaN (unknown). ``cross``: its ``ch_<other>`` slopes before the overrides; ``missing``: the message of a
+    ``cl`` or ``cm`` that ``[aero] source = "table"`` needs (``{name}``, ``{key}``); ``hint``: a fault names the
+    ``ch_*`` not known."""
+    label = f"surface[{k + 1}]"
+    if aero["source"] == "table":
+        for key in ("cl", "cm"):
+            if getattr(sp, key) is None:
+                raise table_error(file, label, key, missing.format(name=sp.name, key=key))
+    cl, cm, ch_a, ch_s = thin_airfoil_slopes(sp) if thin else (math.nan,) * 4
+    if aero["hinge_source"] != "thin-airfoil":
+        ch_a = ch_s = math.nan
+    cross = dict(cross) | dict(sp.ch_cross)
+
+    def given(value: float | None, default: float) -> float:
+        return value if value is not None else default
+
+    try:
+        return make(Surface(name=sp.name, edge="trailing" if sp.edge == "trailing" else "leading",
+                            chord_fraction=sp.chord_fraction, cl=given(sp.cl, cl), cm=given(sp.cm, cm),
+                            ch_alpha=given(sp.ch_alpha, ch_a), ch_self=given(sp.ch_self, ch_s), ch_cross=cross,
+                            stiffness=sp.stiffness, torque_limit=sp.torque_limit))
+    except ValueError as exc:
+        unknown = sorted(f"ch_{n}" for n, v in cross.items() if not math.isfinite(v)) if hint else []
+        more = f" (not known: {', '.join(unknown)}; give them in [{label}])" if unknown else ""
+        raise table_error(file, label, "name", f"name = \"{sp.name}\": {exc}{more}") from None
+
+
+def surface_limits(specs: Sequence[SurfaceSpec], surfaces: Sequence[Surface], file: str, *,
+                   no_hinge: Callable[[Surface], str], torque: bool = True, le_incidence: float | None = None
+                   ) -> list[OutputLimit]:
+    """Each surface's limits, in order: its actual deflection, its command, with ``le_incidence`` a leading-edge
+    surface's local incidence, with ``torque`` its hinge moment (``no_hinge``: the fault of a torque limit on a
+    surface whose hinge-moment slopes are not known)."""
+    out = []
+    for k, (sp, s) in enumerate(zip(specs, surfaces)):
+        out += [OutputLimit(name, v) for name, v in ((s.name, sp.deflection), (f"{s.name}_cmd", sp.command))
+                if v is not None]
+        if s.edge == "leading" and le_incidence is not None:
+            out.append(OutputLimit(f"{s.name}_incidence", le_incidence))
+        if sp.torque_limit is not None and torque:
+            if not s.has_hinge:
+                raise table_error(file, f"surface[{k + 1}]", "torque_limit_Nm", no_hinge(s))
+            out.append(OutputLimit(f"{s.name}_hinge_moment", sp.torque_limit))
+    return out
+
+
+def thin_airfoil_slopes(sp: SurfaceSpec) -> tuple[float, float, float, float]:
+    """cl, cm, ch_alpha, ch_self of a flap of the surface's chord fraction (< 0.5) at its edge (Glauert)."""
+    if sp.edge == "trailing":
+        d = thin_airfoil_derivatives(0.15, sp.chord_fraction)
+        return d.cl_beta, d.cm_beta, d.ch_te_alpha, d.ch_te_beta
+    d = thin_airfoil_derivatives(sp.chord_fraction, 0.2)
+    return d.cl_gamma, d.cm_gamma, d.ch_le_alpha, d.ch_le_gamma
+
+
+def cross_slope(a: SurfaceSpec, b: SurfaceSpec) -> float:
+    """Thin-airfoil slope of a's hinge moment with b's deflection (:func:`hinge_slope`: either edge, a tab inside
+    a flap's chord included); NaN for surfaces on opposite edges that overlap (chord fractions adding to >= 1)."""
+    if a.edge != b.edge and a.chord_fraction + b.chord_fraction >= 1.0:
+        return math.nan
+    return hinge_slope(a.edge, a.chord_fraction, b.edge, b.chord_fraction)
 
 
 def given_names(raw: Any) -> tuple[str, ...] | None:
