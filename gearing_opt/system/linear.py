@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -159,6 +160,10 @@ class LinearAeroelasticSystem:
                              ("C0", (p, n)), ("C1", (p, n)), ("D0", (p, m)), ("D1", (p, m))):
             setattr_(self, label, _matrix(label, getattr(self, label), shape))
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled without the memos of maps (:func:`_memo`): they are recomputed where needed."""
+        return {k: v for k, v in self.__dict__.items() if k not in _MEMOS}
+
     # -- names -------------------------------------------------------------------------------------
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -222,7 +227,9 @@ class LinearAeroelasticSystem:
 
     def state_maps(self, q: ArrayLike) -> np.ndarray:
         """``G(q) = (K - q A)^-1 B(q)``, (nq, n, m): the states per unit command [state unit/rad]."""
-        qv = _pressures(q)
+        return _memo(self, "_state_memo", _pressures(q), self._solve_state_maps)
+
+    def _solve_state_maps(self, qv: np.ndarray) -> np.ndarray:
         kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
@@ -230,11 +237,17 @@ class LinearAeroelasticSystem:
         return np.linalg.solve(kq, bq)
 
     def output_maps(self, q: ArrayLike) -> OutputMaps:
-        """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D)."""
+        """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D).
+
+        The maps at each q are kept (:func:`_memo`): the schedule, its certification and the baselines ask for
+        the same pressures; :meth:`solve` and :meth:`response` at a pressure whose maps are known are products."""
         qv = _pressures(q)
-        g = self.state_maps(qv)
+        return OutputMaps(q=qv, matrix=_memo(self, "_output_memo", qv, self._output_map_matrices),
+                          outputs=self.outputs, inputs=self.inputs)
+
+    def _output_map_matrices(self, qv: np.ndarray) -> np.ndarray:
         cq, dq = self._output_matrices(qv)
-        return OutputMaps(q=qv, matrix=cq @ g + dq, outputs=self.outputs, inputs=self.inputs)
+        return cq @ self.state_maps(qv) + dq
 
     # -- evaluation --------------------------------------------------------------------------------
     def solve(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
@@ -245,6 +258,9 @@ class LinearAeroelasticSystem:
         """
         qv = _pressures(q)
         uv = self._commands(qv, u)
+        known = _memo_hit(self, "_state_memo", qv)
+        if known is not None:  # the state maps at every q are known: x = G(q) u
+            return np.einsum("knm,km->kn", known, uv)
         kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
@@ -260,8 +276,13 @@ class LinearAeroelasticSystem:
         return (cq @ xv[..., None])[..., 0] + (dq @ uv[..., None])[..., 0]
 
     def response(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
-        """The outputs (nq, p) at ``q`` [Pa] for commands ``u`` [rad]: :meth:`solve` then :meth:`evaluate`."""
-        return self.evaluate(q, self.solve(q, u), u)
+        """The outputs (nq, p) at ``q`` [Pa] for commands ``u`` [rad]: :meth:`solve` then :meth:`evaluate`, or
+        ``M(q) u`` where the output maps at every q are known."""
+        qv = _pressures(q)
+        known = _memo_hit(self, "_output_memo", qv)
+        if known is not None:
+            return np.einsum("kpm,km->kp", known, self._commands(qv, u))
+        return self.evaluate(qv, self.solve(qv, u), u)
 
     def residual(self, q: ArrayLike, x: ArrayLike, u: ArrayLike) -> np.ndarray:
         """``(K - q A) x - B(q) u`` (nq, n) [load]; zero at equilibrium."""
@@ -309,6 +330,43 @@ class LinearAeroelasticSystem:
         """The smallest real positive divergence pressure [Pa], inf if there is none."""
         qs = self.divergence_pressures()
         return float(qs[0]) if qs.size else math.inf
+
+
+#: most floats a system keeps per memo of maps (:func:`_memo`; 32 MB): past it the memo starts again
+_MEMO_FLOATS = 1 << 22
+#: the memos' keys in a system's ``__dict__``: the state maps, the output maps
+_MEMOS = ("_state_memo", "_output_memo")
+
+
+def _memo(system: LinearAeroelasticSystem, key: str, qv: np.ndarray, compute: Callable[[np.ndarray], np.ndarray]
+          ) -> np.ndarray:
+    """``compute(qv)`` (nq, ...), per pressure computed once per system (its matrices are fixed): the rows at the
+    pressures not seen before are computed together (each pressure's solve is its own: the digits do not depend on
+    which pressures share a call) and kept in ``system.__dict__[key]`` (q -> read-only row), at most
+    :data:`_MEMO_FLOATS` floats (a call of more is not kept)."""
+    memo: dict[float, np.ndarray] = system.__dict__.setdefault(key, {})  # frozen dataclass: bypasses __setattr__
+    if qv.size == 0:
+        return compute(qv)
+    new = np.unique(np.array([x for x in qv.tolist() if x not in memo], dtype=float))
+    rows = memo
+    if new.size:
+        block = compute(new)
+        block.setflags(write=False)
+        if block.size > _MEMO_FLOATS:
+            rows = {**memo, **dict(zip(new.tolist(), block))}
+        else:
+            if (len(memo) + new.size) * block[0].size > _MEMO_FLOATS:
+                memo.clear()
+            memo.update(zip(new.tolist(), block))
+    return np.stack([rows[x] for x in qv.tolist()])
+
+
+def _memo_hit(system: LinearAeroelasticSystem, key: str, qv: np.ndarray) -> np.ndarray | None:
+    """The kept rows of :func:`_memo` at every pressure of ``qv``, None unless all are kept."""
+    memo = system.__dict__.get(key)
+    if not memo or qv.size == 0 or any(x not in memo for x in qv.tolist()):
+        return None
+    return np.stack([memo[x] for x in qv.tolist()])
 
 
 def _pressures(q: ArrayLike) -> np.ndarray:
