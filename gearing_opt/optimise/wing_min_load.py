@@ -1,7 +1,9 @@
-"""min-load wing schedules with continuity: one HiGHS LP over every point (issue 12 + continuity).
+"""min-load wing schedules: one HiGHS LP per point, or with continuity one over every point (issue 12).
 
-The pointwise min-load schedule (:func:`~gearing_opt.optimise.wing_schedule.min_load_schedule`) solves
-``min |root_bending|`` subject to ``roll_moment >= target`` and every limit, one LP per point. With a
+The pointwise min-load schedule (:func:`min_load_schedule`) solves ``min |root_bending|`` subject to
+``roll_moment >= target`` and every limit, one LP per point, in variables (u, t): min t,
+``-t <= M_bend u <= t``, ``-M_roll u <= -target``, ``|M_k u| <= b_k``; points with q (1 + q_margin) beyond the
+divergence margin are excluded. With a
 :class:`~gearing_opt.optimise.system_continuity.SystemContinuity` the points that are optimal on their own are
 solved together: variables ``(u_i, t_i)`` per point, objective ``sum t_i`` (the total |root bending|, one
 scale), per point ``-t_i <= M_bend u_i <= t_i``, ``M_roll u_i >= target_i`` and the limit rows (at the point
@@ -22,15 +24,68 @@ import scipy.optimize
 from scipy import sparse
 
 from ..system.limits import OutputLimit
-from ..system.linear import LinearAeroelasticSystem
+from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from .certify import CertificationError
 from .continuity import VIOLATION_TOL, join_rows, pairs_of
 from .system_continuity import (SystemContinuity, between_pair_rows, default_spacing, margin_point_rows,
                                 output_rate_rows, sample_count, system_dense_check)
 from .limits import CHECK_TOL
+from .margin import included_points
 from .system_lp import Status, SystemLPResult
 
-__all__ = ["min_load_continuous"]
+__all__ = ["min_load_schedule", "min_load_continuous"]
+
+
+def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
+                      target: np.ndarray, margin: float, q_margin: float = 0.0) -> SystemLPResult:
+    """The pointwise min-load schedule (module docstring), certified by the system's own solve."""
+    t0 = time.perf_counter()
+    idx = np.flatnonzero(included_points(q, system.divergence_pressure(), margin, q_margin))
+    m, nq = len(system.inputs), q.shape[0]
+    commands, values = np.full((nq, m), np.nan), np.full((nq, len(system.outputs)), np.nan)
+    objective, prices = np.full(nq, np.nan), np.full((nq, len(limits)), np.nan)
+    status = [Status.EXCLUDED_DIVERGENCE] * nq
+    active: list[tuple[str, ...]] = [()] * nq
+    maps = system.output_maps(q[idx])
+    g = _limit_rows(maps, limits)
+    g = np.stack([g, -g], axis=2).reshape(idx.size, 2 * len(limits), m)  # +row, -row of each limit in turn
+    iters = 0
+    for k, i in enumerate(idx):
+        bend, roll = maps["root_bending"][k], maps["roll_moment"][k]
+        a = np.vstack([np.r_[bend, -1.0], np.r_[-bend, -1.0], np.r_[-roll, 0.0], np.c_[g[k], np.zeros(g.shape[1])]])
+        res = scipy.optimize.linprog(np.r_[np.zeros(m), 1.0], A_ub=a, b_ub=np.r_[0.0, 0.0, -target[i],
+                                                                                   np.ones(g.shape[1])],
+                                     bounds=[(None, None)] * (m + 1), method="highs")
+        iters += int(getattr(res, "nit", 0))
+        if res.status != 0:
+            status[i] = Status.TARGET_UNREACHABLE if res.status == 2 else Status.UNBOUNDED
+            continue
+        commands[i], status[i] = res.x[:m], Status.OPTIMAL
+        marg = np.asarray(res.ineqlin.marginals)[3:]
+        prices[i] = -(marg[0::2] + marg[1::2]) if limits else prices[i]
+    ok = np.flatnonzero([s is Status.OPTIMAL for s in status])
+    if ok.size:
+        values[ok] = _certify(system, q[ok], commands[ok], limits, target[ok])
+        objective[ok] = np.abs(values[ok, system.find_output("root_bending")])
+        for i in ok:
+            active[i] = _active(system, limits, values[i], target[i])
+    return SystemLPResult(q=q, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
+                          limits=tuple(lim.output for lim in limits), commands=commands, values=values,
+                          objective=objective, prices=prices, active=tuple(active), solver_status="highs",
+                          iterations=iters, solve_time=time.perf_counter() - t0)
+
+
+def _limit_rows(maps: OutputMaps, limits: tuple[OutputLimit, ...]) -> np.ndarray:
+    """Each limit's map over its bound at each q of ``maps``, (nq, len(limits), m)."""
+    nq, m = maps.q.shape[0], len(maps.inputs)
+    return np.stack([maps[lim.output] / lim.bound for lim in limits], axis=1) if limits else np.zeros((nq, 0, m))
+
+
+def _active(system: LinearAeroelasticSystem, limits: tuple[OutputLimit, ...], y: np.ndarray,
+            target: float) -> tuple[str, ...]:
+    """The limits at their bound (1e-6 relative) at outputs ``y`` (p,), and ``target`` where the roll is on it."""
+    act = [lim.output for lim in limits if abs(y[system.find_output(lim.output)]) >= lim.bound * (1 - 1e-6)]
+    return tuple(act + (["target"] if y[system.find_output("roll_moment")] <= target * (1 + 1e-6) else []))
 
 
 def _joint(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...], target: np.ndarray,
@@ -40,8 +95,8 @@ def _joint(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputL
     nv = m + 1
     maps = system.output_maps(q)
     bend, roll = maps["root_bending"], maps["roll_moment"]
-    g = np.concatenate([np.stack([maps[lim.output] / lim.bound for lim in limits], axis=1),
-                        margin_point_rows(system, q, limits, cont.q_margin, cont.q_samples)[0]], axis=1) \
+    g = np.concatenate([_limit_rows(maps, limits), margin_point_rows(system, q, limits, cont.q_margin,
+                                                                    cont.q_samples)[0]], axis=1) \
         if limits else np.zeros((n, 0, m))
     blocks, rhs = [], []
     for i in range(n):
@@ -68,15 +123,17 @@ def _joint(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputL
 
 def _certify(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray, limits: tuple[OutputLimit, ...],
              target: np.ndarray) -> np.ndarray:
+    """The outputs (len(q), p) at the commands ``u`` by the system's own solve; raises where a limit or the roll
+    target (1e-7 relative) fails."""
     y = system.response(q, u)
     for lim in limits:
         v = np.abs(y[:, system.find_output(lim.output)])
         bad = np.flatnonzero(v > lim.bound * (1 + CHECK_TOL) + 1e-12)
         if bad.size:
             raise CertificationError(f"min-load at q = {q[bad[0]]:g} Pa violates the limit on {lim.output}")
-    r = y[:, system.find_output("roll_moment")]
-    if np.any(r < target - CHECK_TOL * np.maximum(np.abs(target), 1.0)):
-        raise CertificationError("min-load misses the roll target")
+    bad = np.flatnonzero(y[:, system.find_output("roll_moment")] < target - CHECK_TOL * np.maximum(np.abs(target), 1.0))
+    if bad.size:
+        raise CertificationError(f"min-load at q = {q[bad[0]]:g} Pa misses the roll target")
     return y
 
 
@@ -113,10 +170,7 @@ def min_load_continuous(pointwise: SystemLPResult, system: LinearAeroelasticSyst
         values[ok] = _certify(system, q[ok], u[ok], limits, target[ok])
         objective[ok] = np.abs(values[ok, system.find_output("root_bending")])
         for i in ok:
-            y = values[i]
-            act = [lim.output for lim in limits if abs(y[system.find_output(lim.output)]) >= lim.bound * (1 - 1e-6)]
-            hit = y[system.find_output("roll_moment")] <= target[i] * (1 + 1e-6)
-            active[i] = tuple(act + (["target"] if hit else []))
+            active[i] = _active(system, limits, values[i], target[i])
     return SystemLPResult(q=q, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in limits), commands=u, values=values, objective=objective,
                           prices=np.full_like(pointwise.prices, np.nan), active=tuple(active), solver_status="highs",

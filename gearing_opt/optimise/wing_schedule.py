@@ -45,7 +45,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from ..blas import single_blas_thread
 from ..system.limits import OutputLimit
@@ -55,16 +54,14 @@ from ..wing.builder import rigid_wing_system, wing_system
 from ..wing.problem import WingProblem
 from ..wing.flutter import wing_flutter
 from ..dynamics.flutter import FlutterResult
-from .certify import CertificationError
-from .lp import LPSolverError
 from .margin import exclusion_status, included_points
 from .continuity import pairs_of
 from .system_continuity import SystemContinuity, default_spacing, sample_count, system_dense_check
-from .wing_min_load import min_load_continuous
+from .wing_min_load import min_load_continuous, min_load_schedule
 from .wing_warnings import wing_warnings  # its old place, still importable
 from .system_baselines import UNBOUNDED, BaselineGrid, FixedGearing, baseline_grid, fixed_gearing_baseline
 from .wing_refined import RefinedCheck, refined_mesh_check
-from .limits import CHECK_TOL
+from .te_le import with_other_backend
 from .system_lp import Status, SystemLPResult, SystemObjective, solve_system_lp
 
 #: reference deflection at rest [rad] without a deflection limit (the section's BETA_AT_REST); with one,
@@ -212,55 +209,6 @@ def _scaled(base: FixedGearing) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]
     return base.magnitude, roll, binding
 
 
-def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
-              target: np.ndarray, margin: float, q_margin: float = 0.0) -> SystemLPResult:
-    """min |root_bending| s.t. roll >= target and every limit, one HiGHS LP per point (module docstring);
-    points with q (1 + q_margin) beyond the divergence margin are excluded."""
-    t0 = time.perf_counter()
-    qd = system.divergence_pressure()
-    inc = included_points(q, qd, margin, q_margin)
-    m, p, nq = len(system.inputs), len(system.outputs), q.shape[0]
-    commands, values = np.full((nq, m), np.nan), np.full((nq, p), np.nan)
-    objective, prices = np.full(nq, np.nan), np.full((nq, len(limits)), np.nan)
-    status = [Status.EXCLUDED_DIVERGENCE] * nq
-    active: list[tuple[str, ...]] = [()] * nq
-    idx = np.flatnonzero(inc)
-    maps = system.output_maps(q[idx]) if idx.size else None
-    iters = 0
-    for k, i in enumerate(idx):
-        assert maps is not None
-        bend, roll = maps["root_bending"][k], maps["roll_moment"][k]
-        rows = [np.r_[bend, -1.0], np.r_[-bend, -1.0], np.r_[-roll, 0.0]]
-        rhs = [0.0, 0.0, -target[i]]
-        for lim in limits:
-            g = maps[lim.output][k] / lim.bound
-            rows += [np.r_[g, 0.0], np.r_[-g, 0.0]]
-            rhs += [1.0, 1.0]
-        res = scipy.optimize.linprog(np.r_[np.zeros(m), 1.0], A_ub=np.array(rows), b_ub=np.array(rhs),
-                                     bounds=[(None, None)] * (m + 1), method="highs")
-        iters += int(getattr(res, "nit", 0))
-        if res.status != 0:
-            status[i] = Status.TARGET_UNREACHABLE if res.status == 2 else Status.UNBOUNDED
-            continue
-        u = res.x[:m]
-        y = system.response(np.array([q[i]]), u)[0]
-        for lim in limits:
-            if abs(y[system.find_output(lim.output)]) > lim.bound * (1 + CHECK_TOL) + 1e-12:
-                raise CertificationError(f"min-load at q = {q[i]:g} Pa violates the limit on {lim.output}")
-        if y[system.find_output("roll_moment")] < target[i] - CHECK_TOL * max(abs(target[i]), 1.0):
-            raise CertificationError(f"min-load at q = {q[i]:g} Pa misses the roll target")
-        commands[i], values[i], objective[i], status[i] = u, y, abs(y[system.find_output("root_bending")]), Status.OPTIMAL
-        marg = np.asarray(res.ineqlin.marginals)[3:]
-        prices[i] = -(marg[0::2] + marg[1::2]) if limits else prices[i]
-        act = [lim.output for lim in limits if abs(y[system.find_output(lim.output)]) >= lim.bound * (1 - 1e-6)]
-        active[i] = tuple(act + (["target"] if y[system.find_output("roll_moment")] <= target[i] * (1 + 1e-6)
-                                 else []))
-    return SystemLPResult(q=q, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
-                          limits=tuple(lim.output for lim in limits), commands=commands, values=values,
-                          objective=objective, prices=prices, active=tuple(active), solver_status="highs",
-                          iterations=iters, solve_time=time.perf_counter() - t0)
-
-
 def solve_wing_lp(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
                   objective: SystemObjective, *, output: str, reference: str | None = None, held: float | None = None,
                   target: np.ndarray | None = None, divergence_margin: float = 0.2,
@@ -269,12 +217,9 @@ def solve_wing_lp(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[
     (``AlmostSolved``: seen on 2 of 10 random 2-6-surface wings of the tests, which have many near-parallel
     strip-incidence rows; the retry is certified the same way). ``continuity``: the coupling of the points
     (:func:`wing_continuity`; None: pointwise)."""
-    kw = dict(output=output, reference=reference, held=held, target=target, divergence_margin=divergence_margin,
-              continuity=continuity)
-    try:
-        return solve_system_lp(system, q, limits, objective, **kw)  # type: ignore[arg-type]
-    except LPSolverError:
-        return solve_system_lp(system, q, limits, objective, backend="cvxpy", **kw)  # type: ignore[arg-type]
+    return with_other_backend(lambda b: solve_system_lp(
+        system, q, limits, objective, output=output, reference=reference, held=held, target=target,
+        divergence_margin=divergence_margin, continuity=continuity, backend=b), "clarabel")
 
 
 def wing_continuity(problem: WingProblem) -> SystemContinuity:
