@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -66,7 +67,7 @@ def _names(kind: str, names: tuple[str, ...], size: int, pattern: str = NAME_PAT
         if not isinstance(n, str) or re.fullmatch(pattern, n) is None:
             raise ValueError(f"{kind} name {n!r} must match {pattern} (lower-case letters, digits, '_'"
                              + (", after optional '<prefix>:' prefixes)" if pattern != NAME_PATTERN else ")"))
-    dup = sorted({n for n in names if names.count(n) > 1})
+    dup = sorted(n for n, k in Counter(names).items() if k > 1)
     if dup:
         raise ValueError(f"{kind} names must be unique, repeated: {', '.join(dup)}")
     return names
@@ -212,7 +213,7 @@ class LinearAeroelasticSystem:
         new = np.ones(q.shape, dtype=bool) if seen is None else ~np.isin(q, seen)
         if not np.any(new):
             return
-        kn = kq[new]
+        kn = kq if np.all(new) else kq[new]
         scale = np.max(np.abs(kn), axis=2, keepdims=True)
         scaled = kn / np.where(scale > 0, scale, 1.0)
         det = np.abs(np.linalg.det(scaled))

@@ -269,9 +269,7 @@ def vlm_forms(model: WingModel, beam: StructuralBeam, chordwise: int, symmetry: 
     load = -2.0 * lat.dy[:, None] * lat.inverse  # dL/q per unit streamwise incidence at each collocation point
     lift_x, lift_d = load @ alpha_x, load @ lat.camber
     d = -(lat.x_load * cos - lat.y_load * sin)  # ahead of the EA
-    m = len(model.surfaces)
-    hinge_x = np.stack([lat.hinge_arm[j][:, None] * lift_x for j in range(m)])
-    hinge_d = np.stack([lat.hinge_arm[j][:, None] * lift_d for j in range(m)])
+    hinge_x, hinge_d = lat.hinge_arm[:, :, None] * lift_x, lat.hinge_arm[:, :, None] * lift_d
     forms = SectionForms(s=s, alpha_x=alpha_x, chi=lat.member, lift_x=lift_x, lift_d=lift_d,
                          torque_x=d[:, None] * lift_x, torque_d=d[:, None] * lift_d, hinge_x=hinge_x, hinge_d=hinge_d)
     return forms, lat.y_load, arm
