@@ -236,14 +236,12 @@ def wing_continuity(problem: WingProblem) -> SystemContinuity:
 def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray,
               cont: SystemContinuity | None) -> SystemLPResult:
     q, lims, margin = problem.q, problem.limits, problem.divergence_margin
-    if problem.objective == "max-roll":
-        return solve_wing_lp(system, q, lims, "max-output", output="roll_moment", divergence_margin=margin,
-                             continuity=cont)
-    if problem.objective == "max-lift":
-        return solve_wing_lp(system, q, lims, "max-output", output="lift", divergence_margin=margin, continuity=cont)
-    if problem.objective == "min-effort":
-        return solve_wing_lp(system, q, lims, "min-effort", output="roll_moment", reference=problem.reference,
-                             held=problem.held, target=target, divergence_margin=margin, continuity=cont)
+    if problem.objective != "min-load":
+        held = problem.objective == "min-effort"  # max-roll, max-lift: every command free
+        return solve_wing_lp(system, q, lims, "min-effort" if held else "max-output",
+                             output="lift" if problem.objective == "max-lift" else "roll_moment",
+                             reference=problem.reference if held else None, held=problem.held if held else None,
+                             target=target if held else None, divergence_margin=margin, continuity=cont)
     pointwise = min_load_schedule(system, q, lims, target, margin, 0.0 if cont is None else cont.q_margin)
     if cont is None:
         return pointwise
