@@ -131,6 +131,11 @@ class LinearAeroelasticSystem:
     states, inputs, outputs : tuple[str, ...]   names, unique within each: inputs :data:`NAME_PATTERN`, states and
                                                 outputs :data:`QUALIFIED_PATTERN` (``"nominal:lift"`` in a stack)
     output_units : tuple[str, ...]              unit of each output ("rad", "-", "N", "N m", "m")
+    reuse_maps : bool                           :meth:`solve` and :meth:`response` at pressures whose maps are
+                                                kept (:meth:`state_maps`, :meth:`output_maps`) are products with
+                                                them, the same numbers to rounding (the wing: its baselines are
+                                                certified at the schedule's pressures); False: every call solves
+                                                afresh (the digits of a solve do not depend on earlier calls)
 
     ``n`` may be 0 (every surface rigid and no structural state), in which case outputs are ``D u``.
     """
@@ -147,6 +152,7 @@ class LinearAeroelasticSystem:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     output_units: tuple[str, ...]
+    reuse_maps: bool = False
 
     def __post_init__(self) -> None:
         n, m, p = len(self.states), len(self.inputs), len(self.outputs)
@@ -241,7 +247,7 @@ class LinearAeroelasticSystem:
         """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D).
 
         The maps at each q are kept (:func:`_memo`): the schedule, its certification and the baselines ask for
-        the same pressures; :meth:`solve` and :meth:`response` at a pressure whose maps are known are products."""
+        the same pressures (with ``reuse_maps``, :meth:`solve` and :meth:`response` there are products with them)."""
         qv = _pressures(q)
         return OutputMaps(q=qv, matrix=_memo(self, "_output_memo", qv, self._output_map_matrices),
                           outputs=self.outputs, inputs=self.inputs)
@@ -259,7 +265,7 @@ class LinearAeroelasticSystem:
         """
         qv = _pressures(q)
         uv = self._commands(qv, u)
-        known = _memo_hit(self, "_state_memo", qv)
+        known = _memo_hit(self, "_state_memo", qv) if self.reuse_maps else None
         if known is not None:  # the state maps at every q are known: x = G(q) u
             return np.einsum("knm,km->kn", known, uv)
         kq, bq = self._state_matrices(qv)
@@ -278,9 +284,9 @@ class LinearAeroelasticSystem:
 
     def response(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
         """The outputs (nq, p) at ``q`` [Pa] for commands ``u`` [rad]: :meth:`solve` then :meth:`evaluate`, or
-        ``M(q) u`` where the output maps at every q are known."""
+        (``reuse_maps``) ``M(q) u`` where the output maps at every q are kept."""
         qv = _pressures(q)
-        known = _memo_hit(self, "_output_memo", qv)
+        known = _memo_hit(self, "_output_memo", qv) if self.reuse_maps else None
         if known is not None:
             return np.einsum("kpm,km->kp", known, self._commands(qv, u))
         return self.evaluate(qv, self.solve(qv, u), u)

@@ -139,7 +139,8 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
         (C1 if prop else C0)[k], (D1 if prop else D0)[k] = cx, cu
     return LinearAeroelasticSystem(K=K, A=A, B0=B0, B1=B1, C0=C0, C1=C1, D0=D0, D1=D1,
                                    states=beam.states + comp, inputs=model.names,
-                                   outputs=tuple(r[0] for r in rows), output_units=tuple(r[1] for r in rows))
+                                   outputs=tuple(r[0] for r in rows), output_units=tuple(r[1] for r in rows),
+                                   reuse_maps=True)
 
 
 def le_incidence_rows(model: WingModel, alpha_x: np.ndarray, Dx: np.ndarray, Du: np.ndarray
