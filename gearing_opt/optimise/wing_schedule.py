@@ -295,20 +295,16 @@ def solve_wing(problem: WingProblem) -> WingResult:
     inc = included_points(problem.q, qd, problem.divergence_margin, problem.q_margin) & keep
     baselines = []
     grid = wing_baseline_grid(problem, system, cont, inc)
-    maps = grid.maps if np.any(inc) else None
     for label, g in baseline_gearings(problem, system):
         ref = problem.reference if problem.reference in g else next(iter(g))
         u = gearing_vector(problem.model, g, ref)
-        base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command")
+        base = fixed_gearing_baseline(grid, u, objective="roll_moment", kind="command",
+                                      orientation=float(rigid_roll @ u))
         scale, roll, binding = _scaled(base)
-        sign = np.full(problem.q.shape, np.nan)
-        if maps is not None:
-            sign[inc] = np.where(maps["roll_moment"] @ u >= 0, 1.0, -1.0)
-        stick = sign * (1.0 if float(rigid_roll @ u) >= 0 else -1.0)
         baselines.append(Baseline(label=label, gearing=dict(zip(problem.model.names, u.tolist())), scale=scale,
-                                  roll=roll, binding=binding, sign=sign, stick=stick, values=base.values,
+                                  roll=roll, binding=binding, sign=base.sign, stick=base.stick, values=base.values,
                                   reversal_pressure=reversal_pressure(problem.model, dict(zip(problem.model.names, u)),
-                                                                      "roll", system) if np.any(u) else math.inf))
+                                                                      "roll", system)))
     refined = refined_mesh_check(problem.model, problem.q, problem.limits, sched, problem.q_margin)
     return WingResult(problem=problem, system=system, schedule=sched,
                       target=target if problem.objective in ("min-effort", "min-load") else None,
