@@ -220,17 +220,28 @@ class LinearAeroelasticSystem:
         if not np.any(new):
             return
         kn = kq if np.all(new) else kq[new]
-        scale = np.max(np.abs(kn), axis=2, keepdims=True)
-        scaled = kn / np.where(scale > 0, scale, 1.0)
-        det = np.abs(np.linalg.det(scaled))
-        bad = ~(det > _SINGULAR_REL)
+        scale = np.max(np.abs(kn), axis=2)
+        scale = np.where(scale > 0, scale, 1.0)
+        bad = ~(self._scaled_dets(q[new], kn, scale) > _SINGULAR_REL)
         if np.any(bad):  # a small determinant of many states (a stack of scenarios) may still be well conditioned
-            bad[bad] = ~(np.linalg.cond(scaled[bad]) < 1.0 / _SINGULAR_REL)
+            bad[bad] = ~(np.linalg.cond(kn[bad] / scale[bad][:, :, None]) < 1.0 / _SINGULAR_REL)
         if np.any(bad):
             raise SingularSystemError(f"the static system is singular at q = {q[new][bad][0]:.6g} Pa: at a divergence "
                                       "pressure, or too ill-conditioned to solve (no static equilibrium)")
         found = np.unique(q[new]) if seen is None else np.union1d(seen, q[new])
         self.__dict__["_regular_q"] = found  # frozen dataclass: the cache bypasses __setattr__
+
+    def _scaled_dets(self, q: np.ndarray, kq: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """|det| of each ``K - q A`` (``kq``) with its rows divided by ``scale`` (their largest entries): where the
+        pencil's eigenvalues mu are known (:meth:`divergence_pressures`) and K is regular,
+        ``|det K| prod |1 - q / mu|`` over the scales' product (no factorisation per q), else by LU."""
+        pencil = self.__dict__.get("_pencil")
+        if pencil is None or not math.isfinite(pencil[0]):
+            return np.abs(np.linalg.det(kq / scale[:, :, None]))
+        log_det_k, mu = pencil
+        with np.errstate(divide="ignore"):
+            return np.exp(log_det_k + np.sum(np.log(np.abs(1.0 - q[:, None] / mu[None, :])), axis=1)
+                          - np.sum(np.log(scale), axis=1))
 
     def state_maps(self, q: ArrayLike) -> np.ndarray:
         """``G(q) = (K - q A)^-1 B(q)``, (nq, n, m): the states per unit command [state unit/rad]."""
@@ -326,6 +337,7 @@ class LinearAeroelasticSystem:
 
         w = scipy.linalg.eigvals(self.K, self.A)
         w = w[np.isfinite(w)]
+        self.__dict__["_pencil"] = (float(np.linalg.slogdet(self.K)[1]), w)  # the determinants of _check_regular
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
         norm_a = float(np.linalg.norm(self.A, 2))
         cap = DIVERGENCE_NOISE * float(np.linalg.norm(self.K, 2)) / norm_a if norm_a > 0 else math.inf
