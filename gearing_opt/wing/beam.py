@@ -101,16 +101,19 @@ class Beam:
         h = self.length / N
         e = np.clip(np.floor(sv / h).astype(int), 0, N - 1)
         xi = sv / h - e
-        full_w, full_wp, full_th = (np.zeros((sv.shape[0], 3 * (N + 1))) for _ in range(3))
         r = np.arange(sv.shape[0])
+        full_th = np.zeros((sv.shape[0], 3 * (N + 1)))
+        full_th[r, 3 * e + 2] = 1 - xi
+        full_th[r, 3 * e + 5] = xi
+        if not (np.any(self.T[0::3]) or np.any(self.T[1::3])):  # no state bends it (a torsion beam): w = w' = 0
+            return np.zeros((sv.shape[0], self.T.shape[1])), np.zeros((sv.shape[0], self.T.shape[1])), full_th @ self.T
+        full_w, full_wp = np.zeros_like(full_th), np.zeros_like(full_th)
         shape = (1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, h * (xi**3 - xi**2))
         slope = ((6 * xi**2 - 6 * xi) / h, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / h, 3 * xi**2 - 2 * xi)
         cols = (3 * e, 3 * e + 1, 3 * e + 3, 3 * e + 4)
         for c, nw, nwp in zip(cols, shape, slope):
             full_w[r, c] = nw
             full_wp[r, c] = nwp
-        full_th[r, 3 * e + 2] = 1 - xi
-        full_th[r, 3 * e + 5] = xi
         return full_w @ self.T, full_wp @ self.T, full_th @ self.T
 
     def force_rows(self, s: ArrayLike) -> np.ndarray:
