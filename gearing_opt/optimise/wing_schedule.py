@@ -8,7 +8,8 @@
   subject to ``roll_moment >= target`` (``min-effort``);
 - ``min-load``: minimise |root_bending| subject to ``roll_moment >= target`` and every limit, all
   commands free: one HiGHS LP per point (``scipy.optimize.linprog``), in variables (u, t):
-  min t, -t <= M_bend u <= t, -M_roll u <= -target, |M_k u| <= b_k; certified like the others.
+  min t, -t <= M_bend u <= t, -M_roll u <= -target, |M_k u| <= b_k; certified like the others
+  (:mod:`gearing_opt.optimise.wing_min_load`).
 
 Continuity (:func:`wing_continuity`, docs/wing.md "Continuity"): the schedule is piecewise linear in q; with
 ``between_points`` (default) the limits hold at sampled interior points of every interval, with
@@ -34,6 +35,8 @@ Refined mesh: the schedule's commands are also checked on the wing rebuilt with 
 One solve builds the wing system once (shared by the schedule, its certification, the baselines and their
 reversal pressures; the baselines' responses are kept for the report), the rigid reference once and the refined
 wing once, all with one BLAS thread (:func:`gearing_opt.blas.single_blas_thread`: the same digits in any process).
+The system keeps its maps per q (``reuse_maps``): the schedule's pressures are factorised once, and the baselines and
+their certification are products with the kept maps.
 """
 
 from __future__ import annotations
