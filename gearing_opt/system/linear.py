@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,7 +67,7 @@ def _names(kind: str, names: tuple[str, ...], size: int, pattern: str = NAME_PAT
         if not isinstance(n, str) or re.fullmatch(pattern, n) is None:
             raise ValueError(f"{kind} name {n!r} must match {pattern} (lower-case letters, digits, '_'"
                              + (", after optional '<prefix>:' prefixes)" if pattern != NAME_PATTERN else ")"))
-    dup = sorted({n for n in names if names.count(n) > 1})
+    dup = sorted(n for n, k in Counter(names).items() if k > 1)
     if dup:
         raise ValueError(f"{kind} names must be unique, repeated: {', '.join(dup)}")
     return names
@@ -129,6 +131,11 @@ class LinearAeroelasticSystem:
     states, inputs, outputs : tuple[str, ...]   names, unique within each: inputs :data:`NAME_PATTERN`, states and
                                                 outputs :data:`QUALIFIED_PATTERN` (``"nominal:lift"`` in a stack)
     output_units : tuple[str, ...]              unit of each output ("rad", "-", "N", "N m", "m")
+    reuse_maps : bool                           :meth:`solve` and :meth:`response` at pressures whose maps are
+                                                kept (:meth:`state_maps`, :meth:`output_maps`) are products with
+                                                them, the same numbers to rounding (the wing: its baselines are
+                                                certified at the schedule's pressures); False: every call solves
+                                                afresh (the digits of a solve do not depend on earlier calls)
 
     ``n`` may be 0 (every surface rigid and no structural state), in which case outputs are ``D u``.
     """
@@ -145,6 +152,7 @@ class LinearAeroelasticSystem:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     output_units: tuple[str, ...]
+    reuse_maps: bool = False
 
     def __post_init__(self) -> None:
         n, m, p = len(self.states), len(self.inputs), len(self.outputs)
@@ -158,6 +166,10 @@ class LinearAeroelasticSystem:
         for label, shape in (("K", (n, n)), ("A", (n, n)), ("B0", (n, m)), ("B1", (n, m)),
                              ("C0", (p, n)), ("C1", (p, n)), ("D0", (p, m)), ("D1", (p, m))):
             setattr_(self, label, _matrix(label, getattr(self, label), shape))
+
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled without the memos of maps (:func:`_memo`): they are recomputed where needed."""
+        return {k: v for k, v in self.__dict__.items() if k not in _MEMOS}
 
     # -- names -------------------------------------------------------------------------------------
     @property
@@ -207,22 +219,35 @@ class LinearAeroelasticSystem:
         new = np.ones(q.shape, dtype=bool) if seen is None else ~np.isin(q, seen)
         if not np.any(new):
             return
-        kn = kq[new]
-        scale = np.max(np.abs(kn), axis=2, keepdims=True)
-        scaled = kn / np.where(scale > 0, scale, 1.0)
-        det = np.abs(np.linalg.det(scaled))
-        bad = ~(det > _SINGULAR_REL)
+        kn = kq if np.all(new) else kq[new]
+        scale = np.max(np.abs(kn), axis=2)
+        scale = np.where(scale > 0, scale, 1.0)
+        bad = ~(self._scaled_dets(q[new], kn, scale) > _SINGULAR_REL)
         if np.any(bad):  # a small determinant of many states (a stack of scenarios) may still be well conditioned
-            bad[bad] = ~(np.linalg.cond(scaled[bad]) < 1.0 / _SINGULAR_REL)
+            bad[bad] = ~(np.linalg.cond(kn[bad] / scale[bad][:, :, None]) < 1.0 / _SINGULAR_REL)
         if np.any(bad):
             raise SingularSystemError(f"the static system is singular at q = {q[new][bad][0]:.6g} Pa: at a divergence "
                                       "pressure, or too ill-conditioned to solve (no static equilibrium)")
         found = np.unique(q[new]) if seen is None else np.union1d(seen, q[new])
         self.__dict__["_regular_q"] = found  # frozen dataclass: the cache bypasses __setattr__
 
+    def _scaled_dets(self, q: np.ndarray, kq: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """|det| of each ``K - q A`` (``kq``) with its rows divided by ``scale`` (their largest entries): where the
+        pencil's eigenvalues mu are known (:meth:`divergence_pressures`) and K is regular,
+        ``|det K| prod |1 - q / mu|`` over the scales' product (no factorisation per q), else by LU."""
+        pencil = self.__dict__.get("_pencil")
+        if pencil is None or not math.isfinite(pencil[0]):
+            return np.abs(np.linalg.det(kq / scale[:, :, None]))
+        log_det_k, mu = pencil
+        with np.errstate(divide="ignore"):
+            return np.exp(log_det_k + np.sum(np.log(np.abs(1.0 - q[:, None] / mu[None, :])), axis=1)
+                          - np.sum(np.log(scale), axis=1))
+
     def state_maps(self, q: ArrayLike) -> np.ndarray:
         """``G(q) = (K - q A)^-1 B(q)``, (nq, n, m): the states per unit command [state unit/rad]."""
-        qv = _pressures(q)
+        return _memo(self, "_state_memo", _pressures(q), self._solve_state_maps)
+
+    def _solve_state_maps(self, qv: np.ndarray) -> np.ndarray:
         kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
@@ -230,11 +255,17 @@ class LinearAeroelasticSystem:
         return np.linalg.solve(kq, bq)
 
     def output_maps(self, q: ArrayLike) -> OutputMaps:
-        """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D)."""
+        """Each output as a linear map of the commands, ``C(q) G(q) + D(q)``, at each ``q`` [Pa] (1-D).
+
+        The maps at each q are kept (:func:`_memo`): the schedule, its certification and the baselines ask for
+        the same pressures (with ``reuse_maps``, :meth:`solve` and :meth:`response` there are products with them)."""
         qv = _pressures(q)
-        g = self.state_maps(qv)
+        return OutputMaps(q=qv, matrix=_memo(self, "_output_memo", qv, self._output_map_matrices),
+                          outputs=self.outputs, inputs=self.inputs)
+
+    def _output_map_matrices(self, qv: np.ndarray) -> np.ndarray:
         cq, dq = self._output_matrices(qv)
-        return OutputMaps(q=qv, matrix=cq @ g + dq, outputs=self.outputs, inputs=self.inputs)
+        return cq @ self.state_maps(qv) + dq
 
     # -- evaluation --------------------------------------------------------------------------------
     def solve(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
@@ -245,6 +276,9 @@ class LinearAeroelasticSystem:
         """
         qv = _pressures(q)
         uv = self._commands(qv, u)
+        known = _memo_hit(self, "_state_memo", qv) if self.reuse_maps else None
+        if known is not None:  # the state maps at every q are known: x = G(q) u
+            return np.einsum("knm,km->kn", known, uv)
         kq, bq = self._state_matrices(qv)
         self._check_regular(qv, kq)
         if kq.shape[-1] == 0:
@@ -260,8 +294,13 @@ class LinearAeroelasticSystem:
         return (cq @ xv[..., None])[..., 0] + (dq @ uv[..., None])[..., 0]
 
     def response(self, q: ArrayLike, u: ArrayLike) -> np.ndarray:
-        """The outputs (nq, p) at ``q`` [Pa] for commands ``u`` [rad]: :meth:`solve` then :meth:`evaluate`."""
-        return self.evaluate(q, self.solve(q, u), u)
+        """The outputs (nq, p) at ``q`` [Pa] for commands ``u`` [rad]: :meth:`solve` then :meth:`evaluate`, or
+        (``reuse_maps``) ``M(q) u`` where the output maps at every q are kept."""
+        qv = _pressures(q)
+        known = _memo_hit(self, "_output_memo", qv) if self.reuse_maps else None
+        if known is not None:
+            return np.einsum("kpm,km->kp", known, self._commands(qv, u))
+        return self.evaluate(qv, self.solve(qv, u), u)
 
     def residual(self, q: ArrayLike, x: ArrayLike, u: ArrayLike) -> np.ndarray:
         """``(K - q A) x - B(q) u`` (nq, n) [load]; zero at equilibrium."""
@@ -298,6 +337,7 @@ class LinearAeroelasticSystem:
 
         w = scipy.linalg.eigvals(self.K, self.A)
         w = w[np.isfinite(w)]
+        self.__dict__["_pencil"] = (float(np.linalg.slogdet(self.K)[1]), w)  # the determinants of _check_regular
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
         norm_a = float(np.linalg.norm(self.A, 2))
         cap = DIVERGENCE_NOISE * float(np.linalg.norm(self.K, 2)) / norm_a if norm_a > 0 else math.inf
@@ -309,6 +349,43 @@ class LinearAeroelasticSystem:
         """The smallest real positive divergence pressure [Pa], inf if there is none."""
         qs = self.divergence_pressures()
         return float(qs[0]) if qs.size else math.inf
+
+
+#: most floats a system keeps per memo of maps (:func:`_memo`; 32 MB): past it the memo starts again
+_MEMO_FLOATS = 1 << 22
+#: the memos' keys in a system's ``__dict__``: the state maps, the output maps
+_MEMOS = ("_state_memo", "_output_memo")
+
+
+def _memo(system: LinearAeroelasticSystem, key: str, qv: np.ndarray, compute: Callable[[np.ndarray], np.ndarray]
+          ) -> np.ndarray:
+    """``compute(qv)`` (nq, ...), per pressure computed once per system (its matrices are fixed): the rows at the
+    pressures not seen before are computed together (each pressure's solve is its own: the digits do not depend on
+    which pressures share a call) and kept in ``system.__dict__[key]`` (q -> read-only row), at most
+    :data:`_MEMO_FLOATS` floats (a call of more is not kept)."""
+    memo: dict[float, np.ndarray] = system.__dict__.setdefault(key, {})  # frozen dataclass: bypasses __setattr__
+    if qv.size == 0:
+        return compute(qv)
+    new = np.unique(np.array([x for x in qv.tolist() if x not in memo], dtype=float))
+    rows = memo
+    if new.size:
+        block = compute(new)
+        block.setflags(write=False)
+        if block.size > _MEMO_FLOATS:
+            rows = {**memo, **dict(zip(new.tolist(), block))}
+        else:
+            if (len(memo) + new.size) * block[0].size > _MEMO_FLOATS:
+                memo.clear()
+            memo.update(zip(new.tolist(), block))
+    return np.stack([rows[x] for x in qv.tolist()])
+
+
+def _memo_hit(system: LinearAeroelasticSystem, key: str, qv: np.ndarray) -> np.ndarray | None:
+    """The kept rows of :func:`_memo` at every pressure of ``qv``, None unless all are kept."""
+    memo = system.__dict__.get(key)
+    if not memo or qv.size == 0 or any(x not in memo for x in qv.tolist()):
+        return None
+    return np.stack([memo[x] for x in qv.tolist()])
 
 
 def _pressures(q: ArrayLike) -> np.ndarray:
