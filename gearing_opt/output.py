@@ -39,6 +39,7 @@ import pandas as pd
 
 from .inputs import inputs_hash as _inputs_hash_of
 from .jsonutil import to_jsonable
+from .model.reliance import reliance
 from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
 from .report.surface_tables import (BASELINES_FIRST_COLUMNS, SURFACES_FIRST_COLUMNS, surfaces_baselines_frame,
@@ -145,13 +146,17 @@ def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
     """The CSV tables of a te/le result folder, file name -> frame (columns in the written order):
     ``schedule.csv`` (the schedule with the per-surface columns appended,
     :func:`~gearing_opt.report.surface_tables.with_shorthand_surface_columns`), ``baselines.csv`` and for a robust
-    result ``scenarios.csv``. The writer and the Python API (:mod:`gearing_opt.api`) both take their tables from
+    result ``scenarios.csv``; ``reliance.csv`` where :func:`~gearing_opt.model.reliance.reliance` applies (the
+    binding points' response under a q error and the other derivative set). The writer and the Python API (:mod:`gearing_opt.api`) both take their tables from
     here."""
     tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(result.schedule), SCHEDULE_COLUMNS),
               "baselines.csv": _ordered(result.baselines, BASELINE_COLUMNS)}
     if result.scenarios is not None:
         tables["scenarios.csv"] = _ordered(with_shorthand_surface_columns(result.scenarios),
                                            ("scenario",) + SCHEDULE_COLUMNS)
+    rel = reliance(result.problem, result.schedule)
+    if rel is not None and len(rel.table):
+        tables["reliance.csv"] = rel.table
     return tables
 
 

@@ -77,9 +77,12 @@ class Reliance:
                 continue
             lim = self.limits.get(name)
             entry: dict[str, Any] = {"column": col, "limit": lim}
+            if len(t):
+                k = int(np.nanargmax(t[col].abs().to_numpy(dtype=float)))
+                entry["nominal"] = {"value": float(t[col].iloc[k]), "lambda": float(t["lambda"].iloc[k])}
             for tag in ("q_error", "other_set"):
                 c = f"{col}_{tag}"
-                if c not in t.columns or t[c].isna().all():
+                if c not in t.columns or not len(t) or t[c].isna().all():
                     continue
                 mag = t[c].abs().to_numpy(dtype=float)
                 k = int(np.nanargmax(mag))
@@ -88,10 +91,10 @@ class Reliance:
             out["quantities"][name] = entry
         for tag in ("q_error", "other_set"):
             c = f"lift_N_{tag}"
-            if c in t.columns and not t[c].isna().all():
+            if c in t.columns and len(t) and not t[c].isna().all():
                 ratio = t[c].to_numpy(dtype=float) / t["lift_N"].to_numpy(dtype=float)
                 k = int(np.nanargmin(ratio))
-                out[f"lift_ratio_{tag}"] = {"min": float(ratio[k]), "lambda": float(t["lambda"].iloc[k])}
+                out[f"lift_ratio_{tag}"] = {"value": float(ratio[k]), "lambda": float(t["lambda"].iloc[k])}
         return out
 
 
@@ -119,11 +122,12 @@ def _values(r: StaticResponse) -> dict[str, np.ndarray]:
 
 def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
     """The response of ``schedule``'s commands (``beta_cmd_deg``, ``gamma_cmd_deg``) at its optimal points
-    that a limit binds, under the q error and the other derivative set; None for a nonlinear lift model or a
-    schedule without commands."""
+    that a limit binds, under the q error and the other derivative set; None for a nonlinear lift model, for
+    robust-max-lift (its scenarios are its perturbations) or a schedule without commands."""
     import pandas as pd
 
-    if getattr(problem.aero, "lift_model", "linear") != "linear" or "beta_cmd_deg" not in schedule.columns:
+    if (problem.aero.lift_model != "linear" or problem.schedule.objective == "robust-max-lift"
+            or "beta_cmd_deg" not in schedule.columns):
         return None
     stated = float(problem.limits.q_margin or 0.0) > 0.0
     e = float(problem.limits.q_margin) if stated else REPORTED_Q_ERROR

@@ -15,6 +15,7 @@ from .document import (GAINS_TEXT, Document, frame_table, rate_cost_text, Surfac
                        gain_table, newton, number, render, section)
 from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt,
                        grid_figures, headline_summary, table)
+from ..model.reliance import reliance
 from .tables import DerivedNumbers, GainRow, first_reversal
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
 
@@ -211,7 +212,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
         problem.name, head, prose, validity.strip(), tuple(lines), rows,
         (_derived(derived, problem), _gains(problem, schedule, gains, summary), _status(schedule, summary),
          _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary, head), _friction(schedule, summary),
-         _linear_comparison(schedule, summary)),
+         _linear_comparison(schedule, summary), _reliance(problem, schedule)),
         tuple((n, f"{c}.") for n, c in figures), (_schedule(schedule), section("Files", files))))
 
 
@@ -387,12 +388,63 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
 
 def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
                             gains: Sequence[GainRow]) -> dict[str, Any]:
-    """summary.json's ``headline`` and ``continuity`` of a te/le result (the keys every kind has, :mod:`.headline`)."""
+    """summary.json's ``headline`` and ``continuity`` of a te/le result (the keys every kind has, :mod:`.headline`)
+    and, where :func:`~gearing_opt.model.reliance.reliance` applies, ``reliance``."""
     head = section_headline(problem, summary, schedule, gains)
     rate = problem.schedule.deflection_rate
-    return {"headline": headline_summary(head),
-            "continuity": continuity_entry(LAMBDA, summary, None if rate is None else math.degrees(rate),
-                                           head.rate_cost, head.shortfall_at)}
+    out = {"headline": headline_summary(head),
+           "continuity": continuity_entry(LAMBDA, summary, None if rate is None else math.degrees(rate),
+                                          head.rate_cost, head.shortfall_at)}
+    rel = reliance(problem, schedule)
+    if rel is not None:
+        out["reliance"] = rel.worst()
+    return out
+
+
+#: (summary name, label, unit) of the quantities the reliance table shows
+_RELIANCE_ROWS = (("alpha", "alpha", "deg"), ("le_incidence", "LE incidence alpha - gamma", "deg"),
+                  ("te_hinge_moment", "TE hinge moment", "N m"), ("le_hinge_moment", "LE hinge moment", "N m"))
+
+
+def _reliance(problem: "Problem", schedule: pd.DataFrame) -> Section:
+    """What the schedule relies on: its commands' response under the q error and the other derivative set."""
+    rel = reliance(problem, schedule)
+    w = rel.worst() if rel is not None else {"points": 0}
+    if not w["points"]:
+        return section("What the schedule relies on")
+    e = 100 * w["q_error"]
+    basis = ("the file's q_margin, over which every limit is certified" if w["q_error_stated"] else
+             "no q_margin is stated, so the schedule is certified at the measured q only")
+    other = w["other_set"]
+    head = ["quantity", "limit", "nominal: largest", f"q -/+ {e:g} %: largest", "over the limit"]
+    if other:
+        head += [f"`{other}`: largest", "over the limit"]
+
+    def cell(entry: Mapping[str, Any] | None) -> str:
+        return "—" if entry is None else f"{fmt(entry['value'])} at {fmt(entry['lambda'])}"
+
+    rows = []
+    for name, label, unit in _RELIANCE_ROWS:
+        q = w["quantities"].get(name)
+        if q is None:
+            continue
+        lim = "not enforced" if q["limit"] is None else fmt(q["limit"])
+        row = [f"{label} [{unit}]", lim, cell(q.get("nominal")), cell(q.get("q_error")),
+               fmt((q.get("q_error") or {}).get("points_over_limit"))]
+        if other:
+            row += [cell(q.get("other_set")), fmt((q.get("other_set") or {}).get("points_over_limit"))]
+        rows.append(row)
+    lift = ["lift, smallest ratio to nominal", "—", "1", cell(w.get("lift_ratio_q_error")), "—"]
+    if other:
+        lift += [cell(w.get("lift_ratio_other_set")), "—"]
+    rows.append(lift)
+    text = (f"The commands of the {w['points']} solved points where a limit binds, flown at a q "
+            f"{e:g} % off the measured one (about {100 * w['airspeed_error']:.2g} % in airspeed; {basis})"
+            + (f" and with the `{other}` derivatives instead of `{problem.derivatives.source}` (hinge "
+               f"coefficients kept)" if other else "")
+            + ": the response, largest magnitude and where (lambda), and how many of those points then exceed "
+              "the limit. Point by point in `reliance.csv`.")
+    return section("What the schedule relies on", text, table(head, rows))
 
 
 def index_markdown(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
