@@ -189,7 +189,7 @@ def _iterate(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, refs: np.nd
         for pf, _ in forbidden:
             clear &= ~np.any(keep & (np.abs(ev - pf) <= 1e-3 * max(abs(pf), 1e-6)), axis=1)
         best = np.argmin(dist, axis=1)
-        fail = ~keep.any(axis=1)
+        fail: np.ndarray = ~keep.any(axis=1)
         for r in np.flatnonzero(~fail & ~clear if refs is not None or forbidden else []):
             ev[r], ew = np.linalg.eig(mats[r])  # ambiguous: weigh the shapes (eigenvectors) too
             kp = np.flatnonzero(_upper(ev[r]))
@@ -201,7 +201,7 @@ def _iterate(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, refs: np.nd
             for pf, vf in forbidden:  # roots other modes hold: near in p and alike in shape
                 near = np.abs(ev[r, kp] - pf) <= 1e-3 * max(abs(pf), 1e-6)
                 cost = np.where(near & (_macs(vf, shapes, norms) > 0.9), np.inf, cost)
-            fail[r] = kp.size == 0 or not np.isfinite(cost.min())
+            fail[r] = bool(kp.size == 0 or not np.isfinite(cost.min()))
             if not fail[r]:
                 best[r] = kp[int(np.argmin(cost))]
                 vecs[a[r]] = shapes[:, int(np.argmin(cost))]

@@ -409,7 +409,7 @@ _RELIANCE_ROWS = (("alpha", "alpha", "deg"), ("le_incidence", "LE incidence alph
 def _reliance(problem: "Problem", schedule: pd.DataFrame) -> Section:
     """What the schedule relies on: its commands' response under the q error and the other derivative set."""
     rel = reliance(problem, schedule)
-    w = rel.worst() if rel is not None else {"points": 0}
+    w: dict[str, Any] = rel.worst() if rel is not None else {"points": 0}
     if not w["points"]:
         return section("What the schedule relies on")
     e = 100 * w["q_error"]
