@@ -34,6 +34,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 from typing import IO, Any, Iterable, Iterator, Mapping, Sequence
 
 from .inputs import Inputs, code_digest, inputs_hash, peek_name, read_inputs, read_toml
@@ -482,15 +483,21 @@ def _run_local(tasks: list[Task], jobs: int) -> Iterator[tuple[Task, Outcome]]:
             while done:
                 f = done.pop()  # a done future holds its result: drop each one as it is handed on
                 t = running.pop(f)
-                try:
-                    outcome = f.result()
-                except Exception as exc:  # noqa: BLE001 -- a worker died (killed, out of memory)
-                    outcome = Outcome(t.file, None, False, message=f"{t.file}: the worker process failed "
-                                      f"({type(exc).__name__}: {' '.join(str(exc).split())})")
+                outcome = _outcome_of(f, t, "the worker process")  # a worker may have died (killed, out of memory)
                 del f
                 yield t, outcome
                 del outcome
             top_up()
+
+
+def _outcome_of(future: Any, task: Task, worker: str) -> Outcome:
+    """A finished future's outcome, or the failure of the ``worker`` that ran it (it died, it could not run it)."""
+    try:
+        outcome: Outcome = future.result()
+        return outcome
+    except Exception as exc:  # noqa: BLE001 -- reported as the task's failure
+        return Outcome(task.file, None, False, message=f"{task.file}: {worker} failed "
+                       f"({type(exc).__name__}: {' '.join(str(exc).split())})")
 
 
 def _dask_client(address: str) -> Any:
@@ -522,11 +529,7 @@ def _run_dask(tasks: list[Task], client: Any) -> Iterator[tuple[Task, Outcome]]:
             futures[client.submit(run_task, shipped, pure=False, key=f"gearing-opt-{i}-{Path(t.file).stem}")] = t
         for f in as_completed(list(futures)):
             t = futures.pop(f)
-            try:
-                outcome = f.result()
-            except Exception as exc:  # noqa: BLE001 -- a worker died or the task could not run there
-                outcome = Outcome(t.file, None, False, message=f"{t.file}: the Dask worker failed "
-                                  f"({type(exc).__name__}: {' '.join(str(exc).split())})")
+            outcome = _outcome_of(f, t, "the Dask worker")  # a worker died or the task could not run there
             f.release()
             yield t, outcome
             del outcome
@@ -742,6 +745,10 @@ def _candidates(run: _BatchRun, problem_files: list[Path]) -> list[tuple[Path, s
     return candidates
 
 
+def _name_taken(file: str, name: str, owner: str) -> str:
+    return f"{file}: problem name \"{name}\" is already used by {owner}; give each problem a distinct name"
+
+
 def _tasks(run: _BatchRun, candidates: list[tuple[Path, str, str]], force: bool, figures: bool) -> list[Task]:
     """The tasks to run: each candidate that claims its name and is not up to date (those are skipped)."""
     peeked: dict[str, int] = {}
@@ -757,8 +764,7 @@ def _tasks(run: _BatchRun, candidates: list[tuple[Path, str, str]], force: bool,
                 continue
             name = loaded
         if name in run.seen:
-            run.fail(f, name, f"{f}: problem name \"{name}\" is already used by {run.seen[name]}; give each problem "
-                              "a distinct name")
+            run.fail(f, name, _name_taken(f, name, run.seen[name]))
             continue
         run.seen[name] = f
         if not force and _up_to_date(run.out / name, digest, figures):
@@ -778,8 +784,7 @@ def _take(run: _BatchRun, o: Outcome) -> None:
     if not (o.ok and o.files is not None and o.name is not None):
         run.fail(o.file, o.name, o.message, o.traceback)
     elif seen.setdefault(o.name, o.file) != o.file:
-        run.fail(o.file, o.name, f"{o.file}: problem name \"{o.name}\" is already used by {seen[o.name]}; "
-                                 "give each problem a distinct name")
+        run.fail(o.file, o.name, _name_taken(o.file, o.name, seen[o.name]))
     elif (bad := name_problem(o.name, run.limit)) is not None:
         run.fail(o.file, o.name, f"{o.file}: {bad}")
     else:
@@ -795,16 +800,6 @@ def _take(run: _BatchRun, o: Outcome) -> None:
             run.rows[o.file] = row
 
 
-class _NoBar:
-    """The progress bar when none is shown (``--quiet``, stderr not a terminal)."""
-
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
 def _run_tasks(run: _BatchRun, tasks: list[Task], client: Any, jobs: int | str, show: bool) -> None:
     """Run the tasks (on the Dask ``client`` if given, else in ``jobs`` local workers) and take their outcomes
     as they arrive; the client is closed."""
@@ -812,7 +807,7 @@ def _run_tasks(run: _BatchRun, tasks: list[Task], client: Any, jobs: int | str, 
         if client is not None:
             client.close()
         return
-    bar: Any = _NoBar()
+    bar: Any = SimpleNamespace(update=lambda n: None, close=lambda: None)  # no bar is drawn
     if show:  # tqdm only for a bar that is drawn
         from tqdm import tqdm
 

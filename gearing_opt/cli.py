@@ -220,9 +220,7 @@ def _expected_error(exc: BaseException, args: argparse.Namespace, prefix: str = 
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from .batch import failure_message, not_a_file_message
-    from .dispatch import describe, load_any
-    from .problem import ProblemError, problem_warnings
-    from .spec import Problem
+    from .dispatch import describe, load_any, warnings_any
 
     bad = 0
     for f in args.files:
@@ -233,35 +231,17 @@ def _cmd_check(args: argparse.Namespace) -> int:
             continue
         try:
             p = load_any(f)
-        except ProblemError as exc:
-            bad += 1
-            _expected_error(exc, args, prefix="")
-            continue
-        except Exception as exc:  # noqa: BLE001 -- one file's failure (deep nesting, OS error) is its own line
-            bad += 1
+        except Exception as exc:  # noqa: BLE001 -- one file's failure (bad value, deep nesting, OS error) is its own
+            bad += 1            # line(s), as the batch reports it
             if args.debug:
                 traceback.print_exception(exc, file=sys.stderr)
-            _err(failure_message(f, exc))
+            for line in failure_message(f, exc).splitlines():
+                _err(line)
             continue
         if not args.quiet:
             _out(f"{f}: ok ({describe(p)})")
-        if isinstance(p, Problem):
-            for warning in problem_warnings(p):  # printed, never a failure
-                _err(warning)
-        elif type(p).__name__ == "WingProblem":  # the wing modules are loaded already for a wing file
-            from .optimise.wing_warnings import wing_warnings
-            from .wing.problem import WingProblem
-
-            assert isinstance(p, WingProblem)
-            for warning in wing_warnings(p):
-                _err(warning)
-        elif type(p).__name__ == "SurfacesProblem":
-            from .optimise.surfaces_warnings import surfaces_warnings
-            from .surfaces_problem import SurfacesProblem
-
-            assert isinstance(p, SurfacesProblem)
-            for warning in surfaces_warnings(p):
-                _err(warning)
+        for warning in warnings_any(p):  # printed, never a failure
+            _err(warning)
     return 1 if bad else 0
 
 
@@ -331,11 +311,8 @@ def _cmd_derivatives(args: argparse.Namespace) -> int:
     from .aero.derivatives import DERIVATIVE_FIELDS
 
     try:
-        from .aero.provider import derivatives
-    except ImportError as exc:
-        _expected_error(exc, args)
-        return 1
-    try:
+        from .aero.provider import DEFAULT_TRAILING_EDGE, derivatives
+
         d = derivatives(airfoil=args.airfoil, le_chord_fraction=args.le, te_chord_fraction=args.te,
                         method=args.method, panels=args.panels, deflection_model=args.deflection_model,
                         trailing_edge=args.trailing_edge, reynolds=args.reynolds, hinge_source=args.hinge_source)
@@ -349,8 +326,6 @@ def _cmd_derivatives(args: argparse.Namespace) -> int:
         print(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v)
                           for k, v in d.as_dict().items()}, indent=2, sort_keys=True))
         return 0
-    from .aero.provider import DEFAULT_TRAILING_EDGE
-
     te = args.trailing_edge or DEFAULT_TRAILING_EDGE.get(args.method, "closed")
     setting = f"{args.airfoil}, LE {args.le:g} c, TE {args.te:g} c, method {args.method}"
     if args.method == "panel":
@@ -365,52 +340,21 @@ def _cmd_derivatives(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_table(obj: Any, as_json: bool) -> None:
-    """Print a calibration result: a DataFrame, something with ``table()``/``to_frame()``, or a mapping."""
-    import dataclasses
-
-    import pandas as pd
-
-    frame = None
-    if isinstance(obj, pd.DataFrame):
-        frame = obj
-    else:
-        for attr in ("table", "to_frame", "as_frame"):
-            fn = getattr(obj, attr, None)
-            if callable(fn):
-                frame = fn()
-                break
-            if isinstance(fn, pd.DataFrame):
-                frame = fn
-                break
-    if as_json:
-        if frame is not None:
-            print(frame.to_json(orient="records", indent=2))
-        elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-            print(json.dumps(dataclasses.asdict(obj), indent=2, sort_keys=True, default=str))
-        else:
-            print(json.dumps(obj, indent=2, sort_keys=True, default=str))
-        return
-    if frame is not None:
-        if isinstance(frame, pd.DataFrame):
-            print(frame.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
-        else:
-            print(frame)
-        note = getattr(obj, "summary", None) or getattr(obj, "description", None)
-        if isinstance(note, str):
-            print(note)
-        return
-    print(obj)
+def _print_table(result: Any, as_json: bool) -> None:
+    """Print a calibration result (``DerivativeCalibration`` or ``StiffnessCalibration``) by its ``as_frame()``."""
+    frame = result.as_frame()
+    print(frame.to_json(orient="records", indent=2) if as_json
+          else frame.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     try:
         from .aero.calibrate import calibrate
+
+        result = calibrate(args.file, problem=args.problem)
     except ImportError as exc:
         _expected_error(exc, args)
         return 1
-    try:
-        result = calibrate(args.file, problem=args.problem)
     except (ValueError, OSError) as exc:  # CalibrationError is a ValueError; unreadable file
         named = str(exc).startswith(args.file) or (args.problem and str(exc).startswith(args.problem))
         _expected_error(exc, args, prefix="" if named else args.file)

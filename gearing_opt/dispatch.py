@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Union
 
-from .file_kind import problem_kind
+from .file_kind import ProblemKind, problem_kind
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -24,11 +24,21 @@ if TYPE_CHECKING:
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
 
-__all__ = ["AnyProblem", "AnyResult", "load_any", "solve_any", "render_any", "describe", "tables_any", "summary_any",
+__all__ = ["AnyProblem", "AnyResult", "load_any", "solve_any", "render_any", "describe", "kind_of", "KIND_OF_CLASS", "warnings_any", "tables_any", "summary_any",
            "write_any"]
 
 AnyProblem = Union["Problem", "SurfacesProblem", "WingProblem"]
 AnyResult = Union["Result", "SurfacesResult", "WingResult"]
+
+
+#: the class of each kind's problem and result -> its kind (told by name: no kind's modules are imported to tell)
+KIND_OF_CLASS: dict[str, ProblemKind] = {"Problem": "section", "SurfacesProblem": "surfaces", "WingProblem": "wing",
+                                         "Result": "section", "SurfacesResult": "surfaces", "WingResult": "wing"}
+
+
+def kind_of(obj: object) -> ProblemKind | None:
+    """The kind of a loaded problem or of a solved result (None for anything else)."""
+    return KIND_OF_CLASS.get(type(obj).__name__)
 
 
 def load_any(path: str | Path) -> AnyProblem:
@@ -47,33 +57,43 @@ def load_any(path: str | Path) -> AnyProblem:
     return load_problem(path)
 
 
-def describe(problem: AnyProblem) -> str:
+def describe(problem: Any) -> str:
     """One line on what a loaded problem asks for (``gearing-opt check`` prints it)."""
-    from .spec import Problem
-
-    if isinstance(problem, Problem):
+    kind = kind_of(problem)
+    if kind == "section":
         sch = problem.schedule
         return (f"{problem.name}: {sch.objective}, {sch.points} points, {sch.variable} {sch.low:g}..{sch.high:g}, "
                 f"solver {sch.solver}")
-    from .wing.problem import WingProblem
-
-    if isinstance(problem, WingProblem):
+    if kind == "wing":
         return (f"{problem.name}: wing, {problem.objective}, {problem.q.size} points, dynamic_pressure_Pa "
                 f"{problem.q[0]:g}..{problem.q[-1]:g}, surfaces {', '.join(problem.model.names)}")
     return f"{problem.name}: {problem.objective}, {len(problem.q)} points, surfaces {', '.join(problem.names)}"
 
 
-def solve_any(problem: AnyProblem) -> AnyResult:
-    """The schedule of any kind of problem (a te/le section by its ``[schedule] solver``)."""
-    from .spec import Problem
+def warnings_any(problem: Any) -> list[str]:
+    """The warnings ``gearing-opt check`` prints for a loaded problem of any kind (printed, never a failure)."""
+    kind = kind_of(problem)
+    if kind == "section":
+        from .problem import problem_warnings
 
-    if isinstance(problem, Problem):
+        return list(problem_warnings(problem))
+    if kind == "wing":
+        from .optimise.wing_warnings import wing_warnings
+
+        return list(wing_warnings(problem))
+    from .optimise.surfaces_warnings import surfaces_warnings
+
+    return list(surfaces_warnings(problem))
+
+
+def solve_any(problem: Any) -> AnyResult:
+    """The schedule of any kind of problem (a te/le section by its ``[schedule] solver``)."""
+    kind = kind_of(problem)
+    if kind == "section":
         from .optimise.solve import solve
 
         return solve(problem)
-    from .wing.problem import WingProblem
-
-    if isinstance(problem, WingProblem):
+    if kind == "wing":
         from .optimise.wing_schedule import solve_wing
 
         return solve_wing(problem)
@@ -82,17 +102,14 @@ def solve_any(problem: AnyProblem) -> AnyResult:
     return solve_surfaces(problem)
 
 
-def render_any(result: AnyResult, figures: bool = True, timings: dict[str, float] | None = None) -> dict[str, bytes]:
+def render_any(result: Any, figures: bool = True, timings: dict[str, float] | None = None) -> dict[str, bytes]:
     """The files of a result folder, relative path -> bytes (placed by :func:`gearing_opt.output.place_files`)."""
-    from .optimise.result import Result
-
-    if isinstance(result, Result):
+    kind = kind_of(result)
+    if kind == "section":
         from .output import render_result
 
         return render_result(result, figures=figures, timings=timings)
-    from .optimise.wing_schedule import WingResult
-
-    if isinstance(result, WingResult):
+    if kind == "wing":
         from .report.wing_report import render_wing_result
 
         return render_wing_result(result, figures)
@@ -101,18 +118,15 @@ def render_any(result: AnyResult, figures: bool = True, timings: dict[str, float
     return render_surfaces_result(result, figures=figures)
 
 
-def tables_any(result: AnyResult) -> dict[str, "pd.DataFrame"]:
+def tables_any(result: Any) -> dict[str, "pd.DataFrame"]:
     """The CSV tables of any result folder, file name -> frame, as :func:`render_any` writes them (the same
     functions build both)."""
-    from .optimise.result import Result
-
-    if isinstance(result, Result):
+    kind = kind_of(result)
+    if kind == "section":
         from .output import result_tables
 
         return result_tables(result)
-    from .optimise.wing_schedule import WingResult
-
-    if isinstance(result, WingResult):
+    if kind == "wing":
         from .report.wing_report import wing_tables
 
         return wing_tables(result)
@@ -121,17 +135,14 @@ def tables_any(result: AnyResult) -> dict[str, "pd.DataFrame"]:
     return surfaces_tables(result)
 
 
-def summary_any(result: AnyResult) -> dict[str, Any]:
+def summary_any(result: Any) -> dict[str, Any]:
     """What ``summary.json`` of any result holds (non-finite floats as floats)."""
-    from .optimise.result import Result
-
-    if isinstance(result, Result):
+    kind = kind_of(result)
+    if kind == "section":
         from .output import result_summary
 
         return result_summary(result)
-    from .optimise.wing_schedule import WingResult
-
-    if isinstance(result, WingResult):
+    if kind == "wing":
         from .report.wing_report import wing_summary
 
         return wing_summary(result)
@@ -149,12 +160,6 @@ def write_any(result: AnyResult, out_dir: str | Path, figures: bool = True) -> P
     -------
     Path   ``out_dir/<name>``
     """
-    from .inputs import inputs_hash
-    from .output import HASH_FILE, hash_record, place_files
+    from .output import place_result
 
-    problem = result.problem
-    files = render_any(result, figures=figures)
-    source = getattr(problem, "path", None) or getattr(problem, "file", None)
-    if source is not None and Path(source).is_file():
-        files[HASH_FILE] = hash_record(inputs_hash(source), figures)
-    return place_files(files, out_dir, problem.name)
+    return place_result(render_any(result, figures=figures), result.problem, out_dir, figures)

@@ -30,19 +30,13 @@ import json
 import math
 import os
 import shutil
+import time
 import uuid
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping
 
-import numpy as np
-import pandas as pd
-
-from .inputs import inputs_hash as _inputs_hash_of
 from .jsonutil import to_jsonable
-from .optimise.assemble import package_versions
 from .optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
-from .report.surface_tables import (BASELINES_FIRST_COLUMNS, SURFACES_FIRST_COLUMNS, surfaces_baselines_frame,
-                                    surfaces_scenarios_frame, surfaces_schedule_frame, with_shorthand_surface_columns)
 
 try:
     import fcntl
@@ -50,9 +44,14 @@ except ImportError:  # pragma: no cover - not POSIX: no lock between concurrent 
     fcntl = None  # type: ignore[assignment]
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from .optimise.result import Result
     from .optimise.surfaces_schedule import SurfacesResult
     from .report.tables import DerivedNumbers, GainRow
+
+# pandas, numpy and the report modules are imported where they are used: a batch whose results are all up to date,
+# and the placing of files, need none of them
 
 __all__ = [
     "SCHEDULE_COLUMNS",
@@ -73,6 +72,8 @@ __all__ = [
     "write_surfaces_result",
     "surfaces_tables",
     "surfaces_summary_dict",
+    "render_files",
+    "place_result",
 ]
 
 FLOAT_FORMAT = "%.10g"
@@ -90,6 +91,9 @@ def _ordered(df: pd.DataFrame, first: tuple[str, ...]) -> pd.DataFrame:
 def _column_text(col: pd.Series) -> list[str] | None:
     """One column's cells as pandas' ``to_csv(float_format=FLOAT_FORMAT, na_rep="")`` writes them, or
     None for a dtype this writer does not handle (the caller then uses pandas)."""
+    import numpy as np
+    import pandas as pd
+
     dtype = col.dtype
     kind = dtype.kind
     if kind == "f" and isinstance(dtype, np.dtype):
@@ -147,6 +151,8 @@ def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
     :func:`~gearing_opt.report.surface_tables.with_shorthand_surface_columns`), ``baselines.csv`` and for a robust
     result ``scenarios.csv``. The writer and the Python API (:mod:`gearing_opt.api`) both take their tables from
     here."""
+    from .report.surface_tables import with_shorthand_surface_columns
+
     tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(result.schedule), SCHEDULE_COLUMNS),
               "baselines.csv": _ordered(result.baselines, BASELINE_COLUMNS)}
     if result.scenarios is not None:
@@ -156,6 +162,7 @@ def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
 
 
 def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", list["GainRow"]]:
+    from .optimise.assemble import package_versions
     from .report import derived_numbers, gain_rows, section_summary_entries
 
     problem, schedule = result.problem, result.schedule
@@ -179,6 +186,30 @@ def result_summary(result: "Result") -> dict[str, Any]:
     return _summary_parts(result)[0]
 
 
+def render_files(tables: Mapping[str, "pd.DataFrame"], summary: Mapping[str, Any],
+                 draw: Callable[[], Mapping[str, tuple[str, bytes]]] | None,
+                 report: Callable[[list[tuple[str, str]]], str], timings: dict[str, float] | None = None,
+                 since: float | None = None) -> dict[str, bytes]:
+    """A result folder's files as ``{relative path: bytes}``, in the order every kind writes them: the tables
+    (:func:`csv_bytes`), ``summary.json`` (:func:`to_json`), ``figures/<name>`` from ``draw()`` (``{name: (caption,
+    png)}``; None: no figures) and ``report.md`` from ``report(captions)``; ``timings`` receives the seconds
+    spent on ``tables`` (from ``since``, where the caller started building them) and ``figures``."""
+    t0 = time.perf_counter() if since is None else since
+    files: dict[str, bytes] = {name: csv_bytes(df) for name, df in tables.items()}
+    files["summary.json"] = to_json(summary)
+    captions: list[tuple[str, str]] = []
+    t1 = time.perf_counter()
+    for name, (caption, png) in (draw() if draw is not None else {}).items():
+        files[f"figures/{name}"] = png
+        captions.append((name, caption))
+    t2 = time.perf_counter()
+    files["report.md"] = report(captions).encode("utf-8")
+    if timings is not None:
+        timings["tables"] = (t1 - t0) + (time.perf_counter() - t2)
+        timings["figures"] = t2 - t1
+    return files
+
+
 def render_result(result: "Result", figures: bool = True, timings: dict[str, float] | None = None
                   ) -> dict[str, bytes]:
     """Every file of a result folder as ``{relative path: bytes}`` (nothing is written).
@@ -189,31 +220,21 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
     figures : bool    draw ``figures/*.png`` (matplotlib is imported only then)
     timings : dict, optional   receives the seconds spent on ``tables`` and ``figures``
     """
-    import time
-
     from .report import report_markdown
 
     t0 = time.perf_counter()
-    problem, schedule, baselines, scenarios = result.problem, result.schedule, result.baselines, result.scenarios
-    files: dict[str, bytes] = {name: csv_bytes(df) for name, df in result_tables(result).items()}
+    problem, schedule = result.problem, result.schedule
+    tables = result_tables(result)
     summary, derived, gains = _summary_parts(result)
-    files["summary.json"] = to_json(summary)
 
-    captions: list[tuple[str, str]] = []
-    t1 = time.perf_counter()
-    if figures:
+    def draw() -> Mapping[str, tuple[str, bytes]]:
         from .report.figures import render_figures
 
-        for name, (caption, png) in render_figures(problem, schedule, baselines, scenarios, derived,
-                                                       summary=summary).items():
-            files[f"figures/{name}"] = png
-            captions.append((name, caption))
-    t2 = time.perf_counter()
-    files["report.md"] = report_markdown(problem, summary, schedule, derived, gains, captions).encode("utf-8")
-    if timings is not None:
-        timings["tables"] = (t1 - t0) + (time.perf_counter() - t2)
-        timings["figures"] = t2 - t1
-    return files
+        return render_figures(problem, schedule, result.baselines, result.scenarios, derived, summary=summary)
+
+    return render_files(tables, summary, draw if figures else None,
+                        lambda captions: report_markdown(problem, summary, schedule, derived, gains, captions),
+                        timings, t0)
 
 
 def _pid_alive(pid: int) -> bool:
@@ -240,11 +261,7 @@ def remove_stale_temporaries(out_dir: str | Path) -> list[Path]:
         except (IndexError, ValueError):
             continue
         if not _pid_alive(pid):
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p, ignore_errors=True)
-            else:
-                with contextlib.suppress(OSError):
-                    p.unlink()
+            _remove(p)
             removed.append(p)
     return removed
 
@@ -351,17 +368,22 @@ def place_files(files: Mapping[str, bytes], out_dir: str | Path, name: str) -> P
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     if old is not None:
-        if old.is_dir() and not old.is_symlink():
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            with contextlib.suppress(OSError):
-                old.unlink()
+        _remove(old)
     return final
+
+
+def _remove(path: Path) -> None:
+    """Remove a folder (not one a symbolic link points at) or a file, quietly."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(OSError):
+            path.unlink()
 
 
 def write_result(result: "Result", out_dir: str | Path, figures: bool = True, *,
                  inputs_hash: str | None = None) -> Path:
-    """Write ``out_dir/<problem name>/`` whole or not at all.
+    """Write ``out_dir/<problem name>/`` whole or not at all (:func:`place_result`).
 
     Parameters
     ----------
@@ -375,12 +397,23 @@ def write_result(result: "Result", out_dir: str | Path, figures: bool = True, *,
     -------
     Path   ``out_dir/<name>``
     """
-    files = render_result(result, figures=figures)
-    if inputs_hash is None and result.problem.path is not None and Path(result.problem.path).is_file():
-        inputs_hash = _inputs_hash_of(result.problem.path)
+    return place_result(render_result(result, figures=figures), result.problem, out_dir, figures,
+                        inputs_hash=inputs_hash)
+
+
+def place_result(files: dict[str, bytes], problem: Any, out_dir: str | Path, figures: bool, *,
+                 inputs_hash: str | None = None) -> Path:
+    """Place a rendered result folder as ``out_dir/<problem.name>`` (:func:`place_files`) with its
+    ``.inputs-hash``: ``inputs_hash``, else the hash of the problem's file (``path`` or ``file``) while that file
+    is still there (none otherwise)."""
+    source = getattr(problem, "path", None) or getattr(problem, "file", None)
+    if inputs_hash is None and source is not None and Path(source).is_file():
+        from .inputs import inputs_hash as hash_of
+
+        inputs_hash = hash_of(source)
     if inputs_hash is not None:
         files[HASH_FILE] = hash_record(inputs_hash, figures)
-    return place_files(files, out_dir, result.problem.name)
+    return place_files(files, out_dir, problem.name)
 
 
 def hash_record(inputs_hash: str, figures: bool) -> bytes:
@@ -394,6 +427,9 @@ def surfaces_tables(result: "SurfacesResult") -> dict[str, pd.DataFrame]:
     baselines ``baselines.csv`` (:func:`~gearing_opt.report.surface_tables.surfaces_baselines_frame`) and for
     robust-max-lift ``scenarios.csv`` (:func:`~gearing_opt.report.surface_tables.surfaces_scenarios_frame`). The
     writer and the Python API (:mod:`gearing_opt.api`) both take their tables from here."""
+    from .report.surface_tables import (BASELINES_FIRST_COLUMNS, SURFACES_FIRST_COLUMNS, surfaces_baselines_frame,
+                                        surfaces_scenarios_frame, surfaces_schedule_frame)
+
     tables = {"schedule.csv": _ordered(surfaces_schedule_frame(result), SURFACES_FIRST_COLUMNS)}
     if result.baselines:
         tables["baselines.csv"] = _ordered(surfaces_baselines_frame(result), BASELINES_FIRST_COLUMNS)
@@ -405,6 +441,7 @@ def surfaces_tables(result: "SurfacesResult") -> dict[str, pd.DataFrame]:
 def surfaces_summary_dict(result: "SurfacesResult") -> dict[str, Any]:
     """``summary.json`` of an n-surface result (:func:`gearing_opt.report.surfaces_report.surfaces_summary`
     and the package versions)."""
+    from .optimise.assemble import package_versions
     from .report.surfaces_report import surfaces_summary
 
     summary = surfaces_summary(result)
@@ -420,18 +457,15 @@ def render_surfaces_result(result: "SurfacesResult", figures: bool = True) -> di
 
     tables = surfaces_tables(result)
     schedule = tables["schedule.csv"]
-    files: dict[str, bytes] = {name: csv_bytes(df) for name, df in tables.items()}
-    files["summary.json"] = to_json(surfaces_summary_dict(result))
-    captions: list[tuple[str, str]] = []
-    if figures:
+
+    def draw() -> Mapping[str, tuple[str, bytes]]:
         from .report.figures import render_surfaces_figures
 
-        for name, (caption, png) in render_surfaces_figures(result.problem, schedule, surfaces_landmarks(result),
-                                                            tables.get("baselines.csv")).items():
-            files[f"figures/{name}"] = png
-            captions.append((name, caption))
-    files["report.md"] = surfaces_report_markdown(result, schedule, captions).encode("utf-8")
-    return files
+        return render_surfaces_figures(result.problem, schedule, surfaces_landmarks(result),
+                                       tables.get("baselines.csv"))
+
+    return render_files(tables, surfaces_summary_dict(result), draw if figures else None,
+                        lambda captions: surfaces_report_markdown(result, schedule, captions))
 
 
 def write_surfaces_result(result: "SurfacesResult", out_dir: str | Path, figures: bool = True) -> Path:
