@@ -7,8 +7,12 @@ and from one ``python -X importtime`` run the time spent importing, in total and
 points, paper derivatives: no derivative cache involved). Target: ``solve --no-figures`` under 0.5 s on an idle
 machine; the load average is printed, since a busy machine slows a cold start most.
 
-Run: ``python benchmarks/bench_cli.py [--repeat 5] [--tree DIR ...]`` (``--tree``: the source trees to compare,
-run interleaved; default this one)
+Bytecode: with ``PYTHONDONTWRITEBYTECODE=1`` in the environment (this machine's default) every gearing_opt module
+is compiled from source in every run (~0.1 s); ``--bytecode`` caches it in a temporary ``PYTHONPYCACHEPREFIX``
+(as an installed package has its ``.pyc`` files), after one uncounted warm-up run of each command.
+
+Run: ``python benchmarks/bench_cli.py [--repeat 5] [--bytecode] [--tree DIR ...]`` (``--tree``: the source trees
+to compare, run interleaved; default this one; with two or more, the ratios to the first are printed too)
 """
 
 from __future__ import annotations
@@ -35,9 +39,25 @@ COMMANDS: dict[str, list[str]] = {
 }
 
 
+#: where ``--bytecode`` caches the compiled modules (None: the environment's own setting)
+PYCACHE: list[str | None] = [None]
+
+
 def _env(tree: Path) -> dict[str, str]:
     # run in ``tree`` too: ``python -m`` puts the working folder ahead of PYTHONPATH
-    return {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    if PYCACHE[0] is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(Path(PYCACHE[0]) / str(abs(hash(str(tree)))))
+    return env
+
+
+def _bytecode() -> str:
+    if PYCACHE[0] is not None:
+        return "bytecode cached (PYTHONPYCACHEPREFIX)"
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        return "bytecode NOT cached (PYTHONDONTWRITEBYTECODE set: every module compiled each run)"
+    return "bytecode cached where the tree is writable"
 
 
 def _argv(args: list[str], out: str) -> list[str]:
@@ -53,12 +73,13 @@ def wall_times(repeat: int, trees: list[Path]) -> dict[tuple[Path, str], tuple[f
     """(median wall time, median CPU time) [s] of each command of each source tree in a fresh process."""
     times: dict[tuple[Path, str], list[tuple[float, float]]] = {(t, k): [] for t in trees for k in COMMANDS}
     with tempfile.TemporaryDirectory() as out:
-        for _ in range(repeat):
+        for i in range(repeat + 1):  # the first round warms the file cache (and the bytecode cache) up, uncounted
             for name, args in COMMANDS.items():
                 for tree in trees:
                     t, c = time.perf_counter(), _cpu()
                     p = subprocess.run(_argv(args, out), env=_env(tree), capture_output=True, cwd=tree)
-                    times[tree, name].append((time.perf_counter() - t, _cpu() - c))
+                    if i:
+                        times[tree, name].append((time.perf_counter() - t, _cpu() - c))
                     if p.returncode != 0:
                         raise RuntimeError(f"{tree} {name}: exit {p.returncode}: {p.stderr.decode()[-400:]}")
     return {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v)) for k, v in times.items()}
@@ -87,18 +108,30 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--tree", type=Path, action="append", help="a source tree to time (repeatable)")
+    ap.add_argument("--bytecode", action="store_true", help="cache the compiled modules, as an installed package")
     args = ap.parse_args(argv)
     trees = [t.resolve() for t in args.tree] if args.tree else [ROOT]
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; medians of {args.repeat} cold runs")
-    walls = wall_times(args.repeat, trees)
-    for tree in trees:
-        print(f"{'command':20s} {'wall [s]':>8s} {'cpu [s]':>8s} {'imports [s]':>11s} {'modules':>7s}  "
-              f"largest imports [ms]   ({tree})")
-        for name, cmd in COMMANDS.items():
-            total, count, parts = import_times(cmd, tree)
-            top = ", ".join(f"{k} {1e3 * v:.0f}" for k, v in parts[:5])
-            wall, cpu = walls[tree, name]
-            print(f"{name:20s} {wall:8.3f} {cpu:8.3f} {total:11.3f} {count:7d}  {top}")
+    with tempfile.TemporaryDirectory() as cache:
+        PYCACHE[0] = cache if args.bytecode else None
+        print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; medians of {args.repeat} cold runs; "
+              f"{_bytecode()}")
+        walls = wall_times(args.repeat, trees)
+        rows: dict[tuple[Path, str], tuple[float, float, float, int]] = {}
+        for tree in trees:
+            print(f"{'command':20s} {'wall [s]':>8s} {'cpu [s]':>8s} {'imports [s]':>11s} {'modules':>7s}  "
+                  f"largest imports [ms]   ({tree})")
+            for name, cmd in COMMANDS.items():
+                total, count, parts = import_times(cmd, tree)
+                top = ", ".join(f"{k} {1e3 * v:.0f}" for k, v in parts[:5])
+                wall, cpu = walls[tree, name]
+                rows[tree, name] = (wall, cpu, total, count)
+                print(f"{name:20s} {wall:8.3f} {cpu:8.3f} {total:11.3f} {count:7d}  {top}")
+    for tree in trees[1:]:  # before and after, side by side
+        print(f"{'ratio to the first':20s} {'wall':>8s} {'cpu':>8s} {'imports':>11s} {'modules':>7s}   ({tree} / "
+              f"{trees[0]})")
+        for name in COMMANDS:
+            new, old = rows[tree, name], rows[trees[0], name]
+            print(f"{name:20s} " + " ".join(f"{n / o:{w}.2f}" for n, o, w in zip(new, old, (8, 8, 11, 7))))
     return 0
 
 

@@ -76,4 +76,16 @@ def __dir__() -> list[str]:
 #: ``gearing-opt --version`` needs no ``importlib.metadata`` (~40 ms of imports)
 __version__ = "0.1.0"
 
-__all__ = ["__version__", *_LAZY]
+#: the public names (the keys of _LAZY and the version; a literal, for type checkers and linters)
+__all__ = ["__version__", "Derivatives", "Problem", "ProblemError", "load", "load_problem", "problem_from_dict",
+           "problem_to_dict", "replace_problem", "problem_warnings", "clear_derivative_cache", "flutter",
+           "computed_flutter_lambda", "FlutterResult", "simulate", "friction_band", "FrictionBand", "step_command",
+           "incremental_steps", "LinearAeroelasticSystem", "Surface", "SectionParameters", "section_system",
+           "system_from_problem", "OutputLimit", "SectionModel", "StaticResponse", "static_response",
+           "commands_for_gearing", "control_derivatives", "control_power", "dynamic_pressure", "gearing_reversal_free",
+           "gearing_rigid", "lambda_divergence", "lambda_divergence_effective", "lambda_from_velocity",
+           "lambda_reversal", "lift_effectiveness", "linear_maps", "observed_gearing", "velocity_from_lambda",
+           "derivatives", "solve", "calibrate", "Solution", "Result", "SurfacesSolution", "WingSolution",
+           "SurfacesProblem", "load_surfaces_problem", "SurfacesResult", "solve_surfaces", "WingProblem",
+           "load_wing_problem", "divergence_pressure", "control_effectiveness", "reversal_pressure",
+           "reversal_free_gearing"]

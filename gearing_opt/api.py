@@ -121,20 +121,18 @@ class Solution:
         """The user's solution of an optimiser's plain result (any kind)."""
         import pandas as pd
 
-        from .dispatch import summary_any, tables_any
-        from .optimise.result import Result as SolvedSchedule
+        from .dispatch import kind_of, summary_any, tables_any
 
         tables = tables_any(solved)
         summary = summary_any(solved)
-        if isinstance(solved, SolvedSchedule):
+        kind = kind_of(solved) or "surfaces"
+        if kind == "section":
+            solved = cast("SolvedSchedule", solved)
             sched = solved.schedule
             if LAMBDA_ALIAS not in sched.columns and "lambda" in sched.columns:
                 sched = sched.assign(**{LAMBDA_ALIAS: sched["lambda"].to_numpy()})
             return cls(problem=solved.problem, kind="section", schedule=sched, baselines=solved.baselines,
                        scenarios=solved.scenarios, summary=summary, tables=tables, result=solved)
-        from .optimise.wing_schedule import WingResult  # not for te/le: it imports the wing model (scipy.optimize)
-
-        kind: ProblemKind = "wing" if isinstance(solved, WingResult) else "surfaces"
         return cls(problem=solved.problem, kind=kind, schedule=tables["schedule.csv"],
                    baselines=tables.get("baselines.csv", pd.DataFrame()), scenarios=tables.get("scenarios.csv"),
                    summary=summary, tables=tables, result=solved)

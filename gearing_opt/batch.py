@@ -42,31 +42,10 @@ from .terminal import printable
 
 # gearing_opt.output (pandas) is imported where it is used, so `check` can share the helpers here cheaply
 
-__all__ = [
-    "AUTO_PROBLEMS_PER_JOB",
-    "BatchError",
-    "RESERVED_NAMES",
-    "Task",
-    "Outcome",
-    "BatchReport",
-    "check_out_dir",
-    "code_digest",
-    "discover",
-    "find_problems",
-    "index_row",
-    "inputs_hash",
-    "name_max",
-    "name_problem",
-    "os_hint",
-    "peek_name",
-    "resolve_jobs",
-    "usable_cpus",
-    "run_task",
-    "run_batch",
-    "INDEX_COLUMNS",
-    "failure_message",
-    "not_a_file_message",
-]
+__all__ = ["AUTO_PROBLEMS_PER_JOB", "BatchError", "RESERVED_NAMES", "Task", "Outcome", "BatchReport",
+           "check_out_dir", "code_digest", "discover", "find_problems", "index_row", "inputs_hash", "name_max",
+           "name_problem", "os_hint", "peek_name", "resolve_jobs", "usable_cpus", "run_task", "run_batch",
+           "INDEX_COLUMNS", "failure_message", "not_a_file_message"]
 
 _PROG = "gearing-opt"
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")

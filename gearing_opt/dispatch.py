@@ -24,8 +24,8 @@ if TYPE_CHECKING:
     from .surfaces_problem import SurfacesProblem
     from .wing.problem import WingProblem
 
-__all__ = ["AnyProblem", "AnyResult", "load_any", "solve_any", "render_any", "describe", "kind_of", "KIND_OF_CLASS", "warnings_any", "tables_any", "summary_any",
-           "write_any"]
+__all__ = ["AnyProblem", "AnyResult", "KIND_OF_CLASS", "kind_of", "load_any", "solve_any", "render_any", "describe",
+           "warnings_any", "tables_any", "summary_any", "write_any"]
 
 AnyProblem = Union["Problem", "SurfacesProblem", "WingProblem"]
 AnyResult = Union["Result", "SurfacesResult", "WingResult"]

@@ -53,28 +53,10 @@ if TYPE_CHECKING:
 # pandas, numpy and the report modules are imported where they are used: a batch whose results are all up to date,
 # and the placing of files, need none of them
 
-__all__ = [
-    "SCHEDULE_COLUMNS",
-    "BASELINE_COLUMNS",
-    "FLOAT_FORMAT",
-    "HASH_FILE",
-    "render_result",
-    "result_tables",
-    "result_summary",
-    "place_files",
-    "write_result",
-    "to_json",
-    "csv_bytes",
-    "hash_record",
-    "remove_stale_temporaries",
-    "write_file_atomic",
-    "render_surfaces_result",
-    "write_surfaces_result",
-    "surfaces_tables",
-    "surfaces_summary_dict",
-    "render_files",
-    "place_result",
-]
+__all__ = ["SCHEDULE_COLUMNS", "BASELINE_COLUMNS", "FLOAT_FORMAT", "HASH_FILE", "render_result", "result_tables",
+           "result_summary", "place_files", "write_result", "to_json", "csv_bytes", "hash_record",
+           "remove_stale_temporaries", "write_file_atomic", "render_surfaces_result", "write_surfaces_result",
+           "surfaces_tables", "surfaces_summary_dict", "render_files", "place_result"]
 
 FLOAT_FORMAT = "%.10g"
 #: file in each result folder: the hash of the problem's inputs (see :mod:`gearing_opt.batch`)

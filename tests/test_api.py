@@ -30,6 +30,20 @@ def solved(paper_m: go.Problem) -> go.Result:
     return go.solve(paper_m)
 
 
+def test_public_names_agree_and_each_resolves_to_its_module() -> None:
+    """``__all__`` (what type checkers read), the lazy table and the TYPE_CHECKING imports name the same things, and
+    each name is found in the module the table says (read from the source, not from the running table)."""
+    import ast
+
+    tree = ast.parse(Path(go.__file__).read_text(encoding="utf-8"))
+    typed = {(node.module, a.name) for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.level
+             for a in node.names}
+    assert {n for _, n in typed} == set(go.__all__) - {"__version__"} == set(go._LAZY)
+    for module, name in typed:
+        assert go._LAZY[name] == "." + str(module), name
+        assert getattr(go, name) is not None
+
+
 def test_solve_signature_is_typed() -> None:
     sig = inspect.signature(go.solve)
     assert list(sig.parameters) == ["problem", "solver", "backend", "multistart", "seed", "warm_start"]
