@@ -395,62 +395,50 @@ def solve(problem: "Problem | SurfacesProblem | WingProblem", solver: Solver | N
                  (the message names the option and the kind); an unknown keyword is Python's ``TypeError``
     TypeError    ``problem`` is none of the three kinds
     """
-    from .spec import Problem
+    from .dispatch import kind_of
 
+    kind = kind_of(problem) if type(problem).__name__.endswith("Problem") else None
+    if kind is None:
+        raise TypeError(f"solve takes a Problem, SurfacesProblem or WingProblem (go.load), got {type(problem).__name__}")
     given = {"solver": solver, "backend": backend, "multistart": multistart, "seed": seed, "warm_start": warm_start}
-    if isinstance(problem, Problem):
-        return _solve_section(problem, solver, backend=backend, multistart=multistart, seed=seed,
-                              warm_start=warm_start)
-    from .surfaces_problem import SurfacesProblem
-    from .wing.problem import WingProblem
+    options = _checked_options(kind, given, problem)
+    if kind == "section":
+        from .optimise.solve import solve as solve_schedule
 
-    if isinstance(problem, WingProblem):
-        _check_kind_options("wing", given)
+        return Solution.from_solved(solve_schedule(cast("Problem", problem), options.pop("solver"), **options))
+    if kind == "wing":
         from .optimise.wing_schedule import solve_wing
 
-        return Solution.from_solved(solve_wing(problem))
-    if isinstance(problem, SurfacesProblem):
-        _check_kind_options("surfaces", given)
-        from .optimise.surfaces_schedule import solve_surfaces
+        return Solution.from_solved(solve_wing(cast("WingProblem", problem)))
+    from .optimise.surfaces_schedule import solve_surfaces
 
-        return Solution.from_solved(solve_surfaces(problem, backend=backend or "clarabel"))
-    raise TypeError(f"solve takes a Problem, SurfacesProblem or WingProblem (go.load), got {type(problem).__name__}")
+    return Solution.from_solved(solve_surfaces(cast("SurfacesProblem", problem), backend=backend or "clarabel"))
 
 
-def _check_kind_options(kind: str, given: Mapping[str, Any]) -> None:
-    """A one-line ValueError for an option ``kind`` does not take, or a value it does not allow."""
+def _checked_options(kind: str, given: Mapping[str, Any], problem: Any) -> dict[str, Any]:
+    """The options given (not None), after a one-line ValueError for an option ``kind`` does not take, an option of
+    the other solver or a value not allowed; a section's gain its ``solver`` (``[schedule] solver`` if not given)."""
+    options = {k: v for k, v in given.items() if v is not None}
     allowed = KIND_OPTIONS[kind]
-    for name, value in given.items():
-        if value is None:
-            continue
+    for name, value in options.items():
         if name not in allowed:
             raise ValueError(f"solve option {name}={value!r} does not apply to a {kind} problem (its options: "
                              f"{', '.join(allowed)})")
-    if given.get("solver") not in (None, "convex"):
-        raise ValueError(f"solve option solver={given['solver']!r} does not apply to a {kind} problem (its "
+    if kind != "section" and options.get("solver", "convex") != "convex":
+        raise ValueError(f"solve option solver={options['solver']!r} does not apply to a {kind} problem (its "
                          "schedule is an LP: solver='convex' or none)")
-    if given.get("backend") is not None:
-        _check_choice("backend", given["backend"], BACKENDS)
-
-
-def _solve_section(problem: "Problem", solver: Solver | None, *, backend: Backend | None,
-                   multistart: int | None, seed: int | None, warm_start: WarmStart | None) -> Solution:
-    from .optimise.solve import solve as solve_schedule
-
-    chosen = solver if solver is not None else problem.schedule.solver
-    _check_choice("solver", chosen, SOLVERS)
-    given = {"backend": backend, "multistart": multistart, "seed": seed, "warm_start": warm_start}
-    options = {k: v for k, v in given.items() if v is not None}
-    for k in options:
-        if SOLVER_OPTIONS[k] != chosen:
-            raise ValueError(f"solve option {k}={options[k]!r} belongs to solver {SOLVER_OPTIONS[k]!r}; this "
-                             f"solve uses solver {chosen!r} (set solver={SOLVER_OPTIONS[k]!r} or drop {k})")
-    if backend is not None:
-        _check_choice("backend", backend, BACKENDS)
-    if warm_start is not None:
-        _check_choice("warm_start", warm_start, WARM_STARTS)
+    if kind == "section":
+        chosen = options.setdefault("solver", problem.schedule.solver)
+        _check_choice("solver", chosen, SOLVERS)
+        for k in options:
+            if k != "solver" and SOLVER_OPTIONS[k] != chosen:
+                raise ValueError(f"solve option {k}={options[k]!r} belongs to solver {SOLVER_OPTIONS[k]!r}; this "
+                                 f"solve uses solver {chosen!r} (set solver={SOLVER_OPTIONS[k]!r} or drop {k})")
+    for name, values in (("backend", BACKENDS), ("warm_start", WARM_STARTS)):
+        if name in options:
+            _check_choice(name, options[name], values)
     for k in ("multistart", "seed"):
         v = options.get(k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0):
             raise ValueError(f"{k} must be an integer >= 0, got {v!r}")
-    return Solution.from_solved(solve_schedule(problem, chosen, **options))
+    return options

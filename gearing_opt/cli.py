@@ -35,23 +35,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return v
+def _typed(convert: Any, ok: Any, expect: str, bounds: str = "") -> Any:
+    """An argparse type: ``convert(text)`` where ``ok`` accepts it, else "must be <expect>, got 'text'" (out of
+    range: "must be <bounds>, got text" where ``bounds`` is given)."""
+    def parse(text: str) -> Any:
+        try:
+            v = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {expect}, got {text!r}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(f"must be {bounds}, got {text}" if bounds else
+                                             f"must be {expect}, got {text!r}")
+        return v
+    return parse
 
 
-def _jobs(text: str) -> int | str:
-    if text == "auto":
-        return text
-    try:
-        return _positive_int(text)
-    except argparse.ArgumentTypeError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer or 'auto', got {text!r}") from None
+_positive_int = _typed(int, lambda v: v >= 1, "a positive integer")
+_fraction = _typed(float, lambda v: 0.0 < v < 0.5, "a number in (0, 0.5)", "in (0, 0.5)")
+_jobs = _typed(lambda text: text if text == "auto" else int(text), lambda v: v == "auto" or v >= 1,
+               "a positive integer or 'auto'")
 
 
 #: the calibration CSV columns (gearing_opt.aero.calibrate: DERIVATIVE_COLUMNS, STIFFNESS_COLUMNS,
@@ -63,16 +65,6 @@ _CALIBRATE_EPILOG = (
     "(commanded and measured deflections [deg]), optional te_hinge_moment_Nm, le_hinge_moment_Nm (measured "
     "hinge moments [N m]; without them give --problem). One row per measured point; details in "
     "gearing_opt.aero.calibrate.")
-
-
-def _fraction(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number in (0, 0.5), got {text!r}") from None
-    if not 0.0 < v < 0.5:
-        raise argparse.ArgumentTypeError(f"must be in (0, 0.5), got {text}")
-    return v
 
 
 _FILE_EPILOG = ("Each FILE is one problem file; a FILE that does not exist (or is a folder) counts as a failed "
