@@ -189,7 +189,7 @@ def _iterate(st: PkStack, lam: float, s: np.ndarray, p0: np.ndarray, refs: np.nd
         for pf, _ in forbidden:
             clear &= ~np.any(keep & (np.abs(ev - pf) <= 1e-3 * max(abs(pf), 1e-6)), axis=1)
         best = np.argmin(dist, axis=1)
-        fail: np.ndarray = ~keep.any(axis=1)
+        fail = np.asarray(~keep.any(axis=1))
         for r in np.flatnonzero(~fail & ~clear if refs is not None or forbidden else []):
             ev[r], ew = np.linalg.eig(mats[r])  # ambiguous: weigh the shapes (eigenvectors) too
             kp = np.flatnonzero(_upper(ev[r]))
