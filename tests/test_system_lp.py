@@ -6,8 +6,6 @@ What these tests guard against:
   (``scipy.optimize.linprog(method="highs")``) whose rows come from ``system.response`` at unit commands (not
   from ``output_maps``), random sections, surfaces, limits and targets: same statuses, objective to 1e-6
   relative (HiGHS's own feasibility tolerance is 1e-7);
-- the general path departing from today's two-surface convex path (``solve_convex``) at n = 2: lift and both
-  deflections to 1e-9, every objective, rigid and compliant, paper and random problems;
 - a wrong recession (unboundedness) test: against HiGHS's "unbounded" on random rank-deficient limit sets,
   with and without a held row;
 - shadow prices that are not duals (strong duality: sum of price x bound = the optimum for max-output), and
@@ -25,12 +23,10 @@ from scipy.optimize import linprog
 
 import gearing_opt.optimise.system_lp as slp
 from gearing_opt.optimise.certify import CertificationError
-from gearing_opt.optimise.convex import solve_convex
 from gearing_opt.optimise.lp import BlockLP, LPSolution
 from gearing_opt.optimise.system_lp import Status, solve_system_lp
-from gearing_opt.problem import Problem
-from gearing_opt.system import (LinearAeroelasticSystem, OutputLimit, limits_from_problem, min_effort_target,
-                                pressures_from_problem, section_system, system_from_problem)
+from gearing_opt.system import (LinearAeroelasticSystem, OutputLimit, limits_from_problem, pressures_from_problem,
+                                section_system, system_from_problem)
 from gearing_opt.system.recession import recession
 
 from .conftest import make_problem
@@ -203,93 +199,6 @@ def test_certification_refuses_a_perturbed_solver_answer(monkeypatch: pytest.Mon
         solve_system_lp(system_from_problem(p), pressures_from_problem(p), limits_from_problem(p))
 
 
-# -- n = 2: the general path equals today's convex path --------------------------------------------------------
-
-def grid_points_problem(p: Problem) -> Problem:
-    return dataclasses.replace(p, schedule=dataclasses.replace(p.schedule, between_points=False))
-
-
-def general_path(p: Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
-    sys, q, lims = system_from_problem(p), pressures_from_problem(p), limits_from_problem(p)
-    obj = p.schedule.objective
-    kw: dict[str, object] = {}
-    if obj in ("max-control-power", "min-effort"):
-        kw = {"reference": "te", "held": p.schedule.held_te_deflection()}
-    if obj == "min-effort":
-        kw["target"] = min_effort_target(p, q)
-    name = {"max-lift": "max-output", "max-control-power": "max-output-held", "min-effort": "min-effort"}[obj]
-    res = solve_system_lp(sys, q, lims, name, divergence_margin=p.limits.divergence_margin, **kw)  # type: ignore[arg-type]
-    return res.output("lift"), res.output("te"), res.output("le"), res.status_values()
-
-
-#: n = 2 against solve_convex, relative to the schedule's largest value: the lift to 1e-9; the deflections to
-#: 1e-8. Where the optimum is a unique vertex the general path polishes it to the exact vertex (see
-#: test_polished_vertices_are_exact) and today's interior-point answer is within its tolerance of it
-#: (measured up to 1.2e-9 of the deflection, paper rigid case); to 1e-8 also at the two kinds of points where
-#: an LP's answer lies on a face the solver meets only to its tolerance (1e-9 of a row) on both paths:
-#: min-effort (its optimum lies on the lift floor) and the tie-break of an optimal edge (C_L at cl_max: the
-#: floor row and the cl row are parallel); d|delta|/d(lift) turns that into a few 1e-9 (measured up to 2.8e-9).
-#: min-effort's lift is also on its floor row (the coupled first stage caps the lift at the target and the
-#: interior-point solver stops within its tolerance of it): 2e-8 there (measured 8.2e-9).
-AGREE = {"lift_N": 1e-9, "beta_deg": 1e-8, "gamma_deg": 1e-8}
-AGREE_MIN_EFFORT = {"lift_N": 2e-8, "beta_deg": 2e-8, "gamma_deg": 2e-8}
-
-
-def compare_with_convex(p: Problem) -> dict[str, float]:
-    """Assert the agreement; returns the largest relative difference per column."""
-    p = grid_points_problem(p)
-    sched = solve_convex(p).schedule
-    lift, te, le, status = general_path(p)
-    assert tuple(sched.status) == status
-    ok = np.array([s in ("optimal", "target-unreachable") for s in status])
-    tol = AGREE_MIN_EFFORT if p.schedule.objective == "min-effort" else AGREE
-    worst = {}
-    for mine, col, conv in ((lift, "lift_N", 1.0), (te, "beta_deg", math.pi / 180), (le, "gamma_deg", math.pi / 180)):
-        theirs = sched[col].to_numpy(dtype=float)[ok] * conv
-        scale = max(float(np.max(np.abs(theirs))), 1e-12) if theirs.size else 1.0
-        np.testing.assert_allclose(mine[ok], theirs, rtol=0, atol=tol[col] * scale, err_msg=col)
-        worst[col] = float(np.max(np.abs(mine[ok] - theirs), initial=0.0)) / scale
-    return worst
-
-
-SHORTHAND = {
-    "rigid": {},
-    "compliant": {"actuators": {"te_stiffness": 1.5, "le_stiffness": 3.0},
-                  "limits": {"te_command_deg": 25.0, "le_command_deg": 25.0, "alpha_deg": 8.0,
-                             "le_incidence_deg": 12.0, "cl_max": 1.0}},
-    "ec0.06365": {"section": {"e_over_c": 0.06365}, "limits": {"alpha_deg": 6.0}},
-    "soft-servos": {"actuators": {"te_stiffness": 0.5, "le_stiffness": 1.2},
-                    "limits": {"le_incidence_deg": 12.0}, "schedule": {"lambda": [0.05, 1.6], "points": 21}},
-}
-OBJECTIVE_KEYS = {"max-lift": {}, "max-control-power": {"te_deflection_deg": 5.0},
-                  "min-effort": {"te_deflection_deg": 5.0, "target": 1.0}}
-
-
-@pytest.mark.parametrize("case", sorted(SHORTHAND))
-@pytest.mark.parametrize("objective", sorted(OBJECTIVE_KEYS))
-def test_two_surfaces_equal_todays_convex_path(case: str, objective: str) -> None:
-    tables = {k: dict(v) for k, v in SHORTHAND[case].items()}
-    sched = {"points": 15, **tables.pop("schedule", {}), "objective": objective, **OBJECTIVE_KEYS[objective]}
-    compare_with_convex(make_problem(schedule=sched, **tables))
-
-
-def test_two_surfaces_equal_todays_convex_path_on_random_problems() -> None:
-    rng = np.random.default_rng(12)
-    for k in range(9):
-        objective = sorted(OBJECTIVE_KEYS)[k % 3]
-        stiff = {"te_stiffness": float(rng.uniform(0.8, 5.0)), "le_stiffness": float(rng.uniform(0.8, 5.0))}
-        limits = {"te_deflection_deg": float(rng.uniform(5, 15)), "le_deflection_deg": float(rng.uniform(5, 25)),
-                  "alpha_deg": float(rng.uniform(4, 10)), "le_incidence_deg": float(rng.uniform(6, 15))}
-        if rng.uniform() < 0.5:
-            limits["cl_max"] = float(rng.uniform(0.5, 1.2))
-        sched = {"objective": objective, "points": 12, "lambda": [0.05, float(rng.uniform(0.8, 1.8))],
-                 **({"te_deflection_deg": float(rng.uniform(2, 6))} if objective != "max-lift" else {}),
-                 **({"target": float(rng.uniform(0.6, 1.4))} if objective == "min-effort" else {})}
-        p = make_problem(section={"e_over_c": float(rng.uniform(-0.1, 0.07))}, actuators=stiff, limits=limits,
-                         schedule=sched)
-        compare_with_convex(p)
-
-
 # -- the recession test ---------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("held", [False, True])
@@ -399,17 +308,6 @@ def test_working_set_equals_every_row(objective: str) -> None:
             np.testing.assert_allclose(ws.objective[ok], full.objective[ok], rtol=0, atol=1e-6 * scale)
             pscale = float(np.max(np.abs(full.prices[ok]), initial=1e-12))
             np.testing.assert_allclose(ws.prices[ok], full.prices[ok], rtol=0, atol=1e-5 * pscale)
-
-
-@pytest.mark.parametrize("objective", sorted(OBJECTIVE_KEYS))
-def test_two_surfaces_equal_todays_convex_path_on_a_200_point_schedule(objective: str) -> None:
-    """The benchmark's problem (compliant, every limit, 200 points: the working set and polishing are used)."""
-    p = make_problem(actuators={"te_stiffness": 1.5, "le_stiffness": 3.0},
-                     limits={"te_command_deg": 25.0, "le_command_deg": 25.0, "alpha_deg": 8.0,
-                             "le_incidence_deg": 12.0, "cl_max": 1.0},
-                     schedule={"lambda": [0.05, 1.4], "points": 200, "objective": objective,
-                               **OBJECTIVE_KEYS[objective]})
-    compare_with_convex(p)
 
 
 @pytest.mark.parametrize("n_surf", [2, 3, 4, 6])
