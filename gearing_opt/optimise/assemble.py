@@ -33,6 +33,7 @@ from .result import SCHEDULE_COLUMNS, Result
 if TYPE_CHECKING:
     from ..aero.derivatives import Derivatives
     from ..spec import Problem
+    from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
 __all__ = ["schedule_frame", "build_result", "empty_response", "merge_response", "jsonable",
            "shadow_price_summary", "package_versions"]
@@ -179,7 +180,8 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
                  baseline_derivatives: "Derivatives | None" = None,
                  shadow_objective_unit: str = "N",
                  schedule: pd.DataFrame | None = None,
-                 price_binding: Sequence[Sequence[str]] | None = None) -> Result:
+                 price_binding: Sequence[Sequence[str]] | None = None,
+                 linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> Result:
     """Assemble the :class:`Result`: schedule, baselines, summary.
 
     Parameters
@@ -198,13 +200,16 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     shadow_objective_unit : "N" (lift objectives) or "deg" (min-effort's |gamma|)
     schedule : DataFrame, optional  a prebuilt schedule table (robust: the worst scenario's rows)
     price_binding : per point limit names used to select shadow prices (default ``active``)
+    linear : (system, maps), optional  the schedule's two-surface system and its output maps at the points it
+                                    solved, reused by the linear baselines (:func:`~.baselines.baseline_frame`)
     """
     lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
     d = baseline_derivatives or problem.derivatives
     margin = problem.limits.divergence_margin
     if schedule is None:
         schedule = schedule_frame(problem, resp, status, active, derivatives=d)
-    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives)
+    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives,
+                               linear=linear)
     extra = dict(extra_summary or {})
     prices = extra.pop("shadow_prices", {})
     # every status the te/le optimisers write (no unbounded point)

@@ -58,6 +58,7 @@ from .te_le import limit_name
 
 if TYPE_CHECKING:
     from ..spec import Problem
+    from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
 __all__ = ["baseline_gearings", "baseline_frame", "baseline_reversal", "gearing_name", "CAP_NAME",
            "EXTRA_BASELINE_COLUMNS"]
@@ -102,17 +103,21 @@ def baseline_reversal(problem: "Problem", d: Derivatives | None = None) -> dict[
 _ORDER = {name: k for k, name in enumerate(SHORTHAND_OUTPUTS)}
 
 
-def _grid(problem: "Problem", lam: np.ndarray, idx: np.ndarray) -> BaselineGrid:
+def _grid(problem: "Problem", lam: np.ndarray, idx: np.ndarray,
+          linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> BaselineGrid:
     """The maps every linear baseline shares, on the problem's two-surface system (:mod:`gearing_opt.system.shorthand`):
     its limits (in te/le row order), the ``q_margin`` samples and, with ``[schedule] between_points``, the
-    schedule's interior samples of each interval of consecutive included points ``idx``."""
-    system = system_from_problem(problem)
+    schedule's interior samples of each interval of consecutive included points ``idx``; ``linear``: that system
+    and its maps (used where they are at ``q[idx]``) as the schedule solved them."""
+    system = system_from_problem(problem) if linear is None else linear[0]
     limits = sorted(limits_from_problem(problem), key=lambda lim: _ORDER[limit_name(lim.output)])
     samples = interior_samples(lam[idx], pairs_of(idx)) if problem.schedule.between_points else 0
     inc = np.zeros(lam.shape, dtype=bool)
     inc[idx] = True
     q = dynamic_pressure_from_lambda(problem.section, lam)
-    return baseline_grid(system, q, limits, inc, q_margin=problem.limits.q_margin, between_samples=samples)
+    maps = None if linear is None or linear[1] is None or not np.array_equal(linear[1].q, q[idx]) else linear[1]
+    return baseline_grid(system, q, limits, inc, q_margin=problem.limits.q_margin, between_samples=samples,
+                         maps=maps)
 
 
 @functools.cache
@@ -147,7 +152,8 @@ def _one(problem: "Problem", grid: BaselineGrid, lam: np.ndarray, r: float) -> d
 
 
 def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray",
-                   derivatives: Derivatives | None = None) -> pd.DataFrame:
+                   derivatives: Derivatives | None = None,
+                   linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> pd.DataFrame:
     """The baselines table (``baselines.csv``), long format, one row per (gearing, lambda).
 
     Parameters
@@ -160,6 +166,8 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] |
                                 the points solved, the others then labelled by
                                 :func:`~gearing_opt.optimise.margin.exclusion_status` (refused where it finds none)
     derivatives : Derivatives, optional  the set to use (default: the problem's)
+    linear : (system, maps), optional  the problem's two-surface system and the schedule's output maps (at the
+                                solved points), reused (with ``derivatives``, a system of those is built instead)
     """
     p = problem if derivatives is None else dataclasses.replace(problem, derivatives=derivatives)
     n = lam.shape[0]
@@ -168,8 +176,8 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] |
     idx = np.flatnonzero(included)
     columns = list(BASELINE_COLUMNS) + list(EXTRA_BASELINE_COLUMNS)
     gearings = baseline_gearings(p)
-    linear = p.aero.lift_model == "linear"
-    grid = _grid(p, lam, idx) if linear and idx.size else None
+    is_linear = p.aero.lift_model == "linear"
+    grid = _grid(p, lam, idx, linear if derivatives is None else None) if is_linear and idx.size else None
     numeric = {key: np.full((len(gearings), n), np.nan) for key in columns[3:] if key != "limiting_constraint"}
     unsolved = [reason[i] or "undefined-gearing" for i in range(n)]
     limiting: list[str] = []

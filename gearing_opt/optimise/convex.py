@@ -41,6 +41,7 @@ import numpy as np
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import response_from_model
+from ..system.linear import LinearAeroelasticSystem
 from ..system.shorthand import limits_from_problem, min_effort_target, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response
 from .continuity import continuity_summary, rate_cost
@@ -57,14 +58,14 @@ if TYPE_CHECKING:
 
 __all__ = ["solve_convex"]
 
-def _solve(problem: "Problem", idx: np.ndarray, cont: SystemContinuity, held: float | None,
-           backend: Backend) -> SystemLPResult:
+def _solve(problem: "Problem", system: LinearAeroelasticSystem, idx: np.ndarray, cont: SystemContinuity,
+           held: float | None, backend: Backend) -> SystemLPResult:
     obj = problem.schedule.objective
     q = pressures_from_problem(problem)[idx]
     kw: dict[str, Any] = {} if held is None else {"reference": "te", "held": held}
     if obj == "min-effort":
         kw["target"] = min_effort_target(problem, q)
-    return solve_system_lp(system_from_problem(problem), q, limits_from_problem(problem), OBJECTIVE_MAP[obj],
+    return solve_system_lp(system, q, limits_from_problem(problem), OBJECTIVE_MAP[obj],
                            divergence_margin=0.0, backend=backend, continuity=cont, **kw)
 
 
@@ -108,8 +109,9 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     reasons: list[str] = []
     res: SystemLPResult | None = None
     pointwise, p_gamma = None, None
+    system = system_from_problem(problem)
     if idx.size:
-        res, pw = solve_with_rate_cost(lambda c, b: _solve(problem, idx, c, held, b), cont, backend, idx, status,
+        res, pw = solve_with_rate_cost(lambda c, b: _solve(problem, system, idx, c, held, b), cont, backend, idx, status,
                                        reasons)
         if pw is not None:  # what the rate rows cost: the same schedule without them
             pointwise, p_gamma = scatter(pw.output("lift"), idx, nall), scatter(np.abs(pw.output("le")), idx, nall)
@@ -134,7 +136,8 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     out = build_result(problem, lam, resp, status, active, solver_name="convex",
                        solver_status=summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved",
                        solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
-                       shadow_objective_unit="deg" if obj == "min-effort" else "N")
+                       shadow_objective_unit="deg" if obj == "min-effort" else "N",
+                       linear=(system, None if res is None else res.maps))
     if pointwise is not None:
         out.schedule["pointwise_lift_N"] = pointwise
     return out

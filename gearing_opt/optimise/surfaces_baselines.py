@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from ..surfaces_problem import SurfacesProblem
-from ..system.linear import LinearAeroelasticSystem
+from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from .continuity import interior_samples, pairs_of
 from .system_baselines import FixedGearing, baseline_grid, fixed_gearing_baseline
 
@@ -95,14 +95,17 @@ def surfaces_baseline_gearings(problem: SurfacesProblem,
 
 
 def solve_surfaces_baselines(problem: SurfacesProblem, system: LinearAeroelasticSystem, included: np.ndarray,
-                             lambda_divergence: float = math.inf) -> tuple[FixedGearing, ...]:
-    """Every baseline of the problem on its grid (``included``: the points the schedule solves)."""
+                             lambda_divergence: float = math.inf, maps: OutputMaps | None = None
+                             ) -> tuple[FixedGearing, ...]:
+    """Every baseline of the problem on its grid (``included``: the points the schedule solves; ``maps``: the
+    schedule's output maps, reused where they are at those points)."""
     inc = np.asarray(included, dtype=bool)
     idx = np.flatnonzero(inc)
     between = problem.between_points
     samples = interior_samples(problem.lambdas[idx], pairs_of(idx)) if between else 0
+    known = maps is not None and np.array_equal(maps.q, problem.q[idx])
     grid = baseline_grid(system, problem.q, problem.limits, inc, q_margin=problem.q_margin,
-                         between_samples=samples)
+                         between_samples=samples, maps=maps if known else None)
     held = problem.holds_reference and problem.held is not None
     cap = (problem.reference, abs(float(problem.held))) if held and problem.held else None
     area = problem.section.area

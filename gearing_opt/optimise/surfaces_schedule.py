@@ -222,7 +222,8 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
             pw = _solve(problem, system, idx, target, dataclasses.replace(cont, rates={}), backend, working_set)
             pointwise = np.full(n, np.nan)
             pointwise[idx] = pw.output("lift")
-    base = solve_surfaces_baselines(problem, system, np.array([s == "" for s in excl]), lam_div) if baselines else ()
+    base = solve_surfaces_baselines(problem, system, np.array([s == "" for s in excl]), lam_div,
+                                    None if lp is None else lp.maps) if baselines else ()
     return SurfacesResult(problem=problem, system=system, lp=lp, status=tuple(status), commands=u, values=y,
                           active=tuple(active), target=target, lambda_divergence=lam_div, pointwise_lift=pointwise,
                           baselines=base)

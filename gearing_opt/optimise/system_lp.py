@@ -89,7 +89,7 @@ from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
                            solve_joint)
 
-__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES",
+__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "OBJECTIVES",
            "SystemContinuity"]
 
 #: a returned schedule whose largest |y| / bound exceeds 1 + CHECK_TOL but not 1 + CONTRACT_TOL (an interior-point
@@ -139,6 +139,8 @@ class SystemLPResult:
     contracted_by : float              the smallest factor the commands were scaled by to enter the limits
                                        (:data:`CONTRACT_TOL`; 1.0 when none was needed): every point's objective
                                        is at least that factor times the LP's, on top of s* (the coupling's cost)
+    maps : OutputMaps or None          the output maps at the points the LP included (``maps.q``, a subset of
+                                       ``q``), for the callers' baselines to reuse (:func:`maps_at`)
     """
 
     q: np.ndarray
@@ -160,6 +162,7 @@ class SystemLPResult:
     continuity_shortfall: float | None = None
     continuity_shortfall_index: int | None = None
     contracted_by: float = 1.0
+    maps: OutputMaps | None = None
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -187,6 +190,12 @@ class SystemLPResult:
     def status_values(self) -> tuple[str, ...]:
         """The statuses as plain strings."""
         return tuple(s.value for s in self.status)
+
+
+def maps_at(res: "SystemLPResult | None", q: np.ndarray) -> OutputMaps | None:
+    """The result's output maps when they are at exactly the pressures ``q`` [Pa], else None."""
+    maps = None if res is None else res.maps
+    return maps if maps is not None and np.array_equal(maps.q, q) else None
 
 
 def _find(names: tuple[str, ...], name: str, kind: str) -> int:
@@ -737,12 +746,15 @@ def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinu
 
 def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[OutputLimit, ...], objective: str,
                output: str, reference: str | None, held: float | None, tgt: np.ndarray | None,
-               divergence_margin: float, backend: Backend, working_set: bool, t0: float) -> SystemLPResult:
-    """Every point alone (today's path, unchanged)."""
+               divergence_margin: float, backend: Backend, working_set: bool, t0: float,
+               maps: OutputMaps | None = None) -> SystemLPResult:
+    """Every point alone (today's path, unchanged); ``maps``: at the included points, when already known."""
     names = tuple(lim.output for lim in lims)
     n, m = qv.shape[0], len(system.inputs)
     idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), divergence_margin))
-    d = _build(system, system.output_maps(qv[idx]), lims, output, reference, held, objective)
+    if maps is None or not np.array_equal(maps.q, qv[idx]):
+        maps = system.output_maps(qv[idx])
+    d = _build(system, maps, lims, output, reference, held, objective)
     tally = _Tally()
     if objective == "min-effort" and tgt is not None:
         out = _run_effort(d, names, tgt[idx], backend, tally)
@@ -768,7 +780,7 @@ def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[Outp
                           commands=u, values=values, objective=obj, prices=prices, active=tuple(active),
                           solver_status=tally.solver_status, iterations=tally.iterations,
                           solve_time=time.perf_counter() - t0,
-                          contracted_by=float(np.min(t)) if pts.size else 1.0)
+                          contracted_by=float(np.min(t)) if pts.size else 1.0, maps=maps)
 
 
 def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: np.ndarray) -> list[tuple[str, ...]]:
@@ -825,10 +837,15 @@ class _Spec:
     target: np.ndarray | None
     margin: float
     backend: Backend
+    maps: OutputMaps | None = None  # at the included points, computed once (_solve_continuous)
 
     @property
     def held_ref(self) -> str | None:
         return self.reference if self.held is not None else None
+
+    def maps_at(self, q: np.ndarray) -> OutputMaps:
+        """The output maps at ``q``: the ones computed once where they are at ``q``."""
+        return self.maps if self.maps is not None and np.array_equal(self.maps.q, q) else self.system.output_maps(q)
 
 
 def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
@@ -959,7 +976,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
     rd = _Round(u=np.full((n, m), np.nan), status=[Status.EXCLUDED_DIVERGENCE] * n, notes=[()] * n,
                 prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
-    maps = sp.system.output_maps(sp.q[idx])
+    maps = sp.maps_at(sp.q[idx])
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
     sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
     d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
@@ -1054,6 +1071,7 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
     spacing = default_spacing(cont, system, qv)
     tally = _Tally()
+    sp = dataclasses.replace(sp, maps=system.output_maps(qv[idx]))
     pointwise, seed, seed_u = _pointwise_seed(sp, idx, x_all, spacing)
     cur = cont
     for attempt in range(REFINE_ROUNDS + 1):
@@ -1087,7 +1105,7 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
                                          else (), "refined": cur is not cont},
                           pointwise_objective=pointwise if cont.coupled else None,
                           continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
-                          contracted_by=factor)
+                          contracted_by=factor, maps=sp.maps)
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
@@ -1103,7 +1121,7 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
         u, status = rd.u[idx], rd.status
     else:
         res = _pointwise(sp.system, sp.q[idx], sp.limits, sp.objective, sp.output, sp.reference, sp.held,
-                         None if sp.target is None else sp.target[idx], sp.margin, sp.backend, True, 0.0)
+                         None if sp.target is None else sp.target[idx], sp.margin, sp.backend, True, 0.0, sp.maps)
         u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
         for j, i in enumerate(idx):
             status[i] = res.status[j]
