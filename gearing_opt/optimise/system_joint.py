@@ -44,7 +44,7 @@ from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible", "reached", "JointGuard", "joint_guard", "GUARD_REL", "GUARD_ABS", "ZERO_SHORTFALL",
+           "phase_one_feasible", "phase_one_lp", "pad_columns", "epigraph_rows", "take_points", "reached", "JointGuard", "joint_guard", "GUARD_REL", "GUARD_ABS", "ZERO_SHORTFALL",
            "WEIGHT_FLOOR", "guard_weights"]
 
 #: stage 2 keeps every point within s* (1 + GUARD_REL) + GUARD_ABS of its pointwise optimum (relative)
@@ -206,10 +206,35 @@ class JointOutcome:
 POINT_NEAR = 1e-3
 
 
-def _pad(g: np.ndarray, nv: int) -> np.ndarray:
+def pad_columns(g: np.ndarray, nv: int) -> np.ndarray:
+    """Rows ``g`` (..., m) on ``nv >= m`` variables, the commands first (zeros on the others)."""
     out = np.zeros(g.shape[:-1] + (nv,))
     out[..., : g.shape[-1]] = g
     return out
+
+
+def epigraph_rows(maps: np.ndarray, nv: int, first: int) -> np.ndarray:
+    """Rows ``+-maps_s @ u - e_s <= 0`` (both signs per map, interleaved) on ``nv`` variables per point, the
+    commands first and ``e_s`` at column ``first + s``."""
+    n, ns, m = maps.shape
+    ep = np.zeros((n, 2 * ns, nv))
+    for s in range(ns):
+        ep[:, 2 * s, :m], ep[:, 2 * s + 1, :m] = maps[:, s], -maps[:, s]
+        ep[:, 2 * s:2 * s + 2, first + s] = -1.0
+    return ep
+
+
+def phase_one_lp(G: np.ndarray, E: np.ndarray, f: np.ndarray,
+                 coupling: tuple[sparse.spmatrix, np.ndarray] | None = None) -> BlockLP:
+    """min sum s_i subject to ``G u_i - s_i <= 1``, ``s_i >= 0``, the held rows and the ``coupling`` rows: an
+    optimum s_i > 0 marks infeasible rows."""
+    n, k, m = G.shape
+    g = np.concatenate([pad_columns(G, m + 1), np.zeros((n, 1, m + 1))], axis=1)
+    g[:, :, m] = -1.0
+    h = np.concatenate([np.ones((n, k)), np.zeros((n, 1))], axis=1)
+    c = np.zeros((n, m + 1))
+    c[:, m] = 1.0
+    return BlockLP(c=c, G=g, h=h, E=pad_columns(E, m + 1), f=f, coupling=coupling)
 
 
 def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None, *, cap: bool,
@@ -222,7 +247,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
     ne = 0 if epi is None else epi.shape[1]
     nv = m + 1 + ne
     S = d.scale[:, None]
-    blocks = [_pad(d.G, nv)]
+    blocks = [pad_columns(d.G, nv)]
     h = [np.ones((n, k))]
     ty = np.zeros((n, r, nv))
     ty[:, :, :m], ty[:, :, m] = -d.Y / S[:, :, None], 1.0
@@ -240,11 +265,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
         h.append((-floor_pt / d.scale)[:, None])
     c = np.zeros((n, nv))
     if epi is not None and ne:
-        ep = np.zeros((n, 2 * ne, nv))
-        for s in range(ne):
-            ep[:, 2 * s, :m], ep[:, 2 * s + 1, :m] = epi[:, s], -epi[:, s]
-            ep[:, 2 * s:2 * s + 2, m + 1 + s] = -1.0
-        blocks.append(ep)
+        blocks.append(epigraph_rows(epi, nv, m + 1))
         h.append(np.zeros((n, 2 * ne)))
         c[:, m + 1:] = 1.0
     else:
@@ -256,7 +277,7 @@ def _stage_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | None,
     cp = None
     if mats:
         cp = (sparse.vstack([a for a, _ in mats], format="csr"), np.concatenate([b for _, b in mats]))
-    return BlockLP(c=c, G=np.concatenate(blocks, axis=1), h=np.concatenate(h, axis=1), E=_pad(d.E, nv), f=d.f,
+    return BlockLP(c=c, G=np.concatenate(blocks, axis=1), h=np.concatenate(h, axis=1), E=pad_columns(d.E, nv), f=d.f,
                    coupling=cp)
 
 
@@ -358,7 +379,7 @@ def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | N
     m, nv = nv0 - 1, nv0 + 1
     row = np.zeros((n, 1, nv))
     row[:, 0, m], row[:, 0, m + 1] = -1.0, -w / d.scale
-    G = np.concatenate([_pad(base.G, nv), row], axis=1)
+    G = np.concatenate([pad_columns(base.G, nv), row], axis=1)
     h = np.concatenate([base.h, (-ystar / d.scale)[:, None]], axis=1)
     c = np.zeros((n, nv))
     c[0, m + 1] = 1.0
@@ -368,7 +389,7 @@ def _shortfall_lp(d: JointData, coupling: tuple[sparse.spmatrix, np.ndarray] | N
                              shape=(max(n - 1, 0), n * nv))
     mats = ([coupling] if coupling is not None else []) + [(link, np.zeros(n - 1))]
     cp = (sparse.vstack([a for a, _ in mats], format="csr"), np.concatenate([b for _, b in mats]))
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f, coupling=cp)
+    return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f, coupling=cp)
 
 
 @dataclass(frozen=True, eq=False)
@@ -471,7 +492,8 @@ def _pinned(d: JointData, u: np.ndarray, lazy: JointLazy | None) -> np.ndarray:
     return w[:, 0] > 1e-9 * np.maximum(w[:, -1], 1e-300)
 
 
-def _take(d: JointData, sel: np.ndarray) -> JointData:
+def take_points(d: JointData, sel: np.ndarray) -> JointData:
+    """The data of the points ``sel``."""
     return JointData(G=d.G[sel], names=d.names, Y=d.Y[sel], scale=d.scale[sel], E=d.E[sel], f=d.f[sel],
                      surf=d.surf[sel], effort=d.effort[sel], cap=None if d.cap is None else d.cap[sel])
 
@@ -482,7 +504,7 @@ def _tie_lp(d: JointData, lazy: JointLazy | None, sel: np.ndarray, u: np.ndarray
     the other points' commands as constants, the total (coupled) or per-point floor on their objective; ``floor``
     (n,): the guard's per-point floors, kept too."""
     m = d.G.shape[2]
-    sub = _take(d, sel)
+    sub = take_points(d, sel)
     if lazy is None:
         return _stage_lp(sub, None, cap=False, floor_pt=floor_values(value[sel], sub.scale, rel), epi=sub.surf)
     sub = dataclasses.replace(sub, G=np.concatenate([sub.G, lazy.own_rows(None, sel)], axis=1))  # active rows
@@ -556,14 +578,9 @@ def phase_one_feasible(G: np.ndarray, E: np.ndarray, f: np.ndarray, rows: PairRo
                        ) -> tuple[bool, int]:
     """Is there a command at every point with the limits, held rows and the coupling ``rows`` (rate rows)?
     A phase-one LP: min sum s_i with ``G u_i - s_i <= 1``, s_i >= 0; feasible iff every s_i <= 1e-7."""
-    n, k, m = G.shape
-    g = np.concatenate([_pad(G, m + 1), np.zeros((n, 1, m + 1))], axis=1)
-    g[:, :, m] = -1.0
-    h = np.concatenate([np.ones((n, k)), np.zeros((n, 1))], axis=1)
-    c = np.zeros((n, m + 1))
-    c[:, m] = 1.0
+    n, _, m = G.shape
     cp = rows.matrix(n, m + 1) if rows is not None and rows.m else None
-    sol = solve_block_lp(BlockLP(c=c, G=g, h=h, E=_pad(E, m + 1), f=f, coupling=cp), backend)
+    sol = solve_block_lp(phase_one_lp(G, E, f, cp), backend)
     ok = sol.status != "infeasible" and bool(np.all(sol.x[:, m] <= 1e-7))
     return ok, sol.iterations
 

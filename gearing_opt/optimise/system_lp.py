@@ -86,8 +86,8 @@ from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
-from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
-                           solve_joint)
+from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, epigraph_rows, max_min_unbounded,
+                           pad_columns, phase_one_lp, reached, solve_joint, take_points)
 
 __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "OBJECTIVES",
            "SystemContinuity"]
@@ -239,64 +239,35 @@ def _build(system: LinearAeroelasticSystem, maps: OutputMaps, limits: tuple[Outp
                  surf=surf, effort=effort)
 
 
-def _pad(g: np.ndarray, nv: int) -> np.ndarray:
-    out = np.zeros(g.shape[:-1] + (nv,))
-    out[..., : g.shape[-1]] = g
-    return out
-
-
-def _epigraph(maps: np.ndarray, m: int) -> np.ndarray:
-    """Rows ``+-maps_s @ u - t_s <= 0`` (both signs per map, interleaved) on variables (u, t)."""
-    n, ns, _ = maps.shape
-    nv = m + ns
-    epi = np.zeros((n, 2 * ns, nv))
-    for s in range(ns):
-        epi[:, 2 * s, :m], epi[:, 2 * s + 1, :m] = maps[:, s], -maps[:, s]
-        epi[:, 2 * s:2 * s + 2, m + s] = -1.0
-    return epi
-
-
 def _max_lp(d: _Data) -> BlockLP:
     """Stage 1: maximise c @ u / scale subject to the limits (and the held row)."""
     n = d.c.shape[0]
     return BlockLP(c=-d.c / d.scale[:, None], G=d.G, h=np.ones((n, d.G.shape[1])), E=d.E, f=d.f)
 
 
-def _phase1_lp(d: _Data) -> BlockLP:
-    """min s subject to G u - s <= 1, s >= 0 and the held row: s* > 0 iff the point is infeasible."""
-    n, k, m = d.G.shape
-    G = np.concatenate([_pad(d.G, m + 1), np.zeros((n, 1, m + 1))], axis=1)
-    G[:, :k, m] = -1.0
-    G[:, k, m] = -1.0
-    c = np.zeros((n, m + 1))
-    c[:, m] = 1.0
-    h = np.concatenate([np.ones((n, k)), np.zeros((n, 1))], axis=1)
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, m + 1), f=d.f)
-
-
 def _tie_lp(d: _Data, best: np.ndarray, rel: float) -> BlockLP:
     """Stage 2: min sum |delta_s| keeping c @ u >= floor (rows: limits, floor, epigraph; as formulate.py)."""
     n, k, m = d.G.shape
     nv = m + d.surf.shape[1]
-    floor = _pad((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([_pad(d.G, nv), floor, _epigraph(d.surf, m)], axis=1)
+    floor = pad_columns((-d.c / d.scale[:, None])[:, None, :], nv)
+    G = np.concatenate([pad_columns(d.G, nv), floor, epigraph_rows(d.surf, nv, m)], axis=1)
     fv = floor_values(best, d.scale, rel)
     h = np.concatenate([np.ones((n, k)), (-fv / d.scale)[:, None], np.zeros((n, 2 * d.surf.shape[1]))], axis=1)
     c = np.zeros((n, nv))
     c[:, m:] = 1.0
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f)
+    return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
 
 
 def _effort_lp(d: _Data, floor: np.ndarray) -> BlockLP:
     """min-effort: min sum |delta_s| (non-reference) with c @ u >= floor (rows: limits, epigraph, floor)."""
     n, k, m = d.G.shape
     nv = m + d.effort.shape[1]
-    fl = _pad((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([_pad(d.G, nv), _epigraph(d.effort, m), fl], axis=1)
+    fl = pad_columns((-d.c / d.scale[:, None])[:, None, :], nv)
+    G = np.concatenate([pad_columns(d.G, nv), epigraph_rows(d.effort, nv, m), fl], axis=1)
     h = np.concatenate([np.ones((n, k)), np.zeros((n, 2 * d.effort.shape[1])), (-floor / d.scale)[:, None]], axis=1)
     c = np.zeros((n, nv))
     c[:, m:] = 1.0
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f)
+    return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
 
 
 def _subset(lp: BlockLP, idx: np.ndarray) -> BlockLP:
@@ -490,8 +461,7 @@ def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally
     if sel.size == 0:
         return u
     best = np.einsum("ni,ni->n", d.c, u)
-    sub = _Data(G=d.G[sel], bounds=d.bounds, c=d.c[sel], scale=d.scale[sel], E=d.E[sel], f=d.f[sel],
-                surf=d.surf[sel], effort=d.effort[sel])
+    sub = _take(d, sel)
     for rel in FLOOR_LADDER:
         try:
             x, _, ok = _solve(_tie_lp(sub, best[sel], rel), backend, tally)
@@ -511,14 +481,6 @@ def _prices(z: np.ndarray, d: _Data, scale: np.ndarray) -> np.ndarray:
         return np.zeros((n, 0))
     zz = z[:, : 2 * L].reshape(n, L, 2).sum(axis=2)
     return scale[:, None] * zz / d.bounds[None, :]
-
-
-def _conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
-    """Limits with a positive phase-one dual (the Farkas certificate of infeasibility)."""
-    L = len(names)
-    zz = z[: 2 * L].reshape(L, 2).sum(axis=1)
-    big = float(np.max(zz)) if L else 0.0
-    return tuple(nm for nm, v in zip(names, zz) if v > 1e-6 * max(big, 1e-12))
 
 
 def _take(d: _Data, idx: np.ndarray) -> _Data:
@@ -541,11 +503,11 @@ def _screen(d: _Data, names: tuple[str, ...], backend: Backend, tally: _Tally, o
     n, _, m = d.G.shape
     if d.E.shape[1] == 0:
         return np.ones(n, dtype=bool)
-    x, z, ok = _solve(_phase1_lp(d), backend, tally)
+    x, z, ok = _solve(phase_one_lp(d.G, d.E, d.f), backend, tally)
     feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
     for i in np.flatnonzero(~feasible):
         out.status[i] = Status.INFEASIBLE
-        out.notes[i] = _conflicts(z[i], names) if ok[i] else ()
+        out.notes[i] = _row_conflicts(z[i], tuple(nm for nm in names for _ in (0, 1))) if ok[i] else ()
     return feasible
 
 
@@ -626,10 +588,7 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
         return None
     if reference is None or held is None:
         raise ValueError(f"{objective} needs reference (a surface name) and held (its actual deflection [rad])")
-    system.find_input(reference)
-    system.find_output(reference)
-    if not np.isfinite(held):
-        raise ValueError(f"held must be finite [rad], got {held!r}")
+    _held_arguments(system, reference, held)
     if objective == "max-output-held":
         if target is not None:
             raise ValueError("max-output-held takes no target")
@@ -715,14 +674,12 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
         raise ValueError(f"divergence_margin must be in [0, 1), got {divergence_margin!r}")
     if continuity is not None and not isinstance(continuity, SystemContinuity):
         raise TypeError(f"continuity must be a SystemContinuity, got {type(continuity).__name__}")
+    spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output, outputs=tuple(outputs or ()),
+                 reference=reference, held=held, target=tgt, margin=divergence_margin, backend=backend)
     if objective == "max-min-output" or (continuity is not None and _couples(system, qv, continuity,
                                                                              divergence_margin)):
-        spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output,
-                     outputs=tuple(outputs or ()), reference=reference, held=held, target=tgt,
-                     margin=divergence_margin, backend=backend)
         return _solve_continuous(spec, continuity or SystemContinuity(between=False), t0)
-    res = _pointwise(system, qv, lims, objective, output, reference, held, tgt, divergence_margin, backend,
-                     working_set, t0)
+    res = _pointwise(spec, working_set, t0)
     if continuity is None:
         return res
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
@@ -744,43 +701,51 @@ def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinu
     return sample_count(cont, x[idx], pairs, default_spacing(cont, system, q)) > 0
 
 
-def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[OutputLimit, ...], objective: str,
-               output: str, reference: str | None, held: float | None, tgt: np.ndarray | None,
-               divergence_margin: float, backend: Backend, working_set: bool, t0: float,
-               maps: OutputMaps | None = None) -> SystemLPResult:
-    """Every point alone (today's path, unchanged); ``maps``: at the included points, when already known."""
+def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
+    """Every point alone (today's path, unchanged)."""
+    system, qv, lims = sp.system, sp.q, sp.limits
     names = tuple(lim.output for lim in lims)
     n, m = qv.shape[0], len(system.inputs)
-    idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), divergence_margin))
-    if maps is None or not np.array_equal(maps.q, qv[idx]):
-        maps = system.output_maps(qv[idx])
-    d = _build(system, maps, lims, output, reference, held, objective)
+    idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), sp.margin))
+    sp = dataclasses.replace(sp, maps=sp.maps_at(qv[idx]))
+    d = _build(system, sp.maps, lims, sp.output, sp.reference, sp.held, sp.objective)
     tally = _Tally()
-    if objective == "min-effort" and tgt is not None:
-        out = _run_effort(d, names, tgt[idx], backend, tally)
+    if sp.objective == "min-effort" and sp.target is not None:
+        out = _run_effort(d, names, sp.target[idx], sp.backend, tally)
     else:
-        out = _run_max(d, names, backend, tally, working_set)
+        out = _run_max(d, names, sp.backend, tally, working_set)
     status = [Status.EXCLUDED_DIVERGENCE] * n
     active: list[tuple[str, ...]] = [()] * n
-    u, values = np.full((n, m), np.nan), np.full((n, len(system.outputs)), np.nan)
-    prices, obj = np.full((n, len(lims)), np.nan), np.full(n, np.nan)
+    u, prices = np.full((n, m), np.nan), np.full((n, len(lims)), np.nan)
     for j, i in enumerate(idx):
         status[i], active[i] = out.status[j], out.notes[j]
     solved = np.array([s in SOLVED_STATUSES for s in out.status], dtype=bool)
-    pts = idx[solved]
-    u[pts], prices[idx] = out.u[solved], out.prices
+    u[idx[solved]], prices[idx] = out.u[solved], out.prices
+    return _finish(sp, status, u, prices, active, tally, t0, per_point=True)
+
+
+def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray, active: list[tuple[str, ...]],
+            tally: "_Tally", t0: float, per_point: bool) -> SystemLPResult:
+    """The result: the solved points' commands contracted into the limits (:func:`_contract`, ``per_point`` or
+    the whole schedule by one factor), certified by the system's own solve, their objective and binding limits
+    (before the notes of ``active``)."""
+    system, qv, n = sp.system, sp.q, sp.q.shape[0]
+    values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
+    pts = np.flatnonzero([s in SOLVED_STATUSES for s in status])
+    factor = 1.0
     if pts.size:
-        u[pts], y, t = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
-        values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held, y)
-        obj[pts] = _objective_value(system, values[pts], objective, output, reference)
+        u[pts], y, t = _contract(system, qv[pts], u[pts], sp.limits, sp.objective, sp.held, per_point=per_point)
+        factor = float(np.min(t))
+        values[pts] = _certify(system, qv[pts], u[pts], sp.limits, sp.held_ref, sp.held, y)
+        obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         # binding as the LP left it (the contraction moves every scaled point off its limits by < 1e-5)
-        for i, bind in zip(pts, _binding(system, lims, values[pts] / t[:, None])):
-            active[i] = bind + active[i]
-    return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs, limits=names,
-                          commands=u, values=values, objective=obj, prices=prices, active=tuple(active),
-                          solver_status=tally.solver_status, iterations=tally.iterations,
-                          solve_time=time.perf_counter() - t0,
-                          contracted_by=float(np.min(t)) if pts.size else 1.0, maps=maps)
+        for i, bind in zip(pts, _binding(system, sp.limits, values[pts] / t[:, None])):
+            active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
+    return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
+                          limits=tuple(lim.output for lim in sp.limits), commands=u, values=values, objective=obj,
+                          prices=prices, active=tuple(active), solver_status=tally.solver_status,
+                          iterations=tally.iterations, solve_time=time.perf_counter() - t0, contracted_by=factor,
+                          maps=sp.maps)
 
 
 def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: np.ndarray) -> list[tuple[str, ...]]:
@@ -803,10 +768,15 @@ def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] |
     if (reference is None) != (held is None):
         raise ValueError("max-min-output: give both reference and held (a held surface), or neither")
     if reference is not None:
-        system.find_input(reference)
-        system.find_output(reference)
-        if held is None or not np.isfinite(held):
-            raise ValueError(f"held must be finite [rad], got {held!r}")
+        _held_arguments(system, reference, held)
+
+
+def _held_arguments(system: LinearAeroelasticSystem, reference: str, held: float | None) -> None:
+    """The held surface is an input and an output (its actual deflection); ``held`` finite [rad]."""
+    system.find_input(reference)
+    system.find_output(reference)
+    if held is None or not np.isfinite(held):
+        raise ValueError(f"held must be finite [rad], got {held!r}")
 
 
 def _objective_value(system: LinearAeroelasticSystem, y: np.ndarray, objective: str, output: str,
@@ -848,6 +818,10 @@ class _Spec:
         return self.maps if self.maps is not None and np.array_equal(self.maps.q, q) else self.system.output_maps(q)
 
 
+def _at(v: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
+    return None if v is None else v[idx]
+
+
 def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
            lims: tuple[OutputLimit, ...], q_margin: float, status: Sequence[Status]) -> SystemCheck:
     """The dense check of the interpolated schedule between solved neighbours (and across the q margin)."""
@@ -886,7 +860,8 @@ def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
 
 
 def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
-    """Limits with a positive phase-one dual, over every row of each (grid and q margin)."""
+    """Limits with a positive phase-one dual (the Farkas certificate of infeasibility), over every row of each
+    (its two signs, at the grid point and the q-margin samples; ``names``: the limit of each row)."""
     tot: dict[str, float] = {}
     for nm, v in zip(names, z[: len(names)]):
         tot[nm] = tot.get(nm, 0.0) + float(v)
@@ -903,8 +878,7 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray |
     notes: list[tuple[str, ...]] = [()] * n
     feasible = np.ones(n, dtype=bool)
     if d.E.shape[1] and n:
-        pd = _Data(G=d.G, bounds=np.zeros(0), c=d.Y[:, 0], scale=d.scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort)
-        x, z, ok = _solve(_phase1_lp(pd), sp.backend, tally)
+        x, z, ok = _solve(phase_one_lp(d.G, d.E, d.f), sp.backend, tally)
         feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
         for i in np.flatnonzero(~feasible):
             status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
@@ -964,11 +938,6 @@ def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
     return OutputMaps(q=maps.q[loc], matrix=maps.matrix[loc], outputs=maps.outputs, inputs=maps.inputs)
 
 
-def _take_joint(d: JointData, loc: np.ndarray) -> JointData:
-    return JointData(G=d.G[loc], names=d.names, Y=d.Y[loc], scale=d.scale[loc], E=d.E[loc], f=d.f[loc],
-                     surf=d.surf[loc], effort=d.effort[loc], cap=None if d.cap is None else d.cap[loc])
-
-
 def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
                       tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Round:
     """Screen, break held chains, build the coupling on the solved points and solve them as one LP; ``seed``
@@ -978,14 +947,14 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
                 prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
     maps = sp.maps_at(sp.q[idx])
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
-    sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
+    sub = dataclasses.replace(sp, target=_at(sp.target, idx))
     d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
     known = np.all(np.isfinite(seed_u), axis=1) if seed_u is not None else None
     feas, st, nt = _screen_points(sub, d_full, tally, known)
     for j, i in enumerate(idx):
         rd.status[i], rd.notes[i] = st[j], nt[j]
     loc = np.flatnonzero(feas)
-    drop = _rate_breaks(sub, cont, _take_joint(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc), tally)
+    drop = _rate_breaks(sub, cont, take_points(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc), tally)
     for j in drop:
         rd.status[idx[loc[j]]], rd.notes[idx[loc[j]]] = Status.INFEASIBLE, ("rate_limit",)
     loc = np.delete(loc, np.asarray(drop, dtype=int))
@@ -994,7 +963,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     pts = idx[loc]
     rd.pairs = pairs_of(pts)
     mp = _take_maps(maps, loc)
-    psub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[pts])
+    psub = dataclasses.replace(sp, target=_at(sp.target, pts))
     empty = ((), np.zeros((loc.size, 0, m)))
     d, _ = _joint_data(psub, mp, empty, uniform=False)
     if loc.size >= 2 and cont.coupled:  # every limit row lazy: the grid rows start from the pointwise active set
@@ -1066,7 +1035,6 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
 def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPResult:
     """The schedule as one LP (continuity rows), certified and densely checked (module docstring)."""
     system, qv = sp.system, sp.q
-    n = qv.shape[0]
     x_all = schedule_variable(cont, qv)
     idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
     spacing = default_spacing(cont, system, qv)
@@ -1080,32 +1048,17 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == REFINE_ROUNDS:
             break
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
-    values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
-    active = list(rd.notes)
-    pts = np.flatnonzero([s in SOLVED_STATUSES for s in rd.status])
-    factor = 1.0
-    if pts.size:
-        rd.u[pts], y, t = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
-        factor = float(np.min(t))
-        values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held, y)
-        obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
-        # binding as the LP left it (the contraction moves every point off its limits by < 1e-5)
-        for i, bind in zip(pts, _binding(system, sp.limits, values[pts] / t[:, None])):
-            active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
-        if factor < 1.0:  # the dense check of the schedule as returned
-            chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
+    res = _finish(sp, rd.status, rd.u, rd.prices, list(rd.notes), tally, t0, per_point=False)
+    if res.contracted_by < 1.0:  # the dense check of the schedule as returned
+        chk = _check(system, qv, x_all, res.commands, sp.limits, cur.q_margin, rd.status)
     shortfall = None if sp.objective == "min-effort" else rd.shortfall if rd.shortfall is not None else 0.0
-    return SystemLPResult(q=qv, status=tuple(rd.status), inputs=system.inputs, outputs=system.outputs,
-                          limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
-                          prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
-                          iterations=tally.iterations, solve_time=time.perf_counter() - t0,
-                          between_max_violation=chk.max_violation,
-                          between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
-                                         if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
-                                         else (), "refined": cur is not cont},
-                          pointwise_objective=pointwise if cont.coupled else None,
-                          continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
-                          contracted_by=factor, maps=sp.maps)
+    return dataclasses.replace(
+        res, between_max_violation=chk.max_violation, pointwise_objective=pointwise if cont.coupled else None,
+        between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
+                       if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0 else (),
+                       "refined": cur is not cont},
+        continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
+        solve_time=time.perf_counter() - t0)
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
@@ -1120,8 +1073,7 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
                                np.ones((idx.size, 2 * L), dtype=bool))
         u, status = rd.u[idx], rd.status
     else:
-        res = _pointwise(sp.system, sp.q[idx], sp.limits, sp.objective, sp.output, sp.reference, sp.held,
-                         None if sp.target is None else sp.target[idx], sp.margin, sp.backend, True, 0.0, sp.maps)
+        res = _pointwise(dataclasses.replace(sp, q=sp.q[idx], target=_at(sp.target, idx)), True, 0.0)
         u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
         for j, i in enumerate(idx):
             status[i] = res.status[j]
