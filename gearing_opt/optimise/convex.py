@@ -33,7 +33,6 @@ solved is ``solver-failed`` (the reason in ``summary["solver_failures"]``).
 
 from __future__ import annotations
 
-import math
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -44,14 +43,14 @@ from ..model.response import response_from_model
 from ..system.linear import LinearAeroelasticSystem
 from ..system.shorthand import limits_from_problem, min_effort_target, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response
-from .continuity import continuity_summary, rate_cost
+from .continuity import rate_cost
 from .lp import Backend
 from .margin import exclusion_status, flutter_limit
 from .result import Result
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, solve_system_lp
-from .te_le import (OBJECTIVE_MAP, between_check, limit_name, scatter, section_continuity, solver_status_word,
-                    solve_with_rate_cost, summary_status, te_le_names)
+from .te_le import (OBJECTIVE_MAP, between_check, limit_name, scatter, section_continuity, solve_with_rate_cost,
+                    te_le_names, te_le_summary)
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -123,19 +122,13 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
                 prices = {limit_name(k): scatter(res.prices[:, c], idx, nall) for c, k in enumerate(res.limits)}
     resp_in = response_from_model(m, lam[idx], u[idx, 0], u[idx, 1])
     resp = merge_response(empty_response(m, lam), resp_in, idx)
-    sf_i = None if res is None else res.continuity_shortfall_index
-    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
     cost = None
     if pointwise is not None and p_gamma is not None:
         cost = rate_cost(lam, np.asarray(resp.lift, float), pointwise,
                          (np.abs(np.asarray(resp.gamma, float)), p_gamma) if obj == "min-effort" else None)
-    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
-             "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
-             **continuity_summary(problem, lam, status, lam_f, f_src, between_check(res), cost, reasons, shortfall)}
-    lp_status = "solver-failed" if reasons else solver_status_word(res)
-    out = build_result(problem, lam, resp, status, active, solver_name="convex",
-                       solver_status=summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved",
-                       solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
+    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), between_check(res),
+                                cost, prices)
+    out = build_result(problem, lam, resp, status, active, solver_name="convex", solver_status=word, solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
                        shadow_objective_unit="deg" if obj == "min-effort" else "N",
                        linear=(system, None if res is None else res.maps))
     if pointwise is not None:

@@ -19,7 +19,6 @@ with the least lift at that point); its ``active_constraints`` name ``limit@scen
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import TYPE_CHECKING
 
@@ -33,9 +32,8 @@ from ..model.response import response_from_model
 from ..options import Status
 from ..system.shorthand import limits_from_problem, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response, schedule_frame
-from .continuity import continuity_summary, rate_cost
-from .te_le import (between_check, limit_name, scatter, section_continuity, solve_with_rate_cost, solver_status_word,
-                    summary_status)
+from .continuity import rate_cost
+from .te_le import between_check, limit_name, scatter, section_continuity, solve_with_rate_cost, te_le_summary
 from .limits import binding_limits
 from .lp import Backend
 from .margin import exclusion_status, flutter_limit
@@ -165,20 +163,13 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
     chk = between_check(res)
     if chk is not None:
         chk = dataclasses.replace(chk, limit=limit_name(chk.limit.partition(":")[2]) if chk.limit else "")
-    sf_i = None if res is None else res.continuity_shortfall_index
-    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(li[sf_i]))
     cost = None
     if pointwise is not None:
         cost = rate_cost(lam, sched["lift_N"].to_numpy(float), pointwise)
-    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
-             "timing": {"solver_s": math.nan if res is None else res.solve_time},
-             "shadow_prices": prices,
-             **continuity_summary(problem, lam, status, lam_f, f_src, chk, cost, reasons, shortfall),
-             "scenarios": {name: d.as_dict() for name, d in problem.scenario_derivatives},
-             "worst_scenario": [names[w[i]] if status[i] == Status.OPTIMAL else None for i in range(n_all)]}
-    lp_status = "solver-failed" if reasons else solver_status_word(res)
-    out = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex",
-                       solver_status=summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved",
+    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), chk, cost, prices)
+    extra.update(scenarios={name: d.as_dict() for name, d in problem.scenario_derivatives},
+                 worst_scenario=[names[w[i]] if status[i] == Status.OPTIMAL else None for i in range(n_all)])
+    out = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex", solver_status=word,
                        solve_time=time.perf_counter() - t0, extra_summary=extra,
                        lambda_divergence_effective=lde, scenarios=pd.concat(frames, ignore_index=True),
                        baseline_derivatives=baseline_derivatives(problem), schedule=sched,

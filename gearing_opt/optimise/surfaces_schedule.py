@@ -134,6 +134,14 @@ def _lambda_divergence(problem: SurfacesProblem, system: LinearAeroelasticSystem
     return system.divergence_pressure() * sec.area * sec.chord / sec.k_alpha
 
 
+def _exclusions(problem: SurfacesProblem, lam_div: float) -> tuple[list[str], np.ndarray]:
+    """Per grid point the exclusion status ("" where solved; :mod:`.margin`) and the indices of those solved."""
+    lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
+    excl = exclusion_status(problem.lambdas, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin,
+                            problem.q_margin)
+    return list(excl), np.flatnonzero([s == "" for s in excl])
+
+
 def surfaces_continuity(problem: SurfacesProblem, lam: np.ndarray,
                         scenarios: tuple[str, ...] = ()) -> SystemContinuity:
     """The coupling of the schedule's points ``lam`` (the included grid points): the schedule variable is
@@ -163,9 +171,7 @@ def _solve_robust(problem: SurfacesProblem, backend: Backend, working_set: bool,
     systems = scenario_systems(problem)
     lam, q = problem.lambdas, problem.q
     divs = [_lambda_divergence(problem, sys) for sys in systems.values()]
-    lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
-    excl = exclusion_status(lam, min(divs), problem.divergence_margin, lam_f, problem.flutter_margin, problem.q_margin)
-    idx = np.flatnonzero([s == "" for s in excl])
+    excl, idx = _exclusions(problem, min(divs))
     n = lam.shape[0]
     status, lp = list(excl), None
     values = [np.full((n, len(sys.outputs)), np.nan) for sys in systems.values()]
@@ -203,9 +209,7 @@ def solve_surfaces(problem: SurfacesProblem, *, backend: Backend = "clarabel",
     system = surfaces_system(problem)
     lam, q = problem.lambdas, problem.q
     lam_div = _lambda_divergence(problem, system)
-    lam_f = problem.flutter_lambda if problem.flutter_lambda is not None else math.inf
-    excl = exclusion_status(lam, lam_div, problem.divergence_margin, lam_f, problem.flutter_margin, problem.q_margin)
-    idx = np.flatnonzero([s == "" for s in excl])
+    excl, idx = _exclusions(problem, lam_div)
     n, m, p = lam.shape[0], len(system.inputs), len(system.outputs)
     target = lift_target(problem, q) if problem.objective == "min-effort" else None
     status = list(excl)

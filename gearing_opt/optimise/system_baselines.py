@@ -57,6 +57,7 @@ from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from .certify import CertificationError
 from .continuity import Q_SAMPLES
 from .limits import CHECK_TOL
+from .system_continuity import constant_outputs
 
 __all__ = ["GearingKind", "GEARING_KINDS", "BaselineGrid", "FixedGearing", "baseline_grid", "command_direction",
            "fixed_gearing_baseline", "UNBOUNDED"]
@@ -149,16 +150,6 @@ class FixedGearing:
         return self.values[:, self.outputs.index(name)]
 
 
-def _varying(system: LinearAeroelasticSystem, limits: tuple[OutputLimit, ...]) -> tuple[int, ...]:
-    """Limits whose output map changes with q (states or q-proportional terms in its row)."""
-    out = []
-    for k, lim in enumerate(limits):
-        j = system.find_output(lim.output)
-        if np.any(system.C0[j]) or np.any(system.C1[j]) or np.any(system.D1[j]):
-            out.append(k)
-    return tuple(out)
-
-
 def _rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
           sel: tuple[int, ...]) -> np.ndarray:
     """Limit rows / bound (len(q), len(sel), m) of the limits ``sel`` at ``q``."""
@@ -182,7 +173,8 @@ def baseline_grid(system: LinearAeroelasticSystem, q: ArrayLike, limits: Sequenc
         raise ValueError(f"between_samples must be >= 0, got {between_samples!r}")
     idx = np.flatnonzero(inc)
     maps = system.output_maps(qv[idx]) if maps is None else maps
-    var = _varying(system, lims)
+    const = constant_outputs(system)  # limits whose map changes with q: states or q-proportional terms in its row
+    var = tuple(k for k, lim in enumerate(lims) if lim.output not in const)
     m = len(system.inputs)
     margin = None
     if q_margin > 0.0 and var and idx.size:

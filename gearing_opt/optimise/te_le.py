@@ -8,8 +8,9 @@ te/le problem to its two-surface system (:mod:`gearing_opt.system.shorthand`) an
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from ..options import SYSTEM_LP_OBJECTIVE_OF as OBJECTIVE_MAP
 from ..options import Status
 from ..system.shorthand import SHORTHAND_OUTPUTS
 from .certify import CertificationError
-from .continuity import BetweenCheck
+from .continuity import BetweenCheck, continuity_summary
 from .lp import Backend, LPSolverError
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult
@@ -28,7 +29,7 @@ if TYPE_CHECKING:
 T = TypeVar("T")
 
 __all__ = ["OBJECTIVE_MAP", "with_other_backend", "section_continuity", "te_le_names", "limit_name", "summary_status", "between_check",
-           "solver_status_word", "scatter"]
+           "solver_status_word", "scatter", "te_le_summary"]
 
 #: output of the two-surface system -> the te/le limit name (the inverse of SHORTHAND_OUTPUTS)
 _LIMIT_OF = {v: k for k, v in SHORTHAND_OUTPUTS.items()}
@@ -93,6 +94,21 @@ def summary_status(point_status: list[str], lp_status: str) -> str:
     if failed:
         return "partly-solver-failed"
     return lp_status
+
+
+def te_le_summary(problem: "Problem", lam: np.ndarray, idx: np.ndarray, res: SystemLPResult | None,
+                  status: list[str], reasons: list[str], backend: Backend, flutter: tuple[float, str],
+                  chk: BetweenCheck | None, cost: dict[str, Any] | None, prices: dict[str, np.ndarray]
+                  ) -> tuple[dict[str, Any], str]:
+    """(the summary keys of the solver, prices and continuity; the summary's solver status) of a te/le schedule
+    solved at the points ``idx`` (shared by the convex and robust paths)."""
+    sf_i = None if res is None else res.continuity_shortfall_index
+    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
+    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
+             "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
+             **continuity_summary(problem, lam, status, flutter[0], flutter[1], chk, cost, reasons, shortfall)}
+    lp_status = "solver-failed" if reasons else solver_status_word(res)
+    return extra, summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved"
 
 
 def limit_name(output: str) -> str:
