@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
            "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "join_rows",
-           "BetweenCheck", "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
+           "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
            "LAZY_MAX_ROUNDS"]
 
 #: interior samples per interval (at most; the issue's benchmark number)
@@ -115,28 +115,11 @@ def join_rows(parts: Sequence[PairRows]) -> PairRows | None:
                       for f in ("left", "right", "k", "rhs", "names", "is_rate")))
 
 
-@dataclass(frozen=True)
-class BetweenCheck:
-    """The largest limit violation of a schedule on the dense check grid.
-
-    Attributes
-    ----------
-    max_violation : float    max over limits and check points of (|y| / bound - 1), clipped at 0 [-]
-    lam : float or None      where it occurs [-]
-    limit : str              which limit ("" when none is exceeded)
-    points : int             check points evaluated
-    """
-
-    max_violation: float
-    lam: float | None
-    limit: str
-    points: int
-
-
 def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], lam_f: float, f_src: str,
-                       chk: Any, rate_cost: dict[str, Any] | None, reasons: list[str],
+                       chk: dict[str, Any] | None, rate_cost: dict[str, Any] | None, reasons: list[str],
                        shortfall: tuple[float | None, float | None] = (None, None)) -> dict[str, Any]:
-    """The summary keys of continuity and validity (shared by the convex and robust paths).
+    """The summary keys of continuity and validity (shared by the convex and robust paths); ``chk``: the dense
+    check (``max_violation``, ``lambda``, ``limit``, ``points``; :func:`.te_le.between_check`) or None.
 
     ``shortfall = (s*, lambda)``: the continuity guard's smallest worst relative shortfall against each
     point's pointwise optimum [-] (0 without coupling rows, None where not guarded: min-effort, the
@@ -152,9 +135,8 @@ def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], l
         "between_points": sch.between_points,
         "q_margin": problem.limits.q_margin,
         "deflection_rate_deg": None if sch.deflection_rate is None else float(np.degrees(sch.deflection_rate)),
-        "between_points_max_violation": chk.max_violation if chk is not None else None,
-        "between_points_check": None if chk is None else {"lambda": chk.lam, "limit": chk.limit,
-                                                          "points": chk.points},
+        "between_points_max_violation": chk["max_violation"] if chk is not None else None,
+        "between_points_check": None if chk is None else {k: chk[k] for k in ("lambda", "limit", "points")},
         "rate_cost": rate_cost,
         "continuity_shortfall": shortfall[0],
         "continuity_shortfall_lambda": shortfall[1],

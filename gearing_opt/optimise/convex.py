@@ -49,7 +49,7 @@ from .margin import exclusion_status, flutter_limit
 from .result import Result
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, solve_system_lp
-from .te_le import (OBJECTIVE_MAP, between_check, limit_name, scatter, section_continuity, solve_with_rate_cost,
+from .te_le import (OBJECTIVE_MAP, limit_name, scatter, section_continuity, solve_with_rate_cost,
                     te_le_names, te_le_summary)
 
 if TYPE_CHECKING:
@@ -126,8 +126,7 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     if pointwise is not None and p_gamma is not None:
         cost = rate_cost(lam, np.asarray(resp.lift, float), pointwise,
                          (np.abs(np.asarray(resp.gamma, float)), p_gamma) if obj == "min-effort" else None)
-    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), between_check(res),
-                                cost, prices)
+    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), cost, prices)
     out = build_result(problem, lam, resp, status, active, solver_name="convex", solver_status=word, solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
                        shadow_objective_unit="deg" if obj == "min-effort" else "N",
                        linear=(system, None if res is None else res.maps))

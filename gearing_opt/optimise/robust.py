@@ -33,7 +33,7 @@ from ..options import Status
 from ..system.shorthand import limits_from_problem, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response, schedule_frame
 from .continuity import rate_cost
-from .te_le import between_check, limit_name, scatter, section_continuity, solve_with_rate_cost, te_le_summary
+from .te_le import limit_name, scatter, section_continuity, solve_with_rate_cost, te_le_summary
 from .limits import binding_limits
 from .lp import Backend
 from .margin import exclusion_status, flutter_limit
@@ -160,13 +160,11 @@ def solve_robust(problem: "Problem", backend: Backend = "clarabel", *, interior_
             name = limit_name(k.partition(":")[2])
             prices[name] = prices.get(name, 0.0) + res.prices[:, c]
         prices = {k: scatter(v, idx, n_all) for k, v in prices.items()}
-    chk = between_check(res)
-    if chk is not None:
-        chk = dataclasses.replace(chk, limit=limit_name(chk.limit.partition(":")[2]) if chk.limit else "")
     cost = None
     if pointwise is not None:
         cost = rate_cost(lam, sched["lift_N"].to_numpy(float), pointwise)
-    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), chk, cost, prices)
+    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), cost, prices,
+                                scenarios=True)
     extra.update(scenarios={name: d.as_dict() for name, d in problem.scenario_derivatives},
                  worst_scenario=[names[w[i]] if status[i] == Status.OPTIMAL else None for i in range(n_all)])
     out = build_result(problem, lam, resps[0], status, sched_active, solver_name="convex", solver_status=word,

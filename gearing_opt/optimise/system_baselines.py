@@ -54,9 +54,8 @@ from scipy import sparse
 
 from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
-from .certify import CertificationError
+from .certify import CertificationError, certify_outputs
 from .continuity import Q_SAMPLES
-from .limits import CHECK_TOL
 from .system_continuity import constant_outputs
 
 __all__ = ["GearingKind", "GEARING_KINDS", "BaselineGrid", "FixedGearing", "baseline_grid", "command_direction",
@@ -317,14 +316,8 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
 
 def _certify(grid: BaselineGrid, commands: np.ndarray, rows: np.ndarray, label: str) -> np.ndarray:
     """The outputs (len(rows), p) at the commands by the system's own solve; raises on a violated limit."""
-    system = grid.system
-    y = system.response(grid.q[rows], commands)
-    for lim in grid.limits:
-        v = np.abs(y[:, system.find_output(lim.output)])
-        bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
-        if bad.size:
-            raise CertificationError(f"baseline {label!r} at q = {grid.q[rows][bad[0]]:.6g} Pa violates the limit on "
-                                     f"{lim.output!r}: |y| = {v[bad[0]]:.9g} > {lim.bound:.9g}")
+    y = grid.system.response(grid.q[rows], commands)
+    certify_outputs(grid.system, grid.q[rows], y, grid.limits, what=f"baseline {label!r}")
     return y
 
 

@@ -88,6 +88,11 @@ class JointData:
     effort: np.ndarray
     cap: np.ndarray | None = None
 
+    @property
+    def c(self) -> np.ndarray:
+        """(n, m) the first objective map (the pointwise LPs' only one)."""
+        return self.Y[:, 0]
+
 
 @dataclass(frozen=True, eq=False)
 class Coupling:

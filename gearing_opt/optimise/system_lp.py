@@ -204,22 +204,10 @@ def _find(names: tuple[str, ...], name: str, kind: str) -> int:
     return names.index(name)
 
 
-@dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
-class _Data:
-    """The LP data of the included points (private to this module)."""
-
-    G: np.ndarray            # (n, 2L, m) normalised limit rows, + and - of each limit interleaved
-    bounds: np.ndarray       # (L,)
-    c: np.ndarray            # (n, m) objective output map
-    scale: np.ndarray        # (n,)
-    E: np.ndarray            # (n, e, m) held rows (e = 0 or 1)
-    f: np.ndarray            # (n, e)
-    surf: np.ndarray         # (n, ns, m) actual-deflection maps of the surfaces (tie-break, effort)
-    effort: np.ndarray       # (n, ne, m) the surfaces whose |delta| min-effort sums
-
-
 def _build(system: LinearAeroelasticSystem, maps: OutputMaps, limits: tuple[OutputLimit, ...], output: str,
-           reference: str | None, held: float | None, objective: str) -> _Data:
+           reference: str | None, held: float | None, objective: str) -> JointData:
+    """The LP data of the points of ``maps``: the grid rows (+ and - of each limit interleaved, named), the objective
+    map ``output`` and its scale, the held row, the surfaces' actual-deflection maps and min-effort's."""
     n, m = maps.q.shape[0], len(system.inputs)
     if limits:
         rows = [maps[lim.output] / lim.bound for lim in limits]
@@ -235,17 +223,17 @@ def _build(system: LinearAeroelasticSystem, maps: OutputMaps, limits: tuple[Outp
         E, f = maps[reference][:, None, :], np.full((n, 1), float(held))
     eff_names = [s for s in surfaces if s != reference]
     effort = np.stack([maps[s] for s in eff_names], axis=1) if eff_names else np.zeros((n, 0, m))
-    return _Data(G=G, bounds=np.array([lim.bound for lim in limits]), c=c, scale=objective_scale(c) if n else np.zeros(0), E=E, f=f,
-                 surf=surf, effort=effort)
+    return JointData(G=G, names=tuple(lim.output for lim in limits for _ in (0, 1)), Y=c[:, None, :],
+                     scale=objective_scale(c) if n else np.zeros(0), E=E, f=f, surf=surf, effort=effort)
 
 
-def _max_lp(d: _Data) -> BlockLP:
+def _max_lp(d: JointData) -> BlockLP:
     """Stage 1: maximise c @ u / scale subject to the limits (and the held row)."""
     n = d.c.shape[0]
     return BlockLP(c=-d.c / d.scale[:, None], G=d.G, h=np.ones((n, d.G.shape[1])), E=d.E, f=d.f)
 
 
-def _tie_lp(d: _Data, best: np.ndarray, rel: float) -> BlockLP:
+def _tie_lp(d: JointData, best: np.ndarray, rel: float) -> BlockLP:
     """Stage 2: min sum |delta_s| keeping c @ u >= floor (rows: limits, floor, epigraph; as formulate.py)."""
     n, k, m = d.G.shape
     nv = m + d.surf.shape[1]
@@ -258,7 +246,7 @@ def _tie_lp(d: _Data, best: np.ndarray, rel: float) -> BlockLP:
     return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
 
 
-def _effort_lp(d: _Data, floor: np.ndarray) -> BlockLP:
+def _effort_lp(d: JointData, floor: np.ndarray) -> BlockLP:
     """min-effort: min sum |delta_s| (non-reference) with c @ u >= floor (rows: limits, epigraph, floor)."""
     n, k, m = d.G.shape
     nv = m + d.effort.shape[1]
@@ -325,7 +313,7 @@ _WS_NEAR = 1e-9
 _WS_ROUNDS = 8
 
 
-def _masked(d: _Data, mask: np.ndarray, pad: float) -> tuple[_Data, np.ndarray, np.ndarray]:
+def _masked(d: JointData, mask: np.ndarray, pad: float) -> tuple[JointData, np.ndarray, np.ndarray]:
     """The data with only the rows in ``mask`` (n, k), padded to a common count with ``pad`` times a kept
     row (``pad`` in [0, 1): implied by that row, so never active).
 
@@ -339,7 +327,7 @@ def _masked(d: _Data, mask: np.ndarray, pad: float) -> tuple[_Data, np.ndarray, 
     return dataclasses.replace(d, G=g), order, valid
 
 
-def _solve_rounds(d: _Data, mask: np.ndarray, backend: Backend, tally: _Tally
+def _solve_rounds(d: JointData, mask: np.ndarray, backend: Backend, tally: _Tally
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The working-set rounds from ``mask``; None if they do not close (the caller then uses every row).
 
@@ -368,7 +356,7 @@ def _solve_rounds(d: _Data, mask: np.ndarray, backend: Backend, tally: _Tally
     return None
 
 
-def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
+def _solve_max(d: JointData, backend: Backend, tally: _Tally, working_set: bool
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stage 1 (maximise the output), on all rows or on a working set of them; same ``(x, z, ok)`` as
     :func:`_solve`, with ``z`` over all rows (0 on rows outside the working set: inactive, so the duals
@@ -378,7 +366,7 @@ def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
     if not working_set or n < 3 * _WS_COARSE or k <= 2 * m:
         return _solve(_max_lp(d), backend, tally)
     coarse = np.unique(np.r_[np.arange(0, n, _WS_COARSE), n - 1])
-    xc, zc, okc = _solve(_max_lp(_take(d, coarse)), backend, tally)
+    xc, zc, okc = _solve(_max_lp(take_points(d, coarse)), backend, tally)
     if not np.all(okc):
         return _solve(_max_lp(d), backend, tally)
     slack = 1.0 - _rows_at(d.G[coarse], xc[:, :m])
@@ -389,7 +377,7 @@ def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
     return out if out is not None else _solve(_max_lp(d), backend, tally)
 
 
-def _polish(d: _Data, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _polish(d: JointData, x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """The exact vertex where the stage-1 optimum is one: exactly ``m - e`` rows carry a positive dual and,
     with the ``e`` held rows, they are independent; then ``[G_S; E] u = [1; f]`` is solved directly.
 
@@ -436,7 +424,7 @@ def _rows_at(G: np.ndarray, u: np.ndarray) -> np.ndarray:
     return (G @ u[:, :, None])[:, :, 0]
 
 
-def _unique(d: _Data, z: np.ndarray) -> np.ndarray:
+def _unique(d: JointData, z: np.ndarray) -> np.ndarray:
     """Points whose stage-1 optimum is certainly unique: the rows with a positive dual (and the held
     rows) span the command space, so complementary slackness pins every optimal point to one vertex."""
     n, _, m = d.G.shape
@@ -453,7 +441,7 @@ def _unique(d: _Data, z: np.ndarray) -> np.ndarray:
     return out
 
 
-def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally: _Tally) -> np.ndarray:
+def _tie_break(d: JointData, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally: _Tally) -> np.ndarray:
     """Stage 2 at the points whose optimum may not be unique; returns the commands (n, m)."""
     m = d.G.shape[2]
     u = np.array(x1[:, :m], copy=True)
@@ -461,7 +449,7 @@ def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally
     if sel.size == 0:
         return u
     best = np.einsum("ni,ni->n", d.c, u)
-    sub = _take(d, sel)
+    sub = take_points(d, sel)
     for rel in FLOOR_LADDER:
         try:
             x, _, ok = _solve(_tie_lp(sub, best[sel], rel), backend, tally)
@@ -474,18 +462,13 @@ def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally
     return u
 
 
-def _prices(z: np.ndarray, d: _Data, scale: np.ndarray) -> np.ndarray:
+def _prices(z: np.ndarray, bounds: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Objective gained per unit of each limit's bound: scale z / bound over the limit's two rows."""
-    n, L = z.shape[0], d.bounds.shape[0]
+    n, L = z.shape[0], bounds.shape[0]
     if L == 0:
         return np.zeros((n, 0))
     zz = z[:, : 2 * L].reshape(n, L, 2).sum(axis=2)
-    return scale[:, None] * zz / d.bounds[None, :]
-
-
-def _take(d: _Data, idx: np.ndarray) -> _Data:
-    return _Data(G=d.G[idx], bounds=d.bounds, c=d.c[idx], scale=d.scale[idx], E=d.E[idx], f=d.f[idx],
-                 surf=d.surf[idx], effort=d.effort[idx])
+    return scale[:, None] * zz / bounds[None, :]
 
 
 @dataclass
@@ -498,54 +481,60 @@ class _Outcome:
     notes: list[tuple[str, ...]]
 
 
-def _screen(d: _Data, names: tuple[str, ...], backend: Backend, tally: _Tally, out: _Outcome) -> np.ndarray:
-    """Mask of the points with a feasible command (held objectives: phase one); marks the rest infeasible."""
+def _phase_one(d: JointData, backend: Backend, tally: _Tally) -> tuple[np.ndarray, dict[int, tuple[str, ...]]]:
+    """Mask of the points with a feasible command (held objectives: phase one) and the conflicting limits of the
+    others (none where phase one itself found no answer)."""
     n, _, m = d.G.shape
-    if d.E.shape[1] == 0:
-        return np.ones(n, dtype=bool)
+    if d.E.shape[1] == 0 or n == 0:
+        return np.ones(n, dtype=bool), {}
     x, z, ok = _solve(phase_one_lp(d.G, d.E, d.f), backend, tally)
     feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
-    for i in np.flatnonzero(~feasible):
-        out.status[i] = Status.INFEASIBLE
-        out.notes[i] = _row_conflicts(z[i], tuple(nm for nm in names for _ in (0, 1))) if ok[i] else ()
+    return feasible, {int(i): _row_conflicts(z[i], d.names) if ok[i] else () for i in np.flatnonzero(~feasible)}
+
+
+def _screen(d: JointData, backend: Backend, tally: _Tally, out: _Outcome) -> np.ndarray:
+    """:func:`_phase_one`, the infeasible points marked in ``out``."""
+    feasible, why = _phase_one(d, backend, tally)
+    for i, names in why.items():
+        out.status[i], out.notes[i] = Status.INFEASIBLE, names
     return feasible
 
 
-def _run_max(d: _Data, names: tuple[str, ...], backend: Backend, tally: _Tally, working_set: bool) -> _Outcome:
-    """max-output and max-output-held on the included points."""
+def _run_max(d: JointData, bounds: np.ndarray, backend: Backend, tally: _Tally, working_set: bool) -> _Outcome:
+    """max-output and max-output-held on the included points (``bounds``: the limits')."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, len(names)), np.nan),
+    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, bounds.size), np.nan),
                    notes=[()] * n)
-    feasible = _screen(d, names, backend, tally, out)
+    feasible = _screen(d, backend, tally, out)
     unb = feasible & recession(d.G, d.c, d.E).unbounded
     for i in np.flatnonzero(unb):
         out.status[i] = Status.UNBOUNDED
     sel = np.flatnonzero(feasible & ~unb)
-    sub = _take(d, sel)
+    sub = take_points(d, sel)
     x1, z1, ok = _solve_max(sub, backend, tally, working_set)
     for j in np.flatnonzero(~ok):
         out.status[sel[j]] = Status.INFEASIBLE
     good = np.flatnonzero(ok)
     if good.size:
-        sg = _take(sub, good)
+        sg = take_points(sub, good)
         x1g = _polish(sg, x1[good], z1[good])
         out.u[sel[good]] = _tie_break(sg, x1g, z1[good], backend, tally)
-        out.prices[sel[good]] = _prices(z1[good], sg, sg.scale)
+        out.prices[sel[good]] = _prices(z1[good], bounds, sg.scale)
     return out
 
 
-def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: Backend, tally: _Tally) -> _Outcome:
+def _run_effort(d: JointData, bounds: np.ndarray, target: np.ndarray, backend: Backend, tally: _Tally) -> _Outcome:
     """min-effort on the included points (``target`` per point, in the output's unit)."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, len(names)), np.nan),
+    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, bounds.size), np.nan),
                    notes=[()] * n)
-    feasible = _screen(d, names, backend, tally, out)
+    feasible = _screen(d, backend, tally, out)
     unb = recession(d.G, d.c, d.E).unbounded
     best = np.where(unb, np.inf, np.nan)
     sel = np.flatnonzero(feasible & ~unb)
     # every row here (no working set): the floor is set 1e-9 below this optimum, and min-effort's answer on
     # that floor moves by d|delta|/d(lift) times any change in it; all rows keep it the LP today's path solves
-    x1, _, ok = _solve(_max_lp(_take(d, sel)), backend, tally)
+    x1, _, ok = _solve(_max_lp(take_points(d, sel)), backend, tally)
     best[sel[ok]] = np.einsum("ni,ni->n", d.c[sel[ok]], x1[ok, :m])
     for i in np.flatnonzero(feasible & np.isnan(best)):
         out.status[i] = Status.INFEASIBLE
@@ -554,7 +543,7 @@ def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: B
     fv = np.where(fin, floor_values(np.where(fin, best[cand], 0.0), d.scale[cand]), np.inf)
     reach = best[cand] >= target[cand] - 1e-9 * np.abs(target[cand])
     floor = np.where(reach, np.minimum(target[cand], fv), fv)
-    sub = _take(d, cand)
+    sub = take_points(d, cand)
     x3, z3, ok3 = _solve(_effort_lp(sub, floor), backend, tally)
     for j, i in enumerate(cand):
         if not ok3[j]:
@@ -564,7 +553,7 @@ def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: B
         if not reach[j]:
             out.status[i] = Status.TARGET_UNREACHABLE
             continue
-        out.prices[i] = _prices(z3[j:j + 1], sub, np.ones(1))[0]
+        out.prices[i] = _prices(z3[j:j + 1], bounds, np.ones(1))[0]
         if float(d.c[i] @ out.u[i]) <= target[i] + 1e-6 * max(abs(float(target[i])), 1e-12):
             out.notes[i] = ("target",)
     return out
@@ -704,16 +693,15 @@ def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinu
 def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
     """Every point alone (today's path, unchanged)."""
     system, qv, lims = sp.system, sp.q, sp.limits
-    names = tuple(lim.output for lim in lims)
     n, m = qv.shape[0], len(system.inputs)
     idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), sp.margin))
     sp = dataclasses.replace(sp, maps=sp.maps_at(qv[idx]))
     d = _build(system, sp.maps, lims, sp.output, sp.reference, sp.held, sp.objective)
     tally = _Tally()
     if sp.objective == "min-effort" and sp.target is not None:
-        out = _run_effort(d, names, sp.target[idx], sp.backend, tally)
+        out = _run_effort(d, np.array([lim.bound for lim in lims]), sp.target[idx], sp.backend, tally)
     else:
-        out = _run_max(d, names, sp.backend, tally, working_set)
+        out = _run_max(d, np.array([lim.bound for lim in lims]), sp.backend, tally, working_set)
     status = [Status.EXCLUDED_DIVERGENCE] * n
     active: list[tuple[str, ...]] = [()] * n
     u, prices = np.full((n, m), np.nan), np.full((n, len(lims)), np.nan)
@@ -832,12 +820,11 @@ def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.
 
 
 def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.ndarray], uniform: bool,
-                grid: bool = True) -> tuple[JointData, tuple[str, ...]]:
+                grid: bool = True) -> JointData:
     """The joint LP's data at the points of ``maps``: the grid rows (unless ``grid`` is False: they are then
-    lazy coupling rows) and the ``extra`` rows (names, (n, r, m)); also the grid rows' names."""
+    lazy coupling rows) and the ``extra`` rows (names, (n, r, m))."""
     d = _build(sp.system, maps, sp.limits, sp.output, sp.reference, sp.held,
                "max-output" if sp.held is None else "max-output-held")
-    names = tuple(lim.output for lim in sp.limits for _ in (0, 1))
     base = d.G if grid else d.G[:, :0]
     G = np.concatenate([base, extra[1]], axis=1) if extra[1].shape[1] else base
     Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
@@ -845,8 +832,8 @@ def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.nd
     n = Y.shape[0]
     scale = _max_min_scale(Y, uniform) if n else np.zeros(0)
     cap = sp.target if sp.objective == "min-effort" else None
-    return JointData(G=G, names=(names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
-                     cap=cap), names
+    return JointData(G=G, names=(d.names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf,
+                     effort=d.effort, cap=cap)
 
 
 def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
@@ -873,15 +860,12 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray |
                    ) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
     """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others. ``bounded``
     (n,): points known bounded (solved alone on fewer rows), not tested again."""
-    n, _, m = d.G.shape
+    n = d.G.shape[0]
     status: list[Status] = [Status.OPTIMAL] * n
     notes: list[tuple[str, ...]] = [()] * n
-    feasible = np.ones(n, dtype=bool)
-    if d.E.shape[1] and n:
-        x, z, ok = _solve(phase_one_lp(d.G, d.E, d.f), sp.backend, tally)
-        feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
-        for i in np.flatnonzero(~feasible):
-            status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
+    feasible, why = _phase_one(d, sp.backend, tally)
+    for i, names in why.items():
+        status[i], notes[i] = Status.INFEASIBLE, names
     test = np.flatnonzero(feasible & (~bounded if bounded is not None else True))
     unb = np.zeros(n, dtype=bool)
     if test.size and sp.objective == "max-min-output":
@@ -948,7 +932,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     maps = sp.maps_at(sp.q[idx])
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
     sub = dataclasses.replace(sp, target=_at(sp.target, idx))
-    d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
+    d_full = _joint_data(sub, maps, (mnames, mrows), uniform=False)
     known = np.all(np.isfinite(seed_u), axis=1) if seed_u is not None else None
     feas, st, nt = _screen_points(sub, d_full, tally, known)
     for j, i in enumerate(idx):
@@ -965,7 +949,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     mp = _take_maps(maps, loc)
     psub = dataclasses.replace(sp, target=_at(sp.target, pts))
     empty = ((), np.zeros((loc.size, 0, m)))
-    d, _ = _joint_data(psub, mp, empty, uniform=False)
+    d = _joint_data(psub, mp, empty, uniform=False)
     if loc.size >= 2 and cont.coupled:  # every limit row lazy: the grid rows start from the pointwise active set
         gseed = _bounded_seed(sp, d, seed[loc])
         mseed = _margin_seed(sp, gseed, cont)
@@ -974,7 +958,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
         cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs, blocks, spacing)
     else:
         cp = None
-    d, _ = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
+    d = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
                        grid=cp is None)
     warm = seed_u[loc] if seed_u is not None and np.all(np.isfinite(seed_u[loc])) else None
     kind = "effort" if sp.objective == "min-effort" else "max"

@@ -18,7 +18,7 @@ from ..options import SYSTEM_LP_OBJECTIVE_OF as OBJECTIVE_MAP
 from ..options import Status
 from ..system.shorthand import SHORTHAND_OUTPUTS
 from .certify import CertificationError
-from .continuity import BetweenCheck, continuity_summary
+from .continuity import continuity_summary
 from .lp import Backend, LPSolverError
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult
@@ -65,14 +65,16 @@ def te_le_names(names: Sequence[str]) -> list[str]:
     return first + [a for a in out if a == "target_lift"] + [a for a in out if a not in first and a != "target_lift"]
 
 
-def between_check(res: SystemLPResult | None) -> BetweenCheck | None:
-    """The system's dense check as the te/le summary reads it (lambda = the schedule variable, te/le names)."""
+def between_check(res: SystemLPResult | None, scenarios: bool = False) -> dict[str, Any] | None:
+    """The system's dense check as the te/le summary reads it (``max_violation``; ``lambda``, the schedule
+    variable; ``limit``, the te/le name, of a stacked system's output without its scenario prefix when
+    ``scenarios``; ``points``)."""
     if res is None or res.between_check is None or res.between_max_violation is None:
         return None
     c = res.between_check
-    x, limit, points = c.get("x"), str(c.get("limit") or ""), c.get("points")
-    return BetweenCheck(max_violation=float(res.between_max_violation), lam=None if x is None else float(x),  # type: ignore[arg-type]
-                        limit=_LIMIT_OF.get(limit, limit), points=int(points))  # type: ignore[call-overload]
+    x, limit = c.get("x"), str(c.get("limit") or "")
+    return {"max_violation": float(res.between_max_violation), "lambda": None if x is None else float(x),  # type: ignore[arg-type]
+            "limit": limit_name(limit.partition(":")[2] if scenarios else limit), "points": int(c["points"])}  # type: ignore[call-overload]
 
 
 def solver_status_word(res: SystemLPResult | None) -> str:
@@ -98,10 +100,11 @@ def summary_status(point_status: list[str], lp_status: str) -> str:
 
 def te_le_summary(problem: "Problem", lam: np.ndarray, idx: np.ndarray, res: SystemLPResult | None,
                   status: list[str], reasons: list[str], backend: Backend, flutter: tuple[float, str],
-                  chk: BetweenCheck | None, cost: dict[str, Any] | None, prices: dict[str, np.ndarray]
+                  cost: dict[str, Any] | None, prices: dict[str, np.ndarray], scenarios: bool = False
                   ) -> tuple[dict[str, Any], str]:
     """(the summary keys of the solver, prices and continuity; the summary's solver status) of a te/le schedule
-    solved at the points ``idx`` (shared by the convex and robust paths)."""
+    solved at the points ``idx`` (shared by the convex and robust paths; ``scenarios``: a stacked system's)."""
+    chk = between_check(res, scenarios)
     sf_i = None if res is None else res.continuity_shortfall_index
     shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
     extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
