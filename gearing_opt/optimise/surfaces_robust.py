@@ -31,16 +31,12 @@ from .certify import CertificationError, certify_outputs
 from .lp import Backend
 from .system_continuity import SystemContinuity
 from .limits import CHECK_TOL
-from .system_lp import SystemLPResult, solve_system_lp
+from .system_lp import SystemLPResult, binding, solve_system_lp
 
 if TYPE_CHECKING:
     from ..surfaces_problem import SurfacesProblem
 
-__all__ = ["ScenarioResult", "RobustSolution", "scenario_systems", "stacked_limits", "solve_robust_points",
-           "scenario_binding", "BINDING_REL"]
-
-#: a limit binds where |y| >= bound (1 - BINDING_REL) (as solve_system_lp's ``active``)
-BINDING_REL = 1e-6
+__all__ = ["ScenarioResult", "RobustSolution", "scenario_systems", "stacked_limits", "solve_robust_points"]
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays
@@ -85,16 +81,6 @@ def scenario_systems(problem: "SurfacesProblem") -> dict[str, LinearAeroelasticS
 def stacked_limits(names: Sequence[str], limits: Sequence[OutputLimit]) -> tuple[OutputLimit, ...]:
     """Every limit on every scenario's output: ``OutputLimit("<scenario>:<output>", bound)``."""
     return tuple(OutputLimit(scenario_output(n, lim.output), lim.bound) for n in names for lim in limits)
-
-
-def scenario_binding(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit],
-                     y: np.ndarray) -> tuple[tuple[str, ...], ...]:
-    """The limits at their bounds (|y| >= bound (1 - BINDING_REL)) at each row of ``y`` (n, p); () on NaN rows."""
-    if not limits:
-        return tuple(() for _ in range(y.shape[0]))
-    cols = [system.find_output(lim.output) for lim in limits]
-    at = np.abs(y[:, cols]) >= np.array([lim.bound for lim in limits]) * (1.0 - BINDING_REL)
-    return tuple(tuple(lim.output for lim, hit in zip(limits, row) if hit) for row in at.tolist())
 
 
 def _certify(systems: Mapping[str, LinearAeroelasticSystem], limits: Sequence[OutputLimit], q: np.ndarray,
@@ -145,5 +131,5 @@ def solve_robust_points(systems: Mapping[str, LinearAeroelasticSystem], limits: 
         ys = _certify(systems, limits, q[solved], lp.commands[solved], lp.objective[solved])
         for v, y in zip(values, ys):
             v[solved] = y
-    active = tuple(scenario_binding(sys, limits, v) for sys, v in zip(systems.values(), values))
+    active = tuple(binding(sys, limits, v) for sys, v in zip(systems.values(), values))
     return RobustSolution(stack=stack, lp=lp, values=tuple(values), active=active)

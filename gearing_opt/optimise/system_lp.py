@@ -89,7 +89,7 @@ from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, epigraph_rows, max_min_unbounded,
                            pad_columns, phase_one_lp, reached, solve_joint, take_points)
 
-__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "OBJECTIVES",
+__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "binding", "BINDING_REL", "OBJECTIVES",
            "SystemContinuity"]
 
 #: a returned schedule whose largest |y| / bound exceeds 1 + CHECK_TOL but not 1 + CONTRACT_TOL (an interior-point
@@ -98,6 +98,8 @@ __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "ma
 #: |linear in u| <= constant, so the scaled commands keep all of them and give up at most CONTRACT_TOL (relative)
 #: of the objective
 CONTRACT_TOL = 1e-5
+#: a limit binds (``active``) where |y| >= bound (1 - BINDING_REL)
+BINDING_REL = 1e-6
 #: re-solves with four times denser samples while the dense check exceeds VIOLATION_TOL (coarse grids)
 REFINE_ROUNDS = 2
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
@@ -233,26 +235,17 @@ def _max_lp(d: JointData) -> BlockLP:
     return BlockLP(c=-d.c / d.scale[:, None], G=d.G, h=np.ones((n, d.G.shape[1])), E=d.E, f=d.f)
 
 
-def _tie_lp(d: JointData, best: np.ndarray, rel: float) -> BlockLP:
-    """Stage 2: min sum |delta_s| keeping c @ u >= floor (rows: limits, floor, epigraph; as formulate.py)."""
+def _floor_lp(d: JointData, floor: np.ndarray, maps: np.ndarray, floor_first: bool) -> BlockLP:
+    """min sum |maps_s @ u| keeping c @ u >= floor (rows: limits, then the floor and the epigraph of ``maps`` in
+    that order when ``floor_first``, else the other): the tie-break (every surface, floor first) and min-effort
+    (the non-reference surfaces, floor last)."""
     n, k, m = d.G.shape
-    nv = m + d.surf.shape[1]
-    floor = pad_columns((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([pad_columns(d.G, nv), floor, epigraph_rows(d.surf, nv, m)], axis=1)
-    fv = floor_values(best, d.scale, rel)
-    h = np.concatenate([np.ones((n, k)), (-fv / d.scale)[:, None], np.zeros((n, 2 * d.surf.shape[1]))], axis=1)
-    c = np.zeros((n, nv))
-    c[:, m:] = 1.0
-    return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
-
-
-def _effort_lp(d: JointData, floor: np.ndarray) -> BlockLP:
-    """min-effort: min sum |delta_s| (non-reference) with c @ u >= floor (rows: limits, epigraph, floor)."""
-    n, k, m = d.G.shape
-    nv = m + d.effort.shape[1]
-    fl = pad_columns((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([pad_columns(d.G, nv), epigraph_rows(d.effort, nv, m), fl], axis=1)
-    h = np.concatenate([np.ones((n, k)), np.zeros((n, 2 * d.effort.shape[1])), (-floor / d.scale)[:, None]], axis=1)
+    nv = m + maps.shape[1]
+    rows = [pad_columns((-d.c / d.scale[:, None])[:, None, :], nv), epigraph_rows(maps, nv, m)]
+    rhs = [(-floor / d.scale)[:, None], np.zeros((n, 2 * maps.shape[1]))]
+    order = slice(None) if floor_first else slice(None, None, -1)
+    G = np.concatenate([pad_columns(d.G, nv), *rows[order]], axis=1)
+    h = np.concatenate([np.ones((n, k)), *rhs[order]], axis=1)
     c = np.zeros((n, nv))
     c[:, m:] = 1.0
     return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
@@ -452,7 +445,7 @@ def _tie_break(d: JointData, x1: np.ndarray, z1: np.ndarray, backend: Backend, t
     sub = take_points(d, sel)
     for rel in FLOOR_LADDER:
         try:
-            x, _, ok = _solve(_tie_lp(sub, best[sel], rel), backend, tally)
+            x, _, ok = _solve(_floor_lp(sub, floor_values(best[sel], sub.scale, rel), sub.surf, True), backend, tally)
         except LPSolverError:
             continue
         if np.all(ok):
@@ -544,7 +537,7 @@ def _run_effort(d: JointData, bounds: np.ndarray, target: np.ndarray, backend: B
     reach = best[cand] >= target[cand] - 1e-9 * np.abs(target[cand])
     floor = np.where(reach, np.minimum(target[cand], fv), fv)
     sub = take_points(d, cand)
-    x3, z3, ok3 = _solve(_effort_lp(sub, floor), backend, tally)
+    x3, z3, ok3 = _solve(_floor_lp(sub, floor, sub.effort, False), backend, tally)
     for j, i in enumerate(cand):
         if not ok3[j]:
             out.status[i] = Status.INFEASIBLE
@@ -727,7 +720,7 @@ def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray
         values[pts] = _certify(system, qv[pts], u[pts], sp.limits, sp.held_ref, sp.held, y)
         obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         # binding as the LP left it (the contraction moves every scaled point off its limits by < 1e-5)
-        for i, bind in zip(pts, _binding(system, sp.limits, values[pts] / t[:, None])):
+        for i, bind in zip(pts, binding(system, sp.limits, values[pts] / t[:, None])):
             active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
     return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in sp.limits), commands=u, values=values, objective=obj,
@@ -736,11 +729,11 @@ def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray
                           maps=sp.maps)
 
 
-def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: np.ndarray) -> list[tuple[str, ...]]:
-    """The limits at their bounds, |y| >= bound (1 - 1e-6), at each point of ``y`` (n, p)."""
-    cols = [system.find_output(lim.output) for lim in lims]
-    at = np.abs(y[:, cols]) >= np.array([lim.bound for lim in lims]) * (1.0 - 1e-6)
-    return [tuple(lim.output for lim, hit in zip(lims, row) if hit) for row in at.tolist()]
+def binding(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit], y: np.ndarray) -> tuple[tuple[str, ...], ...]:
+    """The limits at their bounds (|y| >= bound (1 - BINDING_REL)) at each row of ``y`` (n, p); () on NaN rows."""
+    cols = [system.find_output(lim.output) for lim in limits]
+    at = np.abs(y[:, cols]) >= np.array([lim.bound for lim in limits]) * (1.0 - BINDING_REL)
+    return tuple(tuple(lim.output for lim, hit in zip(limits, row) if hit) for row in at.tolist())
 
 
 def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] | None, reference: str | None,
