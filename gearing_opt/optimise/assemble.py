@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..jsonutil import to_jsonable, to_python
+from ..jsonutil import to_python
 
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
 from ..model.conversions import velocity_from_lambda
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
     from ..spec import Problem
     from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
-__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response", "jsonable",
+__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response",
            "shadow_price_summary", "package_versions"]
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(StaticResponse))
@@ -113,11 +113,6 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
         "L_eff_stick": np.where(small, np.nan, lift_effectiveness_stick(d, beta, gamma, resp.cl)),
     }
     return pd.DataFrame(cols, columns=[*SCHEDULE_COLUMNS, "stick", "control_power_N_per_deg", "L_eff_stick"])
-
-
-def jsonable(x: Any) -> Any:
-    """A JSON-serialisable copy (:func:`gearing_opt.jsonutil.to_jsonable`, no rounding)."""
-    return to_jsonable(x)
 
 
 def package_versions() -> dict[str, str]:

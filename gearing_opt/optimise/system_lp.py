@@ -67,7 +67,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -465,13 +465,22 @@ def _prices(z: np.ndarray, bounds: np.ndarray, scale: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class _Outcome:
-    """Per included point: commands, statuses, prices, notes (private scratch)."""
+class _Points:
+    """Per point: commands, statuses, prices, notes; a continuous round also its intervals and shortfall (private
+    scratch)."""
 
     u: np.ndarray
     status: list[Status]
     prices: np.ndarray
     notes: list[tuple[str, ...]]
+    pairs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    shortfall: float | None = None
+    shortfall_index: int | None = None
+
+    @classmethod
+    def blank(cls, n: int, m: int, limits: int, status: Status) -> "_Points":
+        """``n`` points of ``status``, no commands or prices yet."""
+        return cls(u=np.full((n, m), np.nan), status=[status] * n, prices=np.full((n, limits), np.nan), notes=[()] * n)
 
 
 def _phase_one(d: JointData, backend: Backend, tally: _Tally) -> tuple[np.ndarray, dict[int, tuple[str, ...]]]:
@@ -485,7 +494,7 @@ def _phase_one(d: JointData, backend: Backend, tally: _Tally) -> tuple[np.ndarra
     return feasible, {int(i): _row_conflicts(z[i], d.names) if ok[i] else () for i in np.flatnonzero(~feasible)}
 
 
-def _screen(d: JointData, backend: Backend, tally: _Tally, out: _Outcome) -> np.ndarray:
+def _screen(d: JointData, backend: Backend, tally: _Tally, out: _Points) -> np.ndarray:
     """:func:`_phase_one`, the infeasible points marked in ``out``."""
     feasible, why = _phase_one(d, backend, tally)
     for i, names in why.items():
@@ -493,11 +502,10 @@ def _screen(d: JointData, backend: Backend, tally: _Tally, out: _Outcome) -> np.
     return feasible
 
 
-def _run_max(d: JointData, bounds: np.ndarray, backend: Backend, tally: _Tally, working_set: bool) -> _Outcome:
+def _run_max(d: JointData, bounds: np.ndarray, backend: Backend, tally: _Tally, working_set: bool) -> _Points:
     """max-output and max-output-held on the included points (``bounds``: the limits')."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, bounds.size), np.nan),
-                   notes=[()] * n)
+    out = _Points.blank(n, m, bounds.size, Status.OPTIMAL)
     feasible = _screen(d, backend, tally, out)
     unb = feasible & recession(d.G, d.c, d.E).unbounded
     for i in np.flatnonzero(unb):
@@ -516,11 +524,10 @@ def _run_max(d: JointData, bounds: np.ndarray, backend: Backend, tally: _Tally, 
     return out
 
 
-def _run_effort(d: JointData, bounds: np.ndarray, target: np.ndarray, backend: Backend, tally: _Tally) -> _Outcome:
+def _run_effort(d: JointData, bounds: np.ndarray, target: np.ndarray, backend: Backend, tally: _Tally) -> _Points:
     """min-effort on the included points (``target`` per point, in the output's unit)."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, bounds.size), np.nan),
-                   notes=[()] * n)
+    out = _Points.blank(n, m, bounds.size, Status.OPTIMAL)
     feasible = _screen(d, backend, tally, out)
     unb = recession(d.G, d.c, d.E).unbounded
     best = np.where(unb, np.inf, np.nan)
@@ -898,30 +905,16 @@ def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarr
     return drop
 
 
-@dataclass
-class _Round:
-    """One solve of the continuous schedule, on every point of the grid (private scratch)."""
-
-    u: np.ndarray
-    status: list[Status]
-    notes: list[tuple[str, ...]]
-    prices: np.ndarray
-    pairs: np.ndarray
-    shortfall: float | None = None
-    shortfall_index: int | None = None
-
-
 def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
     return OutputMaps(q=maps.q[loc], matrix=maps.matrix[loc], outputs=maps.outputs, inputs=maps.inputs)
 
 
 def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
-                      tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Round:
+                      tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Points:
     """Screen, break held chains, build the coupling on the solved points and solve them as one LP; ``seed``
     (len(idx), 2L): the grid rows the joint LP starts with (the rest join when reached)."""
     n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
-    rd = _Round(u=np.full((n, m), np.nan), status=[Status.EXCLUDED_DIVERGENCE] * n, notes=[()] * n,
-                prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
+    rd = _Points.blank(n, m, L, Status.EXCLUDED_DIVERGENCE)
     maps = sp.maps_at(sp.q[idx])
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
     sub = dataclasses.replace(sp, target=_at(sp.target, idx))
@@ -976,7 +969,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     return rd
 
 
-def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: JointOutcome, pts: np.ndarray) -> None:
+def _fill_round(rd: _Points, sp: _Spec, d: JointData, cp: Coupling | None, jo: JointOutcome, pts: np.ndarray) -> None:
     """Commands, statuses, prices and notes of the solved points."""
     rd.u[pts] = jo.u
     effort = sp.objective == "min-effort"
