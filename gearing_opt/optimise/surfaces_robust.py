@@ -36,7 +36,11 @@ from .system_lp import SystemLPResult, binding, solve_system_lp
 if TYPE_CHECKING:
     from ..surfaces_problem import SurfacesProblem
 
-__all__ = ["ScenarioResult", "RobustSolution", "scenario_systems", "stacked_limits", "solve_robust_points"]
+__all__ = ["ScenarioResult", "RobustSolution", "scenario_systems", "stacked_limits", "solve_robust_points",
+           "scenario_binding"]
+
+#: each scenario's binding limits: the LP's own reader (|y| >= bound (1 - 1e-6); () on NaN rows)
+scenario_binding = binding
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays
@@ -131,5 +135,5 @@ def solve_robust_points(systems: Mapping[str, LinearAeroelasticSystem], limits: 
         ys = _certify(systems, limits, q[solved], lp.commands[solved], lp.objective[solved])
         for v, y in zip(values, ys):
             v[solved] = y
-    active = tuple(binding(sys, limits, v) for sys, v in zip(systems.values(), values))
+    active = tuple(scenario_binding(sys, limits, v) for sys, v in zip(systems.values(), values))
     return RobustSolution(stack=stack, lp=lp, values=tuple(values), active=active)
