@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
            "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "join_rows",
            "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
-           "LAZY_MAX_ROUNDS"]
+           "LAZY_MAX_ROUNDS", "grow_active"]
 
 #: interior samples per interval (at most; the issue's benchmark number)
 INTERIOR_SAMPLES = 8
@@ -199,17 +199,23 @@ class LazyCoupling:
     def update(self, u: np.ndarray) -> bool:
         if not np.all(np.isfinite(u)):
             return False
-        sl = self.rows.slack(u)
-        tol = 1e-9 * np.maximum(1.0, np.abs(self.rows.rhs))
-        viol = ~self.active & (sl < -tol)
         self.rounds += 1
-        if not viol.any():
-            return False
-        if self.rounds >= LAZY_MAX_ROUNDS:
-            self.active[:] = True
-        else:
-            self.active |= viol | (~self.active & (sl < self.near * np.maximum(1.0, np.abs(self.rows.rhs))))
-        return True
+        size = np.maximum(1.0, np.abs(self.rows.rhs))
+        return grow_active(self.active, self.rows.slack(u), 1e-9 * size, self.near * size, self.rounds)
+
+
+def grow_active(active: np.ndarray, slack: np.ndarray, tol: np.ndarray | float, near: np.ndarray | float,
+                rounds: int) -> bool:
+    """Constraint generation's step: the rows outside ``active`` (changed in place) whose ``slack`` is below
+    ``-tol`` join it with those below ``near`` (every row from round :data:`LAZY_MAX_ROUNDS`); whether any joined."""
+    viol = ~active & (slack < -tol)
+    if not viol.any():
+        return False
+    if rounds >= LAZY_MAX_ROUNDS:
+        active[:] = True
+    else:
+        active |= viol | (~active & (slack < near))
+    return True
 
 
 #: rows whose slack falls below this (relative) join the active set with the violated ones (fewer rounds)

@@ -39,12 +39,12 @@ import numpy as np
 from scipy import sparse
 
 from ..system.recession import recession
-from .continuity import LAZY_MAX_ROUNDS, LAZY_NEAR, LazyCoupling, PairRows
+from .continuity import LAZY_NEAR, LazyCoupling, PairRows, grow_active
 from .formulate import FLOOR_LADDER, floor_values
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 
 __all__ = ["JointData", "Coupling", "JointOutcome", "solve_joint", "max_min_unbounded", "chain_breaks",
-           "phase_one_feasible", "phase_one_lp", "pad_columns", "epigraph_rows", "take_points", "reached", "JointGuard", "joint_guard", "GUARD_REL", "GUARD_ABS", "ZERO_SHORTFALL",
+           "phase_one_feasible", "phase_one_lp", "pad_columns", "compress_rows", "epigraph_rows", "take_points", "reached", "JointGuard", "joint_guard", "GUARD_REL", "GUARD_ABS", "ZERO_SHORTFALL",
            "WEIGHT_FLOOR", "guard_weights"]
 
 #: stage 2 keeps every point within s* (1 + GUARD_REL) + GUARD_ABS of its pointwise optimum (relative)
@@ -155,16 +155,8 @@ class JointLazy:
         if not np.all(np.isfinite(u)):
             return False
         changed = self.pair.update(u) if self.pair is not None else False
-        sl = self.slack(u)
-        viol = ~self.active & (sl < -1e-9)
         self.rounds += 1
-        if viol.any():
-            if self.rounds >= LAZY_MAX_ROUNDS:
-                self.active[:] = True
-            else:
-                self.active |= viol | (~self.active & (sl < POINT_NEAR))
-            changed = True
-        return changed
+        return grow_active(self.active, self.slack(u), 1e-9, POINT_NEAR, self.rounds) or changed
 
     def point_duals(self, zc: np.ndarray) -> dict[str, np.ndarray]:
         """Duals of the active per-point rows (zc after the pair rows), summed per point and limit name."""
@@ -184,10 +176,7 @@ class JointLazy:
         (len(sel), w, m); with ``u`` given (not None) only those binding at it (slack <= 1e-6)."""
         sel = np.arange(self.n) if sel is None else sel
         mask = self.active[sel] if u is None else self.active[sel] & (self.slack(u)[sel] <= 1e-6)
-        w = max(int(mask.sum(axis=1).max(initial=0)), 1)
-        order = np.argsort(~mask, axis=1, kind="stable")[:, :w]
-        valid = np.take_along_axis(mask, order, axis=1)
-        return np.take_along_axis(self.c.g[sel], order[:, :, None], axis=1) * valid[:, :, None]
+        return compress_rows(self.c.g[sel], mask)[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,6 +198,17 @@ class JointOutcome:
 
 #: lazy generation: per-point (q-margin) rows join at this relative slack (the between-point rows at LAZY_NEAR)
 POINT_NEAR = 1e-3
+
+
+def compress_rows(g: np.ndarray, mask: np.ndarray, pad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows of ``g`` (n, k, m) in ``mask`` (n, k), kept in order and padded to a common count with ``pad`` times
+    a kept row (``pad`` in [0, 1): implied by that row, never active; 0: zero rows). Returns the rows (n, w, m), the
+    index in ``g`` of each (n, w) and which are not padding."""
+    w = max(int(mask.sum(axis=1).max(initial=0)), 1)
+    order = np.argsort(~mask, axis=1, kind="stable")[:, :w]
+    valid = np.take_along_axis(mask, order, axis=1)
+    order = np.where(valid, order, order[:, :1])
+    return np.take_along_axis(g, order[:, :, None], axis=1) * np.where(valid, 1.0, pad)[:, :, None], order, valid
 
 
 def pad_columns(g: np.ndarray, nv: int) -> np.ndarray:

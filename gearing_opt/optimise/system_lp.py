@@ -86,7 +86,7 @@ from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
-from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, epigraph_rows, max_min_unbounded,
+from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, compress_rows, epigraph_rows, max_min_unbounded,
                            pad_columns, phase_one_lp, reached, solve_joint, take_points)
 
 __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "binding", "BINDING_REL", "OBJECTIVES",
@@ -312,11 +312,7 @@ def _masked(d: JointData, mask: np.ndarray, pad: float) -> tuple[JointData, np.n
 
     Returns the reduced data, the full-row index of each of its rows (n, w) and which are not padding.
     """
-    w = max(int(mask.sum(axis=1).max(initial=0)), 1)
-    order = np.argsort(~mask, axis=1, kind="stable")[:, :w]
-    valid = np.take_along_axis(mask, order, axis=1)
-    order = np.where(valid, order, order[:, :1])
-    g = np.take_along_axis(d.G, order[:, :, None], axis=1) * np.where(valid, 1.0, pad)[:, :, None]
+    g, order, valid = compress_rows(d.G, mask, pad)
     return dataclasses.replace(d, G=g), order, valid
 
 
