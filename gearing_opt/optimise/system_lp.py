@@ -691,8 +691,9 @@ def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
     system, qv, lims = sp.system, sp.q, sp.limits
     n, m = qv.shape[0], len(system.inputs)
     idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), sp.margin))
-    sp = dataclasses.replace(sp, maps=sp.maps_at(qv[idx]))
-    d = _build(system, sp.maps, lims, sp.output, sp.reference, sp.held, sp.objective)
+    maps = sp.maps_at(qv[idx])
+    sp = dataclasses.replace(sp, maps=maps)
+    d = _build(system, maps, lims, sp.output, sp.reference, sp.held, sp.objective)
     tally = _Tally()
     if sp.objective == "min-effort" and sp.target is not None:
         out = _run_effort(d, np.array([lim.bound for lim in lims]), sp.target[idx], sp.backend, tally)
@@ -860,8 +861,8 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray |
     status: list[Status] = [Status.OPTIMAL] * n
     notes: list[tuple[str, ...]] = [()] * n
     feasible, why = _phase_one(d, sp.backend, tally)
-    for i, names in why.items():
-        status[i], notes[i] = Status.INFEASIBLE, names
+    for k, names in why.items():
+        status[k], notes[k] = Status.INFEASIBLE, names
     test = np.flatnonzero(feasible & (~bounded if bounded is not None else True))
     unb = np.zeros(n, dtype=bool)
     if test.size and sp.objective == "max-min-output":
