@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..jsonutil import to_jsonable, to_python
+from ..jsonutil import to_python
 
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
 from ..model.conversions import velocity_from_lambda
@@ -33,8 +33,9 @@ from .result import SCHEDULE_COLUMNS, Result
 if TYPE_CHECKING:
     from ..aero.derivatives import Derivatives
     from ..spec import Problem
+    from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
-__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response", "jsonable",
+__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response",
            "shadow_price_summary", "package_versions"]
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(StaticResponse))
@@ -114,11 +115,6 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
     return pd.DataFrame(cols, columns=[*SCHEDULE_COLUMNS, "stick", "control_power_N_per_deg", "L_eff_stick"])
 
 
-def jsonable(x: Any) -> Any:
-    """A JSON-serialisable copy (:func:`gearing_opt.jsonutil.to_jsonable`, no rounding)."""
-    return to_jsonable(x)
-
-
 def package_versions() -> dict[str, str]:
     """Versions of gearing_opt and the numerical packages it used (a copy of the cached look-up)."""
     return dict(_package_versions())
@@ -179,7 +175,8 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
                  baseline_derivatives: "Derivatives | None" = None,
                  shadow_objective_unit: str = "N",
                  schedule: pd.DataFrame | None = None,
-                 price_binding: Sequence[Sequence[str]] | None = None) -> Result:
+                 price_binding: Sequence[Sequence[str]] | None = None,
+                 linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> Result:
     """Assemble the :class:`Result`: schedule, baselines, summary.
 
     Parameters
@@ -198,13 +195,16 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     shadow_objective_unit : "N" (lift objectives) or "deg" (min-effort's |gamma|)
     schedule : DataFrame, optional  a prebuilt schedule table (robust: the worst scenario's rows)
     price_binding : per point limit names used to select shadow prices (default ``active``)
+    linear : (system, maps), optional  the schedule's two-surface system and its output maps at the points it
+                                    solved, reused by the linear baselines (:func:`~.baselines.baseline_frame`)
     """
     lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
     d = baseline_derivatives or problem.derivatives
     margin = problem.limits.divergence_margin
     if schedule is None:
         schedule = schedule_frame(problem, resp, status, active, derivatives=d)
-    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives)
+    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives,
+                               linear=linear)
     extra = dict(extra_summary or {})
     prices = extra.pop("shadow_prices", {})
     # every status the te/le optimisers write (no unbounded point)

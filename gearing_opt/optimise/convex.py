@@ -33,7 +33,6 @@ solved is ``solver-failed`` (the reason in ``summary["solver_failures"]``).
 
 from __future__ import annotations
 
-import math
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -41,30 +40,31 @@ import numpy as np
 
 from ..model.equilibrium import SectionModel, divergence_eigen_lambda
 from ..model.response import response_from_model
+from ..system.linear import LinearAeroelasticSystem
 from ..system.shorthand import limits_from_problem, min_effort_target, pressures_from_problem, system_from_problem
 from .assemble import build_result, empty_response, merge_response
-from .continuity import continuity_summary, rate_cost
+from .continuity import rate_cost
 from .lp import Backend
 from .margin import exclusion_status, flutter_limit
 from .result import Result
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult, solve_system_lp
-from .te_le import (OBJECTIVE_MAP, between_check, limit_name, scatter, section_continuity, solver_status_word,
-                    solve_with_rate_cost, summary_status, te_le_names)
+from .te_le import (OBJECTIVE_MAP, limit_name, scatter, section_continuity, solve_with_rate_cost,
+                    te_le_names, te_le_summary)
 
 if TYPE_CHECKING:
     from ..spec import Problem
 
 __all__ = ["solve_convex"]
 
-def _solve(problem: "Problem", idx: np.ndarray, cont: SystemContinuity, held: float | None,
-           backend: Backend) -> SystemLPResult:
+def _solve(problem: "Problem", system: LinearAeroelasticSystem, idx: np.ndarray, cont: SystemContinuity,
+           held: float | None, backend: Backend) -> SystemLPResult:
     obj = problem.schedule.objective
     q = pressures_from_problem(problem)[idx]
     kw: dict[str, Any] = {} if held is None else {"reference": "te", "held": held}
     if obj == "min-effort":
         kw["target"] = min_effort_target(problem, q)
-    return solve_system_lp(system_from_problem(problem), q, limits_from_problem(problem), OBJECTIVE_MAP[obj],
+    return solve_system_lp(system, q, limits_from_problem(problem), OBJECTIVE_MAP[obj],
                            divergence_margin=0.0, backend=backend, continuity=cont, **kw)
 
 
@@ -108,8 +108,9 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
     reasons: list[str] = []
     res: SystemLPResult | None = None
     pointwise, p_gamma = None, None
+    system = system_from_problem(problem)
     if idx.size:
-        res, pw = solve_with_rate_cost(lambda c, b: _solve(problem, idx, c, held, b), cont, backend, idx, status,
+        res, pw = solve_with_rate_cost(lambda c, b: _solve(problem, system, idx, c, held, b), cont, backend, idx, status,
                                        reasons)
         if pw is not None:  # what the rate rows cost: the same schedule without them
             pointwise, p_gamma = scatter(pw.output("lift"), idx, nall), scatter(np.abs(pw.output("le")), idx, nall)
@@ -121,20 +122,14 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
                 prices = {limit_name(k): scatter(res.prices[:, c], idx, nall) for c, k in enumerate(res.limits)}
     resp_in = response_from_model(m, lam[idx], u[idx, 0], u[idx, 1])
     resp = merge_response(empty_response(m, lam), resp_in, idx)
-    sf_i = None if res is None else res.continuity_shortfall_index
-    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
     cost = None
     if pointwise is not None and p_gamma is not None:
         cost = rate_cost(lam, np.asarray(resp.lift, float), pointwise,
                          (np.abs(np.asarray(resp.gamma, float)), p_gamma) if obj == "min-effort" else None)
-    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
-             "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
-             **continuity_summary(problem, lam, status, lam_f, f_src, between_check(res), cost, reasons, shortfall)}
-    lp_status = "solver-failed" if reasons else solver_status_word(res)
-    out = build_result(problem, lam, resp, status, active, solver_name="convex",
-                       solver_status=summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved",
-                       solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
-                       shadow_objective_unit="deg" if obj == "min-effort" else "N")
+    extra, word = te_le_summary(problem, lam, idx, res, status, reasons, backend, (lam_f, f_src), cost, prices)
+    out = build_result(problem, lam, resp, status, active, solver_name="convex", solver_status=word, solve_time=time.perf_counter() - t0, extra_summary=extra, lambda_divergence_effective=lam_div_eff,
+                       shadow_objective_unit="deg" if obj == "min-effort" else "N",
+                       linear=(system, None if res is None else res.maps))
     if pointwise is not None:
         out.schedule["pointwise_lift_N"] = pointwise
     return out

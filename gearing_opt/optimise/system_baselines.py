@@ -54,9 +54,9 @@ from scipy import sparse
 
 from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
-from .certify import CertificationError
+from .certify import CertificationError, certify_outputs
 from .continuity import Q_SAMPLES
-from .limits import CHECK_TOL
+from .system_continuity import constant_outputs
 
 __all__ = ["GearingKind", "GEARING_KINDS", "BaselineGrid", "FixedGearing", "baseline_grid", "command_direction",
            "fixed_gearing_baseline", "UNBOUNDED"]
@@ -149,16 +149,6 @@ class FixedGearing:
         return self.values[:, self.outputs.index(name)]
 
 
-def _varying(system: LinearAeroelasticSystem, limits: tuple[OutputLimit, ...]) -> tuple[int, ...]:
-    """Limits whose output map changes with q (states or q-proportional terms in its row)."""
-    out = []
-    for k, lim in enumerate(limits):
-        j = system.find_output(lim.output)
-        if np.any(system.C0[j]) or np.any(system.C1[j]) or np.any(system.D1[j]):
-            out.append(k)
-    return tuple(out)
-
-
 def _rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: tuple[OutputLimit, ...],
           sel: tuple[int, ...]) -> np.ndarray:
     """Limit rows / bound (len(q), len(sel), m) of the limits ``sel`` at ``q``."""
@@ -182,7 +172,8 @@ def baseline_grid(system: LinearAeroelasticSystem, q: ArrayLike, limits: Sequenc
         raise ValueError(f"between_samples must be >= 0, got {between_samples!r}")
     idx = np.flatnonzero(inc)
     maps = system.output_maps(qv[idx]) if maps is None else maps
-    var = _varying(system, lims)
+    const = constant_outputs(system)  # limits whose map changes with q: states or q-proportional terms in its row
+    var = tuple(k for k, lim in enumerate(lims) if lim.output not in const)
     m = len(system.inputs)
     margin = None
     if q_margin > 0.0 and var and idx.size:
@@ -325,14 +316,8 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
 
 def _certify(grid: BaselineGrid, commands: np.ndarray, rows: np.ndarray, label: str) -> np.ndarray:
     """The outputs (len(rows), p) at the commands by the system's own solve; raises on a violated limit."""
-    system = grid.system
-    y = system.response(grid.q[rows], commands)
-    for lim in grid.limits:
-        v = np.abs(y[:, system.find_output(lim.output)])
-        bad = np.flatnonzero(v > lim.bound * (1.0 + CHECK_TOL))
-        if bad.size:
-            raise CertificationError(f"baseline {label!r} at q = {grid.q[rows][bad[0]]:.6g} Pa violates the limit on "
-                                     f"{lim.output!r}: |y| = {v[bad[0]]:.9g} > {lim.bound:.9g}")
+    y = grid.system.response(grid.q[rows], commands)
+    certify_outputs(grid.system, grid.q[rows], y, grid.limits, what=f"baseline {label!r}")
     return y
 
 

@@ -67,7 +67,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -86,10 +86,10 @@ from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
-from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, max_min_unbounded, reached,
-                           solve_joint)
+from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, compress_rows, epigraph_rows, max_min_unbounded,
+                           pad_columns, phase_one_lp, reached, solve_joint, take_points)
 
-__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OBJECTIVES",
+__all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "maps_at", "binding", "BINDING_REL", "OBJECTIVES",
            "SystemContinuity"]
 
 #: a returned schedule whose largest |y| / bound exceeds 1 + CHECK_TOL but not 1 + CONTRACT_TOL (an interior-point
@@ -98,6 +98,8 @@ __all__ = ["Status", "SystemObjective", "SystemLPResult", "solve_system_lp", "OB
 #: |linear in u| <= constant, so the scaled commands keep all of them and give up at most CONTRACT_TOL (relative)
 #: of the objective
 CONTRACT_TOL = 1e-5
+#: a limit binds (``active``) where |y| >= bound (1 - BINDING_REL)
+BINDING_REL = 1e-6
 #: re-solves with four times denser samples while the dense check exceeds VIOLATION_TOL (coarse grids)
 REFINE_ROUNDS = 2
 #: a phase-one infeasibility above this (on rows of bound 1) makes a held point infeasible
@@ -139,6 +141,8 @@ class SystemLPResult:
     contracted_by : float              the smallest factor the commands were scaled by to enter the limits
                                        (:data:`CONTRACT_TOL`; 1.0 when none was needed): every point's objective
                                        is at least that factor times the LP's, on top of s* (the coupling's cost)
+    maps : OutputMaps or None          the output maps at the points the LP included (``maps.q``, a subset of
+                                       ``q``), for the callers' baselines to reuse (:func:`maps_at`)
     """
 
     q: np.ndarray
@@ -160,6 +164,7 @@ class SystemLPResult:
     continuity_shortfall: float | None = None
     continuity_shortfall_index: int | None = None
     contracted_by: float = 1.0
+    maps: OutputMaps | None = None
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -189,28 +194,22 @@ class SystemLPResult:
         return tuple(s.value for s in self.status)
 
 
+def maps_at(res: "SystemLPResult | None", q: np.ndarray) -> OutputMaps | None:
+    """The result's output maps when they are at exactly the pressures ``q`` [Pa], else None."""
+    maps = None if res is None else res.maps
+    return maps if maps is not None and np.array_equal(maps.q, q) else None
+
+
 def _find(names: tuple[str, ...], name: str, kind: str) -> int:
     if name not in names:
         raise KeyError(f"no {kind} named {name!r}; the {kind}s are: {', '.join(names)}")
     return names.index(name)
 
 
-@dataclass(frozen=True, eq=False)  # holds arrays: identity equality, hashable
-class _Data:
-    """The LP data of the included points (private to this module)."""
-
-    G: np.ndarray            # (n, 2L, m) normalised limit rows, + and - of each limit interleaved
-    bounds: np.ndarray       # (L,)
-    c: np.ndarray            # (n, m) objective output map
-    scale: np.ndarray        # (n,)
-    E: np.ndarray            # (n, e, m) held rows (e = 0 or 1)
-    f: np.ndarray            # (n, e)
-    surf: np.ndarray         # (n, ns, m) actual-deflection maps of the surfaces (tie-break, effort)
-    effort: np.ndarray       # (n, ne, m) the surfaces whose |delta| min-effort sums
-
-
 def _build(system: LinearAeroelasticSystem, maps: OutputMaps, limits: tuple[OutputLimit, ...], output: str,
-           reference: str | None, held: float | None, objective: str) -> _Data:
+           reference: str | None, held: float | None, objective: str) -> JointData:
+    """The LP data of the points of ``maps``: the grid rows (+ and - of each limit interleaved, named), the objective
+    map ``output`` and its scale, the held row, the surfaces' actual-deflection maps and min-effort's."""
     n, m = maps.q.shape[0], len(system.inputs)
     if limits:
         rows = [maps[lim.output] / lim.bound for lim in limits]
@@ -226,68 +225,30 @@ def _build(system: LinearAeroelasticSystem, maps: OutputMaps, limits: tuple[Outp
         E, f = maps[reference][:, None, :], np.full((n, 1), float(held))
     eff_names = [s for s in surfaces if s != reference]
     effort = np.stack([maps[s] for s in eff_names], axis=1) if eff_names else np.zeros((n, 0, m))
-    return _Data(G=G, bounds=np.array([lim.bound for lim in limits]), c=c, scale=objective_scale(c) if n else np.zeros(0), E=E, f=f,
-                 surf=surf, effort=effort)
+    return JointData(G=G, names=tuple(lim.output for lim in limits for _ in (0, 1)), Y=c[:, None, :],
+                     scale=objective_scale(c) if n else np.zeros(0), E=E, f=f, surf=surf, effort=effort)
 
 
-def _pad(g: np.ndarray, nv: int) -> np.ndarray:
-    out = np.zeros(g.shape[:-1] + (nv,))
-    out[..., : g.shape[-1]] = g
-    return out
-
-
-def _epigraph(maps: np.ndarray, m: int) -> np.ndarray:
-    """Rows ``+-maps_s @ u - t_s <= 0`` (both signs per map, interleaved) on variables (u, t)."""
-    n, ns, _ = maps.shape
-    nv = m + ns
-    epi = np.zeros((n, 2 * ns, nv))
-    for s in range(ns):
-        epi[:, 2 * s, :m], epi[:, 2 * s + 1, :m] = maps[:, s], -maps[:, s]
-        epi[:, 2 * s:2 * s + 2, m + s] = -1.0
-    return epi
-
-
-def _max_lp(d: _Data) -> BlockLP:
+def _max_lp(d: JointData) -> BlockLP:
     """Stage 1: maximise c @ u / scale subject to the limits (and the held row)."""
     n = d.c.shape[0]
     return BlockLP(c=-d.c / d.scale[:, None], G=d.G, h=np.ones((n, d.G.shape[1])), E=d.E, f=d.f)
 
 
-def _phase1_lp(d: _Data) -> BlockLP:
-    """min s subject to G u - s <= 1, s >= 0 and the held row: s* > 0 iff the point is infeasible."""
+def _floor_lp(d: JointData, floor: np.ndarray, maps: np.ndarray, floor_first: bool) -> BlockLP:
+    """min sum |maps_s @ u| keeping c @ u >= floor (rows: limits, then the floor and the epigraph of ``maps`` in
+    that order when ``floor_first``, else the other): the tie-break (every surface, floor first) and min-effort
+    (the non-reference surfaces, floor last)."""
     n, k, m = d.G.shape
-    G = np.concatenate([_pad(d.G, m + 1), np.zeros((n, 1, m + 1))], axis=1)
-    G[:, :k, m] = -1.0
-    G[:, k, m] = -1.0
-    c = np.zeros((n, m + 1))
-    c[:, m] = 1.0
-    h = np.concatenate([np.ones((n, k)), np.zeros((n, 1))], axis=1)
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, m + 1), f=d.f)
-
-
-def _tie_lp(d: _Data, best: np.ndarray, rel: float) -> BlockLP:
-    """Stage 2: min sum |delta_s| keeping c @ u >= floor (rows: limits, floor, epigraph; as formulate.py)."""
-    n, k, m = d.G.shape
-    nv = m + d.surf.shape[1]
-    floor = _pad((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([_pad(d.G, nv), floor, _epigraph(d.surf, m)], axis=1)
-    fv = floor_values(best, d.scale, rel)
-    h = np.concatenate([np.ones((n, k)), (-fv / d.scale)[:, None], np.zeros((n, 2 * d.surf.shape[1]))], axis=1)
+    nv = m + maps.shape[1]
+    rows = [pad_columns((-d.c / d.scale[:, None])[:, None, :], nv), epigraph_rows(maps, nv, m)]
+    rhs = [(-floor / d.scale)[:, None], np.zeros((n, 2 * maps.shape[1]))]
+    order = slice(None) if floor_first else slice(None, None, -1)
+    G = np.concatenate([pad_columns(d.G, nv), *rows[order]], axis=1)
+    h = np.concatenate([np.ones((n, k)), *rhs[order]], axis=1)
     c = np.zeros((n, nv))
     c[:, m:] = 1.0
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f)
-
-
-def _effort_lp(d: _Data, floor: np.ndarray) -> BlockLP:
-    """min-effort: min sum |delta_s| (non-reference) with c @ u >= floor (rows: limits, epigraph, floor)."""
-    n, k, m = d.G.shape
-    nv = m + d.effort.shape[1]
-    fl = _pad((-d.c / d.scale[:, None])[:, None, :], nv)
-    G = np.concatenate([_pad(d.G, nv), _epigraph(d.effort, m), fl], axis=1)
-    h = np.concatenate([np.ones((n, k)), np.zeros((n, 2 * d.effort.shape[1])), (-floor / d.scale)[:, None]], axis=1)
-    c = np.zeros((n, nv))
-    c[:, m:] = 1.0
-    return BlockLP(c=c, G=G, h=h, E=_pad(d.E, nv), f=d.f)
+    return BlockLP(c=c, G=G, h=h, E=pad_columns(d.E, nv), f=d.f)
 
 
 def _subset(lp: BlockLP, idx: np.ndarray) -> BlockLP:
@@ -345,21 +306,17 @@ _WS_NEAR = 1e-9
 _WS_ROUNDS = 8
 
 
-def _masked(d: _Data, mask: np.ndarray, pad: float) -> tuple[_Data, np.ndarray, np.ndarray]:
+def _masked(d: JointData, mask: np.ndarray, pad: float) -> tuple[JointData, np.ndarray, np.ndarray]:
     """The data with only the rows in ``mask`` (n, k), padded to a common count with ``pad`` times a kept
     row (``pad`` in [0, 1): implied by that row, so never active).
 
     Returns the reduced data, the full-row index of each of its rows (n, w) and which are not padding.
     """
-    w = max(int(mask.sum(axis=1).max(initial=0)), 1)
-    order = np.argsort(~mask, axis=1, kind="stable")[:, :w]
-    valid = np.take_along_axis(mask, order, axis=1)
-    order = np.where(valid, order, order[:, :1])
-    g = np.take_along_axis(d.G, order[:, :, None], axis=1) * np.where(valid, 1.0, pad)[:, :, None]
+    g, order, valid = compress_rows(d.G, mask, pad)
     return dataclasses.replace(d, G=g), order, valid
 
 
-def _solve_rounds(d: _Data, mask: np.ndarray, backend: Backend, tally: _Tally
+def _solve_rounds(d: JointData, mask: np.ndarray, backend: Backend, tally: _Tally
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The working-set rounds from ``mask``; None if they do not close (the caller then uses every row).
 
@@ -388,7 +345,7 @@ def _solve_rounds(d: _Data, mask: np.ndarray, backend: Backend, tally: _Tally
     return None
 
 
-def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
+def _solve_max(d: JointData, backend: Backend, tally: _Tally, working_set: bool
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stage 1 (maximise the output), on all rows or on a working set of them; same ``(x, z, ok)`` as
     :func:`_solve`, with ``z`` over all rows (0 on rows outside the working set: inactive, so the duals
@@ -398,7 +355,7 @@ def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
     if not working_set or n < 3 * _WS_COARSE or k <= 2 * m:
         return _solve(_max_lp(d), backend, tally)
     coarse = np.unique(np.r_[np.arange(0, n, _WS_COARSE), n - 1])
-    xc, zc, okc = _solve(_max_lp(_take(d, coarse)), backend, tally)
+    xc, zc, okc = _solve(_max_lp(take_points(d, coarse)), backend, tally)
     if not np.all(okc):
         return _solve(_max_lp(d), backend, tally)
     slack = 1.0 - _rows_at(d.G[coarse], xc[:, :m])
@@ -409,7 +366,7 @@ def _solve_max(d: _Data, backend: Backend, tally: _Tally, working_set: bool
     return out if out is not None else _solve(_max_lp(d), backend, tally)
 
 
-def _polish(d: _Data, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _polish(d: JointData, x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """The exact vertex where the stage-1 optimum is one: exactly ``m - e`` rows carry a positive dual and,
     with the ``e`` held rows, they are independent; then ``[G_S; E] u = [1; f]`` is solved directly.
 
@@ -456,7 +413,7 @@ def _rows_at(G: np.ndarray, u: np.ndarray) -> np.ndarray:
     return (G @ u[:, :, None])[:, :, 0]
 
 
-def _unique(d: _Data, z: np.ndarray) -> np.ndarray:
+def _unique(d: JointData, z: np.ndarray) -> np.ndarray:
     """Points whose stage-1 optimum is certainly unique: the rows with a positive dual (and the held
     rows) span the command space, so complementary slackness pins every optimal point to one vertex."""
     n, _, m = d.G.shape
@@ -473,7 +430,7 @@ def _unique(d: _Data, z: np.ndarray) -> np.ndarray:
     return out
 
 
-def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally: _Tally) -> np.ndarray:
+def _tie_break(d: JointData, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally: _Tally) -> np.ndarray:
     """Stage 2 at the points whose optimum may not be unique; returns the commands (n, m)."""
     m = d.G.shape[2]
     u = np.array(x1[:, :m], copy=True)
@@ -481,11 +438,10 @@ def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally
     if sel.size == 0:
         return u
     best = np.einsum("ni,ni->n", d.c, u)
-    sub = _Data(G=d.G[sel], bounds=d.bounds, c=d.c[sel], scale=d.scale[sel], E=d.E[sel], f=d.f[sel],
-                surf=d.surf[sel], effort=d.effort[sel])
+    sub = take_points(d, sel)
     for rel in FLOOR_LADDER:
         try:
-            x, _, ok = _solve(_tie_lp(sub, best[sel], rel), backend, tally)
+            x, _, ok = _solve(_floor_lp(sub, floor_values(best[sel], sub.scale, rel), sub.surf, True), backend, tally)
         except LPSolverError:
             continue
         if np.all(ok):
@@ -495,86 +451,86 @@ def _tie_break(d: _Data, x1: np.ndarray, z1: np.ndarray, backend: Backend, tally
     return u
 
 
-def _prices(z: np.ndarray, d: _Data, scale: np.ndarray) -> np.ndarray:
+def _prices(z: np.ndarray, bounds: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Objective gained per unit of each limit's bound: scale z / bound over the limit's two rows."""
-    n, L = z.shape[0], d.bounds.shape[0]
+    n, L = z.shape[0], bounds.shape[0]
     if L == 0:
         return np.zeros((n, 0))
     zz = z[:, : 2 * L].reshape(n, L, 2).sum(axis=2)
-    return scale[:, None] * zz / d.bounds[None, :]
-
-
-def _conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
-    """Limits with a positive phase-one dual (the Farkas certificate of infeasibility)."""
-    L = len(names)
-    zz = z[: 2 * L].reshape(L, 2).sum(axis=1)
-    big = float(np.max(zz)) if L else 0.0
-    return tuple(nm for nm, v in zip(names, zz) if v > 1e-6 * max(big, 1e-12))
-
-
-def _take(d: _Data, idx: np.ndarray) -> _Data:
-    return _Data(G=d.G[idx], bounds=d.bounds, c=d.c[idx], scale=d.scale[idx], E=d.E[idx], f=d.f[idx],
-                 surf=d.surf[idx], effort=d.effort[idx])
+    return scale[:, None] * zz / bounds[None, :]
 
 
 @dataclass
-class _Outcome:
-    """Per included point: commands, statuses, prices, notes (private scratch)."""
+class _Points:
+    """Per point: commands, statuses, prices, notes; a continuous round also its intervals and shortfall (private
+    scratch)."""
 
     u: np.ndarray
     status: list[Status]
     prices: np.ndarray
     notes: list[tuple[str, ...]]
+    pairs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    shortfall: float | None = None
+    shortfall_index: int | None = None
+
+    @classmethod
+    def blank(cls, n: int, m: int, limits: int, status: Status) -> "_Points":
+        """``n`` points of ``status``, no commands or prices yet."""
+        return cls(u=np.full((n, m), np.nan), status=[status] * n, prices=np.full((n, limits), np.nan), notes=[()] * n)
 
 
-def _screen(d: _Data, names: tuple[str, ...], backend: Backend, tally: _Tally, out: _Outcome) -> np.ndarray:
-    """Mask of the points with a feasible command (held objectives: phase one); marks the rest infeasible."""
+def _phase_one(d: JointData, backend: Backend, tally: _Tally) -> tuple[np.ndarray, dict[int, tuple[str, ...]]]:
+    """Mask of the points with a feasible command (held objectives: phase one) and the conflicting limits of the
+    others (none where phase one itself found no answer)."""
     n, _, m = d.G.shape
-    if d.E.shape[1] == 0:
-        return np.ones(n, dtype=bool)
-    x, z, ok = _solve(_phase1_lp(d), backend, tally)
+    if d.E.shape[1] == 0 or n == 0:
+        return np.ones(n, dtype=bool), {}
+    x, z, ok = _solve(phase_one_lp(d.G, d.E, d.f), backend, tally)
     feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
-    for i in np.flatnonzero(~feasible):
-        out.status[i] = Status.INFEASIBLE
-        out.notes[i] = _conflicts(z[i], names) if ok[i] else ()
+    return feasible, {int(i): _row_conflicts(z[i], d.names) if ok[i] else () for i in np.flatnonzero(~feasible)}
+
+
+def _screen(d: JointData, backend: Backend, tally: _Tally, out: _Points) -> np.ndarray:
+    """:func:`_phase_one`, the infeasible points marked in ``out``."""
+    feasible, why = _phase_one(d, backend, tally)
+    for i, names in why.items():
+        out.status[i], out.notes[i] = Status.INFEASIBLE, names
     return feasible
 
 
-def _run_max(d: _Data, names: tuple[str, ...], backend: Backend, tally: _Tally, working_set: bool) -> _Outcome:
-    """max-output and max-output-held on the included points."""
+def _run_max(d: JointData, bounds: np.ndarray, backend: Backend, tally: _Tally, working_set: bool) -> _Points:
+    """max-output and max-output-held on the included points (``bounds``: the limits')."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, len(names)), np.nan),
-                   notes=[()] * n)
-    feasible = _screen(d, names, backend, tally, out)
+    out = _Points.blank(n, m, bounds.size, Status.OPTIMAL)
+    feasible = _screen(d, backend, tally, out)
     unb = feasible & recession(d.G, d.c, d.E).unbounded
     for i in np.flatnonzero(unb):
         out.status[i] = Status.UNBOUNDED
     sel = np.flatnonzero(feasible & ~unb)
-    sub = _take(d, sel)
+    sub = take_points(d, sel)
     x1, z1, ok = _solve_max(sub, backend, tally, working_set)
     for j in np.flatnonzero(~ok):
         out.status[sel[j]] = Status.INFEASIBLE
     good = np.flatnonzero(ok)
     if good.size:
-        sg = _take(sub, good)
+        sg = take_points(sub, good)
         x1g = _polish(sg, x1[good], z1[good])
         out.u[sel[good]] = _tie_break(sg, x1g, z1[good], backend, tally)
-        out.prices[sel[good]] = _prices(z1[good], sg, sg.scale)
+        out.prices[sel[good]] = _prices(z1[good], bounds, sg.scale)
     return out
 
 
-def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: Backend, tally: _Tally) -> _Outcome:
+def _run_effort(d: JointData, bounds: np.ndarray, target: np.ndarray, backend: Backend, tally: _Tally) -> _Points:
     """min-effort on the included points (``target`` per point, in the output's unit)."""
     n, _, m = d.G.shape
-    out = _Outcome(u=np.full((n, m), np.nan), status=[Status.OPTIMAL] * n, prices=np.full((n, len(names)), np.nan),
-                   notes=[()] * n)
-    feasible = _screen(d, names, backend, tally, out)
+    out = _Points.blank(n, m, bounds.size, Status.OPTIMAL)
+    feasible = _screen(d, backend, tally, out)
     unb = recession(d.G, d.c, d.E).unbounded
     best = np.where(unb, np.inf, np.nan)
     sel = np.flatnonzero(feasible & ~unb)
     # every row here (no working set): the floor is set 1e-9 below this optimum, and min-effort's answer on
     # that floor moves by d|delta|/d(lift) times any change in it; all rows keep it the LP today's path solves
-    x1, _, ok = _solve(_max_lp(_take(d, sel)), backend, tally)
+    x1, _, ok = _solve(_max_lp(take_points(d, sel)), backend, tally)
     best[sel[ok]] = np.einsum("ni,ni->n", d.c[sel[ok]], x1[ok, :m])
     for i in np.flatnonzero(feasible & np.isnan(best)):
         out.status[i] = Status.INFEASIBLE
@@ -583,8 +539,8 @@ def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: B
     fv = np.where(fin, floor_values(np.where(fin, best[cand], 0.0), d.scale[cand]), np.inf)
     reach = best[cand] >= target[cand] - 1e-9 * np.abs(target[cand])
     floor = np.where(reach, np.minimum(target[cand], fv), fv)
-    sub = _take(d, cand)
-    x3, z3, ok3 = _solve(_effort_lp(sub, floor), backend, tally)
+    sub = take_points(d, cand)
+    x3, z3, ok3 = _solve(_floor_lp(sub, floor, sub.effort, False), backend, tally)
     for j, i in enumerate(cand):
         if not ok3[j]:
             out.status[i] = Status.INFEASIBLE
@@ -593,7 +549,7 @@ def _run_effort(d: _Data, names: tuple[str, ...], target: np.ndarray, backend: B
         if not reach[j]:
             out.status[i] = Status.TARGET_UNREACHABLE
             continue
-        out.prices[i] = _prices(z3[j:j + 1], sub, np.ones(1))[0]
+        out.prices[i] = _prices(z3[j:j + 1], bounds, np.ones(1))[0]
         if float(d.c[i] @ out.u[i]) <= target[i] + 1e-6 * max(abs(float(target[i])), 1e-12):
             out.notes[i] = ("target",)
     return out
@@ -617,10 +573,7 @@ def _arguments(system: LinearAeroelasticSystem, objective: str, output: str, ref
         return None
     if reference is None or held is None:
         raise ValueError(f"{objective} needs reference (a surface name) and held (its actual deflection [rad])")
-    system.find_input(reference)
-    system.find_output(reference)
-    if not np.isfinite(held):
-        raise ValueError(f"held must be finite [rad], got {held!r}")
+    _held_arguments(system, reference, held)
     if objective == "max-output-held":
         if target is not None:
             raise ValueError("max-output-held takes no target")
@@ -706,14 +659,12 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
         raise ValueError(f"divergence_margin must be in [0, 1), got {divergence_margin!r}")
     if continuity is not None and not isinstance(continuity, SystemContinuity):
         raise TypeError(f"continuity must be a SystemContinuity, got {type(continuity).__name__}")
+    spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output, outputs=tuple(outputs or ()),
+                 reference=reference, held=held, target=tgt, margin=divergence_margin, backend=backend)
     if objective == "max-min-output" or (continuity is not None and _couples(system, qv, continuity,
                                                                              divergence_margin)):
-        spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output,
-                     outputs=tuple(outputs or ()), reference=reference, held=held, target=tgt,
-                     margin=divergence_margin, backend=backend)
         return _solve_continuous(spec, continuity or SystemContinuity(between=False), t0)
-    res = _pointwise(system, qv, lims, objective, output, reference, held, tgt, divergence_margin, backend,
-                     working_set, t0)
+    res = _pointwise(spec, working_set, t0)
     if continuity is None:
         return res
     chk = _check(system, qv, schedule_variable(continuity, qv), res.commands, lims, 0.0, res.status)
@@ -735,47 +686,58 @@ def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinu
     return sample_count(cont, x[idx], pairs, default_spacing(cont, system, q)) > 0
 
 
-def _pointwise(system: LinearAeroelasticSystem, qv: np.ndarray, lims: tuple[OutputLimit, ...], objective: str,
-               output: str, reference: str | None, held: float | None, tgt: np.ndarray | None,
-               divergence_margin: float, backend: Backend, working_set: bool, t0: float) -> SystemLPResult:
+def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
     """Every point alone (today's path, unchanged)."""
-    names = tuple(lim.output for lim in lims)
+    system, qv, lims = sp.system, sp.q, sp.limits
     n, m = qv.shape[0], len(system.inputs)
-    idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), divergence_margin))
-    d = _build(system, system.output_maps(qv[idx]), lims, output, reference, held, objective)
+    idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), sp.margin))
+    maps = sp.maps_at(qv[idx])
+    sp = dataclasses.replace(sp, maps=maps)
+    d = _build(system, maps, lims, sp.output, sp.reference, sp.held, sp.objective)
     tally = _Tally()
-    if objective == "min-effort" and tgt is not None:
-        out = _run_effort(d, names, tgt[idx], backend, tally)
+    if sp.objective == "min-effort" and sp.target is not None:
+        out = _run_effort(d, np.array([lim.bound for lim in lims]), sp.target[idx], sp.backend, tally)
     else:
-        out = _run_max(d, names, backend, tally, working_set)
+        out = _run_max(d, np.array([lim.bound for lim in lims]), sp.backend, tally, working_set)
     status = [Status.EXCLUDED_DIVERGENCE] * n
     active: list[tuple[str, ...]] = [()] * n
-    u, values = np.full((n, m), np.nan), np.full((n, len(system.outputs)), np.nan)
-    prices, obj = np.full((n, len(lims)), np.nan), np.full(n, np.nan)
+    u, prices = np.full((n, m), np.nan), np.full((n, len(lims)), np.nan)
     for j, i in enumerate(idx):
         status[i], active[i] = out.status[j], out.notes[j]
     solved = np.array([s in SOLVED_STATUSES for s in out.status], dtype=bool)
-    pts = idx[solved]
-    u[pts], prices[idx] = out.u[solved], out.prices
+    u[idx[solved]], prices[idx] = out.u[solved], out.prices
+    return _finish(sp, status, u, prices, active, tally, t0, per_point=True)
+
+
+def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray, active: list[tuple[str, ...]],
+            tally: "_Tally", t0: float, per_point: bool) -> SystemLPResult:
+    """The result: the solved points' commands contracted into the limits (:func:`_contract`, ``per_point`` or
+    the whole schedule by one factor), certified by the system's own solve, their objective and binding limits
+    (before the notes of ``active``)."""
+    system, qv, n = sp.system, sp.q, sp.q.shape[0]
+    values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
+    pts = np.flatnonzero([s in SOLVED_STATUSES for s in status])
+    factor = 1.0
     if pts.size:
-        u[pts], y, t = _contract(system, qv[pts], u[pts], lims, objective, held, per_point=True)
-        values[pts] = _certify(system, qv[pts], u[pts], lims, reference if held is not None else None, held, y)
-        obj[pts] = _objective_value(system, values[pts], objective, output, reference)
+        u[pts], y, t = _contract(system, qv[pts], u[pts], sp.limits, sp.objective, sp.held, per_point=per_point)
+        factor = float(np.min(t))
+        values[pts] = _certify(system, qv[pts], u[pts], sp.limits, sp.held_ref, sp.held, y)
+        obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
         # binding as the LP left it (the contraction moves every scaled point off its limits by < 1e-5)
-        for i, bind in zip(pts, _binding(system, lims, values[pts] / t[:, None])):
-            active[i] = bind + active[i]
-    return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs, limits=names,
-                          commands=u, values=values, objective=obj, prices=prices, active=tuple(active),
-                          solver_status=tally.solver_status, iterations=tally.iterations,
-                          solve_time=time.perf_counter() - t0,
-                          contracted_by=float(np.min(t)) if pts.size else 1.0)
+        for i, bind in zip(pts, binding(system, sp.limits, values[pts] / t[:, None])):
+            active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
+    return SystemLPResult(q=qv, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
+                          limits=tuple(lim.output for lim in sp.limits), commands=u, values=values, objective=obj,
+                          prices=prices, active=tuple(active), solver_status=tally.solver_status,
+                          iterations=tally.iterations, solve_time=time.perf_counter() - t0, contracted_by=factor,
+                          maps=sp.maps)
 
 
-def _binding(system: LinearAeroelasticSystem, lims: tuple[OutputLimit, ...], y: np.ndarray) -> list[tuple[str, ...]]:
-    """The limits at their bounds, |y| >= bound (1 - 1e-6), at each point of ``y`` (n, p)."""
-    cols = [system.find_output(lim.output) for lim in lims]
-    at = np.abs(y[:, cols]) >= np.array([lim.bound for lim in lims]) * (1.0 - 1e-6)
-    return [tuple(lim.output for lim, hit in zip(lims, row) if hit) for row in at.tolist()]
+def binding(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit], y: np.ndarray) -> tuple[tuple[str, ...], ...]:
+    """The limits at their bounds (|y| >= bound (1 - BINDING_REL)) at each row of ``y`` (n, p); () on NaN rows."""
+    cols = [system.find_output(lim.output) for lim in limits]
+    at = np.abs(y[:, cols]) >= np.array([lim.bound for lim in limits]) * (1.0 - BINDING_REL)
+    return tuple(tuple(lim.output for lim, hit in zip(limits, row) if hit) for row in at.tolist())
 
 
 def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] | None, reference: str | None,
@@ -791,10 +753,15 @@ def _max_min_arguments(system: LinearAeroelasticSystem, outputs: Sequence[str] |
     if (reference is None) != (held is None):
         raise ValueError("max-min-output: give both reference and held (a held surface), or neither")
     if reference is not None:
-        system.find_input(reference)
-        system.find_output(reference)
-        if held is None or not np.isfinite(held):
-            raise ValueError(f"held must be finite [rad], got {held!r}")
+        _held_arguments(system, reference, held)
+
+
+def _held_arguments(system: LinearAeroelasticSystem, reference: str, held: float | None) -> None:
+    """The held surface is an input and an output (its actual deflection); ``held`` finite [rad]."""
+    system.find_input(reference)
+    system.find_output(reference)
+    if held is None or not np.isfinite(held):
+        raise ValueError(f"held must be finite [rad], got {held!r}")
 
 
 def _objective_value(system: LinearAeroelasticSystem, y: np.ndarray, objective: str, output: str,
@@ -825,10 +792,19 @@ class _Spec:
     target: np.ndarray | None
     margin: float
     backend: Backend
+    maps: OutputMaps | None = None  # at the included points, computed once (_solve_continuous)
 
     @property
     def held_ref(self) -> str | None:
         return self.reference if self.held is not None else None
+
+    def maps_at(self, q: np.ndarray) -> OutputMaps:
+        """The output maps at ``q``: the ones computed once where they are at ``q``."""
+        return self.maps if self.maps is not None and np.array_equal(self.maps.q, q) else self.system.output_maps(q)
+
+
+def _at(v: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
+    return None if v is None else v[idx]
 
 
 def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
@@ -841,12 +817,11 @@ def _check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.
 
 
 def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.ndarray], uniform: bool,
-                grid: bool = True) -> tuple[JointData, tuple[str, ...]]:
+                grid: bool = True) -> JointData:
     """The joint LP's data at the points of ``maps``: the grid rows (unless ``grid`` is False: they are then
-    lazy coupling rows) and the ``extra`` rows (names, (n, r, m)); also the grid rows' names."""
+    lazy coupling rows) and the ``extra`` rows (names, (n, r, m))."""
     d = _build(sp.system, maps, sp.limits, sp.output, sp.reference, sp.held,
                "max-output" if sp.held is None else "max-output-held")
-    names = tuple(lim.output for lim in sp.limits for _ in (0, 1))
     base = d.G if grid else d.G[:, :0]
     G = np.concatenate([base, extra[1]], axis=1) if extra[1].shape[1] else base
     Y = (np.stack([maps[o] for o in sp.outputs], axis=1) if sp.objective == "max-min-output"
@@ -854,8 +829,8 @@ def _joint_data(sp: _Spec, maps: OutputMaps, extra: tuple[tuple[str, ...], np.nd
     n = Y.shape[0]
     scale = _max_min_scale(Y, uniform) if n else np.zeros(0)
     cap = sp.target if sp.objective == "min-effort" else None
-    return JointData(G=G, names=(names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort,
-                     cap=cap), names
+    return JointData(G=G, names=(d.names if grid else ()) + extra[0], Y=Y, scale=scale, E=d.E, f=d.f, surf=d.surf,
+                     effort=d.effort, cap=cap)
 
 
 def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
@@ -869,7 +844,8 @@ def _max_min_scale(Y: np.ndarray, uniform: bool) -> np.ndarray:
 
 
 def _row_conflicts(z: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
-    """Limits with a positive phase-one dual, over every row of each (grid and q margin)."""
+    """Limits with a positive phase-one dual (the Farkas certificate of infeasibility), over every row of each
+    (its two signs, at the grid point and the q-margin samples; ``names``: the limit of each row)."""
     tot: dict[str, float] = {}
     for nm, v in zip(names, z[: len(names)]):
         tot[nm] = tot.get(nm, 0.0) + float(v)
@@ -881,16 +857,12 @@ def _screen_points(sp: _Spec, d: JointData, tally: _Tally, bounded: np.ndarray |
                    ) -> tuple[np.ndarray, list[Status], list[tuple[str, ...]]]:
     """Feasible (phase one, held objectives) and bounded points; statuses and notes of the others. ``bounded``
     (n,): points known bounded (solved alone on fewer rows), not tested again."""
-    n, _, m = d.G.shape
+    n = d.G.shape[0]
     status: list[Status] = [Status.OPTIMAL] * n
     notes: list[tuple[str, ...]] = [()] * n
-    feasible = np.ones(n, dtype=bool)
-    if d.E.shape[1] and n:
-        pd = _Data(G=d.G, bounds=np.zeros(0), c=d.Y[:, 0], scale=d.scale, E=d.E, f=d.f, surf=d.surf, effort=d.effort)
-        x, z, ok = _solve(_phase1_lp(pd), sp.backend, tally)
-        feasible = ok & (np.nan_to_num(x[:, m], nan=np.inf) <= _PHASE1_TOL)
-        for i in np.flatnonzero(~feasible):
-            status[i], notes[i] = Status.INFEASIBLE, (_row_conflicts(z[i], d.names) if ok[i] else ())
+    feasible, why = _phase_one(d, sp.backend, tally)
+    for k, names in why.items():
+        status[k], notes[k] = Status.INFEASIBLE, names
     test = np.flatnonzero(feasible & (~bounded if bounded is not None else True))
     unb = np.zeros(n, dtype=bool)
     if test.size and sp.objective == "max-min-output":
@@ -930,45 +902,26 @@ def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarr
     return drop
 
 
-@dataclass
-class _Round:
-    """One solve of the continuous schedule, on every point of the grid (private scratch)."""
-
-    u: np.ndarray
-    status: list[Status]
-    notes: list[tuple[str, ...]]
-    prices: np.ndarray
-    pairs: np.ndarray
-    shortfall: float | None = None
-    shortfall_index: int | None = None
-
-
 def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
     return OutputMaps(q=maps.q[loc], matrix=maps.matrix[loc], outputs=maps.outputs, inputs=maps.inputs)
 
 
-def _take_joint(d: JointData, loc: np.ndarray) -> JointData:
-    return JointData(G=d.G[loc], names=d.names, Y=d.Y[loc], scale=d.scale[loc], E=d.E[loc], f=d.f[loc],
-                     surf=d.surf[loc], effort=d.effort[loc], cap=None if d.cap is None else d.cap[loc])
-
-
 def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all: np.ndarray, spacing: float,
-                      tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Round:
+                      tally: _Tally, seed: np.ndarray, seed_u: np.ndarray | None = None) -> _Points:
     """Screen, break held chains, build the coupling on the solved points and solve them as one LP; ``seed``
     (len(idx), 2L): the grid rows the joint LP starts with (the rest join when reached)."""
     n, m, L = sp.q.shape[0], len(sp.system.inputs), len(sp.limits)
-    rd = _Round(u=np.full((n, m), np.nan), status=[Status.EXCLUDED_DIVERGENCE] * n, notes=[()] * n,
-                prices=np.full((n, L), np.nan), pairs=np.zeros(0, dtype=int))
-    maps = sp.system.output_maps(sp.q[idx])
+    rd = _Points.blank(n, m, L, Status.EXCLUDED_DIVERGENCE)
+    maps = sp.maps_at(sp.q[idx])
     mrows, mnames = margin_point_rows(sp.system, sp.q[idx], sp.limits, cont.q_margin, cont.q_samples)
-    sub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[idx])
-    d_full, _ = _joint_data(sub, maps, (mnames, mrows), uniform=False)
+    sub = dataclasses.replace(sp, target=_at(sp.target, idx))
+    d_full = _joint_data(sub, maps, (mnames, mrows), uniform=False)
     known = np.all(np.isfinite(seed_u), axis=1) if seed_u is not None else None
     feas, st, nt = _screen_points(sub, d_full, tally, known)
     for j, i in enumerate(idx):
         rd.status[i], rd.notes[i] = st[j], nt[j]
     loc = np.flatnonzero(feas)
-    drop = _rate_breaks(sub, cont, _take_joint(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc), tally)
+    drop = _rate_breaks(sub, cont, take_points(d_full, loc), idx[loc], x_all[idx[loc]], _take_maps(maps, loc), tally)
     for j in drop:
         rd.status[idx[loc[j]]], rd.notes[idx[loc[j]]] = Status.INFEASIBLE, ("rate_limit",)
     loc = np.delete(loc, np.asarray(drop, dtype=int))
@@ -977,9 +930,9 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     pts = idx[loc]
     rd.pairs = pairs_of(pts)
     mp = _take_maps(maps, loc)
-    psub = dataclasses.replace(sp, target=None if sp.target is None else sp.target[pts])
+    psub = dataclasses.replace(sp, target=_at(sp.target, pts))
     empty = ((), np.zeros((loc.size, 0, m)))
-    d, _ = _joint_data(psub, mp, empty, uniform=False)
+    d = _joint_data(psub, mp, empty, uniform=False)
     if loc.size >= 2 and cont.coupled:  # every limit row lazy: the grid rows start from the pointwise active set
         gseed = _bounded_seed(sp, d, seed[loc])
         mseed = _margin_seed(sp, gseed, cont)
@@ -988,7 +941,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
         cp = _coupling(psub, cont, sp.q[pts], x_all[pts], mp, rd.pairs, blocks, spacing)
     else:
         cp = None
-    d, _ = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
+    d = _joint_data(psub, mp, (mnames, mrows[loc]) if cp is None else empty, uniform=cp is not None,
                        grid=cp is None)
     warm = seed_u[loc] if seed_u is not None and np.all(np.isfinite(seed_u[loc])) else None
     kind = "effort" if sp.objective == "min-effort" else "max"
@@ -1013,7 +966,7 @@ def _continuous_round(sp: _Spec, cont: SystemContinuity, idx: np.ndarray, x_all:
     return rd
 
 
-def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: JointOutcome, pts: np.ndarray) -> None:
+def _fill_round(rd: _Points, sp: _Spec, d: JointData, cp: Coupling | None, jo: JointOutcome, pts: np.ndarray) -> None:
     """Commands, statuses, prices and notes of the solved points."""
     rd.u[pts] = jo.u
     effort = sp.objective == "min-effort"
@@ -1049,11 +1002,11 @@ def _fill_round(rd: _Round, sp: _Spec, d: JointData, cp: Coupling | None, jo: Jo
 def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPResult:
     """The schedule as one LP (continuity rows), certified and densely checked (module docstring)."""
     system, qv = sp.system, sp.q
-    n = qv.shape[0]
     x_all = schedule_variable(cont, qv)
     idx = np.flatnonzero(included_points(qv * (1.0 + cont.q_margin), system.divergence_pressure(), sp.margin))
     spacing = default_spacing(cont, system, qv)
     tally = _Tally()
+    sp = dataclasses.replace(sp, maps=system.output_maps(qv[idx]))
     pointwise, seed, seed_u = _pointwise_seed(sp, idx, x_all, spacing)
     cur = cont
     for attempt in range(REFINE_ROUNDS + 1):
@@ -1062,32 +1015,17 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == REFINE_ROUNDS:
             break
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
-    values, obj = np.full((n, len(system.outputs)), np.nan), np.full(n, np.nan)
-    active = list(rd.notes)
-    pts = np.flatnonzero([s in SOLVED_STATUSES for s in rd.status])
-    factor = 1.0
-    if pts.size:
-        rd.u[pts], y, t = _contract(system, qv[pts], rd.u[pts], sp.limits, sp.objective, sp.held, per_point=False)
-        factor = float(np.min(t))
-        values[pts] = _certify(system, qv[pts], rd.u[pts], sp.limits, sp.held_ref, sp.held, y)
-        obj[pts] = _objective_value(system, values[pts], sp.objective, sp.output, sp.reference, sp.outputs)
-        # binding as the LP left it (the contraction moves every point off its limits by < 1e-5)
-        for i, bind in zip(pts, _binding(system, sp.limits, values[pts] / t[:, None])):
-            active[i] = bind + tuple(a for a in active[i] if not (a.endswith("@between") and a[:-8] in bind))
-        if factor < 1.0:  # the dense check of the schedule as returned
-            chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
+    res = _finish(sp, rd.status, rd.u, rd.prices, list(rd.notes), tally, t0, per_point=False)
+    if res.contracted_by < 1.0:  # the dense check of the schedule as returned
+        chk = _check(system, qv, x_all, res.commands, sp.limits, cur.q_margin, rd.status)
     shortfall = None if sp.objective == "min-effort" else rd.shortfall if rd.shortfall is not None else 0.0
-    return SystemLPResult(q=qv, status=tuple(rd.status), inputs=system.inputs, outputs=system.outputs,
-                          limits=tuple(lim.output for lim in sp.limits), commands=rd.u, values=values, objective=obj,
-                          prices=rd.prices, active=tuple(active), solver_status=tally.solver_status,
-                          iterations=tally.iterations, solve_time=time.perf_counter() - t0,
-                          between_max_violation=chk.max_violation,
-                          between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
-                                         if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0
-                                         else (), "refined": cur is not cont},
-                          pointwise_objective=pointwise if cont.coupled else None,
-                          continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
-                          contracted_by=factor)
+    return dataclasses.replace(
+        res, between_max_violation=chk.max_violation, pointwise_objective=pointwise if cont.coupled else None,
+        between_check={**chk.as_dict(), "samples": sample_count(cur, x_all[idx], pairs_of(idx), spacing)
+                       if cur.between else 0, "q_samples": tuple(cur.q_samples) if cur.q_margin > 0 else (),
+                       "refined": cur is not cont},
+        continuity_shortfall=shortfall, continuity_shortfall_index=rd.shortfall_index,
+        solve_time=time.perf_counter() - t0)
 
 
 def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: float
@@ -1102,8 +1040,7 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
                                np.ones((idx.size, 2 * L), dtype=bool))
         u, status = rd.u[idx], rd.status
     else:
-        res = _pointwise(sp.system, sp.q[idx], sp.limits, sp.objective, sp.output, sp.reference, sp.held,
-                         None if sp.target is None else sp.target[idx], sp.margin, sp.backend, True, 0.0)
+        res = _pointwise(dataclasses.replace(sp, q=sp.q[idx], target=_at(sp.target, idx)), True, 0.0)
         u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
         for j, i in enumerate(idx):
             status[i] = res.status[j]

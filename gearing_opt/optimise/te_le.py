@@ -8,8 +8,9 @@ te/le problem to its two-surface system (:mod:`gearing_opt.system.shorthand`) an
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from ..options import SYSTEM_LP_OBJECTIVE_OF as OBJECTIVE_MAP
 from ..options import Status
 from ..system.shorthand import SHORTHAND_OUTPUTS
 from .certify import CertificationError
-from .continuity import BetweenCheck
+from .continuity import continuity_summary
 from .lp import Backend, LPSolverError
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult
@@ -28,7 +29,7 @@ if TYPE_CHECKING:
 T = TypeVar("T")
 
 __all__ = ["OBJECTIVE_MAP", "with_other_backend", "section_continuity", "te_le_names", "limit_name", "summary_status", "between_check",
-           "solver_status_word", "scatter"]
+           "solver_status_word", "scatter", "te_le_summary"]
 
 #: output of the two-surface system -> the te/le limit name (the inverse of SHORTHAND_OUTPUTS)
 _LIMIT_OF = {v: k for k, v in SHORTHAND_OUTPUTS.items()}
@@ -64,14 +65,16 @@ def te_le_names(names: Sequence[str]) -> list[str]:
     return first + [a for a in out if a == "target_lift"] + [a for a in out if a not in first and a != "target_lift"]
 
 
-def between_check(res: SystemLPResult | None) -> BetweenCheck | None:
-    """The system's dense check as the te/le summary reads it (lambda = the schedule variable, te/le names)."""
+def between_check(res: SystemLPResult | None, scenarios: bool = False) -> dict[str, Any] | None:
+    """The system's dense check as the te/le summary reads it (``max_violation``; ``lambda``, the schedule
+    variable; ``limit``, the te/le name, of a stacked system's output without its scenario prefix when
+    ``scenarios``; ``points``)."""
     if res is None or res.between_check is None or res.between_max_violation is None:
         return None
     c = res.between_check
-    x, limit, points = c.get("x"), str(c.get("limit") or ""), c.get("points")
-    return BetweenCheck(max_violation=float(res.between_max_violation), lam=None if x is None else float(x),  # type: ignore[arg-type]
-                        limit=_LIMIT_OF.get(limit, limit), points=int(points))  # type: ignore[call-overload]
+    x, limit = c.get("x"), str(c.get("limit") or "")
+    return {"max_violation": float(res.between_max_violation), "lambda": None if x is None else float(x),  # type: ignore[arg-type]
+            "limit": limit_name(limit.partition(":")[2] if scenarios else limit), "points": int(c["points"])}  # type: ignore[call-overload]
 
 
 def solver_status_word(res: SystemLPResult | None) -> str:
@@ -93,6 +96,22 @@ def summary_status(point_status: list[str], lp_status: str) -> str:
     if failed:
         return "partly-solver-failed"
     return lp_status
+
+
+def te_le_summary(problem: "Problem", lam: np.ndarray, idx: np.ndarray, res: SystemLPResult | None,
+                  status: list[str], reasons: list[str], backend: Backend, flutter: tuple[float, str],
+                  cost: dict[str, Any] | None, prices: dict[str, np.ndarray], scenarios: bool = False
+                  ) -> tuple[dict[str, Any], str]:
+    """(the summary keys of the solver, prices and continuity; the summary's solver status) of a te/le schedule
+    solved at the points ``idx`` (shared by the convex and robust paths; ``scenarios``: a stacked system's)."""
+    chk = between_check(res, scenarios)
+    sf_i = None if res is None else res.continuity_shortfall_index
+    shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
+    extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
+             "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
+             **continuity_summary(problem, lam, status, flutter[0], flutter[1], chk, cost, reasons, shortfall)}
+    lp_status = "solver-failed" if reasons else solver_status_word(res)
+    return extra, summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved"
 
 
 def limit_name(output: str) -> str:
