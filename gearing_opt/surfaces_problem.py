@@ -204,7 +204,7 @@ def _refuse(data: Mapping[str, Any], file: str, col: S.Collector) -> dict[str, A
                 found.append(table_error(file, table, key, f"'{key}' belongs to the te/le shorthand and cannot be "
                                          "mixed with [[surface]] tables: give it in the surface's own [[surface]] "
                                          "table" if shorthand else f"{what} is not available for [[surface]] "
-                                         "problems yet (issue 10); the te/le shorthand has it"))
+                                         "problems; the te/le shorthand has it"))
                 if table:
                     out[table] = {k: v for k, v in out[table].items() if k != key}
     if found:

@@ -388,7 +388,7 @@ def test_keys_not_available_yet_are_refused(table: str, key: str) -> None:
     else:
         d[key] = {"gearing": [0.0]}
     msg = _error(d)
-    assert key in msg and "not available for [[surface]] problems yet" in msg
+    assert key in msg and "not available for [[surface]] problems; the te/le shorthand has it" in msg
 
 
 def test_missing_derivatives_are_named() -> None:
