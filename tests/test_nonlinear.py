@@ -100,6 +100,8 @@ def _brute_max_lift(problem, lam: float, n: int = 161) -> float:
             jac[:, :, k] = ((np.stack(residual(m, lam, xk, (bc, gc))) - r0) / 1e-7).T
         dx = np.linalg.solve(jac, -r0.T[..., None])[..., 0]
         x = [x[k] + dx[:, k] for k in range(3)]
+        if np.max(np.abs(dx)) < 1e-13:  # converged (quadratically) at every grid point
+            break
     resp = response_from_state(m, np.full(bc.shape, lam), *x, bc, gc)
     ok = np.array([not v for v in check_limits(problem, resp)])
     lifts = np.where(ok, resp.lift, -np.inf)
