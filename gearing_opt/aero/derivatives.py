@@ -14,7 +14,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-__all__ = ["Derivatives", "AERO_FIELDS", "HINGE_FIELDS", "DERIVATIVE_FIELDS"]
+__all__ = ["Derivatives", "AERO_FIELDS", "HINGE_FIELDS", "DERIVATIVE_FIELDS", "from_slopes"]
 
 AERO_FIELDS: tuple[str, ...] = ("cl_alpha", "cl_beta", "cm_beta", "cl_gamma", "cm_gamma", "cm_alpha")
 HINGE_FIELDS: tuple[str, ...] = (
@@ -98,3 +98,10 @@ class Derivatives:
     def as_dict(self) -> dict[str, float | str]:
         """Plain dictionary (for JSON output)."""
         return dataclasses.asdict(self)
+
+
+def from_slopes(slopes: dict[str, dict[str, float]], source: str, hinge_source: str) -> Derivatives:
+    """The set with ``slopes[angle][coefficient]`` as field ``coefficient_angle`` (``slopes["beta"]["ch_te"]`` is
+    ``ch_te_beta``); fields without a slope keep their defaults."""
+    values = {n: slopes[a][c] for n in DERIVATIVE_FIELDS for c, a in [n.rsplit("_", 1)] if c in slopes[a]}
+    return Derivatives(**values, source=source, hinge_source=hinge_source)  # type: ignore[arg-type]

@@ -20,9 +20,9 @@ from types import ModuleType
 
 import numpy as np
 
-from gearing_opt.aero.derivatives import Derivatives
+from gearing_opt.aero.derivatives import Derivatives, from_slopes
 from gearing_opt.aero.naca import section_nodes
-from gearing_opt.aero.panel import deflect_nodes
+from gearing_opt.aero.panel import central_slopes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
 from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel, TrailingEdge
 
@@ -102,27 +102,10 @@ def neuralfoil_derivatives(
         raise ValueError(f"step_deg must be in (0, 5], got {step_deg!r}")
     nodes = section_nodes(airfoil, points, trailing_edge, le_hinge=e_l, te_hinge=1.0 - e_t)
     nf = _import_neuralfoil()
-    step = math.radians(step_deg)
 
-    def run(x: np.ndarray, y: np.ndarray, alpha_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        out = nf.get_aero_from_coordinates(
-            selig_coordinates(x, y), alpha=alpha_deg, Re=float(reynolds), model_size=model_size
-        )
-        return np.atleast_1d(out["CL"]).astype(float), np.atleast_1d(out["CM"]).astype(float)
+    def run(x: np.ndarray, y: np.ndarray, signs: tuple[float, ...]) -> dict[str, np.ndarray]:
+        out = nf.get_aero_from_coordinates(selig_coordinates(x, y), alpha=np.array([s * step_deg for s in signs]),
+                                           Re=float(reynolds), model_size=model_size)
+        return {"cl": np.atleast_1d(out["CL"]).astype(float), "cm": np.atleast_1d(out["CM"]).astype(float)}
 
-    cl_a, cm_a = run(nodes.x, nodes.y, np.array([-step_deg, step_deg]))
-    slopes = {"alpha": ((cl_a[1] - cl_a[0]) / (2 * step), (cm_a[1] - cm_a[0]) / (2 * step))}
-    for name, surface in (("beta", "te"), ("gamma", "le")):
-        cl_p, cm_p = run(*deflect_nodes(nodes, surface, step, deflection_model), np.array([0.0]))
-        cl_m, cm_m = run(*deflect_nodes(nodes, surface, -step, deflection_model), np.array([0.0]))
-        slopes[name] = ((cl_p[0] - cl_m[0]) / (2 * step), (cm_p[0] - cm_m[0]) / (2 * step))
-    return Derivatives(
-        cl_alpha=slopes["alpha"][0],
-        cm_alpha=slopes["alpha"][1],
-        cl_beta=slopes["beta"][0],
-        cm_beta=slopes["beta"][1],
-        cl_gamma=slopes["gamma"][0],
-        cm_gamma=slopes["gamma"][1],
-        source="neuralfoil",
-        hinge_source="none",
-    )
+    return from_slopes(central_slopes(nodes, math.radians(step_deg), deflection_model, run), "neuralfoil", "none")

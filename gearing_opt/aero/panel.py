@@ -43,10 +43,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
-from gearing_opt.aero.derivatives import DERIVATIVE_FIELDS, Derivatives
+from gearing_opt.aero.derivatives import DERIVATIVE_FIELDS, Derivatives, from_slopes
 from gearing_opt.aero.naca import Naca4, SectionNodes, section_nodes
 from gearing_opt.aero.thin_airfoil import check_chord_fraction
 from gearing_opt.options import DEFLECTION_MODELS, DeflectionModel, TrailingEdge
@@ -57,6 +58,7 @@ __all__ = [
     "section_loads",
     "deflect_nodes",
     "panel_derivatives",
+    "central_slopes",
     "richardson_extrapolate",
     "DEFLECTION_MODELS",
 ]
@@ -311,32 +313,30 @@ def panel_derivatives(
     masks = _surface_masks(nodes)
     fractions = {"te": e_t, "le": e_l}
 
-    def loads(sol: PanelSolution, alpha: float) -> dict[str, float]:
-        return section_loads(sol, alpha, nodes.hinge_points, masks, fractions)
+    def loads(x: np.ndarray, y: np.ndarray, signs: tuple[float, ...]) -> dict[str, list[float]]:
+        sol = solve_panels(x, y)
+        rows = [section_loads(sol, sign * step, nodes.hinge_points, masks, fractions) for sign in signs]
+        return {k: [r[k] for r in rows] for k in rows[0]}
 
-    base = solve_panels(nodes.x, nodes.y)
-    d_alpha = {k: (loads(base, step)[k] - v) / (2 * step) for k, v in loads(base, -step).items()}
-    diffs = {"alpha": d_alpha}
+    return from_slopes(central_slopes(nodes, step, deflection_model, loads), "panel", "panel")
+
+
+def central_slopes(nodes: SectionNodes, step: float, model: DeflectionModel,
+                   evaluate: Callable[[np.ndarray, np.ndarray, tuple[float, ...]], dict[str, Sequence[float]]]
+                   ) -> dict[str, dict[str, float]]:
+    """Central differences ``slopes[angle][coefficient]`` [1/rad] about the undeflected section at zero incidence.
+
+    ``evaluate(x, y, signs)`` gives each coefficient of the section with nodes ``(x, y)`` at the incidences
+    ``sign * step`` (one value per sign); ``beta`` and ``gamma`` deflect the TE and LE surface by ``+/-step``
+    [rad] (:func:`deflect_nodes`, ``model``), ``alpha`` turns the free stream.
+    """
+    both = evaluate(nodes.x, nodes.y, (-1.0, 1.0))
+    slopes = {"alpha": {k: (v[1] - v[0]) / (2 * step) for k, v in both.items()}}
     for name, surface in (("beta", "te"), ("gamma", "le")):
-        plus = loads(solve_panels(*deflect_nodes(nodes, surface, step, deflection_model)), 0.0)
-        minus = loads(solve_panels(*deflect_nodes(nodes, surface, -step, deflection_model)), 0.0)
-        diffs[name] = {k: (plus[k] - minus[k]) / (2 * step) for k in plus}
-    return Derivatives(
-        cl_alpha=diffs["alpha"]["cl"],
-        cl_beta=diffs["beta"]["cl"],
-        cm_beta=diffs["beta"]["cm"],
-        cl_gamma=diffs["gamma"]["cl"],
-        cm_gamma=diffs["gamma"]["cm"],
-        cm_alpha=diffs["alpha"]["cm"],
-        ch_te_alpha=diffs["alpha"]["ch_te"],
-        ch_te_beta=diffs["beta"]["ch_te"],
-        ch_te_gamma=diffs["gamma"]["ch_te"],
-        ch_le_alpha=diffs["alpha"]["ch_le"],
-        ch_le_beta=diffs["beta"]["ch_le"],
-        ch_le_gamma=diffs["gamma"]["ch_le"],
-        source="panel",
-        hinge_source="panel",
-    )
+        plus = evaluate(*deflect_nodes(nodes, surface, step, model), (0.0,))
+        minus = evaluate(*deflect_nodes(nodes, surface, -step, model), (0.0,))
+        slopes[name] = {k: (plus[k][0] - minus[k][0]) / (2 * step) for k in plus}
+    return slopes
 
 
 def richardson_extrapolate(coarse: Derivatives, fine: Derivatives, ratio: float = 2.0) -> Derivatives:
