@@ -62,7 +62,7 @@ import math
 from gearing_opt.aero.derivatives import Derivatives
 from gearing_opt.options import SURFACE_EDGES as EDGES
 
-__all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_angles", "hinge_slope", "MIN_CHORD_FRACTION",
+__all__ = ["thin_airfoil_derivatives", "check_chord_fraction", "hinge_slope", "MIN_CHORD_FRACTION",
            "MAX_CHORD_FRACTION", "EDGES"]
 
 #: the smallest surface chord fraction [-]: below 1 % a surface is no control surface, and the Glauert
@@ -102,26 +102,6 @@ def check_chord_fraction(name: str, value: float) -> float:
     if not (MIN_CHORD_FRACTION <= v < MAX_CHORD_FRACTION) or math.isnan(v):
         raise ValueError(f"{name} must be in {allowed}, got {value!r}")
     return v
-
-
-def hinge_angles(le_chord_fraction: float, te_chord_fraction: float) -> tuple[float, float]:
-    """Glauert angles of the two hinges.
-
-    Parameters
-    ----------
-    le_chord_fraction : float
-        LE surface chord over airfoil chord [-].
-    te_chord_fraction : float
-        TE surface chord over airfoil chord [-].
-
-    Returns
-    -------
-    th_l, th_t : float
-        ``arccos(1 - 2 E_l)`` and ``arccos(2 E_t - 1)`` [rad].
-    """
-    e_l = check_chord_fraction("le_chord_fraction", le_chord_fraction)
-    e_t = check_chord_fraction("te_chord_fraction", te_chord_fraction)
-    return math.acos(1.0 - 2.0 * e_l), math.acos(2.0 * e_t - 1.0)
 
 
 def _log_kernel(th: float, th_s: float) -> float:
@@ -176,16 +156,14 @@ def thin_airfoil_derivatives(le_chord_fraction: float, te_chord_fraction: float)
     ----------
     Platanitis & Strganac, Eqs. (2a), (2b); Glauert (1926); Anderson, Sec. 4.8.
     """
-    th_l, th_t = hinge_angles(le_chord_fraction, te_chord_fraction)
-    e_l, e_t = float(le_chord_fraction), float(te_chord_fraction)
+    e_l = check_chord_fraction("le_chord_fraction", le_chord_fraction)
+    e_t = check_chord_fraction("te_chord_fraction", te_chord_fraction)
+    th_l, th_t = math.acos(1.0 - 2.0 * e_l), math.acos(2.0 * e_t - 1.0)
     ct, st = math.cos(th_t), math.sin(th_t)
     cl_, sl = math.cos(th_l), math.sin(th_l)
-
-    j_te = 0.5 * ((math.pi - th_t) * (2.0 * ct - 1.0) + st * (2.0 - ct))
-    j_le = 0.5 * (th_l * (1.0 - 2.0 * cl_) + sl * (2.0 - cl_))
-    a0_beta = (math.pi - th_t) / math.pi
-    a0_gamma = -th_l / math.pi
-
+    hinge = {f"ch_{s}_{angle}": _hinge_slope(edge, th_s, e_s, b_edge, th_b)
+             for s, edge, th_s, e_s in (("te", "trailing", th_t, e_t), ("le", "leading", th_l, e_l))
+             for angle, b_edge, th_b in (("alpha", None, 0.0), ("beta", "trailing", th_t), ("gamma", "leading", th_l))}
     return Derivatives(
         cl_alpha=2.0 * math.pi,
         cl_beta=2.0 * (math.pi - th_t) + 2.0 * st,
@@ -193,15 +171,24 @@ def thin_airfoil_derivatives(le_chord_fraction: float, te_chord_fraction: float)
         cl_gamma=-2.0 * (th_l - sl),
         cm_gamma=0.5 * sl * (cl_ - 1.0),
         cm_alpha=0.0,
-        ch_te_alpha=-j_te / e_t**2,
-        ch_te_beta=-(a0_beta * j_te + _k_te(th_t, th_t)) / e_t**2,
-        ch_te_gamma=-(a0_gamma * j_te + _k_te(th_t, th_l)) / e_t**2,
-        ch_le_alpha=-j_le / e_l**2,
-        ch_le_beta=-(a0_beta * j_le + _k_le(th_l, th_t)) / e_l**2,
-        ch_le_gamma=-(a0_gamma * j_le + _k_le(th_l, th_l)) / e_l**2,
+        **hinge,
         source="thin-airfoil",
         hinge_source="thin-airfoil",
     )
+
+
+def _hinge_slope(a_edge: str, th_a: float, a_cf: float, b_edge: str | None, th_b: float) -> float:
+    """``C_h_ab = -[A0_b J_a + K_a(th_b)] / a_cf^2`` for hinge angles [rad]; ``b_edge=None`` is pitch (A0 = 1, no K)."""
+    ca, sa = math.cos(th_a), math.sin(th_a)
+    if a_edge == "trailing":
+        j_a = 0.5 * ((math.pi - th_a) * (2.0 * ca - 1.0) + sa * (2.0 - ca))
+    else:
+        j_a = 0.5 * (th_a * (1.0 - 2.0 * ca) + sa * (2.0 - ca))
+    if b_edge is None:
+        return -j_a / a_cf**2
+    a0_b = (math.pi - th_b) / math.pi if b_edge == "trailing" else -th_b / math.pi
+    k_a = _k_te(th_a, th_b) if a_edge == "trailing" else _k_le(th_a, th_b)
+    return -(a0_b * j_a + k_a) / a_cf**2
 
 
 def _edge_hinge_angle(what: str, edge: str, chord_fraction: float) -> float:
@@ -251,13 +238,4 @@ def hinge_slope(a_edge: str, a_cf: float, b_edge: str, b_cf: float) -> float:
     ValueError   an unknown edge or a chord fraction outside [0.01, 1)
     """
     th_a = _edge_hinge_angle("a", a_edge, a_cf)
-    th_b = _edge_hinge_angle("b", b_edge, b_cf)
-    a0_b = (math.pi - th_b) / math.pi if b_edge == "trailing" else -th_b / math.pi
-    ca, sa = math.cos(th_a), math.sin(th_a)
-    if a_edge == "trailing":
-        j_a = 0.5 * ((math.pi - th_a) * (2.0 * ca - 1.0) + sa * (2.0 - ca))
-        k_a = _k_te(th_a, th_b)
-    else:
-        j_a = 0.5 * (th_a * (1.0 - 2.0 * ca) + sa * (2.0 - ca))
-        k_a = _k_le(th_a, th_b)
-    return -(a0_b * j_a + k_a) / float(a_cf) ** 2
+    return _hinge_slope(a_edge, th_a, float(a_cf), b_edge, _edge_hinge_angle("b", b_edge, b_cf))
