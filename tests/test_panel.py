@@ -23,6 +23,11 @@ from gearing_opt.aero.panel import (
 from gearing_opt.aero.provider import TABLE2_SETTING, derivatives
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
 
+
+def lift_kutta_joukowski(sol, alpha: float) -> float:
+    """``C_l = 2 Gamma / (V c)`` from the panel solution's circulation (a check on the pressure integral)."""
+    return 2.0 * (math.cos(alpha) * sol.circulation_x + math.sin(alpha) * sol.circulation_y)
+
 # ---------------------------------------------------------------- Karman-Trefftz reference
 
 
@@ -108,7 +113,7 @@ def test_panel_matches_karman_trefftz(kt):
     for n in (400, 800):
         sol = solve_panels(*kt.nodes(n))
         loads[n] = section_loads(sol, alpha)
-        assert sol.lift_kutta_joukowski(alpha) == pytest.approx(cl_ex, rel=5e-3)
+        assert lift_kutta_joukowski(sol, alpha) == pytest.approx(cl_ex, rel=5e-3)
     assert loads[800]["cl"] == pytest.approx(cl_ex, rel=5e-3)
     assert abs(loads[800]["cl"] - cl_ex) < abs(loads[400]["cl"] - cl_ex)
     assert abs(loads[800]["cm"] - cm_ex) < abs(loads[400]["cm"] - cm_ex)
@@ -165,7 +170,7 @@ def test_pressure_lift_consistent_with_circulation():
     for n in (200, 400):
         nodes = section_nodes("naca2412", n)
         sol = solve_panels(nodes.x, nodes.y)
-        cl_kj = sol.lift_kutta_joukowski(alpha)
+        cl_kj = lift_kutta_joukowski(sol, alpha)
         gaps.append(abs(section_loads(sol, alpha)["cl"] / cl_kj - 1.0))
     assert gaps[0] < 0.01 and gaps[1] < gaps[0]
 

@@ -66,14 +66,10 @@ def cache_key(inputs: Mapping[str, Any]) -> str:
 
 
 def _encode(d: Derivatives) -> dict[str, Any]:
-    out: dict[str, Any] = {n: (None if math.isnan(getattr(d, n)) else getattr(d, n)) for n in DERIVATIVE_FIELDS}
-    out["source"], out["hinge_source"] = d.source, d.hinge_source
-    return out
+    return {n: (None if v != v else v) for n, v in d.as_dict().items()}  # NaN (v != v) as null
 
 
 def _decode(obj: Any) -> Derivatives:
-    if not isinstance(obj, dict):
-        raise ValueError("not a table")
     values: dict[str, Any] = {n: (math.nan if obj[n] is None else float(obj[n])) for n in DERIVATIVE_FIELDS}
     return Derivatives(**values, source=str(obj["source"]), hinge_source=str(obj["hinge_source"]))
 
@@ -135,17 +131,11 @@ def clear_derivative_cache(*, memory_only: bool = False) -> int:
     _memory.clear()
     if memory_only:
         return 0
-    folder = cache_dir() / "derivatives"
     removed = 0
-    try:
-        entries = list(folder.iterdir())
-    except OSError:
-        return 0
-    for entry in entries:
-        if entry.suffix == ".json" and entry.is_file():
-            try:
-                entry.unlink()
-                removed += 1
-            except OSError:
-                pass
+    for entry in (cache_dir() / "derivatives").glob("*.json"):
+        try:
+            entry.unlink()
+            removed += 1
+        except OSError:  # a folder named *.json, or one another process removed first
+            pass
     return removed

@@ -153,15 +153,8 @@ class DerivativeCalibration:
 
     def as_frame(self) -> pd.DataFrame:
         """Table with columns ``derivative, estimate_per_rad, std_error_per_rad, r_squared, n_points``."""
-        return pd.DataFrame(
-            {
-                "derivative": [f.name for f in self.fits],
-                "estimate_per_rad": [f.estimate for f in self.fits],
-                "std_error_per_rad": [f.std_error for f in self.fits],
-                "r_squared": [f.r_squared for f in self.fits],
-                "n_points": [f.n_points for f in self.fits],
-            }
-        )
+        return _frame(self.fits, {"derivative": "name", "estimate_per_rad": "estimate",
+                                  "std_error_per_rad": "std_error", "r_squared": "r_squared", "n_points": "n_points"})
 
 
 @dataclass(frozen=True)
@@ -199,16 +192,14 @@ class StiffnessCalibration:
 
     def as_frame(self) -> pd.DataFrame:
         """Table with columns ``surface, stiffness_Nm_per_rad, std_error_Nm_per_rad, r_squared, n_points``."""
-        rows = (self.te, self.le)
-        return pd.DataFrame(
-            {
-                "surface": [r.surface for r in rows],
-                "stiffness_Nm_per_rad": [r.stiffness for r in rows],
-                "std_error_Nm_per_rad": [r.std_error for r in rows],
-                "r_squared": [r.r_squared for r in rows],
-                "n_points": [r.n_points for r in rows],
-            }
-        )
+        return _frame((self.te, self.le), {"surface": "surface", "stiffness_Nm_per_rad": "stiffness",
+                                           "std_error_Nm_per_rad": "std_error", "r_squared": "r_squared",
+                                           "n_points": "n_points"})
+
+
+def _frame(rows: tuple[object, ...], columns: dict[str, str]) -> pd.DataFrame:
+    """One row per fit, ``columns`` mapping each column to the fit's attribute."""
+    return pd.DataFrame({c: [getattr(r, a) for r in rows] for c, a in columns.items()})
 
 
 def _require(df: pd.DataFrame, columns: tuple[str, ...], what: str) -> None:

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..options import TRAILING_EDGES, TrailingEdge
 
-__all__ = ["Naca4", "parse_naca4", "cosine_stations", "SectionNodes", "section_nodes", "MIN_PANELS", "MAX_PANELS"]
+__all__ = ["Naca4", "parse_naca4", "check_panels", "cosine_stations", "SectionNodes", "section_nodes", "MIN_PANELS", "MAX_PANELS"]
 
 MIN_PANELS = 20
 #: Upper bound applied by ``go.derivatives`` and the problem file's ``[aero] panels`` (dense N x N
@@ -61,11 +61,6 @@ class Naca4:
             raise ValueError(f"camber_position must be in (0, 1), got {self.camber_position!r}")
         if not (0.0 < self.thickness <= 0.4):
             raise ValueError(f"thickness must be in (0, 0.4], got {self.thickness!r}")
-
-    @property
-    def symmetric(self) -> bool:
-        """True for a section without camber."""
-        return self.max_camber == 0.0
 
     def half_thickness(self, x: np.ndarray, trailing_edge: TrailingEdge = "closed") -> np.ndarray:
         """Half thickness ``y_t`` at stations ``x`` [chords]."""
@@ -108,6 +103,15 @@ def parse_naca4(airfoil: str | Naca4) -> Naca4:
     if m > 0 and p == 0:
         raise ValueError(f"unknown airfoil {airfoil!r}: a cambered section needs a camber position digit 1-9")
     return Naca4(m / 100.0, p / 10.0, t / 100.0)
+
+
+def check_panels(panels: object, maximum: int | None = None) -> int:
+    """``panels`` as an int if it is an even integer >= MIN_PANELS (and <= ``maximum``), else ValueError."""
+    ok = isinstance(panels, (int, np.integer)) and not isinstance(panels, bool)
+    if not ok or panels < MIN_PANELS or panels % 2 or (maximum is not None and panels > maximum):  # type: ignore
+        bound = f" and <= {maximum}" if maximum is not None else ""
+        raise ValueError(f"panels must be an even integer >= {MIN_PANELS}{bound}, got {panels!r}")
+    return int(panels)  # type: ignore[call-overload]
 
 
 def cosine_stations(n_intervals: int, breaks: tuple[float, ...] = ()) -> np.ndarray:
@@ -195,10 +199,7 @@ def section_nodes(
     section = parse_naca4(airfoil)
     if trailing_edge not in TRAILING_EDGES:
         raise ValueError(f"trailing_edge must be one of {TRAILING_EDGES}, got {trailing_edge!r}")
-    if isinstance(panels, bool) or not isinstance(panels, (int, np.integer)):
-        raise ValueError(f"panels must be an even integer >= {MIN_PANELS}, got {panels!r}")
-    if panels < MIN_PANELS or panels % 2:
-        raise ValueError(f"panels must be an even integer >= {MIN_PANELS}, got {panels!r}")
+    check_panels(panels)
     breaks = tuple(h for h in (le_hinge, te_hinge) if h is not None)
     xs = cosine_stations(panels // 2, breaks)
     yt = section.half_thickness(xs, trailing_edge)

@@ -92,10 +92,6 @@ class PanelSolution:
         """Tangential speed over free-stream speed at incidence ``alpha`` [rad]."""
         return math.cos(alpha) * self.vt_x + math.sin(alpha) * self.vt_y
 
-    def lift_kutta_joukowski(self, alpha: float) -> float:
-        """``C_l = 2 Gamma / (V c)`` from the circulation (check on the pressure integral)."""
-        return 2.0 * (math.cos(alpha) * self.circulation_x + math.sin(alpha) * self.circulation_y)
-
 
 def _influence(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Source influence matrices ``A`` (normal) and ``B`` (tangential), panel angles and lengths.

@@ -56,9 +56,8 @@ def paper_derivatives(column: str) -> Derivatives:
     if key is None:
         raise ValueError(f"paper derivative column must be one of {PAPER_SOURCES}, got {column!r}")
     table = _table2()
-    v = {name: table[name][key] for name in TABLE2_DERIVATIVES}
-    return Derivatives(cl_alpha=v["cl_alpha"], cl_beta=v["cl_beta"], cm_beta=v["cm_beta"],
-                       cl_gamma=v["cl_gamma"], cm_gamma=v["cm_gamma"], cm_alpha=0.0, source=column)
+    return Derivatives(**{name: table[name][key] for name in TABLE2_DERIVATIVES}, cm_alpha=0.0,  # type: ignore[arg-type]
+                       source=column)
 
 
 def paper_standard_errors() -> StandardErrors:

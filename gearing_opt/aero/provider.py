@@ -21,13 +21,11 @@ ignores it. ``DEFAULT_TRAILING_EDGE`` holds that rule.
 
 from __future__ import annotations
 
-from typing import TypeGuard
-
-import numpy as np
+import functools
 
 from gearing_opt.aero.cache import cached_derivatives
 from gearing_opt.aero.derivatives import HINGE_FIELDS, Derivatives
-from gearing_opt.aero.naca import MAX_PANELS, MIN_PANELS, parse_naca4
+from gearing_opt.aero.naca import MAX_PANELS, check_panels, parse_naca4
 from gearing_opt.aero.panel import panel_derivatives
 from gearing_opt.aero.thin_airfoil import check_chord_fraction, thin_airfoil_derivatives
 from gearing_opt.options import AERO_HINGE_SOURCES as HINGE_SOURCES
@@ -40,22 +38,9 @@ __all__ = ["derivatives", "METHODS", "HINGE_SOURCES", "TABLE2_SETTING", "DEFAULT
 
 
 
-def is_method(value: str) -> TypeGuard[Method]:
-    """True when ``value`` names one of :data:`METHODS` (narrows ``str`` to :data:`Method`)."""
-    return value in METHODS
-
-
 #: ``trailing_edge=None`` resolves to this per method (thin-airfoil has no thickness; the entry is
 #: only what a panel hinge set computed for it uses).
 DEFAULT_TRAILING_EDGE: dict[str, TrailingEdge] = {"panel": "closed", "neuralfoil": "open", "thin-airfoil": "closed"}
-
-
-def check_panels(panels: object) -> int:
-    """``panels`` as an int if it is an even integer in [MIN_PANELS, MAX_PANELS], else ValueError."""
-    ok = isinstance(panels, (int, np.integer)) and not isinstance(panels, bool)
-    if not ok or not (MIN_PANELS <= panels <= MAX_PANELS) or panels % 2:  # type: ignore[operator]
-        raise ValueError(f"panels must be an even integer >= {MIN_PANELS} and <= {MAX_PANELS}, got {panels!r}")
-    return int(panels)  # type: ignore[call-overload]
 
 
 TABLE2_SETTING: dict[str, object] = {
@@ -140,20 +125,20 @@ def derivatives(
         raise ValueError(f"deflection_model must be one of {DEFLECTION_MODELS}, got {deflection_model!r}")
     if trailing_edge is not None and trailing_edge not in TRAILING_EDGES:
         raise ValueError(f"trailing_edge must be one of {TRAILING_EDGES} or None, got {trailing_edge!r}")
-    panels = check_panels(panels)
+    panels = check_panels(panels, MAX_PANELS)
     parse_naca4(airfoil)  # a bad code is an error whatever the method
     check_chord_fraction("le_chord_fraction", le_chord_fraction)
     check_chord_fraction("te_chord_fraction", te_chord_fraction)
 
+    compute = functools.partial(_compute, airfoil, le_chord_fraction, te_chord_fraction, method, panels,
+                                deflection_model, trailing_edge, reynolds, hinge_source)
     if method == "thin-airfoil" and hinge_source in ("thin-airfoil", "none"):
-        return _compute(airfoil, le_chord_fraction, te_chord_fraction, method, panels, deflection_model,
-                        trailing_edge, reynolds, hinge_source)
+        return compute()
     inputs = {"airfoil": airfoil.lower(), "le_chord_fraction": float(le_chord_fraction),
               "te_chord_fraction": float(te_chord_fraction), "method": method, "panels": panels,
               "deflection_model": deflection_model, "trailing_edge": trailing_edge,
               "reynolds": float(reynolds) if method == "neuralfoil" else None, "hinge_source": hinge_source}
-    return cached_derivatives(inputs, lambda: _compute(airfoil, le_chord_fraction, te_chord_fraction, method, panels,
-                                                       deflection_model, trailing_edge, reynolds, hinge_source))
+    return cached_derivatives(inputs, compute)
 
 
 def _compute(airfoil: str, le_chord_fraction: float, te_chord_fraction: float, method: Method, panels: int,

@@ -71,18 +71,14 @@ def source_derivatives(source: str, aero: "AeroSpec", section: "Section", hinge_
     ``hinge_source`` (default: the problem's, :func:`hinge_source_of`) where the source has none. No
     overrides applied."""
     hs = hinge_source or hinge_source_of(aero)
-    if source in PAPER_SOURCES:
-        return paper_derivatives(source).with_hinge(_hinge_set(aero, section, hs), hs)
-    if source == "table":
-        # every lift/moment value comes from the [aero] keys (checked at load); hinge ones may too
-        base = Derivatives(cl_alpha=0.0, cl_beta=0.0, cm_beta=0.0, cl_gamma=0.0, cm_gamma=0.0, source="table")
+    if source in PAPER_SOURCES or source == "table":
+        # a table's lift/moment values all come from the [aero] keys (checked at load); hinge ones may too
+        base = paper_derivatives(source) if source != "table" else Derivatives(0.0, 0.0, 0.0, 0.0, 0.0, source="table")
         return base.with_hinge(_hinge_set(aero, section, hs), hs)
-    from .provider import METHODS, derivatives, is_method
+    from .provider import derivatives
 
-    if not is_method(source):
-        raise ValueError(f"method must be one of {METHODS}, got {source!r}")
     d = derivatives(airfoil=aero.airfoil, le_chord_fraction=section.le_chord_fraction,
-                    te_chord_fraction=section.te_chord_fraction, method=source, panels=aero.panels,
+                    te_chord_fraction=section.te_chord_fraction, method=source, panels=aero.panels,  # type: ignore[arg-type]
                     deflection_model=aero.deflection_model, trailing_edge=aero.trailing_edge,
                     reynolds=aero.reynolds)
     if not d.has_hinge:

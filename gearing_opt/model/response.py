@@ -80,8 +80,7 @@ def response_from_model(m: SectionModel, lam: ArrayLike, beta_cmd: ArrayLike, ga
     """:class:`StaticResponse` of a :class:`SectionModel` (linear lift model)."""
     lam, bc, gc = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (lam, beta_cmd, gamma_cmd)))
     x = solve_response(m, lam, bc, gc)
-    alpha, beta, gamma = x[..., 0], x[..., 1], x[..., 2]
-    return response_from_state(m, lam, alpha, beta, gamma, bc, gc)
+    return response_from_state(m, lam, x[..., 0], x[..., 1], x[..., 2], bc, gc)
 
 
 def response_from_state(m: SectionModel, lam: np.ndarray, alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray,
@@ -187,11 +186,9 @@ def linear_maps(m: SectionModel, lam: ArrayLike) -> LinearMaps:
     lam = np.atleast_1d(np.asarray(lam, dtype=float))
     a, b = system_matrices(m, lam)
     g = np.linalg.solve(a, b)  # (n, 3, 2): x = G u
-    ga, gb, gg = g[:, 0, :], g[:, 1, :], g[:, 2, :]
     # outputs are linear in x, so each is the same formula applied to the rows of G
-    lam2 = lam[:, None]
-    r = response_from_state(m, lam2, ga, gb, gg, np.zeros_like(ga), np.zeros_like(ga))
-    return LinearMaps(lam=lam, alpha=ga, beta=gb, gamma=gg, cl=r.cl, lift=r.lift,
+    r = response_from_state(m, lam[:, None], g[:, 0, :], g[:, 1, :], g[:, 2, :], 0.0 * g[:, 0, :], 0.0 * g[:, 0, :])
+    return LinearMaps(lam=lam, alpha=r.alpha, beta=r.beta, gamma=r.gamma, cl=r.cl, lift=r.lift,
                       te_hinge_moment=r.te_hinge_moment, le_hinge_moment=r.le_hinge_moment)
 
 
@@ -226,13 +223,9 @@ def control_derivatives(problem: "Problem", lam: ArrayLike, *, wrt: str = "actua
     ``wrt="actual"``: per unit actual deflection (pitch free, deflections held, e.g. by a stiff
     servo loop); ``wrt="command"``: per unit servo command, compliance included.
     """
-    lam = np.atleast_1d(np.asarray(lam, dtype=float))
-    if wrt == "command":
-        maps = linear_maps(SectionModel.from_problem(problem), lam)
-        return maps.cl[:, 0], maps.cl[:, 1]
-    if wrt != "actual":
+    if wrt not in ("actual", "command"):
         raise ValueError(f"wrt must be 'actual' or 'command', got {wrt!r}")
-    maps = linear_maps(SectionModel.from_problem(problem, rigid=True), lam)
+    maps = linear_maps(SectionModel.from_problem(problem, rigid=wrt == "actual"), lam)
     return maps.cl[:, 0], maps.cl[:, 1]
 
 
