@@ -147,15 +147,13 @@ def _grid_index(path: Path, values: np.ndarray, axes: list[np.ndarray], numbers:
     n = shape[0] * shape[1] * shape[2]
     idx = [np.searchsorted(ax, values[:, k]) for k, ax in enumerate(axes)]
     flat = np.ravel_multi_index(idx, shape)
-    _, first, counts = np.unique(flat, return_index=True, return_counts=True)
-    if np.any(counts > 1):
-        seen: dict[int, int] = {}
-        for i, key in enumerate(flat.tolist()):
-            if key in seen:
-                point = ", ".join(f"{c}={values[i, k]:g}" for k, c in enumerate(TABLE_COLUMNS[:3]))
-                raise TableError(f"{path}: line {numbers[i]} repeats the grid point {point} of line "
-                                 f"{numbers[seen[key]]}; each (alpha, beta, gamma) must appear exactly once")
-            seen[key] = i
+    seen: dict[int, int] = {}
+    for i, key in enumerate(flat.tolist()):
+        if key in seen:
+            point = ", ".join(f"{c}={values[i, k]:g}" for k, c in enumerate(TABLE_COLUMNS[:3]))
+            raise TableError(f"{path}: line {numbers[i]} repeats the grid point {point} of line "
+                             f"{numbers[seen[key]]}; each (alpha, beta, gamma) must appear exactly once")
+        seen[key] = i
     rows = values.shape[0]
     if rows != n:
         present = np.zeros(n, dtype=bool)
@@ -194,13 +192,10 @@ def read_table(path: str | Path) -> _Grid:
     values = _values(path, header, body, numbers)
     axes = _axes(path, values)
     flat, shape = _grid_index(path, values, axes, numbers)
-    n = shape[0] * shape[1] * shape[2]
-    cl = np.empty(n)
-    cm = np.empty(n)
-    cl[flat] = values[:, 3]
-    cm[flat] = values[:, 4]
+    cl_cm = np.empty((2, flat.size))  # a full grid: one row per grid point
+    cl_cm[:, flat] = values[:, 3:5].T
     return _Grid(axes_rad=(np.radians(axes[0]), np.radians(axes[1]), np.radians(axes[2])),
-                 cl=cl.reshape(shape), cm=cm.reshape(shape))
+                 cl=cl_cm[0].reshape(shape), cm=cl_cm[1].reshape(shape))
 
 
 @functools.lru_cache(maxsize=16)
@@ -253,12 +248,10 @@ class TableLift:
         object.__setattr__(self, "domain", np.array([[ax[0], ax[-1]] for ax in grid.axes_rad]))
 
     def _eval(self, f: Any, alpha: Any, beta: Any, gamma: Any, xp: Any) -> Any:
-        if xp is not None and xp is not np and getattr(xp, "__name__", "") == "casadi":
+        if getattr(xp, "__name__", "") == "casadi":
             return f(xp.vertcat(alpha, beta, gamma))
         a, b, g = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (alpha, beta, gamma)))
-        pts = np.stack([a.ravel(), b.ravel(), g.ravel()])
-        out = np.asarray(f(pts)).reshape(a.shape)
-        return out
+        return np.asarray(f(np.stack([a.ravel(), b.ravel(), g.ravel()]))).reshape(a.shape)
 
     def cl(self, alpha: Any, beta: Any, gamma: Any, xp: Any = np) -> Any:
         """Section lift coefficient [-] at angles [rad]."""
