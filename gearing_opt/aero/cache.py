@@ -40,9 +40,6 @@ _FORMAT = 1  # bump when the stored layout changes
 _memory: dict[str, Derivatives] = {}
 
 
-_VERSION: str = __version__
-
-
 def cache_enabled() -> bool:
     """False when ``GEARING_OPT_CACHE`` is ``0``, ``false``, ``no`` or ``off``."""
     return os.environ.get(CACHE_ENV, "1").strip().lower() not in ("0", "false", "no", "off")
@@ -60,7 +57,7 @@ def cache_dir() -> Path:
 
 def cache_key(inputs: Mapping[str, Any]) -> str:
     """SHA-256 of the inputs (JSON, sorted keys), the package version and the storage format."""
-    text = json.dumps({"inputs": dict(inputs), "version": _VERSION, "format": _FORMAT}, sort_keys=True,
+    text = json.dumps({"inputs": dict(inputs), "version": __version__, "format": _FORMAT}, sort_keys=True,
                       default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -90,7 +87,7 @@ def _write(path: Path, key: str, d: Derivatives, inputs: Mapping[str, Any]) -> N
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump({"key": key, "version": _VERSION, "inputs": dict(inputs), "derivatives": _encode(d)}, fh,
+                json.dump({"key": key, "version": __version__, "inputs": dict(inputs), "derivatives": _encode(d)}, fh,
                           default=repr)
             os.replace(tmp, path)
         except BaseException:

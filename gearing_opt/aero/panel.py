@@ -301,8 +301,6 @@ def panel_derivatives(
     """
     e_l = check_chord_fraction("le_chord_fraction", le_chord_fraction)
     e_t = check_chord_fraction("te_chord_fraction", te_chord_fraction)
-    if deflection_model not in DEFLECTION_MODELS:
-        raise ValueError(f"deflection_model must be one of {DEFLECTION_MODELS}, got {deflection_model!r}")
     if not (0.0 < step <= 0.1):
         raise ValueError(f"step must be in (0, 0.1] rad, got {step!r}")
     nodes = section_nodes(airfoil, panels, trailing_edge, le_hinge=e_l, te_hinge=1.0 - e_t)

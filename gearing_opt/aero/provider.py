@@ -145,30 +145,19 @@ def _compute(airfoil: str, le_chord_fraction: float, te_chord_fraction: float, m
              deflection_model: DeflectionModel, trailing_edge: TrailingEdge | None, reynolds: float,
              hinge_source: HingeSource) -> Derivatives:
     """The set :func:`derivatives` returns, computed (arguments checked there)."""
-    panel_kw = dict(
-        airfoil=airfoil,
-        le_chord_fraction=le_chord_fraction,
-        te_chord_fraction=te_chord_fraction,
-        panels=panels,
-        deflection_model=deflection_model,
-        trailing_edge=trailing_edge if trailing_edge is not None else DEFAULT_TRAILING_EDGE["panel"],
-    )
-    panel_set: Derivatives | None = None
+    def panel() -> Derivatives:
+        return panel_derivatives(airfoil, le_chord_fraction, te_chord_fraction, panels, deflection_model,
+                                 trailing_edge or DEFAULT_TRAILING_EDGE["panel"])
+
     if method == "thin-airfoil":
         result = thin_airfoil_derivatives(le_chord_fraction, te_chord_fraction)
     elif method == "panel":
-        panel_set = result = panel_derivatives(**panel_kw)  # type: ignore[arg-type]
+        result = panel()
     else:
         from gearing_opt.aero.neuralfoil_provider import neuralfoil_derivatives
 
-        result = neuralfoil_derivatives(
-            airfoil,
-            le_chord_fraction,
-            te_chord_fraction,
-            reynolds=reynolds,
-            deflection_model=deflection_model,
-            trailing_edge=trailing_edge if trailing_edge is not None else DEFAULT_TRAILING_EDGE["neuralfoil"],
-        )
+        result = neuralfoil_derivatives(airfoil, le_chord_fraction, te_chord_fraction, reynolds, deflection_model,
+                                        trailing_edge or DEFAULT_TRAILING_EDGE["neuralfoil"])
 
     if hinge_source == result.hinge_source:
         return result
@@ -176,5 +165,4 @@ def _compute(airfoil: str, le_chord_fraction: float, te_chord_fraction: float, m
         return result.replace(**{n: float("nan") for n in HINGE_FIELDS}, hinge_source="none")
     if hinge_source == "thin-airfoil":
         return result.with_hinge(thin_airfoil_derivatives(le_chord_fraction, te_chord_fraction))
-    hinge = panel_set if panel_set is not None else panel_derivatives(**panel_kw)  # type: ignore[arg-type]
-    return result.with_hinge(hinge)
+    return result.with_hinge(panel())  # method is not "panel": its own hinge source would have returned above

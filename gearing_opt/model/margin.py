@@ -173,13 +173,12 @@ def valid_range(lam: np.ndarray, status: Sequence[str]) -> dict[str, Any]:
     """
     lam = np.asarray(lam, dtype=float)
     ok = np.array([s not in EXCLUDED for s in status], dtype=bool)
+    def ends_by(s: str) -> str:
+        return "flutter-margin" if s == Status.EXCLUDED_FLUTTER else "divergence-margin"
+
     if not ok.any():
-        first = status[0] if len(status) else Status.EXCLUDED_DIVERGENCE
-        return {"lambda_low": None, "lambda_high": None,
-                "ends_by": "flutter-margin" if first == Status.EXCLUDED_FLUTTER else "divergence-margin"}
+        return {"lambda_low": None, "lambda_high": None, "ends_by": ends_by(status[0] if len(status) else "")}
     k = np.flatnonzero(ok)
-    hi = int(k[-1])
-    after = [s for s in status[hi + 1:] if s in EXCLUDED]
-    ends = "last-grid-point" if not after else ("flutter-margin" if after[0] == Status.EXCLUDED_FLUTTER
-                                                else "divergence-margin")
-    return {"lambda_low": float(lam[k[0]]), "lambda_high": float(lam[hi]), "ends_by": ends}
+    after = [s for s in status[k[-1] + 1:] if s in EXCLUDED]
+    return {"lambda_low": float(lam[k[0]]), "lambda_high": float(lam[k[-1]]),
+            "ends_by": ends_by(after[0]) if after else "last-grid-point"}
