@@ -104,4 +104,4 @@ def from_slopes(slopes: dict[str, dict[str, float]], source: str, hinge_source: 
     """The set with ``slopes[angle][coefficient]`` as field ``coefficient_angle`` (``slopes["beta"]["ch_te"]`` is
     ``ch_te_beta``); fields without a slope keep their defaults."""
     values = {n: slopes[a][c] for n in DERIVATIVE_FIELDS for c, a in [n.rsplit("_", 1)] if c in slopes[a]}
-    return Derivatives(**values, source=source, hinge_source=hinge_source)  # type: ignore[arg-type]
+    return Derivatives(**values, source=source, hinge_source=hinge_source)

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -316,7 +316,7 @@ def panel_derivatives(
 
 
 def central_slopes(nodes: SectionNodes, step: float, model: DeflectionModel,
-                   evaluate: Callable[[np.ndarray, np.ndarray, tuple[float, ...]], dict[str, Sequence[float]]]
+                   evaluate: Callable[[np.ndarray, np.ndarray, tuple[float, ...]], Mapping[str, Any]]
                    ) -> dict[str, dict[str, float]]:
     """Central differences ``slopes[angle][coefficient]`` [1/rad] about the undeflected section at zero incidence.
 
