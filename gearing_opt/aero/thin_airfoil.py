@@ -73,7 +73,7 @@ MIN_CHORD_FRACTION = 0.01
 MAX_CHORD_FRACTION = 0.5
 
 
-def check_chord_fraction(name: str, value: float) -> float:
+def check_chord_fraction(name: str, value: float, upper: float = MAX_CHORD_FRACTION) -> float:
     """Validate a control-surface chord fraction.
 
     Parameters
@@ -81,8 +81,9 @@ def check_chord_fraction(name: str, value: float) -> float:
     name : str
         Name used in the error message.
     value : float
-        Chord fraction of the surface [-]; must lie in [0.01, 0.5) (``MIN_CHORD_FRACTION``,
-        ``MAX_CHORD_FRACTION``).
+        Chord fraction of the surface [-]; must lie in [0.01, upper) (``MIN_CHORD_FRACTION``).
+    upper : float
+        Open upper bound [-]; ``MAX_CHORD_FRACTION`` (0.5, two surfaces that must not overlap) by default.
 
     Returns
     -------
@@ -92,14 +93,14 @@ def check_chord_fraction(name: str, value: float) -> float:
     Raises
     ------
     ValueError
-        If ``value`` is not a finite number in [0.01, 0.5).
+        If ``value`` is not a finite number in [0.01, upper).
     """
-    allowed = f"[{MIN_CHORD_FRACTION:g}, {MAX_CHORD_FRACTION:g})"
+    allowed = f"[{MIN_CHORD_FRACTION:g}, {upper:g})"
     try:
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number in {allowed}, got {value!r}") from None
-    if not (MIN_CHORD_FRACTION <= v < MAX_CHORD_FRACTION) or math.isnan(v):
+    if not (MIN_CHORD_FRACTION <= v < upper):  # NaN fails it too
         raise ValueError(f"{name} must be in {allowed}, got {value!r}")
     return v
 
@@ -195,12 +196,7 @@ def _edge_hinge_angle(what: str, edge: str, chord_fraction: float) -> float:
     """Glauert angle of the hinge of a surface of ``chord_fraction`` at ``edge`` (ValueError naming ``what``)."""
     if edge not in EDGES:
         raise ValueError(f"{what}_edge must be one of {', '.join(EDGES)}, got {edge!r}")
-    try:
-        e = float(chord_fraction)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what}_cf must be a number in [{MIN_CHORD_FRACTION:g}, 1), got {chord_fraction!r}") from None
-    if not MIN_CHORD_FRACTION <= e < 1.0:
-        raise ValueError(f"{what}_cf must be in [{MIN_CHORD_FRACTION:g}, 1), got {chord_fraction!r}")
+    e = check_chord_fraction(f"{what}_cf", chord_fraction, upper=1.0)
     return math.acos(2.0 * e - 1.0) if edge == "trailing" else math.acos(1.0 - 2.0 * e)
 
 
