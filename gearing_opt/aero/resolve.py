@@ -55,9 +55,8 @@ def _panel_hinge(airfoil: str, le: float, te: float, panels: int, deflection_mod
 HINGE_DIGITS = 10
 
 
-def _hinge_set(aero: "AeroSpec", section: "Section", hinge_source: str | None = None) -> Derivatives:
-    hs = hinge_source or hinge_source_of(aero)
-    if hs == "thin-airfoil":
+def _hinge_set(aero: "AeroSpec", section: "Section", hinge_source: str) -> Derivatives:
+    if hinge_source == "thin-airfoil":
         from .thin_airfoil import thin_airfoil_derivatives
 
         return thin_airfoil_derivatives(section.le_chord_fraction, section.te_chord_fraction)
