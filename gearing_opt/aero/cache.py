@@ -40,9 +40,6 @@ _FORMAT = 1  # bump when the stored layout changes
 _memory: dict[str, Derivatives] = {}
 
 
-_VERSION: str = __version__
-
-
 def cache_enabled() -> bool:
     """False when ``GEARING_OPT_CACHE`` is ``0``, ``false``, ``no`` or ``off``."""
     return os.environ.get(CACHE_ENV, "1").strip().lower() not in ("0", "false", "no", "off")
@@ -60,20 +57,16 @@ def cache_dir() -> Path:
 
 def cache_key(inputs: Mapping[str, Any]) -> str:
     """SHA-256 of the inputs (JSON, sorted keys), the package version and the storage format."""
-    text = json.dumps({"inputs": dict(inputs), "version": _VERSION, "format": _FORMAT}, sort_keys=True,
+    text = json.dumps({"inputs": dict(inputs), "version": __version__, "format": _FORMAT}, sort_keys=True,
                       default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _encode(d: Derivatives) -> dict[str, Any]:
-    out: dict[str, Any] = {n: (None if math.isnan(getattr(d, n)) else getattr(d, n)) for n in DERIVATIVE_FIELDS}
-    out["source"], out["hinge_source"] = d.source, d.hinge_source
-    return out
+    return {n: (None if v != v else v) for n, v in d.as_dict().items()}  # NaN (v != v) as null
 
 
 def _decode(obj: Any) -> Derivatives:
-    if not isinstance(obj, dict):
-        raise ValueError("not a table")
     values: dict[str, Any] = {n: (math.nan if obj[n] is None else float(obj[n])) for n in DERIVATIVE_FIELDS}
     return Derivatives(**values, source=str(obj["source"]), hinge_source=str(obj["hinge_source"]))
 
@@ -94,7 +87,7 @@ def _write(path: Path, key: str, d: Derivatives, inputs: Mapping[str, Any]) -> N
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump({"key": key, "version": _VERSION, "inputs": dict(inputs), "derivatives": _encode(d)}, fh,
+                json.dump({"key": key, "version": __version__, "inputs": dict(inputs), "derivatives": _encode(d)}, fh,
                           default=repr)
             os.replace(tmp, path)
         except BaseException:
@@ -135,17 +128,11 @@ def clear_derivative_cache(*, memory_only: bool = False) -> int:
     _memory.clear()
     if memory_only:
         return 0
-    folder = cache_dir() / "derivatives"
     removed = 0
-    try:
-        entries = list(folder.iterdir())
-    except OSError:
-        return 0
-    for entry in entries:
-        if entry.suffix == ".json" and entry.is_file():
-            try:
-                entry.unlink()
-                removed += 1
-            except OSError:
-                pass
+    for entry in (cache_dir() / "derivatives").glob("*.json"):
+        try:
+            entry.unlink()
+            removed += 1
+        except OSError:  # a folder named *.json, or one another process removed first
+            pass
     return removed
