@@ -62,7 +62,7 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def run_cli(*args: str, cwd: Path | None = None, timeout: float = 300, env: dict[str, str] | None = None,
+def run_cli(*args: str, cwd: Path | None = None, timeout: float | None = None, env: dict[str, str] | None = None,
             fresh: bool = False) -> subprocess.CompletedProcess[str]:
     """``gearing-opt <args>`` as a user would run it; returns its exit status, stdout and stderr.
 
@@ -70,8 +70,13 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 300, env: dict
     warning filters of a new interpreter, all restored afterwards): a new interpreter costs about a second
     of imports per call, most of the suite's command-line time. ``fresh=True`` (or the environment variable
     ``GEARING_OPT_TEST_SUBPROCESS=1`` for every call) runs ``python -m gearing_opt`` in a new process, for
-    what only a new process shows: import cost, signals, closed streams, exit at interpreter shutdown.
+    what only a new process shows: import cost, signals, closed streams, exit at interpreter shutdown. A new
+    process is also used where this one cannot stand in: a ``timeout`` (a call in this process cannot be
+    stopped), worker processes (``--jobs`` other than 1: a fork of the test process, which may hold threads) and
+    ``--scheduler`` (Dask).
     """
+    jobs = args[args.index("--jobs") + 1] if "--jobs" in args[:-1] else "1"
+    fresh = fresh or timeout is not None or jobs != "1" or "--scheduler" in args
     if fresh or os.environ.get("GEARING_OPT_TEST_SUBPROCESS") == "1":
         e = dict(os.environ)
         e["PYTHONPATH"] = str(ROOT) + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
@@ -79,7 +84,7 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 300, env: dict
         if env:
             e.update(env)
         return subprocess.run([sys.executable, "-m", "gearing_opt", *args], cwd=cwd or ROOT, env=e,
-                              capture_output=True, text=True, timeout=timeout)
+                              capture_output=True, text=True, timeout=300 if timeout is None else timeout)
     return _run_in_process(list(args), cwd or ROOT, env or {})
 
 
@@ -88,6 +93,7 @@ def _run_in_process(args: list[str], cwd: Path, env: dict[str, str]) -> subproce
     import io
     import warnings
 
+    from gearing_opt.aero import cache
     from gearing_opt.cli import main
 
     out, err = io.StringIO(), io.StringIO()
@@ -96,6 +102,7 @@ def _run_in_process(args: list[str], cwd: Path, env: dict[str, str]) -> subproce
         os.environ.setdefault("MPLBACKEND", "Agg")
         os.environ.update(env)
         os.chdir(cwd)
+        cache.clear_derivative_cache(memory_only=True)  # a new process starts without it (reads the folder)
         with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(out), \
                 contextlib.redirect_stderr(err):
             warnings.resetwarnings()  # a new interpreter's filters: shown once per place, deprecations hidden

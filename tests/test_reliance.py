@@ -95,3 +95,23 @@ def test_report_shows_it_and_robust_or_nonlinear_have_none(tmp_path: Path) -> No
     for name in ("robust-box.toml", "nonlinear-saturating.toml"):
         p = go.load_problem(ROOT / "problems" / name)
         assert "reliance" not in go.solve(p).summary, name
+
+
+def test_compliant_servos_report_the_actual_deflections_they_let_through() -> None:
+    """With compliant servos the actual deflection moves with q at a held command: the soft-servo problem's TE,
+    held at its 10 deg limit, passes it under the q error (review finding: 10.06 deg at 2 % less q)."""
+    res = go.solve(go.load_problem(ROOT / "problems" / "compliance-soft-servos.toml"))
+    w = res.summary["reliance"]
+    te = w["quantities"]["te_deflection"]
+    assert te["limit"] == pytest.approx(10.0) and abs(te["nominal"]["value"]) <= 10.0 * (1 + 1e-9)
+    assert abs(te["q_error"]["value"]) > 10.0 and te["q_error"]["points_over_limit"] >= 1
+    t = res.tables["reliance.csv"]
+    k = int(np.argmax(np.abs(t["beta_deg_q_error"].to_numpy())))
+    lam = float(t["lambda"].iloc[k])
+    row = res.schedule[np.isclose(res.schedule["lambda"], lam)].iloc[0]
+    worst = max((go.static_response(res.problem, lam * f, math.radians(row["beta_cmd_deg"]),
+                                    math.radians(row["gamma_cmd_deg"])) for f in (0.98, 1.02)),
+                key=lambda r: abs(float(r.beta)))
+    assert math.degrees(float(worst.beta)) == pytest.approx(te["q_error"]["value"], rel=1e-9)
+    rigid = go.solve(go.load_problem(FILE)).summary["reliance"]["quantities"]
+    assert "te_deflection" not in rigid and "alpha" in rigid

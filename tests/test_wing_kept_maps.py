@@ -89,3 +89,24 @@ def test_regularity_from_the_pencil_still_finds_divergence(wing: tuple[object, n
     dense = np.abs(np.linalg.det(kq / scale[:, :, None]))
     assert s._scaled_dets(q, kq, scale) == pytest.approx(dense, rel=1e-9)
     s.output_maps(q)
+
+
+def test_a_call_that_fills_the_cap_keeps_the_rows_it_needs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Review finding: a call with new pressures that overflowed the cap cleared the kept rows it still needed
+    (KeyError). With a cap of a few rows, every call still returns the fresh computation's rows."""
+    from gearing_opt.system import linear
+
+    monkeypatch.setattr(linear, "_MEMO_FLOATS", 6)
+    calls: list[np.ndarray] = []
+
+    def compute(q: np.ndarray) -> np.ndarray:
+        calls.append(q)
+        return np.stack([np.array([x, 2 * x]) for x in q])
+
+    class Holder:  # _memo keeps its rows in the object's __dict__
+        pass
+
+    h = Holder()
+    np.testing.assert_array_equal(linear._memo(h, "k", np.array([1.0, 2.0]), compute), [[1, 2], [2, 4]])
+    out = linear._memo(h, "k", np.array([1.0, 2.0, 3.0, 4.0]), compute)
+    np.testing.assert_array_equal(out, [[1, 2], [2, 4], [3, 6], [4, 8]])

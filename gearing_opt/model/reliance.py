@@ -17,7 +17,6 @@ other derivative set exists only for the paper's two sets.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -41,10 +40,14 @@ REPORTED_Q_ERROR = 0.02
 #: the paper's other derivative column
 OTHER_SET = {"paper-numerical": "paper-experimental", "paper-experimental": "paper-numerical"}
 
-#: (quantity, column, its limit's attribute of ``problem.limits`` [rad] or ``problem.actuators`` [N m], in degrees?)
+#: (quantity, column, its limit's attribute of ``problem.limits`` [rad, or - for cl_max] or ``problem.actuators``
+#: [N m], in degrees?); the actual deflections only with compliant servos (rigid ones fly their commands)
 QUANTITIES: tuple[tuple[str, str, str, bool], ...] = (
     ("alpha", "alpha_deg", "alpha", True),
     ("le_incidence", "le_incidence_deg", "le_incidence", True),
+    ("te_deflection", "beta_deg", "te_deflection", True),
+    ("le_deflection", "gamma_deg", "le_deflection", True),
+    ("cl", "cl", "cl_max", False),
     ("te_hinge_moment", "te_hinge_moment_Nm", "te_torque_limit", False),
     ("le_hinge_moment", "le_hinge_moment_Nm", "le_torque_limit", False),
 )
@@ -52,12 +55,14 @@ QUANTITIES: tuple[tuple[str, str, str, bool], ...] = (
 
 @dataclass(frozen=True)
 class Reliance:
-    """The response of a schedule's commands at every solved point it binds (one row per point).
+    """The response of a schedule's commands at every optimal point (one row per point).
 
     ``table`` columns: ``lambda``, ``active_constraints``, then per quantity ``<q>`` (nominal), ``<q>_q_error``
     (the larger magnitude of the two signed values at lambda (1 -/+ e)) and ``<q>_other_set``, in degrees
-    (``..._deg``) or N m (``..._Nm``), and ``lift_N``, ``lift_N_q_error`` (the smaller), ``lift_N_other_set``.
-    ``limits`` gives each quantity's limit (deg or N m; None where not enforced)."""
+    (``..._deg``), N m (``..._Nm``) or - (``cl``), and ``lift_N``, ``lift_N_q_error`` (the smaller of the two),
+    ``lift_N_other_set``. ``limits`` gives each quantity's limit (deg, N m or -; None where not enforced). The
+    actual deflections (``beta_deg``, ``gamma_deg``) are columns with compliant servos only, ``cl`` where
+    ``cl_max`` is enforced."""
 
     q_error: float
     q_error_stated: bool
@@ -91,18 +96,32 @@ class Reliance:
             out["quantities"][name] = entry
         for tag in ("q_error", "other_set"):
             c = f"lift_N_{tag}"
-            if c in t.columns and len(t) and not t[c].isna().all():
-                ratio = t[c].to_numpy(dtype=float) / t["lift_N"].to_numpy(dtype=float)
+            nominal = t["lift_N"].to_numpy(dtype=float)
+            lifting = nominal > 1e-9 * max(float(np.max(np.abs(nominal), initial=0.0)), 1e-300)
+            if c in t.columns and lifting.any() and not t[c][lifting].isna().all():
+                ratio = np.where(lifting, t[c].to_numpy(dtype=float) / np.where(lifting, nominal, 1.0), np.nan)
                 k = int(np.nanargmin(ratio))
                 out[f"lift_ratio_{tag}"] = {"value": float(ratio[k]), "lambda": float(t["lambda"].iloc[k])}
         return out
+
+
+def _quantities(problem: "Problem") -> tuple[tuple[str, str, str, bool], ...]:
+    """The quantities reported for this problem: the actual deflections with compliant servos, C_L with cl_max."""
+    skip = set()
+    if math.isinf(problem.actuators.te_stiffness):
+        skip.add("te_deflection")
+    if math.isinf(problem.actuators.le_stiffness):
+        skip.add("le_deflection")
+    if problem.limits.cl_max is None:
+        skip.add("cl")
+    return tuple(q for q in QUANTITIES if q[0] not in skip)
 
 
 def _limits(problem: "Problem") -> dict[str, float | None]:
     lim = problem.limits
     act = problem.actuators
     out: dict[str, float | None] = {}
-    for name, _col, attr, deg in QUANTITIES:
+    for name, _col, attr, deg in _quantities(problem):
         v = getattr(lim, attr) if hasattr(lim, attr) else getattr(act, attr)
         if v is None or not math.isfinite(float(v)):
             out[name] = None
@@ -115,15 +134,18 @@ def _limits(problem: "Problem") -> dict[str, float | None]:
 
 def _values(r: StaticResponse) -> dict[str, np.ndarray]:
     return {"alpha_deg": np.degrees(r.alpha), "le_incidence_deg": np.degrees(r.le_incidence),
+            "beta_deg": np.degrees(r.beta), "gamma_deg": np.degrees(r.gamma), "cl": np.asarray(r.cl, dtype=float),
             "te_hinge_moment_Nm": np.asarray(r.te_hinge_moment, dtype=float),
             "le_hinge_moment_Nm": np.asarray(r.le_hinge_moment, dtype=float),
             "lift_N": np.asarray(r.lift, dtype=float)}
 
 
 def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
-    """The response of ``schedule``'s commands (``beta_cmd_deg``, ``gamma_cmd_deg``) at its optimal points
-    that a limit binds, under the q error and the other derivative set; None for a nonlinear lift model, for
-    robust-max-lift (its scenarios are its perturbations) or a schedule without commands."""
+    """The response of ``schedule``'s commands (``beta_cmd_deg``, ``gamma_cmd_deg``) at its optimal points (the
+    limits that bind there in ``active_constraints``; a point bound only over its ``q_margin`` is listed too) under
+    the q error and the other derivative set; None for a nonlinear lift model, for robust-max-lift (its scenarios
+    are its perturbations) or a schedule without commands. The other set replaces every lift and moment derivative
+    (``[aero]`` overrides of them too); the hinge coefficients are kept."""
     import pandas as pd
 
     if (problem.aero.lift_model != "linear" or problem.schedule.objective == "robust-max-lift"
@@ -132,7 +154,7 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
     stated = float(problem.limits.q_margin or 0.0) > 0.0
     e = float(problem.limits.q_margin) if stated else REPORTED_Q_ERROR
     active = schedule["active_constraints"].fillna("").astype(str)
-    rows = (schedule["status"] == "optimal").to_numpy() & (active != "").to_numpy()
+    rows = (schedule["status"] == "optimal").to_numpy()
     s = schedule[rows]
     lam = s["lambda"].to_numpy(dtype=float)
     b, g = np.radians(s["beta_cmd_deg"].to_numpy(dtype=float)), np.radians(s["gamma_cmd_deg"].to_numpy(dtype=float))
@@ -146,7 +168,7 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
         d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
         alt = _values(response_from_model(SectionModel.from_problem(problem, derivatives=d), lam, b, g))
     data: dict[str, Any] = {"lambda": lam, "active_constraints": active[rows].to_numpy()}
-    for col in ("alpha_deg", "le_incidence_deg", "te_hinge_moment_Nm", "le_hinge_moment_Nm", "lift_N"):
+    for col in (*(q[1] for q in _quantities(problem)), "lift_N"):
         data[col] = nominal[col]
         if col == "lift_N":
             data[f"{col}_q_error"] = np.minimum(low[col], high[col])
@@ -155,10 +177,3 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
         data[f"{col}_other_set"] = alt[col] if alt is not None else np.full(lam.shape, np.nan)
     return Reliance(q_error=e, q_error_stated=stated, other_set=other, limits=_limits(problem),
                     table=pd.DataFrame(data))
-
-
-def with_other_set(problem: "Problem") -> "Problem":
-    """The problem with the paper's other derivative column (hinge coefficients kept)."""
-    other = OTHER_SET[problem.aero.source]
-    d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
-    return dataclasses.replace(problem, derivatives=d)

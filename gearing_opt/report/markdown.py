@@ -212,7 +212,7 @@ def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd
         problem.name, head, prose, validity.strip(), tuple(lines), rows,
         (_derived(derived, problem), _gains(problem, schedule, gains, summary), _status(schedule, summary),
          _shadow_prices(schedule, summary), _rate_cost(problem, schedule, summary, head), _friction(schedule, summary),
-         _linear_comparison(schedule, summary), _reliance(problem, schedule)),
+         _linear_comparison(schedule, summary), _reliance(problem, summary)),
         tuple((n, f"{c}.") for n, c in figures), (_schedule(schedule), section("Files", files))))
 
 
@@ -401,16 +401,18 @@ def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], sche
     return out
 
 
-#: (summary name, label, unit) of the quantities the reliance table shows
+#: (summary name, label, unit) of the quantities the reliance table shows (those the summary has)
 _RELIANCE_ROWS = (("alpha", "alpha", "deg"), ("le_incidence", "LE incidence alpha - gamma", "deg"),
+                  ("te_deflection", "TE deflection beta (actual)", "deg"),
+                  ("le_deflection", "LE deflection gamma (actual)", "deg"), ("cl", "C_L", "-"),
                   ("te_hinge_moment", "TE hinge moment", "N m"), ("le_hinge_moment", "LE hinge moment", "N m"))
 
 
-def _reliance(problem: "Problem", schedule: pd.DataFrame) -> Section:
-    """What the schedule relies on: its commands' response under the q error and the other derivative set."""
-    rel = reliance(problem, schedule)
-    w: dict[str, Any] = rel.worst() if rel is not None else {"points": 0}
-    if not w["points"]:
+def _reliance(problem: "Problem", summary: Mapping[str, Any]) -> Section:
+    """What the schedule relies on (summary ``reliance``, :mod:`gearing_opt.model.reliance`): its commands'
+    response under the q error and the other derivative set."""
+    w = summary.get("reliance")
+    if not isinstance(w, Mapping) or not w.get("points"):
         return section("What the schedule relies on")
     e = 100 * w["q_error"]
     basis = ("the file's q_margin, over which every limit is certified" if w["q_error_stated"] else
@@ -434,16 +436,17 @@ def _reliance(problem: "Problem", schedule: pd.DataFrame) -> Section:
         if other:
             row += [cell(q.get("other_set")), fmt((q.get("other_set") or {}).get("points_over_limit"))]
         rows.append(row)
-    lift = ["lift, smallest ratio to nominal", "—", "1", cell(w.get("lift_ratio_q_error")), "—"]
+    lift = ["lift flown / lift scheduled, smallest", "—", "1", cell(w.get("lift_ratio_q_error")), "—"]
     if other:
         lift += [cell(w.get("lift_ratio_other_set")), "—"]
     rows.append(lift)
-    text = (f"The commands of the {w['points']} solved points where a limit binds, flown at a q "
-            f"{e:g} % off the measured one (about {100 * w['airspeed_error']:.2g} % in airspeed; {basis})"
-            + (f" and with the `{other}` derivatives instead of `{problem.derivatives.source}` (hinge "
-               f"coefficients kept)" if other else "")
-            + ": the response, largest magnitude and where (lambda), and how many of those points then exceed "
-              "the limit. Point by point in `reliance.csv`.")
+    text = (f"The commands of the {w['points']} optimal points, flown at a q {e:g} % below and above the measured "
+            f"one (about {100 * w['airspeed_error']:.2g} % in airspeed; {basis})"
+            + (f" and with the `{other}` derivatives instead of `{problem.derivatives.source}` (every lift and "
+               f"moment derivative replaced, the hinge coefficients kept)" if other else "")
+            + ": the response, largest magnitude and where (lambda), and how many points then exceed the limit. "
+              "The lift ratio is the lift at the true q (the worse side, so it includes the 1 - e of a lower "
+              "q) over the lift the schedule was solved for. Point by point in `reliance.csv`.")
     return section("What the schedule relies on", text, table(head, rows))
 
 

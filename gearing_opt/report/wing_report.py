@@ -359,6 +359,8 @@ def _wing_limits(p: Any) -> str:
     seen: dict[str, str] = {}
     for lim in p.limits:
         kind = lim.output.rstrip("0123456789").rstrip("_")
+        if kind.endswith("_incidence"):  # <le surface>_incidence_<k>: the LE incidence limit on its strips
+            kind = "le_incidence"
         if kind in units and kind not in seen:
             v = math.degrees(lim.bound) if units[kind] == "deg" else lim.bound
             seen[kind] = f"|{kind}| {v:.4g} {units[kind]}"

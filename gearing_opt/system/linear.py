@@ -375,6 +375,7 @@ def _memo(system: LinearAeroelasticSystem, key: str, qv: np.ndarray, compute: Ca
             rows = {**memo, **dict(zip(new.tolist(), block))}
         else:
             if (len(memo) + new.size) * block[0].size > _MEMO_FLOATS:
+                rows = {**memo, **dict(zip(new.tolist(), block))}  # this call still needs the rows it clears
                 memo.clear()
             memo.update(zip(new.tolist(), block))
     return np.stack([rows[x] for x in qv.tolist()])
