@@ -68,40 +68,45 @@ class Reliance:
     q_error_stated: bool
     other_set: str | None
     limits: dict[str, float | None]
-    table: "pd.DataFrame"
+    columns: dict[str, np.ndarray]  # the table's columns, in order
+
+    @property
+    def table(self) -> "pd.DataFrame":
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
 
     def worst(self) -> dict[str, Any]:
         """summary.json's ``reliance``: per quantity the largest magnitude under each perturbation, where, and
         how many points then exceed the limit; the smallest lift ratio under each."""
-        t = self.table
+        t, lam = self.columns, self.columns["lambda"]
         out: dict[str, Any] = {"q_error": self.q_error, "q_error_stated": self.q_error_stated,
                                "airspeed_error": math.sqrt(1.0 + self.q_error) - 1.0,
-                               "other_set": self.other_set, "points": int(len(t)), "quantities": {}}
+                               "other_set": self.other_set, "points": int(lam.size), "quantities": {}}
+        if not lam.size:
+            return out
         for name, col, _attr, _deg in QUANTITIES:
-            if col not in t.columns:
+            if col not in t:
                 continue
             lim = self.limits.get(name)
-            entry: dict[str, Any] = {"column": col, "limit": lim}
-            if len(t):
-                k = int(np.nanargmax(t[col].abs().to_numpy(dtype=float)))
-                entry["nominal"] = {"value": float(t[col].iloc[k]), "lambda": float(t["lambda"].iloc[k])}
+            k = int(np.nanargmax(np.abs(t[col])))
+            entry: dict[str, Any] = {"column": col, "limit": lim,
+                                     "nominal": {"value": float(t[col][k]), "lambda": float(lam[k])}}
             for tag in ("q_error", "other_set"):
-                c = f"{col}_{tag}"
-                if c not in t.columns or not len(t) or t[c].isna().all():
+                mag = np.abs(t[f"{col}_{tag}"])
+                if np.isnan(mag).all():
                     continue
-                mag = t[c].abs().to_numpy(dtype=float)
                 k = int(np.nanargmax(mag))
-                entry[tag] = {"value": float(t[c].iloc[k]), "lambda": float(t["lambda"].iloc[k]),
+                entry[tag] = {"value": float(t[f"{col}_{tag}"][k]), "lambda": float(lam[k]),
                               "points_over_limit": None if lim is None else int(np.sum(mag > lim * (1 + 1e-9)))}
             out["quantities"][name] = entry
+        nominal = t["lift_N"]
+        lifting = nominal > 1e-9 * max(float(np.max(np.abs(nominal))), 1e-300)
         for tag in ("q_error", "other_set"):
-            c = f"lift_N_{tag}"
-            nominal = t["lift_N"].to_numpy(dtype=float)
-            lifting = nominal > 1e-9 * max(float(np.max(np.abs(nominal), initial=0.0)), 1e-300)
-            if c in t.columns and lifting.any() and not t[c][lifting].isna().all():
-                ratio = np.where(lifting, t[c].to_numpy(dtype=float) / np.where(lifting, nominal, 1.0), np.nan)
+            ratio = np.where(lifting, t[f"lift_N_{tag}"] / np.where(lifting, nominal, 1.0), np.nan)
+            if not np.isnan(ratio).all():
                 k = int(np.nanargmin(ratio))
-                out[f"lift_ratio_{tag}"] = {"value": float(ratio[k]), "lambda": float(t["lambda"].iloc[k])}
+                out[f"lift_ratio_{tag}"] = {"value": float(ratio[k]), "lambda": float(lam[k])}
         return out
 
 
@@ -146,28 +151,28 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
     the q error and the other derivative set; None for a nonlinear lift model, for robust-max-lift (its scenarios
     are its perturbations) or a schedule without commands. The other set replaces every lift and moment derivative
     (``[aero]`` overrides of them too); the hinge coefficients are kept."""
-    import pandas as pd
-
     if (problem.aero.lift_model != "linear" or problem.schedule.objective == "robust-max-lift"
             or "beta_cmd_deg" not in schedule.columns):
         return None
     stated = float(problem.limits.q_margin or 0.0) > 0.0
     e = float(problem.limits.q_margin) if stated else REPORTED_Q_ERROR
-    active = schedule["active_constraints"].fillna("").astype(str)
     rows = (schedule["status"] == "optimal").to_numpy()
-    s = schedule[rows]
-    lam = s["lambda"].to_numpy(dtype=float)
-    b, g = np.radians(s["beta_cmd_deg"].to_numpy(dtype=float)), np.radians(s["gamma_cmd_deg"].to_numpy(dtype=float))
-    model = SectionModel.from_problem(problem)
-    nominal = _values(response_from_model(model, lam, b, g))
-    low = _values(response_from_model(model, lam * (1 - e), b, g))
-    high = _values(response_from_model(model, lam * (1 + e), b, g))
+    lam = schedule["lambda"].to_numpy(dtype=float)[rows]
+    b = np.radians(schedule["beta_cmd_deg"].to_numpy(dtype=float)[rows])
+    g = np.radians(schedule["gamma_cmd_deg"].to_numpy(dtype=float)[rows])
+    n = lam.size
+    model = SectionModel.from_problem(problem)  # the three pressures in one solve
+    both = _values(response_from_model(model, np.concatenate([lam, lam * (1 - e), lam * (1 + e)]), np.tile(b, 3),
+                                       np.tile(g, 3)))
+    nominal, low, high = ({k: v[j * n:(j + 1) * n] for k, v in both.items()} for j in range(3))
     other = OTHER_SET.get(problem.aero.source)
     alt: dict[str, np.ndarray] | None = None
     if other is not None:
         d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
         alt = _values(response_from_model(SectionModel.from_problem(problem, derivatives=d), lam, b, g))
-    data: dict[str, Any] = {"lambda": lam, "active_constraints": active[rows].to_numpy()}
+    active = schedule["active_constraints"].to_numpy(dtype=object)[rows]
+    data: dict[str, Any] = {"lambda": lam, "active_constraints": np.array(["" if a != a or a is None else str(a)
+                                                                            for a in active], dtype=object)}
     for col in (*(q[1] for q in _quantities(problem)), "lift_N"):
         data[col] = nominal[col]
         if col == "lift_N":
@@ -175,5 +180,4 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
         else:
             data[f"{col}_q_error"] = np.where(np.abs(high[col]) >= np.abs(low[col]), high[col], low[col])
         data[f"{col}_other_set"] = alt[col] if alt is not None else np.full(lam.shape, np.nan)
-    return Reliance(q_error=e, q_error_stated=stated, other_set=other, limits=_limits(problem),
-                    table=pd.DataFrame(data))
+    return Reliance(q_error=e, q_error_stated=stated, other_set=other, limits=_limits(problem), columns=data)
