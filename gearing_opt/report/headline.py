@@ -88,7 +88,9 @@ def ends_text(ends_by: str, axis: Axis, divergence: tuple[float, float, str], fl
     (m, lim, div), (mf, flim, flut) = divergence, flutter
     text = _ENDS.get(ends_by, ends_by).format(m=m, lim=axis.num(lim), div=div, mf=mf, flim=axis.num(flim), flut=flut)
     if q_margin > 0 and ends_by in ("divergence-margin", "flutter-margin"):
-        text += f", applied at {axis.symbol} (1 + q_margin) with q_margin = {q_margin:g}"
+        edge = (lim if ends_by == "divergence-margin" else flim) / (1 + q_margin)
+        text += (f", applied at {axis.symbol} (1 + q_margin) with q_margin = {q_margin:g}: the points above "
+                 f"{axis.symbol} = {axis.num(edge)}")
     return text
 
 
