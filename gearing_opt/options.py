@@ -24,7 +24,7 @@ __all__ = [
     "WING_AERODYNAMICS", "WING_LIFT_SLOPES", "NAMED_GEARINGS", "INIT_KINDS", "DYNAMICS_AERO_MODELS", "Status", "EXCLUDED_STATUSES", "SOLVED_STATUSES",
     "SectionObjective", "SystemObjective", "Solver", "Backend", "WarmStart", "PaperSource", "AeroMethod",
     "SectionHingeSource", "AeroHingeSource", "LiftModelKind", "DeflectionModel", "TrailingEdge", "SurfaceEdge",
-    "DynamicsAeroModel",
+    "DynamicsAeroModel", "TIE_BREAKS", "TieBreak",
 ]
 
 # ---- objectives ---------------------------------------------------------------------------------
@@ -46,6 +46,11 @@ SystemObjective = Literal["max-output", "max-output-held", "min-effort", "max-mi
 SYSTEM_LP_OBJECTIVE_OF: dict[str, SystemObjective] = {
     "max-lift": "max-output", "max-control-power": "max-output-held", "min-effort": "min-effort",
     "robust-max-lift": "max-min-output"}
+
+#: ``[schedule] tie_break`` of every kind: among equal optima the smallest deflections per point (default) or the
+#: smoothest schedule (least total variation of the surfaces' deflections, every point's objective kept)
+TIE_BREAKS: tuple[str, ...] = ("smallest", "smoothest")
+TieBreak = Literal["smallest", "smoothest"]
 
 # ---- solvers ------------------------------------------------------------------------------------
 #: ``[schedule] solver`` of a te/le file and ``go.solve(solver=...)`` (the other kinds: "convex" only)

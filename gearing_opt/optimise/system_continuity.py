@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..options import TIE_BREAKS, TieBreak
 from ..system.limits import OutputLimit
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from .continuity import (CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, INTERIOR_SAMPLES, Q_SAMPLES, SAMPLE_SPACING, PairRows,
@@ -56,6 +57,8 @@ class SystemContinuity:
                                    pressure (or the largest q when there is none) [Pa]
     q_margin : float               each point's commands also satisfy every limit at q (1 + s q_margin)
     q_samples : tuple[float, ...]  the fractions s (default :data:`~.continuity.Q_SAMPLES`)
+    tie_break : "smallest" | "smoothest"   among equal optima: each point's smallest deflections, or the
+                                   schedule of least total variation (:mod:`.tie_break`); couples nothing itself
     """
 
     rates: Mapping[str, float] = field(default_factory=dict)
@@ -65,6 +68,7 @@ class SystemContinuity:
     spacing: float | None = None
     q_margin: float = 0.0
     q_samples: tuple[float, ...] = Q_SAMPLES
+    tie_break: TieBreak = "smallest"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rates", dict(self.rates))
@@ -83,6 +87,8 @@ class SystemContinuity:
             raise ValueError(f"continuity spacing must be finite and > 0, got {self.spacing!r}")
         if not (0.0 <= self.q_margin < 1.0):
             raise ValueError(f"continuity q_margin must be in [0, 1), got {self.q_margin!r}")
+        if self.tie_break not in TIE_BREAKS:
+            raise ValueError(f"continuity tie_break must be one of {', '.join(TIE_BREAKS)}, got {self.tie_break!r}")
 
     @property
     def coupled(self) -> bool:

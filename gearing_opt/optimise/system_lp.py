@@ -79,13 +79,14 @@ from ..system.linear import LinearAeroelasticSystem, OutputMaps
 from ..system.recession import clearly_full_rank, recession
 from .certify import CertificationError, certify_outputs
 from .limits import CHECK_TOL
-from .continuity import VIOLATION_TOL, join_rows, pairs_of
+from .continuity import VIOLATION_TOL, PairRows, join_rows, pairs_of
 from .formulate import FLOOR_LADDER, floor_values, objective_scale
 from .lp import Backend, BlockLP, LPSolution, LPSolverError, solve_block_lp
 from .margin import included_points
 from .system_continuity import (SystemCheck, SystemContinuity, between_pair_rows, default_spacing,
                                 margin_point_rows, output_rate_rows, sample_count, schedule_variable,
                                 system_dense_check, varying_limits)
+from .tie_break import deflection_maps, degenerate_points, smoothest, travel
 from .system_joint import (Coupling, JointData, JointOutcome, chain_breaks, compress_rows, epigraph_rows, max_min_unbounded,
                            pad_columns, phase_one_lp, reached, solve_joint, take_points)
 
@@ -143,6 +144,9 @@ class SystemLPResult:
                                        is at least that factor times the LP's, on top of s* (the coupling's cost)
     maps : OutputMaps or None          the output maps at the points the LP included (``maps.q``, a subset of
                                        ``q``), for the callers' baselines to reuse (:func:`maps_at`)
+    degenerate : ndarray (n,) bool or None   the solved points whose own optimum is not unique
+                                       (:func:`~.tie_break.degenerate_points`); False elsewhere
+    tie_break : "smallest" | "smoothest"   the tie-break among equal optima the commands come from
     """
 
     q: np.ndarray
@@ -165,6 +169,8 @@ class SystemLPResult:
     continuity_shortfall_index: int | None = None
     contracted_by: float = 1.0
     maps: OutputMaps | None = None
+    degenerate: np.ndarray | None = None
+    tie_break: str = "smallest"
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -660,7 +666,8 @@ def solve_system_lp(system: LinearAeroelasticSystem, q: ArrayLike, limits: Seque
     if continuity is not None and not isinstance(continuity, SystemContinuity):
         raise TypeError(f"continuity must be a SystemContinuity, got {type(continuity).__name__}")
     spec = _Spec(system=system, q=qv, limits=lims, objective=objective, output=output, outputs=tuple(outputs or ()),
-                 reference=reference, held=held, target=tgt, margin=divergence_margin, backend=backend)
+                 reference=reference, held=held, target=tgt, margin=divergence_margin, backend=backend,
+                 tie_break=continuity.tie_break if continuity is not None else "smallest")
     if objective == "max-min-output" or (continuity is not None and _couples(system, qv, continuity,
                                                                              divergence_margin)):
         return _solve_continuous(spec, continuity or SystemContinuity(between=False), t0)
@@ -706,11 +713,12 @@ def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
         status[i], active[i] = out.status[j], out.notes[j]
     solved = np.array([s in SOLVED_STATUSES for s in out.status], dtype=bool)
     u[idx[solved]], prices[idx] = out.u[solved], out.prices
-    return _finish(sp, status, u, prices, active, tally, t0, per_point=True)
+    degenerate = _among_equal(sp, _take_maps(maps, np.flatnonzero(solved)), u, idx[solved], None, None, tally)
+    return _finish(sp, status, u, prices, active, tally, t0, per_point=True, degenerate=degenerate)
 
 
 def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray, active: list[tuple[str, ...]],
-            tally: "_Tally", t0: float, per_point: bool) -> SystemLPResult:
+            tally: "_Tally", t0: float, per_point: bool, degenerate: np.ndarray | None = None) -> SystemLPResult:
     """The result: the solved points' commands contracted into the limits (:func:`_contract`, ``per_point`` or
     the whole schedule by one factor), certified by the system's own solve, their objective and binding limits
     (before the notes of ``active``)."""
@@ -730,7 +738,7 @@ def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray
                           limits=tuple(lim.output for lim in sp.limits), commands=u, values=values, objective=obj,
                           prices=prices, active=tuple(active), solver_status=tally.solver_status,
                           iterations=tally.iterations, solve_time=time.perf_counter() - t0, contracted_by=factor,
-                          maps=sp.maps)
+                          maps=sp.maps, degenerate=degenerate, tie_break=sp.tie_break)
 
 
 def binding(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit], y: np.ndarray) -> tuple[tuple[str, ...], ...]:
@@ -793,6 +801,7 @@ class _Spec:
     margin: float
     backend: Backend
     maps: OutputMaps | None = None  # at the included points, computed once (_solve_continuous)
+    tie_break: str = "smallest"
 
     @property
     def held_ref(self) -> str | None:
@@ -900,6 +909,34 @@ def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarr
     drop, it = chain_breaks(d.G, d.E, d.f, rows, pairs, sp.backend)
     tally.iterations += it
     return drop
+
+
+def _among_equal(sp: _Spec, maps: OutputMaps, u: np.ndarray, pts: np.ndarray,
+                 extra: tuple[tuple[str, ...], np.ndarray] | None, coupling: PairRows | None, tally: _Tally
+                 ) -> np.ndarray:
+    """The degenerate points (n,) bool of the solved points ``pts`` (global; ``maps`` there) and, with
+    ``tie_break = "smoothest"``, their commands ``u`` (n, m) replaced in place by the smoothest schedule
+    (:mod:`.tie_break`): their own rows (the grid rows and ``extra``: the q-margin rows, names and (len(pts), r, m)),
+    the ``coupling`` pair rows (local to ``pts``) and each point's objective kept."""
+    n, m = sp.q.shape[0], len(sp.system.inputs)
+    out = np.zeros(n, dtype=bool)
+    if pts.size == 0:
+        return out
+    sub = dataclasses.replace(sp, target=_at(sp.target, pts))
+    d = _joint_data(sub, maps, extra if extra is not None else ((), np.zeros((pts.size, 0, m))), uniform=False)
+    dmaps = deflection_maps(d)
+    bounds = {lim.output: lim.bound for lim in sp.limits}
+    names = [s for s in sp.system.inputs if s in sp.system.outputs] if d.surf.shape[1] else []
+    tr = travel(dmaps, u[pts], np.array([bounds.get(s, np.nan) for s in names]) if names else None)
+    out[pts] = degenerate_points(d, tr)[0]  # a report, not the solve: its iterations are not counted
+    if sp.tie_break == "smoothest":
+        sm = smoothest(d, u[pts], pairs_of(pts), coupling)
+        tally.iterations += sm.iterations
+        if sm.u is None:
+            tally.solver_status += " (smoothest tie-break not solved: smallest kept)"
+        else:
+            u[pts] = sm.u
+    return out
 
 
 def _take_maps(maps: OutputMaps, loc: np.ndarray) -> OutputMaps:
@@ -1015,7 +1052,18 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         if chk.max_violation <= VIOLATION_TOL or not (cur.between or cur.q_margin > 0) or attempt == REFINE_ROUNDS:
             break
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
-    res = _finish(sp, rd.status, rd.u, rd.prices, list(rd.notes), tally, t0, per_point=False)
+    pts = np.array([i for i in idx if rd.status[i] in SOLVED_STATUSES], dtype=int)
+    loc = np.flatnonzero(np.isin(idx, pts))
+    mp = _take_maps(sp.maps, loc)
+    pairs = pairs_of(pts)
+    extra = margin_point_rows(system, qv[pts], sp.limits, cur.q_margin, cur.q_samples)[::-1]
+    parts = [output_rate_rows(mp, x_all[pts], pairs, cur.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
+    if cur.between:
+        parts.append(between_pair_rows(system, qv[pts], pairs, sp.limits, sample_count(cur, x_all[pts], pairs, spacing)))
+    degenerate = _among_equal(sp, mp, rd.u, pts, extra, join_rows(parts), tally)
+    if sp.tie_break == "smoothest":  # the dense check of the smoothed schedule
+        chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
+    res = _finish(sp, rd.status, rd.u, rd.prices, list(rd.notes), tally, t0, per_point=False, degenerate=degenerate)
     if res.contracted_by < 1.0:  # the dense check of the schedule as returned
         chk = _check(system, qv, x_all, res.commands, sp.limits, cur.q_margin, rd.status)
     shortfall = None if sp.objective == "min-effort" else rd.shortfall if rd.shortfall is not None else 0.0

@@ -1,0 +1,266 @@
+"""Among equal optima: where a schedule's optimum is degenerate, and the smoothest schedule (issue 20 item 6).
+
+Every point's LP may have an optimal edge or face (several command sets give the same objective). The default
+tie-break (``"smallest"``, :mod:`.system_lp` / :mod:`.system_joint`) picks each point's smallest sum of
+``|delta_s|`` on it, independently of its neighbours, so the schedule can jump along the face between points.
+
+``"smoothest"``: after the schedule is solved (pointwise or joint), one more LP over all solved points jointly
+minimises the total variation ``sum_s sum_k |delta_s(k+1) - delta_s(k)|`` of every surface's actual deflection
+[rad] (the output maps, as the rate rows; between grid neighbours that are both solved) subject to every row of
+every point (its limit rows, q-margin rows and held rows), the pair rows (rate and between-point rows) when the
+problem has them, and each point's objective kept: maximising objectives at least the returned value minus
+:data:`~.formulate.FLOOR_LADDER` relative (retried with the looser ones), min-effort's output at least
+min(its output, target) and its effort at most its value plus the same tolerance. HiGHS
+(``scipy.optimize.linprog(method="highs")``) solves it; a status other than optimal keeps the default answer.
+The caller certifies the result as every other answer.
+
+Degenerate points (:func:`degenerate_points`, every tie-break): a point whose own optimal face (its own rows, no
+pair rows; the objective kept to 1e-9 relative of the point's own optimum) lets some surface's actual deflection
+range over more than :data:`DEGENERATE_REL` of its travel (the bound of its deflection limit, else its largest
+|delta| over the schedule, at least 1e-3 rad): 2 LPs per surface over all points at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from .continuity import PairRows
+from .formulate import FLOOR_LADDER, floor_values
+from .system_joint import JointData
+
+__all__ = ["DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
+           "deflection_maps", "travel"]
+
+#: a surface's deflection range over a point's optimal face above this fraction of its travel: degenerate
+DEGENERATE_REL = 1e-6
+#: HiGHS primal and dual feasibility tolerance (the rows are normalised to 1; certification is to 1e-7)
+HIGHS_TOL = 1e-10
+
+
+def deflection_maps(d: JointData) -> np.ndarray:
+    """(n, ns, m) every surface's actual-deflection map; the commands themselves where the system has no output
+    named after an input (a stacked robust system's)."""
+    if d.surf.shape[1]:
+        return d.surf
+    n, _, m = d.G.shape
+    return np.broadcast_to(np.eye(m)[None], (n, m, m))
+
+
+def travel(maps: np.ndarray, u: np.ndarray, bounds: np.ndarray | None) -> np.ndarray:
+    """(ns,) each surface's travel [rad]: ``bounds`` (its deflection limit; NaN where none), else its largest
+    |delta| at the commands ``u`` (n, m), at least 1e-3 rad."""
+    big = np.max(np.abs(np.einsum("nsm,nm->ns", maps, u)), axis=0, initial=0.0)
+    t = np.maximum(big, 1e-3)
+    if bounds is not None:
+        t = np.where(np.isfinite(bounds), bounds, t)
+    return t
+
+
+def total_variation(maps: np.ndarray, u: np.ndarray, pairs: np.ndarray) -> float:
+    """sum over surfaces and intervals ``pairs`` (k, k+1) of |delta_s(k+1) - delta_s(k)| [rad]."""
+    dl = np.einsum("nsm,nm->ns", maps, u)
+    return float(np.sum(np.abs(dl[pairs + 1] - dl[pairs]))) if pairs.size else 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class _Point:
+    """The per-point LP on variables (u (m), t, e (ne)): rows ``A x <= b`` and ``Aeq x = beq`` (sparse, block
+    diagonal), ``nv`` variables per point."""
+
+    A: sparse.csr_matrix
+    b: np.ndarray
+    Aeq: sparse.csr_matrix
+    beq: np.ndarray
+    nv: int
+    m: int
+    ne: int
+
+
+def _block_diag(blocks: np.ndarray) -> sparse.csr_matrix:
+    """(n, r, nv) dense per-point rows -> (n r, n nv) block-diagonal sparse."""
+    n, r, nv = blocks.shape
+    rows = np.broadcast_to(np.arange(n * r).reshape(n, r, 1), blocks.shape)
+    cols = np.broadcast_to((np.arange(n)[:, None, None] * nv) + np.arange(nv)[None, None, :], blocks.shape)
+    nz = blocks != 0.0
+    return sparse.csr_matrix((blocks[nz], (rows[nz], cols[nz])), shape=(n * r, n * nv))
+
+
+def _point_lp(d: JointData) -> _Point:
+    """Rows per point: ``G u <= 1``; ``t - Y_r u / S <= 0``; min-effort: ``t <= cap / S`` and
+    ``+-effort_s u - e_s <= 0``; ``E u = f``."""
+    n, k, m = d.G.shape
+    effort = d.cap is not None
+    ne = d.effort.shape[1] if effort else 0
+    nv = m + 1 + ne
+    S = d.scale[:, None, None]
+    parts, rhs = [], []
+    g = np.zeros((n, k, nv))
+    g[:, :, :m] = d.G
+    parts.append(g), rhs.append(np.ones((n, k)))
+    r = d.Y.shape[1]
+    ty = np.zeros((n, r, nv))
+    ty[:, :, :m], ty[:, :, m] = -d.Y / S, 1.0
+    parts.append(ty), rhs.append(np.zeros((n, r)))
+    if effort and d.cap is not None:
+        cap = np.zeros((n, 1, nv))
+        cap[:, 0, m] = 1.0
+        parts.append(cap), rhs.append((d.cap / d.scale)[:, None])
+        ep = np.zeros((n, 2 * ne, nv))
+        for s in range(ne):
+            ep[:, 2 * s, :m], ep[:, 2 * s + 1, :m] = d.effort[:, s], -d.effort[:, s]
+            ep[:, 2 * s:2 * s + 2, m + 1 + s] = -1.0
+        parts.append(ep), rhs.append(np.zeros((n, 2 * ne)))
+    e = np.zeros((n, d.E.shape[1], nv))
+    e[:, :, :m] = d.E
+    return _Point(A=_block_diag(np.concatenate(parts, axis=1)), b=np.concatenate(rhs, axis=1).ravel(),
+                  Aeq=_block_diag(e), beq=d.f.ravel(), nv=nv, m=m, ne=ne)
+
+
+def _column(n: int, nv: int, col: int, values: np.ndarray | float = 1.0) -> sparse.csr_matrix:
+    """One row per point with ``values`` on the point's variable ``col``."""
+    v = np.broadcast_to(np.asarray(values, dtype=float), (n,))
+    return sparse.csr_matrix((v, (np.arange(n), np.arange(n) * nv + col)), shape=(n, n * nv))
+
+
+def _effort_sum(n: int, p: _Point) -> sparse.csr_matrix:
+    """One row per point: the sum of its effort variables ``e``."""
+    cols = (np.arange(n)[:, None] * p.nv + p.m + 1 + np.arange(p.ne)[None, :]).ravel()
+    return sparse.csr_matrix((np.ones(cols.size), (np.repeat(np.arange(n), p.ne), cols)), shape=(n, n * p.nv))
+
+
+def _linprog(c: np.ndarray, A: sparse.spmatrix, b: np.ndarray, Aeq: sparse.spmatrix, beq: np.ndarray
+             ) -> tuple[np.ndarray | None, int]:
+    """HiGHS on free variables; (x, iterations), x None unless the status is optimal."""
+    from scipy.optimize import linprog  # here only: scipy.optimize costs ~0.3 s to import
+
+    res = linprog(c, A_ub=A.tocsr(), b_ub=b, A_eq=Aeq.tocsr() if Aeq.shape[0] else None,
+                  b_eq=beq if Aeq.shape[0] else None, bounds=(None, None), method="highs",
+                  options={"primal_feasibility_tolerance": HIGHS_TOL, "dual_feasibility_tolerance": HIGHS_TOL})
+    return (res.x if res.status == 0 else None), int(getattr(res, "nit", 0) or 0)
+
+
+def _with(p: _Point, rows: list[tuple[sparse.spmatrix, np.ndarray]]) -> tuple[sparse.spmatrix, np.ndarray]:
+    """The point rows plus ``rows`` (matrices on the same columns, widened to the widest with zeros)."""
+    mats = [p.A] + [a for a, _ in rows]
+    width = max(a.shape[1] for a in mats)
+    mats = [a if a.shape[1] == width else sparse.hstack([a, sparse.csr_matrix((a.shape[0], width - a.shape[1]))])
+            for a in mats]
+    return sparse.vstack(mats, format="csr"), np.concatenate([p.b] + [r for _, r in rows])
+
+
+def _widen(a: sparse.spmatrix, width: int) -> sparse.spmatrix:
+    return a if a.shape[1] == width else sparse.hstack([a, sparse.csr_matrix((a.shape[0], width - a.shape[1]))])
+
+
+def _kept_rows(d: JointData, p: _Point, t_floor: np.ndarray, e_cap: np.ndarray | None
+               ) -> list[tuple[sparse.spmatrix, np.ndarray]]:
+    """Each point's objective kept: ``-t <= -t_floor`` (scaled output) and, min-effort, ``sum e <= e_cap``."""
+    n = d.G.shape[0]
+    rows = [(_column(n, p.nv, p.m, -1.0), -t_floor)]
+    if e_cap is not None and p.ne:
+        rows.append((_effort_sum(n, p), e_cap))
+    return rows
+
+
+def _own_face(d: JointData, p: _Point, rel: float) -> tuple[list[tuple[sparse.spmatrix, np.ndarray]] | None, int]:
+    """The rows keeping each point at its own optimum (to ``rel``): its largest (capped) objective, then for
+    min-effort its least effort there; None where an LP fails."""
+    n = d.G.shape[0]
+    c = np.zeros(n * p.nv)
+    c[np.arange(n) * p.nv + p.m] = -1.0
+    x, iters = _linprog(c, p.A, p.b, p.Aeq, p.beq)
+    if x is None:
+        return None, iters
+    t_star = x.reshape(n, p.nv)[:, p.m]
+    rows = _kept_rows(d, p, floor_values(t_star, np.ones(n), rel), None)
+    if d.cap is None or not p.ne:
+        return rows, iters
+    ce = np.zeros(n * p.nv)
+    ce[(np.arange(n)[:, None] * p.nv + p.m + 1 + np.arange(p.ne)).ravel()] = 1.0
+    A, b = _with(p, rows)
+    x, it = _linprog(ce, A, b, p.Aeq, p.beq)
+    iters += it
+    if x is None:
+        return None, iters
+    e_star = np.sum(x.reshape(n, p.nv)[:, p.m + 1:], axis=1)
+    return rows + [(_effort_sum(n, p), e_star + rel * np.maximum(e_star, 1e-6))], iters
+
+
+def degenerate_points(d: JointData, tr: np.ndarray) -> tuple[np.ndarray, int]:
+    """(n,) bool: the points whose own optimal face (module docstring) lets some surface's actual deflection range
+    over more than :data:`DEGENERATE_REL` of its travel ``tr`` (ns,); all False where an LP fails. Also the
+    iterations."""
+    n, _, m = d.G.shape
+    out = np.zeros(n, dtype=bool)
+    if n == 0:
+        return out, 0
+    p = _point_lp(d)
+    rows, iters = _own_face(d, p, FLOOR_LADDER[0])
+    if rows is None:
+        return out, iters
+    A, b = _with(p, rows)
+    maps = deflection_maps(d)
+    for s in range(maps.shape[1]):
+        ends = []
+        for sign in (1.0, -1.0):
+            c = np.zeros((n, p.nv))
+            c[:, :m] = sign * maps[:, s] / tr[s]
+            x, it = _linprog(c.ravel(), A, b, p.Aeq, p.beq)
+            iters += it
+            if x is None:
+                return np.zeros(n, dtype=bool), iters
+            ends.append(np.einsum("nm,nm->n", maps[:, s], x.reshape(n, p.nv)[:, :m]))
+        out |= (ends[1] - ends[0]) > DEGENERATE_REL * tr[s]
+    return out, iters
+
+
+@dataclass(frozen=True, eq=False)
+class SmoothOutcome:
+    """The smoothest schedule: ``u`` (n, m) or None where HiGHS found none (the default answer is kept), the
+    tolerance it kept the objectives to, HiGHS iterations."""
+
+    u: np.ndarray | None
+    rel: float
+    iterations: int
+
+
+def smoothest(d: JointData, u: np.ndarray, pairs: np.ndarray, coupling: PairRows | None = None) -> SmoothOutcome:
+    """The least total variation of every surface's actual deflection over the intervals ``pairs`` (local
+    k, k+1) with every point's rows, the ``coupling`` rows (rate, between-point; local indices) and each point's
+    objective at the commands ``u`` (n, m) kept (module docstring)."""
+    n, _, m = d.G.shape
+    maps = deflection_maps(d)
+    ns, npair = maps.shape[1], pairs.size
+    p = _point_lp(d)
+    ncol = n * p.nv + ns * npair
+    t_ret = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
+    if d.cap is not None:
+        t_ret = np.minimum(t_ret, d.cap / d.scale)
+    e_ret = np.sum(np.abs(np.einsum("nsm,nm->ns", d.effort, u)), axis=1) if d.cap is not None and p.ne else None
+    # |delta_s(k+1) - delta_s(k)| <= v_sk: two rows per surface and interval, v after the point variables
+    tv = []
+    for s in range(ns):
+        for sign in (1.0, -1.0):
+            r = np.arange(npair)
+            cols_l = (pairs[:, None] * p.nv + np.arange(m)).ravel()
+            cols_r = ((pairs[:, None] + 1) * p.nv + np.arange(m)).ravel()
+            vals_l, vals_r = (-sign * maps[pairs, s]).ravel(), (sign * maps[pairs + 1, s]).ravel()
+            rows = np.r_[np.repeat(r, m), np.repeat(r, m), r]
+            cols = np.r_[cols_l, cols_r, n * p.nv + s * npair + r]
+            vals = np.r_[vals_l, vals_r, -np.ones(npair)]
+            tv.append((sparse.csr_matrix((vals, (rows, cols)), shape=(npair, ncol)), np.zeros(npair)))
+    extra = [] if coupling is None or coupling.m == 0 else [coupling.matrix(n, p.nv)]
+    c = np.r_[np.zeros(n * p.nv), np.ones(ns * npair)]
+    iters = 0
+    for rel in FLOOR_LADDER:
+        kept = _kept_rows(d, p, floor_values(t_ret, np.ones(n), rel),
+                          None if e_ret is None else e_ret + rel * np.maximum(e_ret, 1e-6))
+        A, b = _with(p, kept + extra + tv)
+        x, it = _linprog(c, A, b, _widen(p.Aeq, ncol), p.beq)
+        iters += it
+        if x is not None:
+            return SmoothOutcome(u=x[: n * p.nv].reshape(n, p.nv)[:, :m], rel=rel, iterations=iters)
+    return SmoothOutcome(u=None, rel=FLOOR_LADDER[-1], iterations=iters)
