@@ -78,7 +78,7 @@ _SCHEDULE = pick(SCHEDULE, "points", objective=objective(OBJECTIVES, "max-lift")
                  rate_limit=Field(SCHEDULE_RANGES["rate_limit"], None),
                  box_sigma=Field(SCHEDULE_RANGES["box_sigma"], None), solver=Field(S.choice(*SOLVERS), "convex"),
                  multistart=Field(S.integer(0, 64), None)) | pick(SCHEDULE, "lambda", "velocity_m_s",
-                                                                  "deflection_rate_deg", "between_points")
+                                                                  "deflection_rate_deg", "between_points", "tie_break")
 #: the key of each Inertia field: its name with its unit
 _INERTIA_KEYS = ("plunge_mass_kg", "static_moment_kg_m", "pitch_inertia_kg_m2", "te_inertia_kg_m2", "le_inertia_kg_m2",
                  "te_static_moment_kg_m", "le_static_moment_kg_m", "plunge_damping_kg_s", "pitch_damping_N_m_s",
@@ -481,7 +481,7 @@ def _schedule(raw: dict[str, Any], file: str) -> Schedule:
                     te_deflection=raw["te_deflection_deg"], target=raw["target"], rate_limit=raw["rate_limit"],
                     scenarios=scenarios, box_sigma=box_sigma, solver=raw["solver"], multistart=raw["multistart"],
                     deflection_rate=raw["deflection_rate_deg"],
-                    between_points=raw["between_points"], scenario_specs=specs)
+                    between_points=raw["between_points"], scenario_specs=specs, tie_break=raw["tie_break"])
 
 
 def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None:
@@ -493,6 +493,9 @@ def _cross_checks(file: str, aero: AeroSpec, lim: Limits, sch: Schedule) -> None
         raise table_error(file, "schedule", "rate_limit", f"rate_limit with objective = \"{sch.objective}\" constrains "
                           "r = gamma/beta with both deflections free, which is not convex; use deflection_rate_deg (a "
                           "rate on each surface's deflection) or solver = \"nonlinear\"")
+    if sch.solver == "nonlinear" and sch.tie_break != "smallest":
+        raise table_error(file, "schedule", "tie_break", f"tie_break = \"{sch.tie_break}\" needs solver = \"convex\" "
+                          "(the nonlinear solver has no tie-break among equal optima)")
     if sch.solver == "nonlinear" and sch.deflection_rate is not None:
         raise table_error(file, "schedule", "deflection_rate_deg", "deflection_rate_deg needs solver = \"convex\" (the "
                           "nonlinear solver has rate_limit on r)")
@@ -520,6 +523,8 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     limits = {k: deg(v) if k.endswith("_deg") else v for k in LIMITS if (v := getattr(lim, _attr(k))) is not None}
     schedule: dict[str, Any] = {sch.variable: [sch.low, sch.high], "points": sch.points, "objective": sch.objective,
                                 "solver": sch.solver, "between_points": sch.between_points}
+    if sch.tie_break != "smallest":
+        schedule["tie_break"] = sch.tie_break
     optional_sch = {"te_deflection_deg": None if sch.te_deflection is None else deg(sch.te_deflection),
                     "target": sch.target if sch.objective == "min-effort" else None,
                     "rate_limit": sch.rate_limit, "box_sigma": sch.box_sigma, "multistart": sch.multistart,

@@ -3,7 +3,7 @@
 A te/le section file, a ``[[surface]]`` section file and a wing file give one concept under one key, with one range,
 default and message: the top-level ``name`` and ``description``; the ``[limits]`` angle limits, ``cl_max``,
 ``torque``, ``divergence_margin``, ``q_margin`` and the flutter keys; the ``[schedule]`` keys ``points``, the grid
-(``lambda``, ``velocity_m_s``), ``held_deg``, ``target``, ``deflection_rate_deg`` and ``between_points``; the
+(``lambda``, ``velocity_m_s``), ``held_deg``, ``target``, ``deflection_rate_deg``, ``between_points`` and ``tie_break``; the
 ``[section]`` keys of the section kinds and the ``[aero]`` table of the kinds with ``[[surface]]`` tables. Each
 loader's schema takes the ones it has (:func:`pick`, in its own order) and adds what only it has; :func:`grid_key`
 and :func:`surface_aero` are the checks the kinds with ``[[surface]]`` tables share.
@@ -16,7 +16,7 @@ import dataclasses
 from typing import Any
 
 from . import schema as S
-from .options import SURFACES_AERO_SOURCES, SURFACES_HINGE_SOURCES
+from .options import SURFACES_AERO_SOURCES, SURFACES_HINGE_SOURCES, TIE_BREAKS
 from .schema import Field
 from .spec import LAMBDA_MAX, LIMIT_RANGES, NAME_RE, NAME_TEXT, SCHEDULE_RANGES, SECTION_RANGES, Limits, Section
 from .work import MAX_POINTS
@@ -50,6 +50,7 @@ SCHEDULE: Mapping[str, Field] = {
     "target": Field(SCHEDULE_RANGES["target"], 1.0),
     "deflection_rate_deg": Field(SCHEDULE_RANGES["deflection_rate"], None),  # read in rad per unit lambda
     "between_points": Field(S.boolean(), True),
+    "tie_break": Field(S.choice(*TIE_BREAKS), "smallest"),  # among equal optima (optimise/tie_break.py)
 }
 #: ``[aero]`` of the kinds with ``[[surface]]`` tables
 SURFACE_AERO: Mapping[str, Field] = {

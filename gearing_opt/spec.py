@@ -26,7 +26,7 @@ import numpy as np
 
 from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from .aero.thin_airfoil import MAX_CHORD_FRACTION, MIN_CHORD_FRACTION
-from .options import (DEFLECTION_MODELS, LIFT_MODELS, NAMED_GEARINGS, SOLVERS, TRAILING_EDGES, DeflectionModel,
+from .options import (DEFLECTION_MODELS, LIFT_MODELS, NAMED_GEARINGS, SOLVERS, TIE_BREAKS, TRAILING_EDGES, DeflectionModel,
                       LiftModelKind, SectionHingeSource, TrailingEdge)
 from .options import SECTION_AERO_SOURCES as AERO_SOURCES
 from .options import SECTION_HINGE_SOURCES as HINGE_SOURCES
@@ -309,10 +309,12 @@ class Schedule:
     deflection_rate: float | None = None  # [rad per unit lambda] |delta_s(i+1) - delta_s(i)| <= D dlambda
     between_points: bool = True  # limits hold for the interpolated schedule between grid points
     scenario_specs: tuple[ScenarioSpec, ...] = ()  # robust scenario tables ([[schedule.scenarios]])
+    tie_break: str = "smallest"  # among equal optima: "smallest" deflections per point or "smoothest" schedule
 
     def __post_init__(self) -> None:
         owner = "Schedule"
-        _check_choices(self, variable=("lambda", "velocity_m_s"), objective=OBJECTIVES, solver=SOLVERS)
+        _check_choices(self, variable=("lambda", "velocity_m_s"), objective=OBJECTIVES, solver=SOLVERS,
+                       tie_break=TIE_BREAKS)
         rng = SCHEDULE_RANGES[self.variable]
         low = rng.check_field(owner, "low", self.low)
         high = rng.check_field(owner, "high", self.high)

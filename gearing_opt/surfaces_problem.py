@@ -76,7 +76,7 @@ _LIMITS = pick(LIMITS, "alpha_deg", "le_incidence_deg", "cl_max", "torque", "div
                "flutter_margin", "q_margin")
 _SCHEDULE = {**pick(SCHEDULE, "points"), "objective": objective(OBJECTIVES, "max-lift"),
              **pick(SCHEDULE, "lambda", "velocity_m_s"), "reference": Field(S.text(None, "a surface name")),
-             **pick(SCHEDULE, "held_deg", "target", "deflection_rate_deg", "between_points")}
+             **pick(SCHEDULE, "held_deg", "target", "deflection_rate_deg", "between_points", "tie_break")}
 #: keys of the te/le shorthand, per table: never in a ``[[surface]]`` file
 #: the schema of each table: key -> Field ("surface": one [[surface]] entry)
 SCHEMA: Mapping[str, Mapping[str, Field]] = {"": TOP, "section": _SECTION, "aero": SURFACE_AERO,
@@ -147,6 +147,7 @@ class SurfacesProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
+    tie_break: str = "smallest"
     compare: tuple[Mapping[str, float], ...] = ()
     scenarios: tuple[SurfaceScenario, ...] = ()
     path: Path | None = None
@@ -330,7 +331,7 @@ def surfaces_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>",
                            divergence_margin=lim["divergence_margin"], flutter_margin=lim["flutter_margin"],
                            flutter_lambda=lim["flutter_lambda"], deflection_rate=sch["deflection_rate_deg"],
                            between_points=sch["between_points"], q_margin=lim["q_margin"],
-                           compare=compare, scenarios=scenarios, path=path, source=copy.deepcopy(dict(data)),
+                           tie_break=sch["tie_break"], compare=compare, scenarios=scenarios, path=path, source=copy.deepcopy(dict(data)),
                            unstated_stiffness=absent_stiffness(raw["surface"]))
 
 

@@ -154,7 +154,8 @@ def surfaces_continuity(problem: SurfacesProblem, lam: np.ndarray,
     names = [s for s in problem.names if not (held and s == problem.reference)]
     rated = [scenario_output(sc, s) for sc in scenarios for s in names] if scenarios else names
     rates = {} if rate is None else {s: rate for s in rated}
-    return SystemContinuity(rates=rates, x=lam, between=problem.between_points, q_margin=problem.q_margin)
+    return SystemContinuity(rates=rates, x=lam, between=problem.between_points, q_margin=problem.q_margin,
+                            tie_break=problem.tie_break)
 
 
 def _solve(problem: SurfacesProblem, system: LinearAeroelasticSystem, idx: np.ndarray,

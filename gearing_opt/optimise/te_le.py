@@ -22,6 +22,7 @@ from .continuity import continuity_summary
 from .lp import Backend, LPSolverError
 from .system_continuity import SystemContinuity
 from .system_lp import SystemLPResult
+from .tie_break import degenerate_summary
 
 if TYPE_CHECKING:
     from ..spec import Problem
@@ -49,7 +50,7 @@ def section_continuity(problem: "Problem", lam: np.ndarray, held: float | None, 
     plain = {k: v for k, v in (("te", te), ("le", le)) if v is not None}
     rates = {f"{sc}:{k}": v for sc in scenarios for k, v in plain.items()} if scenarios else plain
     return SystemContinuity(rates=rates, x=lam, between=sch.between_points, samples=samples,
-                            q_margin=problem.limits.q_margin)
+                            q_margin=problem.limits.q_margin, tie_break=sch.tie_break)
 
 
 def te_le_names(names: Sequence[str]) -> list[str]:
@@ -109,7 +110,8 @@ def te_le_summary(problem: "Problem", lam: np.ndarray, idx: np.ndarray, res: Sys
     shortfall = (None if res is None else res.continuity_shortfall, None if sf_i is None else float(lam[idx][sf_i]))
     extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
              "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
-             **continuity_summary(problem, lam, status, flutter[0], flutter[1], chk, cost, reasons, shortfall)}
+             **continuity_summary(problem, lam, status, flutter[0], flutter[1], chk, cost, reasons, shortfall),
+             **degenerate_summary(None if res is None else res.degenerate, lam[idx], problem.schedule.tie_break)}
     lp_status = "solver-failed" if reasons else solver_status_word(res)
     return extra, summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved"
 

@@ -31,7 +31,7 @@ from .continuity import PairRows
 from .formulate import FLOOR_LADDER, floor_values
 from .system_joint import JointData
 
-__all__ = ["DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
+__all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
            "deflection_maps", "travel"]
 
 #: a surface's deflection range over a point's optimal face above this fraction of its travel: degenerate
@@ -63,6 +63,13 @@ def total_variation(maps: np.ndarray, u: np.ndarray, pairs: np.ndarray) -> float
     """sum over surfaces and intervals ``pairs`` (k, k+1) of |delta_s(k+1) - delta_s(k)| [rad]."""
     dl = np.einsum("nsm,nm->ns", maps, u)
     return float(np.sum(np.abs(dl[pairs + 1] - dl[pairs]))) if pairs.size else 0.0
+
+
+def degenerate_summary(degenerate: np.ndarray | None, x: np.ndarray, tie_break: str) -> dict[str, object]:
+    """The summary keys ``tie_break`` and ``degenerate_points``: the schedule variable ``x`` (one per point of
+    ``degenerate``, (n,) bool) where the optimum is not unique; None where not computed (min-load)."""
+    pts = None if degenerate is None else [float(v) for v in np.asarray(x, float)[np.asarray(degenerate, bool)]]
+    return {"tie_break": tie_break, "degenerate_points": pts}
 
 
 @dataclass(frozen=True, eq=False)

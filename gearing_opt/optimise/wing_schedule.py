@@ -233,7 +233,8 @@ def wing_continuity(problem: WingProblem) -> SystemContinuity:
     rate = problem.deflection_rate
     held = problem.objective == "min-effort"
     rates = {} if rate is None else {s: rate for s in problem.model.names if not (held and s == problem.reference)}
-    return SystemContinuity(rates=rates, between=problem.between_points, q_margin=problem.q_margin)
+    return SystemContinuity(rates=rates, between=problem.between_points, q_margin=problem.q_margin,
+                            tie_break=problem.tie_break)
 
 
 def _schedule(problem: WingProblem, system: LinearAeroelasticSystem, target: np.ndarray,
@@ -350,4 +351,6 @@ def _padded(res: SystemLPResult, keep: np.ndarray, q: np.ndarray) -> SystemLPRes
                                objective=put(res.objective), prices=put(res.prices), active=tuple(active),
                                pointwise_objective=None if res.pointwise_objective is None
                                else put(res.pointwise_objective),
-                               continuity_shortfall_index=None if k is None else int(idx[k]))
+                               continuity_shortfall_index=None if k is None else int(idx[k]),
+                               degenerate=None if res.degenerate is None else np.isin(np.arange(q.shape[0]),
+                                                                                       idx[res.degenerate]))

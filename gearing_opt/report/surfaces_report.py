@@ -23,6 +23,7 @@ from ..optimise.margin import valid_range
 from ..optimise.surfaces_baselines import HELD_CAP_NAME, gearing_reversal_lambda
 from ..optimise.surfaces_schedule import SurfacesResult
 from ..optimise.surfaces_warnings import unlimited_surfaces
+from ..optimise.tie_break import degenerate_summary
 from .document import GAINS_TEXT, Document, frame_table, SurfaceRow, count, gain_table, rate_cost_text, render, section
 from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fmt, grid_figures,
                        headline_summary, table)
@@ -105,7 +106,9 @@ def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
             "between_points_check": None if chk is None else {"lambda": chk["x"], "limit": chk["limit"],
                                                               "points": chk["points"]},
             "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift),
-            **shortfall_summary(res)}
+            **shortfall_summary(res), **degenerate_summary(None if lp is None else lp.degenerate,
+                                                           p.lambdas[np.isin(p.q, lp.q)] if lp is not None else p.lambdas,
+                                                           p.tie_break)}
 
 
 def shortfall_summary(res: SurfacesResult) -> dict[str, Any]:

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
            "x_label", "POINTWISE_NOTE", "BASELINE_RATE_NOTE",
-           "continuity_sentence", "caption_note", "shortfall_sentence", "one_minus", "weak_guard_advice"]
+           "continuity_sentence", "degenerate_sentence", "caption_note", "shortfall_sentence", "one_minus", "weak_guard_advice"]
 
 #: the first-paragraph and caption note of a wing or [[surface]] result solved point by point
 #: (``[schedule] between_points = false`` and no deflection rate)
@@ -68,7 +68,30 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
     if factor < 1.0:
         parts.append(f"The solver's commands left a limit by {1.0 / factor - 1.0:.2g} (relative, its tolerance) and "
                      f"were scaled by {factor:.9g} into the limits before certification (`contracted_by`).")
-    return " ".join(parts)
+    degenerate = degenerate_sentence(summary, variable)
+    return " ".join(parts + ([degenerate] if degenerate else []))
+
+
+#: what each tie-break does among equal optima (the report's degeneracy sentence)
+_TIE_BREAK_TEXT = {"smallest": "each point's smallest deflections are taken there (`tie_break = \"smallest\"`), "
+                               "so the schedule may jump along the optimal face between those points",
+                   "smoothest": "the schedule of least total variation of the surfaces' deflections among them is "
+                                "taken (`tie_break = \"smoothest\"`, every point's objective kept)"}
+
+
+def degenerate_sentence(summary: Mapping[str, Any], variable: str) -> str:
+    """Where the optimum is degenerate (``summary["degenerate_points"]``, the schedule variable ``variable``) and
+    what the tie-break (``summary["tie_break"]``) takes there; "" where the summary has neither (min-load, older
+    results)."""
+    pts = summary.get("degenerate_points")
+    tb = str(summary.get("tie_break") or "smallest")
+    if not isinstance(pts, list):
+        return ""
+    if not pts:
+        return f"The optimum is unique at every solved point (`degenerate_points` is empty; `tie_break = \"{tb}\"`)."
+    shown = ", ".join(f"{float(v):.4g}" for v in pts[:8]) + (f", ... ({len(pts)} points)" if len(pts) > 8 else "")
+    return (f"The optimum is degenerate (several command sets give the same objective) at {variable} = {shown} "
+            f"(`degenerate_points`): {_TIE_BREAK_TEXT.get(tb, tb)}.")
 
 
 #: what every report adds to its baselines' description when the schedule's deflections are rate-limited

@@ -30,6 +30,7 @@ import pandas as pd
 
 from ..blas import single_blas_thread
 from ..optimise.margin import valid_range
+from ..optimise.tie_break import degenerate_summary
 from ..optimise.wing_schedule import WingResult
 from ..wing.geometry import le_incidence_strips
 from ..wing.strip import lift_factor
@@ -153,7 +154,8 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
             "rate_cost": rate_cost(res),
             "continuity_shortfall": s.continuity_shortfall,
             "continuity_shortfall_dynamic_pressure_Pa": None if s.continuity_shortfall_index is None
-            else float(s.q[s.continuity_shortfall_index])}
+            else float(s.q[s.continuity_shortfall_index]),
+            **degenerate_summary(s.degenerate, s.q, p.tie_break)}
 
 
 def refined_summary(res: WingResult) -> dict[str, object]:

@@ -110,7 +110,7 @@ _SCHEDULE = {
     # the te/le range (deg per unit of the schedule variable), here per kPa; read in rad per kPa
     "deflection_rate_deg_per_kPa": Field(dataclasses.replace(SCHEDULE_RANGES["deflection_rate"], unit="deg per kPa"),
                                          None),
-    **pick(SCHEDULE, "between_points"),
+    **pick(SCHEDULE, "between_points", "tie_break"),
 }
 
 #: the schema of each table: key -> Field ("surface": one [[surface]] entry)
@@ -182,6 +182,7 @@ class WingProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
+    tie_break: str = "smallest"
     path: Path | None = None
     source: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
     unstated_stiffness: tuple[str, ...] = ()
@@ -388,6 +389,9 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
         col.stage(_compare_names, cmp_["gearing"], names, file)
     limits = col.when(_limits, specs, model, lim, file)
     holds = sch is not None and sch["objective"] in ("min-effort", "min-load")
+    if sch is not None and sch["objective"] == "min-load" and sch["tie_break"] != "smallest":
+        col.found.append(table_error(file, "schedule", "tie_break", "tie_break = \"smoothest\" needs a linear "
+                                     "objective (min-load minimises |root bending| on its own path)"))
     held = col.when(held_deflection, sch, specs, reference, file, holds=holds)
     q = col.when(_pressures, sch, w, file)
     col.raise_found()
@@ -401,7 +405,8 @@ def wing_problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", pat
                        spanwise_q=tuple(spanwise), compare=tuple(MappingProxyType(g) for g in cmp_["gearing"]),
                        deflection_rate=None if sch["deflection_rate_deg_per_kPa"] is None
                        else sch["deflection_rate_deg_per_kPa"] / 1000.0,
-                       between_points=sch["between_points"], q_margin=lim["q_margin"], path=path,
+                       between_points=sch["between_points"], q_margin=lim["q_margin"], tie_break=sch["tie_break"],
+                       path=path,
                        source=copy.deepcopy(dict(data)),
                        unstated_stiffness=absent_stiffness(raw.get("surface", ())), inertia=inertia,
                        flutter_margin=lim["flutter_margin"])
