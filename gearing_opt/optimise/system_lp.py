@@ -693,8 +693,9 @@ def _couples(system: LinearAeroelasticSystem, q: np.ndarray, cont: SystemContinu
     return sample_count(cont, x[idx], pairs, default_spacing(cont, system, q)) > 0
 
 
-def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
-    """Every point alone (today's path, unchanged)."""
+def _pointwise(sp: "_Spec", working_set: bool, t0: float, seed: bool = False) -> SystemLPResult:
+    """Every point alone (today's path, unchanged); ``seed``: the joint path's seed (no tie-break among equal optima
+    beyond the smallest, no degeneracy test)."""
     system, qv, lims = sp.system, sp.q, sp.limits
     n, m = qv.shape[0], len(system.inputs)
     idx = np.flatnonzero(included_points(qv, system.divergence_pressure(), sp.margin))
@@ -713,7 +714,8 @@ def _pointwise(sp: "_Spec", working_set: bool, t0: float) -> SystemLPResult:
         status[i], active[i] = out.status[j], out.notes[j]
     solved = np.array([s in SOLVED_STATUSES for s in out.status], dtype=bool)
     u[idx[solved]], prices[idx] = out.u[solved], out.prices
-    degenerate = _among_equal(sp, _take_maps(maps, np.flatnonzero(solved)), u, idx[solved], None, None, tally)
+    degenerate = None if seed else _among_equal(sp, _take_maps(maps, np.flatnonzero(solved)), u, idx[solved], None,
+                                                None, tally)
     return _finish(sp, status, u, prices, active, tally, t0, per_point=True, degenerate=degenerate)
 
 
@@ -1088,7 +1090,7 @@ def _pointwise_seed(sp: _Spec, idx: np.ndarray, x_all: np.ndarray, spacing: floa
                                np.ones((idx.size, 2 * L), dtype=bool))
         u, status = rd.u[idx], rd.status
     else:
-        res = _pointwise(dataclasses.replace(sp, q=sp.q[idx], target=_at(sp.target, idx)), True, 0.0)
+        res = _pointwise(dataclasses.replace(sp, q=sp.q[idx], target=_at(sp.target, idx)), True, 0.0, seed=True)
         u, status = res.commands, [Status.EXCLUDED_DIVERGENCE] * n
         for j, i in enumerate(idx):
             status[i] = res.status[j]
