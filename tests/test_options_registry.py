@@ -61,7 +61,7 @@ LITERALS = [
     (O.AeroMethod, O.AERO_METHODS), (O.SectionHingeSource, O.SECTION_HINGE_SOURCES),
     (O.AeroHingeSource, O.AERO_HINGE_SOURCES), (O.LiftModelKind, O.LIFT_MODELS),
     (O.DeflectionModel, O.DEFLECTION_MODELS), (O.TrailingEdge, O.TRAILING_EDGES), (O.SurfaceEdge, O.SURFACE_EDGES),
-    (O.DynamicsAeroModel, O.DYNAMICS_AERO_MODELS),
+    (O.DynamicsAeroModel, O.DYNAMICS_AERO_MODELS), (O.TieBreak, O.TIE_BREAKS),
 ]
 
 
