@@ -1019,15 +1019,7 @@ def _fill_round(rd: _Points, sp: _Spec, d: JointData, cp: Coupling | None, jo: J
         tot = np.sum(jo.z[:, cols], axis=1) if cols else np.zeros(pts.size)
         tot = tot + jo.zpoint.get(lim.output, 0.0)
         pr[:, c] = scale * tot / bounds[lim.output]
-    notes = [list(rd.notes[i]) for i in pts]
-    if cp is not None and cp.rows is not None:
-        sl = cp.rows.slack(jo.u)
-        tight = np.abs(sl) <= 1e-6 * np.maximum(1.0, np.abs(cp.rows.rhs))
-        for r in np.flatnonzero(tight):
-            name = "rate_limit" if cp.rows.is_rate[r] else f"{cp.rows.names[r]}@between"
-            for j in (int(cp.rows.k[r]), int(cp.rows.k[r]) + 1):
-                if name not in notes[j]:
-                    notes[j].append(name)
+    notes = _pair_notes([list(rd.notes[i]) for i in pts], None if cp is None else cp.rows, jo.u)
     for j, i in enumerate(pts):
         rd.status[i] = Status.TARGET_UNREACHABLE if unreach[j] else Status.OPTIMAL
         if effort and not unreach[j]:
@@ -1036,6 +1028,20 @@ def _fill_round(rd: _Points, sp: _Spec, d: JointData, cp: Coupling | None, jo: J
                 notes[j].append("target")
         rd.prices[i] = np.nan if unreach[j] else pr[j]
         rd.notes[i] = tuple(notes[j])
+
+
+def _pair_notes(notes: list[list[str]], rows: PairRows | None, u: np.ndarray) -> list[list[str]]:
+    """``notes`` (per point of ``u``) with ``rate_limit`` and ``<limit>@between`` where a pair row binds at ``u``
+    (both points of its interval), those names first dropped."""
+    notes = [[a for a in nt if a != "rate_limit" and not a.endswith("@between")] for nt in notes]
+    if rows is not None and rows.m:
+        tight = np.abs(rows.slack(u)) <= 1e-6 * np.maximum(1.0, np.abs(rows.rhs))
+        for r in np.flatnonzero(tight):
+            name = "rate_limit" if rows.is_rate[r] else f"{rows.names[r]}@between"
+            for j in (int(rows.k[r]), int(rows.k[r]) + 1):
+                if name not in notes[j]:
+                    notes[j].append(name)
+    return notes
 
 
 def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPResult:
@@ -1062,8 +1068,11 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     parts = [output_rate_rows(mp, x_all[pts], pairs, cur.rates, skip=(sp.held_ref,) if sp.held_ref else ())]
     if cur.between:
         parts.append(between_pair_rows(system, qv[pts], pairs, sp.limits, sample_count(cur, x_all[pts], pairs, spacing)))
-    degenerate = _among_equal(sp, mp, rd.u, pts, extra, join_rows(parts), tally)
-    if sp.tie_break == "smoothest":  # the dense check of the smoothed schedule
+    pair_rows = join_rows(parts)
+    degenerate = _among_equal(sp, mp, rd.u, pts, extra, pair_rows, tally)
+    if sp.tie_break == "smoothest":  # the pair rows binding and the dense check of the smoothed schedule
+        for i, nt in zip(pts, _pair_notes([list(rd.notes[i]) for i in pts], pair_rows, rd.u[pts])):
+            rd.notes[i] = tuple(nt)
         chk = _check(system, qv, x_all, rd.u, sp.limits, cur.q_margin, rd.status)
     res = _finish(sp, rd.status, rd.u, rd.prices, list(rd.notes), tally, t0, per_point=False, degenerate=degenerate)
     if res.contracted_by < 1.0:  # the dense check of the schedule as returned

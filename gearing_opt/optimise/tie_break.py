@@ -29,7 +29,7 @@ from scipy import sparse
 
 from .continuity import PairRows
 from .formulate import FLOOR_LADDER, floor_values
-from .system_joint import JointData
+from .system_joint import JointData, epigraph_rows, pad_columns
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
            "deflection_maps", "travel"]
@@ -103,27 +103,17 @@ def _point_lp(d: JointData) -> _Point:
     ne = d.effort.shape[1] if effort else 0
     nv = m + 1 + ne
     S = d.scale[:, None, None]
-    parts, rhs = [], []
-    g = np.zeros((n, k, nv))
-    g[:, :, :m] = d.G
-    parts.append(g), rhs.append(np.ones((n, k)))
     r = d.Y.shape[1]
     ty = np.zeros((n, r, nv))
     ty[:, :, :m], ty[:, :, m] = -d.Y / S, 1.0
-    parts.append(ty), rhs.append(np.zeros((n, r)))
+    parts, rhs = [pad_columns(d.G, nv), ty], [np.ones((n, k)), np.zeros((n, r))]
     if effort and d.cap is not None:
         cap = np.zeros((n, 1, nv))
         cap[:, 0, m] = 1.0
-        parts.append(cap), rhs.append((d.cap / d.scale)[:, None])
-        ep = np.zeros((n, 2 * ne, nv))
-        for s in range(ne):
-            ep[:, 2 * s, :m], ep[:, 2 * s + 1, :m] = d.effort[:, s], -d.effort[:, s]
-            ep[:, 2 * s:2 * s + 2, m + 1 + s] = -1.0
-        parts.append(ep), rhs.append(np.zeros((n, 2 * ne)))
-    e = np.zeros((n, d.E.shape[1], nv))
-    e[:, :, :m] = d.E
+        parts += [cap, epigraph_rows(d.effort, nv, m + 1)]
+        rhs += [(d.cap / d.scale)[:, None], np.zeros((n, 2 * ne))]
     return _Point(A=_block_diag(np.concatenate(parts, axis=1)), b=np.concatenate(rhs, axis=1).ravel(),
-                  Aeq=_block_diag(e), beq=d.f.ravel(), nv=nv, m=m, ne=ne)
+                  Aeq=_block_diag(pad_columns(d.E, nv)), beq=d.f.ravel(), nv=nv, m=m, ne=ne)
 
 
 def _column(n: int, nv: int, col: int, values: np.ndarray | float = 1.0) -> sparse.csr_matrix:
@@ -149,17 +139,16 @@ def _linprog(c: np.ndarray, A: sparse.spmatrix, b: np.ndarray, Aeq: sparse.spmat
     return (res.x if res.status == 0 else None), int(getattr(res, "nit", 0) or 0)
 
 
+def _widen(a: sparse.spmatrix, width: int) -> sparse.spmatrix:
+    """``a`` with zero columns appended up to ``width``."""
+    return a if a.shape[1] == width else sparse.hstack([a, sparse.csr_matrix((a.shape[0], width - a.shape[1]))])
+
+
 def _with(p: _Point, rows: list[tuple[sparse.spmatrix, np.ndarray]]) -> tuple[sparse.spmatrix, np.ndarray]:
-    """The point rows plus ``rows`` (matrices on the same columns, widened to the widest with zeros)."""
+    """The point rows plus ``rows`` (matrices on the same leading columns, widened to the widest)."""
     mats = [p.A] + [a for a, _ in rows]
     width = max(a.shape[1] for a in mats)
-    mats = [a if a.shape[1] == width else sparse.hstack([a, sparse.csr_matrix((a.shape[0], width - a.shape[1]))])
-            for a in mats]
-    return sparse.vstack(mats, format="csr"), np.concatenate([p.b] + [r for _, r in rows])
-
-
-def _widen(a: sparse.spmatrix, width: int) -> sparse.spmatrix:
-    return a if a.shape[1] == width else sparse.hstack([a, sparse.csr_matrix((a.shape[0], width - a.shape[1]))])
+    return sparse.vstack([_widen(a, width) for a in mats], format="csr"), np.concatenate([p.b] + [r for _, r in rows])
 
 
 def _kept_rows(d: JointData, p: _Point, t_floor: np.ndarray, e_cap: np.ndarray | None
