@@ -27,7 +27,7 @@ import numpy as np
 from .aero.derivatives import DERIVATIVE_FIELDS, Derivatives
 from .aero.thin_airfoil import MAX_CHORD_FRACTION, MIN_CHORD_FRACTION
 from .options import (DEFLECTION_MODELS, LIFT_MODELS, NAMED_GEARINGS, SOLVERS, TIE_BREAKS, TRAILING_EDGES, DeflectionModel,
-                      LiftModelKind, SectionHingeSource, TrailingEdge)
+                      LiftModelKind, SectionHingeSource, TieBreak, TrailingEdge)
 from .options import SECTION_AERO_SOURCES as AERO_SOURCES
 from .options import SECTION_HINGE_SOURCES as HINGE_SOURCES
 from .options import SECTION_OBJECTIVES as OBJECTIVES
@@ -309,7 +309,7 @@ class Schedule:
     deflection_rate: float | None = None  # [rad per unit lambda] |delta_s(i+1) - delta_s(i)| <= D dlambda
     between_points: bool = True  # limits hold for the interpolated schedule between grid points
     scenario_specs: tuple[ScenarioSpec, ...] = ()  # robust scenario tables ([[schedule.scenarios]])
-    tie_break: str = "smallest"  # among equal optima: "smallest" deflections per point or "smoothest" schedule
+    tie_break: TieBreak = "smallest"  # among equal optima: "smallest" deflections per point or "smoothest" schedule
 
     def __post_init__(self) -> None:
         owner = "Schedule"

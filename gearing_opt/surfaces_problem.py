@@ -54,6 +54,7 @@ from .problem_file import TableReader, read_problem_file
 from .options import SURFACES_AERO_SOURCES as AERO_SOURCES
 from .options import SURFACES_FREE_OBJECTIVES as FREE_OBJECTIVES
 from .options import SURFACES_OBJECTIVES as OBJECTIVES
+from .options import TieBreak
 from .schema import Field, ProblemError, table_error
 from .shared_keys import LIMITS, SCHEDULE, SECTION, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from .surface_scenarios import SurfaceScenario, read_scenarios
@@ -147,7 +148,7 @@ class SurfacesProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
-    tie_break: str = "smallest"
+    tie_break: TieBreak = "smallest"
     compare: tuple[Mapping[str, float], ...] = ()
     scenarios: tuple[SurfaceScenario, ...] = ()
     path: Path | None = None

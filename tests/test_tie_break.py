@@ -191,6 +191,10 @@ def test_the_key_on_every_kind_and_its_sentence(tmp_path: Path) -> None:
     f.write_text(text.replace("[schedule]", '[schedule]\ntie_break = "smoothish"', 1))
     with pytest.raises(go.ProblemError, match="tie_break"):
         go.load(f)
+    nl = (PROBLEMS / "nonlinear-saturating.toml").read_text()  # no tie-break among equal optima there: refused
+    f.write_text(nl.replace("[schedule]", '[schedule]\ntie_break = "smoothest"', 1))
+    with pytest.raises(go.ProblemError, match="tie_break"):
+        go.load(f)
     s = degenerate_sentence({"tie_break": "smoothest", "degenerate_points": [0.5, 0.6]}, "lambda")
     assert "lambda = 0.5, 0.6" in s and "smoothest" in s
     assert "unique" in degenerate_sentence({"tie_break": "smallest", "degenerate_points": []}, "q")

@@ -1062,7 +1062,7 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
         cur = cur.refined(x_all[idx], pairs_of(idx), spacing)
     pts = np.array([i for i in idx if rd.status[i] in SOLVED_STATUSES], dtype=int)
     loc = np.flatnonzero(np.isin(idx, pts))
-    mp = _take_maps(sp.maps, loc)
+    mp = sp.maps_at(qv[pts]) if sp.maps is None else _take_maps(sp.maps, loc)
     pairs = pairs_of(pts)
     extra = margin_point_rows(system, qv[pts], sp.limits, cur.q_margin, cur.q_samples)[::-1]
     parts = [output_rate_rows(mp, x_all[pts], pairs, cur.rates, skip=(sp.held_ref,) if sp.held_ref else ())]

@@ -50,6 +50,7 @@ from ..file_kind import is_wing_file
 from ..input_file import InputFileError, header_words, os_reason, read_text
 from ..problem_file import TableReader, read_problem_file
 from ..options import WING_OBJECTIVES as OBJECTIVES
+from ..options import TieBreak
 from ..schema import Field, ProblemError, table_error
 from ..shared_keys import LIMITS, SCHEDULE, SURFACE_AERO, TOP, grid_key, objective, pick, surface_aero
 from ..spec import SCHEDULE_RANGES, SECTION_RANGES
@@ -182,7 +183,7 @@ class WingProblem:
     deflection_rate: float | None = None
     between_points: bool = True
     q_margin: float = 0.0
-    tie_break: str = "smallest"
+    tie_break: TieBreak = "smallest"
     path: Path | None = None
     source: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
     unstated_stiffness: tuple[str, ...] = ()
