@@ -89,7 +89,7 @@ def degenerate_sentence(summary: Mapping[str, Any], variable: str) -> str:
         return ""
     if not pts:
         return f"The optimum is unique at every solved point (`degenerate_points` is empty; `tie_break = \"{tb}\"`)."
-    shown = ", ".join(f"{float(v):.4g}" for v in pts[:8]) + (f", ... ({len(pts)} points)" if len(pts) > 8 else "")
+    shown = ", ".join(f"{float(v):.5g}" for v in pts[:8]) + (f", ... ({len(pts)} points)" if len(pts) > 8 else "")
     return (f"The optimum is degenerate (several command sets give the same objective) at {variable} = {shown} "
             f"(`degenerate_points`): {_TIE_BREAK_TEXT.get(tb, tb)}.")
 
