@@ -10,6 +10,10 @@ What these tests guard against:
   independent dense HiGHS LP written here (rows from ``system.response`` at unit commands, not the output maps);
 - a degeneracy report that says nothing: the constructed edge is degenerate at every point, the same section
   without the edge-making limit nowhere;
+- a uniqueness certificate that skips a point the range LPs call degenerate: on random sections (every linear
+  objective, pointwise and with between-point rows, the commands as solved and perturbed) and the constructed edge,
+  every certified point is one the full range test (run on every point) calls not degenerate, and the screened
+  answer equals the full one;
 - a default that changed: shipped files load as ``"smallest"``, and their default solve never calls the smoothing
   LP and returns bit-identical commands with the degeneracy test removed.
 """
@@ -25,6 +29,7 @@ from scipy.optimize import linprog
 
 import gearing_opt as go
 import gearing_opt.optimise.system_lp as slp
+from gearing_opt.optimise.tie_break import certified_unique, degenerate_points
 from gearing_opt.optimise.system_continuity import SystemContinuity
 from gearing_opt.optimise.system_lp import solve_system_lp
 from gearing_opt.options import SOLVED_STATUSES, TIE_BREAKS
@@ -211,8 +216,42 @@ def test_default_never_smooths_and_its_commands_do_not_depend_on_the_report(name
         raise AssertionError("the default tie-break called the smoothing LP")
 
     monkeypatch.setattr(slp, "smoothest", refuse)
-    monkeypatch.setattr(slp, "degenerate_points", lambda d, tr: (np.zeros(d.G.shape[0], dtype=bool), 0))
+    monkeypatch.setattr(slp, "degenerate_points", lambda d, tr, u=None: (np.zeros(d.G.shape[0], dtype=bool), 0))
     again = go.solve(p)
     a, b = first.schedule, again.schedule
     cols = [c for c in a.columns if a[c].dtype.kind == "f"]
     np.testing.assert_array_equal(a[cols].to_numpy(), b[cols].to_numpy())
+
+
+def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[tuple[object, np.ndarray, np.ndarray]] = []
+
+    def spy(d: object, tr: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        calls.append((d, tr, np.array(u, copy=True)))
+        return degenerate_points(d, tr, u)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(slp, "degenerate_points", spy)
+    rng = np.random.default_rng(2026)
+    for objective in ("max-output", "max-output-held", "min-effort"):
+        for case in range(5):
+            sys, q = random_case(rng, 3, points=9)
+            limits = random_limits(rng, sys, p_keep=float(rng.uniform(0.3, 0.8)))
+            kw: dict[str, object] = {}
+            if objective != "max-output":
+                kw = {"reference": "s0", "held": math.radians(float(rng.uniform(2.0, 8.0)))}
+            if objective == "min-effort":
+                kw["target"] = 0.5 * q * 1e-2
+            solve_system_lp(sys, q, limits, objective, continuity=SystemContinuity(between=bool(case % 2)), **kw)
+    q = np.linspace(100.0, 900.0, 9)
+    for lims in (EDGE_LIMITS, EDGE_LIMITS[1:]):  # every point on an edge; every point a vertex
+        solve_system_lp(edge_section(), q, lims, "max-output", continuity=SystemContinuity(between=False))
+    certified = degenerate = 0
+    for d, tr, u in calls:
+        full = degenerate_points(d, tr)[0]  # the range LPs at every point
+        for commands in (u, u * (1.0 + 1e-3 * rng.standard_normal(u.shape))):  # the proof does not rest on u
+            cert = certified_unique(d, commands, tr)  # type: ignore[arg-type]
+            assert not np.any(cert & full)
+            np.testing.assert_array_equal(degenerate_points(d, tr, commands)[0], full)  # type: ignore[arg-type]
+        certified += int(certified_unique(d, u, tr).sum())  # type: ignore[arg-type]
+        degenerate += int(full.sum())
+    assert degenerate >= 9 and certified >= 50  # both kinds of point occur: the test can fail

@@ -930,7 +930,7 @@ def _among_equal(sp: _Spec, maps: OutputMaps, u: np.ndarray, pts: np.ndarray,
     bounds = {lim.output: lim.bound for lim in sp.limits}
     names = [s for s in sp.system.inputs if s in sp.system.outputs] if d.surf.shape[1] else []
     tr = travel(dmaps, u[pts], np.array([bounds.get(s, np.nan) for s in names]) if names else None)
-    out[pts] = degenerate_points(d, tr)[0]  # a report, not the solve: its iterations are not counted
+    out[pts] = degenerate_points(d, tr, u[pts])[0]  # a report, not the solve: its iterations are not counted
     if sp.tie_break == "smoothest":
         sm = smoothest(d, u[pts], pairs_of(pts), coupling)
         tally.iterations += sm.iterations

@@ -17,7 +17,21 @@ The caller certifies the result as every other answer.
 Degenerate points (:func:`degenerate_points`, every tie-break): a point whose own optimal face (its own rows, no
 pair rows; the objective kept to 1e-9 relative of the point's own optimum) lets some surface's actual deflection
 range over more than :data:`DEGENERATE_REL` of its travel (the bound of its deflection limit, else its largest
-|delta| over the schedule, at least 1e-3 rad): 2 LPs per surface over all points at once.
+|delta| over the schedule, at least 1e-3 rad): 2 LPs per surface over all points at once, at the points the
+uniqueness certificate (:func:`certified_unique`) leaves; scipy.optimize is imported only when some point is left.
+
+The certificate (a proof, so it never skips a point the LPs would call degenerate): on variables ``x = (u, t)``
+the point's stage-1 LP is ``max t`` subject to ``G u <= 1``, ``t <= Y_r u / S``, (min-effort) ``t <= cap / S`` and
+``E u = f``; its optimal face contains the point's own optimal face (min-effort's second stage only shrinks it;
+its effort variables do not constrain ``u``). The ``m + 1 - e`` inequality rows nearest binding at the commands
+given (only a guess: the proof does not rest on the commands) with the ``e`` held rows must be independent and
+carry multipliers ``lambda`` with ``A_S^T lambda = e_t``, every inequality's ``lambda_i > 0``; their vertex ``v``
+must satisfy every row (to 1e-12). Then ``v``
+is the optimum and, on the face kept to ``eps`` (the floor's tolerance and HiGHS' with the rows relaxed by
+:data:`CERT_TAU`), each slack ``w_i = (A_S (x - v))_i`` lies in ``[-B / lambda_i, tau]`` with
+``B = eps + tau sum |lambda|``, so surface ``s``'s deflection ranges over at most
+``sum_i |(m_s A_S^-1)_i| (B / lambda_i + tau)``; a point is certified where that is at most :data:`CERT_SAFETY`
+times the degenerate threshold for every surface.
 """
 
 from __future__ import annotations
@@ -29,15 +43,20 @@ from scipy import sparse
 
 from .continuity import PairRows
 from .formulate import FLOOR_LADDER, floor_values
-from .system_joint import JointData, epigraph_rows, pad_columns
+from .system_joint import JointData, epigraph_rows, pad_columns, take_points
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
-           "deflection_maps", "travel"]
+           "deflection_maps", "travel",
+           "certified_unique", "CERT_TAU", "CERT_SAFETY"]
 
 #: a surface's deflection range over a point's optimal face above this fraction of its travel: degenerate
 DEGENERATE_REL = 1e-6
 #: HiGHS primal and dual feasibility tolerance (the rows are normalised to 1; certification is to 1e-7)
 HIGHS_TOL = 1e-10
+#: the certificate: the rows' and the objective's tolerance it allows for HiGHS (ten times its 1e-10)
+CERT_TAU = 1e-9
+#: the certificate: a point is skipped where its bound is at most this fraction of the degenerate threshold
+CERT_SAFETY = 0.5
 
 
 def deflection_maps(d: JointData) -> np.ndarray:
@@ -185,14 +204,90 @@ def _own_face(d: JointData, p: _Point, rel: float) -> tuple[list[tuple[sparse.sp
     return rows + [(_effort_sum(n, p), e_star + rel * np.maximum(e_star, 1e-6))], iters
 
 
-def degenerate_points(d: JointData, tr: np.ndarray) -> tuple[np.ndarray, int]:
+def _stage_one_rows(d: JointData) -> tuple[np.ndarray, np.ndarray]:
+    """(n, k + r (+ 1), m + 1) rows and their right-hand sides of the stage-1 LP on ``x = (u, t)`` (module
+    docstring): ``G u <= 1``, ``t - Y_r u / S <= 0``, min-effort's ``t <= cap / S``."""
+    n, k, m = d.G.shape
+    r = d.Y.shape[1]
+    A = [pad_columns(d.G, m + 1)]
+    ty = np.zeros((n, r, m + 1))
+    ty[:, :, :m], ty[:, :, m] = -d.Y / d.scale[:, None, None], 1.0
+    A.append(ty)
+    b = [np.ones((n, k)), np.zeros((n, r))]
+    if d.cap is not None:
+        cap = np.zeros((n, 1, m + 1))
+        cap[:, 0, m] = 1.0
+        A.append(cap)
+        b.append((d.cap / d.scale)[:, None])
+    return np.concatenate(A, axis=1), np.concatenate(b, axis=1)
+
+
+def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray) -> np.ndarray:
+    """(n,) bool: the points the uniqueness certificate (module docstring) proves not degenerate, from the
+    commands ``u`` (n, m) and the travel ``tr`` (ns,); False where it cannot tell (then the range LPs decide)."""
+    n, _, m = d.G.shape
+    nv, e = m + 1, d.E.shape[1]
+    out = np.zeros(n, dtype=bool)
+    A, b = _stage_one_rows(d)
+    if n == 0 or nv - e <= 0 or not np.all(np.isfinite(u)):
+        return out
+    t = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
+    if d.cap is not None:
+        t = np.minimum(t, d.cap / d.scale)
+    x = np.concatenate([u, t[:, None]], axis=1)
+    slack = b - (A @ x[:, :, None])[:, :, 0]
+    sel = np.arange(n)
+    top = np.argsort(slack, axis=1, kind="stable")[:, : nv - e]  # the rows nearest binding: a guess, then proved
+    AS = np.concatenate([np.take_along_axis(A[sel], top[:, :, None], axis=1), pad_columns(d.E[sel], nv)], axis=1)
+    bS = np.concatenate([np.take_along_axis(b[sel], top, axis=1), d.f[sel]], axis=1)
+    sv = np.linalg.svd(AS, compute_uv=False)
+    good = sv[:, -1] > 1e-9 * sv[:, 0]
+    sel, AS, bS = sel[good], AS[good], bS[good]
+    if sel.size == 0:
+        return out
+    et = np.zeros((sel.size, nv, 1))
+    et[:, m] = 1.0
+    lam = np.linalg.solve(np.swapaxes(AS, 1, 2), et)[..., 0]  # A_S^T lambda = e_t
+    v = np.linalg.solve(AS, bS[..., None])[..., 0]
+    maps = deflection_maps(d)[sel]
+    mx = np.concatenate([maps, np.zeros(maps.shape[:2] + (1,))], axis=2)  # (n, ns, nv)
+    M = np.swapaxes(np.linalg.solve(np.swapaxes(AS, 1, 2), np.swapaxes(mx, 1, 2)), 1, 2)  # m_s A_S^-1
+    tv = v[:, m]
+    eps = FLOOR_LADDER[0] * np.maximum(np.abs(tv) + CERT_TAU, 1e-6) + 3.0 * CERT_TAU
+    bnd = eps + CERT_TAU * np.sum(np.abs(lam), axis=1)
+    li = lam[:, : nv - e]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        width = np.concatenate([np.where(li > 0.0, bnd[:, None] / li, np.inf) + CERT_TAU,
+                                np.full((sel.size, e), 2.0 * CERT_TAU)], axis=1)
+        rng = np.einsum("nsi,ni->ns", np.abs(M), width)
+    feas = np.all(b[sel] - (A[sel] @ v[:, :, None])[:, :, 0] >= -1e-12, axis=1)
+    ok = feas & np.all(li > 0.0, axis=1) & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
+    out[sel[ok]] = True
+    return out
+
+
+def degenerate_points(d: JointData, tr: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """(n,) bool: the points whose own optimal face (module docstring) lets some surface's actual deflection range
     over more than :data:`DEGENERATE_REL` of its travel ``tr`` (ns,); all False where an LP fails. Also the
-    iterations."""
-    n, _, m = d.G.shape
+    iterations. With the commands ``u`` (n, m), the points :func:`certified_unique` proves unique are skipped (the
+    LPs run only on the others, none where none is left)."""
+    n = d.G.shape[0]
     out = np.zeros(n, dtype=bool)
     if n == 0:
         return out, 0
+    if u is not None:
+        left = np.flatnonzero(~certified_unique(d, u, tr))
+        if left.size < n:
+            sub, iters = degenerate_points(take_points(d, left), tr) if left.size else (np.zeros(0, bool), 0)
+            out[left] = sub
+            return out, iters
+    return _range_test(d, tr)
+
+
+def _range_test(d: JointData, tr: np.ndarray) -> tuple[np.ndarray, int]:
+    """:func:`degenerate_points` by the range LPs at every point of ``d`` (n > 0)."""
+    n, _, m = d.G.shape
+    out = np.zeros(n, dtype=bool)
     p = _point_lp(d)
     rows, iters = _own_face(d, p, FLOOR_LADDER[0])
     if rows is None:
