@@ -58,6 +58,18 @@ def edge_section(alpha: float = 1e-3) -> LinearAeroelasticSystem:
 EDGE_LIMITS = [OutputLimit("sum", 0.15), OutputLimit("s1", 0.1), OutputLimit("s2", 0.1)]
 
 
+def tilted_section(tilt: float) -> LinearAeroelasticSystem:
+    """:func:`edge_section` (alpha 0) with the limited sum tilted: ``sum = u1 + (1 + tilt) u2``. The optimum is the
+    vertex u1 = 0.1 (tilt > 0), where the lift gains only ~tilt per unit along the sum row: small tilts make the
+    1e-9 face a long thin edge (degenerate from tilt 1e-3 down), large ones a point (unique at 1e-1)."""
+    z = np.zeros((4, 1))
+    D0 = np.array([[0.0, 0.0], [1.0, 1.0 + tilt], [1.0, 0.0], [0.0, 0.5]])
+    D1 = np.array([[1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    return LinearAeroelasticSystem(K=np.eye(1), A=np.zeros((1, 1)), B0=np.zeros((1, 2)), B1=np.zeros((1, 2)),
+                                   C0=z, C1=z, D0=D0, D1=D1, states=("x",), inputs=("s1", "s2"),
+                                   outputs=("lift", "sum", "s1", "s2"), output_units=("N", "rad", "rad", "rad"))
+
+
 def deflections(sys: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(n, ns) every surface's actual deflection by the system's own solve."""
     y = sys.response(q, u)
@@ -216,7 +228,7 @@ def test_default_never_smooths_and_its_commands_do_not_depend_on_the_report(name
         raise AssertionError("the default tie-break called the smoothing LP")
 
     monkeypatch.setattr(slp, "smoothest", refuse)
-    monkeypatch.setattr(slp, "degenerate_points", lambda d, tr, u=None: (np.zeros(d.G.shape[0], dtype=bool), 0))
+    monkeypatch.setattr(slp, "degenerate_points", lambda d, *a: (np.zeros(d.G.shape[0], dtype=bool), 0))
     again = go.solve(p)
     a, b = first.schedule, again.schedule
     cols = [c for c in a.columns if a[c].dtype.kind == "f"]
@@ -226,9 +238,9 @@ def test_default_never_smooths_and_its_commands_do_not_depend_on_the_report(name
 def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.MonkeyPatch) -> None:
     calls: list[tuple[object, np.ndarray, np.ndarray]] = []
 
-    def spy(d: object, tr: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, int]:
-        calls.append((d, tr, np.array(u, copy=True)))
-        return degenerate_points(d, tr, u)  # type: ignore[arg-type]
+    def spy(d: object, tr: np.ndarray, u: np.ndarray, more: tuple[np.ndarray, ...] = ()) -> tuple[np.ndarray, int]:
+        calls.append((d, tr, np.array(u, copy=True), more))
+        return degenerate_points(d, tr, u, more)  # type: ignore[arg-type]
 
     monkeypatch.setattr(slp, "degenerate_points", spy)
     rng = np.random.default_rng(2026)
@@ -241,17 +253,23 @@ def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.Monk
                 kw = {"reference": "s0", "held": math.radians(float(rng.uniform(2.0, 8.0)))}
             if objective == "min-effort":
                 kw["target"] = 0.5 * q * 1e-2
-            solve_system_lp(sys, q, limits, objective, continuity=SystemContinuity(between=bool(case % 2)), **kw)
+            cont = SystemContinuity(between=bool(case % 2))
+            if case == 4:  # the joint path: rate rows and a q margin (points off their own optimum)
+                cont = SystemContinuity(between=False, rates={s: 1e-4 for s in sys.inputs if s in sys.outputs},
+                                        q_margin=0.05)
+            solve_system_lp(sys, q, limits, objective, continuity=cont, **kw)
     q = np.linspace(100.0, 900.0, 9)
     for lims in (EDGE_LIMITS, EDGE_LIMITS[1:]):  # every point on an edge; every point a vertex
         solve_system_lp(edge_section(), q, lims, "max-output", continuity=SystemContinuity(between=False))
+    for tilt in (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6):  # near the threshold: thin faces on either side of it
+        solve_system_lp(tilted_section(tilt), q, EDGE_LIMITS, "max-output", continuity=SystemContinuity(between=False))
     certified = degenerate = 0
-    for d, tr, u in calls:
+    for d, tr, u, more in calls:
         full = degenerate_points(d, tr)[0]  # the range LPs at every point
         for commands in (u, u * (1.0 + 1e-3 * rng.standard_normal(u.shape))):  # the proof does not rest on u
-            cert = certified_unique(d, commands, tr)  # type: ignore[arg-type]
+            cert = certified_unique(d, commands, tr, more)  # type: ignore[arg-type]
             assert not np.any(cert & full)
-            np.testing.assert_array_equal(degenerate_points(d, tr, commands)[0], full)  # type: ignore[arg-type]
-        certified += int(certified_unique(d, u, tr).sum())  # type: ignore[arg-type]
+            np.testing.assert_array_equal(degenerate_points(d, tr, commands, more)[0], full)  # type: ignore[arg-type]
+        certified += int(certified_unique(d, u, tr, more).sum())  # type: ignore[arg-type]
         degenerate += int(full.sum())
-    assert degenerate >= 9 and certified >= 50  # both kinds of point occur: the test can fail
+    assert degenerate >= 30 and certified >= 50  # both kinds of point occur: the test can fail

@@ -914,12 +914,13 @@ def _rate_breaks(sp: _Spec, cont: SystemContinuity, d: JointData, gidx: np.ndarr
 
 
 def _among_equal(sp: _Spec, maps: OutputMaps, u: np.ndarray, pts: np.ndarray,
-                 extra: tuple[tuple[str, ...], np.ndarray] | None, coupling: PairRows | None, tally: _Tally
-                 ) -> np.ndarray:
+                 extra: tuple[tuple[str, ...], np.ndarray] | None, coupling: PairRows | None, tally: _Tally,
+                 guess: np.ndarray | None = None) -> np.ndarray:
     """The degenerate points (n,) bool of the solved points ``pts`` (global; ``maps`` there) and, with
     ``tie_break = "smoothest"``, their commands ``u`` (n, m) replaced in place by the smoothest schedule
     (:mod:`.tie_break`): their own rows (the grid rows and ``extra``: the q-margin rows, names and (len(pts), r, m)),
-    the ``coupling`` pair rows (local to ``pts``) and each point's objective kept."""
+    the ``coupling`` pair rows (local to ``pts``) and each point's objective kept; ``guess`` (len(pts), m): other
+    commands near each point's own optimum (the pointwise seed), for the uniqueness certificate."""
     n, m = sp.q.shape[0], len(sp.system.inputs)
     out = np.zeros(n, dtype=bool)
     if pts.size == 0:
@@ -930,7 +931,7 @@ def _among_equal(sp: _Spec, maps: OutputMaps, u: np.ndarray, pts: np.ndarray,
     bounds = {lim.output: lim.bound for lim in sp.limits}
     names = [s for s in sp.system.inputs if s in sp.system.outputs] if d.surf.shape[1] else []
     tr = travel(dmaps, u[pts], np.array([bounds.get(s, np.nan) for s in names]) if names else None)
-    out[pts] = degenerate_points(d, tr, u[pts])[0]  # a report, not the solve: its iterations are not counted
+    out[pts] = degenerate_points(d, tr, u[pts], () if guess is None else (guess,))[0]  # a report, not the solve: its iterations are not counted
     if sp.tie_break == "smoothest":
         sm = smoothest(d, u[pts], pairs_of(pts), coupling)
         tally.iterations += sm.iterations
@@ -1069,7 +1070,7 @@ def _solve_continuous(sp: _Spec, cont: SystemContinuity, t0: float) -> SystemLPR
     if cur.between:
         parts.append(between_pair_rows(system, qv[pts], pairs, sp.limits, sample_count(cur, x_all[pts], pairs, spacing)))
     pair_rows = join_rows(parts)
-    degenerate = _among_equal(sp, mp, rd.u, pts, extra, pair_rows, tally)
+    degenerate = _among_equal(sp, mp, rd.u, pts, extra, pair_rows, tally, seed_u[loc])
     if sp.tie_break == "smoothest":  # the pair rows binding and the dense check of the smoothed schedule
         for i, nt in zip(pts, _pair_notes([list(rd.notes[i]) for i in pts], pair_rows, rd.u[pts])):
             rd.notes[i] = tuple(nt)

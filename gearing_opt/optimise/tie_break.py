@@ -36,6 +36,8 @@ times the degenerate threshold for every surface.
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +49,7 @@ from .system_joint import JointData, epigraph_rows, pad_columns, take_points
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
            "deflection_maps", "travel",
-           "certified_unique", "CERT_TAU", "CERT_SAFETY"]
+           "certified_unique", "CERT_TAU", "CERT_SAFETY", "CERT_CHOICES"]
 
 #: a surface's deflection range over a point's optimal face above this fraction of its travel: degenerate
 DEGENERATE_REL = 1e-6
@@ -57,6 +59,9 @@ HIGHS_TOL = 1e-10
 CERT_TAU = 1e-9
 #: the certificate: a point is skipped where its bound is at most this fraction of the degenerate threshold
 CERT_SAFETY = 0.5
+#: the certificate: at a point the nearest rows do not prove, every choice among the rows nearest binding, at most
+#: this many choices
+CERT_CHOICES = 512
 
 
 def deflection_maps(d: JointData) -> np.ndarray:
@@ -222,36 +227,26 @@ def _stage_one_rows(d: JointData) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(A, axis=1), np.concatenate(b, axis=1)
 
 
-def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray) -> np.ndarray:
-    """(n,) bool: the points the uniqueness certificate (module docstring) proves not degenerate, from the
-    commands ``u`` (n, m) and the travel ``tr`` (ns,); False where it cannot tell (then the range LPs decide)."""
-    n, _, m = d.G.shape
-    nv, e = m + 1, d.E.shape[1]
-    out = np.zeros(n, dtype=bool)
-    A, b = _stage_one_rows(d)
-    if n == 0 or nv - e <= 0 or not np.all(np.isfinite(u)):
-        return out
-    t = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
-    if d.cap is not None:
-        t = np.minimum(t, d.cap / d.scale)
-    x = np.concatenate([u, t[:, None]], axis=1)
-    slack = b - (A @ x[:, :, None])[:, :, 0]
-    sel = np.arange(n)
-    top = np.argsort(slack, axis=1, kind="stable")[:, : nv - e]  # the rows nearest binding: a guess, then proved
-    AS = np.concatenate([np.take_along_axis(A[sel], top[:, :, None], axis=1), pad_columns(d.E[sel], nv)], axis=1)
-    bS = np.concatenate([np.take_along_axis(b[sel], top, axis=1), d.f[sel]], axis=1)
+def _proved(A: np.ndarray, b: np.ndarray, E: np.ndarray, f: np.ndarray, maps: np.ndarray, top: np.ndarray,
+            tr: np.ndarray) -> np.ndarray:
+    """(n,) bool: the certificate (module docstring) on the inequality rows ``top`` (n, m + 1 - e) of the stage-1
+    rows ``A x <= b`` (n, K, m + 1) with the held rows ``E u = f``; ``maps`` (n, ns, m) the deflection maps."""
+    n, _, nv = A.shape
+    m, e = nv - 1, E.shape[1]
+    ok = np.zeros(n, dtype=bool)
+    AS = np.concatenate([np.take_along_axis(A, top[:, :, None], axis=1), pad_columns(E, nv)], axis=1)
+    bS = np.concatenate([np.take_along_axis(b, top, axis=1), f], axis=1)
     sv = np.linalg.svd(AS, compute_uv=False)
-    good = sv[:, -1] > 1e-9 * sv[:, 0]
-    sel, AS, bS = sel[good], AS[good], bS[good]
+    sel = np.flatnonzero(sv[:, -1] > 1e-9 * sv[:, 0])
     if sel.size == 0:
-        return out
+        return ok
+    AS, AT = AS[sel], np.swapaxes(AS[sel], 1, 2)
     et = np.zeros((sel.size, nv, 1))
     et[:, m] = 1.0
-    lam = np.linalg.solve(np.swapaxes(AS, 1, 2), et)[..., 0]  # A_S^T lambda = e_t
-    v = np.linalg.solve(AS, bS[..., None])[..., 0]
-    maps = deflection_maps(d)[sel]
-    mx = np.concatenate([maps, np.zeros(maps.shape[:2] + (1,))], axis=2)  # (n, ns, nv)
-    M = np.swapaxes(np.linalg.solve(np.swapaxes(AS, 1, 2), np.swapaxes(mx, 1, 2)), 1, 2)  # m_s A_S^-1
+    lam = np.linalg.solve(AT, et)[..., 0]  # A_S^T lambda = e_t
+    v = np.linalg.solve(AS, bS[sel][..., None])[..., 0]
+    mx = np.concatenate([maps[sel], np.zeros((sel.size, maps.shape[1], 1))], axis=2)  # (n, ns, nv)
+    M = np.swapaxes(np.linalg.solve(AT, np.swapaxes(mx, 1, 2)), 1, 2)  # m_s A_S^-1
     tv = v[:, m]
     eps = FLOOR_LADDER[0] * np.maximum(np.abs(tv) + CERT_TAU, 1e-6) + 3.0 * CERT_TAU
     bnd = eps + CERT_TAU * np.sum(np.abs(lam), axis=1)
@@ -261,24 +256,67 @@ def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray) -> np.ndarray:
                                 np.full((sel.size, e), 2.0 * CERT_TAU)], axis=1)
         rng = np.einsum("nsi,ni->ns", np.abs(M), width)
     feas = np.all(b[sel] - (A[sel] @ v[:, :, None])[:, :, 0] >= -1e-12, axis=1)
-    ok = feas & np.all(li > 0.0, axis=1) & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
-    out[sel[ok]] = True
+    ok[sel] = feas & np.all(li > 0.0, axis=1) & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
+    return ok
+
+
+def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray, more: tuple[np.ndarray, ...] = ()) -> np.ndarray:
+    """(n,) bool: the points the uniqueness certificate (module docstring) proves not degenerate, from the
+    commands ``u`` (n, m) (and ``more`` such guesses, NaN where none) and the travel ``tr`` (ns,); False where it
+    cannot tell (then the range LPs decide). At each guess the rows nearest binding are tried first; at the points
+    they do not prove (a joint schedule's point off its own optimum), every choice of ``m + 1 - e`` rows among the
+    nearest few (at most :data:`CERT_CHOICES` choices)."""
+    n, _, m = d.G.shape
+    out = np.zeros(n, dtype=bool)
+    if n == 0 or m + 1 - d.E.shape[1] <= 0:
+        return out
+    A, b = _stage_one_rows(d)
+    maps = deflection_maps(d)
+    for g in (u, *more):
+        left = np.flatnonzero(~out & np.all(np.isfinite(g), axis=1))
+        if left.size:
+            out[left] = _from_guess(take_points(d, left), A[left], b[left], maps[left], g[left], tr)
     return out
 
 
-def degenerate_points(d: JointData, tr: np.ndarray, u: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+def _from_guess(d: JointData, A: np.ndarray, b: np.ndarray, maps: np.ndarray, u: np.ndarray, tr: np.ndarray
+                ) -> np.ndarray:
+    """:func:`certified_unique` from the one guess ``u`` (n, m) at every point of ``d`` (stage-1 rows ``A``, ``b``)."""
+    m = d.G.shape[2]
+    nv, e = m + 1, d.E.shape[1]
+    t = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
+    if d.cap is not None:
+        t = np.minimum(t, d.cap / d.scale)
+    x = np.concatenate([u, t[:, None]], axis=1)
+    slack = b - (A @ x[:, :, None])[:, :, 0]
+    order = np.argsort(slack, axis=1, kind="stable")  # the rows nearest binding: a guess, then proved
+    out = _proved(A, b, d.E, d.f, maps, order[:, : nv - e], tr)
+    left = np.flatnonzero(~out)
+    near = max((r for r in range(nv - e, A.shape[1] + 1) if math.comb(r, nv - e) <= CERT_CHOICES), default=0)
+    if left.size == 0 or near <= nv - e:
+        return out
+    combos = np.array(list(itertools.combinations(range(near), nv - e)), dtype=int)
+    c, rep = combos.shape[0], np.repeat(left, combos.shape[0])
+    rows = np.take_along_axis(np.repeat(order[left, :near], c, axis=0), np.tile(combos, (left.size, 1)), axis=1)
+    ok = _proved(A[rep], b[rep], d.E[rep], d.f[rep], maps[rep], rows, tr)
+    out[left] = ok.reshape(left.size, c).any(axis=1)
+    return out
+
+
+def degenerate_points(d: JointData, tr: np.ndarray, u: np.ndarray | None = None, more: tuple[np.ndarray, ...] = ()
+                      ) -> tuple[np.ndarray, int]:
     """(n,) bool: the points whose own optimal face (module docstring) lets some surface's actual deflection range
     over more than :data:`DEGENERATE_REL` of its travel ``tr`` (ns,); all False where an LP fails. Also the
-    iterations. With the commands ``u`` (n, m), the points :func:`certified_unique` proves unique are skipped (the
-    LPs run only on the others, none where none is left)."""
+    iterations. With the commands ``u`` (n, m) (and the guesses ``more``), the points :func:`certified_unique` proves
+    unique are skipped (the LPs run only on the others, none where none is left)."""
     n = d.G.shape[0]
     out = np.zeros(n, dtype=bool)
     if n == 0:
         return out, 0
     if u is not None:
-        left = np.flatnonzero(~certified_unique(d, u, tr))
+        left = np.flatnonzero(~certified_unique(d, u, tr, more))
         if left.size < n:
-            sub, iters = degenerate_points(take_points(d, left), tr) if left.size else (np.zeros(0, bool), 0)
+            sub, iters = _range_test(take_points(d, left), tr) if left.size else (np.zeros(0, bool), 0)
             out[left] = sub
             return out, iters
     return _range_test(d, tr)
