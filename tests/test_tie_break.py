@@ -29,6 +29,7 @@ from scipy.optimize import linprog
 
 import gearing_opt as go
 import gearing_opt.optimise.system_lp as slp
+import gearing_opt.optimise.tie_break as tie_break
 from gearing_opt.optimise.tie_break import certified_unique, degenerate_points
 from gearing_opt.optimise.system_continuity import SystemContinuity
 from gearing_opt.optimise.system_lp import solve_system_lp
@@ -264,12 +265,15 @@ def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.Monk
     for tilt in (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6):  # near the threshold: thin faces on either side of it
         solve_system_lp(tilted_section(tilt), q, EDGE_LIMITS, "max-output", continuity=SystemContinuity(between=False))
     certified = degenerate = 0
-    for d, tr, u, more in calls:
-        full = degenerate_points(d, tr)[0]  # the range LPs at every point
-        for commands in (u, u * (1.0 + 1e-3 * rng.standard_normal(u.shape))):  # the proof does not rest on u
-            cert = certified_unique(d, commands, tr, more)  # type: ignore[arg-type]
-            assert not np.any(cert & full)
-            np.testing.assert_array_equal(degenerate_points(d, tr, commands, more)[0], full)  # type: ignore[arg-type]
-        certified += int(certified_unique(d, u, tr, more).sum())  # type: ignore[arg-type]
-        degenerate += int(full.sum())
-    assert degenerate >= 30 and certified >= 50  # both kinds of point occur: the test can fail
+    for rel in (1e-6, 1e-7, 1e-8):  # the threshold swept across the points' ranges: a loose bound is caught
+        monkeypatch.setattr(tie_break, "DEGENERATE_REL", rel)
+        for d, tr, u, more in calls:
+            full = degenerate_points(d, tr)[0]  # the range LPs at every point
+            noisy = u * (1.0 + 1e-3 * rng.standard_normal(u.shape))  # the proof does not rest on u
+            for commands in (u, noisy) if rel == 1e-6 else (u,):
+                cert = certified_unique(d, commands, tr, more)  # type: ignore[arg-type]
+                assert not np.any(cert & full), rel
+                np.testing.assert_array_equal(degenerate_points(d, tr, commands, more)[0], full)  # type: ignore[arg-type]
+            certified += int(certified_unique(d, u, tr, more).sum())  # type: ignore[arg-type]
+            degenerate += int(full.sum())
+    assert degenerate >= 90 and certified >= 100  # both kinds of point occur: the test can fail

@@ -28,10 +28,11 @@ given (only a guess: the proof does not rest on the commands) with the ``e`` hel
 carry multipliers ``lambda`` with ``A_S^T lambda = e_t``, every inequality's ``lambda_i > 0``; their vertex ``v``
 must satisfy every row (to 1e-12). Then ``v``
 is the optimum and, on the face kept to ``eps`` (the floor's tolerance and HiGHS' with the rows relaxed by
-:data:`CERT_TAU`), each slack ``w_i = (A_S (x - v))_i`` lies in ``[-B / lambda_i, tau]`` with
-``B = eps + tau sum |lambda|``, so surface ``s``'s deflection ranges over at most
-``sum_i |(m_s A_S^-1)_i| (B / lambda_i + tau)``; a point is certified where that is at most :data:`CERT_SAFETY`
-times the degenerate threshold for every surface.
+``tau`` = :data:`CERT_TAU`), the shifted slacks ``w_i = (A_S (x - v))_i - tau`` satisfy ``w <= 0`` and
+``sum_i lambda_i (-w_i) <= B``, ``B = eps + 2 tau sum |lambda|``: a simplex with vertices 0 and ``-B / lambda_i
+e_i`` (the held rows within ``tau``), so surface ``s``'s deflection ranges over at most the spread of
+``M_si (-B / lambda_i)`` and 0, ``M = m_s A_S^-1``, plus ``2 tau sum_i |M_si|``; a point is certified where that
+is at most :data:`CERT_SAFETY` times the degenerate threshold for every surface.
 """
 
 from __future__ import annotations
@@ -55,8 +56,10 @@ __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome",
 DEGENERATE_REL = 1e-6
 #: HiGHS primal and dual feasibility tolerance (the rows are normalised to 1; certification is to 1e-7)
 HIGHS_TOL = 1e-10
-#: the certificate: the rows' and the objective's tolerance it allows for HiGHS (ten times its 1e-10)
-CERT_TAU = 1e-9
+#: the certificate: the rows' and the objective's error it allows the range LPs' answers (a tenth of HiGHS' 1e-10
+#: tolerance: a simplex vertex holds its rows to rounding; the 1e-9 floor alone is ~1e-10 at these scales, so
+#: the full tolerance would certify nothing near the threshold)
+CERT_TAU = 1e-11
 #: the certificate: a point is skipped where its bound is at most this fraction of the degenerate threshold
 CERT_SAFETY = 0.5
 #: the certificate: at a point the nearest rows do not prove, every choice among the rows nearest binding, at most
@@ -248,15 +251,16 @@ def _proved(A: np.ndarray, b: np.ndarray, E: np.ndarray, f: np.ndarray, maps: np
     mx = np.concatenate([maps[sel], np.zeros((sel.size, maps.shape[1], 1))], axis=2)  # (n, ns, nv)
     M = np.swapaxes(np.linalg.solve(AT, np.swapaxes(mx, 1, 2)), 1, 2)  # m_s A_S^-1
     tv = v[:, m]
-    eps = FLOOR_LADDER[0] * np.maximum(np.abs(tv) + CERT_TAU, 1e-6) + 3.0 * CERT_TAU
-    bnd = eps + CERT_TAU * np.sum(np.abs(lam), axis=1)
+    bnd = (FLOOR_LADDER[0] * np.maximum(np.abs(tv) + CERT_TAU, 1e-6) * (1.0 + 1e-6) + CERT_TAU
+           + 2.0 * CERT_TAU * np.sum(np.abs(lam), axis=1))
     li = lam[:, : nv - e]
+    pos = np.all(li > 0.0, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        width = np.concatenate([np.where(li > 0.0, bnd[:, None] / li, np.inf) + CERT_TAU,
-                                np.full((sel.size, e), 2.0 * CERT_TAU)], axis=1)
-        rng = np.einsum("nsi,ni->ns", np.abs(M), width)
+        ends = -M[:, :, : nv - e] * np.where(pos[:, None], bnd[:, None] / li, 0.0)[:, None, :]  # the simplex' vertices
+    rng = (np.maximum(ends.max(axis=2, initial=0.0), 0.0) - np.minimum(ends.min(axis=2, initial=0.0), 0.0)
+           + 2.0 * CERT_TAU * np.sum(np.abs(M), axis=2))
     feas = np.all(b[sel] - (A[sel] @ v[:, :, None])[:, :, 0] >= -1e-12, axis=1)
-    ok[sel] = feas & np.all(li > 0.0, axis=1) & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
+    ok[sel] = feas & pos & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
     return ok
 
 
