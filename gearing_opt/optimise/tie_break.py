@@ -230,28 +230,74 @@ def _stage_one_rows(d: JointData) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(A, axis=1), np.concatenate(b, axis=1)
 
 
-def _proved(A: np.ndarray, b: np.ndarray, E: np.ndarray, f: np.ndarray, maps: np.ndarray, top: np.ndarray,
-            tr: np.ndarray) -> np.ndarray:
-    """(n,) bool: the certificate (module docstring) on the inequality rows ``top`` (n, m + 1 - e) of the stage-1
-    rows ``A x <= b`` (n, K, m + 1) with the held rows ``E u = f``; ``maps`` (n, ns, m) the deflection maps."""
-    n, _, nv = A.shape
-    m, e = nv - 1, E.shape[1]
+@dataclass(frozen=True, eq=False)
+class _Stage:
+    """One stage's LP ``max grad @ x`` s.t. ``A x <= b``, ``Aeq x = f`` on ``nv`` variables per point, the
+    deflection maps on them (n, ns, nv) and the guessed ``x`` (n, nv)."""
+
+    A: np.ndarray
+    b: np.ndarray
+    Aeq: np.ndarray
+    f: np.ndarray
+    grad: np.ndarray
+    maps: np.ndarray
+    x: np.ndarray
+
+    def take(self, sel: np.ndarray) -> "_Stage":
+        return _Stage(self.A[sel], self.b[sel], self.Aeq[sel], self.f[sel], self.grad, self.maps[sel], self.x[sel])
+
+
+def _stage_one(d: JointData, u: np.ndarray) -> _Stage:
+    """Stage 1 on ``x = (u, t)`` at the guess ``u``."""
+    m = d.G.shape[2]
+    A, b = _stage_one_rows(d)
+    t = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
+    if d.cap is not None:
+        t = np.minimum(t, d.cap / d.scale)
+    grad = np.zeros(m + 1)
+    grad[m] = 1.0
+    maps = deflection_maps(d)
+    return _Stage(A, b, pad_columns(d.E, m + 1), d.f, grad, pad_columns(maps, m + 1),
+                  np.concatenate([u, t[:, None]], axis=1))
+
+
+def _stage_two(d: JointData, u: np.ndarray) -> _Stage:
+    """min-effort's stage 2 on ``x = (u, t, e)`` where the guess ``u`` reaches the target (then stage 1's optimum
+    is ``cap / S`` and its floor known): the stage-1 rows, ``+-effort_s u - e_s <= 0``, ``-t <= -floor``;
+    ``max -sum e``."""
+    n, _, m = d.G.shape
+    ne = d.effort.shape[1]
+    nv = m + 1 + ne
+    A1, b1 = _stage_one_rows(d)
+    cap = d.cap / d.scale  # type: ignore[operator]
+    keep = np.zeros((n, 1, nv))
+    keep[:, 0, m] = -1.0
+    A = np.concatenate([pad_columns(A1, nv), epigraph_rows(d.effort, nv, m + 1), keep], axis=1)
+    b = np.concatenate([b1, np.zeros((n, 2 * ne)), -floor_values(cap, np.ones(n), FLOOR_LADDER[0])[:, None]], axis=1)
+    grad = np.r_[np.zeros(m + 1), -np.ones(ne)]
+    t = np.minimum(np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale, cap)
+    x = np.concatenate([u, t[:, None], np.abs(np.einsum("nsm,nm->ns", d.effort, u))], axis=1)
+    return _Stage(A, b, pad_columns(d.E, nv), d.f, grad, pad_columns(deflection_maps(d), nv), x)
+
+
+def _proved(st: _Stage, top: np.ndarray, tr: np.ndarray) -> np.ndarray:
+    """(n,) bool: the certificate (module docstring) of the stage ``st`` on its inequality rows ``top``
+    (n, nv - e) with the equality rows."""
+    n, _, nv = st.A.shape
+    e = st.Aeq.shape[1]
     ok = np.zeros(n, dtype=bool)
-    AS = np.concatenate([np.take_along_axis(A, top[:, :, None], axis=1), pad_columns(E, nv)], axis=1)
-    bS = np.concatenate([np.take_along_axis(b, top, axis=1), f], axis=1)
+    AS = np.concatenate([np.take_along_axis(st.A, top[:, :, None], axis=1), st.Aeq], axis=1)
+    bS = np.concatenate([np.take_along_axis(st.b, top, axis=1), st.f], axis=1)
     sv = np.linalg.svd(AS, compute_uv=False)
     sel = np.flatnonzero(sv[:, -1] > 1e-9 * sv[:, 0])
     if sel.size == 0:
         return ok
     AS, AT = AS[sel], np.swapaxes(AS[sel], 1, 2)
-    et = np.zeros((sel.size, nv, 1))
-    et[:, m] = 1.0
-    lam = np.linalg.solve(AT, et)[..., 0]  # A_S^T lambda = e_t
+    lam = np.linalg.solve(AT, np.broadcast_to(st.grad[:, None], (sel.size, nv, 1)))[..., 0]  # A_S^T lam = grad
     v = np.linalg.solve(AS, bS[sel][..., None])[..., 0]
-    mx = np.concatenate([maps[sel], np.zeros((sel.size, maps.shape[1], 1))], axis=2)  # (n, ns, nv)
-    M = np.swapaxes(np.linalg.solve(AT, np.swapaxes(mx, 1, 2)), 1, 2)  # m_s A_S^-1
-    tv = v[:, m]
-    bnd = (FLOOR_LADDER[0] * np.maximum(np.abs(tv) + CERT_TAU, 1e-6) * (1.0 + 1e-6) + CERT_TAU
+    M = np.swapaxes(np.linalg.solve(AT, np.swapaxes(st.maps[sel], 1, 2)), 1, 2)  # m_s A_S^-1
+    val = v @ st.grad
+    bnd = (FLOOR_LADDER[0] * np.maximum(np.abs(val) + CERT_TAU, 1e-6) * (1.0 + 1e-6) + CERT_TAU
            + 2.0 * CERT_TAU * np.sum(np.abs(lam), axis=1))
     li = lam[:, : nv - e]
     pos = np.all(li > 0.0, axis=1)
@@ -259,7 +305,7 @@ def _proved(A: np.ndarray, b: np.ndarray, E: np.ndarray, f: np.ndarray, maps: np
         ends = -M[:, :, : nv - e] * np.where(pos[:, None], bnd[:, None] / li, 0.0)[:, None, :]  # the simplex' vertices
     rng = (np.maximum(ends.max(axis=2, initial=0.0), 0.0) - np.minimum(ends.min(axis=2, initial=0.0), 0.0)
            + 2.0 * CERT_TAU * np.sum(np.abs(M), axis=2))
-    feas = np.all(b[sel] - (A[sel] @ v[:, :, None])[:, :, 0] >= -1e-12, axis=1)
+    feas = np.all(st.b[sel] - (st.A[sel] @ v[:, :, None])[:, :, 0] >= -1e-12, axis=1)
     ok[sel] = feas & pos & np.all(rng <= CERT_SAFETY * DEGENERATE_REL * tr[None, :], axis=1)
     return ok
 
@@ -268,42 +314,46 @@ def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray, more: tuple[np
     """(n,) bool: the points the uniqueness certificate (module docstring) proves not degenerate, from the
     commands ``u`` (n, m) (and ``more`` such guesses, NaN where none) and the travel ``tr`` (ns,); False where it
     cannot tell (then the range LPs decide). At each guess the rows nearest binding are tried first; at the points
-    they do not prove (a joint schedule's point off its own optimum), every choice of ``m + 1 - e`` rows among the
+    they do not prove (a joint schedule's point off its own optimum), every choice of ``nv - e`` rows among the
     nearest few (at most :data:`CERT_CHOICES` choices)."""
     n, _, m = d.G.shape
     out = np.zeros(n, dtype=bool)
-    if n == 0 or m + 1 - d.E.shape[1] <= 0:
+    if n == 0:
         return out
-    A, b = _stage_one_rows(d)
-    maps = deflection_maps(d)
     for g in (u, *more):
         left = np.flatnonzero(~out & np.all(np.isfinite(g), axis=1))
         if left.size:
-            out[left] = _from_guess(take_points(d, left), A[left], b[left], maps[left], g[left], tr)
+            sub = take_points(d, left)
+            out[left] = _from_guess(_stage_one(sub, g[left]), tr)
+        left = np.flatnonzero(~out & np.all(np.isfinite(g), axis=1))
+        if d.cap is not None and d.effort.shape[1] and left.size:  # min-effort: its second stage where reached
+            sub = take_points(d, left)
+            st = _stage_two(sub, g[left])
+            reached = st.x[:, m] >= sub.cap / sub.scale * (1.0 - 1e-9) - 1e-12  # type: ignore[operator]
+            fine = np.all((sub.G @ g[left][:, :, None])[:, :, 0] <= 1.0 + 1e-12, axis=1)  # the guess feasible
+            pick = np.flatnonzero(reached & fine)
+            if pick.size:
+                out[left[pick]] = _from_guess(st.take(pick), tr)
     return out
 
 
-def _from_guess(d: JointData, A: np.ndarray, b: np.ndarray, maps: np.ndarray, u: np.ndarray, tr: np.ndarray
-                ) -> np.ndarray:
-    """:func:`certified_unique` from the one guess ``u`` (n, m) at every point of ``d`` (stage-1 rows ``A``, ``b``)."""
-    m = d.G.shape[2]
-    nv, e = m + 1, d.E.shape[1]
-    t = np.min(np.einsum("nrm,nm->nr", d.Y, u), axis=1) / d.scale
-    if d.cap is not None:
-        t = np.minimum(t, d.cap / d.scale)
-    x = np.concatenate([u, t[:, None]], axis=1)
-    slack = b - (A @ x[:, :, None])[:, :, 0]
+def _from_guess(st: _Stage, tr: np.ndarray) -> np.ndarray:
+    """:func:`certified_unique` of the stage ``st`` from its guessed ``x`` at every point."""
+    n, K, nv = st.A.shape
+    e = st.Aeq.shape[1]
+    if nv - e <= 0 or n == 0:
+        return np.zeros(n, dtype=bool)
+    slack = st.b - (st.A @ st.x[:, :, None])[:, :, 0]
     order = np.argsort(slack, axis=1, kind="stable")  # the rows nearest binding: a guess, then proved
-    out = _proved(A, b, d.E, d.f, maps, order[:, : nv - e], tr)
+    out = _proved(st, order[:, : nv - e], tr)
     left = np.flatnonzero(~out)
-    near = max((r for r in range(nv - e, A.shape[1] + 1) if math.comb(r, nv - e) <= CERT_CHOICES), default=0)
+    near = max((r for r in range(nv - e, K + 1) if math.comb(r, nv - e) <= CERT_CHOICES), default=0)
     if left.size == 0 or near <= nv - e:
         return out
     combos = np.array(list(itertools.combinations(range(near), nv - e)), dtype=int)
     c, rep = combos.shape[0], np.repeat(left, combos.shape[0])
     rows = np.take_along_axis(np.repeat(order[left, :near], c, axis=0), np.tile(combos, (left.size, 1)), axis=1)
-    ok = _proved(A[rep], b[rep], d.E[rep], d.f[rep], maps[rep], rows, tr)
-    out[left] = ok.reshape(left.size, c).any(axis=1)
+    out[left] = _proved(st.take(rep), rows, tr).reshape(left.size, c).any(axis=1)
     return out
 
 
