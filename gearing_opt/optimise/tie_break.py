@@ -32,7 +32,9 @@ is the optimum and, on the face kept to ``eps`` (the floor's tolerance and HiGHS
 ``sum_i lambda_i (-w_i) <= B``, ``B = eps + 2 tau sum |lambda|``: a simplex with vertices 0 and ``-B / lambda_i
 e_i`` (the held rows within ``tau``), so surface ``s``'s deflection ranges over at most the spread of
 ``M_si (-B / lambda_i)`` and 0, ``M = m_s A_S^-1``, plus ``2 tau sum_i |M_si|``; a point is certified where that
-is at most :data:`CERT_SAFETY` times the degenerate threshold for every surface.
+is at most :data:`CERT_SAFETY` times the degenerate threshold for every surface. min-effort, where the commands
+reach the target (stage 1's optimum is then ``cap / S``, its face too wide): the same proof on its second stage,
+``max -sum e`` on ``x = (u, t, e)`` with the epigraph rows and the kept row ``-t <= -floor(cap / S)``.
 """
 
 from __future__ import annotations
