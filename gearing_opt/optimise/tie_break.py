@@ -271,7 +271,7 @@ def _stage_two(d: JointData, u: np.ndarray) -> _Stage:
     ne = d.effort.shape[1]
     nv = m + 1 + ne
     A1, b1 = _stage_one_rows(d)
-    cap = d.cap / d.scale  # type: ignore[operator]
+    cap = d.cap / d.scale
     keep = np.zeros((n, 1, nv))
     keep[:, 0, m] = -1.0
     A = np.concatenate([pad_columns(A1, nv), epigraph_rows(d.effort, nv, m + 1), keep], axis=1)
@@ -331,7 +331,7 @@ def certified_unique(d: JointData, u: np.ndarray, tr: np.ndarray, more: tuple[np
         if d.cap is not None and d.effort.shape[1] and left.size:  # min-effort: its second stage where reached
             sub = take_points(d, left)
             st = _stage_two(sub, g[left])
-            reached = st.x[:, m] >= sub.cap / sub.scale * (1.0 - 1e-9) - 1e-12  # type: ignore[operator]
+            reached = st.x[:, m] >= sub.cap / sub.scale * (1.0 - 1e-9) - 1e-12
             fine = np.all((sub.G @ g[left][:, :, None])[:, :, 0] <= 1.0 + 1e-12, axis=1)  # the guess feasible
             pick = np.flatnonzero(reached & fine)
             if pick.size:
