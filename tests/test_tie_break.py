@@ -236,6 +236,7 @@ def test_default_never_smooths_and_its_commands_do_not_depend_on_the_report(name
     np.testing.assert_array_equal(a[cols].to_numpy(), b[cols].to_numpy())
 
 
+@pytest.mark.slow
 def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.MonkeyPatch) -> None:
     calls: list[tuple[object, np.ndarray, np.ndarray]] = []
 
