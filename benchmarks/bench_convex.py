@@ -31,11 +31,11 @@ from scipy.optimize import linprog
 from gearing_opt.model.equilibrium import SectionModel
 from gearing_opt.model.response import linear_maps, response_from_model
 from gearing_opt.optimise.certify import certify
-from gearing_opt.optimise.continuity import Continuity, dense_check
-from gearing_opt.optimise.convex import _max_lift, solve_convex
+from gearing_opt.optimise.pair_rows import Continuity, dense_check
+from gearing_opt.optimise.section.convex import _max_lift, solve_convex
 from gearing_opt.optimise.formulate import limit_block
 from gearing_opt.optimise.limits import limit_rows
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 PROBLEM = {
     "name": "bench-compliant-every-limit",
@@ -51,7 +51,7 @@ PROBLEM = {
 
 def convex_core(problem, backend: str = "clarabel", cont=None) -> np.ndarray:
     """The optimiser's work for max-lift: maps, rows, both LP stages, certification; returns u (n, 2).
-    ``cont``: the schedule's coupling (:class:`~gearing_opt.optimise.continuity.Continuity`; default the
+    ``cont``: the schedule's coupling (:class:`~gearing_opt.optimise.pair_rows.Continuity`; default the
     problem's)."""
     lam = problem.lambdas()
     m = SectionModel.from_problem(problem)

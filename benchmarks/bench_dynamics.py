@@ -24,7 +24,7 @@ from scipy.special import hankel2  # noqa: E402
 
 from gearing_opt.dynamics import dynamic_model, flutter, incremental_steps, simulate  # noqa: E402
 from gearing_opt.dynamics.flutter import DAMPING_SCALES, PkSystem, pk_system  # noqa: E402
-from gearing_opt.problem import load_problem  # noqa: E402
+from gearing_opt.files.section import load_problem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FLUTTER_TARGET_MS = 200.0

@@ -224,11 +224,11 @@ def interleaved(methods: dict[str, Callable[[], Any]], repeat: int) -> dict[str,
 #: profile categories of go.solve: (module path ending, function name), none called by another of its list (a
 #: cumulative time counts once); names of older trees (certify, dense_check) kept so a before/after compares
 PROFILE_PARTS: dict[str, tuple[tuple[str, str], ...]] = {
-    "baselines": (("optimise/baselines.py", "baseline_frame"),),
-    "certification": (("optimise/certify.py", "certify_outputs"), ("optimise/system_continuity.py",
+    "baselines": (("optimise/section/baselines.py", "baseline_frame"),),
+    "certification": (("optimise/certify.py", "certify_outputs"), ("optimise/continuity.py",
                                                                   "system_dense_check"),
-                      ("optimise/certify.py", "certify"), ("optimise/continuity.py", "dense_check")),
-    "tables": (("gearing_opt/api.py", "from_solved"), ("optimise/assemble.py", "schedule_frame")),
+                      ("optimise/certify.py", "certify"), ("optimise/pair_rows.py", "dense_check")),
+    "tables": (("gearing_opt/shell/api.py", "from_solved"), ("optimise/assemble.py", "schedule_frame")),
 }
 
 
@@ -243,7 +243,7 @@ def profile_solve(problem: Any, repeat: int = 5) -> dict[str, float]:
         go.solve(problem)
     prof.disable()
     stats = pstats.Stats(prof).stats  # type: ignore[attr-defined]
-    total = sum(v[3] for (f, _, fn), v in stats.items() if f.endswith("gearing_opt/api.py") and fn == "solve")
+    total = sum(v[3] for (f, _, fn), v in stats.items() if f.endswith("gearing_opt/shell/api.py") and fn == "solve")
     out: dict[str, float] = {}
     for part, keys in PROFILE_PARTS.items():
         out[part] = sum(v[3] for (f, _, fn), v in stats.items() if any(f.endswith(m) and fn == n for m, n in keys))

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import gearing_opt as go  # noqa: E402
-from gearing_opt.optimise.nonlinear import solve_nonlinear  # noqa: E402
+from gearing_opt.optimise.section.nonlinear import solve_nonlinear  # noqa: E402
 
 
 def variants(points: int):

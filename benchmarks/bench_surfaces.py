@@ -36,12 +36,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_system import PROBLEM, _time, today_core  # noqa: E402
 
 from gearing_opt.model.equilibrium import SectionModel  # noqa: E402
-from gearing_opt.optimise.continuity import dense_check, pairs_of  # noqa: E402
+from gearing_opt.optimise.pair_rows import dense_check, pairs_of  # noqa: E402
 
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces  # noqa: E402
-from gearing_opt.problem import problem_from_dict  # noqa: E402
-from gearing_opt.report.surface_tables import surfaces_schedule_frame  # noqa: E402
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict  # noqa: E402
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces  # noqa: E402
+from gearing_opt.files.section import problem_from_dict  # noqa: E402
+from gearing_opt.report.surface_columns import surfaces_schedule_frame  # noqa: E402
+from gearing_opt.files.surfaces import surfaces_problem_from_dict  # noqa: E402
 
 
 def as_surfaces(p: Any) -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""Benchmark: the fixed-gearing baselines of a ``[[surface]]`` problem (``optimise/system_baselines.py``).
+"""Benchmark: the fixed-gearing baselines of a ``[[surface]]`` problem (``optimise/fixed_gearing.py``).
 
 bench_surfaces.py's six-surface problem (six compliant surfaces, every limit), 200 points, max-lift, in one run
 (interleaved, median): (a) ``solve_surfaces(..., baselines=False)`` (the schedule alone); (b) ``solve_surfaces``
@@ -18,12 +18,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from gearing_opt.optimise.continuity import interior_samples, pairs_of
+from gearing_opt.optimise.pair_rows import interior_samples, pairs_of
 from gearing_opt.optimise.margin import included_points
-from gearing_opt.optimise.surfaces_baselines import surfaces_baseline_gearings
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
-from gearing_opt.optimise.system_baselines import baseline_grid, fixed_gearing_baseline
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.baselines import surfaces_baseline_gearings
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces, surfaces_system
+from gearing_opt.optimise.fixed_gearing import baseline_grid, fixed_gearing_baseline
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
 
 def six_surfaces(points: int) -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""Benchmark: the n-surface system LP (optimise/system_lp.py) against today's two-surface convex core.
+"""Benchmark: the n-surface system LP (optimise/pointwise.py) against today's two-surface convex core.
 
 1. A 200-point compliant max-lift schedule with every limit (the problem of bench_convex.py), two surfaces:
    (a) today's core: linear_maps -> limit rows -> stage-1 block LP -> tie-break -> certification
@@ -28,9 +28,9 @@ import numpy as np
 from gearing_opt.model.equilibrium import SectionModel
 from gearing_opt.model.response import response_from_model
 from gearing_opt.optimise.certify import certify
-from gearing_opt.optimise.convex import _max_lift
-from gearing_opt.optimise.system_lp import solve_system_lp
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.optimise.section.convex import _max_lift
+from gearing_opt.optimise.pointwise import solve_system_lp
+from gearing_opt.files.section import problem_from_dict
 from gearing_opt.system import (OutputLimit, SectionParameters, Surface, limits_from_problem, pressures_from_problem,
                                 section_system, system_from_problem)
 

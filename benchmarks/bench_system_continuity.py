@@ -27,9 +27,9 @@ import numpy as np
 _sys.path.insert(0, os.path.dirname(__file__))
 from bench_system import PROBLEM, _time, six_surfaces  # noqa: E402
 
-from gearing_opt.optimise.system_continuity import SystemContinuity  # noqa: E402
-from gearing_opt.optimise.system_lp import solve_system_lp  # noqa: E402
-from gearing_opt.problem import problem_from_dict  # noqa: E402
+from gearing_opt.optimise.continuity import SystemContinuity  # noqa: E402
+from gearing_opt.optimise.pointwise import solve_system_lp  # noqa: E402
+from gearing_opt.files.section import problem_from_dict  # noqa: E402
 from gearing_opt.system import limits_from_problem, pressures_from_problem, system_from_problem  # noqa: E402
 
 RATE = math.radians(100.0)  # per unit lambda

@@ -46,7 +46,7 @@ def problem(sweep_deg: float, q_hi: float = 9000.0, aerodynamics: str = "strip")
 
 def _problems() -> list[object]:
     from gearing_opt.wing.builder import wing_system
-    from gearing_opt.wing.problem import wing_problem_from_dict
+    from gearing_opt.files.wing import wing_problem_from_dict
 
     out = []
     for aero, sweep in CASES:

@@ -14,38 +14,38 @@ if TYPE_CHECKING:  # the same names, for type checkers; at run time they are imp
     from .aero.calibrate import calibrate
     from .aero.derivatives import Derivatives
     from .aero.provider import derivatives
-    from .api import Result, Solution, SurfacesSolution, WingSolution, flutter, load, solve
+    from .shell.api import Result, Solution, SurfacesSolution, WingSolution, flutter, load, solve
     from .dynamics import (FlutterResult, FrictionBand, computed_flutter_lambda, friction_band, incremental_steps,
                            simulate, step_command)
     from .model import (SectionModel, StaticResponse, commands_for_gearing, control_derivatives, control_power,
                         dynamic_pressure, gearing_reversal_free, gearing_rigid, lambda_divergence,
                         lambda_divergence_effective, lambda_from_velocity, lambda_reversal, lift_effectiveness,
                         linear_maps, observed_gearing, static_response, velocity_from_lambda)
-    from .optimise.surfaces_schedule import SurfacesResult, solve_surfaces
-    from .problem import (Problem, ProblemError, load_problem, problem_from_dict, problem_to_dict, problem_warnings,
-                          replace_problem)
-    from .surfaces_problem import SurfacesProblem, load_surfaces_problem
+    from .optimise.surfaces.schedule import SurfacesResult, solve_surfaces
+    from .files.section import (Problem, ProblemError, load_problem, problem_from_dict, problem_to_dict, problem_warnings,
+                                replace_problem)
+    from .files.surfaces import SurfacesProblem, load_surfaces_problem
     from .system import (LinearAeroelasticSystem, OutputLimit, SectionParameters, Surface, section_system,
                          system_from_problem)
     from .wing.analysis import control_effectiveness, divergence_pressure, reversal_free_gearing, reversal_pressure
-    from .wing.problem import WingProblem, load_wing_problem
+    from .files.wing import WingProblem, load_wing_problem
 
 #: module -> the public names it defines (the names above). Imported on first use (PEP 562): ``import gearing_opt``
 #: and the command line stay light (pandas, scipy.optimize, cvxpy, matplotlib only when a command needs them).
 _PUBLIC: dict[str, str] = {
     ".aero.derivatives": "Derivatives",
-    ".api": "Result Solution SurfacesSolution WingSolution load solve flutter",
+    ".shell.api": "Result Solution SurfacesSolution WingSolution load solve flutter",
     ".model": "SectionModel StaticResponse commands_for_gearing control_derivatives control_power dynamic_pressure "
               "gearing_reversal_free gearing_rigid lambda_divergence lambda_divergence_effective lambda_from_velocity "
               "lambda_reversal lift_effectiveness linear_maps observed_gearing static_response velocity_from_lambda",
     ".aero.cache": "clear_derivative_cache",
     ".dynamics": "FlutterResult FrictionBand computed_flutter_lambda friction_band incremental_steps simulate "
                  "step_command",
-    ".problem": "Problem ProblemError load_problem problem_from_dict problem_to_dict problem_warnings replace_problem",
+    ".files.section": "Problem ProblemError load_problem problem_from_dict problem_to_dict problem_warnings replace_problem",
     ".system": "LinearAeroelasticSystem OutputLimit SectionParameters Surface section_system system_from_problem",
-    ".surfaces_problem": "SurfacesProblem load_surfaces_problem",
-    ".optimise.surfaces_schedule": "SurfacesResult solve_surfaces",
-    ".wing.problem": "WingProblem load_wing_problem",
+    ".files.surfaces": "SurfacesProblem load_surfaces_problem",
+    ".optimise.surfaces.schedule": "SurfacesResult solve_surfaces",
+    ".files.wing": "WingProblem load_wing_problem",
     ".wing.analysis": "divergence_pressure control_effectiveness reversal_pressure reversal_free_gearing",
     ".aero.provider": "derivatives",
     ".aero.calibrate": "calibrate",

@@ -1,5 +1,5 @@
 """``python -m gearing_opt``: the ``gearing-opt`` command line."""
 
-from .cli import main
+from .shell.cli import main
 
 raise SystemExit(main())

@@ -1,8 +1,8 @@
 """Every option list of the package, defined once, and the one vocabulary of per-point statuses.
 
 Each tuple holds the values one option allows, named by what it belongs to: ``SECTION_`` (a te/le section
-file, :mod:`gearing_opt.problem`), ``SURFACES_`` (a ``[[surface]]`` file), ``WING_`` (a ``[wing]`` file),
-``SYSTEM_LP_`` (the optimiser over named variables, :mod:`gearing_opt.optimise.system_lp`); an option
+file, :mod:`gearing_opt.files.section`), ``SURFACES_`` (a ``[[surface]]`` file), ``WING_`` (a ``[wing]`` file),
+``SYSTEM_LP_`` (the optimiser over named variables, :mod:`gearing_opt.optimise.pointwise`); an option
 without a prefix means the same everywhere it applies. Where one option allows different values in
 different kinds of file, each kind has its tuple and the comment says why. A ``Literal`` next to a tuple is
 its type for mypy; ``tests/test_options_registry.py`` checks that the two hold the same values. The table

@@ -66,7 +66,7 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float | None = None, e
             fresh: bool = False) -> subprocess.CompletedProcess[str]:
     """``gearing-opt <args>`` as a user would run it; returns its exit status, stdout and stderr.
 
-    By default in this process (``gearing_opt.cli.main`` with the working folder, environment, streams and
+    By default in this process (``gearing_opt.shell.cli.main`` with the working folder, environment, streams and
     warning filters of a new interpreter, all restored afterwards): a new interpreter costs about a second
     of imports per call, most of the suite's command-line time. ``fresh=True`` (or the environment variable
     ``GEARING_OPT_TEST_SUBPROCESS=1`` for every call) runs ``python -m gearing_opt`` in a new process, for
@@ -94,7 +94,7 @@ def _run_in_process(args: list[str], cwd: Path, env: dict[str, str]) -> subproce
     import warnings
 
     from gearing_opt.aero import cache
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     saved_env, saved_cwd, saved_np = dict(os.environ), os.getcwd(), np.geterr()

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 import gearing_opt as go
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"

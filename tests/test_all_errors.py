@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 import gearing_opt as go
-from gearing_opt.problem import problem_warnings
-from gearing_opt.schema import MAX_ECHO, fmt_value
+from gearing_opt.files.section import problem_warnings
+from gearing_opt.files.schema import MAX_ECHO, fmt_value
 
 from ._cli_helpers import ROOT, run_cli
 from .conftest import PROBLEMS, make_problem

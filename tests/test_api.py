@@ -1,4 +1,4 @@
-"""The Python API's facade (``gearing_opt/api.py``) and the fast CSV writer (issue 13 items 7, 8, 12).
+"""The Python API's facade (``gearing_opt/shell/api.py``) and the fast CSV writer (issue 13 items 7, 8, 12).
 
 Guards against: ``help(go.solve)`` showing ``(problem, **kwargs) -> Any`` and unknown options passing
 silently; ``res.schedule.query("lambda < 1")`` having no workable spelling; shadow prices only as
@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 
 import gearing_opt as go
-from gearing_opt.output import FLOAT_FORMAT, csv_bytes
+from gearing_opt.shell.output import FLOAT_FORMAT, csv_bytes
 
 from ._cli_helpers import fake_result
 
@@ -68,7 +68,7 @@ def test_solve_rejects_unknown_and_misplaced_options(paper_m: go.Problem) -> Non
 
 def test_result_is_the_public_type(solved: go.Result) -> None:
     assert isinstance(solved, go.Result)
-    assert type(solved).__module__ == "gearing_opt.api"
+    assert type(solved).__module__ == "gearing_opt.shell.api"
     assert {"schedule", "baselines", "summary", "scenarios", "problem"} <= set(vars(solved))
 
 
@@ -102,7 +102,7 @@ def test_shadow_prices_frame(solved: go.Result) -> None:
 
 
 def test_plot_returns_a_figure(solved: go.Result) -> None:
-    figures = pytest.importorskip("gearing_opt.report.figures")
+    figures = pytest.importorskip("gearing_opt.report.figures.section")
     if not hasattr(figures, "make_figure"):
         pytest.skip("the report layer's make_figure is not on this branch yet")
     from matplotlib.figure import Figure

@@ -16,8 +16,8 @@ import pandas as pd
 import pytest
 
 import gearing_opt as go
-from gearing_opt.cli import main as cli_main
-from gearing_opt.file_kind import problem_kind
+from gearing_opt.shell.cli import main as cli_main
+from gearing_opt.files.kind import problem_kind
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
@@ -132,8 +132,8 @@ def test_surfaces_backends_agree() -> None:
 def test_plot_gives_new_figures() -> None:
     from matplotlib.figure import Figure
 
-    from gearing_opt.report.figures import SURFACES_FIGURE_KINDS
-    from gearing_opt.report.wing_figures import WING_FIGURE_KINDS
+    from gearing_opt.report.figures.section import SURFACES_FIGURE_KINDS
+    from gearing_opt.report.figures.wing import WING_FIGURE_KINDS
 
     for name, kinds in (("three-surfaces.toml", SURFACES_FIGURE_KINDS), ("wing-uniform-aileron-le.toml",
                                                                           WING_FIGURE_KINDS)):

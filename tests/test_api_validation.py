@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt import schema, spec
+from gearing_opt.files import schema, spec
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
-from gearing_opt.problem import (
+from gearing_opt.files.section import (
     MAX_CONVEX_POINT_SCENARIOS,
     problem_from_dict,
     problem_to_dict,
     replace_problem,
 )
-from gearing_opt.surfaces_problem import problem_kind
+from gearing_opt.files.surfaces import problem_kind
 
 from .conftest import BASE, PROBLEMS, make_problem
 
@@ -134,7 +134,7 @@ def test_tiny_values_are_refused_with_their_range(table: str, key: str, value: f
 
 def test_one_definition_of_each_range() -> None:
     """The file schema and the dataclasses use the same Range objects."""
-    from gearing_opt.problem import SCHEMA
+    from gearing_opt.files.section import SCHEMA
 
     for key, rng in spec.SECTION_RANGES.items():
         assert SCHEMA["section"][key].check is rng
@@ -150,7 +150,7 @@ def test_work_budget_names_points_and_the_largest_that_fits() -> None:
     with pytest.raises(go.ProblemError, match=r"\[schedule\] points = 100000: 3200000 LP points x scenarios "
                                               r"exceeds the budget of 100000 .* the largest points that fits is 3125"):
         replace_problem(box, schedule={"points": 100_000})
-    # below the count budget, the one time-and-memory estimate of every kind of file (gearing_opt.work) decides
+    # below the count budget, the one time-and-memory estimate of every kind of file (gearing_opt.files.work) decides
     with pytest.raises(go.ProblemError, match=r"points = 3125: the work asked for .* is estimated at"):
         replace_problem(box, schedule={"points": MAX_CONVEX_POINT_SCENARIOS // 32})
     assert replace_problem(box, schedule={"points": 200}).schedule.points == 200

@@ -16,10 +16,10 @@ from gearing_opt import control_power, lambda_reversal, lift_effectiveness, stat
 from gearing_opt.model.closed_forms import lambda_divergence, gearing_reversal_free, gearing_rigid
 from gearing_opt.model.equilibrium import SectionModel
 from gearing_opt.model.response import linear_maps
-from gearing_opt.optimise.baselines import CAP_NAME, baseline_frame, baseline_gearings
-from gearing_opt.optimise.convex import solve_convex
+from gearing_opt.optimise.section.baselines import CAP_NAME, baseline_frame, baseline_gearings
+from gearing_opt.optimise.section.convex import solve_convex
 from gearing_opt.optimise.limits import LIMIT_NAMES, check_limits, limit_rows
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 from .test_convex_reference import random_problem
 

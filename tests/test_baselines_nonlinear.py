@@ -13,8 +13,8 @@ import pytest
 
 from gearing_opt.model.equilibrium import SectionModel, residual
 from gearing_opt.model.lift_factory import lift_model_for
-from gearing_opt.optimise.baselines import baseline_frame, gearing_name
-from gearing_opt.optimise.baselines_nonlinear import nonlinear_baseline, states_at_gearing
+from gearing_opt.optimise.section.baselines import baseline_frame, gearing_name
+from gearing_opt.optimise.section.baselines_nonlinear import nonlinear_baseline, states_at_gearing
 
 from .conftest import make_problem
 

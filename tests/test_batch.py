@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from gearing_opt.batch import discover, inputs_hash
+from gearing_opt.shell.batch import discover, inputs_hash
 
 from ._cli_helpers import ROOT, good_toml, run_cli, write
 
@@ -235,7 +235,7 @@ def test_dask_bad_address_is_usage_error(tmp_path: Path) -> None:
 
 def fake_task(task: Any) -> Any:
     """A stand-in for batch.run_task (module level, so it pickles to the workers): 200 kB of result."""
-    from gearing_opt.batch import Outcome
+    from gearing_opt.shell.batch import Outcome
 
     return Outcome(task.file, Path(task.file).stem, True, files={"big": b"x" * 200_000})
 
@@ -247,7 +247,7 @@ def test_outcomes_are_not_kept_until_the_pool_closes(tmp_path: Path, monkeypatch
     import gc
     import weakref
 
-    from gearing_opt import batch
+    from gearing_opt.shell import batch
 
     monkeypatch.setattr(batch, "run_task", fake_task)
     tasks = [batch.Task(file=str(tmp_path / f"p{i}.toml"), figures=False) for i in range(24)]
@@ -266,7 +266,7 @@ def test_outcomes_are_not_kept_until_the_pool_closes(tmp_path: Path, monkeypatch
 def test_auto_jobs() -> None:
     """--jobs auto: in this process below 2 x AUTO_PROBLEMS_PER_JOB problems (the pool costs more than
     a second core saves, issue 13 item 8), never more workers than usable CPUs or problems."""
-    from gearing_opt.batch import AUTO_PROBLEMS_PER_JOB, resolve_jobs, usable_cpus
+    from gearing_opt.shell.batch import AUTO_PROBLEMS_PER_JOB, resolve_jobs, usable_cpus
 
     assert resolve_jobs("auto", 1) == 1
     assert resolve_jobs("auto", 2 * AUTO_PROBLEMS_PER_JOB - 1) == 1

@@ -21,7 +21,7 @@ from scipy.optimize import linprog
 from gearing_opt import static_response
 from gearing_opt.system.bounded import unbounded_lambdas
 from gearing_opt.system.recession import recession
-from gearing_opt.problem import Limits, ProblemError, problem_from_dict
+from gearing_opt.files.section import Limits, ProblemError, problem_from_dict
 
 from .conftest import BASE
 
@@ -136,7 +136,7 @@ def test_batched_rank_test_equals_per_point_loop(k: int) -> None:
 
 
 def test_the_problem_layer_imports_nothing_from_optimise() -> None:
-    """The load-time check runs on the system (model level): problem.py names no optimise module, and loading a
+    """The load-time check runs on the system (model level): files/section.py names no optimise module, and loading a
     te/le problem (the boundedness check included) imports none."""
     import ast
     import os

@@ -392,8 +392,8 @@ def test_an_unreadable_problem_file_is_told_to_be_made_readable(tmp_path: Path, 
     readable, not the --out folder writable; the other file of the batch is solved and the index written."""
     import io
 
-    import gearing_opt.input_file as input_file
-    from gearing_opt.batch import run_batch
+    import gearing_opt.files.safe_read as input_file
+    from gearing_opt.shell.batch import run_batch
 
     src = tmp_path / "src"
     src.mkdir()

@@ -45,8 +45,8 @@ def test_docstrings_cite_physics_md_by_its_path() -> None:
 
 
 def test_multistart_default_is_the_nonlinear_solvers() -> None:
-    from gearing_opt.optimise import nonlinear
-    from gearing_opt.spec import default_multistart
+    from gearing_opt.optimise.section import nonlinear
+    from gearing_opt.files.spec import default_multistart
 
     assert default_multistart("table") == nonlinear.TABLE_MULTISTART >= 1
     assert default_multistart("linear") == default_multistart("saturating") == 0

@@ -258,7 +258,7 @@ def _help(*args: str) -> str:
     import contextlib
     import io
 
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
@@ -271,7 +271,7 @@ def test_readme_commands_parse_and_claim_no_missing_flag() -> None:
     the README parses, and every flag the README names belongs to some subcommand."""
     import re
 
-    from gearing_opt.cli import build_parser
+    from gearing_opt.shell.cli import build_parser
 
     text = (ROOT / "README.md").read_text()
     assert not re.search(r"`solve` and `batch` take `--no-figures` \(tables and report only\) and `--force`", text)
@@ -306,7 +306,7 @@ def test_cache_clear_deletes_the_stored_sets(tmp_path: Path, monkeypatch: pytest
                                             capsys: pytest.CaptureFixture[str]) -> None:
     """Issue 13 item 4: a CLI way to clear the derivative cache. Two stored sets (and a file that is not
     one) in the cache folder: `cache clear` deletes the two, leaves the other, and says how many."""
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     monkeypatch.setenv("GEARING_OPT_CACHE_DIR", str(tmp_path))
     folder = tmp_path / "derivatives"

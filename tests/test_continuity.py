@@ -21,10 +21,10 @@ from scipy.optimize import linprog
 
 import gearing_opt as go
 from gearing_opt import static_response
-from gearing_opt.optimise.continuity import Q_SAMPLES
-from gearing_opt.optimise.convex import solve_convex
-from gearing_opt.optimise.robust import scenario_problems
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.optimise.pair_rows import Q_SAMPLES
+from gearing_opt.optimise.section.convex import solve_convex
+from gearing_opt.optimise.section.robust import scenario_problems
+from gearing_opt.files.section import problem_from_dict
 from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_continuity_problem, random_problem_dict
 
 #: the sum of lifts agrees with HiGHS to 1e-6 relative (issue 9, "Must show")
@@ -158,7 +158,7 @@ def _dense_violation(p, sch, per_interval: int = 40) -> float:
 
 
 #: robust scenario tables that vary what a derivative set alone does not: hinge coefficients (another hinge
-#: source, a ch override) and servo stiffness (+/- 30 %) (``[[schedule.scenarios]]``, scenario_spec.py)
+#: source, a ch override) and servo stiffness (+/- 30 %) (``[[schedule.scenarios]]``, files/scenario_spec.py)
 SCENARIO_TABLES = [
     {"name": "num-soft", "source": "paper-numerical", "te_stiffness_scale": 0.7, "le_stiffness_scale": 0.7},
     {"name": "exp-stiff-panel", "source": "paper-experimental", "hinge_source": "panel",

@@ -19,9 +19,9 @@ import pytest
 from scipy.optimize import linprog
 
 import gearing_opt as go
-from gearing_opt.optimise.continuity import Q_SAMPLES
-from gearing_opt.optimise.convex import solve_convex
-from gearing_opt.optimise.robust import scenario_problems
+from gearing_opt.optimise.pair_rows import Q_SAMPLES
+from gearing_opt.optimise.section.convex import solve_convex
+from gearing_opt.optimise.section.robust import scenario_problems
 from .test_convex_reference import _bounded_outputs, _unit_maps, included, random_continuity_problem
 
 K = 8  # interior samples per interval, passed to the optimiser and rebuilt here
@@ -224,7 +224,7 @@ def test_paper_problem_no_longer_sacrifices_one_point(tmp_path) -> None:
     assert gap.max() < 0.2
     assert np.all(sch["lift_N"].to_numpy() >= (1 - s) * sch["pointwise_lift_N"].to_numpy() - 1e-6)
     # summary.json and report.md say it, with the number
-    from gearing_opt.output import write_result
+    from gearing_opt.shell.output import write_result
 
     import json
 

@@ -21,9 +21,9 @@ import pytest
 
 import gearing_opt as go
 from gearing_opt import static_response
-from gearing_opt.optimise.convex import solve_convex
+from gearing_opt.optimise.section.convex import solve_convex
 from gearing_opt.optimise.limits import check_limits
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 from .test_convex_reference import highs_reference, random_problem, random_problem_dict
 
 OBJECTIVES = ("max-lift", "max-control-power", "min-effort", "robust-max-lift")

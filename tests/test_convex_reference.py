@@ -15,7 +15,7 @@ from scipy.optimize import linprog
 
 from gearing_opt import static_response
 from gearing_opt.model.equilibrium import SectionModel, divergence_eigen_lambda
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 SOURCES = ("paper-numerical", "paper-experimental", "thin-airfoil")
 

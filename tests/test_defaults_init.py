@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt.api import load, solve
-from gearing_opt.batch import run_batch
-from gearing_opt.optimise.surfaces_warnings import surfaces_warnings
-from gearing_opt.optimise.wing_schedule import wing_warnings
-from gearing_opt.problem import SCHEMA, problem_from_dict, problem_warnings
-from gearing_opt.spec import SECTION_RANGES, TORQUE_LIMIT
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
-from gearing_opt.wing.problem import wing_problem_from_dict
+from gearing_opt.shell.api import load, solve
+from gearing_opt.shell.batch import run_batch
+from gearing_opt.optimise.surfaces.check import surfaces_warnings
+from gearing_opt.optimise.wing.schedule import wing_warnings
+from gearing_opt.files.section import SCHEMA, problem_from_dict, problem_warnings
+from gearing_opt.files.spec import SECTION_RANGES, TORQUE_LIMIT
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
+from gearing_opt.files.wing import wing_problem_from_dict
 
 from ._cli_helpers import run_cli
 from .conftest import PROBLEMS
@@ -140,7 +140,7 @@ def test_init_writes_a_file_that_checks_and_solves(kind: str, tmp_path: Path) ->
 
 def test_init_comments_follow_the_schema() -> None:
     """Every key of the section template is a key of the loader's schema, with its default where it has one."""
-    from gearing_opt.init_file import template
+    from gearing_opt.files.template import template
 
     table = ""
     for line in template("section").splitlines():

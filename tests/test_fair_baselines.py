@@ -22,9 +22,9 @@ from scipy.optimize import linprog
 
 import gearing_opt as go
 from gearing_opt.model.response import static_response as unbounded_response
-from gearing_opt.optimise.baselines import baseline_frame
-from gearing_opt.optimise.baselines_nonlinear import nonlinear_baseline
-from gearing_opt.optimise.continuity import Q_SAMPLES, interior_samples
+from gearing_opt.optimise.section.baselines import baseline_frame
+from gearing_opt.optimise.section.baselines_nonlinear import nonlinear_baseline
+from gearing_opt.optimise.pair_rows import Q_SAMPLES, interior_samples
 from gearing_opt.report import gain_rows
 
 from .conftest import PROBLEMS, make_problem
@@ -284,7 +284,7 @@ def test_nonlinear_baseline_reverses_its_stick_too(lift_model: str) -> None:
     # the TE-down response at the same magnitude lifts the other way past reversal
     from gearing_opt.model.equilibrium import SectionModel
     from gearing_opt.model.lift_factory import lift_model_for
-    from gearing_opt.optimise.baselines_nonlinear import states_at_gearing
+    from gearing_opt.optimise.section.baselines_nonlinear import states_at_gearing
 
     m = SectionModel.from_problem(p, lift_model=lift_model_for(p))
     b = np.radians(np.abs(out["beta_deg"]))

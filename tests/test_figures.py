@@ -15,7 +15,7 @@ import pytest
 
 import gearing_opt as go
 from gearing_opt.model.conversions import dynamic_pressure_from_lambda, velocity_from_lambda
-from gearing_opt.report.figures import FIGURE_KINDS, figure_png, make_figure, render_figures
+from gearing_opt.report.figures.section import FIGURE_KINDS, figure_png, make_figure, render_figures
 
 from .conftest import PROBLEMS
 

@@ -286,7 +286,7 @@ def test_flutter_command_writes_table_and_plots(tmp_path: Path, capsys: pytest.C
 
     import pandas as pd
 
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     assert main(["flutter", str(PROBLEM), "--out", str(tmp_path), "--points", "60"]) == 0
     folder = tmp_path / "flutter-paper-ec-m0.08595" / "flutter"
@@ -451,7 +451,7 @@ def test_vg_modes_are_named_by_commensurate_measures_and_json_has_units(tmp_path
     equation det(K - w^2 M) = 0 in closed form."""
     import json
 
-    from gearing_opt.flutter_command import write_flutter_outputs
+    from gearing_opt.shell.flutter import write_flutter_outputs
 
     p = go.load_problem(PROBLEM)
     assert p.inertia is not None
@@ -482,7 +482,7 @@ def test_check_warns_of_a_rigid_servo_flutter_point_with_compliant_servos() -> N
     """robust-hinge-stiffness (servos 1.5 / 3.0 N m/rad) and paper-ec-m0.08595-compliant give [limits]
     flutter_lambda with compliant servos and no [inertia]: warned as possibly unconservative; a compliant problem
     with no flutter point at all is warned too; the rigid paper problem and the problem with [inertia] are not."""
-    from gearing_opt.problem import problem_warnings
+    from gearing_opt.files.section import problem_warnings
 
     def flags(name: str) -> list[str]:
         return [w for w in problem_warnings(go.load_problem(ROOT / "problems" / f"{name}.toml"))

@@ -18,7 +18,7 @@ import gearing_opt as go
 from gearing_opt.dynamics.flutter import DAMPING_SCALES, flutter
 from gearing_opt.model.margin import flutter_basis, flutter_limit
 from gearing_opt.optimise.ratios import REFERENCE_FRACTION
-from gearing_opt.output import render_result
+from gearing_opt.shell.output import render_result
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEM = ROOT / "problems" / "flutter-paper-ec-m0.08595.toml"
@@ -101,7 +101,7 @@ def test_baseline_exclusions_carry_the_schedules_reason(shipped: go.Problem) -> 
 def test_baselines_from_a_mask_label_by_the_exclusion_rule() -> None:
     """A boolean mask (the old call) gets the same labels as the schedule's exclusion: flutter above
     (1 - margin) lambda_F on an e < 0 section, and a point inside both margins marked excluded is refused."""
-    from gearing_opt.optimise.baselines import baseline_frame
+    from gearing_opt.optimise.section.baselines import baseline_frame
 
     p = go.load_problem(ROOT / "problems" / "paper-ec-m0.08595.toml")
     lam = p.lambdas()

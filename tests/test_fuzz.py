@@ -4,7 +4,7 @@
 Each example takes one of ``problems/*.toml``, applies a few mutations (a value replaced by an edge
 value of another type or size, a key deleted, an unknown key added, control characters or a long
 string, a 600-deep array) and runs ``gearing-opt check`` and ``gearing-opt solve --no-figures`` on it
-(``gearing_opt.cli.main`` in this process: the same code path as the command, without the interpreter
+(``gearing_opt.shell.cli.main`` in this process: the same code path as the command, without the interpreter
 start-up per example). It asserts what the contract promises for any input:
 
 - no traceback on stderr and no exception out of ``main``;
@@ -227,7 +227,7 @@ _KNOWN = re.compile("|".join(f"(?:{v[0]})" for v in KNOWN_INTERNAL.values())) if
 
 
 def run(*args: str) -> tuple[int, str, str]:
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

@@ -15,7 +15,7 @@ HEAVY = ("pandas", "scipy.optimize", "scipy.linalg", "cvxpy", "matplotlib", "cas
 
 SCRIPT = """
 import json, sys
-from gearing_opt.cli import main
+from gearing_opt.shell.cli import main
 rc = main(sys.argv[1:])
 print(json.dumps({"rc": rc, "loaded": [m for m in %r if m in sys.modules]}))
 """ % (HEAVY,)
@@ -39,7 +39,7 @@ def test_import_gearing_opt_is_light() -> None:
     assert p.returncode == 0, p.stderr
     first, second = p.stdout.splitlines()
     assert first == "[]"
-    assert second == "gearing_opt.problem gearing_opt.api gearing_opt.api"  # still reachable (go.flutter: any kind)
+    assert second == "gearing_opt.files.section gearing_opt.shell.api gearing_opt.shell.api"  # still reachable (go.flutter: any kind)
 
 
 def test_check_imports_no_heavy_package() -> None:
@@ -62,7 +62,7 @@ def test_solve_without_figures_imports_only_pandas(tmp_path: Path) -> None:
 
 LIGHT_SCRIPT = """
 import json, sys
-from gearing_opt.cli import main
+from gearing_opt.shell.cli import main
 try:
     rc = main(sys.argv[1:])
 finally:

@@ -102,8 +102,8 @@ def test_no_import_cycles() -> None:
 
 def test_lower_layers_do_not_import_the_shell() -> None:
     """Nothing below the shell imports the command line, the batch or the output writer."""
-    shell = {"gearing_opt.cli", "gearing_opt.batch", "gearing_opt.output", "gearing_opt.api", "gearing_opt.__main__",
-             "gearing_opt.dispatch", "gearing_opt.flutter_command"}
+    shell = {"gearing_opt.shell.cli", "gearing_opt.shell.batch", "gearing_opt.shell.output", "gearing_opt.shell.api", "gearing_opt.__main__",
+             "gearing_opt.shell.dispatch", "gearing_opt.shell.flutter"}
     g = _graph()
     bad = [(m, t) for m, ts in g.items() if m not in shell and m != "gearing_opt" for t in ts if t in shell]
     assert not bad, f"lower layers importing the shell: {bad}"

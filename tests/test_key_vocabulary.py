@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from gearing_opt.dispatch import load_any
-from gearing_opt.problem import ALIASES as SECTION_ALIASES
-from gearing_opt.problem import SCHEMA as SECTION
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import SCHEMA as SURFACES
-from gearing_opt.wing.problem import ALIASES as WING_ALIASES
-from gearing_opt.wing.problem import SCHEMA as WING
+from gearing_opt.shell.dispatch import load_any
+from gearing_opt.files.section import ALIASES as SECTION_ALIASES
+from gearing_opt.files.section import SCHEMA as SECTION
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import SCHEMA as SURFACES
+from gearing_opt.files.wing import ALIASES as WING_ALIASES
+from gearing_opt.files.wing import SCHEMA as WING
 
 from ._cli_helpers import ROOT
 
@@ -116,7 +116,7 @@ def test_a_stiffness_given_by_its_unit_name_is_stated(tmp_path: Path) -> None:
     """The unit-named stiffness is a stated stiffness: no 'taken as rigid' warning, and go.replace_problem keeps it
     (problem_to_dict writes what the file stated)."""
     import gearing_opt as go
-    from gearing_opt.problem import problem_warnings
+    from gearing_opt.files.section import problem_warnings
 
     text = _renamed(COMPLIANT.read_text(), "actuators", "te_stiffness", "te_stiffness_Nm_per_rad")
     p = load_any(_write(tmp_path, text))
@@ -129,7 +129,7 @@ def test_a_stiffness_given_by_its_unit_name_is_stated(tmp_path: Path) -> None:
 def test_the_paper_defaults_are_named_by_check(tmp_path: Path) -> None:
     """A te/le file that leaves out [aero] source or the chord fractions gets the paper's (Tables 1-2): check says
     so, one line each; stated, nothing is said."""
-    from gearing_opt.problem import problem_warnings
+    from gearing_opt.files.section import problem_warnings
 
     text = COMPLIANT.read_text()
     stated = [w for w in problem_warnings(load_any(COMPLIANT)) if "the paper's" in w]  # type: ignore[arg-type]

@@ -19,10 +19,10 @@ from gearing_opt.model.equilibrium import SectionModel
 from gearing_opt.model.lift_factory import lift_model_for
 from gearing_opt.model.response import response_from_state
 from gearing_opt.model.table_lift import TableLift
-from gearing_opt.optimise.convex import solve_convex
+from gearing_opt.optimise.section.convex import solve_convex
 from gearing_opt.optimise.limits import check_limits, limit_specs, limit_values
-from gearing_opt.optimise.nl_check import check_point, equilibrium_root
-from gearing_opt.optimise.nonlinear import solve_nonlinear
+from gearing_opt.optimise.section.nl_check import check_point, equilibrium_root
+from gearing_opt.optimise.section.nonlinear import solve_nonlinear
 
 from .conftest import ROOT, make_problem
 
@@ -204,7 +204,7 @@ def test_paper_wing_with_neuralfoil_table() -> None:
                    "le_incidence_deg": 12.0},
         "schedule": {"lambda": [0.1, 1.3], "points": 5, "solver": "nonlinear"},
     }
-    from gearing_opt.problem import problem_from_dict
+    from gearing_opt.files.section import problem_from_dict
 
     p = problem_from_dict(data, file="<test>")
     tab = solve_nonlinear(p).schedule
@@ -221,7 +221,7 @@ def test_shipped_table_problem_matches_brute_force() -> None:
     26-point schedule): every point within 0.1 % of grid + polish. At lambda 1.15 the convex warm start
     and the forward continuation both end in a local optimum (2.714 N at r = +2.1, 0.24 % low); the
     backward continuation sweep finds the global one (2.7208 N at beta = -10 deg)."""
-    from gearing_opt.problem import load_problem
+    from gearing_opt.files.section import load_problem
 
     p = load_problem(ROOT / "problems" / "nonlinear-table.toml")
     assert p.schedule.variable == "lambda"

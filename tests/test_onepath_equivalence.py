@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.optimise.te_le import te_le_names
-from gearing_opt.surfaces_problem import load_surfaces_problem
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.optimise.section.shorthand import te_le_names
+from gearing_opt.files.surfaces import load_surfaces_problem
 
 from .test_surfaces_problem import as_surfaces_file, toml_text
 

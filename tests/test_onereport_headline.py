@@ -20,8 +20,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.dispatch import load_any, render_any, solve_any
-from gearing_opt.report.wing_report import wing_headline, wing_summary
+from gearing_opt.shell.dispatch import load_any, render_any, solve_any
+from gearing_opt.report.wing import wing_headline, wing_summary
 from gearing_opt.report.headline import headline_markdown
 
 from .conftest import PROBLEMS

@@ -20,7 +20,7 @@ import pytest
 
 import gearing_opt as go
 from gearing_opt import options as O
-from gearing_opt.schema import ProblemError
+from gearing_opt.files.schema import ProblemError
 
 ROOT = Path(__file__).resolve().parent.parent
 PKG = ROOT / "gearing_opt"
@@ -76,11 +76,13 @@ def test_every_literal_of_the_registry_is_checked() -> None:
 
 
 def test_old_names_are_the_registry_objects() -> None:
-    from gearing_opt import api, spec, surfaces_problem
+    from gearing_opt.shell import api
+    from gearing_opt.files import spec, surfaces as surfaces_problem
     from gearing_opt.aero import provider
     from gearing_opt.model import margin
-    from gearing_opt.optimise import system_lp
-    from gearing_opt.wing import geometry, problem
+    from gearing_opt.optimise import pointwise as system_lp
+    from gearing_opt.wing import geometry
+    from gearing_opt.files import wing as problem
 
     assert spec.OBJECTIVES is O.SECTION_OBJECTIVES and spec.HINGE_SOURCES is O.SECTION_HINGE_SOURCES
     assert surfaces_problem.OBJECTIVES is O.SURFACES_OBJECTIVES
@@ -108,8 +110,8 @@ def test_status_is_its_plain_string() -> None:
 
 def _small(name: str, edit: dict[str, dict[str, object]], drop: dict[str, tuple[str, ...]]) -> object:
     """A shipped problem with a few points, solved pointwise (no rate rows)."""
-    from gearing_opt.problem import problem_from_dict
-    from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+    from gearing_opt.files.section import problem_from_dict
+    from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
     path = ROOT / "problems" / f"{name}.toml"
     data = tomllib.loads(path.read_text(encoding="utf-8"))

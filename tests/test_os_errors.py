@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from gearing_opt import batch, output
-from gearing_opt.batch import inputs_hash
+from gearing_opt.shell import batch, output
+from gearing_opt.shell.batch import inputs_hash
 
 from ._cli_helpers import ROOT, good_toml, run_cli, write
 
@@ -113,7 +113,7 @@ def test_read_only_result_folder_fails_that_problem_only(tmp_path: Path, monkeyp
         real(path, data)
 
     monkeypatch.setattr(output, "_write_synced", refuse_b)
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     out = tmp_path / "out"
     assert main(["batch", str(src), "--out", str(out), "--no-figures", "--jobs", "1"]) == 1
@@ -159,7 +159,7 @@ def test_index_that_cannot_be_written_is_one_line(tmp_path: Path, monkeypatch: p
         real(path, data)
 
     monkeypatch.setattr(output, "write_file_atomic", full)
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     out = tmp_path / "out"
     assert main(["batch", str(src), "--out", str(out), "--no-figures"]) == 1
@@ -259,7 +259,7 @@ def test_control_characters_and_huge_values_are_escaped(tmp_path: Path) -> None:
 
 
 def test_printable_escapes_and_shortens() -> None:
-    from gearing_opt.terminal import printable
+    from gearing_opt.shell.terminal import printable
 
     assert printable("a\x1b[2Jb\tc\u202ed\x85") == "a\\x1b[2Jb\\x09c\\u202ed\\x85"
     assert printable("ok: é ü 1.5 [deg]") == "ok: é ü 1.5 [deg]"
@@ -273,7 +273,7 @@ def test_scheduler_without_dask_is_a_usage_error(tmp_path: Path, monkeypatch: py
     """dask is an extra now: --scheduler without it is one line naming the extra, exit 2, before any work."""
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     write(tmp_path / "src" / "a.toml", good_toml("a", points=5))
-    from gearing_opt.cli import main
+    from gearing_opt.shell.cli import main
 
     out = tmp_path / "out"
     assert main(["batch", str(tmp_path / "src"), "--out", str(out), "--scheduler", "tcp://127.0.0.1:8786"]) == 2

@@ -18,7 +18,7 @@ from ._cli_helpers import ROOT
 
 WRITER = """
 import os, sys, time
-from gearing_opt.output import place_files
+from gearing_opt.shell.output import place_files
 out, tag, n, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 open(go + "." + tag, "w").close()
 while not os.path.exists(go):  # start together: the imports take longer than the loop

@@ -16,9 +16,9 @@ import numpy as np
 import pandas as pd
 
 import gearing_opt as go
-from gearing_opt.report.figures import make_surfaces_figure
-from gearing_opt.report.pole import broken_at_pole
-from gearing_opt.report.surfaces_report import surfaces_landmarks
+from gearing_opt.report.figures.section import make_surfaces_figure
+from gearing_opt.report.figures.pole import broken_at_pole
+from gearing_opt.report.surfaces import surfaces_landmarks
 
 from ._cli_helpers import ROOT
 

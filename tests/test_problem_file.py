@@ -1,5 +1,5 @@
 """Faults of a problem file itself are one line for every kind of file (te/le section, ``[[surface]]`` section,
-wing): the three loaders share :func:`gearing_opt.problem_file.read_problem_file` (issue 14 items 1 and 13 were
+wing): the three loaders share :func:`gearing_opt.files.reader.read_problem_file` (issue 14 items 1 and 13 were
 first fixed for the te/le loader only; the wing and ``[[surface]]`` loaders raised RecursionError on a deeply
 nested file and ValueError on a NUL byte in the path)."""
 
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from gearing_opt.problem import load_problem
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import load_surfaces_problem
-from gearing_opt.wing.problem import load_wing_problem
+from gearing_opt.files.section import load_problem
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import load_surfaces_problem
+from gearing_opt.files.wing import load_wing_problem
 
 LOADERS = [load_problem, load_surfaces_problem, load_wing_problem]
 

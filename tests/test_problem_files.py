@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import gearing_opt as go
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 from .conftest import PROBLEMS
 

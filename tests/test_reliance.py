@@ -12,7 +12,7 @@ import pytest
 
 import gearing_opt as go
 from gearing_opt.model.reliance import REPORTED_Q_ERROR, reliance
-from gearing_opt.output import result_tables
+from gearing_opt.shell.output import result_tables
 
 ROOT = Path(__file__).resolve().parent.parent
 FILE = ROOT / "problems" / "paper-ec-0.06365.toml"

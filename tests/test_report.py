@@ -1,4 +1,4 @@
-"""Result folders and reports (``gearing_opt.output``, ``gearing_opt.report``) on a result built
+"""Result folders and reports (``gearing_opt.shell.output``, ``gearing_opt.report``) on a result built
 straight from the static model (``_cli_helpers.fake_result``), so they are tested without the optimiser.
 
 Guards against: contract columns missing or reordered, non-deterministic bytes (the contract: same
@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 import gearing_opt as go
-from gearing_opt.output import BASELINE_COLUMNS, SCHEDULE_COLUMNS, place_files, render_result, write_result
+from gearing_opt.shell.output import BASELINE_COLUMNS, SCHEDULE_COLUMNS, place_files, render_result, write_result
 from gearing_opt.report import derived_numbers, first_reversal, gain_rows
 
 from ._cli_helpers import fake_result, good_toml, write

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt.output import render_result
+from gearing_opt.shell.output import render_result
 from gearing_opt.report.validity import valid_range
 
 from ._cli_helpers import fake_result, good_toml, write

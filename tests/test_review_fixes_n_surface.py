@@ -14,11 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.optimise.surfaces_warnings import surfaces_warnings
-from gearing_opt.output import render_surfaces_result
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.optimise.surfaces.check import surfaces_warnings
+from gearing_opt.shell.output import render_surfaces_result
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
 from ._cli_helpers import run_cli
 

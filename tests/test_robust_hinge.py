@@ -16,8 +16,8 @@ import gearing_opt as go
 from gearing_opt import static_response
 from gearing_opt.aero.thin_airfoil import thin_airfoil_derivatives
 from gearing_opt.optimise.limits import check_limits
-from gearing_opt.optimise.robust import scenario_problems
-from gearing_opt.problem import ProblemError, problem_from_dict
+from gearing_opt.optimise.section.robust import scenario_problems
+from gearing_opt.files.section import ProblemError, problem_from_dict
 
 from .conftest import BASE, PROBLEMS
 

@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 import gearing_opt as go
-from gearing_opt.dispatch import load_any
+from gearing_opt.shell.dispatch import load_any
 from gearing_opt.optimise.limits import check_limits
 
 from ._cli_helpers import ROOT, run_cli

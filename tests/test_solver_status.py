@@ -13,7 +13,7 @@ import pytest
 import gearing_opt as go
 from gearing_opt.optimise.assemble import package_versions
 from gearing_opt.optimise.lp import STATUS_MAP, package_status
-from gearing_opt.problem import problem_from_dict
+from gearing_opt.files.section import problem_from_dict
 
 from .conftest import BASE
 

@@ -1,4 +1,4 @@
-"""Fixed-gearing baselines over a LinearAeroelasticSystem (optimise/system_baselines.py) and of [[surface]] files.
+"""Fixed-gearing baselines over a LinearAeroelasticSystem (optimise/fixed_gearing.py) and of [[surface]] files.
 
 Independent checks: the magnitude against a scan-and-bisect of t with ``system.response`` (the system's own
 solve, not the output maps), the actual deflections against the gearing, the stick against both signs flown
@@ -19,11 +19,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.surfaces_baselines import gearing_reversal_lambda, surfaces_baseline_gearings
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.optimise.system_baselines import baseline_grid, fixed_gearing_baseline
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.baselines import gearing_reversal_lambda, surfaces_baseline_gearings
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.optimise.fixed_gearing import baseline_grid, fixed_gearing_baseline
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
 from gearing_opt.system import OutputLimit, section_system
 from gearing_opt.system.linear import LinearAeroelasticSystem
 

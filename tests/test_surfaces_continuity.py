@@ -30,12 +30,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.convex import solve_convex
-from gearing_opt.optimise.surfaces_schedule import SurfacesResult, solve_surfaces
-from gearing_opt.output import render_surfaces_result
-from gearing_opt.problem import problem_from_dict
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import load_surfaces_problem, surfaces_problem_from_dict
+from gearing_opt.optimise.section.convex import solve_convex
+from gearing_opt.optimise.surfaces.schedule import SurfacesResult, solve_surfaces
+from gearing_opt.shell.output import render_surfaces_result
+from gearing_opt.files.section import problem_from_dict
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import load_surfaces_problem, surfaces_problem_from_dict
 from gearing_opt.system import section_system
 from gearing_opt.system.linear import LinearAeroelasticSystem
 from gearing_opt.system.limits import OutputLimit

@@ -28,14 +28,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.convex import solve_convex
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.output import render_surfaces_result
-from gearing_opt.problem import Problem, load_problem, problem_from_dict
-from gearing_opt.report.surface_tables import with_shorthand_surface_columns
-from gearing_opt.report.surfaces_report import reversal_lambda_reference_only
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import SurfacesProblem, load_surfaces_problem, surfaces_problem_from_dict
+from gearing_opt.optimise.section.convex import solve_convex
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.shell.output import render_surfaces_result
+from gearing_opt.files.section import Problem, load_problem, problem_from_dict
+from gearing_opt.report.surface_columns import with_shorthand_surface_columns
+from gearing_opt.report.surfaces import reversal_lambda_reference_only
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import SurfacesProblem, load_surfaces_problem, surfaces_problem_from_dict
 from gearing_opt.system import OutputLimit, section_system
 from gearing_opt.system.section import SectionParameters, Surface
 

@@ -31,12 +31,12 @@ import pandas as pd
 import pytest
 from scipy.optimize import linprog
 
-import gearing_opt.optimise.surfaces_robust as srob
+import gearing_opt.optimise.surfaces.robust as srob
 from gearing_opt.optimise.certify import CertificationError
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.output import render_surfaces_result
-from gearing_opt.schema import ProblemError
-from gearing_opt.surfaces_problem import SurfacesProblem, load_surfaces_problem, surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.shell.output import render_surfaces_result
+from gearing_opt.files.schema import ProblemError
+from gearing_opt.files.surfaces import SurfacesProblem, load_surfaces_problem, surfaces_problem_from_dict
 from gearing_opt.system import LinearAeroelasticSystem, OutputLimit, section_system
 from gearing_opt.system.section import SectionParameters, Surface
 

@@ -27,12 +27,12 @@ import pytest
 from scipy import sparse
 from scipy.optimize import linprog
 
-from gearing_opt.optimise.continuity import Q_SAMPLES
-from gearing_opt.optimise.te_le import section_continuity
-from gearing_opt.optimise.convex import solve_convex
-from gearing_opt.optimise.system_continuity import SystemContinuity, constant_outputs
-from gearing_opt.optimise.system_lp import Status, solve_system_lp
-from gearing_opt.problem import load_problem
+from gearing_opt.optimise.pair_rows import Q_SAMPLES
+from gearing_opt.optimise.section.shorthand import section_continuity
+from gearing_opt.optimise.section.convex import solve_convex
+from gearing_opt.optimise.continuity import SystemContinuity, constant_outputs
+from gearing_opt.optimise.pointwise import Status, solve_system_lp
+from gearing_opt.files.section import load_problem
 from gearing_opt.system import (LinearAeroelasticSystem, OutputLimit, limits_from_problem, min_effort_target,
                                 pressures_from_problem, section_system, system_from_problem)
 
@@ -382,7 +382,7 @@ def test_the_te_le_dense_check_equals_the_model_layers(name: str, q_margin: floa
     rule (interior_samples) when x is lambda."""
     from gearing_opt.model.equilibrium import SectionModel
     from gearing_opt.model.response import linear_maps
-    from gearing_opt.optimise.continuity import CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, interior_samples
+    from gearing_opt.optimise.pair_rows import CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, interior_samples
     from gearing_opt.optimise.limits import limit_specs
 
     p = te_le_case(name, q_margin)

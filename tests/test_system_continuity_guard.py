@@ -23,11 +23,11 @@ import tomllib
 import numpy as np
 import pytest
 
-from gearing_opt.optimise import system_joint as guard_module
-from gearing_opt.optimise import system_joint
-from gearing_opt.optimise.continuity import Q_SAMPLES
-from gearing_opt.optimise.system_continuity import SystemContinuity
-from gearing_opt.optimise.system_lp import solve_system_lp
+from gearing_opt.optimise import joint as guard_module
+from gearing_opt.optimise import joint as system_joint
+from gearing_opt.optimise.pair_rows import Q_SAMPLES
+from gearing_opt.optimise.continuity import SystemContinuity
+from gearing_opt.optimise.pointwise import solve_system_lp
 from gearing_opt.system import LinearAeroelasticSystem
 
 from ._cli_helpers import ROOT
@@ -181,8 +181,8 @@ def test_the_reviewers_negative_lift_case_now_lifts_at_every_point() -> None:
     """three-surfaces, 20 deg per unit lambda, the tab without a deflection limit, no alpha or LE-incidence
     limit: the bare sum flew lambda 0.8-0.95 at -4.4 to -16 N; guarded, every solved point lifts (s* < 1), each
     at least (1 - s*) of its own pointwise optimum (HiGHS, per point)."""
-    from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
-    from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+    from gearing_opt.optimise.surfaces.schedule import solve_surfaces, surfaces_system
+    from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
     d = tomllib.loads((ROOT / "problems" / "three-surfaces.toml").read_text())
     d["schedule"]["deflection_rate_deg"] = 20.0
@@ -215,13 +215,13 @@ def test_the_summaries_report_the_shortfall_of_the_shipped_schedules() -> None:
     import json
     from pathlib import Path
 
-    from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
-    from gearing_opt.optimise.wing_schedule import solve_wing
-    from gearing_opt.output import render_surfaces_result
-    from gearing_opt.report.wing_report import continuity_summary, wing_report_markdown
-    from gearing_opt.surfaces_problem import load_surfaces_problem
+    from gearing_opt.optimise.surfaces.schedule import solve_surfaces, surfaces_system
+    from gearing_opt.optimise.wing.schedule import solve_wing
+    from gearing_opt.shell.output import render_surfaces_result
+    from gearing_opt.report.wing import continuity_summary, wing_report_markdown
+    from gearing_opt.files.surfaces import load_surfaces_problem
     from gearing_opt.wing.builder import wing_system
-    from gearing_opt.wing.problem import load_wing_problem
+    from gearing_opt.files.wing import load_wing_problem
 
     p = load_surfaces_problem(Path(ROOT / "problems" / "three-surfaces.toml"))
     res = solve_surfaces(p, baselines=False)

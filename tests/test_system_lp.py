@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-import gearing_opt.optimise.system_lp as slp
+import gearing_opt.optimise.pointwise as slp
 from gearing_opt.optimise.certify import CertificationError
 from gearing_opt.optimise.lp import BlockLP, LPSolution
-from gearing_opt.optimise.system_lp import Status, solve_system_lp
+from gearing_opt.optimise.pointwise import Status, solve_system_lp
 from gearing_opt.system import (LinearAeroelasticSystem, OutputLimit, limits_from_problem, pressures_from_problem,
                                 section_system, system_from_problem)
 from gearing_opt.system.recession import recession

@@ -26,7 +26,7 @@ from gearing_opt.model.closed_forms import lambda_divergence
 from gearing_opt.model.conversions import dynamic_pressure_from_lambda, lambda_from_dynamic_pressure
 from gearing_opt.model.equilibrium import SectionModel, divergence_eigen_lambda, system_matrices
 from gearing_opt.model.response import lambda_divergence_effective, response_from_model, static_response
-from gearing_opt.problem import Section
+from gearing_opt.files.section import Section
 from gearing_opt.system import (LinearAeroelasticSystem, OutputLimit, SectionParameters, SingularSystemError, Surface,
                                 check_output_limits, limits_from_problem, pressures_from_problem, section_system,
                                 system_from_model, system_from_problem, torque_limits)

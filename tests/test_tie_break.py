@@ -28,11 +28,11 @@ import pytest
 from scipy.optimize import linprog
 
 import gearing_opt as go
-import gearing_opt.optimise.system_lp as slp
+import gearing_opt.optimise.pointwise as slp
 import gearing_opt.optimise.tie_break as tie_break
 from gearing_opt.optimise.tie_break import certified_unique, degenerate_points
-from gearing_opt.optimise.system_continuity import SystemContinuity
-from gearing_opt.optimise.system_lp import solve_system_lp
+from gearing_opt.optimise.continuity import SystemContinuity
+from gearing_opt.optimise.pointwise import solve_system_lp
 from gearing_opt.options import SOLVED_STATUSES, TIE_BREAKS
 from gearing_opt.report.validity import degenerate_sentence
 from gearing_opt.system import LinearAeroelasticSystem, OutputLimit

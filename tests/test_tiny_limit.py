@@ -14,8 +14,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces, surfaces_system
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces, surfaces_system
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
 from .conftest import PROBLEMS
 from .test_system_lp import highs_point, unit_responses

@@ -159,7 +159,7 @@ def test_helmbold_strip_lift_slope(sweep_deg: float) -> None:
 
 
 def test_helmbold_refused_with_the_lattice() -> None:
-    from gearing_opt.wing.problem import wing_problem_from_dict
+    from gearing_opt.files.wing import wing_problem_from_dict
 
     with pytest.raises(ValueError, match="corrects strip theory"):
         dataclasses.replace(wing(0.0, 10, 4), lift_slope="helmbold")

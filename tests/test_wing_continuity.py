@@ -29,11 +29,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.wing_schedule import WingResult, solve_wing
-from gearing_opt.report.wing_report import render_wing_result
-from gearing_opt.schema import ProblemError
+from gearing_opt.optimise.wing.schedule import WingResult, solve_wing
+from gearing_opt.report.wing import render_wing_result
+from gearing_opt.files.schema import ProblemError
 from gearing_opt.wing.builder import wing_system
-from gearing_opt.wing.problem import load_wing_problem, wing_problem_from_dict
+from gearing_opt.files.wing import load_wing_problem, wing_problem_from_dict
 
 from ._cli_helpers import ROOT
 from .test_surfaces_continuity import dense_violation, intervals

@@ -31,11 +31,11 @@ from scipy.optimize import brentq
 from scipy.special import hankel2
 
 import gearing_opt as go
-from gearing_opt.optimise.wing_schedule import solve_wing
-from gearing_opt.schema import ProblemError
+from gearing_opt.optimise.wing.schedule import solve_wing
+from gearing_opt.files.schema import ProblemError
 from gearing_opt.wing.builder import wing_system
 from gearing_opt.wing.flutter import natural_modes, wing_flutter
-from gearing_opt.wing.problem import wing_problem_from_dict
+from gearing_opt.files.wing import wing_problem_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLAND = ROOT / "problems" / "wing-goland.toml"
@@ -270,7 +270,7 @@ def test_inertia_from_the_stiffness_csv(tmp_path: Path) -> None:
 def test_flutter_command_takes_wing_files(tmp_path: Path) -> None:
     import json
 
-    from gearing_opt.flutter_command import run_flutter_command
+    from gearing_opt.shell.flutter import run_flutter_command
 
     assert run_flutter_command(GOLAND, tmp_path) == 0
     out = json.loads((tmp_path / "wing-goland" / "flutter" / "flutter.json").read_text())

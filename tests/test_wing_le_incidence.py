@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gearing_opt.dispatch import load_any, solve_any
-from gearing_opt.optimise.wing_schedule import WingResult, wing_warnings
-from gearing_opt.report.wing_report import schedule_table
-from gearing_opt.schema import ProblemError
+from gearing_opt.shell.dispatch import load_any, solve_any
+from gearing_opt.optimise.wing.schedule import WingResult, wing_warnings
+from gearing_opt.report.wing import schedule_table
+from gearing_opt.files.schema import ProblemError
 from gearing_opt.wing.geometry import le_incidence_strips
 
 from ._cli_helpers import ROOT

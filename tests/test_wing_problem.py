@@ -12,13 +12,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.wing_schedule import solve_wing
-from gearing_opt.report import wing_report
-from gearing_opt.report.wing_report import SCHEDULE_FIRST_COLUMNS, write_wing_result
-from gearing_opt.schema import ProblemError
+from gearing_opt.optimise.wing.schedule import solve_wing
+from gearing_opt.report import wing as wing_report
+from gearing_opt.report.wing import SCHEDULE_FIRST_COLUMNS, write_wing_result
+from gearing_opt.files.schema import ProblemError
 from gearing_opt.wing.analysis import control_effectiveness, divergence_pressure, reversal_free_gearing
 from gearing_opt.wing.builder import wing_system
-from gearing_opt.wing.problem import is_wing_file, load_wing_problem, wing_problem_from_dict
+from gearing_opt.files.wing import is_wing_file, load_wing_problem, wing_problem_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "problems").glob("wing-*.toml"))

@@ -14,14 +14,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gearing_opt.optimise.surfaces_schedule import solve_surfaces
-from gearing_opt.optimise.wing_schedule import WingResult, solve_wing
-from gearing_opt.output import render_surfaces_result
-from gearing_opt.report.wing_report import render_wing_result
-from gearing_opt.surfaces_problem import surfaces_problem_from_dict
+from gearing_opt.optimise.surfaces.schedule import solve_surfaces
+from gearing_opt.optimise.wing.schedule import WingResult, solve_wing
+from gearing_opt.shell.output import render_surfaces_result
+from gearing_opt.report.wing import render_wing_result
+from gearing_opt.files.surfaces import surfaces_problem_from_dict
 from gearing_opt.wing.builder import rigid_wing_system, wing_system
-from gearing_opt.optimise.wing_schedule import wing_warnings
-from gearing_opt.wing.problem import load_wing_problem, wing_problem_from_dict
+from gearing_opt.optimise.wing.schedule import wing_warnings
+from gearing_opt.files.wing import load_wing_problem, wing_problem_from_dict
 
 from ._cli_helpers import ROOT
 
@@ -130,7 +130,7 @@ def test_baselines_carry_the_signed_command_and_the_stick() -> None:
 
 def test_report_writes_dashes_and_none_below_qd() -> None:
     """15 deg forward sweep: the aileron alone does not reverse below q_D; points past the margin are excluded."""
-    from gearing_opt.report.wing_report import wing_report_markdown
+    from gearing_opt.report.wing import wing_report_markdown
 
     data = _uniform_data()
     data["wing"]["sweep_deg"] = -15.0
@@ -176,7 +176,7 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     aileron alone, flown
     a little past held_deg, needs less deflection than the schedule: ``gain`` < 1 at every sampled point (the held
     reference's cost, which the report must not hide behind the held comparison's gains > 1)."""
-    from gearing_opt.report.wing_report import gains_table
+    from gearing_opt.report.wing import gains_table
 
     res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
     p = res.problem
@@ -221,7 +221,7 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
 def test_first_sentence_and_every_q_figure_carry_the_validity_limits(monkeypatch: pytest.MonkeyPatch) -> None:
     """q_D and the aileron's reversal in the first sentence (the reversal checked by hand: the aileron's roll
     changes sign across it, system.response); the marks drawn on every q-axis figure."""
-    from gearing_opt.report import wing_figures
+    from gearing_opt.report.figures import wing as wing_figures
 
     res = _uniform()
     p = res.problem
@@ -290,7 +290,7 @@ def test_aft_swept_wing_has_no_spurious_divergence() -> None:
 def test_check_warns_of_wing_points_past_the_divergence_margin_as_the_solve_excludes_them(tmp_path: pathlib.Path) -> None:
     """wing-uniform-aileron-le to 7500 Pa with q_margin 0.1: the check's count equals the points the solve
     reports excluded-divergence, and the threshold is (1 - divergence_margin) q_D / 1.1 by hand."""
-    from gearing_opt.optimise.wing_schedule import wing_warnings
+    from gearing_opt.optimise.wing.schedule import wing_warnings
     from gearing_opt.wing.analysis import divergence_pressure
 
     text = (ROOT / "problems" / "wing-uniform-aileron-le.toml").read_text()
@@ -317,7 +317,7 @@ def test_each_surface_keeps_its_colour_in_both_panels_of_the_gearing_figure() ->
     import matplotlib.colors as mcolors
     import matplotlib.pyplot as plt
 
-    from gearing_opt.report.wing_figures import make_wing_figure
+    from gearing_opt.report.figures.wing import make_wing_figure
 
     res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
     fig = make_wing_figure("gearing", res)

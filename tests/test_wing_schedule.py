@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from gearing_opt.optimise.system_lp import Status
-from gearing_opt.optimise.wing_schedule import fixed_gearing, min_load_schedule, solve_wing_lp
+from gearing_opt.optimise.pointwise import Status
+from gearing_opt.optimise.wing.schedule import fixed_gearing, min_load_schedule, solve_wing_lp
 from gearing_opt.system.limits import OutputLimit
 from gearing_opt.system.linear import LinearAeroelasticSystem
 from gearing_opt.system.section import Surface

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt.optimise import wing_refined, wing_schedule
-from gearing_opt.report.wing_report import baseline_table
+from gearing_opt.optimise.wing import refined as wing_refined, schedule as wing_schedule
+from gearing_opt.report.wing import baseline_table
 from gearing_opt.wing import analysis, builder
 from gearing_opt.wing.geometry import WingModel
 

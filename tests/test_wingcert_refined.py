@@ -1,4 +1,4 @@
-"""The wing schedule's limits on a finer mesh of the same wing (issue 20 item 5): gearing_opt.optimise.wing_refined.
+"""The wing schedule's limits on a finer mesh of the same wing (issue 20 item 5): gearing_opt.optimise.wing.refined.
 
 The reported refined-mesh violation is recomputed here independently: the wing rebuilt with 80 stations by
 ``dataclasses.replace``, the per-strip limits mapped by index (refined strips 2k-1 and 2k lie in coarse strip k),
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 import gearing_opt as go
-from gearing_opt.optimise.continuity import CHECK_PER_INTERVAL
-from gearing_opt.optimise.wing_refined import refined_limits, refined_model
-from gearing_opt.optimise.wing_schedule import solve_wing
-from gearing_opt.report.wing_report import render_wing_result
+from gearing_opt.optimise.pair_rows import CHECK_PER_INTERVAL
+from gearing_opt.optimise.wing.refined import refined_limits, refined_model
+from gearing_opt.optimise.wing.schedule import solve_wing
+from gearing_opt.report.wing import render_wing_result
 from gearing_opt.system.limits import OutputLimit
 from gearing_opt.wing.builder import wing_system
 

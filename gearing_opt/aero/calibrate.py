@@ -76,10 +76,10 @@ import numpy as np
 import pandas as pd
 
 from gearing_opt.aero.derivatives import Derivatives
-from gearing_opt.input_file import InputFileError, header_words, read_text
+from gearing_opt.files.safe_read import InputFileError, header_words, read_text
 
 if TYPE_CHECKING:
-    from gearing_opt.spec import Problem
+    from gearing_opt.files.spec import Problem
 
 __all__ = [
     "LinearFit",

@@ -7,7 +7,7 @@ none (the paper's tables, NeuralFoil), from ``hinge_source``; any derivative key
 (so hinge moments come from the same kind of theory as the panel lift the paper's numerical
 column was computed with, issue 9 item 5); thin-airfoil for thin-airfoil derivatives, tables and NeuralFoil.
 Robust scenarios share the hinge coefficients of the nominal set unless a scenario table names its own
-(:mod:`gearing_opt.scenario_spec`).
+(:mod:`gearing_opt.files.scenario_spec`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from .derivatives import HINGE_FIELDS, Derivatives
 from .paper import PAPER_SOURCES, TABLE2_DERIVATIVES, paper_derivatives, paper_standard_errors
 
 if TYPE_CHECKING:
-    from ..spec import AeroSpec, Schedule, Section
+    from ..files.spec import AeroSpec, Schedule, Section
 
 __all__ = ["resolve_derivatives", "resolve_scenarios", "source_derivatives", "box_scenarios",
            "default_hinge_source", "hinge_source_of"]

@@ -1,7 +1,7 @@
 """Dynamic aeroelasticity of the section: Theodorsen aerodynamics, flutter, divergence and time response.
 
 Reads only downward (problem types, aero, model); nothing here imports the optimiser, the report or the CLI
-(the CLI's ``flutter`` subcommand is :mod:`gearing_opt.flutter_command`, in the shell).
+(the CLI's ``flutter`` subcommand is :mod:`gearing_opt.shell.flutter`, in the shell).
 """
 
 from .commands import StepCommands, incremental_steps, step_command

@@ -38,7 +38,7 @@ from .model import DynamicModel, dynamic_model
 from .pk import PkStack, PkSystem, pk_sweep, pk_system
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
            "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]

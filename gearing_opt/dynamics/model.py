@@ -56,7 +56,7 @@ from ..aero.derivatives import Derivatives
 from .theodorsen import DOF_NAMES, UnsteadyThinAirfoil, unsteady_thin_airfoil
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["DynamicModel", "static_aero_matrix", "dynamic_model", "GRAVITY",
            "mass_matrix_error"]

@@ -48,7 +48,7 @@ from .model import DynamicModel, dynamic_model
 from .theodorsen import JONES_COEFFICIENTS
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["simulate", "simulate_model", "friction_band", "FrictionBand", "AERO_MODELS", "MAX_SAMPLES"]
 

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
-    from ..spec import Section
+    from ..files.spec import Section
 
 __all__ = [
     "dynamic_pressure",

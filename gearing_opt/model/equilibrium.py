@@ -32,7 +32,7 @@ from .conversions import check_lambda
 from .lift_models import LiftModel, LinearLift
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["SectionModel", "residual", "system_matrices", "solve_response", "divergence_eigen_lambda",
            "check_lambda"]

@@ -10,7 +10,7 @@ from .lift_models import LiftModel, LinearLift, SaturatingLift
 from .table_lift import TableLift
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["lift_model_for", "LIFT_MODEL_KINDS"]
 

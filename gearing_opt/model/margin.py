@@ -9,7 +9,7 @@ One rule for every optimiser (convex, robust, nonlinear) and check:
 
 With ``[limits] q_margin = m`` the limits must hold up to lambda (1 + m), so the margins are applied there.
 
-Model level (numpy only): the problem loader (:mod:`gearing_opt.problem`) uses it without importing
+Model level (numpy only): the problem loader (:mod:`gearing_opt.files.section`) uses it without importing
 ``optimise``; :mod:`gearing_opt.optimise.margin` re-exports every name for the optimisers.
 """
 
@@ -79,8 +79,8 @@ class _FlutterLimits(Protocol):
 
 
 class _HasLimits(Protocol):
-    """What :func:`flutter_limit` reads of a :class:`~gearing_opt.problem.Problem` (a protocol, so that this
-    module, which problem.py imports, does not import problem.py)."""
+    """What :func:`flutter_limit` reads of a :class:`~gearing_opt.files.section.Problem` (a protocol, so that this
+    module, which files/section.py imports, does not import files/section.py)."""
 
     @property
     def limits(self) -> _FlutterLimits: ...

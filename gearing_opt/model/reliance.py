@@ -30,7 +30,7 @@ from .response import StaticResponse, response_from_model
 if TYPE_CHECKING:
     import pandas as pd
 
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["REPORTED_Q_ERROR", "OTHER_SET", "Reliance", "reliance"]
 

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from .equilibrium import SectionModel, divergence_eigen_lambda, solve_response, system_matrices
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 #: the largest surface deflection or servo command the static model accepts, pi/2 rad (90 deg): a
 #: surface turned further is no longer a flap of the section (and a value in degrees passed by mistake,

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..aero.derivatives import Derivatives
-from ..input_file import InputFileError, read_text
+from ..files.safe_read import InputFileError, read_text
 
 __all__ = ["TableLift", "TableError", "read_table", "TABLE_COLUMNS"]
 

@@ -24,7 +24,7 @@ from ..model.conversions import velocity_from_lambda
 from ..model.equilibrium import SectionModel
 from ..model.response import StaticResponse, lambda_divergence_effective
 from ..options import Status
-from .baselines import baseline_frame, baseline_gearings, baseline_reversal
+from .section.baselines import baseline_frame, baseline_gearings, baseline_reversal
 from .limits import limit_specs
 from .ratios import (control_power_per_deg, full_stick_travel, lift_effectiveness_stick, lift_ratios,
                      reference_threshold, snap_deflection, stick_direction)
@@ -32,7 +32,7 @@ from .result import SCHEDULE_COLUMNS, Result
 
 if TYPE_CHECKING:
     from ..aero.derivatives import Derivatives
-    from ..spec import Problem
+    from ..files.spec import Problem
     from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
 __all__ = ["schedule_frame", "build_result", "empty_response", "merge_response",

@@ -1,246 +1,361 @@
-"""Continuous schedules: the pieces every path shares (sample counts, pair rows, lazy rows, summary keys).
+"""Continuous schedules over any :class:`LinearAeroelasticSystem`: coupling rows and the dense check.
 
-A schedule is piecewise linear in its variable: between neighbouring grid points ``i, j = i + 1`` the
-commands are ``u(t) = (1 - t) u_i + t u_j``. A limit enforced at an interior sample ``t_k``, a rate row and
-a q-margin row are then LP rows on ``(u_i, u_j)`` (:class:`PairRows`; built for any system by
-:mod:`.system_continuity`), generated lazily (:class:`LazyCoupling`); between samples a limit can be exceeded
-by a second-order amount, measured by the dense check (:func:`.system_continuity.system_dense_check`) and
-bounded by :data:`VIOLATION_TOL`. Intervals exist only between consecutive grid points that are both
-solved: an excluded or infeasible point breaks the schedule into segments.
+The n-surface counterpart of :mod:`gearing_opt.optimise.pair_rows` (which reads a te/le ``Problem``).
+Between neighbouring grid points ``i, j = i + 1`` the commands are linear in the schedule variable ``x``
+(lambda for sections, q for wings; ``x`` and ``q`` are taken as affine in each other, so both are
+interpolated linearly): ``u(t) = (1 - t) u_i + t u_j`` at ``q(t) = (1 - t) q_i + t q_j``. Every output is
+``y(t) = M(q(t)) u(t)`` (:meth:`LinearAeroelasticSystem.output_maps`), linear in ``(u_i, u_j)``, so
+
+- a limit at an interior sample ``t_k = k / (K + 1)`` is a pair of rows on ``(u_i, u_j)``;
+- a rate ``|y(q_j) - y(q_i)| <= r (x_j - x_i)`` on a named output (each surface's actual deflection) is a
+  pair of rows, scaled to a largest coefficient of 1 (as the te/le rows);
+- ``q_margin = m``: the limits at ``q_i (1 + s m)``, ``s`` in :data:`~.pair_rows.Q_SAMPLES`, with the point's
+  own commands (rows on ``u_i`` alone).
+
+Limits whose map does not depend on q (the output has neither state nor q-proportional terms: ``C0``,
+``C1`` and ``D1`` rows all zero, e.g. ``<s>_cmd`` and a rigid surface's deflection) hold between points
+and under an airspeed error by convexity and get no sampled rows.
+
+Neighbours are consecutive points of the caller's grid that are both solved: excluded, infeasible and
+unbounded points split the schedule into segments.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import sparse
 
-from .margin import flutter_basis, valid_range
+from ..options import TIE_BREAKS, TieBreak
+from ..system.limits import OutputLimit
+from ..system.linear import LinearAeroelasticSystem, OutputMaps
+from .pair_rows import (CHECK_PER_INTERVAL, CHECK_Q_SAMPLES, INTERIOR_SAMPLES, Q_SAMPLES, SAMPLE_SPACING, PairRows,
+                        empty_rows, join_rows)
 
-if TYPE_CHECKING:
-    from ..spec import Problem
-
-__all__ = ["INTERIOR_SAMPLES", "SAMPLE_SPACING", "Q_SAMPLES", "CHECK_PER_INTERVAL", "CHECK_Q_SAMPLES",
-           "VIOLATION_TOL", "PairRows", "pairs_of", "interior_samples", "join_rows",
-           "continuity_summary", "rate_cost", "LazyCoupling", "empty_rows", "LAZY_NEAR",
-           "LAZY_MAX_ROUNDS", "grow_active"]
-
-#: interior samples per interval (at most; the issue's benchmark number)
-INTERIOR_SAMPLES = 8
-#: sampled rows closer than this in lambda are not needed: with samples every 0.006 the violation between
-#: them stays below 1e-5 relative on the shipped problems (second order in the spacing, docs/schedule.md)
-SAMPLE_SPACING = 0.006
-#: q_margin samples, as fractions s of the margin: the limits hold at lambda (1 + s q_margin)
-Q_SAMPLES = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)
-#: the dense check: points per interval (>= 20, issue 9) and across each point's q_margin range
-CHECK_PER_INTERVAL = 24
-CHECK_Q_SAMPLES = 41
-#: the largest limit violation (relative to the limit) allowed on the dense check
-VIOLATION_TOL = 1e-3
-
-
-def pairs_of(gidx: np.ndarray) -> np.ndarray:
-    """Local indices ``k`` of the intervals (k, k+1) whose points are neighbours on the full grid."""
-    g = np.asarray(gidx)
-    return np.flatnonzero(np.diff(g) == 1) if g.size > 1 else np.zeros(0, dtype=int)
-
-
-def interior_samples(lam: np.ndarray, pairs: np.ndarray, cap: int = INTERIOR_SAMPLES) -> int:
-    """Interior samples per interval: enough for a spacing <= :data:`SAMPLE_SPACING`, at most ``cap``."""
-    if pairs.size == 0:
-        return 0
-    dl = float(np.max(lam[pairs + 1] - lam[pairs]))
-    return int(min(cap, max(0, math.ceil(dl / SAMPLE_SPACING) - 1)))
+__all__ = ["SystemContinuity", "SystemCheck", "constant_outputs", "varying_limits", "schedule_variable",
+           "sample_count", "between_pair_rows", "margin_point_rows", "output_rate_rows", "system_dense_check",
+           "default_spacing", "limit_maps"]
 
 
 @dataclass(frozen=True)
-class PairRows:
-    """Rows ``left[r] @ u[k[r]] + right[r] @ u[k[r] + 1] <= rhs[r]`` on the commands of neighbours.
+class SystemContinuity:
+    """What couples the points of a system schedule (:func:`~.pointwise.solve_system_lp`'s ``continuity``).
+
+    Parameters
+    ----------
+    rates : mapping str -> float   output name -> largest |y(i+1) - y(i)| per unit of x between neighbours
+                                   (e.g. each surface's actual deflection [rad per unit x]); > 0, finite
+    x : ndarray or None            the schedule variable at the points given to solve_system_lp (lambda for
+                                   sections, q [Pa] for wings), increasing with q; None: q itself
+    between : bool                 limits enforced at interior samples of each interval
+    samples : int or None          interior samples per interval; None: min(8, ceil(dx_max / spacing) - 1)
+    spacing : float or None        sample spacing in x for the default count; None: 0.006 when x is given
+                                   (the te/le rule, x = lambda), else 0.006 times the smallest divergence
+                                   pressure (or the largest q when there is none) [Pa]
+    q_margin : float               each point's commands also satisfy every limit at q (1 + s q_margin)
+    q_samples : tuple[float, ...]  the fractions s (default :data:`~.pair_rows.Q_SAMPLES`)
+    tie_break : "smallest" | "smoothest"   among equal optima: each point's smallest deflections, or the
+                                   schedule of least total variation (:mod:`.tie_break`); couples nothing itself
+    """
+
+    rates: Mapping[str, float] = field(default_factory=dict)
+    x: np.ndarray | None = None
+    between: bool = True
+    samples: int | None = None
+    spacing: float | None = None
+    q_margin: float = 0.0
+    q_samples: tuple[float, ...] = Q_SAMPLES
+    tie_break: TieBreak = "smallest"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rates", dict(self.rates))
+        for name, r in self.rates.items():
+            if not (isinstance(r, (int, float)) and 0.0 < float(r) < math.inf):
+                raise ValueError(f"continuity rate on {name!r} must be finite and > 0, got {r!r}")
+        if self.x is not None:
+            x = np.array(self.x, dtype=float, copy=True)
+            if x.ndim != 1 or not np.all(np.isfinite(x)):
+                raise ValueError("continuity x must be a finite 1-D array (one value per q point)")
+            x.setflags(write=False)
+            object.__setattr__(self, "x", x)
+        if self.samples is not None and (not isinstance(self.samples, int) or self.samples < 0):
+            raise ValueError(f"continuity samples must be an integer >= 0, got {self.samples!r}")
+        if self.spacing is not None and not (0.0 < self.spacing < math.inf):
+            raise ValueError(f"continuity spacing must be finite and > 0, got {self.spacing!r}")
+        if not (0.0 <= self.q_margin < 1.0):
+            raise ValueError(f"continuity q_margin must be in [0, 1), got {self.q_margin!r}")
+        if self.tie_break not in TIE_BREAKS:
+            raise ValueError(f"continuity tie_break must be one of {', '.join(TIE_BREAKS)}, got {self.tie_break!r}")
+
+    @property
+    def coupled(self) -> bool:
+        """True when any row couples points or adds rows beyond the grid points' own."""
+        return bool(self.rates) or self.between or self.q_margin > 0.0
+
+    def refined(self, x: np.ndarray, pairs: np.ndarray, spacing: float) -> "SystemContinuity":
+        """Four times denser samples between points and across the q margin (the dense check found more
+        than :data:`~.pair_rows.VIOLATION_TOL`)."""
+        k = sample_count(self, x, pairs, spacing)
+        nq = len(self.q_samples) // 2
+        s = np.linspace(-1.0, 1.0, 2 * (4 * nq) + 1)
+        return dataclasses.replace(self, samples=4 * (k + 1) - 1, q_samples=tuple(float(v) for v in s if v != 0.0))
+
+
+def schedule_variable(cont: SystemContinuity, q: np.ndarray) -> np.ndarray:
+    """The schedule variable x at the points (q when ``cont.x`` is None); checks its length and order."""
+    if cont.x is None:
+        return np.asarray(q, dtype=float)
+    if cont.x.shape != q.shape:
+        raise ValueError(f"continuity x needs one value per q point ({q.shape[0]}), got {cont.x.shape[0]}")
+    if np.any(np.diff(cont.x) * np.diff(q) < 0):
+        raise ValueError("continuity x must increase with q")
+    return np.asarray(cont.x, dtype=float)
+
+
+def default_spacing(cont: SystemContinuity, system: LinearAeroelasticSystem, q: np.ndarray) -> float:
+    """The sample spacing in x (:class:`SystemContinuity`'s ``spacing``)."""
+    if cont.spacing is not None:
+        return float(cont.spacing)
+    if cont.x is not None:
+        return SAMPLE_SPACING
+    qd = system.divergence_pressure()
+    ref = qd if math.isfinite(qd) else (float(np.max(q)) if q.size else 1.0)
+    return SAMPLE_SPACING * max(ref, 1e-300)
+
+
+def sample_count(cont: SystemContinuity, x: np.ndarray, pairs: np.ndarray, spacing: float) -> int:
+    """Interior samples per interval: ``cont.samples``, or enough for ``spacing``, at most 8 (te/le rule)."""
+    if cont.samples is not None:
+        return cont.samples
+    if pairs.size == 0:
+        return 0
+    dx = float(np.max(np.abs(x[pairs + 1] - x[pairs])))
+    return int(min(INTERIOR_SAMPLES, max(0, math.ceil(dx / spacing) - 1)))
+
+
+def constant_outputs(system: LinearAeroelasticSystem) -> frozenset[str]:
+    """Outputs whose map of the commands is the same at every q (rows of C0, C1 and D1 all zero)."""
+    zero = ~np.any(system.C0 != 0, axis=1) & ~np.any(system.C1 != 0, axis=1) & ~np.any(system.D1 != 0, axis=1)
+    return frozenset(n for n, z in zip(system.outputs, zero) if z)
+
+
+def varying_limits(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit]) -> tuple[OutputLimit, ...]:
+    """The limits that need sampled rows (their output's map depends on q)."""
+    const = constant_outputs(system)
+    return tuple(lim for lim in limits if lim.output not in const)
+
+
+def _limit_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Sequence[OutputLimit]
+                ) -> tuple[np.ndarray, list[str]]:
+    """Normalised rows ``+-M_k(q) / b_k`` (nq, 2L, m), interleaved, and the limit name of each row."""
+    mp = limit_maps(system, q, [lim.output for lim in limits]) / np.array([lim.bound for lim in limits])[None, :, None]
+    g = np.stack([mp, -mp], axis=2).reshape(q.shape[0], 2 * len(limits), mp.shape[2])
+    return g, [lim.output for lim in limits for _ in (0, 1)]
+
+
+def limit_maps(system: LinearAeroelasticSystem, q: np.ndarray, outputs: Sequence[str]) -> np.ndarray:
+    """The maps of ``outputs`` at every q, (nq, L, m): :meth:`LinearAeroelasticSystem.output_maps` restricted to
+    them, by the eigen-decomposition of ``K^-1 A`` (as :func:`_states`: probed against ``output_maps`` at up to
+    16 of the pressures, 1e-10 relative of the largest entry; else ``output_maps`` itself)."""
+    ks = [system.find_output(o) for o in outputs]
+    q = np.asarray(q, dtype=float)
+    eig = _eigen(system) if system.states and q.size > 32 else None
+    fast = None
+    if eig is not None:
+        d, v, w = eig
+        w0, w1 = w @ system.B0, w @ system.B1  # (n, m)
+        z = (w0[None] + q[:, None, None] * w1[None]) / (1.0 - q[:, None, None] * d[None, :, None])  # (nq, n, m)
+        p0, p1 = system.C0[ks] @ v, system.C1[ks] @ v  # (L, n)
+        fast = (np.einsum("kj,qjm->qkm", p0, z) + q[:, None, None] * np.einsum("kj,qjm->qkm", p1, z)).real \
+            + system.D0[ks][None] + q[:, None, None] * system.D1[ks][None]
+    probe = np.unique(np.linspace(0, q.size - 1, min(16, q.size)).astype(int))
+    if fast is not None:
+        exact = system.output_maps(q[probe]).matrix[:, ks, :]
+        if np.max(np.abs(fast[probe] - exact)) <= 1e-10 * max(float(np.max(np.abs(exact))), 1e-300):
+            return fast
+    return system.output_maps(q).matrix[:, ks, :]
+
+
+def margin_point_rows(system: LinearAeroelasticSystem, q: np.ndarray, limits: Sequence[OutputLimit],
+                      q_margin: float, q_samples: Sequence[float]) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The limit rows of each point at ``q (1 + s q_margin)``: (n, S 2L, m) and their names (varying limits)."""
+    n, m = q.shape[0], len(system.inputs)
+    lims = varying_limits(system, limits)
+    s = np.asarray(q_samples, dtype=float)
+    if q_margin <= 0.0 or not lims or s.size == 0 or n == 0:
+        return np.zeros((n, 0, m)), ()
+    qs = (q[:, None] * (1.0 + q_margin * s[None, :])).ravel()
+    g, names = _limit_rows(system, qs, lims)
+    return g.reshape(n, s.size * g.shape[1], m), tuple(names) * s.size
+
+
+def between_pair_rows(system: LinearAeroelasticSystem, q: np.ndarray, pairs: np.ndarray,
+                      limits: Sequence[OutputLimit], samples: int) -> PairRows:
+    """Limit rows at ``samples`` interior points of every interval (k, k+1), k in ``pairs``."""
+    m = len(system.inputs)
+    lims = varying_limits(system, limits)
+    if pairs.size == 0 or samples <= 0 or not lims:
+        return empty_rows(m)
+    t = np.arange(1, samples + 1) / (samples + 1)
+    tt = np.broadcast_to(t[None, :], (pairs.size, samples)).ravel()
+    kk = np.repeat(pairs, samples)
+    g, names = _limit_rows(system, (1.0 - tt) * q[kk] + tt * q[kk + 1], lims)  # (ns, 2L, m)
+    nr = g.shape[1]
+    left = ((1.0 - tt)[:, None, None] * g).reshape(-1, m)
+    right = (tt[:, None, None] * g).reshape(-1, m)
+    return PairRows(left, right, np.repeat(kk, nr), np.ones(left.shape[0]), np.tile(np.asarray(names), kk.size),
+                    np.zeros(left.shape[0], dtype=bool))
+
+
+def output_rate_rows(maps: OutputMaps, x: np.ndarray, pairs: np.ndarray, rates: Mapping[str, float],
+                     skip: Sequence[str] = ()) -> PairRows:
+    """``|M(q_j) u_j - M(q_i) u_i| <= rate (x_j - x_i)`` per rated output (not those in ``skip``: a held
+    output is constant), each row scaled to a largest coefficient of 1 (as :func:`.pair_rows.rate_rows`)."""
+    m = maps.matrix.shape[2]
+    names = [o for o in rates if o not in skip]
+    if pairs.size == 0 or not names:
+        return empty_rows(m)
+    dx = np.abs(x[pairs + 1] - x[pairs])
+    parts = []
+    for o in names:
+        mp = maps[o]
+        w = 1.0 / (float(rates[o]) * dx)
+        a_l, a_r = -w[:, None] * mp[pairs], w[:, None] * mp[pairs + 1]
+        big = np.maximum(np.max(np.abs(a_l), axis=1), np.max(np.abs(a_r), axis=1))
+        big = np.where(big > 0, big, 1.0)
+        for sign in (1.0, -1.0):
+            parts.append(PairRows(sign * a_l / big[:, None], sign * a_r / big[:, None], pairs, 1.0 / big,
+                                  np.full(pairs.size, "rate_limit"), np.ones(pairs.size, dtype=bool)))
+    return join_rows(parts) or empty_rows(m)
+
+
+def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``(K - q A) x = (B0 + q B1) u`` at every check point (the system's equations).
+
+    By the eigen-decomposition ``K^-1 A = V diag(d) V^-1``: ``(K - q A)^-1 = V diag(1 / (1 - q d)) V^-1 K^-1``,
+    so each point costs two small products instead of a solve (``V^-1 K^-1 B`` formed once: the products are with
+    the m commands, not the n states). Checked against the direct solve at up to 64 of the points (1e-10
+    relative); where K is singular, V ill-conditioned or the check fails, every point is solved directly."""
+    n = len(system.states)
+    if n == 0:
+        return np.zeros((q.shape[0], 0))
+    fast = _states_by_eigen(system, q, u)
+    probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
+    exact = _states_direct(system, q[probe], u[probe] @ system.B0.T + q[probe, None] * (u[probe] @ system.B1.T))
+    if fast is not None:
+        err = np.max(np.abs(fast[probe] - exact)) / max(float(np.max(np.abs(exact))), 1e-300)
+        if err <= 1e-10:
+            return fast
+    return _states_direct(system, q, u @ system.B0.T + q[:, None] * (u @ system.B1.T))
+
+
+def _eigen(system: LinearAeroelasticSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``K^-1 A = V diag(d) V^-1``: (d, V, V^-1 K^-1), real where the spectrum is; None where K or V is too
+    ill-conditioned for it."""
+    if np.linalg.cond(system.K) > 1e12:
+        return None
+    kinv = np.linalg.inv(system.K)
+    d, v = np.linalg.eig(kinv @ system.A)
+    if np.linalg.cond(v) > 1e8:
+        return None
+    if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
+        d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
+    return d, v, np.linalg.solve(v, kinv)
+
+
+def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    kq = system.K[None, :, :] - q[:, None, None] * system.A[None, :, :]
+    return np.linalg.solve(kq, rhs[:, :, None])[:, :, 0]
+
+
+def _states_by_eigen(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np.ndarray | None:
+    """The states through ``K^-1 A = V diag(d) V^-1`` (None where K or V is too ill-conditioned)."""
+    eig = _eigen(system)
+    if eig is None:
+        return None
+    d, v, w = eig
+    wb0, wb1 = w @ system.B0, w @ system.B1
+    if np.iscomplexobj(d):
+        return _states_by_pairs(d, v, wb0, wb1, q, u)
+    return ((u @ wb0.T + q[:, None] * (u @ wb1.T)) / (1.0 - q[:, None] * d[None, :])) @ v.T
+
+
+def _states_by_pairs(d: np.ndarray, v: np.ndarray, wb0: np.ndarray, wb1: np.ndarray, q: np.ndarray,
+                     u: np.ndarray) -> np.ndarray:
+    """:func:`_states_by_eigen` for a spectrum with complex pairs, in real arithmetic (a fifth of the complex
+    products' time on a swept wing): a conjugate pair's modes sum to ``2 Re(z_j v_j)``, so only the member with
+    Im d > 0 is kept, as its real and imaginary parts (LAPACK lists a real matrix's pairs as neighbours)."""
+    real, pos = np.flatnonzero(d.imag == 0.0), np.flatnonzero(d.imag > 0.0)
+    qc = q[:, None]
+    if real.size + 2 * pos.size != d.size or not np.all(d[np.minimum(pos + 1, d.size - 1)] == d[pos].conj()):
+        return (((u @ wb0.T + qc * (u @ wb1.T)) / (1.0 - qc * d[None, :])) @ v.T).real
+    zr = (u @ wb0[real].real.T + qc * (u @ wb1[real].real.T)) / (1.0 - qc * d[real].real)
+    nr = u @ wb0[pos].real.T + qc * (u @ wb1[pos].real.T)
+    ni = u @ wb0[pos].imag.T + qc * (u @ wb1[pos].imag.T)
+    c, sn = 1.0 - qc * d[pos].real, qc * d[pos].imag  # 1 - q d = c - i sn
+    den = c * c + sn * sn
+    z = np.concatenate([zr, (nr * c - ni * sn) / den, (nr * sn + ni * c) / den], axis=1)
+    vs = np.concatenate([v[:, real].real, 2.0 * v[:, pos].real, -2.0 * v[:, pos].imag], axis=1)
+    return z @ vs.T
+
+
+@dataclass(frozen=True)
+class SystemCheck:
+    """The largest limit violation of an interpolated system schedule on the dense check grid.
 
     Attributes
     ----------
-    left, right : ndarray (m, w)   w commands per point (2 on the te/le path; any number on a system)
-    k : ndarray (m,) int       local index of the left point
-    rhs : ndarray (m,)
-    names : ndarray (m,) str   the limit (or ``rate_limit``) of each row
-    is_rate : ndarray (m,) bool  rate rows (the others are limits at interior samples)
+    max_violation : float    max over limits and check points of (|y| / bound - 1), clipped at 0 [-]
+    q : float or None        where it occurs [Pa]
+    x : float or None        there, in the schedule variable
+    limit : str              which limit ("" when none is exceeded)
+    points : int             check points evaluated
     """
 
-    left: np.ndarray
-    right: np.ndarray
-    k: np.ndarray
-    rhs: np.ndarray
-    names: np.ndarray
-    is_rate: np.ndarray
+    max_violation: float
+    q: float | None
+    x: float | None
+    limit: str
+    points: int
 
-    @property
-    def m(self) -> int:
-        return int(self.k.shape[0])
-
-    def matrix(self, n: int, nv: int, keep: np.ndarray | None = None) -> tuple[sparse.csr_matrix, np.ndarray]:
-        """The rows (all, or those ``keep`` indexes) on the flattened variables (point-major, ``nv`` per point,
-        ``u`` first)."""
-        sel = np.arange(self.m) if keep is None else np.asarray(keep)
-        k, lf, rt = self.k[sel], self.left[sel], self.right[sel]
-        r = np.arange(sel.size)
-        w = self.left.shape[1]  # commands per point (2 on the te/le path)
-        rows = np.concatenate([r] * (2 * w))
-        cols = np.concatenate([k * nv + j for j in range(w)] + [(k + 1) * nv + j for j in range(w)])
-        vals = np.concatenate([lf[:, j] for j in range(w)] + [rt[:, j] for j in range(w)])
-        nz = vals != 0.0
-        mat = sparse.csr_matrix((vals[nz], (rows[nz], cols[nz])), shape=(sel.size, n * nv))
-        return mat, self.rhs[sel]
-
-    def slack(self, u: np.ndarray) -> np.ndarray:
-        """``rhs - row @ (u_k, u_k+1)`` at commands ``u`` (n, w)."""
-        return self.rhs - (np.einsum("mi,mi->m", self.left, u[self.k]) +
-                           np.einsum("mi,mi->m", self.right, u[self.k + 1]))
+    def as_dict(self) -> dict[str, object]:
+        return {"q": self.q, "x": self.x, "limit": self.limit, "points": self.points}
 
 
-def empty_rows(width: int = 2) -> PairRows:
-    """No rows, on ``width`` commands per point."""
-    z = np.zeros((0, width))
-    return PairRows(z, z, np.zeros(0, dtype=int), np.zeros(0), np.zeros(0, dtype=str), np.zeros(0, dtype=bool))
-
-
-def join_rows(parts: Sequence[PairRows]) -> PairRows | None:
-    """All rows of ``parts`` in one :class:`PairRows`, or None when there are none."""
-    parts = [p for p in parts if p.m]
-    if not parts:
-        return None
-    return PairRows(*(np.concatenate([getattr(p, f) for p in parts])
-                      for f in ("left", "right", "k", "rhs", "names", "is_rate")))
-
-
-def continuity_summary(problem: "Problem", lam: np.ndarray, status: list[str], lam_f: float, f_src: str,
-                       chk: dict[str, Any] | None, rate_cost: dict[str, Any] | None, reasons: list[str],
-                       shortfall: tuple[float | None, float | None] = (None, None)) -> dict[str, Any]:
-    """The summary keys of continuity and validity (shared by the convex and robust paths); ``chk``: the dense
-    check (``max_violation``, ``lambda``, ``limit``, ``points``; :func:`.te_le.between_check`) or None.
-
-    ``shortfall = (s*, lambda)``: the continuity guard's smallest worst relative shortfall against each
-    point's pointwise optimum [-] (0 without coupling rows, None where not guarded: min-effort, the
-    nonlinear path) and the lambda where the schedule's relative shortfall is largest (None where s* is
-    within 1e-9 of 0) (``continuity_shortfall``, ``continuity_shortfall_lambda``)."""
-    sch = problem.schedule
-    return {
-        "lambda_flutter": lam_f,
-        "flutter_source": f_src,
-        "flutter": flutter_basis(problem),
-        "flutter_margin": problem.limits.flutter_margin,
-        "valid_range": valid_range(lam, status),
-        "between_points": sch.between_points,
-        "q_margin": problem.limits.q_margin,
-        "deflection_rate_deg": None if sch.deflection_rate is None else float(np.degrees(sch.deflection_rate)),
-        "between_points_max_violation": chk["max_violation"] if chk is not None else None,
-        "between_points_check": None if chk is None else {k: chk[k] for k in ("lambda", "limit", "points")},
-        "rate_cost": rate_cost,
-        "continuity_shortfall": shortfall[0],
-        "continuity_shortfall_lambda": shortfall[1],
-        "solver_failures": reasons,
-    }
-
-
-class LazyCoupling:
-    """Constraint generation on the coupling rows: the rate rows always, the between-point rows only where
-    the current solution comes near them (slack < :data:`LAZY_NEAR`) or violates them.
-
-    An LP solved with a subset of its rows whose optimum satisfies every omitted row is optimal for the
-    whole LP, so the result equals the full LP's (the 8 samples per interval of a 200-point schedule give
-    ~23,000 rows, of which a few hundred come near binding). :meth:`update` adds the rows the commands
-    ``u`` violate and returns whether any was added; the caller re-solves until none is.
-    """
-
-    def __init__(self, rows: PairRows, n: int, near: np.ndarray | float | None = None) -> None:
-        self.rows = rows
-        self.n = n
-        self.active = rows.is_rate.copy()
-        self.rounds = 0
-        #: per row (or one value): a row joins when its slack falls below this (relative); default LAZY_NEAR
-        self.near = LAZY_NEAR if near is None else near
-
-    def fn(self, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
-        """The active rows for ``nv`` variables per point (None when no row is active)."""
-        if not self.active.any():
-            return None
-        return self.rows.matrix(self.n, nv, np.flatnonzero(self.active))
-
-    def fixed_rows(self, sel: np.ndarray, u: np.ndarray, nv: int) -> tuple[sparse.csr_matrix, np.ndarray] | None:
-        """The active rows touching the points ``sel``, on their variables only (``nv`` per point, the commands
-        first), the other points' commands ``u`` (n, m) moved to the right-hand side; None when no active row
-        touches ``sel`` (the tie-break stages, which re-solve some points with their neighbours fixed)."""
-        rows = self.rows
-        act = np.flatnonzero(self.active)
-        pos = np.full(self.n, -1)
-        pos[sel] = np.arange(sel.size)
-        k, lf, rt, rhs = rows.k[act], rows.left[act], rows.right[act], rows.rhs[act]
-        a, b = pos[k] >= 0, pos[k + 1] >= 0
-        keep = a | b
-        if not keep.any():
-            return None
-        k, lf, rt, rhs, a, b = k[keep], lf[keep], rt[keep], rhs[keep], a[keep], b[keep]
-        uu = np.nan_to_num(u)
-        rhs = rhs - np.where(a, 0.0, np.einsum("ri,ri->r", lf, uu[k])) \
-            - np.where(b, 0.0, np.einsum("ri,ri->r", rt, uu[k + 1]))
-        m = lf.shape[1]
-        r = np.arange(k.size)
-        ra, rb = np.repeat(r[a], m), np.repeat(r[b], m)
-        ca = (pos[k[a]] * nv)[:, None] + np.arange(m)[None, :]
-        cb = (pos[k[b] + 1] * nv)[:, None] + np.arange(m)[None, :]
-        vals = np.concatenate([lf[a].ravel(), rt[b].ravel()])
-        rows_i, cols = np.concatenate([ra, rb]), np.concatenate([ca.ravel(), cb.ravel()])
-        nz = vals != 0.0
-        mat = sparse.csr_matrix((vals[nz], (rows_i[nz], cols[nz])), shape=(k.size, sel.size * nv))
-        return mat, rhs
-
-    def update(self, u: np.ndarray) -> bool:
-        if not np.all(np.isfinite(u)):
-            return False
-        self.rounds += 1
-        size = np.maximum(1.0, np.abs(self.rows.rhs))
-        return grow_active(self.active, self.rows.slack(u), 1e-9 * size, self.near * size, self.rounds)
-
-
-def grow_active(active: np.ndarray, slack: np.ndarray, tol: np.ndarray | float, near: np.ndarray | float,
-                rounds: int) -> bool:
-    """Constraint generation's step: the rows outside ``active`` (changed in place) whose ``slack`` is below
-    ``-tol`` join it with those below ``near`` (every row from round :data:`LAZY_MAX_ROUNDS`); whether any joined."""
-    viol = ~active & (slack < -tol)
-    if not viol.any():
-        return False
-    if rounds >= LAZY_MAX_ROUNDS:
-        active[:] = True
-    else:
-        active |= viol | (~active & (slack < near))
-    return True
-
-
-#: rows whose slack falls below this (relative) join the active set with the violated ones (fewer rounds)
-LAZY_NEAR = 0.05
-#: after this many rounds every row is enforced (a guard; two or three rounds are typical)
-LAZY_MAX_ROUNDS = 12
-
-
-def _largest(lam: np.ndarray, gap: np.ndarray) -> tuple[float, float, float | None]:
-    """(sum, largest, lambda at the largest) of the finite entries of ``gap``; (0, 0, None) when none."""
-    ok = np.isfinite(gap)
-    if not ok.any():
-        return 0.0, 0.0, None
-    k = int(np.nanargmax(np.where(ok, gap, -np.inf)))
-    return float(np.sum(gap[ok])), float(gap[k]), float(lam[k])
-
-
-def rate_cost(lam: np.ndarray, lift: np.ndarray, pointwise: np.ndarray,
-              effort: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
-    """Lift given up to the rate rows against the pointwise optimum (same limits, no rate rows) [N]; with
-    ``effort`` = (schedule |gamma|, pointwise |gamma|) [rad] (min-effort, whose lift is held at the target) also
-    the LE deflection the rate adds, ``total_effort_added_deg`` / ``max_effort_added_deg`` / ``lambda_at_max_effort``."""
-    total, most, at = _largest(lam, pointwise - lift)
-    out: dict[str, Any] = {"total_lift_given_up_N": total, "max_lift_given_up_N": most, "lambda_at_max": at}
-    if effort is not None:
-        e_total, e_most, e_at = _largest(lam, np.degrees(effort[0] - effort[1]))
-        out.update(total_effort_added_deg=e_total, max_effort_added_deg=e_most, lambda_at_max_effort=e_at)
-    return out
+def system_dense_check(system: LinearAeroelasticSystem, q: np.ndarray, x: np.ndarray, u: np.ndarray,
+                       pairs: np.ndarray, limits: Sequence[OutputLimit], q_margin: float = 0.0,
+                       per_interval: int = CHECK_PER_INTERVAL) -> SystemCheck:
+    """Every limit of the interpolated schedule on a dense grid, by the system's own solve
+    (:meth:`LinearAeroelasticSystem.solve`, then ``y = C(q) x + D(q) u`` for the limited outputs): the grid points, ``per_interval`` sub-intervals of each
+    interval in ``pairs`` (points with NaN commands are skipped) and :data:`~.pair_rows.CHECK_Q_SAMPLES`
+    points across q (1 +/- q_margin) with each point's own commands (q_margin > 0)."""
+    ok = np.all(np.isfinite(u), axis=1)
+    pairs = pairs[ok[pairs] & ok[pairs + 1]] if pairs.size else pairs
+    qp, xp, up = [q[ok]], [x[ok]], [u[ok]]
+    if pairs.size:
+        t = np.linspace(0.0, 1.0, per_interval + 1)[1:-1]
+        tt = np.broadcast_to(t[None, :], (pairs.size, t.size)).ravel()
+        kk = np.repeat(pairs, t.size)
+        qp.append((1.0 - tt) * q[kk] + tt * q[kk + 1])
+        xp.append((1.0 - tt) * x[kk] + tt * x[kk + 1])
+        up.append((1.0 - tt)[:, None] * u[kk] + tt[:, None] * u[kk + 1])
+    if q_margin > 0.0 and ok.any():
+        s = np.linspace(-1.0, 1.0, CHECK_Q_SAMPLES)
+        qp.append((q[ok][:, None] * (1.0 + q_margin * s[None, :])).ravel())
+        xp.append(np.repeat(x[ok], s.size))  # the point's own x (the schedule is read there)
+        up.append(np.repeat(u[ok], s.size, axis=0))
+    qs, xs, us = np.concatenate(qp), np.concatenate(xp), np.concatenate(up)
+    if qs.size == 0 or not limits:
+        return SystemCheck(0.0, None, None, "", int(qs.size))
+    xs_state = _states(system, qs, us)
+    ks = [system.find_output(lim.output) for lim in limits]
+    y = (xs_state @ system.C0[ks].T + qs[:, None] * (xs_state @ system.C1[ks].T)
+         + us @ system.D0[ks].T + qs[:, None] * (us @ system.D1[ks].T))
+    v = np.abs(y) / np.array([lim.bound for lim in limits])[None, :] - 1.0
+    j, c = np.unravel_index(int(np.argmax(v)), v.shape)
+    if not v[j, c] > 0.0:
+        return SystemCheck(0.0, None, None, "", int(qs.size))
+    return SystemCheck(float(v[j, c]), float(qs[j]), float(xs[j]), limits[int(c)].output, int(qs.size))

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
     from ..model.response import LinearMaps, StaticResponse
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["LIMIT_NAMES", "LimitRow", "LimitSpec", "limit_specs", "limit_rows", "limit_values", "check_limits",
            "binding_limits", "CHECK_TOL"]

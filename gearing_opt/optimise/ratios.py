@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 from ..aero.derivatives import Derivatives
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["lift_ratios", "control_power_per_deg", "full_stick_travel", "stick_direction", "lift_effectiveness_stick",
            "snap_deflection", "DEFLECTION_NOISE", "REFERENCE_FRACTION", "reference_threshold"]

@@ -1,7 +1,7 @@
 """The result of a schedule optimisation: the contract's tables as DataFrames, and the summary.
 
-Plain data: the optimisers build it, :mod:`gearing_opt.output` renders it, and the Python API wraps
-it as :class:`gearing_opt.api.Solution` (``go.Solution``: ``.write``, ``.plot``, ``.shadow_prices``).
+Plain data: the optimisers build it, :mod:`gearing_opt.shell.output` renders it, and the Python API wraps
+it as :class:`gearing_opt.shell.api.Solution` (``go.Solution``: ``.write``, ``.plot``, ``.shadow_prices``).
 Nothing here imports the layers above the optimiser.
 """
 
@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     import pandas as pd
 
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["Result", "SCHEDULE_COLUMNS", "BASELINE_COLUMNS"]
 
@@ -32,7 +32,7 @@ BASELINE_COLUMNS: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class Result:
-    """A solved schedule (plain data; the user's object is :class:`gearing_opt.api.Solution`).
+    """A solved schedule (plain data; the user's object is :class:`gearing_opt.shell.api.Solution`).
 
     Attributes
     ----------

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 from ..options import SOLVERS
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
     from .result import Result
 
 __all__ = ["solve"]
@@ -21,8 +21,8 @@ def solve(problem: "Problem", solver: str | None = None, **kwargs: Any) -> "Resu
     problem : Problem
     solver : "convex" | "nonlinear", optional
         Overrides ``[schedule] solver``. ``"convex"``: cvxpy/Clarabel LPs on the linear model
-        (:func:`gearing_opt.optimise.convex.solve_convex`; keyword ``backend="clarabel"|"cvxpy"``);
-        ``"nonlinear"``: CasADi/IPOPT (:func:`gearing_opt.optimise.nonlinear.solve_nonlinear`).
+        (:func:`gearing_opt.optimise.section.convex.solve_convex`; keyword ``backend="clarabel"|"cvxpy"``);
+        ``"nonlinear"``: CasADi/IPOPT (:func:`gearing_opt.optimise.section.nonlinear.solve_nonlinear`).
 
     Returns
     -------
@@ -33,11 +33,11 @@ def solve(problem: "Problem", solver: str | None = None, **kwargs: Any) -> "Resu
         if problem.aero.lift_model != "linear":
             raise ValueError(f"solver 'convex' needs lift_model 'linear', got {problem.aero.lift_model!r}; "
                              "use solver 'nonlinear'")
-        from .convex import solve_convex
+        from .section.convex import solve_convex
 
         return _with_friction(solve_convex(problem, **kwargs))
     if solver == "nonlinear":
-        from .nonlinear import solve_nonlinear
+        from .section.nonlinear import solve_nonlinear
 
         return _with_friction(solve_nonlinear(problem, **kwargs))
     raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
@@ -47,6 +47,6 @@ def _with_friction(result: "Result") -> "Result":
     """With ``[inertia]``: the friction dead band's columns and summary entry (:mod:`.friction`)."""
     if getattr(result.problem, "inertia", None) is None:
         return result
-    from .friction import add_friction_columns
+    from .section.friction import add_friction_columns
 
     return add_friction_columns(result)

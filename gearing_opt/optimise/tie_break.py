@@ -1,7 +1,7 @@
 """Among equal optima: where a schedule's optimum is degenerate, and the smoothest schedule (issue 20 item 6).
 
 Every point's LP may have an optimal edge or face (several command sets give the same objective). The default
-tie-break (``"smallest"``, :mod:`.system_lp` / :mod:`.system_joint`) picks each point's smallest sum of
+tie-break (``"smallest"``, :mod:`.pointwise` / :mod:`.joint`) picks each point's smallest sum of
 ``|delta_s|`` on it, independently of its neighbours, so the schedule can jump along the face between points.
 
 ``"smoothest"``: after the schedule is solved (pointwise or joint), one more LP over all solved points jointly
@@ -46,9 +46,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from .continuity import PairRows
+from .pair_rows import PairRows
 from .formulate import FLOOR_LADDER, floor_values
-from .system_joint import JointData, epigraph_rows, pad_columns, take_points
+from .joint import JointData, epigraph_rows, pad_columns, take_points
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
            "deflection_maps", "travel",

@@ -3,7 +3,7 @@
 figures every kind's report opens with (``headline``), derived numbers and gains (``tables``), figures
 (``figures``, ``wing_figures``: matplotlib Agg, imported only when figures are drawn)."""
 
-from .markdown import index_markdown, report_markdown, section_summary_entries
+from .section import index_markdown, report_markdown, section_summary_entries
 from .tables import DerivedNumbers, GainRow, derived_numbers, first_reversal, gain_rows
 
 __all__ = [

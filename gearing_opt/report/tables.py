@@ -17,7 +17,7 @@ import pandas as pd
 from ..options import Status
 from .headline import Gain, gain_of
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["DerivedNumbers", "GainFigures", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
 

@@ -22,7 +22,7 @@ from .headline import number
 from .tables import derived_numbers
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
            "x_label", "POINTWISE_NOTE", "BASELINE_RATE_NOTE",
@@ -143,7 +143,7 @@ def caption_note(continuous: bool) -> str:
     return "" if continuous else POINTWISE_NOTE
 
 XVariable = Literal["lambda", "velocity_m_s", "dynamic_pressure_Pa"]
-#: the x-axis variables of :func:`gearing_opt.report.figures.make_figure`
+#: the x-axis variables of :func:`gearing_opt.report.figures.section.make_figure`
 X_VARIABLES: tuple[str, ...] = ("lambda", "velocity_m_s", "dynamic_pressure_Pa")
 _X_LABELS = {"lambda": "λ = q S c / k_α", "velocity_m_s": "airspeed U [m/s]",
              "dynamic_pressure_Pa": "dynamic pressure q [Pa]"}

@@ -5,7 +5,7 @@ At each dynamic pressure every limit ``|y_k| <= b_k`` of a :class:`LinearAeroela
 row. The maximum of the objective ``c(q) . u`` is then finite exactly when ``c`` lies in the row space of
 the limits and equalities: the exact n-dimensional recession test of :mod:`gearing_opt.system.recession`.
 The contract's "a problem whose limits leave the lift unbounded is an error that says which limit is
-missing" is this test on the problem's system (``gearing_opt.problem``: the te/le file's nominal derivatives,
+missing" is this test on the problem's system (``gearing_opt.files.section``: the te/le file's nominal derivatives,
 linear lift; the ``[[surface]]`` and wing optimisers run the same test per point before solving).
 """
 
@@ -24,7 +24,7 @@ from .recession import recession
 from .shorthand import limits_from_problem, system_from_problem
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["unbounded_points", "unbounded_lambdas"]
 

@@ -1,6 +1,6 @@
 """Today's two-surface problem (the te/le keys) as a system, named limits and a q grid.
 
-The edge of the package where a :class:`~gearing_opt.problem.Problem` is read: the builders and the
+The edge of the package where a :class:`~gearing_opt.files.section.Problem` is read: the builders and the
 system optimiser never see one. ``[limits]`` keys map to outputs as
 
     te_deflection -> te            le_deflection -> le            te_command -> te_cmd
@@ -24,7 +24,7 @@ from .linear import LinearAeroelasticSystem
 from .section import system_from_model
 
 if TYPE_CHECKING:
-    from ..spec import Problem
+    from ..files.spec import Problem
 
 __all__ = ["SHORTHAND_OUTPUTS", "system_from_problem", "limits_from_problem", "pressures_from_problem",
            "min_effort_target"]

@@ -2,7 +2,7 @@
 
 A cantilever bending-torsion beam along a straight, possibly swept elastic axis (``beam.py``), strip-
 theory section loads (``strip.py``) or a vortex lattice (``vlm.py``), assembled into a :class:`~gearing_opt.system.LinearAeroelasticSystem`
-(``builder.py``); analysis at fixed gearing (``analysis.py``); the problem-file loader (``problem.py``).
+(``builder.py``); analysis at fixed gearing (``analysis.py``); the problem-file loader (``files/wing.py``).
 Imports ``aero``, ``model``, ``schema``, ``system`` only, never ``optimise``, ``report`` or ``cli``.
 See docs/wing.md.
 """
@@ -11,7 +11,7 @@ from .analysis import control_effectiveness, divergence_pressure, reversal_free_
 from .beam import Beam, assemble_beam, modal_beam
 from .builder import rigid_wing_system, wing_system
 from .geometry import WingGeometry, WingModel, WingSurface
-from .problem import WingProblem, is_wing_file, load_wing_problem, wing_problem_from_dict
+from ..files.wing import WingProblem, is_wing_file, load_wing_problem, wing_problem_from_dict
 from .vlm import lattice
 
 __all__ = [

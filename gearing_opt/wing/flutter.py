@@ -45,7 +45,7 @@ from .geometry import WingInertia, WingModel
 from .strip import lift_factor, quadrature
 
 if TYPE_CHECKING:
-    from .problem import WingProblem
+    from ..files.wing import WingProblem
 
 __all__ = ["NaturalModes", "natural_modes", "wing_pk_system", "wing_flutter", "default_q_range"]
 

@@ -1,0 +1,1 @@
+"""The ``[[surface]]`` section's schedule, baselines, robust margin and checks."""

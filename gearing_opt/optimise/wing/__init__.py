@@ -1,0 +1,1 @@
+"""The wing's schedule, minimum-load and refined certification, and checks."""

@@ -1,0 +1,1 @@
+"""The shell: the command line (``cli``), the batch runner, the Python API and the output writer."""
