@@ -145,7 +145,7 @@ def test_the_problem_layer_imports_nothing_from_optimise() -> None:
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
-    tree = ast.parse((root / "gearing_opt" / "problem.py").read_text(encoding="utf-8"))
+    tree = ast.parse((root / "gearing_opt" / "files" / "section.py").read_text(encoding="utf-8"))
     modules = [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
     modules += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
     assert not [m for m in modules if "optimise" in m], modules

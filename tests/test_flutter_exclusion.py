@@ -82,5 +82,5 @@ def test_paper_problems_carry_the_papers_flutter_points(name: str, lam_f: float 
 def test_flutter_lambda_has_one_reader() -> None:
     """``limits.flutter_lambda`` is read in optimise/margin.py only (a computed flutter point will enter there)."""
     hits = [f for f in (ROOT / "gearing_opt").rglob("*.py")
-            if re.search(r"limits\.flutter_lambda", f.read_text()) and f.name != "problem.py"]
+            if re.search(r"limits\.flutter_lambda", f.read_text()) and f != ROOT / "gearing_opt" / "files" / "section.py"]
     assert [h.name for h in hits] == ["margin.py"]

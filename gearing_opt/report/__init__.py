@@ -1,7 +1,7 @@
 """Reports of a solved problem: one ``report.md`` generator for every kind (``document``: a kind-independent
-``Document`` that the te/le ``markdown``, ``surfaces_report`` and ``wing_report`` adapters fill), the headline
+``Document`` that the te/le ``section``, ``surfaces`` and ``wing`` adapters fill), the headline
 figures every kind's report opens with (``headline``), derived numbers and gains (``tables``), figures
-(``figures``, ``wing_figures``: matplotlib Agg, imported only when figures are drawn)."""
+(``figures``: ``figures.section``, ``figures.wing``; matplotlib Agg, imported only when figures are drawn)."""
 
 from .section import index_markdown, report_markdown, section_summary_entries
 from .tables import DerivedNumbers, GainRow, derived_numbers, first_reversal, gain_rows
