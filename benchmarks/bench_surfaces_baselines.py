@@ -1,6 +1,6 @@
 """Benchmark: the fixed-gearing baselines of a ``[[surface]]`` problem (``optimise/fixed_gearing.py``).
 
-bench_surfaces.py's six-surface problem (six compliant surfaces, every limit), 200 points, max-lift, in one run
+The six-surface problem (six compliant surfaces, every limit), 200 points, max-lift, in one run
 (interleaved, median): (a) ``solve_surfaces(..., baselines=False)`` (the schedule alone); (b) ``solve_surfaces``
 with its 7 default baselines (each surface alone, the moment-cancelling gearing); (c) the 7 baselines alone with
 ``q_margin = 0.1`` (8 samples per point) and between-point rows (the te/le interior sample count), through
@@ -27,7 +27,7 @@ from gearing_opt.files.surfaces import surfaces_problem_from_dict
 
 
 def six_surfaces(points: int) -> dict[str, Any]:
-    """Six compliant surfaces on the paper's section, every limit (bench_surfaces.py's problem, copied here so this
+    """Six compliant surfaces on the paper's section, every limit (the problem of the removed bench_surfaces.py, kept here so this
     benchmark runs on its own)."""
     rng = np.random.default_rng(0)
     names = ["te1", "te2", "te3", "le1", "le2", "le3"]

@@ -278,3 +278,20 @@ def test_the_certificate_never_skips_a_degenerate_point(monkeypatch: pytest.Monk
             certified += int(certified_unique(d, u, tr, more).sum())  # type: ignore[arg-type]
             degenerate += int(full.sum())
     assert degenerate >= 90 and certified >= 100  # both kinds of point occur: the test can fail
+
+
+def test_the_validity_sentence_says_what_was_applied_and_to_what_tolerance() -> None:
+    """Review finding: a smoothest request HiGHS could not solve was reported as applied, and the objective
+    tolerance actually kept (1e-8 on the shipped swept wing) was not said."""
+    from gearing_opt.optimise.tie_break import degenerate_summary
+    from gearing_opt.report.validity import degenerate_sentence
+
+    deg = np.array([False, True, True])
+    x = np.array([1.0, 2.0, 3.0])
+    done = degenerate_sentence(degenerate_summary(deg, x, "smoothest", "smoothest", 1e-8), "q")
+    assert "q = 2, 3" in done and "least total variation" in done and "kept to 1e-08 relative" in done
+    failed = degenerate_sentence(degenerate_summary(deg, x, "smoothest", "smallest", None), "q")
+    assert "smallest deflections" in failed and "HiGHS found no smoothest schedule" in failed
+    assert degenerate_summary(deg, x, "smoothest", "smallest", 1e-8)["tie_break_objective_rel"] is None
+    plain = degenerate_summary(deg, x, "smallest")
+    assert plain["tie_break_applied"] == "smallest" and "HiGHS" not in degenerate_sentence(plain, "q")

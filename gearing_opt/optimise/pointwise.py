@@ -146,7 +146,10 @@ class SystemLPResult:
                                        ``q``), for the callers' baselines to reuse (:func:`maps_at`)
     degenerate : ndarray (n,) bool or None   the solved points whose own optimum is not unique
                                        (:func:`~.tie_break.degenerate_points`); False elsewhere
-    tie_break : "smallest" | "smoothest"   the tie-break among equal optima the commands come from
+    tie_break : "smallest" | "smoothest"   the tie-break among equal optima the commands come from ("smallest"
+                                       where "smoothest" was asked but HiGHS found no smoothest schedule)
+    tie_break_rel : float | None           with "smoothest": the relative tolerance every point's objective was
+                                           kept to (1e-9, else 1e-8 or 1e-7)
     """
 
     q: np.ndarray
@@ -171,6 +174,7 @@ class SystemLPResult:
     maps: OutputMaps | None = None
     degenerate: np.ndarray | None = None
     tie_break: str = "smallest"
+    tie_break_rel: float | None = None
 
     def __post_init__(self) -> None:
         n = self.q.shape[0]
@@ -267,6 +271,8 @@ class _Tally:
 
     iterations: int = 0
     solver_status: str = "not solved"
+    tie_break: str | None = None  # the tie-break applied where "smoothest" was asked
+    tie_break_rel: float | None = None
 
     def add(self, sol: LPSolution) -> LPSolution:
         self.iterations += sol.iterations
@@ -740,7 +746,8 @@ def _finish(sp: "_Spec", status: list[Status], u: np.ndarray, prices: np.ndarray
                           limits=tuple(lim.output for lim in sp.limits), commands=u, values=values, objective=obj,
                           prices=prices, active=tuple(active), solver_status=tally.solver_status,
                           iterations=tally.iterations, solve_time=time.perf_counter() - t0, contracted_by=factor,
-                          maps=sp.maps, degenerate=degenerate, tie_break=sp.tie_break)
+                          maps=sp.maps, degenerate=degenerate, tie_break=tally.tie_break or sp.tie_break,
+                          tie_break_rel=tally.tie_break_rel)
 
 
 def binding(system: LinearAeroelasticSystem, limits: Sequence[OutputLimit], y: np.ndarray) -> tuple[tuple[str, ...], ...]:
@@ -937,8 +944,10 @@ def _among_equal(sp: _Spec, maps: OutputMaps, u: np.ndarray, pts: np.ndarray,
         tally.iterations += sm.iterations
         if sm.u is None:
             tally.solver_status += " (smoothest tie-break not solved: smallest kept)"
+            tally.tie_break, tally.tie_break_rel = "smallest", None
         else:
             u[pts] = sm.u
+            tally.tie_break, tally.tie_break_rel = "smoothest", sm.rel
     return out
 
 

@@ -94,11 +94,16 @@ def total_variation(maps: np.ndarray, u: np.ndarray, pairs: np.ndarray) -> float
     return float(np.sum(np.abs(dl[pairs + 1] - dl[pairs]))) if pairs.size else 0.0
 
 
-def degenerate_summary(degenerate: np.ndarray | None, x: np.ndarray, tie_break: str) -> dict[str, object]:
-    """The summary keys ``tie_break`` and ``degenerate_points``: the schedule variable ``x`` (one per point of
-    ``degenerate``, (n,) bool) where the optimum is not unique; None where not computed (min-load)."""
+def degenerate_summary(degenerate: np.ndarray | None, x: np.ndarray, tie_break: str, applied: str | None = None,
+                       rel: float | None = None) -> dict[str, object]:
+    """The summary keys ``tie_break`` (asked), ``tie_break_applied`` (what the commands come from: "smallest" where
+    "smoothest" found no schedule), ``tie_break_objective_rel`` (with "smoothest": the relative tolerance every
+    point's objective was kept to; else None) and ``degenerate_points``: the schedule variable ``x`` (one per
+    point of ``degenerate``, (n,) bool) where the optimum is not unique; None where not computed (min-load)."""
     pts = None if degenerate is None else [float(v) for v in np.asarray(x, float)[np.asarray(degenerate, bool)]]
-    return {"tie_break": tie_break, "degenerate_points": pts}
+    applied = tie_break if applied is None else applied
+    return {"tie_break": tie_break, "tie_break_applied": applied,
+            "tie_break_objective_rel": rel if applied == "smoothest" else None, "degenerate_points": pts}
 
 
 @dataclass(frozen=True, eq=False)

@@ -445,8 +445,8 @@ def _reliance(problem: "Problem", summary: Mapping[str, Any]) -> Section:
             + (f" and with the `{other}` derivatives instead of `{problem.derivatives.source}` (every lift and "
                f"moment derivative replaced, the hinge coefficients kept)" if other else "")
             + ": the response, largest magnitude and where (lambda), and how many points then exceed the limit. "
-              "The lift ratio is the lift at the true q (the worse side, so it includes the 1 - e of a lower "
-              "q) over the lift the schedule was solved for. Point by point in `reliance.csv`.")
+              f"The lift ratio is the lift at the true q (the worse side, so it includes the plain {e:g} % loss of a "
+              f"{e:g} % lower q) over the lift the schedule was solved for. Point by point in `reliance.csv`.")
     return section("What the schedule relies on", text, table(head, rows))
 
 

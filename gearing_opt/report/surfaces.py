@@ -108,7 +108,8 @@ def continuity_summary(res: SurfacesResult) -> dict[str, Any]:
             "rate_cost": None if res.pointwise_lift is None else rate_cost(p.lambdas, lift, res.pointwise_lift),
             **shortfall_summary(res), **degenerate_summary(None if lp is None else lp.degenerate,
                                                            p.lambdas[np.isin(p.q, lp.q)] if lp is not None else p.lambdas,
-                                                           p.tie_break)}
+                                                           p.tie_break, None if lp is None else lp.tie_break,
+                                                           None if lp is None else lp.tie_break_rel)}
 
 
 def shortfall_summary(res: SurfacesResult) -> dict[str, Any]:

@@ -76,7 +76,7 @@ def continuity_sentence(summary: Mapping[str, Any], variable: str, rate_text: st
 _TIE_BREAK_TEXT = {"smallest": "each point's smallest deflections are taken there (`tie_break = \"smallest\"`), "
                                "so the schedule may jump along the optimal face between those points",
                    "smoothest": "the schedule of least total variation of the surfaces' deflections among them is "
-                                "taken (`tie_break = \"smoothest\"`, every point's objective kept)"}
+                                "taken (`tie_break = \"smoothest\"`, every point's objective kept to {rel:g} relative)"}
 
 
 def degenerate_sentence(summary: Mapping[str, Any], variable: str) -> str:
@@ -84,14 +84,18 @@ def degenerate_sentence(summary: Mapping[str, Any], variable: str) -> str:
     what the tie-break (``summary["tie_break"]``) takes there; "" where the summary has neither (min-load, older
     results)."""
     pts = summary.get("degenerate_points")
-    tb = str(summary.get("tie_break") or "smallest")
+    asked = str(summary.get("tie_break") or "smallest")
+    tb = str(summary.get("tie_break_applied") or asked)
     if not isinstance(pts, list):
         return ""
+    fallback = (" (`tie_break = \"smoothest\"` was asked, but HiGHS found no smoothest schedule)"
+                if asked == "smoothest" and tb != "smoothest" else "")
     if not pts:
         return f"The optimum is unique at every solved point (`degenerate_points` is empty; `tie_break = \"{tb}\"`)."
     shown = ", ".join(f"{float(v):.5g}" for v in pts[:8]) + (f", ... ({len(pts)} points)" if len(pts) > 8 else "")
     return (f"The optimum is degenerate (several command sets give the same objective) at {variable} = {shown} "
-            f"(`degenerate_points`): {_TIE_BREAK_TEXT.get(tb, tb)}.")
+            f"(`degenerate_points`): {_TIE_BREAK_TEXT.get(tb, tb).format(rel=summary.get('tie_break_objective_rel') or 1e-9)}"
+            f"{fallback}.")
 
 
 #: what every report adds to its baselines' description when the schedule's deflections are rate-limited

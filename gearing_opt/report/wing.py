@@ -155,7 +155,7 @@ def continuity_summary(res: WingResult) -> dict[str, object]:
             "continuity_shortfall": s.continuity_shortfall,
             "continuity_shortfall_dynamic_pressure_Pa": None if s.continuity_shortfall_index is None
             else float(s.q[s.continuity_shortfall_index]),
-            **degenerate_summary(s.degenerate, s.q, p.tie_break)}
+            **degenerate_summary(s.degenerate, s.q, p.tie_break, s.tie_break, s.tie_break_rel)}
 
 
 def refined_summary(res: WingResult) -> dict[str, object]:

@@ -111,7 +111,8 @@ def te_le_summary(problem: "Problem", lam: np.ndarray, idx: np.ndarray, res: Sys
     extra = {"solver_detail": {"backend": backend, "iterations": 0 if res is None else res.iterations},
              "timing": {"solver_s": math.nan if res is None else res.solve_time}, "shadow_prices": prices,
              **continuity_summary(problem, lam, status, flutter[0], flutter[1], chk, cost, reasons, shortfall),
-             **degenerate_summary(None if res is None else res.degenerate, lam[idx], problem.schedule.tie_break)}
+             **degenerate_summary(None if res is None else res.degenerate, lam[idx], problem.schedule.tie_break,
+                                  None if res is None else res.tie_break, None if res is None else res.tie_break_rel)}
     lp_status = "solver-failed" if reasons else solver_status_word(res)
     return extra, summary_status([status[i] for i in idx], lp_status) if idx.size else "not-solved"
 
