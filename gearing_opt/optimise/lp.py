@@ -25,7 +25,7 @@ from scipy import sparse
 
 from ..options import Backend
 
-__all__ = ["BlockLP", "LPSolution", "solve_block_lp", "Backend", "LPSolverError", "STATUS_MAP", "package_status"]
+__all__ = ["BlockLP", "LPSolution", "solve_block_lp", "Backend", "LPSolverError", "STATUS_MAP", "package_status", "block_diag"]
 
 #: Clarabel tolerances: tight enough that the certification (1e-7) and the HiGHS agreement (1e-6)
 #: hold with margin; the LPs are tiny and well scaled (every limit row's bound is 1). 1e-10 makes
@@ -120,7 +120,7 @@ class LPSolution:
     solver_status: str
 
 
-def _block_diag(m: np.ndarray) -> sparse.csc_matrix:
+def block_diag(m: np.ndarray) -> sparse.csc_matrix:
     """Sparse block-diagonal matrix of the stacked blocks ``m`` (n, rows, cols)."""
     n, r, c = m.shape
     rows = np.broadcast_to((np.arange(n)[:, None, None] * r + np.arange(r)[None, :, None]), m.shape)
@@ -131,8 +131,8 @@ def _block_diag(m: np.ndarray) -> sparse.csc_matrix:
 
 def _assemble(lp: BlockLP) -> tuple[sparse.csc_matrix, np.ndarray, np.ndarray, int, int]:
     n, nv, mi, me = lp.shape
-    blocks = [_block_diag(lp.E)] if me else []
-    blocks.append(_block_diag(lp.G))
+    blocks = [block_diag(lp.E)] if me else []
+    blocks.append(block_diag(lp.G))
     rhs = [lp.f.ravel()] if me else []
     rhs.append(lp.h.ravel())
     mc = 0
@@ -234,10 +234,10 @@ def _solve_cvxpy(lp: BlockLP) -> LPSolution:
 
     n, nv, mi, me = lp.shape
     x = cp.Variable(n * nv)
-    g = _block_diag(lp.G)
+    g = block_diag(lp.G)
     cons = [g @ x <= lp.h.ravel()]
     if me:
-        cons.append(_block_diag(lp.E) @ x == lp.f.ravel())
+        cons.append(block_diag(lp.E) @ x == lp.f.ravel())
     if lp.coupling is not None:
         cons.append(sparse.csc_matrix(lp.coupling[0]) @ x <= np.asarray(lp.coupling[1], float))
     prob = cp.Problem(cp.Minimize(lp.c.ravel() @ x), cons)

@@ -49,6 +49,7 @@ from scipy import sparse
 from .pair_rows import PairRows
 from .formulate import FLOOR_LADDER, floor_values
 from .joint import JointData, epigraph_rows, pad_columns, take_points
+from .lp import block_diag
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
            "deflection_maps", "travel",
@@ -120,15 +121,6 @@ class _Point:
     ne: int
 
 
-def _block_diag(blocks: np.ndarray) -> sparse.csr_matrix:
-    """(n, r, nv) dense per-point rows -> (n r, n nv) block-diagonal sparse."""
-    n, r, nv = blocks.shape
-    rows = np.broadcast_to(np.arange(n * r).reshape(n, r, 1), blocks.shape)
-    cols = np.broadcast_to((np.arange(n)[:, None, None] * nv) + np.arange(nv)[None, None, :], blocks.shape)
-    nz = blocks != 0.0
-    return sparse.csr_matrix((blocks[nz], (rows[nz], cols[nz])), shape=(n * r, n * nv))
-
-
 def _point_lp(d: JointData) -> _Point:
     """Rows per point: ``G u <= 1``; ``t - Y_r u / S <= 0``; min-effort: ``t <= cap / S`` and
     ``+-effort_s u - e_s <= 0``; ``E u = f``."""
@@ -146,8 +138,8 @@ def _point_lp(d: JointData) -> _Point:
         cap[:, 0, m] = 1.0
         parts += [cap, epigraph_rows(d.effort, nv, m + 1)]
         rhs += [(d.cap / d.scale)[:, None], np.zeros((n, 2 * ne))]
-    return _Point(A=_block_diag(np.concatenate(parts, axis=1)), b=np.concatenate(rhs, axis=1).ravel(),
-                  Aeq=_block_diag(pad_columns(d.E, nv)), beq=d.f.ravel(), nv=nv, m=m, ne=ne)
+    return _Point(A=block_diag(np.concatenate(parts, axis=1)).tocsr(), b=np.concatenate(rhs, axis=1).ravel(),
+                  Aeq=block_diag(pad_columns(d.E, nv)).tocsr(), beq=d.f.ravel(), nv=nv, m=m, ne=ne)
 
 
 def _column(n: int, nv: int, col: int, values: np.ndarray | float = 1.0) -> sparse.csr_matrix:
