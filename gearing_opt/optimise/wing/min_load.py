@@ -64,11 +64,7 @@ def min_load_schedule(system: LinearAeroelasticSystem, q: np.ndarray, limits: tu
         marg = np.asarray(res.ineqlin.marginals)[3:]
         prices[i] = -(marg[0::2] + marg[1::2]) if limits else prices[i]
     ok = np.flatnonzero([s is Status.OPTIMAL for s in status])
-    if ok.size:
-        values[ok] = _certify(system, q[ok], commands[ok], limits, target[ok])
-        objective[ok] = np.abs(values[ok, system.find_output("root_bending")])
-        for i in ok:
-            active[i] = _active(system, limits, values[i], target[i])
+    _certified(system, q, ok, commands, limits, target, values, objective, active)
     return SystemLPResult(q=q, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in limits), commands=commands, values=values,
                           objective=objective, prices=prices, active=tuple(active), solver_status="highs",
@@ -79,6 +75,18 @@ def _limit_rows(maps: OutputMaps, limits: tuple[OutputLimit, ...]) -> np.ndarray
     """Each limit's map over its bound at each q of ``maps``, (nq, len(limits), m)."""
     nq, m = maps.q.shape[0], len(maps.inputs)
     return np.stack([maps[lim.output] / lim.bound for lim in limits], axis=1) if limits else np.zeros((nq, 0, m))
+
+
+def _certified(system: LinearAeroelasticSystem, q: np.ndarray, ok: np.ndarray, u: np.ndarray,
+               limits: tuple[OutputLimit, ...], target: np.ndarray, values: np.ndarray, objective: np.ndarray,
+               active: list[tuple[str, ...]]) -> None:
+    """At the optimal points ``ok``: the certified outputs, |root bending| and the active limits, in place."""
+    if not ok.size:
+        return
+    values[ok] = _certify(system, q[ok], u[ok], limits, target[ok])
+    objective[ok] = np.abs(values[ok, system.find_output("root_bending")])
+    for i in ok:
+        active[i] = _active(system, limits, values[i], target[i])
 
 
 def _active(system: LinearAeroelasticSystem, limits: tuple[OutputLimit, ...], y: np.ndarray,
@@ -166,11 +174,7 @@ def min_load_continuous(pointwise: SystemLPResult, system: LinearAeroelasticSyst
         cur = cur.refined(x[idx], pairs_of(idx), spacing)
     values = np.full_like(pointwise.values, np.nan)
     objective = np.full(n, np.nan)
-    if ok.size:
-        values[ok] = _certify(system, q[ok], u[ok], limits, target[ok])
-        objective[ok] = np.abs(values[ok, system.find_output("root_bending")])
-        for i in ok:
-            active[i] = _active(system, limits, values[i], target[i])
+    _certified(system, q, ok, u, limits, target, values, objective, active)
     return SystemLPResult(q=q, status=tuple(status), inputs=system.inputs, outputs=system.outputs,
                           limits=tuple(lim.output for lim in limits), commands=u, values=values, objective=objective,
                           prices=np.full_like(pointwise.prices, np.nan), active=tuple(active), solver_status="highs",
