@@ -16,8 +16,8 @@ so a busy machine slows all of them alike. For each paper problem (``problems/pa
 
 Both user LPs solve the points ``go.solve`` solves (the others are excluded by the divergence or flutter margin,
 which a user would not solve either). :func:`self_check` compares the highspy loop's optimum with ``go.solve``'s
-lift at every solved point (``tests/test_highs_crosscheck.py`` runs it). Needs highspy (``pip install
-.[bench]``). The cold command line is timed by ``benchmarks/bench_cli.py``.
+lift at every solved point (``tests/test_highs_crosscheck.py`` runs it). The cold command line is timed by
+``benchmarks/bench_cli.py``.
 
 Run: ``python benchmarks/bench_highs.py [--points 200] [--repeat 7]``
 """

@@ -11,14 +11,15 @@ every point (its limit rows, q-margin rows and held rows), the pair rows (rate a
 problem has them, and each point's objective kept: maximising objectives at least the returned value minus
 :data:`~.formulate.FLOOR_LADDER` relative (retried with the looser ones), min-effort's output at least
 min(its output, target) and its effort at most its value plus the same tolerance. HiGHS
-(``scipy.optimize.linprog(method="highs")``) solves it; a status other than optimal keeps the default answer.
+(highspy, :class:`.highs.KeptLP`) solves it; a status other than optimal keeps the default answer.
 The caller certifies the result as every other answer.
 
 Degenerate points (:func:`degenerate_points`, every tie-break): a point whose own optimal face (its own rows, no
 pair rows; the objective kept to 1e-9 relative of the point's own optimum) lets some surface's actual deflection
 range over more than :data:`DEGENERATE_REL` of its travel (the bound of its deflection limit, else its largest
 |delta| over the schedule, at least 1e-3 rad): 2 LPs per surface over all points at once, at the points the
-uniqueness certificate (:func:`certified_unique`) leaves; scipy.optimize is imported only when some point is left.
+uniqueness certificate (:func:`certified_unique`) leaves, on one HiGHS model (:class:`.highs.KeptLP`: each
+objective re-solved from the last optimal basis); highspy is imported only when some point is left.
 
 The certificate (a proof, so it never skips a point the LPs would call degenerate): on variables ``x = (u, t)``
 the point's stage-1 LP is ``max t`` subject to ``G u <= 1``, ``t <= Y_r u / S``, (min-effort) ``t <= cap / S`` and
@@ -49,6 +50,7 @@ from scipy import sparse
 from .pair_rows import PairRows
 from .formulate import FLOOR_LADDER, floor_values
 from .joint import JointData, epigraph_rows, pad_columns, take_points
+from .highs import KeptLP
 from .lp import block_diag
 
 __all__ = ["degenerate_summary", "DEGENERATE_REL", "HIGHS_TOL", "SmoothOutcome", "degenerate_points", "smoothest", "total_variation",
@@ -156,13 +158,8 @@ def _effort_sum(n: int, p: _Point) -> sparse.csr_matrix:
 
 def _linprog(c: np.ndarray, A: sparse.spmatrix, b: np.ndarray, Aeq: sparse.spmatrix, beq: np.ndarray
              ) -> tuple[np.ndarray | None, int]:
-    """HiGHS on free variables; (x, iterations), x None unless the status is optimal."""
-    from scipy.optimize import linprog  # here only: scipy.optimize costs ~0.3 s to import
-
-    res = linprog(c, A_ub=A.tocsr(), b_ub=b, A_eq=Aeq.tocsr() if Aeq.shape[0] else None,
-                  b_eq=beq if Aeq.shape[0] else None, bounds=(None, None), method="highs",
-                  options={"primal_feasibility_tolerance": HIGHS_TOL, "dual_feasibility_tolerance": HIGHS_TOL})
-    return (res.x if res.status == 0 else None), int(getattr(res, "nit", 0) or 0)
+    """HiGHS on free variables, one objective; (x, iterations), x None unless the status is optimal."""
+    return KeptLP(A, b, Aeq, beq, HIGHS_TOL).minimise(c)
 
 
 def _widen(a: sparse.spmatrix, width: int) -> sparse.spmatrix:
@@ -384,13 +381,14 @@ def _range_test(d: JointData, tr: np.ndarray) -> tuple[np.ndarray, int]:
     if rows is None:
         return out, iters
     A, b = _with(p, rows)
+    face = KeptLP(A, b, p.Aeq, p.beq, HIGHS_TOL)  # one model, each objective from the last optimal basis
     maps = deflection_maps(d)
     for s in range(maps.shape[1]):
         ends = []
         for sign in (1.0, -1.0):
             c = np.zeros((n, p.nv))
             c[:, :m] = sign * maps[:, s] / tr[s]
-            x, it = _linprog(c.ravel(), A, b, p.Aeq, p.beq)
+            x, it = face.minimise(c.ravel())
             iters += it
             if x is None:
                 return np.zeros(n, dtype=bool), iters
