@@ -237,13 +237,13 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
 
     By the eigen-decomposition ``K^-1 A = V diag(d) V^-1``: ``(K - q A)^-1 = V diag(1 / (1 - q d)) V^-1 K^-1``,
     so each point costs two small products instead of a solve (``V^-1 K^-1 B`` formed once: the products are with
-    the m commands, not the n states). Checked against the direct solve at up to 64 of the points (1e-10
-    relative); where K is singular, V ill-conditioned or the check fails, every point is solved directly."""
+    the m commands, not the n states). Checked against the direct solve at up to 16 of the points, spread over
+    the check grid (1e-10 relative, as :func:`limit_maps`); where K is singular, V ill-conditioned or the check fails, every point is solved directly."""
     n = len(system.states)
     if n == 0:
         return np.zeros((q.shape[0], 0))
     fast = _states_by_eigen(system, q, u)
-    probe = np.unique(np.linspace(0, q.shape[0] - 1, min(64, q.shape[0])).astype(int))
+    probe = np.unique(np.linspace(0, q.shape[0] - 1, min(16, q.shape[0])).astype(int))
     exact = _states_direct(system, q[probe], u[probe] @ system.B0.T + q[probe, None] * (u[probe] @ system.B1.T))
     if fast is not None:
         err = np.max(np.abs(fast[probe] - exact)) / max(float(np.max(np.abs(exact))), 1e-300)

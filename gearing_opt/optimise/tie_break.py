@@ -68,8 +68,9 @@ CERT_TAU = 1e-11
 #: the certificate: a point is skipped where its bound is at most this fraction of the degenerate threshold
 CERT_SAFETY = 0.5
 #: the certificate: at a point the nearest rows do not prove, every choice among the rows nearest binding, at most
-#: this many choices
-CERT_CHOICES = 512
+#: this many choices (a choice costs about 10 us a point; the range LPs it would spare, on one kept HiGHS model,
+#: about 1 ms a point: 512 choices proved none of the 31 degenerate points of the benchmark wings in 110 ms)
+CERT_CHOICES = 8
 
 
 def deflection_maps(d: JointData) -> np.ndarray:
