@@ -25,6 +25,7 @@ The sweep's damping ``g = 2 Re p / Im p`` and frequency ``Im p`` form the V-g an
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -100,18 +101,38 @@ class FlutterResult:
     lambda_: float
     frequency_rad_s: float
     mode: dict[str, complex]
-    critical_mode: int
     divergence_lambda: float
-    vg: pd.DataFrame = field(repr=False)
+    sweep: "VgSweep" = field(repr=False, compare=False)
     lam_range: tuple[float, float] = (0.0, 0.0)
     undamped_lambda: float = math.inf
     undamped_velocity_m_s: float = math.inf
     undamped_frequency_rad_s: float = math.nan
     limit_lambda: float = math.inf
     by_damping_scale: tuple[tuple[float, float], ...] = ()
-    vg_undamped: pd.DataFrame | None = field(default=None, repr=False)
     basis: str = "damped"
     natural_frequencies_rad_s: tuple[float, ...] = ()
+    row: int = 0
+    undamped_row: int | None = None
+
+    @property
+    def vg(self) -> pd.DataFrame:
+        """The V-g table (class docstring), swept on first use."""
+        return self.sweep.table(self.row)
+
+    @property
+    def vg_undamped(self) -> pd.DataFrame | None:
+        """The undamped model's V-g table (class docstring), swept on first use."""
+        return None if self.undamped_row is None else self.sweep.table(self.undamped_row)
+
+    @property
+    def critical_mode(self) -> int:
+        """The mode of ``vg`` whose onset is the flutter point (-1 when not found): the sweep's onset nearest it."""
+        if not self.found:
+            return -1
+        near = [(abs(lam0 / self.lambda_ - 1) + abs(om0 / self.frequency_rad_s - 1), j)
+                for j in range(self.sweep.roots.shape[2])
+                for lam0, om0, _, _ in _onsets(self.sweep.lam_grid, self.sweep.roots[:, self.row, j])]
+        return min(near)[1] if near else -1
 
     def limit_scale(self) -> float:
         """The damping scale whose flutter point is ``limit_lambda`` (the lowest such; 1.0 for the damped
@@ -148,25 +169,20 @@ def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float, flo
     """Where one mode's root crosses to genuine instability along the sweep: a grid point with g > DAMPING_TOL
     reached from a point with Re p < 0 (NaN points, where tracking found no distinct root, break the path).
     Returns (lambda, omega) interpolated at the Re p = 0 crossing and the lambda bracket (stable, unstable)."""
+    fin, om, idx = np.isfinite(p), np.abs(p.imag), np.arange(p.size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unstable = fin & (om > 0) & (2.0 * p.real / om > DAMPING_TOL)
+    last_stable = np.maximum.accumulate(np.where(fin & (p.real < 0), idx, -1))
+    last_nan = np.maximum.accumulate(np.where(fin, -1, idx))
+    hit = np.flatnonzero(unstable & (last_stable > last_nan))  # an unstable point reached from a stable one
     out = []
-    stable_at: int | None = None
-    for i in range(lam_grid.size):
-        pi = p[i]
-        if not np.isfinite(pi):
-            stable_at = None
-            continue
-        om = abs(pi.imag)
-        if pi.real < 0:
-            stable_at = i
-        elif stable_at is not None and om > 0 and 2.0 * pi.real / om > DAMPING_TOL:
-            s0 = stable_at
-            s1 = s0 + 1  # the first point at or past Re p = 0 after the last stable one
-            t = -p[s0].real / (p[s1].real - p[s0].real)
-            lam0 = float(lam_grid[s0] + t * (lam_grid[s1] - lam_grid[s0]))
-            om0 = float(abs(p[s0].imag) + t * (abs(p[s1].imag) - abs(p[s0].imag)))
-            if om0 > 0:
-                out.append((lam0, om0, float(lam_grid[s0]), float(lam_grid[i])))
-            stable_at = None
+    for s0, i in zip(*np.unique(last_stable[hit], return_index=True)):  # the first such after each stable point
+        s1 = s0 + 1  # the first point at or past Re p = 0 after the last stable one
+        t = -p[s0].real / (p[s1].real - p[s0].real)
+        lam0 = float(lam_grid[s0] + t * (lam_grid[s1] - lam_grid[s0]))
+        om0 = float(om[s0] + t * (om[s1] - om[s0]))
+        if om0 > 0:
+            out.append((lam0, om0, float(lam_grid[s0]), float(lam_grid[hit[i]])))
     return out
 
 
@@ -175,16 +191,16 @@ def _refine(m: PkSystem, lam0: float, omega0: float,
     """The exact flutter point near (lam0, omega0): a real (lambda, omega > 0) root of the flutter determinant
     whose matrix is singular to working precision (smallest singular value < 1e-8 of the largest), with its
     null vector. None when there is none near (inside the sweep's bracket widened by one grid step)."""
-    scale_l, scale_w = lam0, omega0
+    scale_l, scale_w, det_k = lam0, omega0, np.linalg.det(m.stiffness)
 
-    def fun(z: np.ndarray) -> list[float]:
-        dv = flutter_determinant(m, z[0] * scale_l, z[1] * scale_w)
+    def fun(z: np.ndarray) -> list[float]:  # flutter_determinant; a step may try lambda < 0
+        dv = complex(np.linalg.det(_flutter_matrix(m, abs(z[0]) * scale_l, z[1] * scale_w)) / det_k)
         return [dv.real, dv.imag]
 
     sol = root(fun, np.array([1.0, 1.0]), method="hybr", options={"xtol": 1e-13})
     if not sol.success:
         return None
-    lam, om = float(sol.x[0] * scale_l), float(abs(sol.x[1] * scale_w))
+    lam, om = float(abs(sol.x[0]) * scale_l), float(abs(sol.x[1] * scale_w))
     if lam <= 0 or not math.isfinite(lam) or abs(lam / lam0 - 1.0) > 0.2 or not om > 0:
         return None
     if bracket is not None:
@@ -261,26 +277,76 @@ def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: 
         "frequency_rad_s": om, "frequency_Hz": om / (2 * math.pi)})
 
 
-def _first_flutter(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray
-                   ) -> tuple[float, float, np.ndarray, int] | None:
-    """(lambda, frequency [rad/s], mode shape, mode) of the lowest onset the exact determinant confirms."""
-    best: tuple[float, float, np.ndarray, int] | None = None
-    for j in range(roots.shape[1]):
-        for lam0, om0, lo, hi in _onsets(lam_grid, roots[:, j]):
-            ref = _refine(m, lam0, om0, (lo, hi))
-            if ref is None:  # not confirmed by the exact determinant: no flutter point here
-                continue
-            if best is None or ref[0] < best[0]:
-                best = (ref[0], ref[1], ref[2], j)
-            break
-    return best
+class VgSweep:
+    """The p-k sweep (:func:`.pk.pk_sweep`) of several systems of one size on one lambda grid, in one batch, run
+    the first time a V-g table (or the critical mode) is asked for; the flutter points do not need it."""
+
+    def __init__(self, systems: Sequence[PkSystem], lam_grid: np.ndarray) -> None:
+        self.systems, self.lam_grid, self.tables = list(systems), lam_grid, {}
+
+    @functools.cached_property
+    def modes(self) -> list[tuple[np.ndarray, list[np.ndarray], tuple[list[str], list[str]]]]:
+        """Every system's in-vacuo (roots, scaled shapes, (names, labels)), by frequency."""
+        out = []
+        for m in self.systems:
+            w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
+            order = np.argsort(np.abs(w2.real))
+            out.append((1j * np.sqrt(np.abs(w2.real[order])), [vecs[:, j].astype(complex) * m.unit for j in order],
+                        _mode_names(m, vecs, order)))
+        return out
+
+    @functools.cached_property
+    def roots(self) -> np.ndarray:
+        """The p-k roots (lambda, system, mode)."""
+        return pk_sweep(PkStack(self.systems), self.lam_grid, np.array([g for g, _, _ in self.modes]),
+                        np.array([v for _, v, _ in self.modes]))
+
+    def table(self, i: int) -> pd.DataFrame:
+        """System ``i``'s V-g table."""
+        if i not in self.tables:
+            self.tables[i] = _vg_table(self.systems[i], self.lam_grid, self.roots[:, i], *self.modes[i][2])
+        return self.tables[i]
 
 
-def _flutter_found(m: PkSystem, best: tuple[float, float, np.ndarray, int], div: float, vg: pd.DataFrame,
-                   lr: tuple[float, float]) -> FlutterResult:
-    """The result at the flutter point ``best``, its mode shape scaled to alpha = 1 (else the largest surface; a
-    system without alpha: its largest coordinate)."""
-    lam_f, om_f, vec, j = best
+def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, float, np.ndarray] | None]:
+    """Every system's lowest flutter point on the grid's range (None: none), from the k-method's roots
+    (:meth:`.pk.PkStack.harmonic`) on a geometric grid of len(lam_grid) reduced frequencies covering 1/4 to 4x the
+    in-vacuo frequencies over the range's speeds: along each root (in order of frequency, from high k, low speed, to
+    low k) an onset (:func:`_onsets`, the lambda of each point U = omega b / k) refined by :func:`_refine` to the
+    exact point, which is the p-k's (at Re p = 0 both solve the same harmonic equation)."""
+    w = [np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m.mass, m.stiffness)))) for m in st.systems]
+    u_lo, u_hi = st.velocity(float(lam_grid[0])), st.velocity(float(lam_grid[-1]))
+    k = np.geomspace(max(4.0 * wi.max() * b / u for wi, b, u in zip(w, st.semichord, u_lo)),
+                     min(0.25 * max(wi.min(), 1e-9 * wi.max()) * b / u for wi, b, u in zip(w, st.semichord, u_hi)),
+                     lam_grid.size)
+    roots = st.harmonic(k)
+    out: list[tuple[float, float, np.ndarray] | None] = []
+    for i, m in enumerate(st.systems):
+        r = np.where(roots[i].imag > 0, roots[i], complex(math.nan, math.nan))
+        r = np.take_along_axis(r, np.argsort(r.imag, axis=1), axis=1)[:, :st.n]  # NaN (Im s <= 0) last
+        lam = 0.5 * m.air_density * (r.imag * m.semichord / k[:, None]) ** 2 / m.q_per_lambda
+        best = None
+        for j in range(st.n):
+            for lam0, om0, _, _ in _onsets(lam[:, j], r[:, j]):
+                ref = _refine(m, lam0, om0)  # kept on the range, at a reduced frequency scanned (not ~0: divergence)
+                if ref is not None and lam_grid[0] <= ref[0] <= lam_grid[-1] and \
+                        k[-1] <= ref[1] * m.semichord / m.velocity(ref[0]) <= k[0]:
+                    best = ref if best is None or ref[0] < best[0] else best
+                    break
+        out.append(best)
+    return out
+
+
+def _flutter_result(m: PkSystem, best: tuple[float, float, np.ndarray] | None, sweep: VgSweep, row: int
+                    ) -> FlutterResult:
+    """System ``row``'s result at its flutter point ``best`` (None: not found), its mode shape scaled to alpha = 1
+    (else the largest surface; a system without alpha: its largest coordinate)."""
+    div, lr = dynamic_divergence_lambda(m), (float(sweep.lam_grid[0]), float(sweep.lam_grid[-1]))
+    if best is None:
+        return FlutterResult(found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
+                             frequency_rad_s=math.nan, mode={}, divergence_lambda=div, sweep=sweep, lam_range=lr,
+                             row=row)
+    lam_f, om_f, vec = best
     names = m.dof_names
     if "alpha" not in names:
         ref_i = int(np.argmax(np.abs(vec * m.unit)))
@@ -291,8 +357,9 @@ def _flutter_found(m: PkSystem, best: tuple[float, float, np.ndarray, int], div:
         vec = vec / vec[ref_i]
     return FlutterResult(found=True, velocity_m_s=m.velocity(lam_f), dynamic_pressure_Pa=m.dynamic_pressure(lam_f),
                          lambda_=lam_f, frequency_rad_s=om_f, mode={nm: complex(v) for nm, v in zip(names, vec)},
-                         critical_mode=j, divergence_lambda=div, vg=vg, lam_range=lr, undamped_lambda=lam_f,
-                         undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f)
+                         divergence_lambda=div, sweep=sweep, lam_range=lr, undamped_lambda=lam_f,
+                         undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f,
+                         row=row)
 
 
 def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> FlutterResult:
@@ -302,30 +369,15 @@ def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> 
 
 
 def flutter_of_models(models: "Sequence[DynamicModel | PkSystem]", lam_grid: np.ndarray) -> list[FlutterResult]:
-    """:func:`flutter_of_model` of several models of one size (e.g. one section at several damping scales), their
-    p-k sweeps run together (one batch of eigenvalue problems per lambda)."""
+    """:func:`flutter_of_model` of several models of one size (e.g. one section at several damping scales): their
+    k-method roots in one batch, their p-k sweeps (the V-g tables) together when first asked for."""
     lam_grid = np.asarray(lam_grid, dtype=float)
     if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
         raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
     systems = [pk_system(m) for m in models]
-    guesses, shapes, names = [], [], []
-    for m in systems:
-        w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
-        order = np.argsort(np.abs(w2.real))
-        guesses.append(1j * np.sqrt(np.abs(w2.real[order])))
-        shapes.append([vecs[:, j].astype(complex) * m.unit for j in order])
-        names.append(_mode_names(m, vecs, order))
-    roots = pk_sweep(PkStack(systems), lam_grid, np.array(guesses), np.array(shapes))
-    lr = (float(lam_grid[0]), float(lam_grid[-1]))
-    out = []
-    for i, m in enumerate(systems):
-        vg = _vg_table(m, lam_grid, roots[:, i], *names[i])
-        div = dynamic_divergence_lambda(m)
-        best = _first_flutter(m, lam_grid, roots[:, i])
-        out.append(_flutter_found(m, best, div, vg, lr) if best is not None else FlutterResult(
-            found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
-            frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg, lam_range=lr))
-    return out
+    sweep = VgSweep(systems, lam_grid)
+    return [_flutter_result(m, best, sweep, i)
+            for i, (m, best) in enumerate(zip(systems, _harmonic_flutter(PkStack(systems), lam_grid)))]
 
 
 def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, points: int = 200,
@@ -376,7 +428,7 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     limit = res.lambda_ if with_damping else min(lam for _, lam in by_scale)
     return dataclasses.replace(res, undamped_lambda=res0.lambda_, undamped_velocity_m_s=res0.velocity_m_s,
                                undamped_frequency_rad_s=res0.frequency_rad_s, limit_lambda=limit,
-                               by_damping_scale=by_scale, vg_undamped=res0.vg,
+                               by_damping_scale=by_scale, undamped_row=res0.row,
                                basis="damped" if with_damping else "lowest-over-damping")
 
 

@@ -120,21 +120,38 @@ class PkStack:
         """U [m/s] of every system at lambda (:meth:`PkSystem.velocity`)."""
         return np.sqrt(2.0 * (lam * self.q_per_lambda) / self.air_density)
 
+    def aero(self, s: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """M^-1 A(k) (len(s), n, n) of systems ``s`` at the reduced frequencies ``k`` (C(k r) once per value)."""
+        ik = (1j * k)[:, None, None]
+        comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
+        kr = k * self.r[s] if self.single else k[:, None] * self.r[s]
+        uniq, inv = np.unique(kr, return_inverse=True)
+        lg = lag_exact(uniq)[inv.reshape(kr.shape)]
+        if self.single:
+            return self.mres[s] + (comb + lg[:, None, None] * (self.c0[s] + ik * self.c1[s]))
+        # many strips: C(k r_g) of every group at once, summed group by group
+        return self.mres[s] + np.array([cb + np.tensordot(g, self.c0[i], 1) + iki * np.tensordot(g, self.c1[i], 1)
+                                        for cb, g, i, iki in zip(comb, lg, s, ik)])
+
     def states(self, lam: float, s: np.ndarray, k: np.ndarray) -> np.ndarray:
         """The state matrices (len(s), 2n, 2n) of systems ``s`` at the reduced frequencies ``k``."""
         n = self.n
-        q = (lam * self.q_per_lambda[s])[:, None, None]
-        ik = (1j * k)[:, None, None]
-        comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
-        if self.single:
-            comb = comb + lag_exact(k * self.r[s])[:, None, None] * (self.c0[s] + ik * self.c1[s])
-        else:  # many strips: C(k r_g) of every group at once, summed group by group
-            lg = theodorsen_function(k[:, None] * self.r[s])
-            comb = np.array([cb + np.tensordot(g, self.c0[i], 1) + iki * np.tensordot(g, self.c1[i], 1)
-                             for cb, g, i, iki in zip(comb, lg, s, ik)])
         out = self.base[s]
-        out[:, n:, :n] = -self.mk[s] + q * (self.mres[s] + comb)
+        out[:, n:, :n] = -self.mk[s] + (lam * self.q_per_lambda[s])[:, None, None] * self.aero(s, k)
         return out
+
+    def harmonic(self, k: np.ndarray) -> np.ndarray:
+        """The k-method's roots s (systems, len(k), 2n) at every reduced frequency ``k`` of every system: the
+        harmonic motion with U = omega b / k, q = rho b^2 omega^2 / (2 k^2) and s = i omega solves
+        ``(s^2 (I + rho b^2 M^-1 A(k) / (2 k^2)) + s M^-1 C + M^-1 K) x = 0`` (exact where Re s = 0)."""
+        n, ns, nk = self.n, len(self.systems), k.size
+        s = np.repeat(np.arange(ns), nk)
+        kk = np.tile(k, ns)
+        t = np.eye(n) + (self.air_density[s] * self.semichord[s] ** 2 / (2 * kk * kk))[:, None, None] * self.aero(s, kk)
+        rhs = np.concatenate([np.broadcast_to(self.mk[s], t.shape), -self.base[s][:, n:, n:]], axis=2)
+        comp = self.base[s]
+        comp[:, n:, :] = -np.linalg.solve(t, rhs)
+        return np.linalg.eigvals(comp).reshape(ns, nk, 2 * n)
 
 
 def _mac(u: np.ndarray, v: np.ndarray) -> float:
