@@ -131,7 +131,7 @@ class FlutterResult:
             return -1
         near = [(abs(lam0 / self.lambda_ - 1) + abs(om0 / self.frequency_rad_s - 1), j)
                 for j in range(self.sweep.roots.shape[2])
-                for lam0, om0, _, _ in _onsets(self.sweep.lam_grid, self.sweep.roots[:, self.row, j])]
+                for lam0, om0 in _onsets(self.sweep.lam_grid, self.sweep.roots[:, self.row, j])]
         return min(near)[1] if near else -1
 
     def limit_scale(self) -> float:
@@ -165,32 +165,26 @@ def _flutter_matrix(m: PkSystem, lam: float, omega: float, lag: Callable[[float]
 DAMPING_TOL = 1e-4
 
 
-def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float, float, float]]:
+def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float]]:
     """Where one mode's root crosses to genuine instability along the sweep: a grid point with g > DAMPING_TOL
     reached from a point with Re p < 0 (NaN points, where tracking found no distinct root, break the path).
-    Returns (lambda, omega) interpolated at the Re p = 0 crossing and the lambda bracket (stable, unstable)."""
+    Returns (lambda, omega) interpolated at the Re p = 0 crossing."""
     fin, om, idx = np.isfinite(p), np.abs(p.imag), np.arange(p.size)
     with np.errstate(divide="ignore", invalid="ignore"):
         unstable = fin & (om > 0) & (2.0 * p.real / om > DAMPING_TOL)
     last_stable = np.maximum.accumulate(np.where(fin & (p.real < 0), idx, -1))
     last_nan = np.maximum.accumulate(np.where(fin, -1, idx))
     hit = np.flatnonzero(unstable & (last_stable > last_nan))  # an unstable point reached from a stable one
-    out = []
-    for s0, i in zip(*np.unique(last_stable[hit], return_index=True)):  # the first such after each stable point
-        s1 = s0 + 1  # the first point at or past Re p = 0 after the last stable one
-        t = -p[s0].real / (p[s1].real - p[s0].real)
-        lam0 = float(lam_grid[s0] + t * (lam_grid[s1] - lam_grid[s0]))
-        om0 = float(om[s0] + t * (om[s1] - om[s0]))
-        if om0 > 0:
-            out.append((lam0, om0, float(lam_grid[s0]), float(lam_grid[hit[i]])))
-    return out
+    s0 = np.unique(last_stable[hit])  # the last stable point before each onset; s0 + 1 is at or past Re p = 0
+    t = -p[s0].real / (p[s0 + 1].real - p[s0].real)
+    lam0, om0 = lam_grid[s0] + t * (lam_grid[s0 + 1] - lam_grid[s0]), om[s0] + t * (om[s0 + 1] - om[s0])
+    return [(float(lam), float(w)) for lam, w in zip(lam0, om0) if w > 0]
 
 
-def _refine(m: PkSystem, lam0: float, omega0: float,
-            bracket: tuple[float, float] | None = None) -> tuple[float, float, np.ndarray] | None:
+def _refine(m: PkSystem, lam0: float, omega0: float) -> tuple[float, float, np.ndarray] | None:
     """The exact flutter point near (lam0, omega0): a real (lambda, omega > 0) root of the flutter determinant
     whose matrix is singular to working precision (smallest singular value < 1e-8 of the largest), with its
-    null vector. None when there is none near (inside the sweep's bracket widened by one grid step)."""
+    null vector. None when there is none near (lambda within 20 % of lam0)."""
     scale_l, scale_w, det_k = lam0, omega0, np.linalg.det(m.stiffness)
 
     def fun(z: np.ndarray) -> list[float]:  # flutter_determinant; a step may try lambda < 0
@@ -203,11 +197,6 @@ def _refine(m: PkSystem, lam0: float, omega0: float,
     lam, om = float(abs(sol.x[0]) * scale_l), float(abs(sol.x[1] * scale_w))
     if lam <= 0 or not math.isfinite(lam) or abs(lam / lam0 - 1.0) > 0.2 or not om > 0:
         return None
-    if bracket is not None:
-        lo, hi = bracket
-        width = hi - lo
-        if not lo - width <= lam <= hi + width:
-            return None
     d = _flutter_matrix(m, lam, om)
     t = m.unit  # plunge in semichords: commensurate rows
     _, sv, vh = np.linalg.svd(d / t[:, None] / t[None, :])
@@ -282,30 +271,24 @@ class VgSweep:
     the first time a V-g table (or the critical mode) is asked for; the flutter points do not need it."""
 
     def __init__(self, systems: Sequence[PkSystem], lam_grid: np.ndarray) -> None:
-        self.systems, self.lam_grid, self.tables = list(systems), lam_grid, {}
-
-    @functools.cached_property
-    def modes(self) -> list[tuple[np.ndarray, list[np.ndarray], tuple[list[str], list[str]]]]:
-        """Every system's in-vacuo (roots, scaled shapes, (names, labels)), by frequency."""
-        out = []
-        for m in self.systems:
-            w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
-            order = np.argsort(np.abs(w2.real))
-            out.append((1j * np.sqrt(np.abs(w2.real[order])), [vecs[:, j].astype(complex) * m.unit for j in order],
-                        _mode_names(m, vecs, order)))
-        return out
+        self.systems, self.lam_grid = list(systems), lam_grid
 
     @functools.cached_property
     def roots(self) -> np.ndarray:
-        """The p-k roots (lambda, system, mode)."""
-        return pk_sweep(PkStack(self.systems), self.lam_grid, np.array([g for g, _, _ in self.modes]),
-                        np.array([v for _, v, _ in self.modes]))
+        """The p-k roots (lambda, system, mode), from the in-vacuo modes by frequency (their names in ``names``)."""
+        guesses, shapes, self.names = [], [], []
+        for m in self.systems:
+            w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
+            order = np.argsort(np.abs(w2.real))
+            guesses.append(1j * np.sqrt(np.abs(w2.real[order])))
+            shapes.append([vecs[:, j].astype(complex) * m.unit for j in order])
+            self.names.append(_mode_names(m, vecs, order))
+        return pk_sweep(PkStack(self.systems), self.lam_grid, np.array(guesses), np.array(shapes))
 
     def table(self, i: int) -> pd.DataFrame:
         """System ``i``'s V-g table."""
-        if i not in self.tables:
-            self.tables[i] = _vg_table(self.systems[i], self.lam_grid, self.roots[:, i], *self.modes[i][2])
-        return self.tables[i]
+        roots = self.roots
+        return _vg_table(self.systems[i], self.lam_grid, roots[:, i], *self.names[i])
 
 
 def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, float, np.ndarray] | None]:
@@ -314,26 +297,21 @@ def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, fl
     in-vacuo frequencies over the range's speeds: along each root (in order of frequency, from high k, low speed, to
     low k) an onset (:func:`_onsets`, the lambda of each point U = omega b / k) refined by :func:`_refine` to the
     exact point, which is the p-k's (at Re p = 0 both solve the same harmonic equation)."""
-    w = [np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m.mass, m.stiffness)))) for m in st.systems]
-    u_lo, u_hi = st.velocity(float(lam_grid[0])), st.velocity(float(lam_grid[-1]))
-    k = np.geomspace(max(4.0 * wi.max() * b / u for wi, b, u in zip(w, st.semichord, u_lo)),
-                     min(0.25 * max(wi.min(), 1e-9 * wi.max()) * b / u for wi, b, u in zip(w, st.semichord, u_hi)),
-                     lam_grid.size)
-    roots = st.harmonic(k)
-    out: list[tuple[float, float, np.ndarray] | None] = []
+    w = np.sqrt(np.abs(np.linalg.eigvals(st.mk)))  # (systems, n) in vacuo
+    k = np.geomspace(np.max(4.0 * w.max(axis=1) * st.semichord / st.velocity(float(lam_grid[0]))), np.min(
+        0.25 * np.maximum(w.min(axis=1), 1e-9 * w.max(axis=1)) * st.semichord / st.velocity(float(lam_grid[-1]))),
+        lam_grid.size)
+    roots, out = st.harmonic(k), []
     for i, m in enumerate(st.systems):
         r = np.where(roots[i].imag > 0, roots[i], complex(math.nan, math.nan))
         r = np.take_along_axis(r, np.argsort(r.imag, axis=1), axis=1)[:, :st.n]  # NaN (Im s <= 0) last
         lam = 0.5 * m.air_density * (r.imag * m.semichord / k[:, None]) ** 2 / m.q_per_lambda
-        best = None
-        for j in range(st.n):
-            for lam0, om0, _, _ in _onsets(lam[:, j], r[:, j]):
-                ref = _refine(m, lam0, om0)  # kept on the range, at a reduced frequency scanned (not ~0: divergence)
-                if ref is not None and lam_grid[0] <= ref[0] <= lam_grid[-1] and \
-                        k[-1] <= ref[1] * m.semichord / m.velocity(ref[0]) <= k[0]:
-                    best = ref if best is None or ref[0] < best[0] else best
-                    break
-        out.append(best)
+
+        def kept(ref: tuple[float, float, np.ndarray] | None) -> bool:  # on the range, at a k scanned (not ~0)
+            return ref is not None and lam_grid[0] <= ref[0] <= lam_grid[-1] and \
+                k[-1] <= ref[1] * m.semichord / m.velocity(ref[0]) <= k[0]
+        firsts = [next(filter(kept, (_refine(m, *o) for o in _onsets(lam[:, j], r[:, j]))), None) for j in range(st.n)]
+        out.append(min((f for f in firsts if f is not None), key=lambda f: f[0], default=None))
     return out
 
 
@@ -343,9 +321,7 @@ def _flutter_result(m: PkSystem, best: tuple[float, float, np.ndarray] | None, s
     (else the largest surface; a system without alpha: its largest coordinate)."""
     div, lr = dynamic_divergence_lambda(m), (float(sweep.lam_grid[0]), float(sweep.lam_grid[-1]))
     if best is None:
-        return FlutterResult(found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
-                             frequency_rad_s=math.nan, mode={}, divergence_lambda=div, sweep=sweep, lam_range=lr,
-                             row=row)
+        return FlutterResult(False, math.inf, math.inf, math.inf, math.nan, {}, div, sweep, lr, row=row)
     lam_f, om_f, vec = best
     names = m.dof_names
     if "alpha" not in names:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .theodorsen import lag_exact, theodorsen_function
+from .theodorsen import lag_exact
 
 if TYPE_CHECKING:
     from .model import DynamicModel
@@ -111,10 +111,8 @@ class PkStack:
         self.mk, self.mres, self.mb1, self.mb2, self.base, r, c0, c1 = (np.array(x) for x in zip(*parts))
         self.single = len(self.systems[0].lags) == 1
         self.r, self.c0, self.c1 = (r[:, 0], c0[:, 0], c1[:, 0]) if self.single else (r, c0, c1)
-        self.semichord = np.array([m.semichord for m in self.systems])
-        self.unit = np.array([m.unit for m in self.systems])
-        self.q_per_lambda = np.array([m.q_per_lambda for m in self.systems])
-        self.air_density = np.array([m.air_density for m in self.systems])
+        self.semichord, self.unit, self.q_per_lambda, self.air_density = (
+            np.array([getattr(m, a) for m in self.systems]) for a in ("semichord", "unit", "q_per_lambda", "air_density"))
 
     def velocity(self, lam: float) -> np.ndarray:
         """U [m/s] of every system at lambda (:meth:`PkSystem.velocity`)."""
@@ -154,14 +152,9 @@ class PkStack:
         return np.linalg.eigvals(comp).reshape(ns, nk, 2 * n)
 
 
-def _mac(u: np.ndarray, v: np.ndarray) -> float:
-    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1]."""
-    den = float(np.vdot(u, u).real * np.vdot(v, v).real)
-    return float(abs(np.vdot(u, v)) ** 2 / den) if den > 0 else 0.0
-
-
 def _macs(u: np.ndarray, shapes: np.ndarray, norms: np.ndarray) -> np.ndarray:
-    """MAC of ``u`` against every column of ``shapes`` (column norms squared ``norms``)."""
+    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1] of ``u`` against every column v of ``shapes``
+    (column norms squared ``norms``)."""
     den = float(np.vdot(u, u).real) * norms
     num = np.abs(u.conj() @ shapes) ** 2
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
@@ -270,7 +263,8 @@ def _separate(st: PkStack, s: int, lam: float, guesses: np.ndarray, out: np.ndar
         shared = shapes_at(st, lam, np.array([s]), out[i:i + 1])[0]
         vecs[i] = vecs[j] = shared
         # the one that resembles its previous shape less moves
-        loser = j if refs is None or _mac(shared, refs[i]) >= _mac(shared, refs[j]) else i
+        mac = None if refs is None else _macs(shared, refs[[i, j]].T, np.sum(np.abs(refs[[i, j]]) ** 2, axis=1))
+        loser = j if mac is None or mac[0] >= mac[1] else i
         keeper = j if loser == i else i
         held = [(complex(out[q]), vecs[q]) for q in range(n_modes) if q != loser and math.isfinite(out[q].real)]
         got, v = _iterate(st, lam, np.array([s]), guesses[loser:loser + 1], None if refs is None else
