@@ -47,11 +47,10 @@ class StepCommands:
             raise ValueError("times, beta_cmd and gamma_cmd must have the same length")
         if any(b <= a for a, b in zip(self.times, self.times[1:])):
             raise ValueError(f"switching times must increase, got {self.times!r}")
-        for name, values in (("beta_cmd", self.beta_cmd), ("gamma_cmd", self.gamma_cmd)):
+        for name, values in (("beta_cmd", self.beta_cmd), ("gamma_cmd", self.gamma_cmd),
+                             ("beta_cmd", self.initial[:1]), ("gamma_cmd", self.initial[1:])):
             for v in values:
                 check_command(name, v)
-        check_command("beta_cmd", self.initial[0])
-        check_command("gamma_cmd", self.initial[1])
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -60,9 +59,7 @@ class StepCommands:
 
     def __call__(self, t: float) -> tuple[float, float]:
         i = int(np.searchsorted(np.asarray(self.times), t, side="right")) - 1
-        if i < 0:
-            return self.initial
-        return self.beta_cmd[i], self.gamma_cmd[i]
+        return self.initial if i < 0 else (self.beta_cmd[i], self.gamma_cmd[i])
 
 
 def step_command(beta_cmd: float, gamma_cmd: float, t_step: float = 0.0) -> StepCommands:

@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from ..files.spec import Problem
 
 __all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
-           "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
+           "flutter_determinant", "default_lambda_range", "sweep_grid", "DAMPING_SCALES", "FLUTTER_BASES"]
 
 #: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
 #: the limit in force is the LOWEST flutter lambda over them (the onset need not be monotonic in the damping)
@@ -127,12 +127,10 @@ class FlutterResult:
     @property
     def critical_mode(self) -> int:
         """The mode of ``vg`` whose onset is the flutter point (-1 when not found): the sweep's onset nearest it."""
-        if not self.found:
-            return -1
-        near = [(abs(lam0 / self.lambda_ - 1) + abs(om0 / self.frequency_rad_s - 1), j)
-                for j in range(self.sweep.roots.shape[2])
-                for lam0, om0 in _onsets(self.sweep.lam_grid, self.sweep.roots[:, self.row, j])]
-        return min(near)[1] if near else -1
+        roots = self.sweep.roots[:, self.row] if self.found else np.zeros((0, 0))
+        near = [(abs(lam0 / self.lambda_ - 1) + abs(om0 / self.frequency_rad_s - 1), j) for j in range(roots.shape[1])
+                for lam0, om0 in _onsets(self.sweep.lam_grid, roots[:, j])]
+        return min(near, default=(0.0, -1))[1]
 
     def limit_scale(self) -> float:
         """The damping scale whose flutter point is ``limit_lambda`` (the lowest such; 1.0 for the damped
@@ -245,6 +243,18 @@ def _mode_names(m: PkSystem, vecs: np.ndarray, order: np.ndarray) -> tuple[list[
     return names, labels
 
 
+def sweep_grid(given: tuple[float, float] | None, default: tuple[float, float], points: int, name: str,
+               unit: str = "") -> np.ndarray:
+    """``points`` (>= 2) values from lo to hi of the range ``given`` (None: ``default``), 0 < lo < hi finite
+    (else a ValueError naming the argument ``name``, its ``unit`` after the condition)."""
+    lo, hi = default if given is None else (float(given[0]), float(given[1]))
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi{unit}, got {given!r}")
+    if points < 2:
+        raise ValueError(f"points must be >= 2, got {points!r}")
+    return np.linspace(lo, hi, int(points))
+
+
 def default_lambda_range(problem: "Problem") -> tuple[float, float]:
     """(0.01, max(3, 2 x the schedule's largest lambda)) [-]."""
     return 0.01, max(3.0, 2.0 * float(np.max(problem.lambdas())))
@@ -287,8 +297,7 @@ class VgSweep:
 
     def table(self, i: int) -> pd.DataFrame:
         """System ``i``'s V-g table."""
-        roots = self.roots
-        return _vg_table(self.systems[i], self.lam_grid, roots[:, i], *self.names[i])
+        return _vg_table(self.systems[i], self.lam_grid, self.roots[:, i], *self.names[i])  # roots sets names
 
 
 def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, float, np.ndarray] | None]:
@@ -322,13 +331,9 @@ def _flutter_result(m: PkSystem, best: tuple[float, float, np.ndarray] | None, s
     div, lr = dynamic_divergence_lambda(m), (float(sweep.lam_grid[0]), float(sweep.lam_grid[-1]))
     if best is None:
         return FlutterResult(False, math.inf, math.inf, math.inf, math.nan, {}, div, sweep, lr, row=row)
-    lam_f, om_f, vec = best
-    names = m.dof_names
-    if "alpha" not in names:
-        ref_i = int(np.argmax(np.abs(vec * m.unit)))
-    else:
-        ref_i = names.index("alpha") if np.abs(vec[names.index("alpha")]) > 1e-12 \
-            else int(np.argmax(np.abs(vec[1:]))) + 1
+    (lam_f, om_f, vec), names = best, m.dof_names
+    ref_i = int(np.argmax(np.abs(vec * m.unit))) if "alpha" not in names else names.index("alpha") \
+        if np.abs(vec[names.index("alpha")]) > 1e-12 else int(np.argmax(np.abs(vec[1:]))) + 1
     if np.abs(vec[ref_i]) > 0:
         vec = vec / vec[ref_i]
     return FlutterResult(found=True, velocity_m_s=m.velocity(lam_f), dynamic_pressure_Pa=m.dynamic_pressure(lam_f),
@@ -383,13 +388,8 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     ----------
     Theodorsen (1935); Hodges & Pierce Sec. 5.5; paper p. 5 (predicted lambda_F = 1.145 and 1.275).
     """
-    lo, hi = default_lambda_range(problem) if lam_range is None else (float(lam_range[0]), float(lam_range[1]))
-    if not (0 < lo < hi and math.isfinite(hi)):
-        raise ValueError(f"lam_range must be (lo, hi) with 0 < lo < hi, got {lam_range!r}")
-    if points < 2:
-        raise ValueError(f"points must be >= 2, got {points!r}")
+    grid = sweep_grid(lam_range, default_lambda_range(problem), points, "lam_range")
     m = dynamic_model(problem)
-    grid = np.linspace(lo, hi, int(points))
     with_damping = problem.inertia is not None and problem.inertia.flutter_with_damping
     damped = bool(np.any(m.damping != 0.0))
     scales = DAMPING_SCALES if damped and undamped else (1.0,)

@@ -96,23 +96,20 @@ class PkStack:
 
     def __init__(self, systems: Sequence[PkSystem]) -> None:
         self.systems = list(systems)
-        n = self.systems[0].mass.shape[0]
-        self.n = n
+        self.n = n = self.systems[0].mass.shape[0]
         if any(m.mass.shape[0] != n or len(m.lags) != len(self.systems[0].lags) for m in self.systems):
             raise ValueError("a PkStack needs systems of one size and one number of lag groups")
         parts = []
         for m in self.systems:
             mi = np.linalg.inv(m.mass)
-            base = np.zeros((2 * n, 2 * n), dtype=complex)
-            base[:n, n:] = np.eye(n)
-            base[n:, n:] = -(mi @ m.damping)
+            base = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), -(mi @ m.damping)]]).astype(complex)
             parts.append((mi @ m.stiffness, mi @ m.res, mi @ m.b1, mi @ m.b2, base,
                           [r for r, _, _ in m.lags], [mi @ c0 for _, c0, _ in m.lags], [mi @ c1 for _, _, c1 in m.lags]))
         self.mk, self.mres, self.mb1, self.mb2, self.base, r, c0, c1 = (np.array(x) for x in zip(*parts))
         self.single = len(self.systems[0].lags) == 1
         self.r, self.c0, self.c1 = (r[:, 0], c0[:, 0], c1[:, 0]) if self.single else (r, c0, c1)
-        self.semichord, self.unit, self.q_per_lambda, self.air_density = (
-            np.array([getattr(m, a) for m in self.systems]) for a in ("semichord", "unit", "q_per_lambda", "air_density"))
+        self.semichord, self.unit, self.q_per_lambda, self.air_density = (np.array(
+            [getattr(m, a) for m in self.systems]) for a in ("semichord", "unit", "q_per_lambda", "air_density"))
 
     def velocity(self, lam: float) -> np.ndarray:
         """U [m/s] of every system at lambda (:meth:`PkSystem.velocity`)."""

@@ -64,15 +64,10 @@ class _System:
     def __init__(self, m: DynamicModel, lam: float, aero: str) -> None:
         if aero not in AERO_MODELS:
             raise ValueError(f"aero must be one of {', '.join(AERO_MODELS)}, got {aero!r}")
-        self.m = m
-        f = list(m.free)
-        self.f = f
-        self.pr = [i for i in (2, 3) if i not in f]
-        n = len(f)
-        self.n = n
-        b = m.semichord
-        u = m.velocity(lam)
-        q = m.dynamic_pressure(lam)
+        self.m, self.f = m, list(m.free)
+        f, n = self.f, len(self.f)
+        self.pr, self.n = [i for i in (2, 3) if i not in f], n
+        b, u, q = m.semichord, m.velocity(lam), m.dynamic_pressure(lam)
         sc = m.aero_scale()
         t = np.array([1.0 / b, 1.0, 1.0, 1.0])
         a_k = q * sc * m.residual
@@ -88,10 +83,7 @@ class _System:
         self.kd = m.stiffness[ix] - a_k[ix] - a0 * np.outer(g[f], qd[f])
         self.cd = m.damping[ix] - a_c[ix] - a0 * np.outer(g[f], qv[f])
         self.gz = np.array([g[f] * amp for amp, _ in self.poles]).T.reshape(n, len(self.poles))
-        self.qd_f, self.qv_f = qd[f], qv[f]
-        self.qd_p = qd[self.pr]
-        self.g_f = g[f]
-        self.a0 = a0
+        self.qd_f, self.qv_f, self.qd_p, self.g_f, self.a0 = qd[f], qv[f], qd[self.pr], g[f], a0
         self.a_kp = a_k[np.ix_(f, self.pr)]
         self.k_servo = np.array([m.stiffness[i, i] for i in f])
         self.friction = np.r_[m.plunge_friction_force, m.pitch_friction_moment, np.zeros(n - 2)]
@@ -192,8 +184,7 @@ def _local_flow(gen: np.ndarray, y0: np.ndarray, tau: float) -> Callable[[float]
 
 def _friction_load(sys: _System, sliding: dict[int, int]) -> np.ndarray:
     out = np.zeros(sys.n)
-    for i, s in sliding.items():
-        out[i] = -sys.friction[i] * s
+    out[list(sliding)] = [-sys.friction[i] * s for i, s in sliding.items()]
     return out
 
 
@@ -205,9 +196,7 @@ class _StickSlip:
     """
 
     def __init__(self, sys: _System, cmd: tuple[float, float]) -> None:
-        self.sys = sys
-        self.n = sys.n
-        self.nn = 2 * sys.n + sys.nz
+        self.sys, self.n, self.nn = sys, sys.n, 2 * sys.n + sys.nz
         self.stuck: tuple[int, ...] = ()
         self.sliding: dict[int, int] = {}
         self.w, self.zc = sys.forcing(cmd)
@@ -351,16 +340,12 @@ def _march(sys: _System, commands: Commands, y: np.ndarray, fr: list[int], break
     nn = y.size
     out_y = np.empty((t_grid.size, nn))
     out_flag = np.zeros((t_grid.size, 2), dtype=bool)
-    bk = [b for b in breaks if b < t_end]
-    t_cur = 0.0
+    bk, t_cur, events_done, k = [b for b in breaks if b < t_end], 0.0, 0, 1
     mode = _StickSlip(sys, commands(0.0))
     mode.start(y, fr)
     yy = np.append(y, 1.0)
-    out_y[0] = y
-    out_flag[0] = mode.flags()
+    out_y[0], out_flag[0] = y, mode.flags()
     step_cache: dict[float, np.ndarray] = {}
-    events_done = 0
-    k = 1
     while k < t_grid.size:
         target = float(t_grid[k])
         brk = bk[0] if bk and bk[0] <= target else None
@@ -413,8 +398,7 @@ def _table(m: DynamicModel, sys: _System, t: np.ndarray, y: np.ndarray, flags: n
     for col, name in ((0, "beta_cmd"), (1, "gamma_cmd")):  # a command function that leaves the range on the way
         worst = int(np.argmax(np.where(np.isfinite(cmd[:, col]), np.abs(cmd[:, col]), np.inf)))
         check_command(name, float(cmd[worst, col]))
-    x4 = np.zeros((t.size, 4))
-    v4 = np.zeros((t.size, 4))
+    x4, v4 = np.zeros((t.size, 4)), np.zeros((t.size, 4))
     x4[:, sys.f] = y[:, :n]
     v4[:, sys.f] = y[:, n:2 * n]
     for i in sys.pr:

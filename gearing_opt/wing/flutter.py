@@ -31,14 +31,13 @@ Report 496 (1935); Hodges & Pierce, *Introduction to Structural Dynamics and Aer
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
-from ..dynamics.flutter import FlutterResult, PkSystem, flutter_of_model
+from ..dynamics.flutter import FlutterResult, PkSystem, flutter_of_model, sweep_grid
 from ..dynamics.theodorsen import unsteady_thin_airfoil
 from .beam import Beam, assemble_beam, mass_matrix
 from .geometry import WingInertia, WingModel
@@ -153,12 +152,8 @@ def wing_flutter(problem: "WingProblem", q_range: tuple[float, float] | None = N
     """
     if problem.inertia is None:
         raise ValueError(f"{problem.file}: wing flutter needs [wing] mass_kg_per_m, cg_axis and pitch_inertia_kg_m")
-    lo, hi = default_q_range(problem) if q_range is None else (float(q_range[0]), float(q_range[1]))
-    if not (0 < lo < hi and math.isfinite(hi)):
-        raise ValueError(f"q_range must be (lo, hi) with 0 < lo < hi [Pa], got {q_range!r}")
-    if points < 2:
-        raise ValueError(f"points must be >= 2, got {points!r}")
+    grid = sweep_grid(q_range, default_q_range(problem), points, "q_range", " [Pa]")
     ps = wing_pk_system(problem.model, problem.inertia, problem.air_density, modes)
-    res = flutter_of_model(ps, np.linspace(lo, hi, int(points)))
+    res = flutter_of_model(ps, grid)
     return dataclasses.replace(res, by_damping_scale=((1.0, res.lambda_),), basis="no-damping-stated",
                                natural_frequencies_rad_s=tuple(float(w) for w in np.sqrt(np.diag(ps.stiffness))))
