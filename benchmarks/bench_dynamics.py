@@ -1,10 +1,11 @@
 """Time the flutter search (200-point lambda grid) against a vectorised k-method, and a 5 s time simulation.
 
 Run from the repository root: ``python benchmarks/bench_dynamics.py``. Targets: flutter search under 200 ms
-(p-k sweep of every mode at every damping scale plus the exact refinement, model assembly included) and within
-2x the time of the k-method below on the same models (:func:`k_method`, written here as an independent method:
-every reduced frequency of a 200-point grid at once, one stacked ``np.linalg.eigvals``, the lowest Re s = 0
-crossing interpolated; its lambda_F is printed beside the p-k's); 5 s simulation under 1 s (exact exponential
+(the flutter point at every damping scale: the package's batched k-method roots plus the exact refinement, model
+assembly included; the p-k sweep of the V-g tables runs only when they are asked for, timed on its own line) and
+within 2x the time of the k-method below on the same models (:func:`k_method`, written here as an independent
+method: every reduced frequency of a 200-point grid at once, one stacked ``np.linalg.eigvals``, the lowest Re s = 0
+crossing interpolated; its lambda_F is printed beside the search's); 5 s simulation under 1 s (exact exponential
 propagation between stick-slip events, Jones-Wagner aerodynamics, Table 1 friction).
 """
 
@@ -100,11 +101,12 @@ def main(repeats: int = 7) -> tuple[float, float]:
     for label, prob in (("rigid servos (2 dof)", p), ("compliant servos (4 dof)", pc)):
         tp, lo = _median_ms(lambda: flutter(prob, (0.01, 3.0), points=200), repeats)
         tk, _ = _median_ms(lambda: k_method_flutter(prob, (0.01, 3.0)), repeats)
+        tv, _ = _median_ms(lambda: flutter(prob, (0.01, 3.0), points=200).vg, repeats)
         lam_pk, lam_k = flutter(prob, (0.01, 3.0), points=200).limit_lambda, k_method_flutter(prob, (0.01, 3.0))
         med = med or tp
         print(f"flutter search, 200-point lambda grid, {label}: median {tp:.1f} ms, min {lo:.1f} ms "
-              f"(target < {FLUTTER_TARGET_MS:.0f} ms); k-method {tk:.1f} ms; p-k / k-method {tp / tk:.2f} (target "
-              f"<= 2); lambda_F p-k {lam_pk:.5f}, k-method {lam_k:.5f}")
+              f"(target < {FLUTTER_TARGET_MS:.0f} ms); k-method {tk:.1f} ms; search / k-method {tp / tk:.2f} (target "
+              f"<= 2); lambda_F search {lam_pk:.5f}, k-method {lam_k:.5f}; with the V-g tables (p-k sweep) {tv:.1f} ms")
     cmd = incremental_steps(math.radians(5.0), math.radians(-10.0), n_steps=5, hold_s=0.5)
     smed, slo = _median_ms(lambda: simulate(p, 0.8, cmd, 5.0, aero="wagner"), repeats)
     print(f"5 s simulation (Wagner, friction, 2 ms output, rigid servos): median {smed:.1f} ms, "

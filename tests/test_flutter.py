@@ -137,11 +137,14 @@ def test_textbook_case() -> None:
 
 def test_batched_sweep_equals_one_model_at_a_time() -> None:
     """Invariant of the batched p-k (flutter_of_models): models swept together (different damping, one stack of
-    eigenproblems per iteration) give each the V-g data and flutter point it gets alone, to the last bit."""
+    eigenproblems per iteration) give each the V-g data and flutter point it gets alone, to the last bit; the
+    flutter points come without the p-k sweep, which runs (once, for all models) when a V-g table is asked for."""
     m = dynamic_model(go.load_problem(PROBLEM))
     models = [dataclasses.replace(m, damping=s * m.damping) for s in (0.0, 0.6, 1.0)]
     grid = np.linspace(0.01, 3.0, 120)
     together = flutter_of_models(models, grid)
+    assert all(r.found for r in together) and "roots" not in together[0].sweep.__dict__
+    assert together[0].vg is not None and all("roots" in r.sweep.__dict__ for r in together)
     for mod, res in zip(models, together):
         alone = flutter_of_model(mod, grid)
         assert res.lambda_ == alone.lambda_ and res.frequency_rad_s == alone.frequency_rad_s

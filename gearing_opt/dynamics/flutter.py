@@ -1,8 +1,15 @@
-"""Flutter and divergence of the section from Theodorsen aerodynamics (p-k continuation, exact refinement).
+"""Flutter and divergence of the section from Theodorsen aerodynamics (k-method roots, exact refinement, p-k V-g).
 
 Method
 ------
-1. **p-k sweep** (Hassig 1971; Hodges & Pierce Sec. 5.5.3): at each lambda of the grid the root ``p`` of every mode
+0. **The flutter point** needs no p-k sweep: at a crossing Re p = 0 the p-k and the k-method solve the same
+   harmonic equation. The k-method's roots at len(grid) reduced frequencies (geometric, 1/4 to 4x the in-vacuo
+   frequencies over the range's speeds) of every model searched are one batch (:meth:`.pk.PkStack.harmonic`: the
+   quadratic eigenproblem ``s^2 (M + rho b^2 A(k) / (2 k^2)) + s C + K = 0``, the viscous damping as s C,
+   linearised); along each root, in order of frequency from high k (low speed) to low k, an onset as in step 2
+   (the lambda of each point from U = omega b / k) is refined as in step 2, and the lowest refined point on the
+   range at a reduced frequency of the scan (not ~0: that is divergence) is the flutter point.
+1. **p-k sweep** (run only when a V-g table or ``critical_mode`` is first asked for, :class:`VgSweep`) (Hassig 1971; Hodges & Pierce Sec. 5.5.3): at each lambda of the grid the root ``p`` of every mode
    solves ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the
    iteration on k starts from the mode's root at the previous lambda (in vacuo at the first), so modes are followed
    by continuity. ``A = s 4 b^2 T G(k) T`` (:mod:`.model`). Each iteration takes the eigenvalue nearest the
@@ -19,7 +26,8 @@ Method
 3. **Divergence** is the zero-frequency root: ``det(K - q A(0)) = 0``, A(0) = the static model's matrix; the
    generalised eigenvalues give every divergence pressure directly (:func:`dynamic_divergence_lambda`).
 
-The sweep's damping ``g = 2 Re p / Im p`` and frequency ``Im p`` form the V-g and V-f data.
+The sweep's damping ``g = 2 Re p / Im p`` and frequency ``Im p`` form the V-g and V-f data; ``critical_mode`` is the
+sweep's mode whose onset (step 2) lies nearest the flutter point.
 """
 
 from __future__ import annotations
@@ -67,9 +75,10 @@ class FlutterResult:
     frequency_rad_s : float       omega_F [rad/s] (nan when not found)
     mode : dict[str, complex]     the flutter eigenvector by degree of freedom (plunge [m], angles [rad]),
                                   normalised to pitch amplitude 1 (or the largest angle when pitch is absent)
-    critical_mode : int           index of the fluttering mode in ``vg`` (-1 when not found)
+    critical_mode : int           (property) index of the fluttering mode in ``vg`` (-1 when not found or when the
+                                  sweep shows no onset); runs the sweep
     divergence_lambda : float     lambda of the lowest zero-frequency root (inf if none)
-    vg : pandas.DataFrame         the p-k sweep: lambda, velocity_m_s, dynamic_pressure_Pa, mode, mode_name (the
+    vg : pandas.DataFrame         (property, the p-k sweep run on first use) the p-k sweep: lambda, velocity_m_s, dynamic_pressure_Pa, mode, mode_name (the
                                   coordinate with the largest kinetic-energy share of the mode in vacuo), mode_label
                                   (name, in-vacuo frequency and dimensionless amplitudes h/b, angles), damping_g,
                                   damping_ratio, real_part_1_s, frequency_rad_s, frequency_Hz
@@ -84,8 +93,10 @@ class FlutterResult:
     by_damping_scale : tuple[tuple[float, float], ...]   (scale s, lambda_F) of the same model with every viscous
                                   damping times s, for s in :data:`DAMPING_SCALES` (inf: none on the range);
                                   ``((1.0, lambda_),)`` when only the damped model was searched
-    vg_undamped : DataFrame or None   the V-g table of the undamped model (None when not searched or the model
-                                  has no damping: then ``vg`` is it)
+    vg_undamped : DataFrame or None   (property) the V-g table of the undamped model (None when not searched or the
+                                  model has no damping: then ``vg`` is it)
+    sweep : VgSweep               the (lazy) p-k sweep of every model searched together; ``row`` this result's,
+    row, undamped_row : int       ``undamped_row`` the undamped model's (None: not searched)
     basis : str                   what ``limit_lambda`` rests on, one of :data:`FLUTTER_BASES`
     natural_frequencies_rad_s : tuple[float, ...]   a wing's natural (coupled, in vacuo) frequencies of the modes
                                   kept [rad/s]; () for a section

@@ -5,7 +5,8 @@ scale) with M^-1 applied, so that one iteration at one lambda of every system's 
 matrices (C(k) of every k in one call) and one ``np.linalg.eigvals`` on the stack. Each root is iterated on k by
 the secant on the fixed point k(p(k)) = k from the mode's predicted root, taking the nearest eigenvalue; only a
 root whose nearest eigenvalue is not clearly the nearest (the second within 5x) gets its eigenvectors, to weigh
-the modes' shapes (MAC) too; no two modes of a system may end on one root (:func:`pk_solve`)."""
+the modes' shapes (MAC) too; no two modes of a system may end on one root (:func:`pk_solve`).
+:meth:`PkStack.harmonic` gives the k-method's roots of every system at many reduced frequencies in one batch."""
 
 from __future__ import annotations
 
