@@ -9,10 +9,11 @@ Method
    linearised); along each root, in order of frequency from high k (low speed) to low k, an onset as in step 2
    (the lambda of each point from U = omega b / k) is refined as in step 2, and the lowest refined point on the
    range at a reduced frequency of the scan (not ~0: that is divergence) is the flutter point.
-1. **p-k sweep** (run only when a V-g table or ``critical_mode`` is first asked for, :class:`VgSweep`) (Hassig 1971; Hodges & Pierce Sec. 5.5.3): at each lambda of the grid the root ``p`` of every mode
-   solves ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the
-   iteration on k starts from the mode's root at the previous lambda (in vacuo at the first), so modes are followed
-   by continuity. ``A = s 4 b^2 T G(k) T`` (:mod:`.model`). Each iteration takes the eigenvalue nearest the
+1. **p-k sweep** (Hassig 1971; Hodges & Pierce Sec. 5.5.3; run only when a V-g table or ``critical_mode`` is first
+   asked for, :class:`VgSweep`): at each lambda of the grid the root ``p`` of every mode solves
+   ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the iteration
+   on k starts from the mode's root at the previous lambda (in vacuo at the first), so modes are followed by
+   continuity. ``A = s 4 b^2 T G(k) T`` (:mod:`.model`). Each iteration takes the eigenvalue nearest the
    mode's current root *and* most like its previous shape (MAC of the eigenvectors, plunge in semichords), and no
    two modes may end on one root: when they do, the one less like its previous shape is iterated again with the
    other's root excluded (NaN in the V-g data if it finds no distinct root).
@@ -75,10 +76,9 @@ class FlutterResult:
     frequency_rad_s : float       omega_F [rad/s] (nan when not found)
     mode : dict[str, complex]     the flutter eigenvector by degree of freedom (plunge [m], angles [rad]),
                                   normalised to pitch amplitude 1 (or the largest angle when pitch is absent)
-    critical_mode : int           (property) index of the fluttering mode in ``vg`` (-1 when not found or when the
-                                  sweep shows no onset); runs the sweep
+    critical_mode : int           index of the fluttering mode in ``vg`` (-1 when not found)
     divergence_lambda : float     lambda of the lowest zero-frequency root (inf if none)
-    vg : pandas.DataFrame         (property, the p-k sweep run on first use) the p-k sweep: lambda, velocity_m_s, dynamic_pressure_Pa, mode, mode_name (the
+    vg : pandas.DataFrame         the p-k sweep: lambda, velocity_m_s, dynamic_pressure_Pa, mode, mode_name (the
                                   coordinate with the largest kinetic-energy share of the mode in vacuo), mode_label
                                   (name, in-vacuo frequency and dimensionless amplitudes h/b, angles), damping_g,
                                   damping_ratio, real_part_1_s, frequency_rad_s, frequency_Hz
@@ -93,10 +93,9 @@ class FlutterResult:
     by_damping_scale : tuple[tuple[float, float], ...]   (scale s, lambda_F) of the same model with every viscous
                                   damping times s, for s in :data:`DAMPING_SCALES` (inf: none on the range);
                                   ``((1.0, lambda_),)`` when only the damped model was searched
-    vg_undamped : DataFrame or None   (property) the V-g table of the undamped model (None when not searched or the
-                                  model has no damping: then ``vg`` is it)
-    sweep : VgSweep               the (lazy) p-k sweep of every model searched together; ``row`` this result's,
-    row, undamped_row : int       ``undamped_row`` the undamped model's (None: not searched)
+    vg_undamped : DataFrame or None   the V-g table of the undamped model (None when not searched or the model
+                                  has no damping: then ``vg`` is it)
+    sweep, row, undamped_row      the lazy p-k sweep behind the properties vg, vg_undamped and critical_mode (rows)
     basis : str                   what ``limit_lambda`` rests on, one of :data:`FLUTTER_BASES`
     natural_frequencies_rad_s : tuple[float, ...]   a wing's natural (coupled, in vacuo) frequencies of the modes
                                   kept [rad/s]; () for a section
@@ -312,11 +311,7 @@ class VgSweep:
 
 
 def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, float, np.ndarray] | None]:
-    """Every system's lowest flutter point on the grid's range (None: none), from the k-method's roots
-    (:meth:`.pk.PkStack.harmonic`) on a geometric grid of len(lam_grid) reduced frequencies covering 1/4 to 4x the
-    in-vacuo frequencies over the range's speeds: along each root (in order of frequency, from high k, low speed, to
-    low k) an onset (:func:`_onsets`, the lambda of each point U = omega b / k) refined by :func:`_refine` to the
-    exact point, which is the p-k's (at Re p = 0 both solve the same harmonic equation)."""
+    """Every system's lowest flutter point on the grid's range (None: none) from the k-method (module docstring, 0)."""
     w = np.sqrt(np.abs(np.linalg.eigvals(st.mk)))  # (systems, n) in vacuo
     k = np.geomspace(np.max(4.0 * w.max(axis=1) * st.semichord / st.velocity(float(lam_grid[0]))), np.min(
         0.25 * np.maximum(w.min(axis=1), 1e-9 * w.max(axis=1)) * st.semichord / st.velocity(float(lam_grid[-1]))),
