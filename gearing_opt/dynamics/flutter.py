@@ -1,11 +1,19 @@
-"""Flutter and divergence of the section from Theodorsen aerodynamics (p-k continuation, exact refinement).
+"""Flutter and divergence of the section from Theodorsen aerodynamics (k-method roots, exact refinement, p-k V-g).
 
 Method
 ------
-1. **p-k sweep** (Hassig 1971; Hodges & Pierce Sec. 5.5.3): at each lambda of the grid the root ``p`` of every mode
-   solves ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the
-   iteration on k starts from the mode's root at the previous lambda (in vacuo at the first), so modes are followed
-   by continuity. ``A = s 4 b^2 T G(k) T`` (:mod:`.model`). Each iteration takes the eigenvalue nearest the
+0. **The flutter point** needs no p-k sweep: at a crossing Re p = 0 the p-k and the k-method solve the same
+   harmonic equation. The k-method's roots at len(grid) reduced frequencies (geometric, 1/4 to 4x the in-vacuo
+   frequencies over the range's speeds) of every model searched are one batch (:meth:`.pk.PkStack.harmonic`: the
+   quadratic eigenproblem ``s^2 (M + rho b^2 A(k) / (2 k^2)) + s C + K = 0``, the viscous damping as s C,
+   linearised); along each root, in order of frequency from high k (low speed) to low k, an onset as in step 2
+   (the lambda of each point from U = omega b / k) is refined as in step 2, and the lowest refined point on the
+   range at a reduced frequency of the scan (not ~0: that is divergence) is the flutter point.
+1. **p-k sweep** (Hassig 1971; Hodges & Pierce Sec. 5.5.3; run only when a V-g table or ``critical_mode`` is first
+   asked for, :class:`VgSweep`): at each lambda of the grid the root ``p`` of every mode solves
+   ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the iteration
+   on k starts from the mode's root at the previous lambda (in vacuo at the first), so modes are followed by
+   continuity. ``A = s 4 b^2 T G(k) T`` (:mod:`.model`). Each iteration takes the eigenvalue nearest the
    mode's current root *and* most like its previous shape (MAC of the eigenvectors, plunge in semichords), and no
    two modes may end on one root: when they do, the one less like its previous shape is iterated again with the
    other's root excluded (NaN in the V-g data if it finds no distinct root).
@@ -19,12 +27,14 @@ Method
 3. **Divergence** is the zero-frequency root: ``det(K - q A(0)) = 0``, A(0) = the static model's matrix; the
    generalised eigenvalues give every divergence pressure directly (:func:`dynamic_divergence_lambda`).
 
-The sweep's damping ``g = 2 Re p / Im p`` and frequency ``Im p`` form the V-g and V-f data.
+The sweep's damping ``g = 2 Re p / Im p`` and frequency ``Im p`` form the V-g and V-f data; ``critical_mode`` is the
+sweep's mode whose onset (step 2) lies nearest the flutter point.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -41,7 +51,7 @@ if TYPE_CHECKING:
     from ..files.spec import Problem
 
 __all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
-           "flutter_determinant", "default_lambda_range", "DAMPING_SCALES", "FLUTTER_BASES"]
+           "flutter_determinant", "default_lambda_range", "sweep_grid", "DAMPING_SCALES", "FLUTTER_BASES"]
 
 #: the multiples of the stated viscous damping (c_h, c_alpha, servo damping) searched for the conservative limit:
 #: the limit in force is the LOWEST flutter lambda over them (the onset need not be monotonic in the damping)
@@ -85,6 +95,7 @@ class FlutterResult:
                                   ``((1.0, lambda_),)`` when only the damped model was searched
     vg_undamped : DataFrame or None   the V-g table of the undamped model (None when not searched or the model
                                   has no damping: then ``vg`` is it)
+    sweep, row, undamped_row      the lazy p-k sweep behind the properties vg, vg_undamped and critical_mode (rows)
     basis : str                   what ``limit_lambda`` rests on, one of :data:`FLUTTER_BASES`
     natural_frequencies_rad_s : tuple[float, ...]   a wing's natural (coupled, in vacuo) frequencies of the modes
                                   kept [rad/s]; () for a section
@@ -100,18 +111,36 @@ class FlutterResult:
     lambda_: float
     frequency_rad_s: float
     mode: dict[str, complex]
-    critical_mode: int
     divergence_lambda: float
-    vg: pd.DataFrame = field(repr=False)
+    sweep: "VgSweep" = field(repr=False, compare=False)
     lam_range: tuple[float, float] = (0.0, 0.0)
     undamped_lambda: float = math.inf
     undamped_velocity_m_s: float = math.inf
     undamped_frequency_rad_s: float = math.nan
     limit_lambda: float = math.inf
     by_damping_scale: tuple[tuple[float, float], ...] = ()
-    vg_undamped: pd.DataFrame | None = field(default=None, repr=False)
     basis: str = "damped"
     natural_frequencies_rad_s: tuple[float, ...] = ()
+    row: int = 0
+    undamped_row: int | None = None
+
+    @property
+    def vg(self) -> pd.DataFrame:
+        """The V-g table (class docstring), swept on first use."""
+        return self.sweep.table(self.row)
+
+    @property
+    def vg_undamped(self) -> pd.DataFrame | None:
+        """The undamped model's V-g table (class docstring), swept on first use."""
+        return None if self.undamped_row is None else self.sweep.table(self.undamped_row)
+
+    @property
+    def critical_mode(self) -> int:
+        """The mode of ``vg`` whose onset is the flutter point (-1 when not found): the sweep's onset nearest it."""
+        roots = self.sweep.roots[:, self.row] if self.found else np.zeros((0, 0))
+        near = [(abs(lam0 / self.lambda_ - 1) + abs(om0 / self.frequency_rad_s - 1), j) for j in range(roots.shape[1])
+                for lam0, om0 in _onsets(self.sweep.lam_grid, roots[:, j])]
+        return min(near, default=(0.0, -1))[1]
 
     def limit_scale(self) -> float:
         """The damping scale whose flutter point is ``limit_lambda`` (the lowest such; 1.0 for the damped
@@ -144,54 +173,38 @@ def _flutter_matrix(m: PkSystem, lam: float, omega: float, lag: Callable[[float]
 DAMPING_TOL = 1e-4
 
 
-def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float, float, float]]:
+def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float]]:
     """Where one mode's root crosses to genuine instability along the sweep: a grid point with g > DAMPING_TOL
     reached from a point with Re p < 0 (NaN points, where tracking found no distinct root, break the path).
-    Returns (lambda, omega) interpolated at the Re p = 0 crossing and the lambda bracket (stable, unstable)."""
-    out = []
-    stable_at: int | None = None
-    for i in range(lam_grid.size):
-        pi = p[i]
-        if not np.isfinite(pi):
-            stable_at = None
-            continue
-        om = abs(pi.imag)
-        if pi.real < 0:
-            stable_at = i
-        elif stable_at is not None and om > 0 and 2.0 * pi.real / om > DAMPING_TOL:
-            s0 = stable_at
-            s1 = s0 + 1  # the first point at or past Re p = 0 after the last stable one
-            t = -p[s0].real / (p[s1].real - p[s0].real)
-            lam0 = float(lam_grid[s0] + t * (lam_grid[s1] - lam_grid[s0]))
-            om0 = float(abs(p[s0].imag) + t * (abs(p[s1].imag) - abs(p[s0].imag)))
-            if om0 > 0:
-                out.append((lam0, om0, float(lam_grid[s0]), float(lam_grid[i])))
-            stable_at = None
-    return out
+    Returns (lambda, omega) interpolated at the Re p = 0 crossing."""
+    fin, om, idx = np.isfinite(p), np.abs(p.imag), np.arange(p.size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unstable = fin & (om > 0) & (2.0 * p.real / om > DAMPING_TOL)
+    last_stable = np.maximum.accumulate(np.where(fin & (p.real < 0), idx, -1))
+    last_nan = np.maximum.accumulate(np.where(fin, -1, idx))
+    hit = np.flatnonzero(unstable & (last_stable > last_nan))  # an unstable point reached from a stable one
+    s0 = np.unique(last_stable[hit])  # the last stable point before each onset; s0 + 1 is at or past Re p = 0
+    t = -p[s0].real / (p[s0 + 1].real - p[s0].real)
+    lam0, om0 = lam_grid[s0] + t * (lam_grid[s0 + 1] - lam_grid[s0]), om[s0] + t * (om[s0 + 1] - om[s0])
+    return [(float(lam), float(w)) for lam, w in zip(lam0, om0) if w > 0]
 
 
-def _refine(m: PkSystem, lam0: float, omega0: float,
-            bracket: tuple[float, float] | None = None) -> tuple[float, float, np.ndarray] | None:
+def _refine(m: PkSystem, lam0: float, omega0: float) -> tuple[float, float, np.ndarray] | None:
     """The exact flutter point near (lam0, omega0): a real (lambda, omega > 0) root of the flutter determinant
     whose matrix is singular to working precision (smallest singular value < 1e-8 of the largest), with its
-    null vector. None when there is none near (inside the sweep's bracket widened by one grid step)."""
-    scale_l, scale_w = lam0, omega0
+    null vector. None when there is none near (lambda within 20 % of lam0)."""
+    scale_l, scale_w, det_k = lam0, omega0, np.linalg.det(m.stiffness)
 
-    def fun(z: np.ndarray) -> list[float]:
-        dv = flutter_determinant(m, z[0] * scale_l, z[1] * scale_w)
+    def fun(z: np.ndarray) -> list[float]:  # flutter_determinant; a step may try lambda < 0
+        dv = complex(np.linalg.det(_flutter_matrix(m, abs(z[0]) * scale_l, z[1] * scale_w)) / det_k)
         return [dv.real, dv.imag]
 
     sol = root(fun, np.array([1.0, 1.0]), method="hybr", options={"xtol": 1e-13})
     if not sol.success:
         return None
-    lam, om = float(sol.x[0] * scale_l), float(abs(sol.x[1] * scale_w))
+    lam, om = float(abs(sol.x[0]) * scale_l), float(abs(sol.x[1] * scale_w))
     if lam <= 0 or not math.isfinite(lam) or abs(lam / lam0 - 1.0) > 0.2 or not om > 0:
         return None
-    if bracket is not None:
-        lo, hi = bracket
-        width = hi - lo
-        if not lo - width <= lam <= hi + width:
-            return None
     d = _flutter_matrix(m, lam, om)
     t = m.unit  # plunge in semichords: commensurate rows
     _, sv, vh = np.linalg.svd(d / t[:, None] / t[None, :])
@@ -240,6 +253,18 @@ def _mode_names(m: PkSystem, vecs: np.ndarray, order: np.ndarray) -> tuple[list[
     return names, labels
 
 
+def sweep_grid(given: tuple[float, float] | None, default: tuple[float, float], points: int, name: str,
+               unit: str = "") -> np.ndarray:
+    """``points`` (>= 2) values from lo to hi of the range ``given`` (None: ``default``), 0 < lo < hi finite
+    (else a ValueError naming the argument ``name``, its ``unit`` after the condition)."""
+    lo, hi = default if given is None else (float(given[0]), float(given[1]))
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi{unit}, got {given!r}")
+    if points < 2:
+        raise ValueError(f"points must be >= 2, got {points!r}")
+    return np.linspace(lo, hi, int(points))
+
+
 def default_lambda_range(problem: "Problem") -> tuple[float, float]:
     """(0.01, max(3, 2 x the schedule's largest lambda)) [-]."""
     return 0.01, max(3.0, 2.0 * float(np.max(problem.lambdas())))
@@ -261,38 +286,67 @@ def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: 
         "frequency_rad_s": om, "frequency_Hz": om / (2 * math.pi)})
 
 
-def _first_flutter(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray
-                   ) -> tuple[float, float, np.ndarray, int] | None:
-    """(lambda, frequency [rad/s], mode shape, mode) of the lowest onset the exact determinant confirms."""
-    best: tuple[float, float, np.ndarray, int] | None = None
-    for j in range(roots.shape[1]):
-        for lam0, om0, lo, hi in _onsets(lam_grid, roots[:, j]):
-            ref = _refine(m, lam0, om0, (lo, hi))
-            if ref is None:  # not confirmed by the exact determinant: no flutter point here
-                continue
-            if best is None or ref[0] < best[0]:
-                best = (ref[0], ref[1], ref[2], j)
-            break
-    return best
+class VgSweep:
+    """The p-k sweep (:func:`.pk.pk_sweep`) of several systems of one size on one lambda grid, in one batch, run
+    the first time a V-g table (or the critical mode) is asked for; the flutter points do not need it."""
+
+    def __init__(self, systems: Sequence[PkSystem], lam_grid: np.ndarray) -> None:
+        self.systems, self.lam_grid = list(systems), lam_grid
+
+    @functools.cached_property
+    def roots(self) -> np.ndarray:
+        """The p-k roots (lambda, system, mode), from the in-vacuo modes by frequency (their names in ``names``)."""
+        guesses, shapes, self.names = [], [], []
+        for m in self.systems:
+            w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
+            order = np.argsort(np.abs(w2.real))
+            guesses.append(1j * np.sqrt(np.abs(w2.real[order])))
+            shapes.append([vecs[:, j].astype(complex) * m.unit for j in order])
+            self.names.append(_mode_names(m, vecs, order))
+        return pk_sweep(PkStack(self.systems), self.lam_grid, np.array(guesses), np.array(shapes))
+
+    def table(self, i: int) -> pd.DataFrame:
+        """System ``i``'s V-g table."""
+        return _vg_table(self.systems[i], self.lam_grid, self.roots[:, i], *self.names[i])  # roots sets names
 
 
-def _flutter_found(m: PkSystem, best: tuple[float, float, np.ndarray, int], div: float, vg: pd.DataFrame,
-                   lr: tuple[float, float]) -> FlutterResult:
-    """The result at the flutter point ``best``, its mode shape scaled to alpha = 1 (else the largest surface; a
-    system without alpha: its largest coordinate)."""
-    lam_f, om_f, vec, j = best
-    names = m.dof_names
-    if "alpha" not in names:
-        ref_i = int(np.argmax(np.abs(vec * m.unit)))
-    else:
-        ref_i = names.index("alpha") if np.abs(vec[names.index("alpha")]) > 1e-12 \
-            else int(np.argmax(np.abs(vec[1:]))) + 1
+def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, float, np.ndarray] | None]:
+    """Every system's lowest flutter point on the grid's range (None: none) from the k-method (module docstring, 0)."""
+    w = np.sqrt(np.abs(np.linalg.eigvals(st.mk)))  # (systems, n) in vacuo
+    k = np.geomspace(np.max(4.0 * w.max(axis=1) * st.semichord / st.velocity(float(lam_grid[0]))), np.min(
+        0.25 * np.maximum(w.min(axis=1), 1e-9 * w.max(axis=1)) * st.semichord / st.velocity(float(lam_grid[-1]))),
+        lam_grid.size)
+    roots, out = st.harmonic(k), []
+    for i, m in enumerate(st.systems):
+        r = np.where(roots[i].imag > 0, roots[i], complex(math.nan, math.nan))
+        r = np.take_along_axis(r, np.argsort(r.imag, axis=1), axis=1)[:, :st.n]  # NaN (Im s <= 0) last
+        lam = 0.5 * m.air_density * (r.imag * m.semichord / k[:, None]) ** 2 / m.q_per_lambda
+
+        def kept(ref: tuple[float, float, np.ndarray] | None) -> bool:  # on the range, at a k scanned (not ~0)
+            return ref is not None and lam_grid[0] <= ref[0] <= lam_grid[-1] and \
+                k[-1] <= ref[1] * m.semichord / m.velocity(ref[0]) <= k[0]
+        firsts = [next(filter(kept, (_refine(m, *o) for o in _onsets(lam[:, j], r[:, j]))), None) for j in range(st.n)]
+        out.append(min((f for f in firsts if f is not None), key=lambda f: f[0], default=None))
+    return out
+
+
+def _flutter_result(m: PkSystem, best: tuple[float, float, np.ndarray] | None, sweep: VgSweep, row: int
+                    ) -> FlutterResult:
+    """System ``row``'s result at its flutter point ``best`` (None: not found), its mode shape scaled to alpha = 1
+    (else the largest surface; a system without alpha: its largest coordinate)."""
+    div, lr = dynamic_divergence_lambda(m), (float(sweep.lam_grid[0]), float(sweep.lam_grid[-1]))
+    if best is None:
+        return FlutterResult(False, math.inf, math.inf, math.inf, math.nan, {}, div, sweep, lr, row=row)
+    (lam_f, om_f, vec), names = best, m.dof_names
+    ref_i = int(np.argmax(np.abs(vec * m.unit))) if "alpha" not in names else names.index("alpha") \
+        if np.abs(vec[names.index("alpha")]) > 1e-12 else int(np.argmax(np.abs(vec[1:]))) + 1
     if np.abs(vec[ref_i]) > 0:
         vec = vec / vec[ref_i]
     return FlutterResult(found=True, velocity_m_s=m.velocity(lam_f), dynamic_pressure_Pa=m.dynamic_pressure(lam_f),
                          lambda_=lam_f, frequency_rad_s=om_f, mode={nm: complex(v) for nm, v in zip(names, vec)},
-                         critical_mode=j, divergence_lambda=div, vg=vg, lam_range=lr, undamped_lambda=lam_f,
-                         undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f)
+                         divergence_lambda=div, sweep=sweep, lam_range=lr, undamped_lambda=lam_f,
+                         undamped_velocity_m_s=m.velocity(lam_f), undamped_frequency_rad_s=om_f, limit_lambda=lam_f,
+                         row=row)
 
 
 def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> FlutterResult:
@@ -302,30 +356,15 @@ def flutter_of_model(model: "DynamicModel | PkSystem", lam_grid: np.ndarray) -> 
 
 
 def flutter_of_models(models: "Sequence[DynamicModel | PkSystem]", lam_grid: np.ndarray) -> list[FlutterResult]:
-    """:func:`flutter_of_model` of several models of one size (e.g. one section at several damping scales), their
-    p-k sweeps run together (one batch of eigenvalue problems per lambda)."""
+    """:func:`flutter_of_model` of several models of one size (e.g. one section at several damping scales): their
+    k-method roots in one batch, their p-k sweeps (the V-g tables) together when first asked for."""
     lam_grid = np.asarray(lam_grid, dtype=float)
     if lam_grid.ndim != 1 or lam_grid.size < 2 or np.any(np.diff(lam_grid) <= 0) or lam_grid[0] <= 0:
         raise ValueError("lam_grid must be an increasing 1-D array of lambda > 0 with at least 2 points")
     systems = [pk_system(m) for m in models]
-    guesses, shapes, names = [], [], []
-    for m in systems:
-        w2, vecs = np.linalg.eig(np.linalg.solve(m.mass, m.stiffness))
-        order = np.argsort(np.abs(w2.real))
-        guesses.append(1j * np.sqrt(np.abs(w2.real[order])))
-        shapes.append([vecs[:, j].astype(complex) * m.unit for j in order])
-        names.append(_mode_names(m, vecs, order))
-    roots = pk_sweep(PkStack(systems), lam_grid, np.array(guesses), np.array(shapes))
-    lr = (float(lam_grid[0]), float(lam_grid[-1]))
-    out = []
-    for i, m in enumerate(systems):
-        vg = _vg_table(m, lam_grid, roots[:, i], *names[i])
-        div = dynamic_divergence_lambda(m)
-        best = _first_flutter(m, lam_grid, roots[:, i])
-        out.append(_flutter_found(m, best, div, vg, lr) if best is not None else FlutterResult(
-            found=False, velocity_m_s=math.inf, dynamic_pressure_Pa=math.inf, lambda_=math.inf,
-            frequency_rad_s=math.nan, mode={}, critical_mode=-1, divergence_lambda=div, vg=vg, lam_range=lr))
-    return out
+    sweep = VgSweep(systems, lam_grid)
+    return [_flutter_result(m, best, sweep, i)
+            for i, (m, best) in enumerate(zip(systems, _harmonic_flutter(PkStack(systems), lam_grid)))]
 
 
 def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, points: int = 200,
@@ -355,13 +394,8 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     ----------
     Theodorsen (1935); Hodges & Pierce Sec. 5.5; paper p. 5 (predicted lambda_F = 1.145 and 1.275).
     """
-    lo, hi = default_lambda_range(problem) if lam_range is None else (float(lam_range[0]), float(lam_range[1]))
-    if not (0 < lo < hi and math.isfinite(hi)):
-        raise ValueError(f"lam_range must be (lo, hi) with 0 < lo < hi, got {lam_range!r}")
-    if points < 2:
-        raise ValueError(f"points must be >= 2, got {points!r}")
+    grid = sweep_grid(lam_range, default_lambda_range(problem), points, "lam_range")
     m = dynamic_model(problem)
-    grid = np.linspace(lo, hi, int(points))
     with_damping = problem.inertia is not None and problem.inertia.flutter_with_damping
     damped = bool(np.any(m.damping != 0.0))
     scales = DAMPING_SCALES if damped and undamped else (1.0,)
@@ -376,7 +410,7 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     limit = res.lambda_ if with_damping else min(lam for _, lam in by_scale)
     return dataclasses.replace(res, undamped_lambda=res0.lambda_, undamped_velocity_m_s=res0.velocity_m_s,
                                undamped_frequency_rad_s=res0.frequency_rad_s, limit_lambda=limit,
-                               by_damping_scale=by_scale, vg_undamped=res0.vg,
+                               by_damping_scale=by_scale, undamped_row=res0.row,
                                basis="damped" if with_damping else "lowest-over-damping")
 
 

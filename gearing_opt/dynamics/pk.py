@@ -5,7 +5,8 @@ scale) with M^-1 applied, so that one iteration at one lambda of every system's 
 matrices (C(k) of every k in one call) and one ``np.linalg.eigvals`` on the stack. Each root is iterated on k by
 the secant on the fixed point k(p(k)) = k from the mode's predicted root, taking the nearest eigenvalue; only a
 root whose nearest eigenvalue is not clearly the nearest (the second within 5x) gets its eigenvectors, to weigh
-the modes' shapes (MAC) too; no two modes of a system may end on one root (:func:`pk_solve`)."""
+the modes' shapes (MAC) too; no two modes of a system may end on one root (:func:`pk_solve`).
+:meth:`PkStack.harmonic` gives the k-method's roots of every system at many reduced frequencies in one batch."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .theodorsen import lag_exact, theodorsen_function
+from .theodorsen import lag_exact
 
 if TYPE_CHECKING:
     from .model import DynamicModel
@@ -96,55 +97,62 @@ class PkStack:
 
     def __init__(self, systems: Sequence[PkSystem]) -> None:
         self.systems = list(systems)
-        n = self.systems[0].mass.shape[0]
-        self.n = n
+        self.n = n = self.systems[0].mass.shape[0]
         if any(m.mass.shape[0] != n or len(m.lags) != len(self.systems[0].lags) for m in self.systems):
             raise ValueError("a PkStack needs systems of one size and one number of lag groups")
         parts = []
         for m in self.systems:
             mi = np.linalg.inv(m.mass)
-            base = np.zeros((2 * n, 2 * n), dtype=complex)
-            base[:n, n:] = np.eye(n)
-            base[n:, n:] = -(mi @ m.damping)
+            base = np.block([[np.zeros((n, n)), np.eye(n)], [np.zeros((n, n)), -(mi @ m.damping)]]).astype(complex)
             parts.append((mi @ m.stiffness, mi @ m.res, mi @ m.b1, mi @ m.b2, base,
                           [r for r, _, _ in m.lags], [mi @ c0 for _, c0, _ in m.lags], [mi @ c1 for _, _, c1 in m.lags]))
         self.mk, self.mres, self.mb1, self.mb2, self.base, r, c0, c1 = (np.array(x) for x in zip(*parts))
         self.single = len(self.systems[0].lags) == 1
         self.r, self.c0, self.c1 = (r[:, 0], c0[:, 0], c1[:, 0]) if self.single else (r, c0, c1)
-        self.semichord = np.array([m.semichord for m in self.systems])
-        self.unit = np.array([m.unit for m in self.systems])
-        self.q_per_lambda = np.array([m.q_per_lambda for m in self.systems])
-        self.air_density = np.array([m.air_density for m in self.systems])
+        self.semichord, self.unit, self.q_per_lambda, self.air_density = (np.array(
+            [getattr(m, a) for m in self.systems]) for a in ("semichord", "unit", "q_per_lambda", "air_density"))
 
     def velocity(self, lam: float) -> np.ndarray:
         """U [m/s] of every system at lambda (:meth:`PkSystem.velocity`)."""
         return np.sqrt(2.0 * (lam * self.q_per_lambda) / self.air_density)
 
+    def aero(self, s: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """M^-1 A(k) (len(s), n, n) of systems ``s`` at the reduced frequencies ``k`` (C(k r) once per value)."""
+        ik = (1j * k)[:, None, None]
+        comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
+        kr = k * self.r[s] if self.single else k[:, None] * self.r[s]
+        uniq, inv = np.unique(kr, return_inverse=True)
+        lg = lag_exact(uniq)[inv.reshape(kr.shape)]
+        if self.single:
+            return self.mres[s] + (comb + lg[:, None, None] * (self.c0[s] + ik * self.c1[s]))
+        # many strips: C(k r_g) of every group at once, summed group by group
+        return self.mres[s] + np.array([cb + np.tensordot(g, self.c0[i], 1) + iki * np.tensordot(g, self.c1[i], 1)
+                                        for cb, g, i, iki in zip(comb, lg, s, ik)])
+
     def states(self, lam: float, s: np.ndarray, k: np.ndarray) -> np.ndarray:
         """The state matrices (len(s), 2n, 2n) of systems ``s`` at the reduced frequencies ``k``."""
         n = self.n
-        q = (lam * self.q_per_lambda[s])[:, None, None]
-        ik = (1j * k)[:, None, None]
-        comb = ik * self.mb1[s] + (ik * ik) * self.mb2[s]
-        if self.single:
-            comb = comb + lag_exact(k * self.r[s])[:, None, None] * (self.c0[s] + ik * self.c1[s])
-        else:  # many strips: C(k r_g) of every group at once, summed group by group
-            lg = theodorsen_function(k[:, None] * self.r[s])
-            comb = np.array([cb + np.tensordot(g, self.c0[i], 1) + iki * np.tensordot(g, self.c1[i], 1)
-                             for cb, g, i, iki in zip(comb, lg, s, ik)])
         out = self.base[s]
-        out[:, n:, :n] = -self.mk[s] + q * (self.mres[s] + comb)
+        out[:, n:, :n] = -self.mk[s] + (lam * self.q_per_lambda[s])[:, None, None] * self.aero(s, k)
         return out
 
-
-def _mac(u: np.ndarray, v: np.ndarray) -> float:
-    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1]."""
-    den = float(np.vdot(u, u).real * np.vdot(v, v).real)
-    return float(abs(np.vdot(u, v)) ** 2 / den) if den > 0 else 0.0
+    def harmonic(self, k: np.ndarray) -> np.ndarray:
+        """The k-method's roots s (systems, len(k), 2n) at every reduced frequency ``k`` of every system: the
+        harmonic motion with U = omega b / k, q = rho b^2 omega^2 / (2 k^2) and s = i omega solves
+        ``(s^2 (I + rho b^2 M^-1 A(k) / (2 k^2)) + s M^-1 C + M^-1 K) x = 0`` (exact where Re s = 0)."""
+        n, ns, nk = self.n, len(self.systems), k.size
+        s = np.repeat(np.arange(ns), nk)
+        kk = np.tile(k, ns)
+        t = np.eye(n) + (self.air_density[s] * self.semichord[s] ** 2 / (2 * kk * kk))[:, None, None] * self.aero(s, kk)
+        rhs = np.concatenate([np.broadcast_to(self.mk[s], t.shape), -self.base[s][:, n:, n:]], axis=2)
+        comp = self.base[s]
+        comp[:, n:, :] = -np.linalg.solve(t, rhs)
+        return np.linalg.eigvals(comp).reshape(ns, nk, 2 * n)
 
 
 def _macs(u: np.ndarray, shapes: np.ndarray, norms: np.ndarray) -> np.ndarray:
-    """MAC of ``u`` against every column of ``shapes`` (column norms squared ``norms``)."""
+    """Modal assurance criterion |u^H v|^2 / (|u|^2 |v|^2) in [0, 1] of ``u`` against every column v of ``shapes``
+    (column norms squared ``norms``)."""
     den = float(np.vdot(u, u).real) * norms
     num = np.abs(u.conj() @ shapes) ** 2
     return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
@@ -253,7 +261,8 @@ def _separate(st: PkStack, s: int, lam: float, guesses: np.ndarray, out: np.ndar
         shared = shapes_at(st, lam, np.array([s]), out[i:i + 1])[0]
         vecs[i] = vecs[j] = shared
         # the one that resembles its previous shape less moves
-        loser = j if refs is None or _mac(shared, refs[i]) >= _mac(shared, refs[j]) else i
+        mac = None if refs is None else _macs(shared, refs[[i, j]].T, np.sum(np.abs(refs[[i, j]]) ** 2, axis=1))
+        loser = j if mac is None or mac[0] >= mac[1] else i
         keeper = j if loser == i else i
         held = [(complex(out[q]), vecs[q]) for q in range(n_modes) if q != loser and math.isfinite(out[q].real)]
         got, v = _iterate(st, lam, np.array([s]), guesses[loser:loser + 1], None if refs is None else
