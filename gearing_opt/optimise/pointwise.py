@@ -35,9 +35,9 @@ summed): [objective unit per limit unit]; for min-effort the effort saved [rad p
 
 Speed (``working_set=True``, the default, for grids of 24 points or more; max-output and max-output-held
 only, min-effort always uses every row): the maximisation stage is first solved with every row at every
-8th point; each point then starts from the rows active at its two neighbouring coarse points (both rows of
-each such limit), and any row outside the set that the answer reaches (>= 1 - 1e-9) or violates is added
-and the LP re-solved (up to 8 rounds) until none is left; then the answer is optimal for every row, and
+8th point; each point then starts from the rows active at any coarse point (both rows of each such limit;
+one or two rounds on the benchmark wings, where the neighbouring coarse points' rows alone took up to five), and
+any row outside the set that the answer reaches (>= 1 - 1e-9) or violates is added and the LP re-solved (up to 8 rounds) until none is left; then the answer is optimal for every row, and
 the duals, 0 on the rows left out, are the full LP's. A round that fails is retried with other padding;
 if the rounds do not close (for instance a working set that leaves the output unbounded), every row is
 used. Where the optimum is a vertex (exactly ``m - e`` rows with positive duals, independent together
@@ -311,8 +311,8 @@ def _solve(lp: BlockLP, backend: Backend, tally: _Tally) -> tuple[np.ndarray, np
     return x, z, ok
 
 
-#: working set: every COARSE-th point is solved with all rows first; the rest start from their neighbours'
-#: active rows. Rows at or beyond ``1 - _WS_NEAR`` outside the working set are added until none is left.
+#: working set: every COARSE-th point is solved with all rows first; every point starts from the rows active at
+#: any of them. Rows at or beyond ``1 - _WS_NEAR`` outside the working set are added until none is left.
 _WS_COARSE = 8
 _WS_NEAR = 1e-9
 _WS_ROUNDS = 8
@@ -373,8 +373,7 @@ def _solve_max(d: JointData, backend: Backend, tally: _Tally, working_set: bool
     slack = 1.0 - _rows_at(d.G[coarse], xc[:, :m])
     act = (zc > 1e-9) | (slack <= 1e-7)
     act = act | act.reshape(act.shape[0], -1, 2)[:, :, ::-1].reshape(act.shape)  # both rows of a limit
-    hi = np.clip(np.searchsorted(coarse, np.arange(n)), 0, coarse.size - 1)
-    out = _solve_rounds(d, act[hi] | act[np.clip(hi - 1, 0, None)], backend, tally)
+    out = _solve_rounds(d, np.broadcast_to(act.any(axis=0), (n, k)).copy(), backend, tally)
     return out if out is not None else _solve(_max_lp(d), backend, tally)
 
 
