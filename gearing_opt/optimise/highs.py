@@ -43,6 +43,12 @@ class KeptLP:
         h.passModel(lp)
         self._h, self._n = h, n
 
+    def add_rows(self, A: sparse.spmatrix, b: np.ndarray) -> None:
+        """Append the rows ``A x <= b`` (on the same variables); the last basis stays a starting point."""
+        a = sparse.csr_matrix(A)
+        self._h.addRows(a.shape[0], np.full(a.shape[0], -self._hs.kHighsInf), np.asarray(b, dtype=float), a.nnz,
+                        a.indptr[:-1].astype(np.int32), a.indices.astype(np.int32), a.data)
+
     def minimise(self, c: np.ndarray) -> tuple[np.ndarray | None, int]:
         """(x, simplex iterations of this solve); x None unless HiGHS reports the model optimal."""
         h = self._h

@@ -185,28 +185,29 @@ def _kept_rows(d: JointData, p: _Point, t_floor: np.ndarray, e_cap: np.ndarray |
     return rows
 
 
-def _own_face(d: JointData, p: _Point, rel: float) -> tuple[list[tuple[sparse.spmatrix, np.ndarray]] | None, int]:
-    """The rows keeping each point at its own optimum (to ``rel``): its largest (capped) objective, then for
-    min-effort its least effort there; None where an LP fails."""
+def _own_face(d: JointData, p: _Point, rel: float) -> tuple[KeptLP | None, int]:
+    """The point rows in one HiGHS model with rows added that keep each point at its own optimum (to ``rel``): its
+    largest (capped) objective, then for min-effort its least effort there; None where an LP fails."""
     n = d.G.shape[0]
+    lp = KeptLP(p.A, p.b, p.Aeq, p.beq, HIGHS_TOL)
     c = np.zeros(n * p.nv)
     c[np.arange(n) * p.nv + p.m] = -1.0
-    x, iters = _linprog(c, p.A, p.b, p.Aeq, p.beq)
+    x, iters = lp.minimise(c)
     if x is None:
         return None, iters
-    t_star = x.reshape(n, p.nv)[:, p.m]
-    rows = _kept_rows(d, p, floor_values(t_star, np.ones(n), rel), None)
+    for a, r in _kept_rows(d, p, floor_values(x.reshape(n, p.nv)[:, p.m], np.ones(n), rel), None):
+        lp.add_rows(a, r)
     if d.cap is None or not p.ne:
-        return rows, iters
+        return lp, iters
     ce = np.zeros(n * p.nv)
     ce[(np.arange(n)[:, None] * p.nv + p.m + 1 + np.arange(p.ne)).ravel()] = 1.0
-    A, b = _with(p, rows)
-    x, it = _linprog(ce, A, b, p.Aeq, p.beq)
+    x, it = lp.minimise(ce)
     iters += it
     if x is None:
         return None, iters
     e_star = np.sum(x.reshape(n, p.nv)[:, p.m + 1:], axis=1)
-    return rows + [(_effort_sum(n, p), e_star + rel * np.maximum(e_star, 1e-6))], iters
+    lp.add_rows(_effort_sum(n, p), e_star + rel * np.maximum(e_star, 1e-6))
+    return lp, iters
 
 
 def _stage_one_rows(d: JointData) -> tuple[np.ndarray, np.ndarray]:
@@ -378,11 +379,9 @@ def _range_test(d: JointData, tr: np.ndarray) -> tuple[np.ndarray, int]:
     n, _, m = d.G.shape
     out = np.zeros(n, dtype=bool)
     p = _point_lp(d)
-    rows, iters = _own_face(d, p, FLOOR_LADDER[0])
-    if rows is None:
+    face, iters = _own_face(d, p, FLOOR_LADDER[0])  # one model: each objective from the last optimal basis
+    if face is None:
         return out, iters
-    A, b = _with(p, rows)
-    face = KeptLP(A, b, p.Aeq, p.beq, HIGHS_TOL)  # one model, each objective from the last optimal basis
     maps = deflection_maps(d)
     for s in range(maps.shape[1]):
         ends = []
