@@ -198,7 +198,8 @@ def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
     done = _result_dirs(out)
     assert 1 <= len(done) < 8
     assert all(_complete(d) for d in done), "a visible result folder is incomplete"
-    time.sleep(1.0)  # orphaned workers notice their parent is gone within 0.5 s
+    if jobs != "1":
+        time.sleep(1.0)  # orphaned workers notice their parent is gone within 0.5 s
     p = run_cli("batch", str(src), "--out", str(out), "--jobs", jobs)
     assert p.returncode == 0, p.stderr
     assert f"{len(done)} up to date" in p.stdout
@@ -206,31 +207,17 @@ def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
     assert len(_result_dirs(out)) == 8
 
 
-@pytest.mark.slow
-def test_dask_local_cluster_equals_local(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    distributed = pytest.importorskip("distributed")
-    src = tmp_path / "problems"
-    _problems(src, 3)
-    swept = "wing-tapered-swept-5-surfaces"  # differed in the last digits on a worker (OMP_NUM_THREADS=1) until
-    write(src / f"{swept}.toml", (ROOT / "problems" / f"{swept}.toml").read_text())  # the wing solve took 1 thread
-    assert run_cli("batch", str(src), "--out", str(tmp_path / "local"), "--no-figures").returncode == 0
-    monkeypatch.setenv("PYTHONPATH", str(ROOT))  # the workers import gearing_opt from the source tree
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        p = run_cli("batch", str(src), "--out", str(tmp_path / "dask"), "--no-figures", "--scheduler",
-                    cluster.scheduler_address)
-    assert p.returncode == 0, p.stderr
-    for name in ("p00", "p01", "p02", swept):
-        for f in ("schedule.csv", "baselines.csv", "report.md"):
-            assert (tmp_path / "local" / name / f).read_bytes() == (tmp_path / "dask" / name / f).read_bytes()
-
-
-@pytest.mark.slow  # distributed waits out its 10 s connect timeout
+@pytest.mark.slow  # distributed retries until the batch's connect timeout (DASK_CONNECT_TIMEOUT_S)
 def test_dask_bad_address_is_usage_error(tmp_path: Path) -> None:
+    from gearing_opt.shell.batch import DASK_CONNECT_TIMEOUT_S
+
     src = tmp_path / "problems"
     _problems(src, 1)
+    t0 = time.monotonic()
     p = run_cli("batch", str(src), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:1", timeout=120)
     assert p.returncode == 2
     assert "cannot connect" in p.stderr and "Traceback" not in p.stderr
+    assert time.monotonic() - t0 < DASK_CONNECT_TIMEOUT_S + 30  # a typo is not waited on for long
 
 
 def fake_task(task: Any) -> Any:
@@ -278,14 +265,18 @@ def test_auto_jobs() -> None:
 
 
 @pytest.mark.slow
-def test_dask_workers_in_another_folder_need_no_shared_files(tmp_path: Path) -> None:
-    """Issue 13 item 10: with relative paths every problem failed ("cannot read the file") because each
-    worker opened it relative to its own folder. Workers here run in an empty folder elsewhere; the
+def test_dask_workers_in_another_folder_equal_a_local_run(tmp_path: Path) -> None:
+    """One Dask cluster (2 worker processes, 1 thread each) checks two things. The CSV and report bytes equal a
+    local run's (the swept wing differed in the last digits on a worker, OMP_NUM_THREADS=1, until the wing solve
+    took 1 thread). Issue 13 item 10: with relative paths every problem failed ("cannot read the file") because
+    each worker opened it relative to its own folder; the workers here run in an empty folder elsewhere and the
     problems (one naming a lift table through '../data') are given relative to the batch's folder."""
     pytest.importorskip("distributed")
     work = tmp_path / "user"
     src = work / "problems"
-    _problems(src, 2)
+    _problems(src, 3)
+    swept = "wing-tapered-swept-5-surfaces"
+    write(src / f"{swept}.toml", (ROOT / "problems" / f"{swept}.toml").read_text())
     table_text = (ROOT / "problems" / "nonlinear-table.toml").read_text()
     write(src / "table.toml", table_text.replace("points = ", "points = 3 #"))
     (work / "data").mkdir()
@@ -293,26 +284,26 @@ def test_dask_workers_in_another_folder_need_no_shared_files(tmp_path: Path) -> 
         (ROOT / "data" / "naca0012-le15-te20-re3e5.csv").read_bytes())
     elsewhere = tmp_path / "workers"
     elsewhere.mkdir()
-    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")  # the workers import gearing_opt from the tree
     script = ("import sys, time\nfrom distributed import LocalCluster\n"
               "c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)\n"
               "print(c.scheduler_address, flush=True)\nsys.stdin.read()\nc.close()\n")
     cluster = subprocess.Popen([sys.executable, "-c", script], cwd=elsewhere, env=env, stdin=subprocess.PIPE,
                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
+        local = run_cli("batch", "problems", "--out", "local", "--no-figures", "--jobs", "1", cwd=work)
         assert cluster.stdout is not None
         address = cluster.stdout.readline().strip()
         assert address.startswith("tcp://"), address
         p = run_cli("batch", "problems", "--out", "out", "--no-figures", "--scheduler", address, cwd=work)
-        local = run_cli("batch", "problems", "--out", "local", "--no-figures", "--jobs", "1", cwd=work)
     finally:
         assert cluster.stdin is not None
         cluster.stdin.close()
         cluster.wait(timeout=60)
     assert p.returncode == 0, p.stderr[-3000:]
     assert local.returncode == 0, local.stderr[-3000:]
-    assert sorted(d.name for d in _result_dirs(work / "out")) == ["nonlinear-table", "p00", "p01"]
-    for name in ("nonlinear-table", "p00"):
+    assert sorted(d.name for d in _result_dirs(work / "out")) == ["nonlinear-table", "p00", "p01", "p02", swept]
+    for name in ("nonlinear-table", "p00", "p01", "p02", swept):
         for f in ("schedule.csv", "baselines.csv", "report.md"):
             assert (work / "out" / name / f).read_bytes() == (work / "local" / name / f).read_bytes(), (name, f)
     assert list(elsewhere.rglob("*.csv")) == [], "the workers wrote into their own folder"

@@ -479,6 +479,11 @@ def _outcome_of(future: Any, task: Task, worker: str) -> Outcome:
                        f"({type(exc).__name__}: {' '.join(str(exc).split())})")
 
 
+#: seconds a ``--scheduler`` address has to accept the connection: a reachable scheduler answers in well under a
+#: second; a typo (refused or unreachable address) is reported after this wait (distributed retries until then)
+DASK_CONNECT_TIMEOUT_S = 5.0
+
+
 def _dask_client(address: str) -> Any:
     """A client of the Dask scheduler at ``address`` (``BatchError`` when dask is missing or it cannot connect)."""
     try:
@@ -487,7 +492,7 @@ def _dask_client(address: str) -> Any:
         raise BatchError(f"--scheduler {printable(address)}: needs the optional Dask packages; install them with "
                          "pip install 'gearing-opt[dask]'") from None
     try:
-        return Client(address, timeout=10)
+        return Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         raise BatchError(f"--scheduler {printable(address)}: cannot connect ({printable(_reason(exc), 200)})") from None
 
