@@ -39,6 +39,30 @@ def _private_derivative_cache(tmp_path_factory: pytest.TempPathFactory) -> Itera
     assert os.environ.get("GEARING_OPT_CACHE_DIR") != str(folder)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _one_blas_thread_per_worker() -> Iterator[None]:
+    """Under ``pytest -n auto`` (one pytest-xdist worker per core) each worker's BLAS runs on one thread: a
+    threaded OpenBLAS in every worker oversubscribes the cores, and its waiting threads spin (measured on the
+    2-core machine: tests/test_vlm_swept.py took 17 s of CPU with the default 2 threads and 9 s with 1, in the
+    same wall time). Only this process is set: the interpreters the tests start keep the library's default, and
+    tests/test_blas_threads.py sets the counts it needs itself. A run without workers is left as it is."""
+    if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) < 2:
+        yield
+        return
+    import numpy  # noqa: F401  (loads numpy's BLAS)
+    import scipy.linalg  # noqa: F401  (and scipy's own copy)
+
+    from gearing_opt.blas import blas_thread_controls
+
+    controls = blas_thread_controls()
+    before = [get() for get, _ in controls]
+    for _, set_ in controls:
+        set_(1)
+    yield
+    for (_, set_), n in zip(controls, before):
+        set_(n)
+
+
 def make_problem(**tables: dict[str, Any]) -> go.Problem:
     """A problem from BASE with some tables updated (``section={"e_over_c": 0.0}``, ...)."""
     data = copy.deepcopy(BASE)

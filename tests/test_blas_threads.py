@@ -51,10 +51,17 @@ def test_single_blas_thread_sets_one_and_restores() -> None:
     controls = blas_thread_controls()
     if not controls:
         pytest.skip("no BLAS thread control found in this process")
-    before = [get() for get, _ in controls]
-    with single_blas_thread():
-        assert [get() for get, _ in controls] == [1] * len(controls)
-    assert [get() for get, _ in controls] == before
+    saved = [get() for get, _ in controls]
+    try:
+        for _, set_ in controls:  # two threads before the block, whatever the test run set (conftest: one a worker)
+            set_(2)
+        before = [get() for get, _ in controls]
+        with single_blas_thread():
+            assert [get() for get, _ in controls] == [1] * len(controls)
+        assert [get() for get, _ in controls] == before
+    finally:
+        for (_, set_), n in zip(controls, saved):
+            set_(n)
 
 
 WING_SCRIPT = """
