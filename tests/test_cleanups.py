@@ -4,6 +4,7 @@ imported across modules, escaped echoes of scenario entries, docstrings citing f
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -13,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "gearing_opt"
 
 
+@functools.cache  # parsed once for every test here (read only)
 def _sources() -> dict[Path, ast.Module]:
     return {p: ast.parse(p.read_text(encoding="utf-8")) for p in sorted(PKG.rglob("*.py"))}
 

@@ -9,6 +9,7 @@ report -> shell (``LAYERS``).
 from __future__ import annotations
 
 import ast
+import functools
 import os
 from pathlib import Path
 
@@ -21,6 +22,12 @@ def _module(path: Path) -> str:
 
 
 def _graph() -> dict[str, set[str]]:
+    """module -> the gearing_opt modules it imports (a new copy each call: tests plant edges in it)."""
+    return {m: set(t) for m, t in _parsed_graph().items()}
+
+
+@functools.cache  # the sources are parsed once for every test here
+def _parsed_graph() -> dict[str, frozenset[str]]:
     files = {_module(p): p for p in PKG.rglob("*.py")}
     graph: dict[str, set[str]] = {m: set() for m in files}
     for mod, path in files.items():
@@ -42,7 +49,7 @@ def _graph() -> dict[str, set[str]]:
                     t = t.rpartition(".")[0]
                 if t and t != mod and not (path.name == "__init__.py" and t.startswith(mod + ".")):
                     graph[mod].add(t)
-    return graph
+    return {m: frozenset(t) for m, t in graph.items()}
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -175,17 +182,28 @@ def test_lower_layers_do_not_import_the_shell() -> None:
     assert not bad, f"lower layers importing the shell: {bad}"
 
 
-def test_every_module_imports_first() -> None:
+def test_every_module_imports_first(tmp_path: Path) -> None:
     """Each module imports as the first gearing_opt module of a process. A package ``__init__`` runs before its
     submodules, so a package re-exporting a module that imports one of the package's submodules (``wing`` and
     ``files.wing``) knots at run time although the module graph above has no cycle; the lazy re-exports
-    (PEP 562) keep that from happening."""
+    (PEP 562) keep that from happening.
+
+    The modules are byte-compiled once, into a folder of the test (``sys.pycache_prefix``), not once per import:
+    with ``PYTHONDONTWRITEBYTECODE`` set, compiling the sources again for each of the ~130 imports was more than
+    half of this test's time. The prefix is set after one warm-up import of every module, so the third-party
+    packages are already loaded (from their own bytecode) and only gearing_opt is compiled into the folder."""
     import subprocess
     import sys
 
     modules = sorted(m for m in _graph() if m != "gearing_opt.__main__")
     code = (
         "import importlib, sys\n"
+        f"for m in {modules!r}:\n"
+        "    try:\n"
+        "        importlib.import_module(m)\n"
+        "    except Exception:\n"
+        "        pass  # reported by the checked loop below\n"
+        f"sys.pycache_prefix, sys.dont_write_bytecode = {str(tmp_path / 'pycache')!r}, False\n"
         "bad = []\n"
         f"for m in {modules!r}:\n"
         "    for k in [k for k in sys.modules if k == 'gearing_opt' or k.startswith('gearing_opt.')]:\n"
