@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +25,7 @@ from gearing_opt.files.surfaces import surfaces_problem_from_dict
 from gearing_opt.system import OutputLimit, section_system
 from gearing_opt.system.linear import LinearAeroelasticSystem
 
-from ._cli_helpers import ROOT
+from ._cli_helpers import ROOT, run_cli
 from .test_surfaces_problem import random_file
 from .test_system_section import random_section, random_surfaces
 
@@ -68,6 +66,14 @@ def commands_for(system: LinearAeroelasticSystem, q: float, g: np.ndarray) -> np
     y = system.response(np.full(m, q), np.eye(m))  # row j: outputs at command e_j
     md = y[:, [system.find_output(s) for s in system.inputs]].T  # column j: deflections of command e_j
     return np.linalg.solve(md, g)
+
+
+def commands_at(system: LinearAeroelasticSystem, qs: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """:func:`commands_for` at every pressure of ``qs`` at once (nq, m): the same unit responses and solves."""
+    m = len(system.inputs)
+    y = system.response(np.repeat(qs, m), np.tile(np.eye(m), (qs.size, 1))).reshape(qs.size, m, -1)
+    md = y[:, :, [system.find_output(s) for s in system.inputs]].transpose(0, 2, 1)
+    return np.linalg.solve(md, np.broadcast_to(g, (qs.size, m))[..., None])[..., 0]
 
 
 def brute_magnitude(system: LinearAeroelasticSystem, lims: list[OutputLimit], q: float, c: np.ndarray) -> float:
@@ -196,7 +202,7 @@ def test_reversal_closed_form_and_reversal_free_label() -> None:
             lam = np.linspace(1e-3, 0.999 * top, 4000)
             qs = lam * sec.k_alpha / (sec.area * sec.chord)
             gv = np.array([g[s.name] for s in surfs])
-            unit = np.array([sys_.response([qi], commands_for(sys_, qi, gv))[0, 0] for qi in qs[::8]])
+            unit = sys_.response(qs[::8], commands_at(sys_, qs[::8], gv))[:, 0]
             signs = np.sign(unit)
             rev = gearing_reversal_lambda(p, g, lam_div)
             if top == 60.0 and rev > lam[-1]:  # beyond the scan (no divergence at all)
@@ -237,8 +243,7 @@ def test_three_surfaces_through_the_cli(tmp_path: Path) -> None:
         '\n[compare]\ngearing = [{le = -0.5, tab = 0.3}]\n'
     f = tmp_path / "three-surfaces.toml"
     f.write_text(text)
-    run = subprocess.run([sys.executable, "-m", "gearing_opt", "solve", str(f), "-o", str(tmp_path / "out"),
-                          "--no-figures"], capture_output=True, text=True, cwd=ROOT)
+    run = run_cli("solve", str(f), "-o", str(tmp_path / "out"), "--no-figures", cwd=ROOT)
     assert run.returncode == 0, run.stderr
     out = tmp_path / "out" / "three-surfaces"
     base = pd.read_csv(out / "baselines.csv")
