@@ -177,7 +177,7 @@ def test_byte_identical_csvs(tmp_path: Path) -> None:
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
     src = tmp_path / "problems"
-    _problems(src, 8, points=15)
+    _problems(src, 5, points=15)  # with figures: each takes long enough to be killed amid the run
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
     proc = subprocess.Popen([sys.executable, "-m", "gearing_opt", "batch", str(src), "--out", str(out), "--jobs", jobs],
@@ -196,7 +196,7 @@ def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
         if proc.poll() is None:
             proc.kill()
     done = _result_dirs(out)
-    assert 1 <= len(done) < 8
+    assert 1 <= len(done) < 5
     assert all(_complete(d) for d in done), "a visible result folder is incomplete"
     if jobs != "1":
         time.sleep(1.0)  # orphaned workers notice their parent is gone within 0.5 s
@@ -204,7 +204,7 @@ def test_killed_run_leaves_no_partial_folder(tmp_path: Path, jobs: str) -> None:
     assert p.returncode == 0, p.stderr
     assert f"{len(done)} up to date" in p.stdout
     assert sorted(x.name for x in out.iterdir() if x.name.startswith(".")) == [], "stale temporaries survive"
-    assert len(_result_dirs(out)) == 8
+    assert len(_result_dirs(out)) == 5
 
 
 @pytest.mark.slow  # distributed retries until the batch's connect timeout (DASK_CONNECT_TIMEOUT_S)

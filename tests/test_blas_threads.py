@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from ._cli_helpers import ROOT, run_cli
 
 SCRIPT = """
 import gearing_opt as go
@@ -104,11 +104,8 @@ def test_a_wing_solve_gives_the_same_csv_bytes_with_one_blas_thread_and_the_defa
 @pytest.mark.slow
 def test_batch_with_one_and_two_jobs_gives_the_same_wing_csvs(tmp_path: Path) -> None:
     files = [str(ROOT / "problems" / f"{w}.toml") for w in WINGS]
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
-    for jobs in ("1", "2"):
-        p = subprocess.run([sys.executable, "-m", "gearing_opt", "batch", *files, "--out", str(tmp_path / jobs),
-                            "--no-figures", "--jobs", jobs], env=env, cwd=ROOT, capture_output=True, text=True,
-                           timeout=600)
+    for jobs in ("1", "2"):  # --jobs 1 in this process, --jobs 2 in a new one with two worker processes
+        p = run_cli("batch", *files, "--out", str(tmp_path / jobs), "--no-figures", "--jobs", jobs, cwd=ROOT)
         assert p.returncode == 0, p.stderr
     for w in WINGS:
         for f in ("schedule.csv", "baselines.csv", "gains.csv", "summary.json"):
