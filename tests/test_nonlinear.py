@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -78,10 +79,22 @@ def test_linear_rate_limited_held_te_matches_convex() -> None:
     np.testing.assert_allclose(nl.lift_N.sum(), cv.lift_N.sum(), rtol=1e-6)
 
 
+#: id(problem) -> (problem, its nonlinear model): a table's model builds two CasADi interpolants (about 1 s each),
+#: so the brute force of several lambdas of one problem builds them once
+_MODELS: dict[int, tuple[Any, SectionModel]] = {}
+
+
+def _nonlinear_model(problem) -> SectionModel:
+    kept = _MODELS.get(id(problem))
+    if kept is None or kept[0] is not problem:
+        kept = _MODELS[id(problem)] = (problem, SectionModel.from_problem(problem, lift_model=lift_model_for(problem)))
+    return kept[1]
+
+
 def _brute_max_lift(problem, lam: float, n: int = 161) -> float:
     """Largest lift [N] over commands: an n x n (161 x 161) grid, every equilibrium solved, then SLSQP polish of
     the best grid point in each quadrant of the command plane (the optimum can switch branch)."""
-    m = SectionModel.from_problem(problem, lift_model=lift_model_for(problem))
+    m = _nonlinear_model(problem)
     te = problem.limits.te_command or problem.limits.te_deflection
     le = problem.limits.le_command or problem.limits.le_deflection
     bc, gc = np.meshgrid(np.linspace(-1.6 * te, 1.6 * te, n), np.linspace(-1.6 * le, 1.6 * le, n))
