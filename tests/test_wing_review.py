@@ -34,6 +34,11 @@ def _uniform() -> WingResult:
 
 
 @lru_cache(maxsize=None)
+def _csv_stiffness() -> WingResult:
+    return solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
+
+
+@lru_cache(maxsize=None)
 def _uniform_files() -> dict[str, bytes]:
     return render_wing_result(_uniform(), figures=True)
 
@@ -178,7 +183,7 @@ def test_min_effort_gain_is_an_effort_ratio_at_the_same_target() -> None:
     reference's cost, which the report must not hide behind the held comparison's gains > 1)."""
     from gearing_opt.report.wing import gains_table
 
-    res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
+    res = _csv_stiffness()
     p = res.problem
     assert p.objective == "min-effort" and res.target is not None
     system = wing_system(p.model)
@@ -319,7 +324,7 @@ def test_each_surface_keeps_its_colour_in_both_panels_of_the_gearing_figure() ->
 
     from gearing_opt.report.figures.wing import make_wing_figure
 
-    res = solve_wing(load_wing_problem(ROOT / "problems" / "wing-csv-stiffness.toml"))
+    res = _csv_stiffness()
     fig = make_wing_figure("gearing", res)
     try:
         top, bottom = fig.axes[:2]
