@@ -16,6 +16,7 @@ Short by default (``GEARING_OPT_FUZZ_EXAMPLES`` = 8 examples a test, fixed seed)
 from __future__ import annotations
 
 import copy
+import json
 import os
 import re
 import signal
@@ -24,7 +25,6 @@ import subprocess
 import sys
 import time
 import tomllib
-import tracemalloc
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -64,6 +64,8 @@ def _doc_maxima() -> dict[str, int]:
 
 
 DOC = _doc_maxima()
+for _name in ("paper-ec-m0.08595.toml", "three-surfaces.toml", "wing-csv-stiffness.toml", "nonlinear-table.toml"):
+    go.load(PROBLEMS / _name)  # the loaders' lazy imports done here, not in a metered child
 
 
 def test_the_limits_table_lists_every_size_key() -> None:
@@ -75,31 +77,45 @@ def test_the_limits_table_lists_every_size_key() -> None:
 
 # ---- loading under a clock and a memory meter ---------------------------------------------------
 
-class _Timeout(Exception):
-    pass
+def _peak_rss_kb() -> int:
+    """This process's resident-set high-water mark [kB] (VmHWM)."""
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmHWM"))
 
 
 def _load(path: Path) -> tuple[Any, str | None, float, float]:
-    """(problem or None, the refusal or None, seconds, peak traced bytes) of ``go.load``; a hang past
-    :data:`LOAD_SECONDS` fails the test instead of blocking it."""
-    def alarm(*_: Any) -> None:
-        raise _Timeout()
-
-    old = signal.signal(signal.SIGALRM, alarm)
-    signal.alarm(int(LOAD_SECONDS) + 1)
-    tracemalloc.start()
-    t0 = time.perf_counter()
-    try:
+    """(problem or None, the refusal or None, seconds, peak bytes) of ``go.load``, measured in a forked child:
+    its resident memory's high-water mark reset at the start (``/proc/self/clear_refs``), so the peak is what
+    loading adds, C allocations included (tracemalloc, the earlier meter, made loading 8x slower); a child
+    still loading after :data:`LOAD_SECONDS` is killed by its alarm and fails the test instead of blocking it.
+    An accepted file is loaded again here for the caller (not metered)."""
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: measure, report as JSON, exit without running pytest's teardown
         try:
-            return go.load(path), None, time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
-        except go.ProblemError as exc:
-            return None, str(exc), time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
-    except _Timeout:
-        pytest.fail(f"loading {path.name} took more than {LOAD_SECONDS} s")
-    finally:
-        tracemalloc.stop()
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+            os.close(r)
+            signal.signal(signal.SIGALRM, signal.SIG_DFL)
+            signal.alarm(int(LOAD_SECONDS) + 1)
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+            base, t0 = _peak_rss_kb(), time.perf_counter()
+            try:
+                go.load(path)
+                refusal = None
+            except go.ProblemError as exc:
+                refusal = str(exc)
+            seconds = time.perf_counter() - t0
+            os.write(w, json.dumps([refusal, seconds, 1024.0 * (_peak_rss_kb() - base)]).encode())
+        finally:
+            os._exit(0)
+    os.close(w)
+    with os.fdopen(r, "rb") as f:
+        data = f.read()
+    os.waitpid(pid, 0)
+    if not data:
+        pytest.fail(f"loading {path.name} took more than {LOAD_SECONDS} s (or its process died)")
+    refusal, seconds, peak = json.loads(data)
+    return (go.load(path) if refusal is None else None), refusal, seconds, peak
 
 
 def _one_line_refusal(msg: str, file: Path, key: str) -> None:
