@@ -25,12 +25,14 @@ import numpy as np
 
 from ..aero.paper import paper_derivatives
 from .equilibrium import SectionModel
+from ..table import column
 from .response import StaticResponse, response_from_model
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from ..files.spec import Problem
+    from ..table import Table
 
 __all__ = ["REPORTED_Q_ERROR", "OTHER_SET", "Reliance", "reliance"]
 
@@ -145,7 +147,7 @@ def _values(r: StaticResponse) -> dict[str, np.ndarray]:
             "lift_N": np.asarray(r.lift, dtype=float)}
 
 
-def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
+def reliance(problem: "Problem", schedule: "pd.DataFrame | Table") -> Reliance | None:
     """The response of ``schedule``'s commands (``beta_cmd_deg``, ``gamma_cmd_deg``) at its optimal points (the
     limits that bind there in ``active_constraints``; a point bound only over its ``q_margin`` is listed too) under
     the q error and the other derivative set; None for a nonlinear lift model, for robust-max-lift (its scenarios
@@ -156,10 +158,10 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
         return None
     stated = float(problem.limits.q_margin or 0.0) > 0.0
     e = float(problem.limits.q_margin) if stated else REPORTED_Q_ERROR
-    rows = (schedule["status"] == "optimal").to_numpy()
-    lam = schedule["lambda"].to_numpy(dtype=float)[rows]
-    b = np.radians(schedule["beta_cmd_deg"].to_numpy(dtype=float)[rows])
-    g = np.radians(schedule["gamma_cmd_deg"].to_numpy(dtype=float)[rows])
+    rows = column(schedule, "status") == "optimal"
+    lam = column(schedule, "lambda").astype(float)[rows]
+    b = np.radians(column(schedule, "beta_cmd_deg").astype(float)[rows])
+    g = np.radians(column(schedule, "gamma_cmd_deg").astype(float)[rows])
     n = lam.size
     model = SectionModel.from_problem(problem)  # the three pressures in one solve
     both = _values(response_from_model(model, np.concatenate([lam, lam * (1 - e), lam * (1 + e)]), np.tile(b, 3),
@@ -170,7 +172,7 @@ def reliance(problem: "Problem", schedule: "pd.DataFrame") -> Reliance | None:
     if other is not None:
         d = paper_derivatives(other).with_hinge(problem.derivatives, problem.derivatives.hinge_source)
         alt = _values(response_from_model(SectionModel.from_problem(problem, derivatives=d), lam, b, g))
-    active = schedule["active_constraints"].to_numpy(dtype=object)[rows]
+    active = column(schedule, "active_constraints").astype(object)[rows]
     data: dict[str, Any] = {"lambda": lam, "active_constraints": np.array(["" if a != a or a is None else str(a)
                                                                             for a in active], dtype=object)}
     for col in (*(q[1] for q in _quantities(problem)), "lift_N"):

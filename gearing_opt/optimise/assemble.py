@@ -1,8 +1,9 @@
 """From solved responses to the contract's tables and summary (shared by the convex and nonlinear paths).
 
 :func:`schedule_frame` turns a :class:`~gearing_opt.model.response.StaticResponse` (radians, SI)
-into ``schedule.csv``'s DataFrame (degrees only in ``*_deg`` columns); :func:`build_result` adds
-the baselines and ``summary.json``'s dictionary and returns the :class:`Result`.
+into ``schedule.csv``'s table (degrees only in ``*_deg`` columns; :func:`schedule_table` a
+:class:`~gearing_opt.table.Table`, no pandas); :func:`build_result` adds the baselines and ``summary.json``'s
+dictionary and returns the :class:`Result`.
 """
 
 from __future__ import annotations
@@ -11,20 +12,19 @@ import dataclasses
 import functools
 import math
 from collections.abc import Callable
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 
 from ..jsonutil import to_python
+from ..table import Table
 
 from ..model.closed_forms import gearing_reversal_free, gearing_rigid, lambda_divergence
 from ..model.conversions import velocity_from_lambda
 from ..model.equilibrium import SectionModel
 from ..model.response import StaticResponse, lambda_divergence_effective
 from ..options import Status
-from .section.baselines import baseline_frame, baseline_gearings, baseline_reversal
+from .section.baselines import baseline_gearings, baseline_table, baseline_reversal
 from .limits import limit_specs
 from .ratios import (control_power_per_deg, full_stick_travel, lift_effectiveness_stick, lift_ratios,
                      reference_threshold, snap_deflection, stick_direction)
@@ -32,10 +32,12 @@ from .result import SCHEDULE_COLUMNS, Result
 
 if TYPE_CHECKING:
     from ..aero.derivatives import Derivatives
+    import pandas as pd
+
     from ..files.spec import Problem
     from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
-__all__ = ["schedule_frame", "build_result", "empty_response", "merge_response",
+__all__ = ["schedule_frame", "schedule_table", "build_result", "empty_response", "merge_response",
            "shadow_price_summary", "package_versions"]
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(StaticResponse))
@@ -67,8 +69,15 @@ _snap = snap_deflection
 
 
 def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[str],
-                   active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> pd.DataFrame:
-    """``schedule.csv`` as a DataFrame (columns :data:`~gearing_opt.optimise.result.SCHEDULE_COLUMNS`).
+                   active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> "pd.DataFrame":
+    """:func:`schedule_table` as a DataFrame."""
+    return schedule_table(problem, resp, status, active, derivatives).frame()
+
+
+def schedule_table(problem: "Problem", resp: StaticResponse, status: Sequence[str],
+                   active: Sequence[Sequence[str]], derivatives: "Derivatives | None" = None) -> Table:
+    """``schedule.csv`` as a :class:`~gearing_opt.table.Table` (columns
+    :data:`~gearing_opt.optimise.result.SCHEDULE_COLUMNS`).
 
     ``L_beta_N_per_deg = lift / beta_deg`` is NaN (empty in the CSV) where the TE is at rest,
     ``|beta| <= BETA_AT_REST`` (1e-8 rad, far above the solvers' resolution and far below any physical
@@ -112,7 +121,7 @@ def schedule_frame(problem: "Problem", resp: StaticResponse, status: Sequence[st
         "control_power_N_per_deg": control_power_per_deg(resp.lift, full_stick_travel(problem)),
         "L_eff_stick": np.where(small, np.nan, lift_effectiveness_stick(d, beta, gamma, resp.cl)),
     }
-    return pd.DataFrame(cols, columns=[*SCHEDULE_COLUMNS, "stick", "control_power_N_per_deg", "L_eff_stick"])
+    return Table(cols, [*SCHEDULE_COLUMNS, "stick", "control_power_N_per_deg", "L_eff_stick"])
 
 
 def package_versions() -> dict[str, str]:
@@ -122,6 +131,8 @@ def package_versions() -> dict[str, str]:
 
 @functools.cache
 def _package_versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
     from .. import __version__
 
     out = {"gearing_opt": __version__}
@@ -171,10 +182,10 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
                  active: Sequence[Sequence[str]], solver_name: str, solver_status: str, solve_time: float,
                  extra_summary: Mapping[str, Any] | None = None, *,
                  lambda_divergence_effective: float | None = None,
-                 scenarios: pd.DataFrame | None = None,
+                 scenarios: "Table | pd.DataFrame | None" = None,
                  baseline_derivatives: "Derivatives | None" = None,
                  shadow_objective_unit: str = "N",
-                 schedule: pd.DataFrame | None = None,
+                 schedule: "Table | pd.DataFrame | None" = None,
                  price_binding: Sequence[Sequence[str]] | None = None,
                  linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> Result:
     """Assemble the :class:`Result`: schedule, baselines, summary.
@@ -196,14 +207,14 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     schedule : DataFrame, optional  a prebuilt schedule table (robust: the worst scenario's rows)
     price_binding : per point limit names used to select shadow prices (default ``active``)
     linear : (system, maps), optional  the schedule's two-surface system and its output maps at the points it
-                                    solved, reused by the linear baselines (:func:`~.baselines.baseline_frame`)
+                                    solved, reused by the linear baselines (:func:`~.baselines.baseline_table`)
     """
     lde = lambda_divergence_effective if lambda_divergence_effective is not None else _lde(problem)
     d = baseline_derivatives or problem.derivatives
     margin = problem.limits.divergence_margin
     if schedule is None:
-        schedule = schedule_frame(problem, resp, status, active, derivatives=d)
-    baselines = baseline_frame(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives,
+        schedule = schedule_table(problem, resp, status, active, derivatives=d)
+    baselines = baseline_table(problem, np.asarray(lam, float), status, derivatives=baseline_derivatives,
                                linear=linear)
     extra = dict(extra_summary or {})
     prices = extra.pop("shadow_prices", {})

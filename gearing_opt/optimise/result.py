@@ -1,4 +1,8 @@
-"""The result of a schedule optimisation: the contract's tables as DataFrames, and the summary.
+"""The result of a schedule optimisation: the contract's tables and the summary.
+
+The optimisers store the tables as :class:`~gearing_opt.table.Table` (no pandas); ``result.schedule``,
+``.baselines`` and ``.scenarios`` are DataFrames (built on first access, and read through by the table after that);
+:meth:`Result.table` gives the table itself, which the writers use (a cold ``solve`` imports no pandas).
 
 Plain data: the optimisers build it, :mod:`gearing_opt.shell.output` renders it, and the Python API wraps
 it as :class:`gearing_opt.shell.api.Solution` (``go.Solution``: ``.write``, ``.plot``, ``.shadow_prices``).
@@ -9,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
+
+from ..table import Table, as_table
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -41,10 +47,30 @@ class Result:
     baselines : DataFrame       long format, :data:`BASELINE_COLUMNS`
     scenarios : DataFrame or None   robust-max-lift only: schedule columns plus ``scenario``
     summary : dict              JSON-serialisable; timings under ``"timing"``
+
+    Each table may be given as a :class:`~gearing_opt.table.Table` or a DataFrame; read as an attribute it is a
+    DataFrame, through :meth:`table` a Table.
     """
 
     problem: "Problem"
-    schedule: pd.DataFrame
-    baselines: pd.DataFrame
-    scenarios: pd.DataFrame | None
+    schedule: "Table | pd.DataFrame"
+    baselines: "Table | pd.DataFrame"
+    scenarios: "Table | pd.DataFrame | None"
     summary: dict[str, Any]
+
+    def __getattribute__(self, name: str) -> Any:
+        value = object.__getattribute__(self, name)
+        if name in _TABLES and isinstance(value, Table):
+            return value.frame()
+        return value
+
+    def table(self, name: str) -> Table | None:
+        """The table ``name`` (``"schedule"``, ``"baselines"``, ``"scenarios"``) without pandas where it was built
+        so; a DataFrame is read (and written) through. None where the result has none (``scenarios``)."""
+        if name not in _TABLES:
+            raise KeyError(name)
+        value = object.__getattribute__(self, name)
+        return None if value is None else as_table(value)
+
+
+_TABLES = frozenset({"schedule", "baselines", "scenarios"})

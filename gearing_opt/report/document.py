@@ -107,11 +107,14 @@ def rate_cost_text(rc: RateCost | None, axis: Axis, rate: str) -> str:
 
 
 def frame_table(frame: Any, columns: Mapping[str, str], rows: Sequence[int] | None = None, digits: int = 4) -> str:
-    """The ``columns`` of a table (``pandas.DataFrame``) under their headers (column -> header; absent columns left
-    out), at the row positions ``rows`` (every row by default)."""
+    """The ``columns`` of a table (a ``pandas.DataFrame`` or a :class:`~gearing_opt.table.Table`) under their
+    headers (column -> header; absent columns left out), at the row positions ``rows`` (every row by default)."""
+    from ..table import column
+
     cols = {c: h for c, h in columns.items() if c in frame.columns}
-    sub = frame[list(cols)] if rows is None else frame[list(cols)].iloc[list(rows)]
-    return table(list(cols.values()), sub.itertuples(index=False), digits)
+    values = [column(frame, c) for c in cols]
+    picked = zip(*values) if rows is None else (tuple(v[i] for v in values) for i in rows)
+    return table(list(cols.values()), picked, digits)
 
 
 def section(heading: str, *blocks: str) -> tuple[str, tuple[str, ...]]:

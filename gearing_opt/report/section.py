@@ -7,7 +7,6 @@ import math
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 
 from ..options import Status
 from ..optimise.ratios import REFERENCE_FRACTION
@@ -17,10 +16,16 @@ from .headline import (LAMBDA, Headline, caveat, continuity_entry, ends_text, fm
                        grid_figures, headline_summary, table)
 from ..model.reliance import reliance
 from .tables import DerivedNumbers, GainRow, first_reversal
+from ..table import column, numbers
 from .validity import BASELINE_RATE_NOTE, Landmarks, continuity_sentence, landmarks, shortfall_sentence, valid_range
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..files.spec import Problem
+    from ..table import Table
+
+    Frame = pd.DataFrame | Table
 
 __all__ = ["report_markdown", "index_markdown", "fmt", "section_headline", "section_summary_entries"]
 
@@ -78,16 +83,17 @@ def _derived(d: DerivedNumbers, problem: "Problem") -> Section:
     return section("Derived numbers", table(["quantity", "value", "source"], rows))
 
 
-def _gains(problem: "Problem", schedule: pd.DataFrame, gains: Sequence[GainRow], summary: Mapping[str, Any]
+def _gains(problem: "Problem", schedule: "Frame", gains: Sequence[GainRow], summary: Mapping[str, Any]
            ) -> Section:
-    sched_rev = first_reversal(schedule["lambda"].to_numpy(float), schedule["lift_N"].to_numpy(float))
-    ok = schedule[schedule["status"] == Status.OPTIMAL]
-    lam_max = float(ok["lambda"].max()) if len(ok) else float(schedule["lambda"].max())
+    lam = column(schedule, "lambda").astype(float)
+    sched_rev = first_reversal(lam, column(schedule, "lift_N").astype(float))
+    ok = column(schedule, "status") == Status.OPTIMAL
+    lam_max = float(np.nanmax(lam[ok])) if ok.any() else float(np.nanmax(lam))
     note = (f"The schedule's lift does not reverse on the grid (lambda <= {lam_max:.4g})."
             if math.isnan(sched_rev) else f"The schedule's lift reverses at lambda = {sched_rev:.4g}.")
-    te_reversed = ok[pd.to_numeric(ok["beta_deg"], errors="coerce") < 0]
-    if not te_reversed.empty:
-        note += (f" From lambda = {fmt(float(te_reversed['lambda'].min()))} the optimum deflects the TE up "
+    te_reversed = lam[ok & (numbers(schedule, "beta_deg") < 0)]
+    if te_reversed.size:
+        note += (f" From lambda = {fmt(float(np.nanmin(te_reversed)))} the optimum deflects the TE up "
                  "(beta < 0) so that the wing's twist carries the lift: the paper's L_eff (C_L over the rigid lift at "
                  "the same deflections) is then negative while the lift stays positive, so the L_eff figure draws "
                  "the schedule against its stick direction (`L_eff_stick` = C_L / |rigid C_L|), and control power is "
@@ -104,8 +110,8 @@ def _gains(problem: "Problem", schedule: pd.DataFrame, gains: Sequence[GainRow],
     return section("Gains over the baselines", text, gain_table(rows), note)
 
 
-def _status(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
-    counts = count(schedule["status"].astype(str))
+def _status(schedule: "Frame", summary: Mapping[str, Any]) -> Section:
+    counts = count(str(v) for v in column(schedule, "status").tolist())
     solver, status = summary.get("solver", "—"), summary.get("solver_status", "—")
     if isinstance(solver, Mapping):
         solver, status = solver.get("name", "—"), solver.get("status", status)
@@ -127,7 +133,7 @@ def _rate_key(problem: "Problem") -> str:
     return " and ".join(keys) or "the rate"
 
 
-def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str, Any], head: Headline) -> Section:
+def _rate_cost(problem: "Problem", schedule: "Frame", summary: Mapping[str, Any], head: Headline) -> Section:
     """With a rate (``deflection_rate_deg`` or ``rate_limit``): what the rate costs against the schedule without
     the rate rows (lift; min-effort: LE deflection, its lift being held at the target); with any coupling rows the
     continuity guard's sentence (:func:`~.validity.shortfall_sentence`, where s* > 0)."""
@@ -137,10 +143,10 @@ def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str,
              if math.isfinite(s_star) and s_star > 1e-9 else "")
     if not isinstance(cost, Mapping):
         return section("Cost of continuity", guard)
-    ok = (schedule["status"].astype(str) == Status.OPTIMAL).to_numpy()
-    lam = schedule["lambda"].to_numpy(float)[ok]
-    lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    given = ((pd.to_numeric(schedule["pointwise_lift_N"], errors="coerce").to_numpy(float) - lift)[ok]
+    ok = np.array([str(v) == Status.OPTIMAL for v in column(schedule, "status").tolist()], dtype=bool)
+    lam = column(schedule, "lambda").astype(float)[ok]
+    lift = numbers(schedule, "lift_N")
+    given = ((numbers(schedule, "pointwise_lift_N") - lift)[ok]
              if "pointwise_lift_N" in schedule.columns else np.full(lam.shape, np.nan))
     floor = max(1e-5 * float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)  # the two LPs agree to ~1e-6 relative
     rate = _rate_key(problem)
@@ -168,10 +174,11 @@ def _rate_cost(problem: "Problem", schedule: pd.DataFrame, summary: Mapping[str,
     return section("Cost of continuity", text + (f" {guard}" if guard else ""), per)
 
 
-def _schedule(schedule: pd.DataFrame) -> Section:
+def _schedule(schedule: "Frame") -> Section:
     if len(schedule) > 60:
         return section("Schedule")
-    quiet = int(((schedule["status"] == "optimal") & schedule["r"].isna()).sum()) if "r" in schedule.columns else 0
+    quiet = (int(((column(schedule, "status") == "optimal") & np.isnan(numbers(schedule, "r"))).sum())
+             if "r" in schedule.columns else 0)
     note = (f"`r`, `L_eff` and `L_eff_stick` are — at {quiet} solved point(s) where the TE deflection |beta| is "
             f"below {REFERENCE_FRACTION:.0%} of its full-stick travel: a ratio over it would jump where the "
             "schedule does not; read the schedule there as its commands per unit stick (`beta_cmd_deg`, "
@@ -181,7 +188,7 @@ def _schedule(schedule: pd.DataFrame) -> Section:
     return section("Schedule", note, frame_table(schedule, {c: c for c in cols}))
 
 
-def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+def report_markdown(problem: "Problem", summary: Mapping[str, Any], schedule: "Frame",
                     derived: DerivedNumbers, gains: Sequence[GainRow],
                     figures: Sequence[tuple[str, str]]) -> str:
     """The text of ``report.md`` (:func:`~.document.render` of the te/le :class:`~.document.Document`).
@@ -258,14 +265,14 @@ def _flutter_basis_sentence(problem: "Problem", basis: Any) -> str:
                    "damping; conservative: the damping of a rig is rarely known well).")
 
 
-def _linear_comparison(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+def _linear_comparison(schedule: "Frame", summary: Mapping[str, Any]) -> Section:
     """Nonlinear lift models: where the linear-lift schedule of the same problem differs, and by how much."""
     lin = summary.get("linear_schedule")
     if not lin:
         return section("Nonlinear against linear lift")
     rows, ratios, moved = [], [], []
-    lam_col, r_col = schedule["lambda"].to_numpy(float), schedule["r"].to_numpy(float)
-    lift_col, status_col = schedule["lift_N"].to_numpy(float), schedule["status"].tolist()
+    lam_col, r_col = column(schedule, "lambda").astype(float), column(schedule, "r").astype(float)
+    lift_col, status_col = column(schedule, "lift_N").astype(float), column(schedule, "status").tolist()
     for i in range(min(len(schedule), len(lin["lambda"]))):
         if status_col[i] != Status.OPTIMAL or lin["status"][i] != Status.OPTIMAL:
             continue
@@ -288,13 +295,13 @@ def _linear_comparison(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Se
            table(["lambda", "r linear", "r nonlinear", "lift_N linear", "lift_N nonlinear", "ratio"], rows))
 
 
-def _shadow_prices(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+def _shadow_prices(schedule: "Frame", summary: Mapping[str, Any]) -> Section:
     """The shadow price of each binding limit: objective gained per unit of the limit, over the points where
     it binds (``summary["shadow_prices"]``)."""
     prices = summary.get("shadow_prices")
     if not isinstance(prices, Mapping) or not prices:
         return section("What binds and what it costs")
-    lam = schedule["lambda"].to_numpy(float)
+    lam = column(schedule, "lambda").astype(float)
     rows = []
     for name in sorted(prices):
         entry = prices[name]
@@ -322,13 +329,13 @@ def _shadow_prices(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Sectio
         ["limit", "unit", "points binding", "lambda", "mean", "min", "max", "lambda at the largest price"], rows))
 
 
-def _friction(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
+def _friction(schedule: "Frame", summary: Mapping[str, Any]) -> Section:
     """With ``[inertia]``: the points whose control power the friction dead band can hide
     (``summary["friction_band"]``, schedule columns ``friction_*``; :mod:`gearing_opt.optimise.section.friction`)."""
     band = summary.get("friction_band")
     if not isinstance(band, Mapping) or "friction_masked" not in schedule.columns:
         return section("Friction (static measurements)")
-    masked = pd.to_numeric(schedule["friction_masked"], errors="coerce").to_numpy(float)
+    masked = numbers(schedule, "friction_masked")
     judged = int(np.isfinite(masked).sum())
     n_masked = int((masked == 1.0).sum())
     hidden = band.get("hidden_lift_N") or [math.nan, math.nan]
@@ -340,13 +347,14 @@ def _friction(schedule: pd.DataFrame, summary: Mapping[str, Any]) -> Section:
            "tell their lift from friction (the paper's low-q measurement problem); the schedule itself is not "
            "changed. The friction normal loads are the default upper bound (mu m g, pitch arm b: docs/dynamics.md, "
            "\"Friction normal loads\").")
-    rows = [(r["lambda"], r["control_power_N_per_deg"], r["friction_hidden_lift_N_per_deg"])
-            for _, r in schedule.iterrows() if _f(r["friction_masked"]) == 1.0] if 0 < n_masked <= 60 else []
+    rows = [row[:3] for row in zip(*(column(schedule, c).tolist() for c in (
+        "lambda", "control_power_N_per_deg", "friction_hidden_lift_N_per_deg", "friction_masked")))
+        if _f(row[3]) == 1.0] if 0 < n_masked <= 60 else []
     return section("Friction (static measurements)", text,
                    table(["lambda", "control power [N/deg]", "friction can hide [N/deg]"], rows) if rows else "")
 
 
-def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: "Frame",
                      gains: Sequence[GainRow], marks: Landmarks | None = None) -> Headline:
     """The headline figures of a te/le result (:mod:`.headline`): lambda [-], lift gains [N]."""
     from ..model.conversions import velocity_from_lambda
@@ -370,7 +378,7 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
         source += (f"; the lowest over 0-1 x the stated damping (damped {LAMBDA.num(basis['lambda_damped'])})")
     elif basis.get("basis"):
         source += "; no viscous damping stated"
-    lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
+    lift = numbers(schedule, "lift_N")
     tol = max(1e-5 * float(np.nanmax(np.abs(lift), initial=0.0)), 1e-9)
     return Headline(
         axis=LAMBDA, low=vr.lambda_low if ok else math.nan, high=vr.lambda_high if ok else math.nan,
@@ -382,11 +390,11 @@ def section_headline(problem: "Problem", summary: Mapping[str, Any], schedule: p
         flutter_limit=marks.flutter_limit, reference="te", reversal_reference=marks.lambda_reversal_r0,
         reversal_basis="Eq. 7, the TE-only wing (r = 0), rigid servos", gain_quantity="lift", gain_unit="N",
         gains=tuple(g.gain(g.gearing) for g in gains),
-        **grid_figures(LAMBDA, schedule["lambda"].to_numpy(float), schedule["status"].tolist(), lift,
-                       schedule["active_constraints"].tolist(), summary, "continuity_shortfall_lambda", tol))
+        **grid_figures(LAMBDA, column(schedule, "lambda").astype(float), column(schedule, "status").tolist(), lift,
+                       column(schedule, "active_constraints").tolist(), summary, "continuity_shortfall_lambda", tol))
 
 
-def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], schedule: pd.DataFrame,
+def section_summary_entries(problem: "Problem", summary: Mapping[str, Any], schedule: "Frame",
                             gains: Sequence[GainRow]) -> dict[str, Any]:
     """summary.json's ``headline`` and ``continuity`` of a te/le result (the keys every kind has, :mod:`.headline`)
     and, where :func:`~gearing_opt.model.reliance.reliance` applies, ``reliance``."""

@@ -30,12 +30,14 @@ import dataclasses
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..optimise.assemble import BETA_AT_REST
 from ..optimise.ratios import control_power_per_deg, snap_deflection
+from ..table import Table, numbers
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..optimise.surfaces.schedule import SurfacesResult
     from ..files.surfaces import SurfacesProblem
 
@@ -65,8 +67,10 @@ def gearing(delta: np.ndarray, reference: np.ndarray) -> np.ndarray:
         return np.where(np.abs(ref) > BETA_AT_REST, d / ref, np.nan)
 
 
-def surfaces_schedule_frame(res: "SurfacesResult") -> pd.DataFrame:
+def surfaces_schedule_frame(res: "SurfacesResult") -> "pd.DataFrame":
     """``schedule.csv`` of an n-surface result (module docstring)."""
+    import pandas as pd
+
     p, sysm = res.problem, res.system
     cols: dict[str, object] = {
         "lambda": p.lambdas, "velocity_m_s": p.velocity, "dynamic_pressure_Pa": p.q,
@@ -94,8 +98,10 @@ def surfaces_schedule_frame(res: "SurfacesResult") -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def surfaces_scenarios_frame(res: "SurfacesResult") -> pd.DataFrame:
+def surfaces_scenarios_frame(res: "SurfacesResult") -> "pd.DataFrame":
     """robust-max-lift's ``scenarios.csv`` (module docstring); an empty frame for the other objectives."""
+    import pandas as pd
+
     frames = []
     for sc in res.scenarios:
         one = dataclasses.replace(res, system=sc.system, values=sc.values, active=sc.active, scenarios=())
@@ -105,12 +111,13 @@ def surfaces_scenarios_frame(res: "SurfacesResult") -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"scenario": []})
 
 
-def with_shorthand_surface_columns(schedule: pd.DataFrame) -> pd.DataFrame:
-    """A te/le schedule with the per-surface columns appended (module docstring); the others untouched."""
+def with_shorthand_surface_columns(schedule: "pd.DataFrame | Table") -> "pd.DataFrame | Table":
+    """A te/le schedule (a DataFrame or a :class:`~gearing_opt.table.Table`, returned as the same) with the
+    per-surface columns appended (module docstring); the others untouched."""
     if "beta_deg" not in schedule.columns:
         return schedule
-    out = schedule.copy()
-    r = pd.to_numeric(out["r"], errors="coerce").to_numpy(float)  # gamma / beta, NaN where the TE is at rest
+    out = schedule.select(schedule.columns) if isinstance(schedule, Table) else schedule.copy()
+    r = numbers(out, "r")  # gamma / beta, NaN where the TE is at rest
     for name, deg, cmd, g in (("te", "beta_deg", "beta_cmd_deg", np.where(np.isfinite(r), 1.0, np.nan)),
                               ("le", "gamma_deg", "gamma_cmd_deg", r)):
         out[f"{name}_deg"] = out[deg]
@@ -131,8 +138,10 @@ def reference_travel(problem: "SurfacesProblem") -> float:
     return float("nan")
 
 
-def surfaces_baselines_frame(res: "SurfacesResult") -> pd.DataFrame:
+def surfaces_baselines_frame(res: "SurfacesResult") -> "pd.DataFrame":
     """``baselines.csv`` of an n-surface result (module docstring), one row per (baseline, grid point)."""
+    import pandas as pd
+
     p = res.problem
     n = p.lambdas.shape[0]
     travel = reference_travel(p)

@@ -12,12 +12,15 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
-import pandas as pd
 
 from ..options import Status
+from ..table import column, numbers
 from .headline import Gain, gain_of
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..files.spec import Problem
+    from ..table import Table
 
 __all__ = ["DerivedNumbers", "GainFigures", "GainRow", "derived_numbers", "gain_rows", "gain_stats", "first_reversal", "gearing_label"]
 
@@ -168,7 +171,8 @@ def gain_stats(lam: np.ndarray, lift: np.ndarray, base_lift: np.ndarray, stick: 
             "lambda_max_gain": ext.max_at}
 
 
-def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFrame) -> list[GainRow]:
+def gain_rows(problem: "Problem", schedule: "pd.DataFrame | Table", baselines: "pd.DataFrame | Table | None"
+              ) -> list[GainRow]:
     """The schedule's lift against every baseline in ``baselines`` (order of first appearance).
 
     Only grid points where the schedule's status is ``optimal`` and both lifts are finite count; a
@@ -180,17 +184,17 @@ def gain_rows(problem: "Problem", schedule: pd.DataFrame, baselines: pd.DataFram
     rows: list[GainRow] = []
     if baselines is None or baselines.empty:
         return rows
-    s_lam = schedule["lambda"].to_numpy(float)
-    s_lift = pd.to_numeric(schedule["lift_N"], errors="coerce").to_numpy(float)
-    s_lift = np.where(schedule["status"].astype(str).to_numpy() == Status.OPTIMAL, s_lift, np.nan)
+    s_lam = column(schedule, "lambda").astype(float)
+    s_lift = numbers(schedule, "lift_N")
+    s_ok = np.array([str(v) == Status.OPTIMAL for v in column(schedule, "status").tolist()], dtype=bool)
+    s_lift = np.where(s_ok, s_lift, np.nan)
     order = np.argsort(s_lam, kind="stable")
     s_sorted = s_lam[order]
-    labels = np.array([gearing_label(g) for g in baselines["gearing"].tolist()], dtype=object)
-    b_lam_all = baselines["lambda"].to_numpy(float)
-    b_lift_all = pd.to_numeric(baselines["lift_N"], errors="coerce").to_numpy(float)
-    b_r_all = pd.to_numeric(baselines["r"], errors="coerce").to_numpy(float)
-    b_stick_all = (pd.to_numeric(baselines["stick"], errors="coerce").to_numpy(float) if "stick" in baselines
-                   else np.ones(b_lam_all.shape))
+    labels = np.array([gearing_label(g) for g in column(baselines, "gearing").tolist()], dtype=object)
+    b_lam_all = column(baselines, "lambda").astype(float)
+    b_lift_all = numbers(baselines, "lift_N")
+    b_r_all = numbers(baselines, "r")
+    b_stick_all = numbers(baselines, "stick") if "stick" in baselines.columns else np.ones(b_lam_all.shape)
     d, e_over_c = problem.derivatives, problem.section.e_over_c
     for label in dict.fromkeys(labels.tolist()):
         sel = np.flatnonzero(labels == label)

@@ -15,14 +15,17 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 import numpy as np
-import pandas as pd
 
 from ..options import Status
+from ..table import column
 from .headline import number
 from .tables import derived_numbers
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..files.spec import Problem
+    from ..table import Table
 
 __all__ = ["Landmarks", "ValidRange", "landmarks", "valid_range", "XVariable", "X_VARIABLES", "x_values",
            "x_label", "POINTWISE_NOTE", "BASELINE_RATE_NOTE",
@@ -231,7 +234,7 @@ class ValidRange:
     ends_by: str
 
 
-def valid_range(schedule: pd.DataFrame, summary: Mapping[str, Any] | None = None) -> ValidRange:
+def valid_range(schedule: "pd.DataFrame | Table", summary: Mapping[str, Any] | None = None) -> ValidRange:
     """``summary["valid_range"]`` where the solver wrote it, else from the statuses: the first to the last
     ``optimal`` point, ended by the status of the point after it (``excluded-divergence`` -> divergence
     margin, ``excluded-flutter`` -> flutter margin, none -> last grid point)."""
@@ -239,9 +242,9 @@ def valid_range(schedule: pd.DataFrame, summary: Mapping[str, Any] | None = None
     if isinstance(vr, Mapping) and "lambda_high" in vr:
         return ValidRange(number(vr.get("lambda_low"), math.nan), number(vr.get("lambda_high"), math.nan),
                           str(vr.get("ends_by", "last-grid-point")))
-    lam = schedule["lambda"].to_numpy(float)
-    status = schedule["status"].astype(str).to_numpy()
-    ok = np.flatnonzero(status == Status.OPTIMAL)
+    lam = column(schedule, "lambda").astype(float)
+    status = [str(v) for v in column(schedule, "status").tolist()]
+    ok = np.flatnonzero([v == Status.OPTIMAL for v in status])
     if ok.size == 0:
         return ValidRange(math.nan, math.nan, "no-valid-point")
     last = int(ok[-1])

@@ -120,12 +120,12 @@ def render_any(result: Any, figures: bool = True, timings: dict[str, float] | No
 
 def tables_any(result: Any) -> dict[str, "pd.DataFrame"]:
     """The CSV tables of any result folder, file name -> frame, as :func:`render_any` writes them (the same
-    functions build both)."""
+    functions build both; a te/le result's :class:`~gearing_opt.table.Table` s as DataFrames)."""
     kind = kind_of(result)
     if kind == "section":
         from .output import result_tables
 
-        return result_tables(result)
+        return {name: t.frame() for name, t in result_tables(result).items()}
     if kind == "wing":
         from ..report.wing import wing_tables
 

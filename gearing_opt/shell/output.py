@@ -12,8 +12,9 @@ exclusive ``flock`` on the ``DIR`` folder itself, held only for the two renames;
 folder is ``fsync``ed before the rename, so a power cut cannot leave an empty folder that looks
 complete.
 
-Determinism: CSVs use a fixed float format (``%.10g``, written by :func:`csv_bytes`, byte for byte what
-pandas' ``to_csv(float_format="%.10g")`` writes, about twice as fast) and ``\\n`` line ends; ``summary.json`` has
+Determinism: CSVs use a fixed float format (``%.10g``, written by :func:`csv_bytes` from a
+:class:`~gearing_opt.table.Table` or a DataFrame, byte for byte what pandas' ``to_csv(float_format="%.10g")``
+writes, about twice as fast; a te/le result's tables are written without importing pandas) and ``\\n`` line ends; ``summary.json`` has
 sorted keys and floats rounded to 10 significant digits, non-finite floats written as the strings
 ``"inf"``, ``"-inf"``, ``"nan"``; ``report.md`` carries no timings; PNGs carry no time stamp. Only
 the solve time in ``summary.json`` differs between two runs of the same input (the contract puts it
@@ -37,6 +38,7 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping
 
 from ..jsonutil import to_jsonable
 from ..optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
+from ..table import Table
 
 try:
     import fcntl
@@ -65,21 +67,20 @@ _TMP_PREFIX = ".tmp-"
 _OLD_PREFIX = ".old-"
 
 
-def _ordered(df: pd.DataFrame, first: tuple[str, ...]) -> pd.DataFrame:
+def _ordered(df: "pd.DataFrame | Table", first: tuple[str, ...]) -> "pd.DataFrame | Table":
     cols = [c for c in first if c in df.columns] + [c for c in df.columns if c not in first]
-    return df.loc[:, cols]
+    return df.select(cols) if isinstance(df, Table) else df.loc[:, cols]
 
 
-def _column_text(col: pd.Series) -> list[str] | None:
-    """One column's cells as pandas' ``to_csv(float_format=FLOAT_FORMAT, na_rep="")`` writes them, or
-    None for a dtype this writer does not handle (the caller then uses pandas)."""
+def _column_text(col: "pd.Series | np.ndarray") -> list[str] | None:
+    """One column's cells (a Series or a Table's array) as pandas' ``to_csv(float_format=FLOAT_FORMAT,
+    na_rep="")`` writes them, or None for a dtype this writer does not handle (the caller then uses pandas)."""
     import numpy as np
-    import pandas as pd
 
     dtype = col.dtype
     kind = dtype.kind
     if kind == "f" and isinstance(dtype, np.dtype):
-        arr = col.to_numpy()
+        arr = np.asarray(col)
         fmt = FLOAT_FORMAT
         text = [fmt % v for v in arr.tolist()]
         if np.isnan(arr).any():
@@ -87,10 +88,10 @@ def _column_text(col: pd.Series) -> list[str] | None:
                 text[i] = ""
         return text
     if kind in "iu" and isinstance(dtype, np.dtype):
-        return [str(v) for v in col.to_numpy().tolist()]
+        return [str(v) for v in np.asarray(col).tolist()]
     if kind == "b" and isinstance(dtype, np.dtype):
-        return ["True" if v else "False" for v in col.to_numpy().tolist()]
-    if dtype == object or isinstance(dtype, pd.StringDtype):
+        return ["True" if v else "False" for v in np.asarray(col).tolist()]
+    if dtype == object or (not isinstance(dtype, np.dtype) and type(dtype).__name__ == "StringDtype"):
         text = []
         for v in col.tolist():
             if isinstance(v, str):
@@ -103,16 +104,19 @@ def _column_text(col: pd.Series) -> list[str] | None:
     return None
 
 
-def csv_bytes(df: pd.DataFrame, first: tuple[str, ...] = ()) -> bytes:
-    """A frame as CSV bytes: contract columns first, ``%.10g`` floats, empty cells for NaN.
+def csv_bytes(df: "pd.DataFrame | Table", first: tuple[str, ...] = ()) -> bytes:
+    """A frame or a :class:`~gearing_opt.table.Table` as CSV bytes: contract columns first, ``%.10g`` floats,
+    empty cells for NaN.
 
     The same bytes as ``df.to_csv(index=False, float_format="%.10g", lineterminator="\\n")`` (pandas
-    is used for a frame with a column of another dtype, or with repeated column names), written by the
+    is used for a column of another dtype, or with repeated column names), written by the
     ``csv`` module from per-column text.
     """
     names = [c for c in first if c in df.columns] + [c for c in df.columns if c not in first]
-    cols = [_column_text(df[c]) for c in names] if names and df.columns.is_unique else [None]
+    cols = [_column_text(df[c]) for c in names] if names and len(set(names)) == len(names) else [None]
     if any(c is None for c in cols):
+        if isinstance(df, Table):
+            df = df.frame()
         text = _ordered(df, first).to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n")
         return text.encode("utf-8")
     buf = io.StringIO()
@@ -127,42 +131,47 @@ def to_json(value: Any) -> bytes:
     return (json.dumps(to_jsonable(value, 10), sort_keys=True, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
 
-def result_tables(result: "Result") -> dict[str, pd.DataFrame]:
-    """The CSV tables of a te/le result folder, file name -> frame (columns in the written order):
+def result_tables(result: "Result") -> dict[str, Table]:
+    """The CSV tables of a te/le result folder, file name -> :class:`~gearing_opt.table.Table` (columns in the
+    written order; no pandas where the result's tables are Tables):
     ``schedule.csv`` (the schedule with the per-surface columns appended,
     :func:`~gearing_opt.report.surface_columns.with_shorthand_surface_columns`), ``baselines.csv`` and for a robust
     result ``scenarios.csv``; ``reliance.csv`` where :func:`~gearing_opt.model.reliance.reliance` applies (the
     binding points' response under a q error and the other derivative set). The writer and the Python API
-    (:mod:`gearing_opt.shell.api`) both take their tables from here."""
+    (:mod:`gearing_opt.shell.api`, as DataFrames) both take their tables from here."""
     from ..model.reliance import reliance
     from ..report.surface_columns import with_shorthand_surface_columns
 
-    tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(result.schedule), SCHEDULE_COLUMNS),
-              "baselines.csv": _ordered(result.baselines, BASELINE_COLUMNS)}
-    if result.scenarios is not None:
-        tables["scenarios.csv"] = _ordered(with_shorthand_surface_columns(result.scenarios),
+    schedule, baselines, scenarios = (result.table(k) for k in ("schedule", "baselines", "scenarios"))
+    assert schedule is not None and baselines is not None
+    tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(schedule), SCHEDULE_COLUMNS),
+              "baselines.csv": _ordered(baselines, BASELINE_COLUMNS)}
+    if scenarios is not None:
+        tables["scenarios.csv"] = _ordered(with_shorthand_surface_columns(scenarios),
                                            ("scenario",) + SCHEDULE_COLUMNS)
-    rel = reliance(result.problem, result.schedule)
-    if rel is not None and len(rel.table):
-        tables["reliance.csv"] = rel.table
+    rel = reliance(result.problem, schedule)
+    if rel is not None and rel.columns["lambda"].size:
+        tables["reliance.csv"] = Table(rel.columns)
     return tables
 
 
 def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", list["GainRow"]]:
     from ..optimise.assemble import package_versions
     from ..report import derived_numbers, gain_rows, section_summary_entries
+    from ..report.document import count
 
-    problem, schedule = result.problem, result.schedule
+    problem, schedule, baselines = result.problem, result.table("schedule"), result.table("baselines")
+    assert schedule is not None
     summary = dict(result.summary)
     derived = derived_numbers(problem, summary)
-    gains = gain_rows(problem, schedule, result.baselines)
+    gains = gain_rows(problem, schedule, baselines)
     summary.setdefault("name", problem.name)
     summary.setdefault("objective", problem.schedule.objective)
     summary.setdefault("versions", package_versions())
     for f in dataclasses.fields(derived):
         summary.setdefault(f.name, getattr(derived, f.name))
     summary["gains"] = [dataclasses.asdict(g) for g in gains]
-    summary["status_counts"] = {k: int(v) for k, v in schedule["status"].astype(str).value_counts().items()}
+    summary["status_counts"] = count(str(v) for v in schedule["status"].tolist())
     summary.update(section_summary_entries(problem, summary, schedule, gains))
     return summary, derived, gains
 
@@ -173,7 +182,7 @@ def result_summary(result: "Result") -> dict[str, Any]:
     return _summary_parts(result)[0]
 
 
-def render_files(tables: Mapping[str, "pd.DataFrame"], summary: Mapping[str, Any],
+def render_files(tables: Mapping[str, "pd.DataFrame | Table"], summary: Mapping[str, Any],
                  draw: Callable[[], Mapping[str, tuple[str, bytes]]] | None,
                  report: Callable[[list[tuple[str, str]]], str], timings: dict[str, float] | None = None,
                  since: float | None = None) -> dict[str, bytes]:
@@ -210,14 +219,14 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
     from ..report import report_markdown
 
     t0 = time.perf_counter()
-    problem, schedule = result.problem, result.schedule
+    problem, schedule = result.problem, result.table("schedule")
     tables = result_tables(result)
     summary, derived, gains = _summary_parts(result)
 
-    def draw() -> Mapping[str, tuple[str, bytes]]:
+    def draw() -> Mapping[str, tuple[str, bytes]]:  # the figures take DataFrames (pandas only with figures)
         from ..report.figures.section import render_figures
 
-        return render_figures(problem, schedule, result.baselines, result.scenarios, derived, summary=summary)
+        return render_figures(problem, result.schedule, result.baselines, result.scenarios, derived, summary=summary)
 
     return render_files(tables, summary, draw if figures else None,
                         lambda captions: report_markdown(problem, summary, schedule, derived, gains, captions),

@@ -40,12 +40,12 @@ import math
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-import pandas as pd
 
 from ...aero.derivatives import Derivatives
 from ...model.closed_forms import gearing_reversal_free, gearing_rigid, reversal_pressure
 from ...model.conversions import dynamic_pressure_from_lambda
 from ...model.response import lambda_divergence_effective
+from ...table import Table
 from ...system.shorthand import SHORTHAND_OUTPUTS, limits_from_problem, system_from_problem
 from .baseline_common import CAP_NAME, STICK_COLUMN, baseline_columns
 from .baselines_nonlinear import nonlinear_baseline
@@ -57,10 +57,12 @@ from ..fixed_gearing import BaselineGrid, baseline_grid, fixed_gearing_baseline
 from .shorthand import limit_name
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ...files.spec import Problem
     from ...system.linear import LinearAeroelasticSystem, OutputMaps
 
-__all__ = ["baseline_gearings", "baseline_frame", "baseline_reversal", "gearing_name", "CAP_NAME",
+__all__ = ["baseline_gearings", "baseline_frame", "baseline_table", "baseline_reversal", "gearing_name", "CAP_NAME",
            "EXTRA_BASELINE_COLUMNS"]
 
 #: columns after the contract's :data:`~gearing_opt.optimise.result.BASELINE_COLUMNS`, in order
@@ -153,8 +155,16 @@ def _one(problem: "Problem", grid: BaselineGrid, lam: np.ndarray, r: float) -> d
 
 def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray",
                    derivatives: Derivatives | None = None,
-                   linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> pd.DataFrame:
-    """The baselines table (``baselines.csv``), long format, one row per (gearing, lambda).
+                   linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> "pd.DataFrame":
+    """:func:`baseline_table` as a DataFrame."""
+    return baseline_table(problem, lam, status, derivatives, linear).frame()
+
+
+def baseline_table(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray",
+                   derivatives: Derivatives | None = None,
+                   linear: "tuple[LinearAeroelasticSystem, OutputMaps | None] | None" = None) -> Table:
+    """The baselines table (``baselines.csv``, a :class:`~gearing_opt.table.Table`), long format, one row per
+    (gearing, lambda).
 
     Parameters
     ----------
@@ -193,11 +203,11 @@ def baseline_frame(problem: "Problem", lam: np.ndarray, status: "Sequence[str] |
     cols: dict[str, object] = {"gearing": [name for name, _ in gearings for _ in range(n)],
                                "r": np.repeat([r for _, r in gearings], n), "lambda": np.tile(lam, len(gearings)),
                                "limiting_constraint": limiting, **{k: v.ravel() for k, v in numeric.items()}}
-    return pd.DataFrame(cols, columns=columns)
+    return Table(cols, columns)
 
 
 def _exclusions(problem: "Problem", lam: np.ndarray, status: "Sequence[str] | np.ndarray") -> list[str]:
-    """Per point the exclusion label ("" where the baselines are solved); see :func:`baseline_frame`."""
+    """Per point the exclusion label ("" where the baselines are solved); see :func:`baseline_table`."""
     arr = np.asarray(status)
     if arr.dtype != bool:
         return [str(x) if str(x).startswith("excluded-") else "" for x in status]
