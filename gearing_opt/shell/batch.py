@@ -393,11 +393,13 @@ def _watch_parent(parent: int) -> None:
 PREIMPORT_S = [0.0]
 
 
-def _preimport(figures: bool) -> None:
-    """Import the heavy modules before forking so every worker inherits them."""
+def _preimport(figures: bool, forking: bool = False) -> None:
+    """Import the heavy modules before forking so every worker inherits them (``forking``; pandas too, which the
+    te/le kind does not need but the others do), or before a process's first task (its import time counted)."""
     import importlib
 
-    for mod in ("gearing_opt.optimise.solve", "gearing_opt.optimise.section.convex", "gearing_opt.shell.output", "pandas"):
+    for mod in ("gearing_opt.optimise.solve", "gearing_opt.optimise.section.convex", "gearing_opt.shell.output",
+                *(("pandas",) if forking else ())):
         importlib.import_module(mod)
     if figures:
         for mod in ("gearing_opt.report.figures.section", "matplotlib.figure", "matplotlib.backends.backend_agg"):
@@ -440,7 +442,7 @@ def _run_local(tasks: list[Task], jobs: int) -> Iterator[tuple[Task, Outcome]]:
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     if ctx is not None:
         t0 = time.perf_counter()
-        _preimport(any(t.figures for t in tasks))
+        _preimport(any(t.figures for t in tasks), forking=True)
         PREIMPORT_S[0] = time.perf_counter() - t0
         global _first_task
         _first_task = False  # forked workers inherit the imports

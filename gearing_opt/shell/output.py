@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping
 
 from ..jsonutil import to_jsonable
 from ..optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
-from ..table import Table
+from ..table import Table, as_table
 
 try:
     import fcntl
@@ -131,6 +131,15 @@ def to_json(value: Any) -> bytes:
     return (json.dumps(to_jsonable(value, 10), sort_keys=True, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
 
+def _table(result: "Result", name: str) -> Table | None:
+    """The result's table ``name`` (:meth:`~gearing_opt.optimise.result.Result.table`; of anything with the
+    DataFrame attributes, e.g. a :class:`~gearing_opt.shell.api.Solution`, read through)."""
+    if hasattr(result, "table"):
+        return result.table(name)
+    frame = getattr(result, name)
+    return None if frame is None else as_table(frame)
+
+
 def result_tables(result: "Result") -> dict[str, Table]:
     """The CSV tables of a te/le result folder, file name -> :class:`~gearing_opt.table.Table` (columns in the
     written order; no pandas where the result's tables are Tables):
@@ -142,7 +151,7 @@ def result_tables(result: "Result") -> dict[str, Table]:
     from ..model.reliance import reliance
     from ..report.surface_columns import with_shorthand_surface_columns
 
-    schedule, baselines, scenarios = (result.table(k) for k in ("schedule", "baselines", "scenarios"))
+    schedule, baselines, scenarios = (_table(result, k) for k in ("schedule", "baselines", "scenarios"))
     assert schedule is not None and baselines is not None
     tables = {"schedule.csv": _ordered(with_shorthand_surface_columns(schedule), SCHEDULE_COLUMNS),
               "baselines.csv": _ordered(baselines, BASELINE_COLUMNS)}
@@ -160,7 +169,7 @@ def _summary_parts(result: "Result") -> tuple[dict[str, Any], "DerivedNumbers", 
     from ..report import derived_numbers, gain_rows, section_summary_entries
     from ..report.document import count
 
-    problem, schedule, baselines = result.problem, result.table("schedule"), result.table("baselines")
+    problem, schedule, baselines = result.problem, _table(result, "schedule"), _table(result, "baselines")
     assert schedule is not None
     summary = dict(result.summary)
     derived = derived_numbers(problem, summary)
@@ -219,7 +228,7 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
     from ..report import report_markdown
 
     t0 = time.perf_counter()
-    problem, schedule = result.problem, result.table("schedule")
+    problem, schedule = result.problem, _table(result, "schedule")
     tables = result_tables(result)
     summary, derived, gains = _summary_parts(result)
 
