@@ -32,7 +32,7 @@ Options, the same limits the schedules obey:
   (default :data:`gearing_opt.optimise.pair_rows.Q_SAMPLES`); binding ``<limit>@q_margin``.
 - ``between_samples = S > 0``: the baseline is flown as a schedule, its commands interpolated linearly in q
   between neighbouring included grid points, and every limit must also hold at ``S`` interior samples of
-  each interval. Where the pointwise magnitudes break a limit there, one LP (scipy HiGHS) maximises
+  each interval. Where the pointwise magnitudes break a limit there, one LP (HiGHS, highspy) maximises
   ``sum_i w_i t_i`` (``w_i = |objective per unit t|``) with ``0 <= t_i <= t_pointwise_i`` and the interior
   rows; binding ``<limit>@between`` where an interior row cuts a point.
 
@@ -50,7 +50,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import sparse
 
 from ..system.limits import OutputLimit, check_output_limits
 from ..system.linear import LinearAeroelasticSystem, OutputMaps
@@ -291,17 +290,10 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
     # rows that cannot bind inside the box 0 <= t <= t_pointwise are dropped (exactly redundant)
     live = np.maximum(lf, 0.0) * tz[kk] + np.maximum(rt, 0.0) * tz[kk + 1] > 1.0
     lf, rt, kk, jj = lf[live], rt[live], kk[live], jj[live]
-    n, r = t.shape[0], np.arange(lf.size)
-    a_ub = sparse.csr_matrix((np.concatenate([lf, rt]), (np.concatenate([r, r]), np.concatenate([kk, kk + 1]))),
-                             shape=(lf.size, n))
     w = np.where(ok, weight, 0.0)
     w = w + 1e-9 * max(float(np.max(w)), 1e-300)  # points without objective still take their largest t
-    from scipy.optimize import linprog  # only where the pointwise magnitudes break a limit between points
-
-    sol = linprog(-w, A_ub=a_ub, b_ub=np.ones(lf.size), bounds=list(zip(np.zeros(n), tz)), method="highs")
-    if sol.status != 0:
-        raise CertificationError(f"the baseline's between-point LP failed: {sol.message}")
-    cut = np.clip(np.asarray(sol.x, dtype=float), 0.0, tz)
+    x = _cut_lp(w, lf, rt, kk, tz)
+    cut = np.clip(x, 0.0, tz)
     cut = np.where(cut >= tz * (1 - 1e-9), tz, cut)
     tight = lf * cut[kk] + rt * cut[kk + 1] >= 1.0 - 1e-9
     for p in [] if keep_pointwise else np.flatnonzero(cut < tz).tolist():  # the interior rows bind there instead
@@ -312,6 +304,34 @@ def _between(grid: BaselineGrid, u: np.ndarray, weight: np.ndarray, t: np.ndarra
             if cut[p] < tz[p] and nm not in binding[p]:
                 binding[p].append(nm)
     return np.where(ok, cut, t)
+
+
+def _cut_lp(w: np.ndarray, lf: np.ndarray, rt: np.ndarray, kk: np.ndarray, tz: np.ndarray) -> np.ndarray:
+    """max ``w @ t`` s.t. ``lf_r t[kk_r] + rt_r t[kk_r + 1] <= 1`` for every row r and ``0 <= t <= tz``: the
+    between-point cut, by HiGHS (highspy, its default options: what ``scipy.optimize.linprog(method="highs")``
+    runs, without importing scipy.optimize); the rows passed column-wise, two entries each."""
+    import highspy
+
+    n, nrow = tz.shape[0], lf.size
+    cols = np.concatenate([kk, kk + 1])
+    order = np.argsort(cols, kind="stable")  # column-wise, rows ascending within a column
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, nrow
+    lp.col_cost_ = -np.asarray(w, dtype=float)
+    lp.col_lower_, lp.col_upper_ = np.zeros(n), np.asarray(tz, dtype=float)
+    lp.row_lower_, lp.row_upper_ = np.full(nrow, -highspy.kHighsInf), np.ones(nrow)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=n))]).astype(np.int32)
+    lp.a_matrix_.index_ = np.tile(np.arange(nrow), 2)[order].astype(np.int32)
+    lp.a_matrix_.value_ = np.concatenate([lf, rt])[order].astype(float)
+    h = highspy.Highs()  # type: ignore[no-untyped-call]
+    h.setOptionValue("output_flag", False)
+    h.passModel(lp)
+    h.run()
+    status = h.getModelStatus()
+    if status != highspy.HighsModelStatus.kOptimal:
+        raise CertificationError(f"the baseline's between-point LP failed: {h.modelStatusToString(status)}")
+    return np.array(h.getSolution().col_value, dtype=float)
 
 
 def _certify(grid: BaselineGrid, commands: np.ndarray, rows: np.ndarray, label: str) -> np.ndarray:
