@@ -1,6 +1,6 @@
-"""Issue 13 item 4 (warm `solve` under 0.5 s): a command imports only what it needs. The heavy packages
-(pandas ~0.2 s, scipy.optimize ~0.3 s, cvxpy, matplotlib, casadi, dask) stay out of `check` and out of
-`solve --no-figures` on the convex path; measured by the modules present after the command."""
+"""Issue 13 item 4 (warm `solve` under 0.5 s) and issue 21 item 2 (a cold one): a command imports only what it
+needs. The heavy packages (pandas ~0.2 s, scipy.optimize ~0.3 s, cvxpy, matplotlib, casadi, dask) stay out of
+`check` and out of `solve --no-figures` on the convex path; measured by the modules present after the command."""
 
 from __future__ import annotations
 
@@ -48,14 +48,16 @@ def test_check_imports_no_heavy_package() -> None:
     assert loaded == set(), loaded
 
 
-def test_solve_without_figures_imports_only_pandas(tmp_path: Path) -> None:
-    rc, loaded = _loaded("solve", str(ROOT / "problems" / "paper-ec-m0.08595.toml"), "--out", str(tmp_path),
-                         "--no-figures", "--quiet")
-    assert rc == 0
-    # the tables are DataFrames; the divergence pressure is the system's generalised eigenproblem (scipy.linalg);
-    # no cvxpy, matplotlib, scipy.optimize
-    assert loaded == {"pandas", "scipy.linalg"}, loaded
-    assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()
+def test_solve_without_figures_of_a_paper_problem_imports_no_pandas(tmp_path: Path) -> None:
+    """Issue 21 item 2: the tables are gearing_opt.table.Tables written by csv_bytes (no pandas); the divergence
+    pressure is the system's generalised eigenproblem (scipy.linalg); paper-ec-0's baselines cut their magnitudes
+    between points by an LP in highspy (no scipy.optimize); no cvxpy, matplotlib."""
+    for name in ("paper-ec-m0.08595", "paper-ec-0"):
+        rc, loaded = _loaded("solve", str(ROOT / "problems" / f"{name}.toml"), "--out", str(tmp_path),
+                             "--no-figures", "--quiet")
+        assert rc == 0
+        assert loaded == {"scipy.linalg"}, (name, loaded)
+        assert (tmp_path / name / "schedule.csv").is_file()
 
 
 # ---- issue 21 item 2: a cold command line -------------------------------------------------------------
@@ -93,11 +95,12 @@ def test_check_of_a_section_file_imports_numpy_only() -> None:
 
 
 def test_quiet_solve_draws_no_progress_bar_and_no_figures(tmp_path: Path) -> None:
-    """`solve --no-figures --quiet` loads no matplotlib and no tqdm (no bar is drawn, so none is imported)."""
+    """`solve --no-figures --quiet` loads no matplotlib and no tqdm (no bar is drawn, so none is imported), and no
+    pandas (issue 21)."""
     loaded = _modules("solve", str(ROOT / "problems" / "paper-ec-m0.08595.toml"), "--out", str(tmp_path),
                       "--no-figures", "--quiet")
     tops = {m.split(".")[0] for m in loaded}
-    assert "matplotlib" not in tops and "tqdm" not in tops and "cvxpy" not in tops, tops
+    assert not {"matplotlib", "tqdm", "cvxpy", "pandas"} & tops, tops
     assert (tmp_path / "paper-ec-m0.08595" / "schedule.csv").is_file()
 
 
