@@ -50,13 +50,14 @@ def test_check_imports_no_heavy_package() -> None:
 
 def test_solve_without_figures_of_a_paper_problem_imports_no_pandas(tmp_path: Path) -> None:
     """Issue 21 item 2: the tables are gearing_opt.table.Tables written by csv_bytes (no pandas); the divergence
-    pressure is the system's generalised eigenproblem (scipy.linalg); paper-ec-0's baselines cut their magnitudes
-    between points by an LP in highspy (no scipy.optimize); no cvxpy, matplotlib."""
+    pressure of the rigid-servo section (one state) is K / A (no scipy.linalg; compliant servos: the generalised
+    eigenproblem); paper-ec-0's baselines cut their magnitudes between points by an LP in highspy (no
+    scipy.optimize); no cvxpy, matplotlib."""
     for name in ("paper-ec-m0.08595", "paper-ec-0"):
         rc, loaded = _loaded("solve", str(ROOT / "problems" / f"{name}.toml"), "--out", str(tmp_path),
                              "--no-figures", "--quiet")
         assert rc == 0
-        assert loaded == {"scipy.linalg"}, (name, loaded)
+        assert loaded == set(), (name, loaded)
         assert (tmp_path / name / "schedule.csv").is_file()
 
 

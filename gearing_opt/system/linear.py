@@ -333,9 +333,13 @@ class LinearAeroelasticSystem:
         cached = self.__dict__.get("_divergence_pressures")  # computed once per system (its matrices are fixed)
         if cached is not None:
             return cached.copy()
-        import scipy.linalg  # here only: the load-time checks build systems without it (``check`` stays light)
+        if self.K.shape[0] == 1:  # one state: the pencil's eigenvalue is K / A (correctly rounded; no scipy import)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                w = (self.K[0] / self.A[0]).astype(complex)
+        else:
+            import scipy.linalg  # here only: the load-time checks build systems without it (``check`` stays light)
 
-        w = scipy.linalg.eigvals(self.K, self.A)
+            w = scipy.linalg.eigvals(self.K, self.A)
         w = w[np.isfinite(w)]
         self.__dict__["_pencil"] = (float(np.linalg.slogdet(self.K)[1]), w)  # the determinants of _check_regular
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
