@@ -4,7 +4,8 @@ For each command: the median wall time of ``--repeat`` runs (interleaved: each r
 the median CPU time (user + system) of the process, which a busy machine inflates much less than the wall time,
 and from one ``python -X importtime`` run the time spent importing, in total and by top-level package
 (self times summed; gearing_opt by subpackage). The problem is ``problems/paper-ec-m0.08595.toml`` (26
-points, paper derivatives: no derivative cache involved). Target: ``solve --no-figures`` under 0.5 s on an idle
+points, paper derivatives: no derivative cache involved), and ``paper-ec-0.toml`` without figures (its baselines'
+between-point cut is an LP). Target: ``solve --no-figures`` under 0.5 s on an idle
 machine; the load average is printed, since a busy machine slows a cold start most.
 
 Bytecode: with ``PYTHONDONTWRITEBYTECODE=1`` in the environment (this machine's default) every gearing_opt module
@@ -30,11 +31,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = str(ROOT / "problems" / "paper-ec-m0.08595.toml")
+#: paper-ec-0: its fixed-gearing baselines are cut between points by an LP (highspy)
+PROBLEM_CUT = str(ROOT / "problems" / "paper-ec-0.toml")
 COMMANDS: dict[str, list[str]] = {
     "--version": ["--version"],
     "--help": ["--help"],
     "check": ["check", PROBLEM],
     "solve --no-figures": ["solve", PROBLEM, "--no-figures", "--quiet", "--out", "{out}"],
+    "  paper-ec-0": ["solve", PROBLEM_CUT, "--no-figures", "--quiet", "--out", "{out}"],
     "solve (figures)": ["solve", PROBLEM, "--quiet", "--out", "{out}"],
 }
 
