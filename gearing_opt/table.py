@@ -32,7 +32,7 @@ def _as_column(values: Any, n: int | None) -> np.ndarray:
         arr = np.full(n, values, dtype=object if isinstance(values, (str, bytes)) or values is None else None)
     else:
         items = list(values)
-        arr = np.asarray(items) if items else np.zeros(0)
+        arr = np.asarray(items) if items else np.zeros(0)  # pandas: an empty list among arrays is float
         if arr.ndim != 1 or arr.dtype.kind not in "biufc":
             arr = np.empty(len(items), dtype=object)
             arr[:] = items

@@ -34,6 +34,9 @@ def test_a_table_builds_the_frame_pandas_builds_and_writes_its_bytes() -> None:
     ref = pd.DataFrame(cols)
     assert t.columns == tuple(ref.columns) and len(t) == len(ref)
     assert dict(t.frame().dtypes) == dict(ref.dtypes)
+    empty = {"f": np.zeros(0), "s": [], "i": np.zeros(0, dtype=int)}
+    assert dict(Table(empty).frame().dtypes) == dict(pd.DataFrame(empty).dtypes)
+    assert csv_bytes(Table(empty)) == pd.DataFrame(empty).to_csv(index=False, lineterminator="\n").encode()
     want = ref.to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n").encode()
     assert csv_bytes(Table(cols)) == want
     order = ("s", "f")
