@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..aero.paper import paper_derivatives
-from .equilibrium import SectionModel
 from ..table import column
+from .equilibrium import SectionModel
 from .response import StaticResponse, response_from_model
 
 if TYPE_CHECKING:

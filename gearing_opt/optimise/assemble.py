@@ -31,9 +31,9 @@ from .ratios import (control_power_per_deg, full_stick_travel, lift_effectivenes
 from .result import SCHEDULE_COLUMNS, Result
 
 if TYPE_CHECKING:
-    from ..aero.derivatives import Derivatives
     import pandas as pd
 
+    from ..aero.derivatives import Derivatives
     from ..files.spec import Problem
     from ..system.linear import LinearAeroelasticSystem, OutputMaps
 
