@@ -32,7 +32,6 @@ import math
 import os
 import shutil
 import time
-import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping
 
@@ -310,7 +309,7 @@ def _locked(folder: Path) -> Iterator[None]:
 
 
 def _tag() -> str:
-    return f"{os.getpid()}-{uuid.uuid4().hex[:12]}"
+    return f"{os.getpid()}-{os.urandom(6).hex()}"  # 12 random hex digits (no uuid import: ~5 ms)
 
 
 def write_file_atomic(path: str | Path, data: bytes) -> None:
