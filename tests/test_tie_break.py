@@ -295,3 +295,46 @@ def test_the_validity_sentence_says_what_was_applied_and_to_what_tolerance() -> 
     assert degenerate_summary(deg, x, "smoothest", "smallest", 1e-8)["tie_break_objective_rel"] is None
     plain = degenerate_summary(deg, x, "smallest")
     assert plain["tie_break_applied"] == "smallest" and "HiGHS" not in degenerate_sentence(plain, "q")
+
+
+@pytest.mark.parametrize("tilt", [1e-3, 1e-4, 1e-5, 1e-6])
+def test_thin_edges_are_degenerate_at_every_point(tilt: float) -> None:
+    """Review finding: the range LPs' warm-started HiGHS re-solve stopped short (model status unknown, primal
+    infeasibility 1.5e-7) at tilt 1e-6 and the report called all 9 points unique; a thin edge is degenerate by
+    construction (:func:`tilted_section`) at every point."""
+    q = np.linspace(100.0, 900.0, 9)
+    res = solve_system_lp(tilted_section(tilt), q, EDGE_LIMITS, "max-output",
+                          continuity=SystemContinuity(between=False))
+    assert np.all(res.degenerate), (tilt, res.degenerate)
+
+
+def test_kept_highs_model_equals_linprog_objective_after_objective() -> None:
+    """:class:`~gearing_opt.optimise.highs.KeptLP` (one model, each objective from the last basis, rows added
+    between) against ``scipy.optimize.linprog(method="highs")`` solving each LP from scratch: the same optimum."""
+    from scipy import sparse
+
+    from gearing_opt.optimise.highs import KeptLP
+
+    rng = np.random.default_rng(7)
+    for case in range(6):
+        nv, k = int(rng.integers(3, 12)), int(rng.integers(20, 80))
+        A = rng.normal(size=(k, nv))
+        b = rng.uniform(0.5, 1.5, k)  # x = 0 strictly inside: feasible
+        Aeq = rng.normal(size=(case % 3, nv))
+        beq = Aeq @ rng.uniform(-1e-3, 1e-3, nv)
+        A = np.vstack([A, np.eye(nv), -np.eye(nv)])  # bounded
+        b = np.r_[b, np.full(2 * nv, 10.0)]
+        lp = KeptLP(sparse.csr_matrix(A), b, sparse.csr_matrix(Aeq), beq, 1e-10)
+        rows, rhs = A, b
+        for step in range(5):
+            if step == 3:  # rows added to the kept model
+                extra = rng.normal(size=(4, nv))
+                lp.add_rows(sparse.csr_matrix(extra), np.full(4, 0.3))
+                rows, rhs = np.vstack([rows, extra]), np.r_[rhs, np.full(4, 0.3)]
+            c = rng.normal(size=nv)
+            x, _ = lp.minimise(c)
+            ref = linprog(c, A_ub=rows, b_ub=rhs, A_eq=Aeq if Aeq.shape[0] else None,
+                          b_eq=beq if Aeq.shape[0] else None, bounds=(None, None), method="highs")
+            assert ref.status == 0 and x is not None
+            assert c @ x == pytest.approx(ref.fun, rel=1e-9, abs=1e-12)
+            assert np.all(rows @ x <= rhs + 1e-9) and np.allclose(Aeq @ x, beq, atol=1e-9)

@@ -22,7 +22,7 @@ Method
    solution of ``det(-omega^2 M + i omega C + K - q A(omega b / U)) = 0`` for real (lambda, omega) (two real equations),
    solved by a Newton-type root finder from the interpolated crossing. At that point the p-k, k- and p-methods
    coincide, so the result carries no approximation of the aerodynamics (Theodorsen's exact C(k)). The point is
-   kept only if that solve converges near the crossing, the flutter matrix is singular there (smallest singular
+   kept only if that solve ends near the crossing (lambda within 20 %), the flutter matrix is singular there (smallest singular
    value < 1e-8 of the largest) and its null vector (the mode) is nonzero; otherwise the crossing is discarded.
 3. **Divergence** is the zero-frequency root: ``det(K - q A(0)) = 0``, A(0) = the static model's matrix; the
    generalised eigenvalues give every divergence pressure directly (:func:`dynamic_divergence_lambda`).
@@ -200,8 +200,8 @@ def _refine(m: PkSystem, lam0: float, omega0: float) -> tuple[float, float, np.n
         return [dv.real, dv.imag]
 
     sol = root(fun, np.array([1.0, 1.0]), method="hybr", options={"xtol": 1e-13})
-    if not sol.success:
-        return None
+    # not sol.success: hybr says "not making good progress" also when it sits on the root; the singular-value test
+    # below decides (a review found genuine onsets of compliant-servo sections discarded on that flag)
     lam, om = float(abs(sol.x[0]) * scale_l), float(abs(sol.x[1] * scale_w))
     if lam <= 0 or not math.isfinite(lam) or abs(lam / lam0 - 1.0) > 0.2 or not om > 0:
         return None

@@ -244,8 +244,8 @@ def build_result(problem: "Problem", lam: np.ndarray, resp: StaticResponse, stat
     }
     summary.update(extra)
     summary["timing"] = {"solve_s": float(solve_time), **extra.get("timing", {})}
-    return Result(problem=problem, schedule=schedule, baselines=baselines, scenarios=scenarios,
-                  summary=to_python(summary))
+    return Result(problem=problem, schedule=schedule, baselines=baselines,  # type: ignore[arg-type]  # Tables, read
+                  scenarios=scenarios, summary=to_python(summary))  # type: ignore[arg-type]  # as DataFrames
 
 
 def _lde(problem: "Problem") -> float:

@@ -54,8 +54,13 @@ class KeptLP:
         h = self._h
         h.changeColsCost(self._n, np.arange(self._n, dtype=np.int32), np.asarray(c, dtype=float))
         h.run()
-        h.setOptionValue("simplex_strategy", 4)  # later objectives: the primal simplex from this basis
         iters = int(h.getInfo().simplex_iteration_count)  # this run's
+        if h.getModelStatus() != self._hs.HighsModelStatus.kOptimal:  # a warm start can stop short (kUnknown:
+            h.clearSolver()  # primal infeasibilities above the tolerance): once more from scratch, dual simplex
+            h.setOptionValue("simplex_strategy", 1)
+            h.run()
+            iters += int(h.getInfo().simplex_iteration_count)
+        h.setOptionValue("simplex_strategy", 4)  # later objectives: the primal simplex from this basis
         if h.getModelStatus() != self._hs.HighsModelStatus.kOptimal:
             return None, iters
         return np.array(h.getSolution().col_value), iters

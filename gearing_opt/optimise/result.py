@@ -53,9 +53,9 @@ class Result:
     """
 
     problem: "Problem"
-    schedule: "Table | pd.DataFrame"
-    baselines: "Table | pd.DataFrame"
-    scenarios: "Table | pd.DataFrame | None"
+    schedule: "pd.DataFrame"  # typed as read: a Table given here is read as its DataFrame
+    baselines: "pd.DataFrame"
+    scenarios: "pd.DataFrame | None"
     summary: dict[str, Any]
 
     def __getattribute__(self, name: str) -> Any:

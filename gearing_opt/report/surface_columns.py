@@ -27,7 +27,7 @@ delta_reference (actual deflections; empty where the reference is at rest, ``|de
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -111,7 +111,10 @@ def surfaces_scenarios_frame(res: "SurfacesResult") -> "pd.DataFrame":
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"scenario": []})
 
 
-def with_shorthand_surface_columns(schedule: "pd.DataFrame | Table") -> "pd.DataFrame | Table":
+_Frame = TypeVar("_Frame", "pd.DataFrame", Table)
+
+
+def with_shorthand_surface_columns(schedule: _Frame) -> _Frame:
     """A te/le schedule (a DataFrame or a :class:`~gearing_opt.table.Table`, returned as the same) with the
     per-surface columns appended (module docstring); the others untouched."""
     if "beta_deg" not in schedule.columns:

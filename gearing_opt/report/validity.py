@@ -252,7 +252,8 @@ def valid_range(schedule: "pd.DataFrame | Table", summary: Mapping[str, Any] | N
         ends = "last-grid-point"
     else:
         nxt = status[last + 1]
-        ends = {Status.EXCLUDED_DIVERGENCE: "divergence-margin", Status.EXCLUDED_FLUTTER: "flutter-margin"}.get(nxt, nxt)
+        ends = {str(Status.EXCLUDED_DIVERGENCE): "divergence-margin", str(Status.EXCLUDED_FLUTTER): "flutter-margin"
+                }.get(nxt, nxt)
     return ValidRange(float(lam[ok[0]]), float(lam[last]), ends)
 
 

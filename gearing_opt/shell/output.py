@@ -33,7 +33,7 @@ import os
 import shutil
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, TypeVar
 
 from ..jsonutil import to_jsonable
 from ..optimise.result import BASELINE_COLUMNS, SCHEDULE_COLUMNS
@@ -45,6 +45,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock between concurrent 
     fcntl = None  # type: ignore[assignment]
 
 if TYPE_CHECKING:
+    import numpy as np
     import pandas as pd
 
     from ..optimise.result import Result
@@ -66,7 +67,10 @@ _TMP_PREFIX = ".tmp-"
 _OLD_PREFIX = ".old-"
 
 
-def _ordered(df: "pd.DataFrame | Table", first: tuple[str, ...]) -> "pd.DataFrame | Table":
+_Frame = TypeVar("_Frame", "pd.DataFrame", Table)
+
+
+def _ordered(df: _Frame, first: tuple[str, ...]) -> _Frame:
     cols = [c for c in first if c in df.columns] + [c for c in df.columns if c not in first]
     return df.select(cols) if isinstance(df, Table) else df.loc[:, cols]
 
@@ -228,6 +232,7 @@ def render_result(result: "Result", figures: bool = True, timings: dict[str, flo
 
     t0 = time.perf_counter()
     problem, schedule = result.problem, _table(result, "schedule")
+    assert schedule is not None
     tables = result_tables(result)
     summary, derived, gains = _summary_parts(result)
 

@@ -131,6 +131,8 @@ def solve_convex(problem: "Problem", backend: Backend = "clarabel", *, interior_
                        shadow_objective_unit="deg" if obj == "min-effort" else "N",
                        linear=(system, None if res is None else res.maps))
     if pointwise is not None:
-        out.table("schedule")["pointwise_lift_N"] = pointwise  # the table: no DataFrame built
+        sched = out.table("schedule")
+        assert sched is not None
+        sched["pointwise_lift_N"] = pointwise  # the table: no DataFrame built
     return out
 
