@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +28,8 @@ from gearing_opt.wing.analysis import divergence_pressure, reversal_pressure
 from gearing_opt.wing.builder import rigid_wing_system
 from gearing_opt.wing.geometry import WingGeometry, WingModel, WingSurface
 from gearing_opt.wing.vlm import influence_matrix, lattice
+
+from .test_fuzz import dumps
 
 SEMI_SPAN, ROOT_CHORD, TAPER, EA = 2.0, 0.5, 0.45, 0.4
 MESHES = ((20, 5), (40, 10), (80, 20))
@@ -172,3 +175,35 @@ def test_helmbold_refused_with_the_lattice() -> None:
         wing_problem_from_dict(data, file="w.toml")
     line = str(exc.value)
     assert "w.toml" in line and "[wing]" in line and 'lift_slope = "helmbold"' in line and "\n" not in line
+
+
+def test_an_ill_conditioned_lattice_is_refused_in_one_line(tmp_path: Path) -> None:
+    """Issue 20 item 1 (a review found nothing refused): two surface span ends 1e-6 of the span apart make panels
+    of almost no width (influence-matrix condition number ~1e6); the lattice is refused with a message naming the
+    mesh keys, and `gearing-opt solve` says so in one line naming the file; 1e-2 apart it solves."""
+    import tomllib
+
+    from gearing_opt.wing.vlm import MAX_CONDITION, IllConditionedLatticeError
+
+    from ._cli_helpers import ROOT, run_cli
+
+    m = wing(30.0, 40, 10)
+    ail, le = m.surfaces
+    near = dataclasses.replace(m, surfaces=(ail, WingSurface(le.surface, (0.70 + 1e-6, 0.97))))
+    with pytest.raises(IllConditionedLatticeError, match="chordwise_panels"):
+        influence_matrix(near, 10, "antisymmetric")
+    apart = dataclasses.replace(m, surfaces=(ail, WingSurface(le.surface, (0.70 + 1e-2, 0.97))))
+    a = influence_matrix(apart, 10, "antisymmetric")
+    assert np.linalg.cond(a, 1) < MAX_CONDITION
+    data = tomllib.loads((ROOT / "problems" / "wing-uniform-aileron-le.toml").read_text())
+    data["wing"]["aerodynamics"] = "vlm"
+    spans = [s["span"] for s in data["surface"]]
+    data["surface"][1]["span"] = [spans[0][0] + 1e-6, spans[1][1]]  # starts 1e-6 of the span after the first
+
+    f = tmp_path / "near.toml"
+    f.write_text(dumps(data))
+    r = run_cli("solve", str(f), "--no-figures", "--out", str(tmp_path / "out"))
+    assert r.returncode != 0
+    first = r.stderr.strip().splitlines()[0]  # then the CLI's count of failed problems
+    assert str(f) in first and "ill-conditioned" in first and "chordwise_panels" in first, r.stderr
+    assert "Error" not in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -322,6 +322,8 @@ def failure_message(file: str, exc: BaseException) -> str:
         return f"{file}: {text}"
     if type(exc).__name__ == "SingularSystemError":  # written for the user too (system.linear; numpy not imported)
         return f"{file}: cannot solve: {text}"
+    if type(exc).__name__ == "IllConditionedLatticeError":  # wing.vlm: names the mesh keys
+        return f"{file}: {text}"
     if isinstance(exc, RecursionError):
         return (f"{file}: nested too deeply to read (RecursionError); a problem file needs at most a few "
                 "levels of tables and arrays")

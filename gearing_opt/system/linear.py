@@ -131,6 +131,10 @@ class LinearAeroelasticSystem:
     states, inputs, outputs : tuple[str, ...]   names, unique within each: inputs :data:`NAME_PATTERN`, states and
                                                 outputs :data:`QUALIFIED_PATTERN` (``"nominal:lift"`` in a stack)
     output_units : tuple[str, ...]              unit of each output ("rad", "-", "N", "N m", "m")
+    other_divergence : tuple[float, ...]        divergence pressures [Pa] of the structure in a load case these
+                                                matrices do not hold (a roll lattice's symmetric case, built by the
+                                                wing builder): :meth:`divergence_pressures` includes them, so every
+                                                exclusion and report sees the lowest; () by default
     reuse_maps : bool                           :meth:`solve` and :meth:`response` at pressures whose maps are
                                                 kept (:meth:`state_maps`, :meth:`output_maps`) are products with
                                                 them, the same numbers to rounding (the wing: its baselines are
@@ -153,6 +157,7 @@ class LinearAeroelasticSystem:
     outputs: tuple[str, ...]
     output_units: tuple[str, ...]
     reuse_maps: bool = False
+    other_divergence: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         n, m, p = len(self.states), len(self.inputs), len(self.outputs)
@@ -321,7 +326,8 @@ class LinearAeroelasticSystem:
 
     # -- divergence --------------------------------------------------------------------------------
     def divergence_pressures(self) -> np.ndarray:
-        """Real positive ``q`` [Pa] where ``K - q A`` is singular, smallest first (generalised eigenproblem).
+        """Real positive ``q`` [Pa] where ``K - q A`` is singular, smallest first (generalised eigenproblem), and
+        :attr:`other_divergence`.
 
         The eigenvalues of the pencil ``(K, A)``; infinite ones (``A`` singular: states the air does not
         load) and complex ones (relative imaginary part above 1e-9) are dropped, and so are those above
@@ -345,7 +351,7 @@ class LinearAeroelasticSystem:
         real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
         norm_a = float(np.linalg.norm(self.A, 2))
         cap = DIVERGENCE_NOISE * float(np.linalg.norm(self.K, 2)) / norm_a if norm_a > 0 else math.inf
-        out = np.sort(real[(real > 0) & (real <= cap)])
+        out = np.sort(np.r_[real[(real > 0) & (real <= cap)], np.asarray(self.other_divergence, dtype=float)])
         self.__dict__["_divergence_pressures"] = out  # frozen dataclass: the cache bypasses __setattr__
         return out.copy()
 

@@ -73,8 +73,14 @@ def deflection_maps(model: WingModel, n_beam: int) -> tuple[np.ndarray, np.ndarr
     return Dx, Du, comp
 
 
-def wing_system(model: WingModel) -> LinearAeroelasticSystem:
+def wing_system(model: WingModel, symmetric_divergence: bool = True) -> LinearAeroelasticSystem:
     """The wing of ``model`` as a linear aeroelastic system (module docstring).
+
+    A lattice of the roll case (``symmetry = "antisymmetric"``, the default) also carries the divergence
+    pressures of the same wing under symmetric load (``other_divergence``: the symmetric lattice's, with
+    ``symmetric_divergence``): the wing flies with symmetric lift too, and on a swept wing its symmetric
+    divergence can be far below the antisymmetric one (27 kPa against 292 kPa on the shipped swept wing at
+    40 x 10 panels). Strip theory has no interaction between the halves: both cases are the same.
 
     Returns
     -------
@@ -137,10 +143,13 @@ def wing_system(model: WingModel) -> LinearAeroelasticSystem:
     C0, C1, D0, D1 = np.zeros((p, n)), np.zeros((p, n)), np.zeros((p, m)), np.zeros((p, m))
     for k, (_, _, prop, (cx, cu)) in enumerate(rows):
         (C1 if prop else C0)[k], (D1 if prop else D0)[k] = cx, cu
+    other: tuple[float, ...] = ()
+    if symmetric_divergence and model.aerodynamics == "vlm" and model.symmetry != "symmetric" and nb:
+        other = tuple(wing_system(replace(model, symmetry="symmetric"), False).divergence_pressures().tolist())
     return LinearAeroelasticSystem(K=K, A=A, B0=B0, B1=B1, C0=C0, C1=C1, D0=D0, D1=D1,
                                    states=beam.states + comp, inputs=model.names,
                                    outputs=tuple(r[0] for r in rows), output_units=tuple(r[1] for r in rows),
-                                   reuse_maps=True)
+                                   reuse_maps=True, other_divergence=other)
 
 
 def le_incidence_rows(model: WingModel, alpha_x: np.ndarray, Dx: np.ndarray, Du: np.ndarray

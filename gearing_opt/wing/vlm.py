@@ -48,7 +48,8 @@ from .beam import StructuralBeam
 from .geometry import WingGeometry, WingModel
 from .strip import SectionForms
 
-__all__ = ["Lattice", "lattice", "influence_matrix", "vlm_forms", "Symmetry", "SYMMETRIES", "horseshoe_downwash"]
+__all__ = ["Lattice", "lattice", "influence_matrix", "vlm_forms", "Symmetry", "SYMMETRIES", "horseshoe_downwash",
+           "MAX_CONDITION", "IllConditionedLatticeError"]
 
 Symmetry = Literal["symmetric", "antisymmetric"]
 #: load cases of the mirror half-wing
@@ -184,6 +185,17 @@ class _Planform:
         return float(((self.x(xi, yy) - le) / (self.x(1.0, yy) - le))[0])
 
 
+#: the largest influence-matrix condition number (1-norm) a lattice may have: the meshes docs/wing.md recommends
+#: stay below 1e4 (2-norm below 2e3, tests/test_vlm_swept.py; 120 x 30 at 45 deg: 2.6e4); a surface span end 1e-6
+#: of the span from another's gives 1.1e6, and the lattice of issue 20's report 3e10 to 1e17
+MAX_CONDITION = 1e6
+
+
+class IllConditionedLatticeError(ValueError):
+    """A mesh whose influence matrix is too ill-conditioned to solve (:data:`MAX_CONDITION`); the message is written
+    for the user (it names the mesh keys)."""
+
+
 def lattice(model: WingModel, chordwise: int, symmetry: Symmetry) -> Lattice:
     """The lattice of ``model``'s planform and surfaces (module docstring); cached per (geometry, stations,
     chordwise, symmetry, surfaces), so schedules, baselines and analyses of one wing share one inverse."""
@@ -246,7 +258,15 @@ def _lattice(g: WingGeometry, stations: int, chordwise: int, symmetry: str,
         sign = 1.0 if edge == "trailing" else -1.0
         camber[:, j] = sign * t[1] * member[:, j]
         arm[j] = -sign * aft * member[:, j]
-    inv = np.linalg.inv(_influence(xa, ya, xb, yb, xc, yc, symmetry))
+    a = _influence(xa, ya, xb, yb, xc, yc, symmetry)
+    inv = np.linalg.inv(a)
+    cond = float(np.linalg.norm(a, 1) * np.linalg.norm(inv, 1))  # 1-norm condition number: the inverse is at hand
+    if not cond <= MAX_CONDITION:
+        raise IllConditionedLatticeError(
+            f"the vortex lattice of [wing] stations = {stations}, chordwise_panels = {chordwise} is ill-conditioned "
+            f"(influence-matrix condition number {cond:.3g}, at most {MAX_CONDITION:.0e}): panels of almost no width "
+            "where surface span ends or hinge lines nearly coincide; move them apart or change stations or "
+            "chordwise_panels")
     arrays = dict(y_edges=y_edges, f_edges=f_edges, strip=k, xa=xa, ya=ya, xb=xb, yb=yb, xc=xc, yc=yc, dy=yb - ya,
                   area=area, member=member, camber=camber, hinge_arm=arm, inverse=inv)
     for arr in arrays.values():

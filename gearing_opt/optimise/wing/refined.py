@@ -96,7 +96,7 @@ def refined_mesh_check(model: WingModel, q: np.ndarray, limits: tuple[OutputLimi
     """The schedule's commands on the refined wing's own solve (module docstring); ``system``: the refined wing's
     :func:`wing_system` if already built."""
     fine = refined_model(model)
-    system = wing_system(fine) if system is None else system
+    system = wing_system(fine, symmetric_divergence=False) if system is None else system  # outputs only
     ok = np.array([s in SOLVED_STATUSES for s in schedule.status], dtype=bool) & \
         np.all(np.isfinite(schedule.commands), axis=1)
     u = np.where(ok[:, None], schedule.commands, np.nan)
