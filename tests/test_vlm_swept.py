@@ -207,3 +207,34 @@ def test_an_ill_conditioned_lattice_is_refused_in_one_line(tmp_path: Path) -> No
     first = r.stderr.strip().splitlines()[0]  # then the CLI's count of failed problems
     assert str(f) in first and "ill-conditioned" in first and "chordwise_panels" in first, r.stderr
     assert "Error" not in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_roll_lattice_diverges_where_the_symmetric_wing_does() -> None:
+    """Review finding: the roll lattice (antisymmetric mirror) of a 15-deg swept wing diverges at ~11x the
+    pressure of the same wing under symmetric load, and only the former was used. Now the divergence pressure
+    is the lower of the two (each built on its own here) and the schedule excludes points past it."""
+    import tomllib
+
+    import gearing_opt as go
+    from gearing_opt.files.wing import wing_problem_from_dict
+    from gearing_opt.wing.builder import wing_system
+
+    from ._cli_helpers import ROOT
+
+    m = wing(15.0, 40, 10)
+    anti = wing_system(m, symmetric_divergence=False).divergence_pressure()
+    sym = wing_system(dataclasses.replace(m, symmetry="symmetric")).divergence_pressure()
+    assert sym < 0.2 * anti  # the case the review found
+    assert divergence_pressure(m) == pytest.approx(min(sym, anti), rel=1e-12)
+    data = tomllib.loads((ROOT / "problems" / "wing-tapered-swept-5-surfaces.toml").read_text())
+    data["wing"].update(aerodynamics="vlm")
+    p = wing_problem_from_dict(data, file="<test>")
+    q_sym = wing_system(dataclasses.replace(p.model, symmetry="symmetric")).divergence_pressure()
+    data["schedule"].update(dynamic_pressure_Pa=[0.2 * q_sym, 1.2 * q_sym], points=25)
+    data["schedule"].pop("velocity_m_s", None)
+    sol = go.solve(wing_problem_from_dict(data, file="<test>"))
+    s = sol.schedule
+    limit = (1.0 - p.divergence_margin) * q_sym
+    excluded = s["status"].astype(str).to_numpy() == "excluded-divergence"
+    q = s["dynamic_pressure_Pa"].to_numpy(float)
+    assert excluded.any() and np.all(excluded == (q > limit * (1 + 1e-12))), (limit, q[excluded][:3])
