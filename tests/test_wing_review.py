@@ -336,3 +336,22 @@ def test_each_surface_keeps_its_colour_in_both_panels_of_the_gearing_figure() ->
             assert mcolors.to_hex(ln.get_color()) == colour[ln.get_label()], ln.get_label()
     finally:
         plt.close(fig)
+
+
+def test_a_bare_models_gearing_holds_unnamed_surfaces_at_zero() -> None:
+    """Review finding: on a bare WingModel, ``{"ail_out": 1}`` silently added the first surface at 1 (5,273 Pa
+    instead of 5,150 Pa on the shipped swept wing's lattice, le_out 3,396 instead of 74,836 Pa). A problem's
+    gearing is still relative to its reference (1 unless named)."""
+    import gearing_opt as go
+    from gearing_opt.wing.analysis import gearing_vector, reversal_pressure
+
+    p = go.load(ROOT / "problems" / "wing-tapered-swept-5-surfaces.toml")
+    m = p.model
+    for name in ("ail_out", "le_out"):
+        alone = {n: (1.0 if n == name else 0.0) for n in m.names}
+        assert reversal_pressure(m, {name: 1.0}) == reversal_pressure(m, alone)
+    assert gearing_vector(m, {"ail_out": 1.0}, None).tolist() == [float(n == "ail_out") for n in m.names]
+    ref = p.reference
+    other = next(n for n in m.names if n != ref)
+    u = gearing_vector(m, {other: 0.5}, ref)
+    assert u[m.names.index(ref)] == 1.0 and u[m.names.index(other)] == 0.5

@@ -1,8 +1,8 @@
 """Analysis of a flexible wing at fixed gearing: divergence, control effectiveness, reversal (SI units).
 
 A *gearing* is a mapping surface name -> ratio of its deflection to the reference surface's
-(``{"aileron": 1.0, "le_out": -0.8}``); surfaces not named are held at zero and the reference, if not
-named, has ratio 1. The commands are the gearing vector itself (rigid servos: the actual deflections;
+(``{"aileron": 1.0, "le_out": -0.8}``); surfaces not named are held at zero and the reference of a problem
+(``WingProblem.reference``), if not named, has ratio 1 (a bare ``WingModel`` has no reference: unnamed is 0). The commands are the gearing vector itself (rigid servos: the actual deflections;
 compliant servos: the commands).
 
 - ``divergence_pressure``: the smallest real positive eigenvalue of the pencil (K, A) [Pa], inf if none.
@@ -60,9 +60,12 @@ class HasWing(Protocol):
     def reference(self) -> str: ...
 
 
-def _model_ref(problem: WingModel | HasWing) -> tuple[WingModel, str]:
+def _model_ref(problem: WingModel | HasWing) -> tuple[WingModel, str | None]:
+    """The model and the reference a gearing is relative to: a problem's; none for a bare model (its gearing is
+    every command itself, unnamed surfaces 0: a review found ``{"ail_out": 1}`` read as ail_out plus the first
+    surface at 1)."""
     if isinstance(problem, WingModel):
-        return problem, problem.names[0]
+        return problem, None
     return problem.model, problem.reference
 
 
@@ -72,10 +75,12 @@ def _output(output: str) -> str:
     return OUTPUT_NAMES[output]
 
 
-def gearing_vector(model: WingModel, gearing: Mapping[str, float], reference: str) -> np.ndarray:
-    """The commands of a gearing (module docstring), one per surface in order [rad per rad of reference]."""
+def gearing_vector(model: WingModel, gearing: Mapping[str, float], reference: str | None) -> np.ndarray:
+    """The commands of a gearing (module docstring), one per surface in order [rad per rad of reference]; with no
+    ``reference`` every unnamed surface is 0."""
     names = model.names
-    model.surface(reference)
+    if reference is not None:
+        model.surface(reference)
     unknown = sorted(set(gearing) - set(names))
     if unknown:
         raise KeyError(f"gearing names unknown surfaces {', '.join(unknown)}; the surfaces are: {', '.join(names)}")
@@ -162,6 +167,7 @@ def reversal_free_gearing(problem: WingModel | HasWing, surfaces: Sequence[str] 
     names = list(model.names if surfaces is None else surfaces)
     for nm in names:
         model.surface(nm)
+    ref = model.names[0] if ref is None else ref  # a model's: its first surface
     if ref not in names:
         names.insert(0, ref)
     quad = quadrature(model)
