@@ -7,8 +7,10 @@ Method
    frequencies over the range's speeds) of every model searched are one batch (:meth:`.pk.PkStack.harmonic`: the
    quadratic eigenproblem ``s^2 (M + rho b^2 A(k) / (2 k^2)) + s C + K = 0``, the viscous damping as s C,
    linearised); along each root, in order of frequency from high k (low speed) to low k, an onset as in step 2
-   (the lambda of each point from U = omega b / k) is refined as in step 2, and the lowest refined point on the
-   range at a reduced frequency of the scan (not ~0: that is divergence) is the flutter point.
+   (the lambda of each point from U = omega b / k) is refined as in step 2; along each root the first onset (from
+   low speed) whose refined point lies on the range at a reduced frequency of the scan (not ~0: that is
+   divergence) counts, and the lowest over the roots is the flutter point. A mode already unstable (g > 1e-4) at
+   the range's first lambda, with no stable point before, has no onset on the range and is not reported.
 1. **p-k sweep** (Hassig 1971; Hodges & Pierce Sec. 5.5.3; run only when a V-g table or ``critical_mode`` is first
    asked for, :class:`VgSweep`): at each lambda of the grid the root ``p`` of every mode solves
    ``det(p^2 M + p C + K - q A(k)) = 0`` with the aerodynamic matrix frozen at ``k = |Im p| b / U``; the iteration
@@ -171,6 +173,9 @@ def _flutter_matrix(m: PkSystem, lam: float, omega: float, lag: Callable[[float]
 #: rounding (or a neutral mode with no damping at all), not flutter. 1e-4 is a hundredth of the lightest structural
 #: damping a real wing has (g ~ 0.01-0.03).
 DAMPING_TOL = 1e-4
+#: reduced frequencies the k-method scans for the flutter point, at least (``points`` sets more): a coarse V-g grid
+#: (``points = 5``) must not turn the scan blind (a review found 4 of 5 damping scales without flutter at 5)
+HARMONIC_POINTS = 200
 
 
 def _onsets(lam_grid: np.ndarray, p: np.ndarray) -> list[tuple[float, float]]:
@@ -315,7 +320,7 @@ def _harmonic_flutter(st: PkStack, lam_grid: np.ndarray) -> list[tuple[float, fl
     w = np.sqrt(np.abs(np.linalg.eigvals(st.mk)))  # (systems, n) in vacuo
     k = np.geomspace(np.max(4.0 * w.max(axis=1) * st.semichord / st.velocity(float(lam_grid[0]))), np.min(
         0.25 * np.maximum(w.min(axis=1), 1e-9 * w.max(axis=1)) * st.semichord / st.velocity(float(lam_grid[-1]))),
-        lam_grid.size)
+        max(lam_grid.size, HARMONIC_POINTS))
     roots, out = st.harmonic(k), []
     for i, m in enumerate(st.systems):
         r = np.where(roots[i].imag > 0, roots[i], complex(math.nan, math.nan))
@@ -380,7 +385,8 @@ def flutter(problem: "Problem", lam_range: tuple[float, float] | None = None, po
     lam_range : (float, float), optional
         Searched lambda range [-]; default :func:`default_lambda_range`.
     points : int
-        Grid points of the p-k sweep (>= 2).
+        Grid points of the lambda range: the p-k sweep's (V-g tables, >= 2) and the reduced frequencies the k-method
+        scans for the flutter point (at least :data:`HARMONIC_POINTS`).
     undamped : bool
         Also search the model with its viscous damping scaled by every :data:`DAMPING_SCALES` (0 gives the
         ``undamped_*`` fields and ``vg_undamped``; four more sweeps when the model has damping). The paper's

@@ -120,8 +120,8 @@ def problem_from_dict(data: Mapping[str, Any], *, file: str = "<dict>", path: Pa
     that failed is skipped. One :class:`ProblemError` then holds them all (one line each).
     """
     if isinstance(data, Mapping) and isinstance(data.get("wing"), dict):
-        raise ProblemError(f"{file}: a flexible-wing problem ([wing]): `gearing-opt check | solve | batch` take it, "
-                           "and go.load_wing_problem in Python; this loader (and `gearing-opt flutter`) is for section "
+        raise ProblemError(f"{file}: a flexible-wing problem ([wing]): `gearing-opt check | solve | batch | flutter` "
+                           "take it, and go.load (or go.load_wing_problem) in Python; this loader is for section "
                            "problems", file=file, table="wing")
     try:
         return _from_dict(data, file, path)

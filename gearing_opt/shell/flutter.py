@@ -166,7 +166,9 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
                 f"{res.frequency_rad_s / (2 * math.pi):.3g} Hz)")
     else:
         head = f"{name}: no flutter for {var} in [{res.lam_range[0]:.3g}, {res.lam_range[1]:.3g}]"
-    if math.isfinite(res.undamped_lambda):
+    if res.basis == "no-damping-stated":  # nothing to say without viscous damping (a wing has none)
+        und = ""
+    elif math.isfinite(res.undamped_lambda):
         und = (f"without viscous damping at {var} = {res.undamped_lambda:.4g} (U = {res.undamped_velocity_m_s:.3g} "
                "m/s)")
     else:
@@ -177,5 +179,5 @@ def run_flutter_command(path: str | Path, out_dir: str | Path, lam_range: tuple[
            "no-damping-stated": "no viscous damping stated"}[res.basis]
     limit = (f"schedule limit {var}_F = {res.limit_lambda:.4g} ({why})"
              if math.isfinite(res.limit_lambda) else "no schedule limit")
-    print(f"{head}; {und}; {limit}; results in {target}")
+    print(f"{head}; {und + '; ' if und else ''}{limit}; results in {target}")
     return 0
