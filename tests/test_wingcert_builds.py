@@ -33,9 +33,9 @@ def test_one_build_per_system_per_solve(name: str, monkeypatch: pytest.MonkeyPat
     real = builder.wing_system
     built: Counter[str] = Counter()
 
-    def counted(model: WingModel) -> object:
+    def counted(model: WingModel, *args: object, **kwargs: object) -> object:
         built[_kind(model, p.model)] += 1
-        return real(model)
+        return real(model, *args, **kwargs)
 
     for mod in (builder, analysis, wing_schedule, wing_refined):
         monkeypatch.setattr(mod, "wing_system", counted)
