@@ -18,6 +18,7 @@ library's own thread count (a documented limit: results may then differ in the l
 from __future__ import annotations
 
 import ctypes
+import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -74,14 +75,22 @@ def _controls_of(path: str) -> list[Control]:
     return out
 
 
+_scanned: list[tuple[int, list[Control]]] = []  # (len(sys.modules) at the scan, its controls): the last scan
+
+
 def blas_thread_controls() -> list[Control]:
-    """(get, set) functions of the thread count of every BLAS library loaded in this process."""
+    """(get, set) functions of the thread count of every BLAS library loaded in this process. The memory map is
+    read again only after a module was imported since the last scan (a BLAS library arrives with an extension
+    module; reading /proc/self/maps cost ~4 ms a call, twice a solve)."""
+    if _scanned and _scanned[0][0] == len(sys.modules):
+        return list(_scanned[0][1])
     found: list[Control] = []
     for path in _library_paths():
         if path not in _controls:
             _controls[path] = _controls_of(path)
         found += _controls[path]
-    return found
+    _scanned[:] = [(len(sys.modules), found)]
+    return list(found)
 
 
 @contextmanager

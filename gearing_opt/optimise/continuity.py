@@ -255,15 +255,23 @@ def _states(system: LinearAeroelasticSystem, q: np.ndarray, u: np.ndarray) -> np
 def _eigen(system: LinearAeroelasticSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``K^-1 A = V diag(d) V^-1``: (d, V, V^-1 K^-1), real where the spectrum is; None where K or V is too
     ill-conditioned for it."""
-    if np.linalg.cond(system.K) > 1e12:
+    try:  # 1-norm condition numbers from the inverses at hand (the 2-norm's SVDs took 9 ms at 160 states)
+        kinv = np.linalg.inv(system.K)
+        if not _cond1(system.K, kinv) <= 1e12:
+            return None
+        d, v = np.linalg.eig(kinv @ system.A)
+        if not _cond1(v, np.linalg.inv(v)) <= 1e8:
+            return None
+        if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
+            d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
+        return d, v, np.linalg.solve(v, kinv)
+    except np.linalg.LinAlgError:
         return None
-    kinv = np.linalg.inv(system.K)
-    d, v = np.linalg.eig(kinv @ system.A)
-    if np.linalg.cond(v) > 1e8:
-        return None
-    if np.all(np.abs(d.imag) <= 1e-14 * np.max(np.abs(d), initial=1.0)) and np.all(np.abs(v.imag) <= 1e-14):
-        d, v = d.real, v.real  # the usual case (a real spectrum): real arithmetic
-    return d, v, np.linalg.solve(v, kinv)
+
+
+def _cond1(a: np.ndarray, inv: np.ndarray) -> float:
+    """The 1-norm condition number of ``a`` given its inverse."""
+    return float(np.linalg.norm(a, 1) * np.linalg.norm(inv, 1))
 
 
 def _states_direct(system: LinearAeroelasticSystem, q: np.ndarray, rhs: np.ndarray) -> np.ndarray:
