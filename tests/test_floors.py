@@ -106,3 +106,21 @@ def test_batch_with_figures_and_a_dask_scheduler(tmp_path: Path) -> None:
     assert remote.returncode == 0, remote.stderr
     assert (tmp_path / "dask" / "paper-ec-0" / "schedule.csv").read_bytes() == \
         (tmp_path / "local" / "paper-ec-0" / "schedule.csv").read_bytes()
+
+
+def test_highs_kept_model() -> None:
+    """highspy (the degeneracy range LPs' kept model: passModel, changeColsCost, addRows, clearSolver)."""
+    import numpy as np
+    from scipy import sparse
+
+    from gearing_opt.optimise.highs import KeptLP
+
+    A = sparse.csr_matrix(np.vstack([np.eye(2), -np.eye(2), [[1.0, 1.0]]]))
+    lp = KeptLP(A, np.array([1.0, 1.0, 1.0, 1.0, 1.5]), sparse.csr_matrix((0, 2)), np.zeros(0), 1e-10)
+    x, _ = lp.minimise(np.array([-1.0, -1.0]))
+    assert x is not None and abs(x.sum() - 1.5) < 1e-12  # max x + y on the box cut by x + y <= 1.5
+    lp.add_rows(sparse.csr_matrix([[1.0, 0.0]]), np.array([0.25]))
+    x, _ = lp.minimise(np.array([-1.0, -1.0]))
+    assert x is not None and abs(x.sum() - 1.25) < 1e-12 and abs(x[0] - 0.25) < 1e-12
+    x, _ = lp.minimise(np.array([0.0, 1.0]))  # min y: -1
+    assert x is not None and abs(x[1] + 1.0) < 1e-12
