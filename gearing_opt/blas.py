@@ -80,8 +80,10 @@ _scanned: list[tuple[int, list[Control]]] = []  # (len(sys.modules) at the scan,
 
 def blas_thread_controls() -> list[Control]:
     """(get, set) functions of the thread count of every BLAS library loaded in this process. The memory map is
-    read again only after a module was imported since the last scan (a BLAS library arrives with an extension
-    module; reading /proc/self/maps cost ~4 ms a call, twice a solve)."""
+    read again only where the number of imported modules changed since the last scan (reading /proc/self/maps
+    cost ~4 ms a call, twice a solve): numpy's and scipy's BLAS arrive with their extension modules; a library
+    loaded without an import (CasADi's IPOPT plugin dlopens its own OpenBLAS, whose threads the guarded blocks do
+    not use) is found at the next scan after an import."""
     if _scanned and _scanned[0][0] == len(sys.modules):
         return list(_scanned[0][1])
     found: list[Control] = []

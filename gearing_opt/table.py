@@ -2,7 +2,9 @@
 no pandas, ~0.2 s).
 
 :class:`Table` holds float, integer and boolean columns as numpy arrays of those dtypes and every other column
-(text, mixed) as an ``object`` array: the dtypes ``pandas.DataFrame`` infers from the same columns, so
+(text, mixed) as an ``object`` array: the dtypes ``pandas.DataFrame`` infers from the same columns (numpy's
+inference decides a list mixing bools and numbers, or integers past int64: not pandas' object column; no optimiser
+writes such a column), so
 :meth:`Table.frame` (the DataFrame, built on first call and cached) is the frame the optimisers built before, and
 :mod:`gearing_opt.shell.output` writes the same CSV bytes from either. Once its frame is built the table reads
 through it (a change made to the frame is seen by the table). :func:`column` and :func:`numbers` read a column
