@@ -43,13 +43,14 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from scipy.optimize import root
 
 from .model import DynamicModel, dynamic_model
 from .pk import PkStack, PkSystem, pk_sweep, pk_system
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ..files.spec import Problem
 
 __all__ = ["FlutterResult", "PkSystem", "pk_system", "flutter", "flutter_of_model", "flutter_of_models", "computed_flutter_lambda", "dynamic_divergence_lambda",
@@ -283,6 +284,8 @@ def _vg_table(m: PkSystem, lam_grid: np.ndarray, roots: np.ndarray, mode_names: 
     with np.errstate(divide="ignore", invalid="ignore"):
         g = np.where(om > 0, 2.0 * p.real / om, np.nan)
     nl = lam_grid.size
+    import pandas as pd  # here only: the flutter point needs no pandas (V-g tables do)
+
     return pd.DataFrame({
         "lambda": lam, "velocity_m_s": np.sqrt(2.0 * (lam * m.q_per_lambda) / m.air_density),
         "dynamic_pressure_Pa": lam * m.q_per_lambda, "mode": np.repeat(np.arange(roots.shape[1]), nl),
