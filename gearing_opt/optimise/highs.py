@@ -1,10 +1,11 @@
 """One LP kept in HiGHS (highspy) between objectives: ``min c @ x`` s.t. ``A x <= b``, ``Aeq x = beq``, ``x`` free.
 
-The rows are passed once; each further objective is a change of the costs, solved by the simplex from the last
-optimal basis, which stays primal feasible: by the primal simplex. ``scipy.optimize.linprog(method="highs")`` (the same solver) builds, presolves and solves the
-model from scratch on every call: on the range LPs of :mod:`.tie_break` (2,200 rows, 12 objectives on one set of
-rows) that is 6-10 ms a call, against about 1-2 ms for a re-solve here. highspy
-is HiGHS' own Python interface (a core dependency); it is imported on first use only.
+The rows are passed once; each further objective is a change of the costs, solved from the last optimal basis
+(which stays primal feasible) by the primal simplex; a re-solve that stops short of optimal is retried from
+scratch with the dual simplex. ``scipy.optimize.linprog(method="highs")`` (the same solver) builds, presolves and
+solves the model from scratch on every call: on the range LPs of :mod:`.tie_break` (2,200 rows, 12 objectives on
+one set of rows) that is 6-10 ms a call, against about 0.6 ms for a re-solve here. highspy is HiGHS' own Python
+interface (a core dependency); it is imported on first use only.
 """
 
 from __future__ import annotations
